@@ -1,0 +1,113 @@
+"""The interaction indicator Int(t) of two safety zones.
+
+``Int = A`` (overlap area, m^2) where the zones overlap, ``-D`` (gap, m)
+where they do not. Three methods share one result type:
+
+* ``"paper"``: the published sampled algorithm with the bidirectional overlap
+  test (see :mod:`trajeval_viz.safety.paper`);
+* ``"paper-literal"``: the same with the one-directional test as published;
+* ``"exact"``: exact overlap, area and gap (see :mod:`trajeval_viz.safety.exact`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from .exact import exact_interaction
+from .paper import sampled_interaction
+from .zone import Array, Ellipse
+
+Method = Literal["paper", "paper-literal", "exact"]
+METHODS: tuple[str, ...] = ("paper", "paper-literal", "exact")
+
+
+@dataclass(frozen=True)
+class Interaction:
+    """Int of a batch of ego/opponent pairs; array fields have the batch shape.
+
+    overlap: bool. area: A in m^2 (0 where separated). distance: D in m (0 where
+    overlapping). value: Int = area if overlap else -distance. n_v, n_o:
+    ``(*shape, 2)`` end points of the gap segment on the ego and opponent zone
+    (NaN where overlapping).
+    """
+
+    overlap: np.ndarray
+    area: Array
+    distance: Array
+    value: Array
+    n_v: Array
+    n_o: Array
+    method: str
+    samples: int
+    ego: Ellipse = field(repr=False)
+    opp: Ellipse = field(repr=False)
+    _vertices: Array = field(repr=False)  # (B, K, 2) flat, NaN-padded
+    _vertex_count: np.ndarray = field(repr=False)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.value.shape
+
+    def polygon(self, index: int | tuple[int, ...] = ()) -> Array:
+        """CCW vertices (k, 2) of the intersection polygon of one pair (k = 0 if none).
+
+        Paper methods: the inside samples, as the area was computed. Exact: the
+        exact crossings plus boundary samples of each ellipse inside the other
+        (``samples`` per ellipse), drawn for display only.
+        """
+        flat = int(np.ravel_multi_index(np.atleast_1d(index), self.shape)) if self.shape else 0
+        if self.method != "exact":
+            return self._vertices[flat, : self._vertex_count[flat]].copy()
+        if not np.ravel(self.overlap)[flat]:
+            return np.zeros((0, 2))
+        e1, e2 = self.ego.ravel()[flat : flat + 1], self.opp.ravel()[flat : flat + 1]
+        p1, p2 = e1.boundary(self.samples)[0], e2.boundary(self.samples)[0]
+        crossings = self._vertices[flat]
+        pts = np.concatenate(
+            (p1[e2.contains(p1)[0]], p2[e1.contains(p2)[0]], crossings[np.isfinite(crossings[:, 0])])
+        )
+        if len(pts) < 3:
+            return np.zeros((0, 2))
+        rel = pts - pts.mean(axis=0)
+        return pts[np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))]
+
+
+def interaction(
+    ego: Ellipse, opp: Ellipse, samples: int = 64, method: Method = "paper"
+) -> Interaction:
+    """Int for every ego/opponent pair of the broadcast batch of ``ego`` and ``opp``.
+
+    samples: N boundary samples per ellipse (paper methods; exact uses it only
+    to draw the polygon). method: ``"paper"``, ``"paper-literal"`` or ``"exact"``.
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+    if int(samples) != samples or samples < 3:
+        raise ValueError(f"samples must be an integer >= 3, got {samples!r}")
+    samples = int(samples)
+    shape = np.broadcast_shapes(ego.shape, opp.shape)
+    e1, e2 = ego.broadcast_to(shape).ravel(), opp.broadcast_to(shape).ravel()
+    if method == "exact":
+        r = exact_interaction(e1, e2)
+        vertices, count = r.crossings, np.sum(np.isfinite(r.crossings[..., 0]), axis=1)
+    else:
+        r = sampled_interaction(e1, e2, samples, literal=method == "paper-literal")
+        vertices, count = r.polygon, r.polygon_size
+    value = np.where(r.overlap, r.area, -r.distance)
+    return Interaction(
+        overlap=r.overlap.reshape(shape),
+        area=r.area.reshape(shape),
+        distance=r.distance.reshape(shape),
+        value=value.reshape(shape),
+        n_v=r.n_v.reshape(shape + (2,)),
+        n_o=r.n_o.reshape(shape + (2,)),
+        method=method,
+        samples=samples,
+        ego=e1,
+        opp=e2,
+        _vertices=vertices,
+        _vertex_count=count,
+    )

@@ -1,0 +1,48 @@
+"""The safety shaping function beta and the safety criterion C_safe."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .zone import Array
+
+# exp() saturates here so that a huge overlap gives a huge but finite cost
+_MAX_EXPONENT = 700.0
+
+
+def _check_shape_params(M: float, p: float, alpha: float | None = None) -> None:
+    if not M > 0:
+        raise ValueError(f"beta/psi parameter M must be > 0, got {M}")
+    if not p > 0:
+        raise ValueError(f"beta/psi parameter p must be > 0, got {p}")
+    if alpha is not None and not alpha > 0:
+        raise ValueError(f"beta parameter alpha must be > 0, got {alpha}")
+
+
+def beta(x: ArrayLike, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> Array:
+    """Shaping of the interaction value x (m^2 if > 0, -m if <= 0), dimensionless.
+
+    ``M * (1 - p x / (M alpha))^(-alpha)`` for x <= 0 (decays to 0 as the gap
+    grows), ``M * exp(p x / M)`` for x > 0. Continuous with value M and slope p
+    at 0 from both sides.
+    """
+    _check_shape_params(M, p, alpha)
+    x = np.asarray(x, dtype=np.float64)
+    neg = np.minimum(x, 0.0)
+    pos = np.maximum(x, 0.0)
+    gap_part = M * (1.0 - p * neg / (M * alpha)) ** (-alpha)
+    overlap_part = M * np.exp(np.minimum(p * pos / M, _MAX_EXPONENT))
+    return np.where(x <= 0, gap_part, overlap_part)
+
+
+def c_safe(
+    int_values: ArrayLike, M: float = 1.0, p: float = 5.0, alpha: float = 0.5, axis: int = -1
+) -> Array:
+    """C_safe = beta(max_t Int(t)) over ``axis`` (time), keeping the other axes."""
+    values = np.asarray(int_values, dtype=np.float64)
+    if values.size == 0 or values.shape[axis] == 0:
+        raise ValueError("c_safe needs at least one Int(t) value")
+    if not np.isfinite(values).all():
+        raise ValueError("c_safe: Int(t) contains NaN or inf")
+    return beta(values.max(axis=axis), M, p, alpha)
