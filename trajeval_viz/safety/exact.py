@@ -52,6 +52,7 @@ ROOT_IMAG_TOL = 1e-6
 GAP_CERT_TOL = 1e-12
 _NEWTON_STEPS = 3
 _GAP_NEWTON_STEPS = 30
+_ANGLE_TOL = 1e-9
 _GAP_CANDIDATES = 32  # boundary normals per ellipse used as starting directions
 
 
@@ -72,26 +73,42 @@ class ExactResult:
 
 
 def exact_interaction(e1: Ellipse, e2: Ellipse) -> ExactResult:
-    """Exact overlap flag, area (m^2) and gap (m) of flat batches of shape (B,)."""
-    t, identical = _crossings(e1, e2)
-    count = np.sum(np.isfinite(t), axis=1)
-    centre1 = np.stack((e1.cx, e1.cy), axis=-1)
-    centre2 = np.stack((e2.cx, e2.cy), axis=-1)
-    nested = (count == 0) & (e2.contains(centre1) | e1.contains(centre2))
-    overlap = (count > 0) | nested | identical
+    """Exact overlap flag, area (m^2) and gap (m) of flat batches of shape (B,).
 
-    area = np.where(nested | identical, np.minimum(e1.area, e2.area), 0.0)
-    crossing_pts = np.full(t.shape + (2,), np.nan)
-    cross = np.flatnonzero((count > 0) & ~identical)
-    if cross.size:
-        area[cross], crossing_pts[cross] = _area_from_crossings(e1[cross], e2[cross], t[cross])
+    A cheap exact bound runs first: F at the start directions of the gap
+    search; any positive value is a separating axis, so those pairs skip the
+    crossing computation.
+    """
+    g = _GapPair.of(e1, e2)
+    start_phi, start_f = _gap_starts(g, e1, e2, _GAP_CANDIDATES)
+    separated = start_f > 0
+    overlap = np.zeros(separated.shape, dtype=bool)
+    area = np.zeros(separated.shape)
+    crossing_pts = np.full((separated.size, 4, 2), np.nan)
 
-    distance = np.zeros(overlap.shape)
-    n_v = np.full(overlap.shape + (2,), np.nan)
-    n_o = np.full(overlap.shape + (2,), np.nan)
+    near = np.flatnonzero(~separated)
+    if near.size:
+        a, b = e1[near], e2[near]
+        t, identical = _crossings(a, b)
+        count = np.sum(np.isfinite(t), axis=1)
+        nested = (count == 0) & (b.contains(np.stack((a.cx, a.cy), -1)) |
+                                 a.contains(np.stack((b.cx, b.cy), -1)))
+        overlap[near] = (count > 0) | nested | identical
+        area[near] = np.where(nested | identical, np.minimum(a.area, b.area), 0.0)
+        cross = np.flatnonzero((count > 0) & ~identical)
+        if cross.size:
+            area[near[cross]], crossing_pts[near[cross]] = _area_from_crossings(
+                a[cross], b[cross], t[cross]
+            )
+
+    distance = np.zeros(separated.shape)
+    n_v = np.full((separated.size, 2), np.nan)
+    n_o = np.full((separated.size, 2), np.nan)
     apart = np.flatnonzero(~overlap)
     if apart.size:
-        distance[apart], n_v[apart], n_o[apart] = exact_gap(e1[apart], e2[apart])
+        distance[apart], n_v[apart], n_o[apart] = _certified_gap(
+            g.take(apart), e1[apart], e2[apart], start_phi[apart], start_f[apart]
+        )
     return ExactResult(overlap, area, distance, crossing_pts, n_v, n_o)
 
 
@@ -148,7 +165,8 @@ def _crossings(e1: Ellipse, e2: Ellipse) -> tuple[Array, np.ndarray]:
     companion[:, 0, :] = -quartic[:, 1:] / lead[:, None]
     companion[:, 1, 0] = companion[:, 2, 1] = companion[:, 3, 2] = 1.0
     x = np.linalg.eigvals(companion)
-    tau = 2.0 * np.arctan(x)
+    with np.errstate(divide="ignore", invalid="ignore"):  # x = +-i (homothetic pairs): not real
+        tau = 2.0 * np.arctan(x)
     real = (np.abs(tau.imag) < ROOT_IMAG_TOL) & ~identical[:, None]
     t = np.where(real, t0[:, None] + tau.real, np.nan)
 
@@ -213,80 +231,132 @@ def _area_from_crossings(e1: Ellipse, e2: Ellipse, t: Array) -> tuple[Array, Arr
 # --- gap --------------------------------------------------------------------
 
 
-def _support(e: Ellipse, u: Array) -> tuple[Array, Array, Array]:
-    """Support radius h(u) = sqrt(u^T M u) with its first two derivatives in the
-    direction angle, for unit directions u (B, K, 2)."""
-    c, s = np.cos(e.theta)[:, None], np.sin(e.theta)[:, None]
-    ua = u[..., 0] * c + u[..., 1] * s  # component along the major axis
-    ub = -u[..., 0] * s + u[..., 1] * c
-    rx2, ry2 = e.rx[:, None] ** 2, e.ry[:, None] ** 2
+@dataclass(frozen=True)
+class _GapPair:
+    """Per-pair constants of F, as (B, 1) columns that broadcast against (B, K)."""
+
+    dcx: Array
+    dcy: Array
+    c1: Array
+    s1: Array
+    c2: Array
+    s2: Array
+    rx1: Array
+    ry1: Array
+    rx2: Array
+    ry2: Array
+
+    @staticmethod
+    def of(e1: Ellipse, e2: Ellipse) -> _GapPair:
+        col = lambda v: np.asarray(v, dtype=np.float64)[:, None]  # noqa: E731
+        return _GapPair(
+            col(e2.cx - e1.cx), col(e2.cy - e1.cy),
+            col(np.cos(e1.theta)), col(np.sin(e1.theta)),
+            col(np.cos(e2.theta)), col(np.sin(e2.theta)),
+            col(e1.rx**2), col(e1.ry**2), col(e2.rx**2), col(e2.ry**2),
+        )
+
+    def take(self, index: np.ndarray) -> _GapPair:
+        return _GapPair(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
+
+
+def _support(c: Array, s: Array, rx2: Array, ry2: Array, ux: Array, uy: Array, order: int):
+    """Support radius h = sqrt(u^T M u) of a centred ellipse and (order 2) its first
+    two derivatives in the direction angle. u' = perp(u) gives ua' = -ub, ub' = ua."""
+    ua = ux * c + uy * s
+    ub = uy * c - ux * s
     q = rx2 * ua * ua + ry2 * ub * ub
-    # derivative of the direction: u' = perp(u) -> ua' = ub, ub' = -ua
-    dq = 2 * (rx2 - ry2) * ua * ub
-    ddq = 2 * (rx2 - ry2) * (ub * ub - ua * ua)
     h = np.sqrt(q)
+    if order == 0:
+        return h, None, None
+    k = rx2 - ry2
+    dq = -2 * k * ua * ub
+    ddq = 2 * k * (ub * ub - ua * ua)
     dh = dq / (2 * h)
-    ddh = ddq / (2 * h) - dq * dq / (4 * h**3)
-    return h, dh, ddh
+    return h, dh, ddq / (2 * h) - dh * dh / h
 
 
-def _projection_gap(e1: Ellipse, e2: Ellipse, phi: Array) -> tuple[Array, Array, Array]:
-    """F(phi) = u.(c2 - c1) - h1(u) - h2(-u) and its first two derivatives."""
-    u = np.stack((np.cos(phi), np.sin(phi)), axis=-1)
-    dcx = (e2.cx - e1.cx)[:, None]
-    dcy = (e2.cy - e1.cy)[:, None]
-    along = u[..., 0] * dcx + u[..., 1] * dcy
-    across = -u[..., 1] * dcx + u[..., 0] * dcy
-    h1, dh1, ddh1 = _support(e1, u)
-    h2, dh2, ddh2 = _support(e2, u)  # h2(-u) = h2(u) for a centred ellipse
+def _projection_gap(g: _GapPair, phi: Array, order: int = 2):
+    """F(phi) = u.(c2 - c1) - h1(u) - h2(-u) and (order 2) its first two derivatives."""
+    ux, uy = np.cos(phi), np.sin(phi)
+    along = ux * g.dcx + uy * g.dcy
+    h1, dh1, ddh1 = _support(g.c1, g.s1, g.rx1, g.ry1, ux, uy, order)
+    h2, dh2, ddh2 = _support(g.c2, g.s2, g.rx2, g.ry2, ux, uy, order)  # h2(-u) = h2(u)
+    if order == 0:
+        return along - h1 - h2, None, None
+    across = ux * g.dcy - uy * g.dcx
     return along - h1 - h2, across - dh1 - dh2, -along - ddh1 - ddh2
 
 
 def _normal_angles(e: Ellipse, count: int) -> Array:
     """Angles of the outward normals at ``count`` uniform parameters, (B, count)."""
     t = 2 * np.pi * np.arange(count) / count
-    nx = np.cos(t)[None, :] / e.rx[:, None]
-    ny = np.sin(t)[None, :] / e.ry[:, None]
-    return np.arctan2(ny, nx) + e.theta[:, None]
+    return np.arctan2(np.sin(t)[None, :] * e.rx[:, None], np.cos(t)[None, :] * e.ry[:, None]) + (
+        e.theta[:, None]
+    )
 
 
 def exact_gap(e1: Ellipse, e2: Ellipse) -> tuple[Array, Array, Array]:
     """Boundary-to-boundary distance (m) of disjoint ellipses, flat (B,), with the
-    closest points on each (B, 2).
+    closest points on each (B, 2)."""
+    g = _GapPair.of(e1, e2)
+    return _certified_gap(g, e1, e2, *_gap_starts(g, e1, e2, _GAP_CANDIDATES))
 
-    The result is certified: the lower bound F(u) and the upper bound
-    ``|p2 - p1|`` agree to ``GAP_CERT_TOL``. Pairs that the default start
-    leaves uncertified (a very sharp peak of F between start directions) are
-    restarted from 32x more directions.
+
+def _gap_starts(g: _GapPair, e1: Ellipse, e2: Ellipse, starts: int) -> tuple[Array, Array]:
+    """The best of ``2*starts`` boundary normals as start direction, and F there."""
+    candidates = np.concatenate((_normal_angles(e1, starts), _normal_angles(e2, starts) + np.pi), 1)
+    values = _projection_gap(g, candidates, order=0)[0]
+    best = np.argmax(values, axis=1)[:, None]
+    return (np.take_along_axis(candidates, best, 1)[:, 0],
+            np.take_along_axis(values, best, 1)[:, 0])
+
+
+def _certified_gap(
+    g: _GapPair, e1: Ellipse, e2: Ellipse, phi: Array, f: Array
+) -> tuple[Array, Array, Array]:
+    """Polish the start directions; certify by ``F(u) = |p2 - p1|`` at the result.
+
+    The lower bound F(u) and the upper bound ``|p2 - p1|`` must agree to
+    ``GAP_CERT_TOL``; pairs left uncertified (a very sharp peak of F between
+    start directions) are restarted from 32x more directions.
     """
-    phi, f = _maximise_projection_gap(e1, e2, _GAP_CANDIDATES)
+    phi, f = _maximise_projection_gap(g, phi, f, np.pi / _GAP_CANDIDATES)
     p1, p2 = _support_points(e1, e2, phi)
     bad = np.flatnonzero(np.hypot(*(p2 - p1).T) - f > GAP_CERT_TOL * (1.0 + np.abs(f)))
     if bad.size:
-        phi_b, f[bad] = _maximise_projection_gap(e1[bad], e2[bad], 32 * _GAP_CANDIDATES)
+        gb, starts = g.take(bad), 32 * _GAP_CANDIDATES
+        phi_b, f_b = _gap_starts(gb, e1[bad], e2[bad], starts)
+        phi_b, f[bad] = _maximise_projection_gap(gb, phi_b, f_b, np.pi / starts)
         p1[bad], p2[bad] = _support_points(e1[bad], e2[bad], phi_b)
     return f, p1, p2
 
 
-def _maximise_projection_gap(e1: Ellipse, e2: Ellipse, starts: int) -> tuple[Array, Array]:
-    """Maximise F over the direction angle from the best of ``2*starts`` boundary normals."""
-    candidates = np.concatenate(
-        (_normal_angles(e1, starts), _normal_angles(e2, starts) + np.pi), axis=1
-    )
-    best = np.argmax(_projection_gap(e1, e2, candidates)[0], axis=1)
-    phi = np.take_along_axis(candidates, best[:, None], axis=1)
-    f, df, ddf = _projection_gap(e1, e2, phi)
-    step_cap = np.full_like(phi, np.pi / starts)
+def _maximise_projection_gap(g: _GapPair, phi: Array, f: Array, cap0: float) -> tuple[Array, Array]:
+    """Maximise F over the direction angle from ``phi`` by Newton steps that are
+    accepted only if F grows (else the step bound, first ``cap0``, halves)."""
+    phi, f = phi.copy(), f.copy()
+    _, df, ddf = (v[:, 0] for v in _projection_gap(g, phi[:, None]))
+    cap = np.full_like(phi, cap0)
+    active = np.arange(phi.size)
     for _ in range(_GAP_NEWTON_STEPS):
-        newton = -df / np.where(ddf < 0, ddf, -1.0)
-        step = np.clip(np.where(ddf < 0, newton, np.sign(df) * step_cap), -step_cap, step_cap)
-        f_new, df_new, ddf_new = _projection_gap(e1, e2, phi + step)
-        accept = f_new >= f
-        phi = np.where(accept, phi + step, phi)
-        f, df, ddf = (np.where(accept, new, old) for new, old in
-                      ((f_new, f), (df_new, df), (ddf_new, ddf)))
-        step_cap = np.where(accept, step_cap, 0.5 * step_cap)
-    return phi[:, 0], f[:, 0]
+        ga = g.take(active)
+        pa, fa, da, dda, ca = phi[active], f[active], df[active], ddf[active], cap[active]
+        step = np.where(dda < 0, -da / np.where(dda < 0, dda, -1.0), np.sign(da) * ca)
+        step = np.clip(step, -ca, ca)
+        fn, dn, ddn = (v[:, 0] for v in _projection_gap(ga, (pa + step)[:, None]))
+        ok = fn >= fa
+        phi[active] = np.where(ok, pa + step, pa)
+        f[active] = np.where(ok, fn, fa)
+        df[active] = np.where(ok, dn, da)
+        ddf[active] = np.where(ok, ddn, dda)
+        cap[active] = np.where(ok, ca, 0.5 * ca)
+        # F is quadratic at its maximum: an angle within 1e-9 rad gives F to ~1e-16 m
+        done = (np.abs(step) < _ANGLE_TOL) | (ca < _ANGLE_TOL)
+        active = active[~done]
+        if active.size == 0:
+            break
+    return phi, f
 
 
 def _support_points(e1: Ellipse, e2: Ellipse, phi: Array) -> tuple[Array, Array]:

@@ -44,7 +44,8 @@ class Interaction:
     samples: int
     ego: Ellipse = field(repr=False)
     opp: Ellipse = field(repr=False)
-    _vertices: Array = field(repr=False)  # (B, K, 2) flat, NaN-padded
+    _vertex_rows: np.ndarray = field(repr=False)  # sorted flat pair indices with vertices
+    _vertices: Array = field(repr=False)  # (H, K, 2), NaN-padded
     _vertex_count: np.ndarray = field(repr=False)
 
     @property
@@ -59,16 +60,18 @@ class Interaction:
         (``samples`` per ellipse), drawn for display only.
         """
         flat = int(np.ravel_multi_index(np.atleast_1d(index), self.shape)) if self.shape else 0
+        row = int(np.searchsorted(self._vertex_rows, flat))
+        if row == len(self._vertex_rows) or self._vertex_rows[row] != flat:
+            vertices = np.zeros((0, 2))
+        else:
+            vertices = self._vertices[row, : self._vertex_count[row]]
         if self.method != "exact":
-            return self._vertices[flat, : self._vertex_count[flat]].copy()
+            return vertices.copy()
         if not np.ravel(self.overlap)[flat]:
             return np.zeros((0, 2))
         e1, e2 = self.ego.ravel()[flat : flat + 1], self.opp.ravel()[flat : flat + 1]
         p1, p2 = e1.boundary(self.samples)[0], e2.boundary(self.samples)[0]
-        crossings = self._vertices[flat]
-        pts = np.concatenate(
-            (p1[e2.contains(p1)[0]], p2[e1.contains(p2)[0]], crossings[np.isfinite(crossings[:, 0])])
-        )
+        pts = np.concatenate((p1[e2.contains(p1)], p2[e1.contains(p2)], vertices))
         if len(pts) < 3:
             return np.zeros((0, 2))
         rel = pts - pts.mean(axis=0)
@@ -92,10 +95,11 @@ def interaction(
     e1, e2 = ego.broadcast_to(shape).ravel(), opp.broadcast_to(shape).ravel()
     if method == "exact":
         r = exact_interaction(e1, e2)
+        rows = np.arange(r.overlap.size)
         vertices, count = r.crossings, np.sum(np.isfinite(r.crossings[..., 0]), axis=1)
     else:
         r = sampled_interaction(e1, e2, samples, literal=method == "paper-literal")
-        vertices, count = r.polygon, r.polygon_size
+        rows, vertices, count = r.polygon_rows, r.polygon, r.polygon_size
     value = np.where(r.overlap, r.area, -r.distance)
     return Interaction(
         overlap=r.overlap.reshape(shape),
@@ -108,6 +112,7 @@ def interaction(
         samples=samples,
         ego=e1,
         opp=e2,
+        _vertex_rows=rows,
         _vertices=vertices,
         _vertex_count=count,
     )

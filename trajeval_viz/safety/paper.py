@@ -29,12 +29,14 @@ from .zone import Array, Ellipse
 
 @dataclass(frozen=True)
 class SampledResult:
-    """Flat results for B pairs. polygon: (B, 2N, 2) CCW vertices, first
-    ``polygon_size`` valid; n_v, n_o: (B, 2) gap end points (NaN if overlapping)."""
+    """Flat results for B pairs. polygon: (H, 2N, 2) CCW vertices of the H
+    overlapping pairs ``polygon_rows`` (sorted), first ``polygon_size`` valid;
+    n_v, n_o: (B, 2) gap end points (NaN if overlapping)."""
 
     overlap: np.ndarray
     area: Array
     distance: Array
+    polygon_rows: np.ndarray
     polygon: Array
     polygon_size: np.ndarray
     n_v: Array
@@ -42,81 +44,141 @@ class SampledResult:
 
 
 def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool) -> SampledResult:
-    """Run the paper's algorithm on flat batches ``ego``, ``opp`` of shape (B,)."""
+    """Run the paper's algorithm on flat batches ``ego``, ``opp`` of shape (B,).
+
+    Pairs separated along one of four cheap axes (centre line, each minor axis)
+    have no sample inside the other ellipse, so they skip the inside tests; the
+    result is the same as testing every sample.
+    """
     if samples < 3:
         raise ValueError(f"samples must be >= 3, got {samples}")
-    pv = ego.boundary(samples)  # (B, N, 2)
-    po = opp.boundary(samples)
-    opp_in_ego = ego.contains(po, expand=True)  # (B, N)
-    ego_in_opp = opp.contains(pv, expand=True)
-    overlap = opp_in_ego.any(axis=1)
-    if not literal:
-        centre_v = np.stack((ego.cx, ego.cy), axis=-1)
-        centre_o = np.stack((opp.cx, opp.cy), axis=-1)
-        overlap |= ego_in_opp.any(axis=1) | opp.contains(centre_v) | ego.contains(centre_o)
-
-    batch = overlap.shape[0]
+    phi = 2.0 * np.pi * np.arange(samples) / samples
+    cos_phi, sin_phi = np.cos(phi), np.sin(phi)
+    batch = ego.shape[0]
+    overlap = np.zeros(batch, dtype=bool)
     area = np.zeros(batch)
-    polygon = np.full((batch, 2 * samples, 2), np.nan)
-    polygon_size = np.zeros(batch, dtype=np.int64)
-    hit = np.flatnonzero(overlap)
-    if hit.size:
-        pts = np.concatenate((pv[hit], po[hit]), axis=1)  # (H, 2N, 2)
-        inside = np.concatenate((ego_in_opp[hit], opp_in_ego[hit]), axis=1)
-        area[hit], polygon[hit], polygon_size[hit] = _shoelace_of_inside(pts, inside)
+    rows = np.zeros(0, dtype=np.int64)
+    polygon = np.zeros((0, 2 * samples, 2))
+    polygon_size = np.zeros(0, dtype=np.int64)
+
+    near = np.flatnonzero(~_separated_on_simple_axes(ego, opp))
+    if near.size:
+        v, o = ego[near], opp[near]
+        opp_in_ego = _sample_levels(o, v, cos_phi, sin_phi) <= 1.0  # (H, N)
+        ego_in_opp = _sample_levels(v, o, cos_phi, sin_phi) <= 1.0
+        hit = opp_in_ego.any(axis=1)
+        if not literal:
+            hit |= ego_in_opp.any(axis=1)
+            hit |= o.contains(np.stack((v.cx, v.cy), -1)) | v.contains(np.stack((o.cx, o.cy), -1))
+        overlap[near] = hit
+        h = np.flatnonzero(hit)
+        if h.size:
+            pts = np.concatenate((v[h].boundary(samples), o[h].boundary(samples)), axis=1)
+            inside = np.concatenate((ego_in_opp[h], opp_in_ego[h]), axis=1)
+            rows = near[h]
+            area[rows], polygon, polygon_size = _shoelace_of_inside(pts, inside)
 
     distance = np.zeros(batch)
     n_v = np.full((batch, 2), np.nan)
     n_o = np.full((batch, 2), np.nan)
     gap = np.flatnonzero(~overlap)
     if gap.size:
-        distance[gap], n_v[gap], n_o[gap] = _radial_gap(ego[gap], opp[gap], pv[gap], po[gap])
-    return SampledResult(overlap, area, distance, polygon, polygon_size, n_v, n_o)
+        distance[gap], n_v[gap], n_o[gap] = _radial_gap(ego[gap], opp[gap], cos_phi, sin_phi)
+    return SampledResult(overlap, area, distance, rows, polygon, polygon_size, n_v, n_o)
+
+
+def _separated_on_simple_axes(e1: Ellipse, e2: Ellipse) -> np.ndarray:
+    """True where the projections on the centre line or on either minor axis are
+    disjoint (a separating axis: the closed ellipses do not meet)."""
+    dx, dy = e2.cx - e1.cx, e2.cy - e1.cy
+    norm = np.hypot(dx, dy)
+    axes = [(dx / np.where(norm > 0, norm, 1.0), dy / np.where(norm > 0, norm, 1.0))]
+    for e in (e1, e2):
+        axes.append((-np.sin(e.theta), np.cos(e.theta)))
+    separated = np.zeros(dx.shape, dtype=bool)
+    for ux, uy in axes:
+        gap = np.abs(ux * dx + uy * dy) - _support_radius(e1, ux, uy) - _support_radius(e2, ux, uy)
+        separated |= gap > 0
+    return separated & (norm > 0)
+
+
+def _support_radius(e: Ellipse, ux: Array, uy: Array) -> Array:
+    """Half-width of the ellipse's projection on the unit direction (ux, uy)."""
+    ua = ux * np.cos(e.theta) + uy * np.sin(e.theta)
+    ub = uy * np.cos(e.theta) - ux * np.sin(e.theta)
+    return np.sqrt((e.rx * ua) ** 2 + (e.ry * ub) ** 2)
+
+
+def _sample_levels(src: Ellipse, dst: Ellipse, cos_phi: Array, sin_phi: Array) -> Array:
+    """Implicit level of ``src``'s boundary samples in ``dst`` (<= 1 inside), (B, N).
+
+    The samples map affinely into dst's unit frame: ``u = M (cos phi, sin phi) + b``.
+    """
+    alpha = src.theta - dst.theta
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    m11, m12 = src.rx * ca / dst.rx, -src.ry * sa / dst.rx
+    m21, m22 = src.rx * sa / dst.ry, src.ry * ca / dst.ry
+    b = dst.unit_coords(np.stack((src.cx, src.cy), axis=-1))
+    col = lambda v: v[:, None]  # noqa: E731
+    u1 = col(m11) * cos_phi + col(m12) * sin_phi + col(b[:, 0])
+    u2 = col(m21) * cos_phi + col(m22) * sin_phi + col(b[:, 1])
+    return u1 * u1 + u2 * u2
 
 
 def _shoelace_of_inside(pts: Array, inside: np.ndarray) -> tuple[Array, Array, np.ndarray]:
     """Shoelace area of the masked points sorted CCW around their centroid.
 
     pts: (H, K, 2); inside: (H, K) bool. Returns area (H,), the sorted points
-    (H, K, 2) with invalid rows NaN at the end, and the count (H,).
+    (H, K, 2) (the first ``count`` valid, the rest NaN) and the count (H,).
     """
     count = inside.sum(axis=1)
     weights = inside / np.maximum(count, 1)[:, None]
-    centroid = np.einsum("hk,hkd->hd", weights, pts)
-    rel = pts - centroid[:, None, :]
-    angle = np.where(inside, np.arctan2(rel[..., 1], rel[..., 0]), np.inf)
-    order = np.argsort(angle, axis=1, kind="stable")
-    rel = np.take_along_axis(rel, order[..., None], axis=1)
-    valid = np.take_along_axis(inside, order, axis=1)
-    nxt = np.roll(rel, -1, axis=1)
+    gx = np.sum(weights * pts[..., 0], axis=1, keepdims=True)
+    gy = np.sum(weights * pts[..., 1], axis=1, keepdims=True)
+    x, y = pts[..., 0] - gx, pts[..., 1] - gy
+    order = np.argsort(np.where(inside, np.arctan2(y, x), np.inf), axis=1)
+    x, y = np.take_along_axis(x, order, 1), np.take_along_axis(y, order, 1)
+    valid = np.arange(x.shape[1])[None, :] < count[:, None]
     # the successor of the last valid vertex is the first one (closing edge)
-    last = np.arange(rel.shape[1])[None, :] == (count - 1)[:, None]
-    nxt = np.where(last[..., None], rel[:, :1, :], nxt)
-    cross = rel[..., 0] * nxt[..., 1] - nxt[..., 0] * rel[..., 1]
-    area = 0.5 * np.where(valid, cross, 0.0).sum(axis=1)
-    sorted_pts = np.where(valid[..., None], rel + centroid[:, None, :], np.nan)
+    last = np.arange(x.shape[1])[None, :] == (count - 1)[:, None]
+    x1 = np.where(last, x[:, :1], np.roll(x, -1, axis=1))
+    y1 = np.where(last, y[:, :1], np.roll(y, -1, axis=1))
+    area = 0.5 * np.sum(np.where(valid, x * y1 - x1 * y, 0.0), axis=1)
+    sorted_pts = np.where(valid[..., None], np.stack((x + gx, y + gy), -1), np.nan)
     return area, sorted_pts, count
 
 
-def _radial_gap(ego: Ellipse, opp: Ellipse, pv: Array, po: Array) -> tuple[Array, Array, Array]:
+def _radial_gap(
+    ego: Ellipse, opp: Ellipse, cos_phi: Array, sin_phi: Array
+) -> tuple[Array, Array, Array]:
     """D = |N_o - N_v| from the radial projections of the centre line. Shapes (G,), (G, 2)."""
-    cv = np.stack((ego.cx, ego.cy), axis=-1)
-    co = np.stack((opp.cx, opp.cy), axis=-1)
-    delta = co - cv
-    norm = np.hypot(delta[:, 0], delta[:, 1])
+    dx, dy = opp.cx - ego.cx, opp.cy - ego.cy
+    norm = np.hypot(dx, dy)
     # coincident centres always overlap in the corrected method; the literal
     # method can miss that, and then an arbitrary but fixed direction (+x) is used
-    delta_unit = np.where(norm[:, None] > 0, delta / np.where(norm > 0, norm, 1.0)[:, None], [1, 0])
-    n_v = _closest_direction(pv, cv, delta_unit)
-    n_o = _closest_direction(po, co, -delta_unit)
-    distance = np.hypot(*(n_o - n_v).T)
-    return distance, n_v, n_o
+    safe = np.where(norm > 0, norm, 1.0)
+    ux, uy = np.where(norm > 0, dx / safe, 1.0), np.where(norm > 0, dy / safe, 0.0)
+    n_v = _closest_direction(ego, ux, uy, cos_phi, sin_phi)
+    n_o = _closest_direction(opp, -ux, -uy, cos_phi, sin_phi)
+    return np.hypot(*(n_o - n_v).T), n_v, n_o
 
 
-def _closest_direction(samples: Array, centre: Array, direction: Array) -> Array:
-    """The sample whose unit vector from ``centre`` is closest to ``direction``."""
-    rel = samples - centre[:, None, :]
-    unit = rel / np.hypot(rel[..., 0], rel[..., 1])[..., None]
-    miss = unit - direction[:, None, :]
-    index = np.argmin(miss[..., 0] ** 2 + miss[..., 1] ** 2, axis=1)
-    return np.take_along_axis(samples, index[:, None, None], axis=1)[:, 0, :]
+def _closest_direction(e: Ellipse, ux: Array, uy: Array, cos_phi: Array, sin_phi: Array) -> Array:
+    """The sample whose unit vector from the centre is closest to (ux, uy), (G, 2).
+
+    ``|d_n - d|^2 = 2 - 2 d_n.d``: the argmin is the sample maximising
+    ``d_n.d``, i.e. the sample whose polar angle is nearest that of d. Polar
+    angle grows with the sample angle, so it is one of the samples next to the
+    parametric angle ``atan2(rx d_b, ry d_a)`` of d; four neighbours are
+    compared (the lowest index wins ties, as an argmin over all N would).
+    """
+    n = cos_phi.size
+    c, s = np.cos(e.theta), np.sin(e.theta)
+    da, db = ux * c + uy * s, uy * c - ux * s
+    target = np.mod(np.arctan2(e.rx * db, e.ry * da), 2 * np.pi)
+    base = np.floor(target / (2 * np.pi / n)).astype(np.int64)
+    index = np.sort(np.mod(base[:, None] + np.arange(-1, 3)[None, :], n), axis=1)
+    lx, ly = e.rx[:, None] * cos_phi[index], e.ry[:, None] * sin_phi[index]
+    dot = (lx * da[:, None] + ly * db[:, None]) / np.sqrt(lx * lx + ly * ly)
+    best = np.take_along_axis(index, np.argmax(dot, axis=1)[:, None], axis=1)[:, 0]
+    return e.point_at(2.0 * np.pi * best / n)

@@ -1,0 +1,103 @@
+"""A generated, categorised set of ellipse pairs for the exactness tests.
+
+Every category is built from the geometry alone (shifts along the reference
+closest-point direction, scaled copies, shared centres), so the expected
+classification is known without the library.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import trajeval_viz as tv
+from reference import reference_gap
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    e1: tv.Ellipse
+    e2: tv.Ellipse
+    overlap: bool | None  # None: not known in advance (random placement)
+    gap: float | None = None  # the known gap where the construction fixes it
+
+
+def _random_ellipse(rng: np.random.Generator, max_ratio: float = 40.0) -> tv.Ellipse:
+    ry = rng.uniform(0.5, 2.0)
+    rx = ry * np.exp(rng.uniform(0.0, np.log(max_ratio)))
+    return tv.Ellipse(rng.uniform(-10, 10), rng.uniform(-10, 10), rx, ry, rng.uniform(-np.pi, np.pi))
+
+
+def _shift(e: tv.Ellipse, v: np.ndarray) -> tv.Ellipse:
+    return tv.Ellipse(float(e.cx) + v[0], float(e.cy) + v[1], e.rx, e.ry, e.theta)
+
+
+def _at_gap(rng: np.random.Generator, gap: float) -> tuple[tv.Ellipse, tv.Ellipse]:
+    """A pair whose boundary gap is exactly ``gap`` (negative: penetration depth).
+
+    A disjoint pair is translated along its closest-point direction u: moving
+    the second ellipse by -delta*u changes the distance by exactly delta.
+    """
+    e1 = _random_ellipse(rng)
+    while True:
+        e2 = _random_ellipse(rng)
+        u = rng.normal(size=2)
+        e2 = _shift(e2, 60 * u / np.linalg.norm(u))
+        d, p1, p2 = reference_gap(e1, e2)
+        if d > 1.0:
+            break
+    u = (p2 - p1) / np.linalg.norm(p2 - p1)
+    return e1, _shift(e2, -(d - gap) * u)
+
+
+def generate(seed: int = 7) -> list[Case]:
+    rng = np.random.default_rng(seed)
+    cases: list[Case] = []
+    for k in range(12):
+        e1, e2 = _random_ellipse(rng), _random_ellipse(rng)
+        cases.append(Case(f"random-{k}", e1, e2, None))
+    for k in range(6):
+        e1, e2 = _at_gap(rng, rng.uniform(0.5, 5.0))
+        cases.append(Case(f"separated-{k}", e1, e2, False, None))
+    for gap in (1e-4, 3e-4, 1e-3, 1e-2, 1e-1):
+        for k in range(3):
+            e1, e2 = _at_gap(rng, gap)
+            cases.append(Case(f"near-touching-{gap:g}-{k}", e1, e2, False, gap))
+    for depth in (1e-3, 1e-2, 5e-2):
+        for k in range(3):
+            e1, e2 = _at_gap(rng, -depth)
+            cases.append(Case(f"sliver-{depth:g}-{k}", e1, e2, True))
+    for k in range(4):
+        outer = _random_ellipse(rng, 10.0)
+        f = rng.uniform(0.2, 0.6)
+        inner = tv.Ellipse(
+            float(outer.cx) + 0.2 * float(outer.ry) * rng.uniform(-1, 1),
+            float(outer.cy) + 0.2 * float(outer.ry) * rng.uniform(-1, 1),
+            f * float(outer.ry), f * float(outer.ry) * rng.uniform(0.3, 1.0), rng.uniform(-3, 3),
+        )
+        cases.append(Case(f"inside-{k}", inner, outer, True))
+        cases.append(Case(f"contains-{k}", outer, inner, True))
+    for k in range(4):
+        e1, e2 = _random_ellipse(rng), _random_ellipse(rng)
+        e2 = tv.Ellipse(e1.cx, e1.cy, e2.rx, e2.ry, e2.theta)
+        cases.append(Case(f"coincident-centres-{k}", e1, e2, True))
+    for k in range(3):
+        e1 = _random_ellipse(rng)
+        cases.append(Case(f"identical-{k}", e1, tv.Ellipse(e1.cx, e1.cy, e1.rx, e1.ry, e1.theta), True))
+    for k in range(3):  # the same ellipse rotated by pi: identical set, different parameters
+        e1 = _random_ellipse(rng)
+        cases.append(Case(f"identical-flipped-{k}", e1,
+                          tv.Ellipse(e1.cx, e1.cy, e1.rx, e1.ry, float(e1.theta) + np.pi), True))
+    for k in range(4):  # homothetic pairs: same shape and heading (degenerate quartic form)
+        e1 = _random_ellipse(rng)
+        f = rng.uniform(0.5, 1.5)
+        e2 = tv.Ellipse(float(e1.cx) + rng.uniform(-2, 2), float(e1.cy) + rng.uniform(-2, 2),
+                        f * float(e1.rx), f * float(e1.ry), e1.theta)
+        cases.append(Case(f"homothetic-{k}", e1, e2, None))
+    for k in range(4):  # 40:1 crossing at all rotations
+        e1 = tv.Ellipse(0.0, 0.0, 40.0, 1.0, rng.uniform(-np.pi, np.pi))
+        e2 = tv.Ellipse(rng.uniform(-5, 5), rng.uniform(-5, 5), 40.0, 1.0, rng.uniform(-np.pi, np.pi))
+        cases.append(Case(f"aspect-40-{k}", e1, e2, None))
+    return cases

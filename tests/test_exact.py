@@ -1,0 +1,159 @@
+"""Exact overlap, area and gap against independent references and closed forms."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import trajeval_viz as tv
+from cases import generate
+from reference import reference_area, reference_gap
+
+CASES = generate()
+
+
+@pytest.fixture(scope="module")
+def batch():
+    """All generated cases evaluated in one batch, as the library is meant to be used."""
+    e1 = tv.Ellipse(*(np.array([float(getattr(c.e1, f)) for c in CASES]) for f in "cx cy rx ry theta".split()))
+    e2 = tv.Ellipse(*(np.array([float(getattr(c.e2, f)) for c in CASES]) for f in "cx cy rx ry theta".split()))
+    return tv.interaction(e1, e2, method="exact")
+
+
+@pytest.mark.parametrize("index", range(len(CASES)), ids=[c.name for c in CASES])
+def test_generated_case_matches_reference(batch, index):
+    case = CASES[index]
+    ref_area = reference_area(case.e1, case.e2)
+    if case.overlap is not None:
+        assert bool(batch.overlap[index]) == case.overlap
+    if batch.overlap[index]:
+        assert ref_area > 0 or case.overlap  # the reference agrees there is an overlap
+        assert batch.area[index] == pytest.approx(ref_area, rel=1e-9, abs=1e-12)
+        assert batch.distance[index] == 0
+        assert batch.value[index] == batch.area[index]
+    else:
+        assert ref_area == 0.0
+        ref_gap = reference_gap(case.e1, case.e2)[0] if case.gap is None else case.gap
+        assert batch.distance[index] == pytest.approx(ref_gap, abs=1e-9)
+        assert batch.value[index] == -batch.distance[index]
+        # the closest points lie on their ellipses and are the gap apart
+        n_v, n_o = batch.n_v[index], batch.n_o[index]
+        assert case.e1.level(n_v) == pytest.approx(1.0, abs=1e-9)
+        assert case.e2.level(n_o) == pytest.approx(1.0, abs=1e-9)
+        assert np.hypot(*(n_o - n_v)) == pytest.approx(batch.distance[index], abs=1e-9)
+
+
+def lens_area(r1: float, r2: float, d: float) -> float:
+    """Closed-form circle-circle intersection area."""
+    if d >= r1 + r2:
+        return 0.0
+    if d <= abs(r1 - r2):
+        return math.pi * min(r1, r2) ** 2
+    a1 = r1**2 * math.acos((d * d + r1 * r1 - r2 * r2) / (2 * d * r1))
+    a2 = r2**2 * math.acos((d * d + r2 * r2 - r1 * r1) / (2 * d * r2))
+    tri = 0.5 * math.sqrt((-d + r1 + r2) * (d + r1 - r2) * (d - r1 + r2) * (d + r1 + r2))
+    return a1 + a2 - tri
+
+
+@pytest.mark.parametrize("method", ["exact"])
+def test_circle_lens_closed_form(method):
+    rng = np.random.default_rng(3)
+    r1, r2 = rng.uniform(0.5, 5, 500), rng.uniform(0.5, 5, 500)
+    d = rng.uniform(0.0, 1.0, 500) * (r1 + r2) * 1.1
+    ang = rng.uniform(-np.pi, np.pi, 500)
+    res = tv.interaction(tv.Ellipse(0, 0, r1, r1, rng.uniform(-3, 3, 500)),
+                         tv.Ellipse(d * np.cos(ang), d * np.sin(ang), r2, r2, 0.0), method=method)
+    expected = np.array([lens_area(a, b, c) for a, b, c in zip(r1, r2, d, strict=True)])
+    np.testing.assert_allclose(res.area, expected, rtol=1e-9, atol=1e-12)
+    gap = np.maximum(d - r1 - r2, 0)
+    np.testing.assert_allclose(res.distance, gap, atol=1e-9)
+    assert (res.overlap == (d <= r1 + r2)).all()
+
+
+def test_concentric_circles_and_identical():
+    res = tv.interaction(tv.Ellipse(1, 2, [1.0, 2.0, 3.0], [1.0, 2.0, 3.0]), tv.Ellipse(1, 2, 2.0, 2.0),
+                         method="exact")
+    np.testing.assert_allclose(res.area, np.pi * np.array([1.0, 4.0, 4.0]), rtol=1e-12)
+    assert res.overlap.all()
+    e = tv.Ellipse(3.0, -1.0, 25.0, 1.4, 0.7)
+    same = tv.interaction(e, e, method="exact")
+    assert same.area == pytest.approx(np.pi * 25.0 * 1.4, rel=1e-12)
+
+
+def test_aligned_ellipses_closed_form():
+    """Two axis-aligned ellipses with a common centre: the overlap is bounded by four
+    crossings at x0 = ab' sqrt((b^2-b'^2)/(a^2 b^2 - a'^2 b'^2)) ..., integrated in closed form."""
+    a, b, a2, b2 = 5.0, 1.0, 2.0, 3.0
+    # crossing in the first quadrant: x^2/a^2 + y^2/b^2 = 1 = x^2/a2^2 + y^2/b2^2
+    x0 = math.sqrt((1 / b**2 - 1 / b2**2) / (1 / (a2**2 * b**2) - 1 / (a**2 * b2**2)))
+    t1 = math.acos(x0 / a)  # parameter on ellipse 1 of the crossing
+    t2 = math.acos(x0 / a2)
+    # quarter area: ellipse 2's sector up to t2 plus ellipse 1's from t1 to pi/2, in polar sectors
+    quarter = 0.5 * a2 * b2 * t2 + 0.5 * a * b * (math.pi / 2 - t1)
+    res = tv.interaction(tv.Ellipse(0, 0, a, b), tv.Ellipse(0, 0, a2, b2), method="exact")
+    assert res.area == pytest.approx(4 * quarter, rel=1e-12)
+
+
+ellipses = st.builds(
+    lambda cx, cy, rx, ratio, th: (cx, cy, rx, rx / ratio, th),
+    st.floats(-15, 15), st.floats(-15, 15), st.floats(0.5, 40.0), st.floats(1.0, 40.0),
+    st.floats(-math.pi, math.pi),
+)
+
+
+def _pair(a, b):
+    return tv.Ellipse(*a), tv.Ellipse(*b)
+
+
+@settings(max_examples=300, deadline=None)
+@given(ellipses, ellipses)
+def test_swap_invariance(a, b):
+    e1, e2 = _pair(a, b)
+    r12 = tv.interaction(e1, e2, method="exact")
+    r21 = tv.interaction(e2, e1, method="exact")
+    assert bool(r12.overlap) == bool(r21.overlap)
+    assert float(r12.area) == pytest.approx(float(r21.area), rel=1e-9, abs=1e-9)
+    assert float(r12.distance) == pytest.approx(float(r21.distance), abs=1e-9)
+    assert 0.0 <= float(r12.area) <= min(float(e1.area), float(e2.area)) * (1 + 1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(ellipses, ellipses, st.floats(-100, 100), st.floats(-100, 100), st.floats(-math.pi, math.pi))
+def test_rigid_motion_invariance(a, b, dx, dy, rot):
+    e1, e2 = _pair(a, b)
+    c, s = math.cos(rot), math.sin(rot)
+
+    def move(e):
+        x, y = float(e.cx), float(e.cy)
+        return tv.Ellipse(c * x - s * y + dx, s * x + c * y + dy, e.rx, e.ry, float(e.theta) + rot)
+
+    r0 = tv.interaction(e1, e2, method="exact")
+    r1 = tv.interaction(move(e1), move(e2), method="exact")
+    assert bool(r0.overlap) == bool(r1.overlap) or abs(float(r0.value)) < 1e-7
+    assert float(r1.area) == pytest.approx(float(r0.area), rel=1e-8, abs=1e-8)
+    assert float(r1.distance) == pytest.approx(float(r0.distance), abs=1e-8)
+
+
+@settings(max_examples=100, deadline=None)
+@given(ellipses, ellipses)
+def test_exact_area_is_the_limit_of_fine_sampling(a, b):
+    """The paper's sampled area converges to the exact area as N grows (a loose,
+    independent consistency check across methods)."""
+    e1, e2 = _pair(a, b)
+    exact = tv.interaction(e1, e2, method="exact")
+    fine = tv.interaction(e1, e2, samples=8192, method="paper")
+    scale = min(float(e1.area), float(e2.area))
+    assert float(fine.area) == pytest.approx(float(exact.area), abs=2e-3 * scale)
+
+
+def test_batch_shapes_broadcast():
+    ego = tv.Ellipse(np.zeros((3, 1)), 0.0, 5.0, 1.5, 0.0)
+    opp = tv.Ellipse(np.linspace(0, 20, 4)[None, :], 1.0, 5.0, 1.5, 0.3)
+    for method in tv.METHODS:
+        res = tv.interaction(ego, opp, method=method)
+        assert res.value.shape == (3, 4)
+        assert res.n_v.shape == (3, 4, 2)
+        poly = res.polygon((0, 0))
+        assert poly.ndim == 2 and poly.shape[1] == 2 and len(poly) >= 3
