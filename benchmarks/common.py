@@ -19,8 +19,16 @@ def realistic_pairs(n: int, seed: int = 0) -> tuple[tv.Ellipse, tv.Ellipse]:
     d_safe = rng.uniform(0.1, 0.6, n)
 
     def zone(x, y):
-        return tv.safety_zone(x, y, rng.uniform(-np.pi, np.pi, n), rng.uniform(0, 15, n),
-                              4.5, 1.8, ttc_th=ttc, d_safe=d_safe)
+        return tv.safety_zone(
+            x,
+            y,
+            rng.uniform(-np.pi, np.pi, n),
+            rng.uniform(0, 15, n),
+            4.5,
+            1.8,
+            ttc_th=ttc,
+            d_safe=d_safe,
+        )
 
     r = 60 * np.sqrt(rng.uniform(0, 1, n))
     a = rng.uniform(-np.pi, np.pi, n)

@@ -14,9 +14,9 @@ import argparse
 
 import numpy as np
 import shapely
+from common import median_time, realistic_pairs
 
 import trajeval_viz as tv
-from common import median_time, realistic_pairs
 
 
 def shapely_baseline(ego: tv.Ellipse, opp: tv.Ellipse, samples: int = 64):
@@ -58,8 +58,10 @@ def main() -> None:
 
     poly_area = shapely_area_only(ego, opp)
     err = np.abs(poly_area - exact.area)[exact.overlap] / exact.area[exact.overlap].clip(1e-12)
-    print(f"shapely 64-gon area vs exact: median relative error {np.median(err):.2e}, "
-          f"max {err.max():.2e}")
+    print(
+        f"shapely 64-gon area vs exact: median relative error {np.median(err):.2e}, "
+        f"max {err.max():.2e}"
+    )
 
 
 if __name__ == "__main__":

@@ -10,9 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from reference import reference_gap
 
 import trajeval_viz as tv
-from reference import reference_gap
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,9 @@ class Case:
 def _random_ellipse(rng: np.random.Generator, max_ratio: float = 40.0) -> tv.Ellipse:
     ry = rng.uniform(0.5, 2.0)
     rx = ry * np.exp(rng.uniform(0.0, np.log(max_ratio)))
-    return tv.Ellipse(rng.uniform(-10, 10), rng.uniform(-10, 10), rx, ry, rng.uniform(-np.pi, np.pi))
+    return tv.Ellipse(
+        rng.uniform(-10, 10), rng.uniform(-10, 10), rx, ry, rng.uniform(-np.pi, np.pi)
+    )
 
 
 def _shift(e: tv.Ellipse, v: np.ndarray) -> tv.Ellipse:
@@ -75,7 +77,9 @@ def generate(seed: int = 7) -> list[Case]:
         inner = tv.Ellipse(
             float(outer.cx) + 0.2 * float(outer.ry) * rng.uniform(-1, 1),
             float(outer.cy) + 0.2 * float(outer.ry) * rng.uniform(-1, 1),
-            f * float(outer.ry), f * float(outer.ry) * rng.uniform(0.3, 1.0), rng.uniform(-3, 3),
+            f * float(outer.ry),
+            f * float(outer.ry) * rng.uniform(0.3, 1.0),
+            rng.uniform(-3, 3),
         )
         cases.append(Case(f"inside-{k}", inner, outer, True))
         cases.append(Case(f"contains-{k}", outer, inner, True))
@@ -85,19 +89,34 @@ def generate(seed: int = 7) -> list[Case]:
         cases.append(Case(f"coincident-centres-{k}", e1, e2, True))
     for k in range(3):
         e1 = _random_ellipse(rng)
-        cases.append(Case(f"identical-{k}", e1, tv.Ellipse(e1.cx, e1.cy, e1.rx, e1.ry, e1.theta), True))
+        cases.append(
+            Case(f"identical-{k}", e1, tv.Ellipse(e1.cx, e1.cy, e1.rx, e1.ry, e1.theta), True)
+        )
     for k in range(3):  # the same ellipse rotated by pi: identical set, different parameters
         e1 = _random_ellipse(rng)
-        cases.append(Case(f"identical-flipped-{k}", e1,
-                          tv.Ellipse(e1.cx, e1.cy, e1.rx, e1.ry, float(e1.theta) + np.pi), True))
+        cases.append(
+            Case(
+                f"identical-flipped-{k}",
+                e1,
+                tv.Ellipse(e1.cx, e1.cy, e1.rx, e1.ry, float(e1.theta) + np.pi),
+                True,
+            )
+        )
     for k in range(4):  # homothetic pairs: same shape and heading (degenerate quartic form)
         e1 = _random_ellipse(rng)
         f = rng.uniform(0.5, 1.5)
-        e2 = tv.Ellipse(float(e1.cx) + rng.uniform(-2, 2), float(e1.cy) + rng.uniform(-2, 2),
-                        f * float(e1.rx), f * float(e1.ry), e1.theta)
+        e2 = tv.Ellipse(
+            float(e1.cx) + rng.uniform(-2, 2),
+            float(e1.cy) + rng.uniform(-2, 2),
+            f * float(e1.rx),
+            f * float(e1.ry),
+            e1.theta,
+        )
         cases.append(Case(f"homothetic-{k}", e1, e2, None))
     for k in range(4):  # 40:1 crossing at all rotations
         e1 = tv.Ellipse(0.0, 0.0, 40.0, 1.0, rng.uniform(-np.pi, np.pi))
-        e2 = tv.Ellipse(rng.uniform(-5, 5), rng.uniform(-5, 5), 40.0, 1.0, rng.uniform(-np.pi, np.pi))
+        e2 = tv.Ellipse(
+            rng.uniform(-5, 5), rng.uniform(-5, 5), 40.0, 1.0, rng.uniform(-np.pi, np.pi)
+        )
         cases.append(Case(f"aspect-40-{k}", e1, e2, None))
     return cases

@@ -75,7 +75,9 @@ def reference_area(e1, e2, scan: int = 20000) -> float:
     breaks = [lo, hi]
     for j in range(4):
         col = d[:, j]
-        change = np.isfinite(col[:-1]) & np.isfinite(col[1:]) & (np.sign(col[:-1]) != np.sign(col[1:]))
+        change = (
+            np.isfinite(col[:-1]) & np.isfinite(col[1:]) & (np.sign(col[:-1]) != np.sign(col[1:]))
+        )
         # a difference that is zero up to rounding all along (coincident arcs) has no breakpoint
         change &= np.maximum(np.abs(col[:-1]), np.abs(col[1:])) > 1e-9
         for k in np.flatnonzero(change):
@@ -164,8 +166,9 @@ def _samples(p, n):
     for k in range(n):
         phi = 2 * math.pi * k / n
         lx, ly = a * math.cos(phi), b * math.sin(phi)
-        out.append((cx + math.cos(th) * lx - math.sin(th) * ly,
-                    cy + math.sin(th) * lx + math.cos(th) * ly))
+        out.append(
+            (cx + math.cos(th) * lx - math.sin(th) * ly, cy + math.sin(th) * lx + math.cos(th) * ly)
+        )
     return out
 
 

@@ -4,12 +4,12 @@ import math
 
 import numpy as np
 import pytest
+from cases import generate
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from reference import reference_area, reference_gap
 
 import trajeval_viz as tv
-from cases import generate
-from reference import reference_area, reference_gap
 
 CASES = generate()
 
@@ -17,8 +17,12 @@ CASES = generate()
 @pytest.fixture(scope="module")
 def batch():
     """All generated cases evaluated in one batch, as the library is meant to be used."""
-    e1 = tv.Ellipse(*(np.array([float(getattr(c.e1, f)) for c in CASES]) for f in "cx cy rx ry theta".split()))
-    e2 = tv.Ellipse(*(np.array([float(getattr(c.e2, f)) for c in CASES]) for f in "cx cy rx ry theta".split()))
+    e1 = tv.Ellipse(
+        *(np.array([float(getattr(c.e1, f)) for c in CASES]) for f in "cx cy rx ry theta".split())
+    )
+    e2 = tv.Ellipse(
+        *(np.array([float(getattr(c.e2, f)) for c in CASES]) for f in "cx cy rx ry theta".split())
+    )
     return tv.interaction(e1, e2, method="exact")
 
 
@@ -63,8 +67,11 @@ def test_circle_lens_closed_form(method):
     r1, r2 = rng.uniform(0.5, 5, 500), rng.uniform(0.5, 5, 500)
     d = rng.uniform(0.0, 1.0, 500) * (r1 + r2) * 1.1
     ang = rng.uniform(-np.pi, np.pi, 500)
-    res = tv.interaction(tv.Ellipse(0, 0, r1, r1, rng.uniform(-3, 3, 500)),
-                         tv.Ellipse(d * np.cos(ang), d * np.sin(ang), r2, r2, 0.0), method=method)
+    res = tv.interaction(
+        tv.Ellipse(0, 0, r1, r1, rng.uniform(-3, 3, 500)),
+        tv.Ellipse(d * np.cos(ang), d * np.sin(ang), r2, r2, 0.0),
+        method=method,
+    )
     expected = np.array([lens_area(a, b, c) for a, b, c in zip(r1, r2, d, strict=True)])
     np.testing.assert_allclose(res.area, expected, rtol=1e-9, atol=1e-12)
     gap = np.maximum(d - r1 - r2, 0)
@@ -73,8 +80,11 @@ def test_circle_lens_closed_form(method):
 
 
 def test_concentric_circles_and_identical():
-    res = tv.interaction(tv.Ellipse(1, 2, [1.0, 2.0, 3.0], [1.0, 2.0, 3.0]), tv.Ellipse(1, 2, 2.0, 2.0),
-                         method="exact")
+    res = tv.interaction(
+        tv.Ellipse(1, 2, [1.0, 2.0, 3.0], [1.0, 2.0, 3.0]),
+        tv.Ellipse(1, 2, 2.0, 2.0),
+        method="exact",
+    )
     np.testing.assert_allclose(res.area, np.pi * np.array([1.0, 4.0, 4.0]), rtol=1e-12)
     assert res.overlap.all()
     e = tv.Ellipse(3.0, -1.0, 25.0, 1.4, 0.7)
@@ -98,7 +108,10 @@ def test_aligned_ellipses_closed_form():
 
 ellipses = st.builds(
     lambda cx, cy, rx, ratio, th: (cx, cy, rx, rx / ratio, th),
-    st.floats(-15, 15), st.floats(-15, 15), st.floats(0.5, 40.0), st.floats(1.0, 40.0),
+    st.floats(-15, 15),
+    st.floats(-15, 15),
+    st.floats(0.5, 40.0),
+    st.floats(1.0, 40.0),
     st.floats(-math.pi, math.pi),
 )
 

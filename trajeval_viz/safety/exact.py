@@ -91,8 +91,9 @@ def exact_interaction(e1: Ellipse, e2: Ellipse) -> ExactResult:
         a, b = e1[near], e2[near]
         t, identical = _crossings(a, b)
         count = np.sum(np.isfinite(t), axis=1)
-        nested = (count == 0) & (b.contains(np.stack((a.cx, a.cy), -1)) |
-                                 a.contains(np.stack((b.cx, b.cy), -1)))
+        nested = (count == 0) & (
+            b.contains(np.stack((a.cx, a.cy), -1)) | a.contains(np.stack((b.cx, b.cy), -1))
+        )
         overlap[near] = (count > 0) | nested | identical
         area[near] = np.where(nested | identical, np.minimum(a.area, b.area), 0.0)
         cross = np.flatnonzero((count > 0) & ~identical)
@@ -151,7 +152,9 @@ def _crossings(e1: Ellipse, e2: Ellipse) -> tuple[Array, np.ndarray]:
     coef_n = coef / np.where(identical, 1.0, scale)[:, None]
 
     probe = np.linspace(0.0, 2 * np.pi, 8, endpoint=False)[None, :]
-    peak = probe[0, np.argmax(np.abs(_trig_eval(coef_n, np.broadcast_to(probe, (len(coef), 8)))), 1)]
+    peak = probe[
+        0, np.argmax(np.abs(_trig_eval(coef_n, np.broadcast_to(probe, (len(coef), 8)))), 1)
+    ]
     t0 = peak + np.pi  # x = 0 <-> t0, x = +-inf <-> the peak of |f|
     k0, a1, b1, a2, b2 = coef_n.T
     c1, s1, c2, s2 = np.cos(t0), np.sin(t0), np.cos(2 * t0), np.sin(2 * t0)
@@ -250,10 +253,16 @@ class _GapPair:
     def of(e1: Ellipse, e2: Ellipse) -> _GapPair:
         col = lambda v: np.asarray(v, dtype=np.float64)[:, None]  # noqa: E731
         return _GapPair(
-            col(e2.cx - e1.cx), col(e2.cy - e1.cy),
-            col(np.cos(e1.theta)), col(np.sin(e1.theta)),
-            col(np.cos(e2.theta)), col(np.sin(e2.theta)),
-            col(e1.rx**2), col(e1.ry**2), col(e2.rx**2), col(e2.ry**2),
+            col(e2.cx - e1.cx),
+            col(e2.cy - e1.cy),
+            col(np.cos(e1.theta)),
+            col(np.sin(e1.theta)),
+            col(np.cos(e2.theta)),
+            col(np.sin(e2.theta)),
+            col(e1.rx**2),
+            col(e1.ry**2),
+            col(e2.rx**2),
+            col(e2.ry**2),
         )
 
     def take(self, index: np.ndarray) -> _GapPair:
@@ -291,8 +300,9 @@ def _projection_gap(g: _GapPair, phi: Array, order: int = 2):
 def _normal_angles(e: Ellipse, count: int) -> Array:
     """Angles of the outward normals at ``count`` uniform parameters, (B, count)."""
     t = 2 * np.pi * np.arange(count) / count
-    return np.arctan2(np.sin(t)[None, :] * e.rx[:, None], np.cos(t)[None, :] * e.ry[:, None]) + (
-        e.theta[:, None]
+    return (
+        np.arctan2(np.sin(t)[None, :] * e.rx[:, None], np.cos(t)[None, :] * e.ry[:, None])
+        + (e.theta[:, None])
     )
 
 
@@ -308,8 +318,10 @@ def _gap_starts(g: _GapPair, e1: Ellipse, e2: Ellipse, starts: int) -> tuple[Arr
     candidates = np.concatenate((_normal_angles(e1, starts), _normal_angles(e2, starts) + np.pi), 1)
     values = _projection_gap(g, candidates, order=0)[0]
     best = np.argmax(values, axis=1)[:, None]
-    return (np.take_along_axis(candidates, best, 1)[:, 0],
-            np.take_along_axis(values, best, 1)[:, 0])
+    return (
+        np.take_along_axis(candidates, best, 1)[:, 0],
+        np.take_along_axis(values, best, 1)[:, 0],
+    )
 
 
 def _certified_gap(
