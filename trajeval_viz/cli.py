@@ -1,11 +1,40 @@
-"""The ``trajeval-viz`` command line."""
+"""The ``trajeval-viz`` command line. Bad input exits with code 2 and one line on stderr."""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import json
 import sys
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any
 
 from . import __version__
+from .scenario.errors import ScenarioError
+
+EXIT_BAD_INPUT = 2
+
+
+class CliError(Exception):
+    """A one-line user error (exit code 2)."""
+
+
+def _default_scenario() -> str:
+    from .data import DEFAULT_SCENARIO
+
+    return str(DEFAULT_SCENARIO)
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
+                   help="scenario file: .json (native), .csv (INTERACTION), .parquet (Argoverse 2); "
+                        "default: the bundled intersection_yield.json")
+    p.add_argument("--ego", help="ego agent id (Argoverse 2: also 'focal'); default: the scenario's")
+    p.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter, e.g. --set ttc_th=2 --set beta.M=3 (repeatable)")
+    p.add_argument("--method", choices=["paper", "paper-literal", "exact"],
+                   help="Int(t) geometry (shortcut for --set method=...)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -15,8 +44,101 @@ def build_parser() -> argparse.ArgumentParser:
         "zones and Int(t), jerk comfort, travel time and the penalized objective Q.",
     )
     parser.add_argument("--version", action="version", version=f"trajeval-viz {__version__}")
-    parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    ev = sub.add_parser("evaluate", help="evaluate the ego against every other agent",
+                        description="Int(t) of the ego against each other agent, the ego's "
+                        "jerk comfort, T_global, C_safe and Q.")
+    _scenario_args(ev)
+    ev.add_argument("--against", nargs="+", metavar="ID", help="opponents (default: all others)")
+    ev.add_argument("--format", choices=["table", "json", "csv"], default="table")
+    ev.set_defaults(run=_cmd_evaluate)
     return parser
+
+
+def load_with_overrides(args: argparse.Namespace):
+    """The scenario of ``args`` with its --set/--method overrides applied."""
+    from .scenario import load_scenario, parse_assignments
+
+    changes: dict[str, Any] = parse_assignments(args.assignments)
+    if args.method:
+        changes["method"] = args.method
+    path = args.scenario or _default_scenario()
+    sc = load_scenario(path, **({"ego": args.ego} if args.ego else {}))
+    if not changes:
+        return sc
+    return replace(sc, params=sc.params.updated("--set", **changes))
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from .evaluation import evaluate
+
+    sc = load_with_overrides(args)
+    ev = evaluate(sc, others=args.against)
+    if args.format == "json":
+        json.dump(ev.to_dict(), sys.stdout, indent=1)
+        print()
+    elif args.format == "csv":
+        write_csv_rows(ev, sys.stdout)
+    else:
+        print(format_table(ev))
+    return 0
+
+
+CSV_COLUMNS = ("scenario", "ego", "other", "max_int", "t_max_int", "min_gap", "overlap_s", "c_safe",
+               "j_long_max", "j_lat_max", "c_longi", "c_lat", "t_global", "q", "method")
+
+
+def csv_rows(ev) -> list[dict[str, Any]]:
+    d = ev.to_dict()
+    common = {"scenario": d["scenario"], "ego": d["ego"], **{k: d["comfort"][k] for k in
+              ("j_long_max", "j_lat_max", "c_longi", "c_lat")}, "t_global": d["t_global"],
+              "q": d["q"], "method": ev.params.method}
+    return [{**common, "other": p["other"], **{k: p[k] for k in
+             ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")}} for p in d["pairs"]]
+
+
+def write_csv_rows(ev, stream) -> None:
+    writer = csv.DictWriter(stream, fieldnames=CSV_COLUMNS)
+    writer.writeheader()
+    writer.writerows(csv_rows(ev))
+
+
+def _num(v: float | None, digits: int = 3) -> str:
+    if v is None:
+        return "-"
+    if abs(v) >= 1e6:
+        return f"{v:.3e}"
+    return f"{v:.{digits}f}"
+
+
+def format_table(ev) -> str:
+    """The human-readable report: one row per pair, then the ego's criteria."""
+    p = ev.params
+    lines = [f"scenario {ev.scenario.name}  ego {ev.ego}  method {p.method} (N={p.samples})  "
+             f"ttc_th {p.ttc_th} s  d_safe {p.d_safe} m", ""]
+    header = f"{'other':>16} {'max Int':>11} {'at t (s)':>9} {'min gap (m)':>12} " \
+             f"{'overlap (s)':>12} {'C_safe':>11}"
+    lines += [header, "-" * len(header)]
+    for pr in sorted(ev.pairs, key=lambda r: -1e300 if r.max_int is None else -r.max_int):
+        lines.append(f"{pr.other:>16} {_num(pr.max_int):>11} {_num(pr.t_max_int, 1):>9} "
+                     f"{_num(pr.min_gap):>12} {pr.overlap_s:>12.1f} {_num(pr.c_safe):>11}")
+    if not ev.pairs:
+        lines.append(f"{'(no opponents)':>16}")
+    jl, jt = abs(ev.j_long).max(), abs(ev.j_lat).max()
+    o = ev.objective
+    lines += [
+        "",
+        f"ego comfort   max|j_long| {jl:.3f} m/s^3  C_longi {ev.c_longi:+.3f}   "
+        f"max|j_lat| {jt:.3f} m/s^3  C_lat {ev.c_lat:+.3f}   (tau {p.tau_long}/{p.tau_lat})",
+        f"efficiency    T_global {ev.t_global:.2f} s",
+        f"safety        C_safe {_num(ev.c_safe)}" + (
+            f"  (worst: {ev.worst.other} at t = {ev.worst.t_max_int:.1f} s)" if ev.worst else ""),
+        f"objective     Q {_num(ev.q)} = w1*T {_num(float(o.time_term))} + w2*C_safe "
+        f"{_num(float(o.safety_term))} + psi(C_longi) {_num(float(o.longi_penalty))} + "
+        f"psi(C_lat) {_num(float(o.lat_penalty))}",
+    ]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,4 +147,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stdout)
         return 0
-    return 0
+    run: Callable[[argparse.Namespace], int] = args.run
+    try:
+        return run(args)
+    except (ScenarioError, CliError) as err:
+        print(f"trajeval-viz: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        return 0

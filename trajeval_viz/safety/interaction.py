@@ -52,6 +52,19 @@ class Interaction:
     def shape(self) -> tuple[int, ...]:
         return self.value.shape
 
+    def __getitem__(self, sl: slice) -> Interaction:
+        """The pairs ``sl`` (a slice with step 1) of a one-dimensional batch, without
+        recomputing anything."""
+        if len(self.shape) != 1 or not isinstance(sl, slice) or sl.step not in (None, 1):
+            raise TypeError("Interaction slicing takes a unit-step slice of a 1-D batch")
+        start, stop, _ = sl.indices(self.shape[0])
+        keep = (self._vertex_rows >= start) & (self._vertex_rows < stop)
+        return Interaction(
+            self.overlap[sl], self.area[sl], self.distance[sl], self.value[sl], self.n_v[sl],
+            self.n_o[sl], self.method, self.samples, self.ego[sl], self.opp[sl],
+            self._vertex_rows[keep] - start, self._vertices[keep], self._vertex_count[keep],
+        )
+
     def polygon(self, index: int | tuple[int, ...] = ()) -> Array:
         """CCW vertices (k, 2) of the intersection polygon of one pair (k = 0 if none).
 

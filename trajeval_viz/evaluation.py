@@ -1,0 +1,241 @@
+"""Evaluate a scenario: Int(t) of the ego against every other agent, the ego's
+comfort, T_global, C_safe and Q, all pairs in one batch."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from .comfort import comfort_constraints, hold_course, jerks
+from .efficiency import travel_time
+from .objective import Objective, objective
+from .safety.interaction import Interaction, interaction
+from .safety.shaping import beta
+from .safety.zone import Array, Ellipse, safety_zone
+from .scenario.errors import ScenarioError
+from .scenario.model import Agent, Scenario
+from .scenario.params import Params
+
+CANDIDATE = "candidate"  # agent type of an alternative ego track (compare, never an opponent)
+_MAX_GAP_STEPS = 2.5  # interpolate across a missing sample, not across a longer gap
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """Int(t) of the ego against one other agent, on the ego's time steps where
+    both exist (``t``, s). Summaries are None when the two never coexist."""
+
+    other: str
+    t: Array
+    int: Array
+    overlap: np.ndarray
+    max_int: float | None
+    t_max_int: float | None
+    min_gap: float | None
+    overlap_s: float
+    c_safe: float | None
+    ego_zone: Ellipse = field(repr=False)
+    other_zone: Ellipse = field(repr=False)
+    interaction: Interaction = field(repr=False)
+    steps: np.ndarray = field(repr=False)  # indices into the ego's time steps
+
+    @property
+    def span(self) -> tuple[float, float] | None:
+        return (float(self.t[0]), float(self.t[-1])) if self.t.size else None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "other": self.other,
+            "span": list(self.span) if self.span else None,
+            "t": _floats(self.t),
+            "int": _floats(self.int),
+            "overlap": [bool(v) for v in self.overlap],
+            "max_int": self.max_int,
+            "t_max_int": self.t_max_int,
+            "min_gap": self.min_gap,
+            "overlap_s": self.overlap_s,
+            "c_safe": self.c_safe,
+        }
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything the paper's criteria say about the ego's track in a scenario.
+
+    t, speed, course: the ego's time steps (s), speed (m/s) and course (rad)
+    after smoothing; j_long, j_lat (m/s^3) per step.
+    """
+
+    scenario: Scenario
+    ego: str
+    params: Params
+    pairs: tuple[PairResult, ...]
+    t: Array
+    speed: Array
+    course: Array
+    j_long: Array
+    j_lat: Array
+    c_longi: float
+    c_lat: float
+    t_global: float
+    c_safe: float
+    objective: Objective
+
+    @property
+    def q(self) -> float:
+        return float(self.objective.q)
+
+    @property
+    def worst(self) -> PairResult | None:
+        """The pair with the largest max Int (the one C_safe comes from)."""
+        scored = [p for p in self.pairs if p.max_int is not None]
+        return max(scored, key=lambda p: p.max_int) if scored else None
+
+    def pair(self, other: str) -> PairResult:
+        for p in self.pairs:
+            if p.other == other:
+                return p
+        raise KeyError(other)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The documented JSON of ``trajeval-viz evaluate --format json``."""
+        return {
+            "scenario": self.scenario.name,
+            "ego": self.ego,
+            "params": self.params.to_dict(),
+            "pairs": [p.to_dict() for p in self.pairs],
+            "comfort": {
+                "j_long_max": float(np.abs(self.j_long).max()),
+                "j_lat_max": float(np.abs(self.j_lat).max()),
+                "c_longi": self.c_longi,
+                "c_lat": self.c_lat,
+            },
+            "t_global": self.t_global,
+            "c_safe": self.c_safe,
+            "q": self.q,
+        }
+
+
+def _floats(a: Array) -> list[float]:
+    return [float(v) for v in a]
+
+
+def evaluate(
+    scenario: Scenario, ego: str | None = None, others: list[str] | None = None, **params: Any
+) -> Evaluation:
+    """Evaluate ``ego`` (default: the scenario's) against ``others`` (default: every
+    agent but the ego and those of type ``"candidate"``).
+
+    params: overrides of the scenario's :class:`Params` (nested ``beta``/``psi``
+    as partial dicts), e.g. ``evaluate(sc, ttc_th=2.0, method="exact")``.
+    """
+    p = scenario.params.updated(scenario.source, **params) if params else scenario.params
+    ego_agent = scenario.agent(ego or scenario.ego)
+    if others is None:  # candidates are alternative ego tracks, never opponents
+        other_agents = [a for a in scenario.agents
+                        if a.id != ego_agent.id and a.type != CANDIDATE]
+    else:
+        other_agents = [scenario.agent(o) for o in others]
+        if any(a.id == ego_agent.id for a in other_agents):
+            raise ScenarioError(scenario.source, "others", f"the ego {ego_agent.id!r} cannot be "
+                                "its own opponent")
+    t = ego_agent.t
+    if t.size < 3:
+        raise ScenarioError(scenario.source, f"track {ego_agent.id}",
+                            f"the ego needs at least 3 time steps to evaluate jerk, has {t.size}")
+    ego_zone = _zones(ego_agent, ego_agent.x, ego_agent.y, ego_agent.heading, ego_agent.speed, p)
+    pairs = _pairs(ego_agent, ego_zone, other_agents, p)
+
+    speed, course = _smoothed(ego_agent, p, scenario.source)
+    j_long, j_lat = jerks(t, speed, course)
+    c_longi, c_lat = (float(v) for v in comfort_constraints(j_long, j_lat, p.tau_long, p.tau_lat))
+    maxima = [pr.max_int for pr in pairs if pr.max_int is not None]
+    # no opponent ever near: the gap is unbounded and beta tends to 0
+    c_safe = float(beta(max(maxima), p.beta.M, p.beta.p, p.beta.alpha)) if maxima else 0.0
+    t_global = float(travel_time(t))
+    obj = objective(t_global, c_safe, c_longi, c_lat, p.w1, p.w2, p.psi.M, p.psi.p)
+    return Evaluation(scenario, ego_agent.id, p, pairs, t, speed, course, j_long, j_lat,
+                      c_longi, c_lat, t_global, c_safe, obj)
+
+
+def _zones(agent: Agent, x: Array, y: Array, heading: Array, speed: Array, p: Params) -> Ellipse:
+    length = p.length if p.length is not None else agent.length
+    width = p.width if p.width is not None else agent.width
+    return safety_zone(x, y, heading, speed, length, width, p.ttc_th, p.d_safe)
+
+
+def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Array]:
+    """The agent's state on the times ``t`` where it exists: (steps, x, y, heading, speed).
+
+    Linear interpolation (heading unwrapped) between the agent's samples; a
+    time falling in a gap longer than 2.5 of its usual steps does not count.
+    """
+    inside = (t >= agent.t[0]) & (t <= agent.t[-1])
+    if agent.t.size > 1:
+        k = np.clip(np.searchsorted(agent.t, t, side="right"), 1, agent.t.size - 1)
+        gap = agent.t[k] - agent.t[k - 1]
+        usual = np.median(np.diff(agent.t))
+        exact = np.isclose(agent.t[np.clip(k - 1, 0, None)], t) | np.isclose(agent.t[k], t)
+        inside &= (gap <= _MAX_GAP_STEPS * usual) | exact
+    else:
+        inside &= np.isclose(t, agent.t[0])
+    steps = np.flatnonzero(inside)
+    ts = t[steps]
+    return (steps,) + tuple(np.interp(ts, agent.t, v) for v in
+                            (agent.x, agent.y, agent.heading, agent.speed))
+
+
+def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tuple[PairResult, ...]:
+    """Int(t) of every pair, computed in one batched ``interaction`` call."""
+    t = ego.t
+    aligned = [align(o, t) for o in others]
+    zones = [_zones(o, x, y, h, v, p) for o, (_, x, y, h, v) in zip(others, aligned, strict=True)]
+    steps_all = np.concatenate([a[0] for a in aligned]) if aligned else np.zeros(0, int)
+    fields = ("cx", "cy", "rx", "ry", "theta")
+    if steps_all.size:
+        opp = Ellipse(*(np.concatenate([np.asarray(getattr(z, f)) for z in zones]) for f in fields))
+        ego_batch = ego_zone[steps_all]
+        result = interaction(ego_batch, opp, p.samples, p.method)
+    dt = float(np.median(np.diff(t)))
+    out, start = [], 0
+    for other, (steps, *_), zone in zip(others, aligned, zones, strict=True):
+        n = steps.size
+        sl = slice(start, start + n)
+        start += n
+        if n == 0:
+            empty = np.zeros(0)
+            out.append(PairResult(other.id, empty, empty, np.zeros(0, bool), None, None, None, 0.0,
+                                  None, ego_zone[steps], zone, None, steps))
+            continue
+        values = result.value[sl]
+        k = int(np.argmax(values))
+        max_int = float(values[k])
+        out.append(PairResult(
+            other=other.id, t=t[steps], int=values, overlap=result.overlap[sl],
+            max_int=max_int, t_max_int=float(t[steps[k]]), min_gap=max(0.0, -max_int),
+            overlap_s=float(result.overlap[sl].sum() * dt),
+            c_safe=float(beta(max_int, p.beta.M, p.beta.p, p.beta.alpha)),
+            ego_zone=ego_zone[steps], other_zone=zone,
+            interaction=result[sl], steps=steps,
+        ))
+    return tuple(out)
+
+
+def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
+    """Ego speed and course (held while standing, unwrapped), Savitzky-Golay
+    filtered when ``p.smoothing == "savgol"``."""
+    course = hold_course(agent.speed, agent.heading)
+    if p.smoothing == "none":
+        return agent.speed, course
+    steps = np.diff(agent.t)
+    if steps.max() > 1.01 * steps.min():
+        raise ScenarioError(file, f"track {agent.id}.t", "savgol smoothing needs uniform time "
+                            "steps; set smoothing=none")
+    window = min(p.savgol_window, agent.t.size if agent.t.size % 2 else agent.t.size - 1)
+    if window <= p.savgol_order:
+        return agent.speed, course
+    speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
+    return np.maximum(speed, 0.0), savgol_filter(course, window, p.savgol_order, mode="interp")

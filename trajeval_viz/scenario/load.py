@@ -1,0 +1,51 @@
+"""One entry point for every scenario format."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from .argoverse2 import load_av2
+from .errors import ScenarioError
+from .interaction_csv import load_interaction
+from .model import Scenario
+from .native import load_native
+
+FORMATS = {".json": "native", ".csv": "interaction", ".parquet": "av2"}
+
+
+def load_scenario(path: str | Path, **options: Any) -> Scenario:
+    """Load a scenario, detecting the format from the file.
+
+    ``.json`` native (docs/scenario-format.md), ``.csv`` INTERACTION tracks,
+    ``.parquet`` Argoverse 2. Options: ``ego`` (an id; for AV2 also
+    ``"focal"``), ``map_path`` (CSV and AV2), and any parameter of
+    :class:`~trajeval_viz.scenario.params.Params` as an override.
+    """
+    file = str(path)
+    p = Path(path)
+    if not p.exists():
+        raise ScenarioError(file, "", "no such file")
+    if p.is_dir():
+        raise ScenarioError(file, "", "is a directory, not a scenario file")
+    fmt = FORMATS.get(p.suffix.lower())
+    if fmt is None:
+        raise ScenarioError(file, "", f"unknown format {p.suffix!r} (known: .json native, "
+                            ".csv INTERACTION, .parquet Argoverse 2)")
+    if fmt == "native" and p.name.startswith("log_map_archive_"):
+        raise ScenarioError(file, "", "this is an Argoverse 2 map; open the scenario parquet")
+    ego = options.pop("ego", None)
+    map_path = options.pop("map_path", None)
+    if fmt == "native":
+        if map_path is not None:
+            raise ScenarioError(file, "map_path", "native scenarios carry their own map")
+        sc = load_native(p)
+        if ego is not None:
+            sc.agent(str(ego))
+            sc = replace(sc, ego=str(ego))
+    elif fmt == "interaction":
+        sc = load_interaction(p, ego=ego, map_path=map_path)
+    else:
+        sc = load_av2(p, ego=ego or "AV", map_path=map_path)
+    return sc.with_params(**options) if options else sc

@@ -1,0 +1,194 @@
+"""The scenario data model shared by every reader: agents, map, parameters."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..safety.zone import Array
+from .errors import ScenarioError
+from .params import Params
+
+STOP_SPEED = 0.1  # m/s: below it the heading derived from positions is held
+
+
+@dataclass(frozen=True)
+class Agent:
+    """One traffic participant. t (s, strictly increasing), x, y (m), heading
+    (rad), speed (m/s >= 0): arrays of one length. length, width in m."""
+
+    id: str
+    type: str
+    length: float
+    width: float
+    t: Array
+    x: Array
+    y: Array
+    heading: Array
+    speed: Array
+
+    @property
+    def span(self) -> tuple[float, float]:
+        return float(self.t[0]), float(self.t[-1])
+
+    @property
+    def course(self) -> Array:
+        """Velocity heading from the positions (rad), held where the agent stands."""
+        return derived_heading(self.t, self.x, self.y, fallback=self.heading)
+
+
+@dataclass(frozen=True)
+class Lane:
+    id: str
+    centerline: Array  # (K, 2)
+    left: Array | None = None
+    right: Array | None = None
+
+
+@dataclass(frozen=True)
+class MapData:
+    """Drawing-only map: lanes and drivable areas (closed polygons, (K, 2))."""
+
+    lanes: tuple[Lane, ...] = ()
+    areas: tuple[Array, ...] = ()
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Agents, the ego id, an optional reference path (K, 2) for the ego, a map,
+    and the parameters. ``source`` names the file it came from."""
+
+    name: str
+    ego: str
+    agents: tuple[Agent, ...]
+    params: Params = field(default_factory=Params)
+    path: Array | None = None
+    map: MapData | None = None
+    description: str = ""
+    source: str = "<memory>"
+    format: str = "native"
+
+    def agent(self, agent_id: str) -> Agent:
+        for a in self.agents:
+            if a.id == agent_id:
+                return a
+        known = ", ".join(a.id for a in self.agents[:20])
+        raise ScenarioError(self.source, "ego", f"unknown agent id {agent_id!r} (known: {known})")
+
+    @property
+    def ids(self) -> list[str]:
+        return [a.id for a in self.agents]
+
+    def with_params(self, **changes) -> Scenario:
+        return replace(self, params=self.params.updated(self.source, **changes))
+
+    def with_ego_track(self, agent: Agent) -> Scenario:
+        """A copy whose ego agent is replaced (same id)."""
+        agents = tuple(agent if a.id == self.ego else a for a in self.agents)
+        return replace(self, agents=agents)
+
+
+def derived_heading(t: Array, x: Array, y: Array, fallback: Array | None = None) -> Array:
+    """Course from positions (rad), unwrapped; held while speed < STOP_SPEED.
+
+    A track that never moves takes ``fallback`` (or 0).
+    """
+    if t.size < 2:
+        return np.zeros_like(t) if fallback is None else np.asarray(fallback, float)
+    vx, vy = np.gradient(x, t), np.gradient(y, t)
+    moving = np.hypot(vx, vy) >= STOP_SPEED
+    if not moving.any():
+        return np.zeros_like(t) if fallback is None else np.asarray(fallback, float)
+    course = np.arctan2(vy, vx)
+    index = np.maximum.accumulate(np.where(moving, np.arange(t.size), -1))
+    index = np.where(index < 0, int(np.argmax(moving)), index)
+    return np.unwrap(course[index])
+
+
+def derived_speed(t: Array, x: Array, y: Array) -> Array:
+    """Speed from positions (m/s), by central differences."""
+    if t.size < 2:
+        return np.zeros_like(t)
+    return np.hypot(np.gradient(x, t), np.gradient(y, t))
+
+
+def make_agent(
+    file: str,
+    where: str,
+    agent_id: str,
+    t: Sequence[float] | Array,
+    x: Sequence[float] | Array,
+    y: Sequence[float] | Array,
+    length: float,
+    width: float,
+    heading: Sequence[float] | Array | None = None,
+    speed: Sequence[float] | Array | None = None,
+    agent_type: str = "car",
+    rows: Array | None = None,
+) -> Agent:
+    """Validate one track and build the :class:`Agent` (heading, speed derived if absent).
+
+    where: how the message names the agent, e.g. ``agents[1]`` or ``track 7``.
+    rows: for tabular sources, the source line of each sample (named in errors).
+    """
+
+    def locate(i: int) -> str:
+        return f"{i}, line {int(rows[i])}" if rows is not None else str(i)
+
+    arrays = {"t": t, "x": x, "y": y, "heading": heading, "speed": speed}
+    values: dict[str, Array] = {}
+    for name, value in arrays.items():
+        if value is None:
+            continue
+        arr = np.asarray(value, dtype=np.float64)
+        if arr.ndim != 1:
+            raise ScenarioError(file, f"{where}.{name}", f"expected a list, got shape {arr.shape}")
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise ScenarioError(file, f"{where}.{name}", f"NaN or inf ({arr[bad[0]]})", locate(bad[0]))
+        values[name] = arr
+    n = values["t"].size
+    if n == 0:
+        raise ScenarioError(file, f"{where}.t", "empty track")
+    for name, arr in values.items():
+        if arr.size != n:
+            raise ScenarioError(file, f"{where}.{name}",
+                                f"has {arr.size} values but t has {n} (arrays must have one length)")
+    steps = np.diff(values["t"])
+    if (steps <= 0).any():
+        i = int(np.argmax(steps <= 0)) + 1
+        what = "duplicate timestamp" if steps[i - 1] == 0 else "timestamps not sorted"
+        raise ScenarioError(file, f"{where}.t", f"{what} ({values['t'][i]} after {values['t'][i - 1]})",
+                            locate(i))
+    for name, v in (("length", length), ("width", width)):
+        if not (np.isfinite(v) and v > 0):
+            raise ScenarioError(file, f"{where}.{name}", f"must be > 0, got {v}")
+    if "speed" in values and (values["speed"] < 0).any():
+        i = int(np.argmax(values["speed"] < 0))
+        raise ScenarioError(file, f"{where}.speed", f"must be >= 0, got {values['speed'][i]}", locate(i))
+    t_, x_, y_ = values["t"], values["x"], values["y"]
+    head = values.get("heading")
+    if head is None:
+        head = derived_heading(t_, x_, y_)
+    spd = values.get("speed")
+    if spd is None:
+        spd = derived_speed(t_, x_, y_)
+    return Agent(str(agent_id), str(agent_type), float(length), float(width), t_, x_, y_,
+                 np.unwrap(head), spd)
+
+
+def check_scenario(sc: Scenario) -> Scenario:
+    """Checks across agents: unique ids, a known ego."""
+    seen: set[str] = set()
+    for i, a in enumerate(sc.agents):
+        if a.id in seen:
+            raise ScenarioError(sc.source, "agents", f"duplicate agent id {a.id!r}", i)
+        seen.add(a.id)
+    if not sc.agents:
+        raise ScenarioError(sc.source, "agents", "no agents")
+    sc.agent(sc.ego)  # raises for an unknown ego
+    if sc.path is not None and (sc.path.ndim != 2 or len(sc.path) < 2):
+        raise ScenarioError(sc.source, "path", "needs at least 2 points")
+    return sc

@@ -1,0 +1,193 @@
+"""Evaluation and planning parameters, with their documented defaults."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..safety.interaction import METHODS
+from .errors import ScenarioError
+
+SMOOTHING = ("none", "savgol")
+
+
+@dataclass(frozen=True)
+class ShapeParams:
+    """Parameters M, p (and alpha for beta) of a shaping function."""
+
+    M: float = 1.0
+    p: float = 5.0
+    alpha: float | None = None
+
+
+@dataclass(frozen=True)
+class Params:
+    """Every tunable of an evaluation. Units SI. Defaults are the documented ones.
+
+    ttc_th (s) and d_safe (m): safety-zone growth and margin (eq. 1). samples:
+    boundary samples N of the paper method. method: paper | paper-literal |
+    exact. length, width (m): override every agent's footprint (None: keep).
+    beta {M, p, alpha}: safety shaping. psi {M, p}: constraint penalty.
+    tau_long, tau_lat (m/s^3): comfort thresholds. w1 (1/s), w2: weights of
+    T_global and C_safe in Q. a_min, a_max (m/s^2), v_max (m/s): planning box.
+    horizon (s), dt (s): planning horizon and step. smoothing: none | savgol,
+    applied to speed and course before differentiation; savgol_window
+    (samples, odd), savgol_order.
+    """
+
+    ttc_th: float = 1.5
+    d_safe: float = 0.5
+    samples: int = 64
+    method: str = "paper"
+    length: float | None = None
+    width: float | None = None
+    beta: ShapeParams = field(default_factory=lambda: ShapeParams(1.0, 5.0, 0.5))
+    psi: ShapeParams = field(default_factory=ShapeParams)
+    tau_long: float = 0.9
+    tau_lat: float = 0.9
+    w1: float = 1.0
+    w2: float = 1.0
+    a_min: float = -3.0
+    a_max: float = 2.0
+    v_max: float = 15.0
+    horizon: float = 20.0
+    dt: float = 0.1
+    smoothing: str = "none"
+    savgol_window: int = 15
+    savgol_order: int = 3
+
+    def __post_init__(self) -> None:
+        self.validate("params")
+
+    def validate(self, file: str) -> None:
+        def bad(name: str, why: str) -> ScenarioError:
+            return ScenarioError(file, f"params.{name}", why)
+
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and not math.isfinite(v):
+                raise bad(f.name, f"must be finite, got {v}")
+        for name in ("ttc_th", "d_safe", "tau_long", "tau_lat", "w1", "w2"):
+            if getattr(self, name) < 0:
+                raise bad(name, f"must be >= 0, got {getattr(self, name)}")
+        for name in ("v_max", "horizon", "dt", "length", "width"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise bad(name, f"must be > 0, got {v}")
+        if not self.a_min < 0 < self.a_max:
+            raise bad("a_min", f"need a_min < 0 < a_max, got {self.a_min}, {self.a_max}")
+        if self.samples < 3:
+            raise bad("samples", f"must be >= 3, got {self.samples}")
+        if self.method not in METHODS:
+            raise bad("method", f"must be one of {', '.join(METHODS)}, got {self.method!r}")
+        if self.smoothing not in SMOOTHING:
+            raise bad("smoothing", f"must be one of {', '.join(SMOOTHING)}, got {self.smoothing!r}")
+        if self.savgol_window < 3 or self.savgol_window % 2 == 0:
+            raise bad("savgol_window", f"must be an odd integer >= 3, got {self.savgol_window}")
+        if not 0 <= self.savgol_order < self.savgol_window:
+            raise bad("savgol_order", f"must be in [0, savgol_window), got {self.savgol_order}")
+        for name, shape in (("beta", self.beta), ("psi", self.psi)):
+            for key in ("M", "p") + (("alpha",) if name == "beta" else ()):
+                v = getattr(shape, key)
+                if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                    raise bad(f"{name}.{key}", f"must be a finite number > 0, got {v!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["psi"].pop("alpha")
+        return out
+
+    def updated(self, file: str = "params", **changes: Any) -> Params:
+        """A copy with ``changes`` applied; nested beta/psi take partial dicts."""
+        return params_from_dict({**self.to_dict(), **_merge_nested(self, changes)}, file)
+
+
+_NESTED = {"beta": ("M", "p", "alpha"), "psi": ("M", "p")}
+_TYPES: dict[str, tuple[type, ...]] = {
+    "samples": (int,),
+    "savgol_window": (int,),
+    "savgol_order": (int,),
+    "method": (str,),
+    "smoothing": (str,),
+}
+
+
+def _merge_nested(base: Params, changes: dict[str, Any]) -> dict[str, Any]:
+    out = dict(changes)
+    for name in _NESTED:
+        if name in out and isinstance(out[name], dict):
+            out[name] = {**base.to_dict()[name], **out[name]}
+    return out
+
+
+def params_from_dict(data: Any, file: str, prefix: str = "params") -> Params:
+    """Params from a JSON-like dict; unknown keys and wrong types are errors."""
+    if not isinstance(data, dict):
+        raise ScenarioError(file, prefix, f"expected an object, got {type(data).__name__}")
+    names = {f.name for f in dataclasses.fields(Params)}
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        where = f"{prefix}.{key}"
+        if key not in names:
+            raise ScenarioError(file, where, f"unknown parameter (known: {', '.join(sorted(names))})")
+        if key in _NESTED:
+            if not isinstance(value, dict):
+                raise ScenarioError(file, where, f"expected an object, got {type(value).__name__}")
+            for sub, v in value.items():
+                if sub not in _NESTED[key]:
+                    raise ScenarioError(file, f"{where}.{sub}",
+                                        f"unknown parameter (known: {', '.join(_NESTED[key])})")
+                _check_number(v, file, f"{where}.{sub}")
+            defaults = dataclasses.asdict(getattr(Params(), key))
+            kwargs[key] = ShapeParams(**{**defaults, **{k: float(v) for k, v in value.items()}})
+        elif key in _TYPES:
+            want = _TYPES[key]
+            if isinstance(value, bool) or not isinstance(value, want):
+                raise ScenarioError(file, where,
+                                    f"expected {want[0].__name__}, got {type(value).__name__} {value!r}")
+            kwargs[key] = value
+        elif value is None and key in ("length", "width"):
+            kwargs[key] = None
+        else:
+            _check_number(value, file, where)
+            kwargs[key] = float(value)
+    try:
+        return Params(**kwargs)
+    except ScenarioError as err:  # re-issued with the file it came from
+        raise ScenarioError(file, err.field, err.problem) from None
+
+
+def _check_number(value: Any, file: str, where: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(file, where, f"expected a number, got {type(value).__name__} {value!r}")
+    if not math.isfinite(value):
+        raise ScenarioError(file, where, f"must be finite, got {value}")
+
+
+def parse_assignments(items: list[str], file: str = "--set") -> dict[str, Any]:
+    """``["ttc_th=2", "beta.M=3", "method=exact"]`` -> a dict for :meth:`Params.updated`."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ScenarioError(file, item, "expected key=value")
+        value = _parse_value(text)
+        head, dot, sub = key.partition(".")
+        if dot:
+            out.setdefault(head, {})[sub] = value
+        else:
+            out[key] = value
+    return out
+
+
+def _parse_value(text: str) -> Any:
+    if text.lower() in ("none", "null"):
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
