@@ -13,12 +13,14 @@ is this script's output.
 from __future__ import annotations
 
 import numpy as np
-
-import trajeval_viz as tv
 from common import realistic_pairs
 
+import trajeval_viz as tv
 
-def pairs(n: int = 900, thin: int = 300, seed: int = 11) -> tuple[tv.Ellipse, tv.Ellipse, np.ndarray]:
+
+def pairs(
+    n: int = 900, thin: int = 300, seed: int = 11
+) -> tuple[tv.Ellipse, tv.Ellipse, np.ndarray]:
     ego, opp = realistic_pairs(n, seed)
     ex = tv.interaction(ego, opp, method="exact")
     rng = np.random.default_rng(seed)
@@ -38,10 +40,14 @@ def main() -> None:
     ego, opp, thin = pairs()
     ex = tv.interaction(ego, opp, method="exact")
     ov = ex.overlap
-    print(f"{ov.size} pairs: {ov.sum()} overlapping (exact), {thin.sum()} of them thin; "
-          f"{(~ov).sum()} separated")
-    print("| N | method | missed overlaps | missed thin | false overlaps | area rel. err. "
-          "median / max | D rel. err. median / max |")
+    print(
+        f"{ov.size} pairs: {ov.sum()} overlapping (exact), {thin.sum()} of them thin; "
+        f"{(~ov).sum()} separated"
+    )
+    print(
+        "| N | method | missed overlaps | missed thin | false overlaps | area rel. err. "
+        "median / max | D rel. err. median / max |"
+    )
     print("|---|---|---|---|---|---|---|")
     for n in (16, 32, 64, 128, 256):
         for method in ("paper-literal", "paper"):
@@ -53,16 +59,21 @@ def main() -> None:
             a_err = np.abs(r.area[both] - ex.area[both]) / ex.area[both]
             sep = ~ov & ~r.overlap
             d_err = (r.distance[sep] - ex.distance[sep]) / ex.distance[sep]
-            print(f"| {n} | {method} | {missed:.1%} | {missed_thin:.1%} | {false} | "
-                  f"{np.median(a_err):.1%} / {a_err.max():.0%} | "
-                  f"{np.median(d_err):+.0%} / {d_err.max():+.0%} |")
+            print(
+                f"| {n} | {method} | {missed:.1%} | {missed_thin:.1%} | {false} | "
+                f"{np.median(a_err):.1%} / {a_err.max():.0%} | "
+                f"{np.median(d_err):+.0%} / {d_err.max():+.0%} |"
+            )
     r = tv.interaction(ego, opp, samples=4096, method="paper")
     sep = ~ov & ~r.overlap
     d_err = (r.distance[sep] - ex.distance[sep]) / ex.distance[sep]
-    print(f"N = 4096, D relative error: median {np.median(d_err):+.0%}, "
-          f"90th percentile {np.percentile(d_err, 90):+.0%}, max {d_err.max():+.0%}")
-    inside = tv.interaction(tv.Ellipse(0, 0, 2.25, 1.3), tv.Ellipse(0, 0, 47.0, 1.5),
-                            method="paper-literal")
+    print(
+        f"N = 4096, D relative error: median {np.median(d_err):+.0%}, "
+        f"90th percentile {np.percentile(d_err, 90):+.0%}, max {d_err.max():+.0%}"
+    )
+    inside = tv.interaction(
+        tv.Ellipse(0, 0, 2.25, 1.3), tv.Ellipse(0, 0, 47.0, 1.5), method="paper-literal"
+    )
     print(f"ego zone inside the opponent's: paper-literal overlap = {bool(inside.overlap)}")
 
 

@@ -29,12 +29,22 @@ def _xy(points: np.ndarray) -> dict[str, list[float]]:
 
 
 def _track(agent_id: str, t, x, y, heading, speed, kind: str = "car") -> dict:
-    return {"id": agent_id, "type": kind, "length": CAR[0], "width": CAR[1], "t": _round(t),
-            "x": _round(x), "y": _round(y), "heading": _round(heading), "speed": _round(speed)}
+    return {
+        "id": agent_id,
+        "type": kind,
+        "length": CAR[0],
+        "width": CAR[1],
+        "t": _round(t),
+        "x": _round(x),
+        "y": _round(y),
+        "heading": _round(heading),
+        "speed": _round(speed),
+    }
 
 
-def _along(path: ReferencePath, t: np.ndarray, speed: np.ndarray, agent_id: str,
-           kind: str = "car") -> dict:
+def _along(
+    path: ReferencePath, t: np.ndarray, speed: np.ndarray, agent_id: str, kind: str = "car"
+) -> dict:
     """A track driving ``path`` with the speed profile ``speed(t)`` (trapezoidal s)."""
     s = np.r_[0.0, np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))]
     x, y, heading, _ = path.pose(s)
@@ -46,18 +56,39 @@ def _cross_map(half: float = 60.0) -> dict:
     lanes = []
     w = LANE / 2
     for name, (a, b) in {
-        "westbound": ((half, w), (-half, w)), "eastbound": ((-half, -w), (half, -w)),
-        "southbound": ((-w, half), (-w, -half)), "northbound": ((w, -half), (w, half)),
+        "westbound": ((half, w), (-half, w)),
+        "eastbound": ((-half, -w), (half, -w)),
+        "southbound": ((-w, half), (-w, -half)),
+        "northbound": ((w, -half), (w, half)),
     }.items():
         a, b = np.array(a), np.array(b)
         d = (b - a) / np.linalg.norm(b - a)
         left = np.array([-d[1], d[0]]) * w
-        lanes.append({"id": name, "centerline": _xy(np.stack((a, b))),
-                      "left": _xy(np.stack((a + left, b + left))),
-                      "right": _xy(np.stack((a - left, b - left)))})
+        lanes.append(
+            {
+                "id": name,
+                "centerline": _xy(np.stack((a, b))),
+                "left": _xy(np.stack((a + left, b + left))),
+                "right": _xy(np.stack((a - left, b - left))),
+            }
+        )
     r = LANE  # road half-width
-    area = np.array([(half, r), (r, r), (r, half), (-r, half), (-r, r), (-half, r), (-half, -r),
-                     (-r, -r), (-r, -half), (r, -half), (r, -r), (half, -r)])
+    area = np.array(
+        [
+            (half, r),
+            (r, r),
+            (r, half),
+            (-r, half),
+            (-r, r),
+            (-half, r),
+            (-half, -r),
+            (-r, -r),
+            (-r, -half),
+            (r, -half),
+            (r, -r),
+            (half, -r),
+        ]
+    )
     return {"lanes": lanes, "areas": [_xy(area)]}
 
 
@@ -66,8 +97,13 @@ def left_turn_path() -> ReferencePath:
     straight 20 m, clothoid 10 m to R = 10 m, arc, clothoid 10 m back, straight 20 m."""
     kmax = 0.1
     arc = (np.pi / 2 - kmax * 10.0) / kmax
-    segments = [(20.0, 0.0, 0.0), (10.0, 0.0, kmax), (arc, kmax, kmax), (10.0, kmax, 0.0),
-                (20.0, 0.0, 0.0)]
+    segments = [
+        (20.0, 0.0, 0.0),
+        (10.0, 0.0, kmax),
+        (arc, kmax, kmax),
+        (10.0, kmax, 0.0),
+        (20.0, 0.0, 0.0),
+    ]
     pts = clothoid_turn((0.0, 0.0), np.pi, segments)
     # place it so that the approach runs on y = +LANE/2 and the exit on x = -LANE/2
     pts = pts + np.array([-LANE / 2 - pts[-1, 0], LANE / 2 - pts[0, 1]])
@@ -90,17 +126,30 @@ def intersection_yield() -> dict:
     k = int(np.argmin(np.abs(y + LANE / 2)))
     t_conflict = s[k] / v_ego
     x0 = x[k] - v_opp * (t_conflict + 0.3)  # the opponent is there 0.3 s after the ego
-    opp = _track("opponent", t, x0 + v_opp * t, np.full(t.size, -LANE / 2), np.zeros(t.size),
-                 np.full(t.size, v_opp), "car")
+    opp = _track(
+        "opponent",
+        t,
+        x0 + v_opp * t,
+        np.full(t.size, -LANE / 2),
+        np.zeros(t.size),
+        np.full(t.size, v_opp),
+        "car",
+    )
     return {
         "name": "intersection_yield",
         "description": "Synthetic. Unsignalized intersection: the ego (autonomous) approaches "
-                       "westbound and turns left across the eastbound lane, where a human-driven "
-                       "opponent arrives straight from the west at 8 m/s. Driven at constant "
-                       "4 m/s their safety zones overlap; the optimizer should make the ego yield.",
+        "westbound and turns left across the eastbound lane, where a human-driven "
+        "opponent arrives straight from the west at 8 m/s. Driven at constant "
+        "4 m/s their safety zones overlap; the optimizer should make the ego yield.",
         "ego": "ego",
-        "params": {"ttc_th": 1.5, "d_safe": 0.5, "horizon": 30.0, "v_max": 8.0, "a_min": -3.0,
-                   "a_max": 2.0},
+        "params": {
+            "ttc_th": 1.5,
+            "d_safe": 0.5,
+            "horizon": 30.0,
+            "v_max": 8.0,
+            "a_min": -3.0,
+            "a_max": 2.0,
+        },
         "path": _xy(path.points),
         "agents": [ego, opp],
         "map": _cross_map(),
@@ -118,9 +167,11 @@ def left_turn_profiles() -> dict:
     path = left_turn_path()
     s_turn = 20.0 + 10.0 + 0.5 * ((np.pi / 2 - 1.0) / 0.1)  # middle of the arc
     agents = []
-    for name, cruise, turn, width in (("conservative", 5.0, 3.0, 8.0),
-                                      ("balanced", 5.5, 3.5, 7.0),
-                                      ("assertive", 8.0, 5.0, 3.0)):
+    for name, cruise, turn, width in (
+        ("conservative", 5.0, 3.0, 8.0),
+        ("balanced", 5.5, 3.5, 7.0),
+        ("assertive", 8.0, 5.0, 3.0),
+    ):
         t = np.arange(0.0, 30.0, DT)
         # iterate: the dip is centred on the time the profile reaches the turn
         centre = s_turn / turn
@@ -135,9 +186,9 @@ def left_turn_profiles() -> dict:
     return {
         "name": "left_turn_profiles",
         "description": "Synthetic. The intersection_yield left turn driven with three speed "
-                       "profiles (type 'candidate': alternative ego tracks to compare, never "
-                       "opponents): conservative (5 m/s, 3 m/s in the turn, slow braking), "
-                       "balanced (5.5 -> 3.5 m/s) and assertive (8 -> 5 m/s, braking late).",
+        "profiles (type 'candidate': alternative ego tracks to compare, never "
+        "opponents): conservative (5 m/s, 3 m/s in the turn, slow braking), "
+        "balanced (5.5 -> 3.5 m/s) and assertive (8 -> 5 m/s, braking late).",
         "ego": "balanced",
         "path": _xy(path.points),
         "agents": agents,
@@ -160,15 +211,18 @@ def straight_road() -> dict:
     over_y = LANE * (1.0 - (3 * u**2 - 2 * u**3))
     over_heading = np.arctan2(np.gradient(over_y, t), over_v)
     half = 150.0
-    lanes = [{"id": name, "centerline": _xy(np.array([[-50.0, y], [half + 100, y]]))}
-             for name, y in (("right", 0.0), ("left", LANE))]
-    area = np.array([(-50.0, -LANE / 2), (half + 100, -LANE / 2), (half + 100, 1.5 * LANE),
-                     (-50.0, 1.5 * LANE)])
+    lanes = [
+        {"id": name, "centerline": _xy(np.array([[-50.0, y], [half + 100, y]]))}
+        for name, y in (("right", 0.0), ("left", LANE))
+    ]
+    area = np.array(
+        [(-50.0, -LANE / 2), (half + 100, -LANE / 2), (half + 100, 1.5 * LANE), (-50.0, 1.5 * LANE)]
+    )
     overtaker_speed = np.hypot(over_v, np.gradient(over_y, t))
     return {
         "name": "straight_following_overtaking",
         "description": "Synthetic. Straight two-lane road: the ego follows a leader at 10 m/s "
-                       "while an overtaker at 17 m/s passes in the left lane and cuts back in.",
+        "while an overtaker at 17 m/s passes in the left lane and cuts back in.",
         "ego": "ego",
         "agents": [
             _track("ego", t, ego_x, zeros, zeros, ego_v),

@@ -9,8 +9,10 @@ from importlib.metadata import PackageNotFoundError, version
 
 from .comfort import comfort_constraints, jerks
 from .efficiency import travel_time
+from .evaluation import Evaluation, PairResult, evaluate
 from .objective import Objective, objective, psi
 from .safety import METHODS, Ellipse, Interaction, beta, c_safe, interaction, safety_zone
+from .scenario import Params, Scenario, ScenarioError, load_scenario
 
 try:
     __version__ = version("trajeval-viz")
@@ -20,14 +22,21 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 __all__ = [
     "METHODS",
     "Ellipse",
+    "Evaluation",
     "Interaction",
     "Objective",
+    "PairResult",
+    "Params",
+    "Scenario",
+    "ScenarioError",
     "__version__",
     "beta",
     "c_safe",
     "comfort_constraints",
+    "evaluate",
     "interaction",
     "jerks",
+    "load_scenario",
     "objective",
     "psi",
     "safety_zone",

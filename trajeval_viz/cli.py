@@ -27,14 +27,30 @@ def _default_scenario() -> str:
 
 
 def _scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", default=None, metavar="SCENARIO",
-                   help="scenario file: .json (native), .csv (INTERACTION), .parquet (Argoverse 2); "
-                        "default: the bundled intersection_yield.json")
-    p.add_argument("--ego", help="ego agent id (Argoverse 2: also 'focal'); default: the scenario's")
-    p.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a parameter, e.g. --set ttc_th=2 --set beta.M=3 (repeatable)")
-    p.add_argument("--method", choices=["paper", "paper-literal", "exact"],
-                   help="Int(t) geometry (shortcut for --set method=...)")
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        metavar="SCENARIO",
+        help="scenario file: .json (native), .csv (INTERACTION), .parquet (Argoverse 2); "
+        "default: the bundled intersection_yield.json",
+    )
+    p.add_argument(
+        "--ego", help="ego agent id (Argoverse 2: also 'focal'); default: the scenario's"
+    )
+    p.add_argument(
+        "--set",
+        dest="assignments",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a parameter, e.g. --set ttc_th=2 --set beta.M=3 (repeatable)",
+    )
+    p.add_argument(
+        "--method",
+        choices=["paper", "paper-literal", "exact"],
+        help="Int(t) geometry (shortcut for --set method=...)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,9 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"trajeval-viz {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
-    ev = sub.add_parser("evaluate", help="evaluate the ego against every other agent",
-                        description="Int(t) of the ego against each other agent, the ego's "
-                        "jerk comfort, T_global, C_safe and Q.")
+    ev = sub.add_parser(
+        "evaluate",
+        help="evaluate the ego against every other agent",
+        description="Int(t) of the ego against each other agent, the ego's "
+        "jerk comfort, T_global, C_safe and Q.",
+    )
     _scenario_args(ev)
     ev.add_argument("--against", nargs="+", metavar="ID", help="opponents (default: all others)")
     ev.add_argument("--format", choices=["table", "json", "csv"], default="table")
@@ -85,17 +104,43 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-CSV_COLUMNS = ("scenario", "ego", "other", "max_int", "t_max_int", "min_gap", "overlap_s", "c_safe",
-               "j_long_max", "j_lat_max", "c_longi", "c_lat", "t_global", "q", "method")
+CSV_COLUMNS = (
+    "scenario",
+    "ego",
+    "other",
+    "max_int",
+    "t_max_int",
+    "min_gap",
+    "overlap_s",
+    "c_safe",
+    "j_long_max",
+    "j_lat_max",
+    "c_longi",
+    "c_lat",
+    "t_global",
+    "q",
+    "method",
+)
 
 
 def csv_rows(ev) -> list[dict[str, Any]]:
     d = ev.to_dict()
-    common = {"scenario": d["scenario"], "ego": d["ego"], **{k: d["comfort"][k] for k in
-              ("j_long_max", "j_lat_max", "c_longi", "c_lat")}, "t_global": d["t_global"],
-              "q": d["q"], "method": ev.params.method}
-    return [{**common, "other": p["other"], **{k: p[k] for k in
-             ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")}} for p in d["pairs"]]
+    common = {
+        "scenario": d["scenario"],
+        "ego": d["ego"],
+        **{k: d["comfort"][k] for k in ("j_long_max", "j_lat_max", "c_longi", "c_lat")},
+        "t_global": d["t_global"],
+        "q": d["q"],
+        "method": ev.params.method,
+    }
+    return [
+        {
+            **common,
+            "other": p["other"],
+            **{k: p[k] for k in ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")},
+        }
+        for p in d["pairs"]
+    ]
 
 
 def write_csv_rows(ev, stream) -> None:
@@ -115,14 +160,21 @@ def _num(v: float | None, digits: int = 3) -> str:
 def format_table(ev) -> str:
     """The human-readable report: one row per pair, then the ego's criteria."""
     p = ev.params
-    lines = [f"scenario {ev.scenario.name}  ego {ev.ego}  method {p.method} (N={p.samples})  "
-             f"ttc_th {p.ttc_th} s  d_safe {p.d_safe} m", ""]
-    header = f"{'other':>16} {'max Int':>11} {'at t (s)':>9} {'min gap (m)':>12} " \
-             f"{'overlap (s)':>12} {'C_safe':>11}"
+    lines = [
+        f"scenario {ev.scenario.name}  ego {ev.ego}  method {p.method} (N={p.samples})  "
+        f"ttc_th {p.ttc_th} s  d_safe {p.d_safe} m",
+        "",
+    ]
+    header = (
+        f"{'other':>16} {'max Int':>11} {'at t (s)':>9} {'min gap (m)':>12} "
+        f"{'overlap (s)':>12} {'C_safe':>11}"
+    )
     lines += [header, "-" * len(header)]
     for pr in sorted(ev.pairs, key=lambda r: -1e300 if r.max_int is None else -r.max_int):
-        lines.append(f"{pr.other:>16} {_num(pr.max_int):>11} {_num(pr.t_max_int, 1):>9} "
-                     f"{_num(pr.min_gap):>12} {pr.overlap_s:>12.1f} {_num(pr.c_safe):>11}")
+        lines.append(
+            f"{pr.other:>16} {_num(pr.max_int):>11} {_num(pr.t_max_int, 1):>9} "
+            f"{_num(pr.min_gap):>12} {pr.overlap_s:>12.1f} {_num(pr.c_safe):>11}"
+        )
     if not ev.pairs:
         lines.append(f"{'(no opponents)':>16}")
     jl, jt = abs(ev.j_long).max(), abs(ev.j_lat).max()
@@ -132,8 +184,8 @@ def format_table(ev) -> str:
         f"ego comfort   max|j_long| {jl:.3f} m/s^3  C_longi {ev.c_longi:+.3f}   "
         f"max|j_lat| {jt:.3f} m/s^3  C_lat {ev.c_lat:+.3f}   (tau {p.tau_long}/{p.tau_lat})",
         f"efficiency    T_global {ev.t_global:.2f} s",
-        f"safety        C_safe {_num(ev.c_safe)}" + (
-            f"  (worst: {ev.worst.other} at t = {ev.worst.t_max_int:.1f} s)" if ev.worst else ""),
+        f"safety        C_safe {_num(ev.c_safe)}"
+        + (f"  (worst: {ev.worst.other} at t = {ev.worst.t_max_int:.1f} s)" if ev.worst else ""),
         f"objective     Q {_num(ev.q)} = w1*T {_num(float(o.time_term))} + w2*C_safe "
         f"{_num(float(o.safety_term))} + psi(C_longi) {_num(float(o.longi_penalty))} + "
         f"psi(C_lat) {_num(float(o.lat_penalty))}",

@@ -135,17 +135,20 @@ def evaluate(
     p = scenario.params.updated(scenario.source, **params) if params else scenario.params
     ego_agent = scenario.agent(ego or scenario.ego)
     if others is None:  # candidates are alternative ego tracks, never opponents
-        other_agents = [a for a in scenario.agents
-                        if a.id != ego_agent.id and a.type != CANDIDATE]
+        other_agents = [a for a in scenario.agents if a.id != ego_agent.id and a.type != CANDIDATE]
     else:
         other_agents = [scenario.agent(o) for o in others]
         if any(a.id == ego_agent.id for a in other_agents):
-            raise ScenarioError(scenario.source, "others", f"the ego {ego_agent.id!r} cannot be "
-                                "its own opponent")
+            raise ScenarioError(
+                scenario.source, "others", f"the ego {ego_agent.id!r} cannot be its own opponent"
+            )
     t = ego_agent.t
     if t.size < 3:
-        raise ScenarioError(scenario.source, f"track {ego_agent.id}",
-                            f"the ego needs at least 3 time steps to evaluate jerk, has {t.size}")
+        raise ScenarioError(
+            scenario.source,
+            f"track {ego_agent.id}",
+            f"the ego needs at least 3 time steps to evaluate jerk, has {t.size}",
+        )
     ego_zone = _zones(ego_agent, ego_agent.x, ego_agent.y, ego_agent.heading, ego_agent.speed, p)
     pairs = _pairs(ego_agent, ego_zone, other_agents, p)
 
@@ -157,8 +160,22 @@ def evaluate(
     c_safe = float(beta(max(maxima), p.beta.M, p.beta.p, p.beta.alpha)) if maxima else 0.0
     t_global = float(travel_time(t))
     obj = objective(t_global, c_safe, c_longi, c_lat, p.w1, p.w2, p.psi.M, p.psi.p)
-    return Evaluation(scenario, ego_agent.id, p, pairs, t, speed, course, j_long, j_lat,
-                      c_longi, c_lat, t_global, c_safe, obj)
+    return Evaluation(
+        scenario,
+        ego_agent.id,
+        p,
+        pairs,
+        t,
+        speed,
+        course,
+        j_long,
+        j_lat,
+        c_longi,
+        c_lat,
+        t_global,
+        c_safe,
+        obj,
+    )
 
 
 def _zones(agent: Agent, x: Array, y: Array, heading: Array, speed: Array, p: Params) -> Ellipse:
@@ -173,7 +190,8 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
     Linear interpolation (heading unwrapped) between the agent's samples; a
     time falling in a gap longer than 2.5 of its usual steps does not count.
     """
-    inside = (t >= agent.t[0]) & (t <= agent.t[-1])
+    eps = 1e-9 * max(1.0, float(np.abs(t).max()))  # clocks built by different sums of dt
+    inside = (t >= agent.t[0] - eps) & (t <= agent.t[-1] + eps)
     if agent.t.size > 1:
         k = np.clip(np.searchsorted(agent.t, t, side="right"), 1, agent.t.size - 1)
         gap = agent.t[k] - agent.t[k - 1]
@@ -184,8 +202,9 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
         inside &= np.isclose(t, agent.t[0])
     steps = np.flatnonzero(inside)
     ts = t[steps]
-    return (steps,) + tuple(np.interp(ts, agent.t, v) for v in
-                            (agent.x, agent.y, agent.heading, agent.speed))
+    return (steps,) + tuple(
+        np.interp(ts, agent.t, v) for v in (agent.x, agent.y, agent.heading, agent.speed)
+    )
 
 
 def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tuple[PairResult, ...]:
@@ -207,20 +226,44 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
         start += n
         if n == 0:
             empty = np.zeros(0)
-            out.append(PairResult(other.id, empty, empty, np.zeros(0, bool), None, None, None, 0.0,
-                                  None, ego_zone[steps], zone, None, steps))
+            out.append(
+                PairResult(
+                    other.id,
+                    empty,
+                    empty,
+                    np.zeros(0, bool),
+                    None,
+                    None,
+                    None,
+                    0.0,
+                    None,
+                    ego_zone[steps],
+                    zone,
+                    None,
+                    steps,
+                )
+            )
             continue
         values = result.value[sl]
         k = int(np.argmax(values))
         max_int = float(values[k])
-        out.append(PairResult(
-            other=other.id, t=t[steps], int=values, overlap=result.overlap[sl],
-            max_int=max_int, t_max_int=float(t[steps[k]]), min_gap=max(0.0, -max_int),
-            overlap_s=float(result.overlap[sl].sum() * dt),
-            c_safe=float(beta(max_int, p.beta.M, p.beta.p, p.beta.alpha)),
-            ego_zone=ego_zone[steps], other_zone=zone,
-            interaction=result[sl], steps=steps,
-        ))
+        out.append(
+            PairResult(
+                other=other.id,
+                t=t[steps],
+                int=values,
+                overlap=result.overlap[sl],
+                max_int=max_int,
+                t_max_int=float(t[steps[k]]),
+                min_gap=max(0.0, -max_int),
+                overlap_s=float(result.overlap[sl].sum() * dt),
+                c_safe=float(beta(max_int, p.beta.M, p.beta.p, p.beta.alpha)),
+                ego_zone=ego_zone[steps],
+                other_zone=zone,
+                interaction=result[sl],
+                steps=steps,
+            )
+        )
     return tuple(out)
 
 
@@ -232,8 +275,11 @@ def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
         return agent.speed, course
     steps = np.diff(agent.t)
     if steps.max() > 1.01 * steps.min():
-        raise ScenarioError(file, f"track {agent.id}.t", "savgol smoothing needs uniform time "
-                            "steps; set smoothing=none")
+        raise ScenarioError(
+            file,
+            f"track {agent.id}.t",
+            "savgol smoothing needs uniform time steps; set smoothing=none",
+        )
     window = min(p.savgol_window, agent.t.size if agent.t.size % 2 else agent.t.size - 1)
     if window <= p.savgol_order:
         return agent.speed, course

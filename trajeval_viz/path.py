@@ -58,7 +58,9 @@ class ReferencePath:
 
 
 def clothoid_turn(
-    start: tuple[float, float], heading: float, segments: list[tuple[float, float, float]],
+    start: tuple[float, float],
+    heading: float,
+    segments: list[tuple[float, float, float]],
     step: float = 0.05,
 ) -> Array:
     """Integrate a piecewise-linear curvature profile into points (K, 2).
@@ -66,8 +68,10 @@ def clothoid_turn(
     segments: (length m, curvature at start 1/m, curvature at end 1/m); a
     linear ramp of curvature is a clothoid. Points every ``step`` m.
     """
-    kappa = [np.linspace(k0, k1, max(2, int(round(length / step))) + 1)[:-1]
-             for length, k0, k1 in segments]
+    kappa = [
+        np.linspace(k0, k1, max(2, int(round(length / step))) + 1)[:-1]
+        for length, k0, k1 in segments
+    ]
     k = np.concatenate(kappa + [np.array([segments[-1][2]])])
     theta = heading + np.r_[0.0, np.cumsum(0.5 * (k[1:] + k[:-1]) * step)]
     x = start[0] + np.r_[0.0, np.cumsum(0.5 * (np.cos(theta[1:]) + np.cos(theta[:-1])) * step)]

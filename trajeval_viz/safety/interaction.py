@@ -60,9 +60,19 @@ class Interaction:
         start, stop, _ = sl.indices(self.shape[0])
         keep = (self._vertex_rows >= start) & (self._vertex_rows < stop)
         return Interaction(
-            self.overlap[sl], self.area[sl], self.distance[sl], self.value[sl], self.n_v[sl],
-            self.n_o[sl], self.method, self.samples, self.ego[sl], self.opp[sl],
-            self._vertex_rows[keep] - start, self._vertices[keep], self._vertex_count[keep],
+            self.overlap[sl],
+            self.area[sl],
+            self.distance[sl],
+            self.value[sl],
+            self.n_v[sl],
+            self.n_o[sl],
+            self.method,
+            self.samples,
+            self.ego[sl],
+            self.opp[sl],
+            self._vertex_rows[keep] - start,
+            self._vertices[keep],
+            self._vertex_count[keep],
         )
 
     def polygon(self, index: int | tuple[int, ...] = ()) -> Array:

@@ -12,13 +12,23 @@ from .footprints import footprint
 from .model import Lane, MapData, Scenario, check_scenario, make_agent
 from .params import Params
 
-COLUMNS = ("track_id", "object_type", "timestep", "position_x", "position_y", "heading",
-           "velocity_x", "velocity_y", "focal_track_id")
+COLUMNS = (
+    "track_id",
+    "object_type",
+    "timestep",
+    "position_x",
+    "position_y",
+    "heading",
+    "velocity_x",
+    "velocity_y",
+    "focal_track_id",
+)
 RATE_HZ = 10.0
 
 
-def load_av2(path: str | Path, ego: str | None = "AV", map_path: str | Path | None = None
-             ) -> Scenario:
+def load_av2(
+    path: str | Path, ego: str | None = "AV", map_path: str | Path | None = None
+) -> Scenario:
     """Read ``scenario_*.parquet``. ego: a track id, ``"AV"`` (default) or ``"focal"``.
 
     Sizes are not in the data: each agent takes the default footprint of its
@@ -29,8 +39,9 @@ def load_av2(path: str | Path, ego: str | None = "AV", map_path: str | Path | No
     try:
         import pyarrow.parquet as pq
     except ImportError:
-        raise ScenarioError(file, "", "reading Argoverse 2 parquet needs pyarrow: "
-                            "pip install pyarrow") from None
+        raise ScenarioError(
+            file, "", "reading Argoverse 2 parquet needs pyarrow: pip install pyarrow"
+        ) from None
     try:
         table = pq.read_table(path)
     except Exception as err:  # pyarrow raises several types for a damaged file
@@ -50,11 +61,22 @@ def load_av2(path: str | Path, ego: str | None = "AV", map_path: str | Path | No
         kind = str(cols["object_type"][rows[0]])
         length, width = footprint(kind)
         vx, vy = cols["velocity_x"][rows].astype(float), cols["velocity_y"][rows].astype(float)
-        agents.append(make_agent(
-            file, f"track {track[a]}", track[a], cols["timestep"][rows] / RATE_HZ,
-            cols["position_x"][rows], cols["position_y"][rows], length, width,
-            heading=cols["heading"][rows], speed=np.hypot(vx, vy), agent_type=kind, rows=rows + 1,
-        ))
+        agents.append(
+            make_agent(
+                file,
+                f"track {track[a]}",
+                track[a],
+                cols["timestep"][rows] / RATE_HZ,
+                cols["position_x"][rows],
+                cols["position_y"][rows],
+                length,
+                width,
+                heading=cols["heading"][rows],
+                speed=np.hypot(vx, vy),
+                agent_type=kind,
+                rows=rows + 1,
+            )
+        )
     focal = str(cols["focal_track_id"][0]) if track.size else ""
     ego_id = focal if ego == "focal" else (ego or "AV")
     if map_path is None:
@@ -62,10 +84,14 @@ def load_av2(path: str | Path, ego: str | None = "AV", map_path: str | Path | No
         map_path = beside[0] if beside else None
     name = Path(path).stem.removeprefix("scenario_")
     sc = Scenario(
-        name=name, ego=str(ego_id), agents=tuple(agents), params=Params(smoothing="savgol"),
+        name=name,
+        ego=str(ego_id),
+        agents=tuple(agents),
+        params=Params(smoothing="savgol"),
         map=load_av2_map(map_path) if map_path is not None else None,
         description=f"Argoverse 2 scenario {name}; focal track {focal}",
-        source=file, format="av2",
+        source=file,
+        format="av2",
     )
     return check_scenario(sc)
 
@@ -76,8 +102,12 @@ def load_av2_map(path: str | Path) -> MapData:
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
         lanes = tuple(
-            Lane(str(lid), _xy(seg["centerline"]), _xy(seg["left_lane_boundary"]),
-                 _xy(seg["right_lane_boundary"]))
+            Lane(
+                str(lid),
+                _xy(seg["centerline"]),
+                _xy(seg["left_lane_boundary"]),
+                _xy(seg["right_lane_boundary"]),
+            )
             for lid, seg in data.get("lane_segments", {}).items()
         )
         areas = tuple(_xy(a["area_boundary"]) for a in data.get("drivable_areas", {}).values())

@@ -15,14 +15,26 @@ from .footprints import footprint
 from .model import Lane, MapData, Scenario, check_scenario, make_agent
 from .params import Params
 
-VEHICLE_COLUMNS = ("track_id", "frame_id", "timestamp_ms", "agent_type", "x", "y", "vx", "vy",
-                   "psi_rad", "length", "width")
+VEHICLE_COLUMNS = (
+    "track_id",
+    "frame_id",
+    "timestamp_ms",
+    "agent_type",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "psi_rad",
+    "length",
+    "width",
+)
 PEDESTRIAN_COLUMNS = VEHICLE_COLUMNS[:8]  # pedestrian/bicycle files lack psi_rad, length, width
 EARTH_RADIUS = 6378137.0  # m, WGS84 equatorial
 
 
-def load_interaction(path: str | Path, ego: str | None = None, map_path: str | Path | None = None
-                     ) -> Scenario:
+def load_interaction(
+    path: str | Path, ego: str | None = None, map_path: str | Path | None = None
+) -> Scenario:
     """Read an INTERACTION ``*_tracks_*.csv``. The ego defaults to the first track.
 
     map_path: a Lanelet2 ``.osm`` map; by default the only ``.osm`` file beside
@@ -37,9 +49,11 @@ def load_interaction(path: str | Path, ego: str | None = None, map_path: str | P
     for track_id, items in tracks.items():
         items.sort(key=lambda item: _float(item[1], "timestamp_ms", file, item[0]))
         lines = np.array([line for line, _ in items])
-        col = {k: np.array([_float(r, k, file, line) for line, r in items])
-               for k in ("timestamp_ms", "x", "y", "vx", "vy") + (
-                   ("psi_rad", "length", "width") if "psi_rad" in items[0][1] else ())}
+        col = {
+            k: np.array([_float(r, k, file, line) for line, r in items])
+            for k in ("timestamp_ms", "x", "y", "vx", "vy")
+            + (("psi_rad", "length", "width") if "psi_rad" in items[0][1] else ())
+        }
         agent_type = items[0][1]["agent_type"]
         if "length" in col:
             length, width = float(col["length"][0]), float(col["width"][0])
@@ -48,21 +62,35 @@ def load_interaction(path: str | Path, ego: str | None = None, map_path: str | P
         heading = col.get("psi_rad")
         if heading is None:
             heading = np.arctan2(col["vy"], col["vx"])
-        agents.append(make_agent(
-            file, f"track {track_id}", track_id, col["timestamp_ms"] / 1000.0, col["x"], col["y"],
-            length, width, heading=heading, speed=np.hypot(col["vx"], col["vy"]),
-            agent_type=agent_type, rows=lines,
-        ))
+        agents.append(
+            make_agent(
+                file,
+                f"track {track_id}",
+                track_id,
+                col["timestamp_ms"] / 1000.0,
+                col["x"],
+                col["y"],
+                length,
+                width,
+                heading=heading,
+                speed=np.hypot(col["vx"], col["vy"]),
+                agent_type=agent_type,
+                rows=lines,
+            )
+        )
     if not agents:
         raise ScenarioError(file, "", "no track rows")
     if map_path is None:
         beside = sorted(Path(path).parent.glob("*.osm"))
         map_path = beside[0] if len(beside) == 1 else None
     sc = Scenario(
-        name=Path(path).stem, ego=str(ego) if ego is not None else agents[0].id,
-        agents=tuple(agents), params=Params(smoothing="savgol"),
+        name=Path(path).stem,
+        ego=str(ego) if ego is not None else agents[0].id,
+        agents=tuple(agents),
+        params=Params(smoothing="savgol"),
         map=load_lanelet2(map_path) if map_path is not None else None,
-        source=file, format="interaction",
+        source=file,
+        format="interaction",
     )
     return check_scenario(sc)
 
@@ -79,16 +107,24 @@ def _read_rows(path: Path) -> list[tuple[int, dict[str, str]]]:
             if tuple(header) not in (VEHICLE_COLUMNS, PEDESTRIAN_COLUMNS):
                 missing = [c for c in PEDESTRIAN_COLUMNS if c not in header]
                 extra = [c for c in header if c not in VEHICLE_COLUMNS]
-                raise ScenarioError(file, "header", f"not an INTERACTION track file (missing "
-                                    f"{missing or 'none'}, unknown {extra or 'none'})")
+                raise ScenarioError(
+                    file,
+                    "header",
+                    f"not an INTERACTION track file (missing "
+                    f"{missing or 'none'}, unknown {extra or 'none'})",
+                )
             out = []
             for row in reader:
                 line = reader.line_num
                 if not row:
                     continue
                 if len(row) != len(header):
-                    raise ScenarioError(file, "row", f"line {line} has {len(row)} fields, expected "
-                                        f"{len(header)} (truncated file?)")
+                    raise ScenarioError(
+                        file,
+                        "row",
+                        f"line {line} has {len(row)} fields, expected "
+                        f"{len(header)} (truncated file?)",
+                    )
                 out.append((line, dict(zip(header, row, strict=True))))
     except UnicodeDecodeError as err:
         raise ScenarioError(file, "", f"not UTF-8 text ({err.reason})") from None
@@ -101,7 +137,9 @@ def _float(row: dict[str, str], key: str, file: str, line: int) -> float:
     try:
         value = float(row[key])
     except ValueError:
-        raise ScenarioError(file, key, f"expected a number, got {row[key]!r} (line {line})") from None
+        raise ScenarioError(
+            file, key, f"expected a number, got {row[key]!r} (line {line})"
+        ) from None
     if not math.isfinite(value):
         raise ScenarioError(file, key, f"NaN or inf (line {line})")
     return value
@@ -122,8 +160,12 @@ def load_lanelet2(path: str | Path) -> MapData:
     for n in root.iter("node"):
         lat, lon = math.radians(float(n.get("lat"))), math.radians(float(n.get("lon")))
         nodes[n.get("id")] = (EARTH_RADIUS * lon, EARTH_RADIUS * lat)
-    ways = {w.get("id"): np.array([nodes[nd.get("ref")] for nd in w.iter("nd") if nd.get("ref") in nodes])
-            for w in root.iter("way")}
+    ways = {
+        w.get("id"): np.array(
+            [nodes[nd.get("ref")] for nd in w.iter("nd") if nd.get("ref") in nodes]
+        )
+        for w in root.iter("way")
+    }
     lanes = []
     for rel in root.iter("relation"):
         tags = {t.get("k"): t.get("v") for t in rel.iter("tag")}

@@ -31,8 +31,12 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
         raise ScenarioError(file, "", "is a directory, not a scenario file")
     fmt = FORMATS.get(p.suffix.lower())
     if fmt is None:
-        raise ScenarioError(file, "", f"unknown format {p.suffix!r} (known: .json native, "
-                            ".csv INTERACTION, .parquet Argoverse 2)")
+        raise ScenarioError(
+            file,
+            "",
+            f"unknown format {p.suffix!r} (known: .json native, "
+            ".csv INTERACTION, .parquet Argoverse 2)",
+        )
     if fmt == "native" and p.name.startswith("log_map_archive_"):
         raise ScenarioError(file, "", "this is an Argoverse 2 map; open the scenario parquet")
     ego = options.pop("ego", None)

@@ -147,27 +147,35 @@ def make_agent(
             raise ScenarioError(file, f"{where}.{name}", f"expected a list, got shape {arr.shape}")
         bad = np.flatnonzero(~np.isfinite(arr))
         if bad.size:
-            raise ScenarioError(file, f"{where}.{name}", f"NaN or inf ({arr[bad[0]]})", locate(bad[0]))
+            raise ScenarioError(
+                file, f"{where}.{name}", f"NaN or inf ({arr[bad[0]]})", locate(bad[0])
+            )
         values[name] = arr
     n = values["t"].size
     if n == 0:
         raise ScenarioError(file, f"{where}.t", "empty track")
     for name, arr in values.items():
         if arr.size != n:
-            raise ScenarioError(file, f"{where}.{name}",
-                                f"has {arr.size} values but t has {n} (arrays must have one length)")
+            raise ScenarioError(
+                file,
+                f"{where}.{name}",
+                f"has {arr.size} values but t has {n} (arrays must have one length)",
+            )
     steps = np.diff(values["t"])
     if (steps <= 0).any():
         i = int(np.argmax(steps <= 0)) + 1
         what = "duplicate timestamp" if steps[i - 1] == 0 else "timestamps not sorted"
-        raise ScenarioError(file, f"{where}.t", f"{what} ({values['t'][i]} after {values['t'][i - 1]})",
-                            locate(i))
+        raise ScenarioError(
+            file, f"{where}.t", f"{what} ({values['t'][i]} after {values['t'][i - 1]})", locate(i)
+        )
     for name, v in (("length", length), ("width", width)):
         if not (np.isfinite(v) and v > 0):
             raise ScenarioError(file, f"{where}.{name}", f"must be > 0, got {v}")
     if "speed" in values and (values["speed"] < 0).any():
         i = int(np.argmax(values["speed"] < 0))
-        raise ScenarioError(file, f"{where}.speed", f"must be >= 0, got {values['speed'][i]}", locate(i))
+        raise ScenarioError(
+            file, f"{where}.speed", f"must be >= 0, got {values['speed'][i]}", locate(i)
+        )
     t_, x_, y_ = values["t"], values["x"], values["y"]
     head = values.get("heading")
     if head is None:
@@ -175,8 +183,17 @@ def make_agent(
     spd = values.get("speed")
     if spd is None:
         spd = derived_speed(t_, x_, y_)
-    return Agent(str(agent_id), str(agent_type), float(length), float(width), t_, x_, y_,
-                 np.unwrap(head), spd)
+    return Agent(
+        str(agent_id),
+        str(agent_type),
+        float(length),
+        float(width),
+        t_,
+        x_,
+        y_,
+        np.unwrap(head),
+        spd,
+    )
 
 
 def check_scenario(sc: Scenario) -> Scenario:

@@ -29,8 +29,9 @@ def load_native(path: str | Path) -> Scenario:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:
-        raise ScenarioError(file, "", f"malformed JSON: {err.msg} at line {err.lineno} "
-                            f"column {err.colno}") from None
+        raise ScenarioError(
+            file, "", f"malformed JSON: {err.msg} at line {err.lineno} column {err.colno}"
+        ) from None
     return scenario_from_dict(data, file)
 
 
@@ -50,10 +51,15 @@ def scenario_from_dict(data: Any, file: str) -> Scenario:
     base = params_from_dict(data.get("params", {}), file)
     path = _points(data["path"], file, "path") if "path" in data else None
     sc = Scenario(
-        name=name, ego=ego, agents=agents, params=base, path=path,
+        name=name,
+        ego=ego,
+        agents=agents,
+        params=base,
+        path=path,
         map=_map(data["map"], file) if "map" in data else None,
         description=_string(data.get("description", ""), file, "description"),
-        source=file, format="native",
+        source=file,
+        format="native",
     )
     return check_scenario(sc)
 
@@ -67,7 +73,9 @@ def _no_unknown(obj: dict, allowed: set[str], file: str, where: str) -> None:
     for key in obj:
         if key not in allowed:
             field = f"{where}.{key}" if where else key
-            raise ScenarioError(file, field, f"unknown field (allowed: {', '.join(sorted(allowed))})")
+            raise ScenarioError(
+                file, field, f"unknown field (allowed: {', '.join(sorted(allowed))})"
+            )
 
 
 def _string(value: Any, file: str, where: str) -> str:
@@ -98,16 +106,25 @@ def _agent(raw: Any, file: str, where: str) -> Agent:
     for key in AGENT_REQUIRED:
         if key not in raw:
             raise ScenarioError(file, f"{where}.{key}", "missing required field")
-    arrays = {k: _numbers(raw[k], file, f"{where}.{k}") for k in ("t", "x", "y", "heading", "speed")
-              if k in raw}
+    arrays = {
+        k: _numbers(raw[k], file, f"{where}.{k}")
+        for k in ("t", "x", "y", "heading", "speed")
+        if k in raw
+    }
     agent_id = raw["id"]
     if isinstance(agent_id, bool) or not isinstance(agent_id, str | int):
         raise ScenarioError(file, f"{where}.id", f"expected a string, got {agent_id!r}")
     return make_agent(
-        file, where, str(agent_id), arrays["t"], arrays["x"], arrays["y"],
+        file,
+        where,
+        str(agent_id),
+        arrays["t"],
+        arrays["x"],
+        arrays["y"],
         _number(raw["length"], file, f"{where}.length"),
         _number(raw["width"], file, f"{where}.width"),
-        heading=arrays.get("heading"), speed=arrays.get("speed"),
+        heading=arrays.get("heading"),
+        speed=arrays.get("speed"),
         agent_type=_string(raw.get("type", "car"), file, f"{where}.type"),
     )
 
@@ -115,7 +132,7 @@ def _agent(raw: Any, file: str, where: str) -> Agent:
 def _points(raw: Any, file: str, where: str) -> np.ndarray:
     """``{"x": [...], "y": [...]}`` -> (K, 2)."""
     if not isinstance(raw, dict):
-        raise ScenarioError(file, where, "expected an object {\"x\": [...], \"y\": [...]}")
+        raise ScenarioError(file, where, 'expected an object {"x": [...], "y": [...]}')
     _no_unknown(raw, {"x", "y"}, file, where)
     if "x" not in raw or "y" not in raw:
         raise ScenarioError(file, where, "needs both x and y")
@@ -139,17 +156,25 @@ def _map(raw: Any, file: str) -> MapData:
         if not isinstance(lane, dict) or "centerline" not in lane:
             raise ScenarioError(file, where, "expected an object with a centerline")
         _no_unknown(lane, LANE_FIELDS, file, where)
-        lanes.append(Lane(
-            str(lane.get("id", i)), _points(lane["centerline"], file, f"{where}.centerline"),
-            *(_points(lane[k], file, f"{where}.{k}") if k in lane else None for k in ("left", "right")),
-        ))
+        lanes.append(
+            Lane(
+                str(lane.get("id", i)),
+                _points(lane["centerline"], file, f"{where}.centerline"),
+                *(
+                    _points(lane[k], file, f"{where}.{k}") if k in lane else None
+                    for k in ("left", "right")
+                ),
+            )
+        )
     areas = tuple(_points(a, file, f"map.areas[{i}]") for i, a in enumerate(raw.get("areas", [])))
     return MapData(tuple(lanes), areas)
 
 
 def _xy(points: np.ndarray) -> dict[str, list[float]]:
-    return {"x": [round(float(v), 6) for v in points[:, 0]],
-            "y": [round(float(v), 6) for v in points[:, 1]]}
+    return {
+        "x": [round(float(v), 6) for v in points[:, 0]],
+        "y": [round(float(v), 6) for v in points[:, 1]],
+    }
 
 
 def scenario_to_dict(sc: Scenario) -> dict[str, Any]:
@@ -161,8 +186,16 @@ def scenario_to_dict(sc: Scenario) -> dict[str, Any]:
     if sc.path is not None:
         out["path"] = _xy(sc.path)
     out["agents"] = [
-        {"id": a.id, "type": a.type, "length": a.length, "width": a.width,
-         **{k: [round(float(v), 6) for v in getattr(a, k)] for k in ("t", "x", "y", "heading", "speed")}}
+        {
+            "id": a.id,
+            "type": a.type,
+            "length": a.length,
+            "width": a.width,
+            **{
+                k: [round(float(v), 6) for v in getattr(a, k)]
+                for k in ("t", "x", "y", "heading", "speed")
+            },
+        }
         for a in sc.agents
     ]
     if sc.map is not None:

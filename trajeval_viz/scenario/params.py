@@ -131,22 +131,30 @@ def params_from_dict(data: Any, file: str, prefix: str = "params") -> Params:
     for key, value in data.items():
         where = f"{prefix}.{key}"
         if key not in names:
-            raise ScenarioError(file, where, f"unknown parameter (known: {', '.join(sorted(names))})")
+            raise ScenarioError(
+                file, where, f"unknown parameter (known: {', '.join(sorted(names))})"
+            )
         if key in _NESTED:
             if not isinstance(value, dict):
                 raise ScenarioError(file, where, f"expected an object, got {type(value).__name__}")
             for sub, v in value.items():
                 if sub not in _NESTED[key]:
-                    raise ScenarioError(file, f"{where}.{sub}",
-                                        f"unknown parameter (known: {', '.join(_NESTED[key])})")
+                    raise ScenarioError(
+                        file,
+                        f"{where}.{sub}",
+                        f"unknown parameter (known: {', '.join(_NESTED[key])})",
+                    )
                 _check_number(v, file, f"{where}.{sub}")
             defaults = dataclasses.asdict(getattr(Params(), key))
             kwargs[key] = ShapeParams(**{**defaults, **{k: float(v) for k, v in value.items()}})
         elif key in _TYPES:
             want = _TYPES[key]
             if isinstance(value, bool) or not isinstance(value, want):
-                raise ScenarioError(file, where,
-                                    f"expected {want[0].__name__}, got {type(value).__name__} {value!r}")
+                raise ScenarioError(
+                    file,
+                    where,
+                    f"expected {want[0].__name__}, got {type(value).__name__} {value!r}",
+                )
             kwargs[key] = value
         elif value is None and key in ("length", "width"):
             kwargs[key] = None
