@@ -18,6 +18,7 @@ from trajeval_viz.path import ReferencePath, clothoid_turn
 LANE = 3.5  # m, lane width
 CAR = (4.5, 1.8)  # m, length and width
 DT = 0.1  # s
+APPROACH = 8.0  # m of straight approach before the turn
 
 
 def _round(values) -> list[float]:
@@ -94,11 +95,11 @@ def _cross_map(half: float = 60.0) -> dict:
 
 def left_turn_path() -> ReferencePath:
     """Westbound approach, then a 90-degree left turn onto the southbound lane:
-    straight 20 m, clothoid 10 m to R = 10 m, arc, clothoid 10 m back, straight 20 m."""
+    straight 8 m, clothoid 10 m to R = 10 m, arc, clothoid 10 m back, straight 20 m."""
     kmax = 0.1
     arc = (np.pi / 2 - kmax * 10.0) / kmax
     segments = [
-        (20.0, 0.0, 0.0),
+        (APPROACH, 0.0, 0.0),
         (10.0, 0.0, kmax),
         (arc, kmax, kmax),
         (10.0, kmax, 0.0),
@@ -125,7 +126,7 @@ def intersection_yield() -> dict:
     x, y, _, _ = path.pose(s)
     k = int(np.argmin(np.abs(y + LANE / 2)))
     t_conflict = s[k] / v_ego
-    x0 = x[k] - v_opp * (t_conflict + 0.3)  # the opponent is there 0.3 s after the ego
+    x0 = x[k] - v_opp * (t_conflict + 2.5)  # the opponent is there 2.5 s after the ego
     opp = _track(
         "opponent",
         t,
@@ -165,7 +166,7 @@ def _smooth_dip(t: np.ndarray, centre: float, width: float) -> np.ndarray:
 def left_turn_profiles() -> dict:
     """One left-turn path driven with three speed profiles (labelled synthetic)."""
     path = left_turn_path()
-    s_turn = 20.0 + 10.0 + 0.5 * ((np.pi / 2 - 1.0) / 0.1)  # middle of the arc
+    s_turn = APPROACH + 10.0 + 0.5 * ((np.pi / 2 - 1.0) / 0.1)  # middle of the arc
     agents = []
     for name, cruise, turn, width in (
         ("conservative", 5.0, 3.0, 8.0),

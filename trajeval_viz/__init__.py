@@ -11,6 +11,7 @@ from .comfort import comfort_constraints, jerks
 from .efficiency import travel_time
 from .evaluation import Evaluation, PairResult, evaluate
 from .objective import Objective, objective, psi
+from .optimization import OptimizationResult, optimize
 from .safety import METHODS, Ellipse, Interaction, beta, c_safe, interaction, safety_zone
 from .scenario import Params, Scenario, ScenarioError, load_scenario
 
@@ -25,6 +26,7 @@ __all__ = [
     "Evaluation",
     "Interaction",
     "Objective",
+    "OptimizationResult",
     "PairResult",
     "Params",
     "Scenario",
@@ -38,6 +40,7 @@ __all__ = [
     "jerks",
     "load_scenario",
     "objective",
+    "optimize",
     "psi",
     "safety_zone",
     "travel_time",

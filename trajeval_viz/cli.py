@@ -72,6 +72,25 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--against", nargs="+", metavar="ID", help="opponents (default: all others)")
     ev.add_argument("--format", choices=["table", "json", "csv"], default="table")
     ev.set_defaults(run=_cmd_evaluate)
+
+    op = sub.add_parser(
+        "optimize",
+        help="optimize the ego's speed profile (PSO on Q)",
+        description="Minimize Q = w1*T_global + w2*C_safe + psi(C_longi) + "
+        "psi(C_lat) over the ego's speed profile along its path.",
+    )
+    _scenario_args(op)
+    op.add_argument("--seed", type=int, default=0)
+    op.add_argument("--particles", type=int, default=40)
+    op.add_argument("--iterations", type=int, default=60)
+    op.add_argument("--format", choices=["table", "json"], default="table")
+    op.add_argument(
+        "--out",
+        metavar="FILE.json",
+        help="write the scenario with the optimized ego track (native JSON)",
+    )
+    op.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    op.set_defaults(run=_cmd_optimize)
     return parser
 
 
@@ -101,6 +120,48 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         write_csv_rows(ev, sys.stdout)
     else:
         print(format_table(ev))
+    return 0
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .optimization import optimize
+    from .scenario import save_native
+
+    if args.particles < 2 or args.iterations < 1:
+        raise CliError("--particles must be >= 2 and --iterations >= 1")
+    if args.out and Path(args.out).exists() and not args.force:
+        raise CliError(f"{args.out} exists; pass --force to overwrite it")
+    sc = load_with_overrides(args)
+    res = optimize(sc, particles=args.particles, iterations=args.iterations, seed=args.seed)
+    if args.out:
+        save_native(res.scenario, args.out, overwrite=args.force)
+    if args.format == "json":
+        json.dump(res.to_dict(), sys.stdout, indent=1)
+        print()
+    else:
+        d = res.to_dict()
+        rows = [
+            ("max Int", "max_int"),
+            ("C_safe", "c_safe"),
+            ("T_global (s)", "t_global"),
+            ("C_longi (m/s^3)", "c_longi"),
+            ("C_lat (m/s^3)", "c_lat"),
+            ("Q", "q"),
+            ("v_min (m/s)", "v_min"),
+        ]
+        print(
+            f"scenario {sc.name}  ego {sc.ego}  seed {args.seed}  {args.particles} particles x "
+            f"{args.iterations} iterations"
+        )
+        print(f"\n{'':>16} {'before':>12} {'after':>12}")
+        for label, key in rows:
+            print(f"{label:>16} {_num(d['before'][key]):>12} {_num(d['after'][key]):>12}")
+        print(
+            f"\nstop {d['stop_duration']:.1f} s   {d['evaluations']} evaluations in "
+            f"{d['wall_time_s']:.2f} s" + (f"   wrote {args.out}" if args.out else "")
+        )
     return 0
 
 
@@ -202,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     run: Callable[[argparse.Namespace], int] = args.run
     try:
         return run(args)
-    except (ScenarioError, CliError) as err:
+    except (ScenarioError, CliError, FileExistsError) as err:
         print(f"trajeval-viz: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:

@@ -1,0 +1,105 @@
+"""Optimizer speed and quality on the default scenario, all measured in this run.
+
+1. The default budget (40 particles x 60 iterations) over 20 seeds: median wall
+   time (target <= 1 s) and how many seeds find a feasible safe solution
+   (max Int < 0, C_longi <= 0, C_lat <= 0; target >= 19 of 20).
+2. The vectorized swarm against a per-particle loop of the same PSO (same
+   seed, same result): speedup (target >= 20x).
+3. scipy's differential evolution on the same objective (vectorized), with its
+   default budget (until converged, at most 1000 generations) and with the
+   PSO's evaluation budget: best Q and time.
+
+    python benchmarks/optimize.py [--seeds 20] [--no-de]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+import trajeval_viz.data
+from scipy.optimize import differential_evolution
+
+import trajeval_viz as tv
+from trajeval_viz.optimization import PlanningProblem, PSOSettings, pso
+from trajeval_viz.optimization.optimize import seed_profiles
+
+
+def feasible(res) -> bool:
+    a = res.to_dict()["after"]
+    return a["max_int"] < 0 and a["c_longi"] <= 0 and a["c_lat"] <= 0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--no-de", action="store_true")
+    args = parser.parse_args()
+    sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
+
+    runs = [tv.optimize(sc, seed=s) for s in range(args.seeds)]
+    walls = [r.wall_time_s for r in runs]
+    ok = sum(feasible(r) for r in runs)
+    qs = [r.pso.best_value for r in runs]
+    stops = [r.stop_duration for r in runs]
+    vmins = [r.to_dict()["after"]["v_min"] for r in runs]
+    print(
+        f"default budget, {args.seeds} seeds: median wall {statistics.median(walls):.2f} s "
+        f"(max {max(walls):.2f}), feasible safe {ok}/{args.seeds}, best Q median "
+        f"{statistics.median(qs):.3f} (min {min(qs):.3f}), evaluations {runs[0].evaluations}"
+    )
+    print(
+        f"  v_min <= 0.3 m/s in {sum(v <= 0.3 for v in vmins)}/{args.seeds}; "
+        f"full stops (v < 0.1) in {sum(s > 0 for s in stops)}/{args.seeds}, "
+        f"longest {max(stops):.1f} s"
+    )
+
+    prob = PlanningProblem(sc)
+    settings = PSOSettings(seed=0)
+    seeds = seed_profiles(prob)
+
+    def batch(x):
+        return prob.evaluate(x).q
+
+    def loop(x):
+        return np.array([prob.evaluate(xi[None, :]).q[0] for xi in x])
+
+    t0 = time.perf_counter()
+    fast = pso(batch, prob.lower, prob.upper, settings, seeds)
+    t_fast = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    slow = pso(loop, prob.lower, prob.upper, settings, seeds)
+    t_slow = time.perf_counter() - t0
+    same = np.allclose(fast.best_position, slow.best_position)
+    print(
+        f"vectorized swarm {t_fast:.2f} s, per-particle loop {t_slow:.2f} s: "
+        f"speedup {t_slow / t_fast:.1f}x (same result: {same})"
+    )
+
+    if args.no_de:
+        return
+    bounds = list(zip(prob.lower, prob.upper, strict=True))
+
+    def de_fn(x):  # scipy passes (D, S) when vectorized
+        return prob.evaluate(np.atleast_2d(x.T)).q
+
+    for label, kwargs in (
+        ("same budget", {"maxiter": fast.evaluations // (15 * prob.profile.size)}),
+        ("scipy's default budget (maxiter 1000, tol 0.01)", {}),
+    ):
+        t0 = time.perf_counter()
+        de = differential_evolution(
+            de_fn, bounds, seed=0, vectorized=True, updating="deferred", polish=False, **kwargs
+        )
+        dt = time.perf_counter() - t0
+        print(
+            f"differential evolution, {label}: Q {de.fun:.3f} after {de.nfev} evaluations "
+            f"in {dt:.1f} s"
+        )
+    print(f"PSO default budget: best Q {fast.best_value:.3f} after {fast.evaluations} evaluations")
+
+
+if __name__ == "__main__":
+    main()

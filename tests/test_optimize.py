@@ -1,0 +1,138 @@
+"""The optimizer reproduces the paper's decision on the bundled intersection case."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trajeval_viz.data
+
+import trajeval_viz as tv
+from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
+from trajeval_viz.optimization.profile import SpeedProfile
+
+SCENARIO = trajeval_viz.data.DATA_DIR / "intersection_yield.json"
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return tv.load_scenario(SCENARIO)
+
+
+@pytest.fixture(scope="module")
+def result(scenario):
+    return tv.optimize(scenario, seed=0)
+
+
+def test_ego_yields_and_stays_safe_and_comfortable(result):
+    d = result.to_dict()
+    assert d["before"]["max_int"] > 0  # constant speed: the zones overlap
+    after = result.after
+    assert d["after"]["max_int"] < 0  # over the whole horizon, against the opponent
+    assert after.c_longi <= 0 and after.c_lat <= 0
+    assert d["after"]["v_min"] <= 0.3  # slows to a crawl or stops ...
+    # ... before the conflict zone, lets the opponent pass, then proceeds to the goal
+    pair = after.pair("opponent")
+    assert np.all(pair.int < 0)
+    track = result.track
+    slow = track.t[np.argmin(track.speed)]
+    assert track.speed[-1] > 1.0 and slow < after.t_global
+    end = np.array([track.x[-1], track.y[-1]])
+    goal = result.scenario.path[-1]
+    assert np.hypot(*(end - goal)) < 0.5
+    assert d["after"]["t_global"] > d["before"]["t_global"]
+    assert set(d) == {
+        "before",
+        "after",
+        "stop_duration",
+        "evaluations",
+        "wall_time_s",
+        "seed",
+        "particles",
+        "iterations",
+    }
+    assert set(d["after"]) == {"max_int", "c_safe", "t_global", "c_longi", "c_lat", "q", "v_min"}
+
+
+def test_same_seed_same_result(scenario, result):
+    again = tv.optimize(scenario, seed=0)
+    np.testing.assert_array_equal(again.pso.best_position, result.pso.best_position)
+    assert again.after.q == result.after.q
+
+
+def test_a_large_time_weight_changes_the_decision(scenario, result):
+    """w1 = 100: arriving 1.7 s earlier outweighs a small zone overlap."""
+    hurried = tv.optimize(scenario, seed=0, w1=100.0)
+    assert hurried.to_dict()["after"]["max_int"] > 0
+    assert hurried.after.t_global < result.after.t_global - 1.0
+
+
+def test_history_and_callback_and_cancel(scenario):
+    seen = []
+
+    def cb(it):
+        seen.append(it.best_value)
+        if it.index == 5:
+            raise Cancelled
+
+    r = tv.optimize(scenario, seed=1, particles=10, iterations=50, callback=cb)
+    assert r.pso.cancelled and len(seen) == 6
+    assert all(b <= a for a, b in zip(seen, seen[1:], strict=False))  # best-so-far never worsens
+    assert r.history[-1].positions.shape == (10, r.problem.profile.size)
+    tr = r.best_track(3)
+    assert tr.t.size >= 3 and np.isfinite(tr.x).all()
+
+
+def test_speed_profile_is_pinned_and_boxed():
+    prof = SpeedProfile.build(10.0, 0.1, 1.5, v0=4.0, a0=0.5)
+    rng = np.random.default_rng(0)
+    free = rng.uniform(0, 8, (5, prof.size))
+    v, a = prof.speed(free)
+    np.testing.assert_allclose(v[:, 0], 4.0)
+    np.testing.assert_allclose(a[:, 0], 0.5)
+    still = SpeedProfile.build(10.0, 0.1, 1.5, v0=4.0, a0=0.0)
+    v, _ = still.speed(still.fit(np.full((1, still.t.size), 4.0)))
+    np.testing.assert_allclose(v, 4.0, atol=1e-9)  # a B-spline reproduces a constant
+
+
+def test_swarm_batch_equals_per_particle(scenario):
+    prob = PlanningProblem(scenario)
+    x = np.random.default_rng(3).uniform(0, 8, (6, prob.profile.size))
+    batch = prob.evaluate(x).q
+    single = np.array([prob.evaluate(xi[None]).q[0] for xi in x])
+    np.testing.assert_allclose(batch, single, rtol=1e-12)
+
+
+def test_pso_on_a_known_minimum():
+    def sphere(x):
+        return np.sum((x - 0.3) ** 2, axis=1)
+
+    r = pso(sphere, -np.ones(4), np.ones(4), PSOSettings(particles=20, iterations=200, seed=0))
+    np.testing.assert_allclose(r.best_position, 0.3, atol=1e-3)
+
+
+def test_cli_optimize_json_and_out(tmp_path):
+    out = tmp_path / "opt.json"
+    cmd = [
+        sys.executable,
+        "-m",
+        "trajeval_viz",
+        "optimize",
+        "--particles",
+        "12",
+        "--iterations",
+        "10",
+        "--format",
+        "json",
+        "--out",
+        str(out),
+    ]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["particles"] == 12 and d["iterations"] == 10 and d["seed"] == 0
+    assert tv.load_scenario(out).agent("ego").t.size > 3
+    before = out.read_bytes()
+    again = subprocess.run(cmd, capture_output=True, text=True)
+    assert again.returncode == 2 and "--force" in again.stderr and out.read_bytes() == before

@@ -1,0 +1,17 @@
+"""Optimization: the penalized objective Q minimized by a particle swarm over the
+ego's speed profile along its path."""
+
+from .optimize import OptimizationResult, optimize, summary
+from .problem import PlanningProblem
+from .pso import Cancelled, Iteration, PSOSettings, pso
+
+__all__ = [
+    "Cancelled",
+    "Iteration",
+    "OptimizationResult",
+    "PSOSettings",
+    "PlanningProblem",
+    "optimize",
+    "pso",
+    "summary",
+]

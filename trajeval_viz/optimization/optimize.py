@@ -1,0 +1,181 @@
+"""``optimize()``: the ego's speed profile that minimizes Q, found by the swarm."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..evaluation import Evaluation, evaluate
+from ..safety.zone import Array
+from ..scenario.model import Agent, Scenario
+from .problem import PlanningProblem
+from .pso import Iteration, PSOResult, PSOSettings, pso
+
+STOP_SPEED = 0.1  # m/s
+
+
+@dataclass
+class OptimizationResult:
+    """The optimized ego track with the metrics before and after, and the swarm's history."""
+
+    scenario: Scenario  # with the optimized ego track
+    track: Agent
+    before: Evaluation
+    after: Evaluation
+    pso: PSOResult
+    problem: PlanningProblem
+    wall_time_s: float
+    seed: int
+    particles: int
+    iterations: int
+
+    @property
+    def history(self) -> list[Iteration]:
+        return self.pso.history
+
+    @property
+    def evaluations(self) -> int:
+        return self.pso.evaluations
+
+    @property
+    def stop_duration(self) -> float:
+        """Seconds of the optimized track with ego speed < 0.1 m/s."""
+        v, t = self.track.speed, self.track.t
+        dt = np.diff(t, append=t[-1])
+        return float(np.sum(dt[v < STOP_SPEED]))
+
+    def best_track(self, iteration: int) -> Agent:
+        """The best-so-far ego track after ``iteration`` (for scrubbing the history)."""
+        return self.problem_track(self.history[iteration].best_position)
+
+    def problem_track(self, position: Array) -> Agent:
+        return track_agent(self.problem, position)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The documented JSON of ``trajeval-viz optimize --format json``."""
+        return {
+            "before": summary(self.before),
+            "after": summary(self.after),
+            "stop_duration": self.stop_duration,
+            "evaluations": self.evaluations,
+            "wall_time_s": self.wall_time_s,
+            "seed": self.seed,
+            "particles": self.particles,
+            "iterations": self.iterations,
+        }
+
+
+def summary(ev: Evaluation) -> dict[str, float | None]:
+    worst = ev.worst
+    return {
+        "max_int": worst.max_int if worst else None,
+        "c_safe": ev.c_safe,
+        "t_global": ev.t_global,
+        "c_longi": ev.c_longi,
+        "c_lat": ev.c_lat,
+        "q": ev.q,
+        "v_min": float(ev.speed.min()),
+    }
+
+
+def track_agent(problem: PlanningProblem, position: Array) -> Agent:
+    """The ego agent driving the profile ``position`` (D,), cut where it reaches the goal."""
+    tr = problem.track(position[None, :])
+    s, t = tr.s[0], problem.t
+    reached = np.flatnonzero(s >= problem.goal)
+    end = int(reached[0]) + 1 if reached.size else t.size
+    end = max(end, 3)
+    ego = problem.ego
+    return Agent(
+        ego.id,
+        ego.type,
+        ego.length,
+        ego.width,
+        t[:end] + ego.t[0],
+        tr.x[0, :end],
+        tr.y[0, :end],
+        np.unwrap(tr.heading[0, :end]),
+        tr.v[0, :end],
+    )
+
+
+def _ramp(t: Array, start: float, duration: float, a: float, b: float) -> Array:
+    """Smooth (raised-cosine) change from a to b over [start, start + duration]."""
+    u = np.clip((t - start) / duration, 0.0, 1.0)
+    return a + (b - a) * 0.5 * (1 - np.cos(np.pi * u))
+
+
+def seed_profiles(problem: PlanningProblem) -> Array:
+    """Physically meaningful starting particles, as speed profiles fitted to the spline:
+    keep the speed; go first (speed up); brake to a stop (or a crawl) at several
+    times, wait, and go again."""
+    t, p = problem.t, problem.params
+    v0 = problem.profile.v0
+    cruise = min(max(v0, 1.0), p.v_max)
+    profiles = [np.full(t.size, v0), _ramp(t, 0.0, 4.0, v0, p.v_max)]
+    for brake_at in (0.0, 1.5, 3.0, 4.5):
+        for wait in (0.0, 2.0, 4.0, 6.0):
+            for floor in (0.0, 0.3):
+                down = _ramp(t, brake_at, 4.0, v0, floor)
+                go = brake_at + 4.0 + wait
+                profiles.append(np.where(t < go, down, _ramp(t, go, 4.0, floor, cruise)))
+    v = np.clip(np.array(profiles), 0.0, p.v_max)
+    return np.clip(problem.profile.fit(v), problem.lower, problem.upper)
+
+
+def optimize(
+    scenario: Scenario,
+    *,
+    particles: int = 40,
+    iterations: int = 60,
+    seed: int = 0,
+    inertia: tuple[float, float] = (0.9, 0.4),
+    cognitive: float = 1.5,
+    social: float = 1.5,
+    callback: Callable[[Iteration], None] | None = None,
+    **params: Any,
+) -> OptimizationResult:
+    """Minimize Q over the ego's speed profile along its path.
+
+    params: overrides of the scenario's parameters (as for ``evaluate``).
+    callback: called with each :class:`Iteration`; raise
+    :class:`~trajeval_viz.optimization.pso.Cancelled` in it to stop early.
+    """
+    start = time.perf_counter()
+    sc = scenario.with_params(**params) if params else scenario
+    problem = PlanningProblem(sc)
+    settings = PSOSettings(
+        particles=particles,
+        iterations=iterations,
+        inertia=inertia,
+        cognitive=cognitive,
+        social=social,
+        seed=seed,
+    )
+    result = pso(
+        lambda x: problem.evaluate(x).q,
+        problem.lower,
+        problem.upper,
+        settings,
+        seeds=seed_profiles(problem),
+        callback=callback,
+    )
+    track = track_agent(problem, result.best_position)
+    optimized = sc.with_ego_track(track)
+    before, after = evaluate(sc), evaluate(optimized)
+    return OptimizationResult(
+        optimized,
+        track,
+        before,
+        after,
+        result,
+        problem,
+        time.perf_counter() - start,
+        seed,
+        particles,
+        iterations,
+    )

@@ -1,0 +1,167 @@
+"""The planning problem: Q of a whole swarm of speed profiles in one batch.
+
+A candidate is the free control points of a :class:`SpeedProfile`. Its speed
+v(t) is integrated into the progress s(t) along the ego's reference path;
+pose, heading and curvature follow from the path's C2 interpolation, so the
+course stays defined when the ego stands still. Then, for all particles at
+once (particles x time steps, and x samples inside the geometry):
+
+    Q = w1 * T_global + w2 * C_safe + psi(C_longi) + psi(C_lat) [+ psi(C_acc)]
+
+C_safe is beta of the largest Int over every opponent and time step before
+the goal; C_longi, C_lat come from the jerks up to the goal; T_global is the
+time the goal (the path's end) is reached, or ``horizon + remaining /
+v_max`` if it is not. ``psi(C_acc)``, with ``C_acc = max(a - a_max, a_min - a)``,
+enforces the acceleration box; it is 0 for every track that respects it, so
+for those Q is exactly the paper's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..comfort import comfort_constraints, jerks
+from ..efficiency import travel_time
+from ..evaluation import CANDIDATE, align
+from ..objective import psi
+from ..path import ReferencePath
+from ..safety.interaction import interaction
+from ..safety.shaping import beta
+from ..safety.zone import Array, Ellipse, safety_zone
+from ..scenario.errors import ScenarioError
+from ..scenario.model import Agent, Scenario
+from ..scenario.params import Params
+from .profile import SpeedProfile, progress
+
+KNOT_DT = 1.5  # s between control points
+# The swarm aims this far inside the comfort thresholds (m/s^3): exterior
+# penalties let the best particle sit on the boundary, and the exported track,
+# re-evaluated on its own samples, must stay within tau.
+COMFORT_MARGIN = 0.02
+
+
+@dataclass(frozen=True)
+class Breakdown:
+    """Q and its terms for a batch of candidates, arrays of shape (P,)."""
+
+    q: Array
+    t_global: Array
+    c_safe: Array
+    max_int: Array
+    c_longi: Array
+    c_lat: Array
+    c_acc: Array
+    v_min: Array
+
+
+@dataclass(frozen=True)
+class Track:
+    """One candidate on the planning grid: t, s, v, a, x, y, heading (T,)."""
+
+    t: Array
+    s: Array
+    v: Array
+    a: Array
+    x: Array
+    y: Array
+    heading: Array
+
+
+class PlanningProblem:
+    """Everything fixed while the swarm searches: grid, path, opponents, parameters."""
+
+    def __init__(self, scenario: Scenario, params: Params | None = None, knot_dt: float = KNOT_DT):
+        self.scenario = scenario
+        self.params = p = params or scenario.params
+        ego = scenario.agent(scenario.ego)
+        self.ego = ego
+        points = scenario.path if scenario.path is not None else np.stack((ego.x, ego.y), -1)
+        try:
+            self.path = ReferencePath(points)
+        except ValueError as err:
+            raise ScenarioError(scenario.source, "path", str(err)) from None
+        s0 = float(self.path.project([[ego.x[0], ego.y[0]]])[0])
+        self.goal = self.path.length - s0
+        self.s0 = s0
+        v0 = float(ego.speed[0])
+        a0 = float(np.gradient(ego.speed, ego.t)[0]) if ego.t.size > 1 else 0.0
+        self.profile = SpeedProfile.build(
+            p.horizon, p.dt, knot_dt, v0, np.clip(a0, p.a_min, p.a_max)
+        )
+        self.t = self.profile.t
+        self.lower = np.zeros(self.profile.size)
+        self.upper = np.full(self.profile.size, p.v_max)
+        self.length = p.length if p.length is not None else ego.length
+        self.width = p.width if p.width is not None else ego.width
+        self.opponents = [a for a in scenario.agents if a.id != ego.id and a.type != CANDIDATE]
+        self._opp = [self._aligned(o) for o in self.opponents]
+
+    def _aligned(self, other: Agent) -> tuple[np.ndarray, Ellipse]:
+        """Opponent zones on the planning grid (times relative to the ego's start)."""
+        p = self.params
+        steps, x, y, h, v = align(other, self.t + self.ego.t[0])
+        zones = safety_zone(
+            x, y, h, v, p.length or other.length, p.width or other.width, p.ttc_th, p.d_safe
+        )
+        return steps, zones
+
+    def track(self, free: Array) -> Track:
+        """The candidate's states on the grid; free (..., D)."""
+        v, a = self.profile.speed(free)
+        v = np.maximum(v, 0.0)
+        s = progress(self.t, v)
+        x, y, heading, _ = self.path.pose(self.s0 + np.minimum(s, self.goal))
+        return Track(self.t, s, v, a, x, y, heading)
+
+    def evaluate(self, free: Array) -> Breakdown:
+        """Q with every term for candidates (P, D), all in one batch."""
+        p = self.params
+        free = np.atleast_2d(free)
+        tr = self.track(free)
+        before_goal = tr.s < self.goal  # (P, T): the steps that count
+        t_global = travel_time(self.t, tr.s, self.goal, p.v_max)
+
+        # comfort up to the goal (after it the ego has arrived)
+        j_long, j_lat = jerks(self.t, tr.v, tr.heading)
+        mask = np.concatenate((before_goal[:, :1], before_goal[:, :-1]), axis=1)
+        c_longi, c_lat = comfort_constraints(
+            np.where(mask, j_long, 0.0),
+            np.where(mask, j_lat, 0.0),
+            max(p.tau_long - COMFORT_MARGIN, 0.0),
+            max(p.tau_lat - COMFORT_MARGIN, 0.0),
+        )
+        c_acc = np.max(np.where(mask, np.maximum(tr.a - p.a_max, p.a_min - tr.a), -np.inf), axis=1)
+        c_acc = np.where(np.isfinite(c_acc), c_acc, -1.0)
+
+        max_int = np.full(free.shape[0], -np.inf)
+        for steps, opp in self._opp:
+            if steps.size == 0:
+                continue
+            ego = safety_zone(
+                tr.x[:, steps],
+                tr.y[:, steps],
+                tr.heading[:, steps],
+                tr.v[:, steps],
+                self.length,
+                self.width,
+                p.ttc_th,
+                p.d_safe,
+            )
+            value = interaction(ego, opp, p.samples, p.method).value  # (P, S)
+            value = np.where(before_goal[:, steps], value, -np.inf)
+            max_int = np.maximum(max_int, value.max(axis=1))
+        finite = np.isfinite(max_int)
+        c_safe = np.where(
+            finite, beta(np.where(finite, max_int, 0.0), p.beta.M, p.beta.p, p.beta.alpha), 0.0
+        )
+        q = (
+            p.w1 * t_global
+            + p.w2 * c_safe
+            + psi(c_longi, p.psi.M, p.psi.p)
+            + psi(c_lat, p.psi.M, p.psi.p)
+            + psi(c_acc, p.psi.M, p.psi.p)
+        )
+        v_min = np.min(np.where(mask, tr.v, np.inf), axis=1)
+        return Breakdown(q, t_global, c_safe, max_int, c_longi, c_lat, c_acc, v_min)

@@ -1,0 +1,130 @@
+"""A vectorized, seeded, inspectable particle swarm optimizer with box constraints."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..safety.zone import Array
+
+
+@dataclass(frozen=True)
+class PSOSettings:
+    """Inertia decreases linearly from ``inertia[0]`` to ``inertia[1]``; cognitive
+    and social coefficients; particle velocities are clamped to
+    ``velocity_clamp`` x the box width. Stops after ``iterations``, or after
+    ``patience`` iterations without a relative improvement of ``tol``."""
+
+    particles: int = 40
+    iterations: int = 60
+    inertia: tuple[float, float] = (0.9, 0.4)
+    cognitive: float = 1.5
+    social: float = 1.5
+    velocity_clamp: float = 0.25
+    patience: int = 25
+    tol: float = 1e-6
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.particles < 2 or self.iterations < 1:
+            raise ValueError(
+                f"need particles >= 2 and iterations >= 1, got {self.particles}, {self.iterations}"
+            )
+        if min(self.inertia) < 0 or self.cognitive < 0 or self.social < 0:
+            raise ValueError("inertia, cognitive and social coefficients must be >= 0")
+        if not 0 < self.velocity_clamp <= 1:
+            raise ValueError(f"velocity_clamp must be in (0, 1], got {self.velocity_clamp}")
+
+
+@dataclass
+class Iteration:
+    """What the swarm looked like after one iteration."""
+
+    index: int
+    best_value: float
+    best_position: Array  # (D,)
+    positions: Array  # (P, D)
+    values: Array  # (P,)
+    evaluations: int
+
+
+@dataclass
+class PSOResult:
+    best_position: Array
+    best_value: float
+    evaluations: int
+    iterations: int
+    history: list[Iteration] = field(default_factory=list)
+    cancelled: bool = False
+
+
+class Cancelled(Exception):
+    """Raised by a progress callback to stop the swarm (the best so far is kept)."""
+
+
+def pso(
+    fn: Callable[[Array], Array],
+    lower: Array,
+    upper: Array,
+    settings: PSOSettings,
+    seeds: Array | None = None,
+    callback: Callable[[Iteration], None] | None = None,
+) -> PSOResult:
+    """Minimise ``fn`` (a batch function (P, D) -> (P,)) over the box [lower, upper].
+
+    ``seeds`` (S, D) replace the first S random particles. Positions that leave
+    the box are clipped to it and their velocity component is zeroed.
+    ``callback`` gets every :class:`Iteration`; raising :class:`Cancelled` in it
+    stops the run early.
+    """
+    rng = np.random.default_rng(settings.seed)
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    width = upper - lower
+    n = settings.particles
+    x = lower + rng.random((n, lower.size)) * width
+    if seeds is not None and len(seeds):
+        k = min(len(seeds), n)
+        x[:k] = np.clip(seeds[:k], lower, upper)
+    vmax = settings.velocity_clamp * width
+    vel = (rng.random(x.shape) * 2 - 1) * vmax * 0.5
+    f = np.asarray(fn(x), float)
+    evaluations = n
+    pbest, pbest_f = x.copy(), f.copy()
+    g = int(np.argmin(f))
+    gbest, gbest_f = x[g].copy(), float(f[g])
+    history = [Iteration(0, gbest_f, gbest.copy(), x.copy(), f.copy(), evaluations)]
+    stall, cancelled = 0, False
+    try:
+        if callback:
+            callback(history[-1])
+        for it in range(1, settings.iterations + 1):
+            w0, w1 = settings.inertia
+            w = w0 + (w1 - w0) * (it - 1) / max(1, settings.iterations - 1)
+            r1, r2 = rng.random(x.shape), rng.random(x.shape)
+            vel = (
+                w * vel + settings.cognitive * r1 * (pbest - x) + settings.social * r2 * (gbest - x)
+            )
+            vel = np.clip(vel, -vmax, vmax)
+            x = x + vel
+            out = (x < lower) | (x > upper)
+            x = np.clip(x, lower, upper)
+            vel[out] = 0.0
+            f = np.asarray(fn(x), float)
+            evaluations += n
+            better = f < pbest_f
+            pbest[better], pbest_f[better] = x[better], f[better]
+            g = int(np.argmin(pbest_f))
+            improved = pbest_f[g] < gbest_f - settings.tol * max(1.0, abs(gbest_f))
+            if pbest_f[g] < gbest_f:
+                gbest, gbest_f = pbest[g].copy(), float(pbest_f[g])
+            stall = 0 if improved else stall + 1
+            history.append(Iteration(it, gbest_f, gbest.copy(), x.copy(), f.copy(), evaluations))
+            if callback:
+                callback(history[-1])
+            if stall >= settings.patience:
+                break
+    except Cancelled:
+        cancelled = True
+    return PSOResult(gbest, gbest_f, evaluations, history[-1].index, history, cancelled)
