@@ -82,13 +82,18 @@ def main() -> None:
         return
     bounds = list(zip(prob.lower, prob.upper, strict=True))
 
-    def de_fn(x):  # scipy passes (D, S) when vectorized
-        return prob.evaluate(np.atleast_2d(x.T)).q
+    count = [0]
+
+    def de_fn(x):  # scipy passes (D, S) when vectorized; count the candidates ourselves
+        x = np.atleast_2d(x.T)
+        count[0] += len(x)
+        return prob.evaluate(x).q
 
     for label, kwargs in (
-        ("same budget", {"maxiter": fast.evaluations // (15 * prob.profile.size)}),
+        ("same budget", {"maxiter": max(1, fast.evaluations // (15 * prob.profile.size) - 1)}),
         ("scipy's default budget (maxiter 1000, tol 0.01)", {}),
     ):
+        count[0] = 0
         t0 = time.perf_counter()
         de = differential_evolution(
             de_fn, bounds, seed=0, vectorized=True, updating="deferred", polish=False, **kwargs

@@ -91,6 +91,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     op.add_argument("--force", action="store_true", help="overwrite --out if it exists")
     op.set_defaults(run=_cmd_optimize)
+
+    rc = sub.add_parser(
+        "record",
+        help="save the evaluation (and optimization) as a rerun .rrd",
+        description="Write a rerun recording with a ready layout; open it with 'rerun FILE.rrd'.",
+    )
+    _scenario_args(rc)
+    rc.add_argument("-o", "--output", required=True, metavar="FILE.rrd")
+    rc.add_argument("--optimize", action="store_true", help="also run and record the optimizer")
+    rc.add_argument("--seed", type=int, default=0)
+    rc.add_argument("--force", action="store_true", help="overwrite FILE.rrd if it exists")
+    rc.set_defaults(run=_cmd_record)
     return parser
 
 
@@ -162,6 +174,27 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             f"\nstop {d['stop_duration']:.1f} s   {d['evaluations']} evaluations in "
             f"{d['wall_time_s']:.2f} s" + (f"   wrote {args.out}" if args.out else "")
         )
+    return 0
+
+
+def _cmd_record(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .evaluation import evaluate
+    from .recording import record
+
+    out = Path(args.output)
+    if out.exists() and not args.force:
+        raise CliError(f"{out} exists; pass --force to overwrite it")
+    sc = load_with_overrides(args)
+    if args.optimize:
+        from .optimization import optimize
+
+        res = optimize(sc, seed=args.seed)
+        record(res.after, out, optimization=res, overwrite=args.force)
+    else:
+        record(evaluate(sc), out, overwrite=args.force)
+    print(f"wrote {out}  (open it with: rerun {out})")
     return 0
 
 

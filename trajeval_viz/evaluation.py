@@ -66,13 +66,15 @@ class Evaluation:
     """Everything the paper's criteria say about the ego's track in a scenario.
 
     t, speed, course: the ego's time steps (s), speed (m/s) and course (rad)
-    after smoothing; j_long, j_lat (m/s^3) per step.
+    after smoothing; j_long, j_lat (m/s^3) per step; ego_zone (T,) its safety
+    zones.
     """
 
     scenario: Scenario
     ego: str
     params: Params
     pairs: tuple[PairResult, ...]
+    ego_zone: Ellipse
     t: Array
     speed: Array
     course: Array
@@ -165,6 +167,7 @@ def evaluate(
         ego_agent.id,
         p,
         pairs,
+        ego_zone,
         t,
         speed,
         course,

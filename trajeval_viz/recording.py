@@ -1,0 +1,412 @@
+"""Save an evaluation (and optionally an optimization run) as a rerun ``.rrd``.
+
+The scene is logged in 3D at z ~ 0 and shown by a view looking straight down
+(x east, y north), since rerun's 2D views put y downwards.
+
+One :class:`rerun.RecordingStream` per recording, no global state. Timelines:
+``time`` (scenario seconds) and, for optimization runs, ``pso_iteration``.
+Bulk series go through ``send_columns``. Entities:
+
+    world/map/lanes, world/map/areas                      static outlines
+    world/agents/<id>/trajectory                          static polyline
+    world/agents/<id>/box                                 footprint per step
+    world/zones/<id>                                      safety-zone outline per step,
+                                                          red while overlapping the ego
+    world/pairs/<id>/polygon                              intersection polygon (overlap steps)
+    world/pairs/<id>/gap, world/pairs/<id>/gap_points     N_v - N_o segment (separated steps)
+    int/<id>, int/zero                                    Int(t)
+    jerk/j_long, jerk/j_lat, jerk/tau_plus, jerk/tau_minus  m/s^3
+    summary                                               C_safe, T_global, Q and its terms, params
+    pso/best_q, pso/spread, world/pso/best_track,         on pso_iteration
+    world/pso/best_zones
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import uuid
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .evaluation import Evaluation
+from .safety.zone import Array, Ellipse, safety_zone
+
+EGO = (66, 135, 245)
+OTHER = (245, 158, 66)
+OVERLAP = (230, 57, 70)
+CLEAR = (46, 204, 113)
+GAP = (120, 120, 120)
+MAP = (180, 180, 180)
+OUTLINE_SAMPLES = 48
+
+
+def entity(name: str) -> str:
+    """A safe entity-path part for an agent id."""
+    return re.sub(r"[^A-Za-z0-9_\-]", "_", name) or "_"
+
+
+def _range(values: Array, pad: float = 0.1) -> list[float]:
+    lo, hi = float(np.min(values)), float(np.max(values))
+    span = max(hi - lo, 1e-3)
+    return [lo - pad * span, hi + pad * span]
+
+
+def blueprint(ev: Evaluation | None = None, optimizer: bool = False) -> rrb.Blueprint:
+    """A top view of the scene (x east, y north) beside Int(t), jerks and the summary.
+
+    The scene is a 3D view looking straight down, so that y points up as on a map
+    (rerun's 2D views put y down). With ``ev`` the camera frames the scene and the
+    plots' value ranges fit the data; ``optimizer`` adds the PSO progress plot
+    (timeline ``pso_iteration``).
+    """
+    eye, int_axis, jerk_axis = None, None, None
+    if ev is not None:
+        xy = np.concatenate([np.stack((a.x, a.y), -1) for a in ev.scenario.agents])
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        centre, extent = (lo + hi) / 2, float(max(np.max(hi - lo), 20.0))
+        eye = rrb.EyeControls3D(
+            position=[centre[0], centre[1], 1.1 * extent],
+            look_target=[centre[0], centre[1], 0.0],
+            eye_up=[0.0, 1.0, 0.0],
+        )
+        ints = [p.int for p in ev.pairs if p.t.size]
+        if ints:
+            int_axis = rrb.ScalarAxis(range=_range(np.concatenate(ints + [np.zeros(1)])))
+        tau = ev.params.tau_long
+        jerk_axis = rrb.ScalarAxis(range=_range(np.r_[ev.j_long, ev.j_lat, tau, -tau]))
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(
+                name="Scene (top view)", origin="/world", eye_controls=eye, line_grid=False
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="Int(t)", origin="/int", axis_y=int_axis),
+                rrb.TimeSeriesView(name="Jerk", origin="/jerk", axis_y=jerk_axis),
+                *(
+                    [rrb.TimeSeriesView(name="Optimizer (pso_iteration)", origin="/pso")]
+                    if optimizer
+                    else []
+                ),
+                rrb.TextDocumentView(name="Summary", origin="/summary"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def outlines(zones: Ellipse, samples: int = OUTLINE_SAMPLES) -> Array:
+    """Closed outlines (N, samples + 1, 2) of a flat batch of ellipses."""
+    pts = zones.boundary(samples)
+    return np.concatenate((pts, pts[:, :1]), axis=1)
+
+
+def boxes(x: Array, y: Array, heading: Array, length: float, width: float) -> Array:
+    """Closed footprint rectangles (N, 5, 2)."""
+    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1], [1, 1]]) * [length / 2, width / 2]
+    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
+    return np.stack(
+        (
+            x[:, None] + c * corners[:, 0] - s * corners[:, 1],
+            y[:, None] + s * corners[:, 0] + c * corners[:, 1],
+        ),
+        axis=-1,
+    )
+
+
+def _time(t: Array) -> list[rr.TimeColumn]:
+    return [rr.TimeColumn("time", duration=np.asarray(t, dtype=np.float64))]
+
+
+def lift(points: Array, z: float = 0.0) -> Array:
+    """(..., 2) -> (..., 3) at height z (m): the scene is drawn in 3D, looked at from above."""
+    pts = np.asarray(points, dtype=np.float64)
+    return np.concatenate((pts, np.full(pts.shape[:-1] + (1,), z)), axis=-1)
+
+
+def _strips(
+    rec, path: str, t: Array, strips: Array, colors, z: float = 0.05, radius: float = 0.08
+) -> None:
+    """One strip per time step; colors (3,) or (T, 3)."""
+    colors = np.broadcast_to(np.asarray(colors, np.uint8), (len(t), 3))
+    rr.send_columns(
+        path,
+        indexes=_time(t),
+        columns=rr.LineStrips3D.columns(
+            strips=list(lift(strips, z)), colors=colors, radii=np.full(len(t), radius)
+        ),
+        recording=rec,
+    )
+
+
+def _log_map(rec, ev: Evaluation) -> None:
+    m = ev.scenario.map
+    if m is None:
+        return
+    lines = [lift(lane.centerline) for lane in m.lanes]
+    bounds = [lift(b) for lane in m.lanes for b in (lane.left, lane.right) if b is not None]
+    if lines:
+        rec.log(
+            "world/map/lanes", rr.LineStrips3D(lines, colors=(70, 70, 70), radii=0.04), static=True
+        )
+    if bounds:
+        rec.log(
+            "world/map/boundaries", rr.LineStrips3D(bounds, colors=MAP, radii=0.06), static=True
+        )
+    if m.areas:
+        closed = [lift(np.concatenate((a, a[:1]))) for a in m.areas]
+        rec.log(
+            "world/map/areas",
+            rr.LineStrips3D(closed, colors=(110, 110, 110), radii=0.08),
+            static=True,
+        )
+
+
+def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
+    sc = ev.scenario
+    ego = sc.agent(ev.ego)
+    any_overlap = np.zeros(ev.t.size, dtype=bool)
+    for pair in ev.pairs:
+        any_overlap[pair.steps] |= pair.overlap
+    for agent in sc.agents:
+        color = EGO if agent.id == ego.id else OTHER
+        rec.log(
+            f"world/agents/{entity(agent.id)}/trajectory",
+            rr.LineStrips3D(
+                [lift(np.stack((agent.x, agent.y), -1), 0.02)], colors=color, radii=0.05
+            ),
+            static=True,
+        )
+    _strips(
+        rec,
+        f"world/agents/{entity(ego.id)}/box",
+        ev.t,
+        boxes(ego.x, ego.y, ego.heading, ego.length, ego.width),
+        EGO,
+    )
+    _strips(
+        rec,
+        f"world/zones/{entity(ego.id)}",
+        ev.t,
+        outlines(ev.ego_zone),
+        np.where(any_overlap[:, None], OVERLAP, EGO),
+    )
+    for pair in ev.pairs:
+        if pair.t.size == 0:
+            continue
+        name, other = entity(pair.other), sc.agent(pair.other)
+        z = pair.other_zone
+        heading = np.asarray(z.theta)
+        _strips(
+            rec,
+            f"world/agents/{name}/box",
+            pair.t,
+            boxes(np.asarray(z.cx), np.asarray(z.cy), heading, other.length, other.width),
+            OTHER,
+        )
+        _strips(
+            rec,
+            f"world/zones/{name}",
+            pair.t,
+            outlines(z),
+            np.where(pair.overlap[:, None], OVERLAP, CLEAR),
+        )
+        r = pair.interaction
+        shapes = {int(i): r.polygon(int(i)) for i in np.flatnonzero(pair.overlap)}
+        shapes = {i: np.concatenate((p, p[:1])) for i, p in shapes.items() if len(p) >= 3}
+        polys = list(shapes.values())
+        has_poly = np.isin(np.arange(pair.t.size), list(shapes)).astype(int)
+        if polys:
+            rr.send_columns(
+                f"world/pairs/{name}/polygon",
+                indexes=_time(pair.t),
+                columns=rr.LineStrips3D.columns(
+                    strips=[lift(q, 0.1) for q in polys],
+                    colors=[OVERLAP] * len(polys),
+                    radii=[0.15] * len(polys),
+                ).partition(has_poly),
+                recording=rec,
+            )
+        gap = ~pair.overlap
+        segments = np.stack((r.n_v, r.n_o), axis=1)[gap]
+        counts = gap.astype(int)
+        if segments.size:
+            rr.send_columns(
+                f"world/pairs/{name}/gap",
+                indexes=_time(pair.t),
+                columns=rr.LineStrips3D.columns(
+                    strips=list(lift(segments, 0.1)),
+                    colors=[GAP] * len(segments),
+                    radii=[0.06] * len(segments),
+                ).partition(counts),
+                recording=rec,
+            )
+            rr.send_columns(
+                f"world/pairs/{name}/gap_points",
+                indexes=_time(pair.t),
+                columns=rr.Points3D.columns(
+                    positions=lift(segments.reshape(-1, 2), 0.1),
+                    radii=np.full(2 * len(segments), 0.25),
+                ).partition(2 * counts),
+                recording=rec,
+            )
+        rr.send_columns(
+            f"int/{name}",
+            indexes=_time(pair.t),
+            columns=rr.Scalars.columns(scalars=pair.int),
+            recording=rec,
+        )
+        rec.log(f"int/{name}", rr.SeriesLines(names=f"Int vs {pair.other}"), static=True)
+
+
+def _log_series(rec, ev: Evaluation) -> None:
+    p = ev.params
+    rr.send_columns(
+        "int/zero",
+        indexes=_time(ev.t),
+        columns=rr.Scalars.columns(scalars=np.zeros(ev.t.size)),
+        recording=rec,
+    )
+    rec.log("int/zero", rr.SeriesLines(colors=(128, 128, 128), names="0"), static=True)
+    series = {
+        "j_long": (ev.j_long, (31, 119, 180)),
+        "j_lat": (ev.j_lat, (214, 39, 40)),
+        "tau_plus": (np.full(ev.t.size, p.tau_long), (150, 150, 150)),
+        "tau_minus": (np.full(ev.t.size, -p.tau_long), (150, 150, 150)),
+    }
+    labels = {"tau_plus": "+tau", "tau_minus": "-tau"}
+    for name, (values, color) in series.items():
+        rr.send_columns(
+            f"jerk/{name}",
+            indexes=_time(ev.t),
+            columns=rr.Scalars.columns(scalars=values),
+            recording=rec,
+        )
+        rec.log(
+            f"jerk/{name}", rr.SeriesLines(colors=color, names=labels.get(name, name)), static=True
+        )
+
+
+def summary_markdown(ev: Evaluation, extra: str = "") -> str:
+    o, worst = ev.objective, ev.worst
+    rows = [
+        ("C_safe", f"{ev.c_safe:.6g}"),
+        (
+            "max Int",
+            f"{worst.max_int:.4g} (vs {worst.other} at t = {worst.t_max_int:.2f} s)"
+            if worst
+            else "-",
+        ),
+        ("T_global", f"{ev.t_global:.3f} s"),
+        ("C_longi / C_lat", f"{ev.c_longi:+.4f} / {ev.c_lat:+.4f} m/s³"),
+        ("Q", f"{ev.q:.6g}"),
+        (
+            "Q terms",
+            f"w1·T {float(o.time_term):.4g}, w2·C_safe {float(o.safety_term):.4g}, "
+            f"ψ(C_longi) {float(o.longi_penalty):.4g}, ψ(C_lat) {float(o.lat_penalty):.4g}",
+        ),
+    ]
+    table = "\n".join(f"| {k} | {v} |" for k, v in rows)
+    return (
+        f"# {ev.scenario.name}: ego {ev.ego}\n\n| criterion | value |\n|---|---|\n{table}\n\n"
+        f"{extra}## Parameters\n\n```json\n{json.dumps(ev.params.to_dict(), indent=1)}\n```\n"
+    )
+
+
+def _log_optimization(rec, opt) -> None:
+    hist = opt.history
+    it = np.array([h.index for h in hist])
+    index = [rr.TimeColumn("pso_iteration", sequence=it)]
+    best = np.array([h.best_value for h in hist])
+    spread = np.array([float(np.mean(np.std(h.positions, axis=0))) for h in hist])
+    rr.send_columns(
+        "pso/best_q",
+        indexes=index,
+        columns=rr.Scalars.columns(scalars=np.log10(np.maximum(best, 1e-300))),
+        recording=rec,
+    )
+    rec.log("pso/best_q", rr.SeriesLines(names="log10 best Q"), static=True)
+    rr.send_columns(
+        "pso/spread", indexes=index, columns=rr.Scalars.columns(scalars=spread), recording=rec
+    )
+    rec.log("pso/spread", rr.SeriesLines(names="swarm spread (m/s)"), static=True)
+    tracks = [opt.best_track(k) for k in range(len(hist))]
+    rr.send_columns(
+        "world/pso/best_track",
+        indexes=index,
+        columns=rr.LineStrips3D.columns(
+            strips=[lift(np.stack((a.x, a.y), -1), 0.03) for a in tracks],
+            colors=[(155, 89, 182)] * len(tracks),
+            radii=[0.08] * len(tracks),
+        ),
+        recording=rec,
+    )
+    p = opt.problem.params
+    zones, counts = [], []
+    for a in tracks:
+        k = np.arange(0, a.t.size, 10)
+        z = safety_zone(
+            a.x[k], a.y[k], a.heading[k], a.speed[k], a.length, a.width, p.ttc_th, p.d_safe
+        )
+        zones.extend(lift(outlines(z, 32), 0.03))
+        counts.append(k.size)
+    rr.send_columns(
+        "world/pso/best_zones",
+        indexes=index,
+        columns=rr.LineStrips3D.columns(
+            strips=zones, colors=[(155, 89, 182)] * len(zones), radii=[0.04] * len(zones)
+        ).partition(counts),
+        recording=rec,
+    )
+    before = opt.before.scenario.agent(opt.before.ego)
+    rec.log(
+        "world/agents/original_ego/trajectory",
+        rr.LineStrips3D(
+            [lift(np.stack((before.x, before.y), -1), 0.02)], colors=(150, 150, 255), radii=0.04
+        ),
+        static=True,
+    )
+
+
+def record(ev: Evaluation, path: str | Path, *, optimization=None, overwrite: bool = False) -> Path:
+    """Write ``ev`` (the optimized run's evaluation if ``optimization`` is given) to ``path``.
+
+    Refuses to replace an existing file unless ``overwrite`` (FileExistsError).
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} exists; refusing to overwrite it")
+    rec = rr.RecordingStream("trajeval-viz", recording_id=str(uuid.uuid4()))
+    tmp = path.with_name(path.name + ".part")
+    rec.save(tmp, default_blueprint=blueprint(ev, optimizer=optimization is not None))
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    _log_map(rec, ev)
+    _log_agents_and_pairs(rec, ev)
+    _log_series(rec, ev)
+    extra = ""
+    if optimization is not None:
+        _log_optimization(rec, optimization)
+        d = optimization.to_dict()
+        extra = (
+            "## Optimization\n\n| | before | after |\n|---|---|---|\n"
+            + "\n".join(
+                f"| {k} | {d['before'][k]:.6g} | {d['after'][k]:.6g} |"
+                for k in d["after"]
+                if d["before"][k] is not None and d["after"][k] is not None
+            )
+            + f"\n\nstop {d['stop_duration']:.1f} s, {d['evaluations']} evaluations, "
+            f"{d['wall_time_s']:.2f} s, seed {d['seed']}\n\n"
+        )
+    rec.log(
+        "summary",
+        rr.TextDocument(summary_markdown(ev, extra), media_type=rr.MediaType.MARKDOWN),
+        static=True,
+    )
+    rec.flush()
+    rec.disconnect()
+    tmp.replace(path)
+    return path
