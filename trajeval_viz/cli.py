@@ -103,6 +103,22 @@ def build_parser() -> argparse.ArgumentParser:
     rc.add_argument("--seed", type=int, default=0)
     rc.add_argument("--force", action="store_true", help="overwrite FILE.rrd if it exists")
     rc.set_defaults(run=_cmd_record)
+
+    ap = sub.add_parser(
+        "app",
+        help="start the interactive debugger (a local web app)",
+        description="Serve the viser debugger and print its URL.",
+    )
+    ap.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        metavar="SCENARIO",
+        help="scenario file; default: the bundled intersection_yield.json",
+    )
+    ap.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
+    ap.add_argument("--port", type=int, default=8080)
+    ap.set_defaults(run=_cmd_app)
     return parser
 
 
@@ -195,6 +211,21 @@ def _cmd_record(args: argparse.Namespace) -> int:
     else:
         record(evaluate(sc), out, overwrite=args.force)
     print(f"wrote {out}  (open it with: rerun {out})")
+    return 0
+
+
+def _cmd_app(args: argparse.Namespace) -> int:
+    try:
+        from trajeval_viz_app import run
+    except ImportError as err:
+        raise CliError(
+            f"the debugger UI is not installed ({err}); reinstall trajeval-viz"
+        ) from None
+    from .scenario import load_scenario
+
+    path = args.scenario or _default_scenario()
+    load_scenario(path)  # a bad file is a one-line error before any server starts
+    run(path, host=args.host, port=args.port)
     return 0
 
 

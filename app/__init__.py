@@ -1,0 +1,30 @@
+"""The trajeval-viz debugger: a viser web app (UI only; every number comes from
+``trajeval_viz``). Installed as the package ``trajeval_viz_app`` (this folder is
+``app/`` in the repository), started by ``trajeval-viz app``."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from .gui import DebuggerApp
+from .session import Session
+
+
+def start(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080) -> DebuggerApp:
+    """Open ``scenario`` and serve the debugger (returns once the server is up)."""
+    return DebuggerApp(Session.open(scenario), host=host, port=port)
+
+
+def run(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080) -> None:
+    """Serve until interrupted."""
+    app = start(scenario, host, port)
+    print(f"trajeval-viz debugger on {app.url}  (Ctrl+C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        app.server.stop()
+
+
+__all__ = ["DebuggerApp", "Session", "run", "start"]

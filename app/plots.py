@@ -1,0 +1,167 @@
+"""uPlot data for the side-panel plots. A vertical cursor at the current time is
+drawn as an extra series over two duplicated x samples (uPlot has no markers)."""
+
+from __future__ import annotations
+
+import numpy as np
+from viser import uplot
+
+import trajeval_viz as tv
+
+PALETTE = ("#e6394a", "#f59e42", "#2ecc71", "#9b59b6", "#1f77b4", "#8c564b")
+CURSOR = "#444444"
+MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
+
+
+def scales(x: np.ndarray, ys) -> dict[str, uplot.Scale]:
+    """Explicit ranges: uPlot's auto-range fails on NaN, which marks gaps here."""
+    finite = np.concatenate([np.asarray(y)[np.isfinite(y)] for y in ys] + [np.zeros(0)])
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (-1.0, 1.0)
+    pad = 0.06 * max(hi - lo, 1e-6)
+    x0, x1 = float(np.nanmin(x)), float(np.nanmax(x))
+    return {
+        "x": uplot.Scale(time=False, auto=False, range=(x0, x1 if x1 > x0 else x0 + 1.0)),
+        "y": uplot.Scale(auto=False, range=(lo - pad, hi + pad)),
+    }
+
+
+def spec(data: tuple, series: tuple) -> dict:
+    """Keyword arguments for ``add_uplot`` (and the props to update a plot)."""
+    return {"data": data, "series": series, "scales": scales(data[0], data[1:])}
+
+
+def apply(handle, props: dict) -> None:
+    """Update a plot in place."""
+    for key, value in props.items():
+        setattr(handle, key, value)
+
+
+def with_cursor(x: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.ndarray, ...]:
+    """Insert (t_now, t_now) into x; interpolate every y there; add the cursor series
+    spanning the plotted range at those two samples."""
+    k = int(np.searchsorted(x, t_now))
+    xs = np.insert(x, k, [t_now, t_now])
+    out = [
+        np.insert(
+            y,
+            k,
+            np.interp([t_now, t_now], x[np.isfinite(y)], y[np.isfinite(y)])
+            if np.isfinite(y).any()
+            else [np.nan, np.nan],
+        )
+        for y in ys
+    ]
+    finite = np.concatenate([y[np.isfinite(y)] for y in out] + [np.zeros(1)])
+    cursor = np.full(xs.size, np.nan)
+    cursor[k], cursor[k + 1] = finite.min(), finite.max()
+    return (xs, *out, cursor)
+
+
+def int_series(ev: tv.Evaluation) -> tuple[list[str], list[np.ndarray]]:
+    """Int(t) of the most critical opponents on the ego's time steps (NaN where absent)."""
+    ranked = sorted((p for p in ev.pairs if p.max_int is not None), key=lambda p: -p.max_int)
+    labels, ys = [], []
+    for p in ranked[:MAX_SERIES]:
+        y = np.full(ev.t.size, np.nan)
+        y[p.steps] = p.int
+        labels.append(f"Int vs {p.other}")
+        ys.append(y)
+    return labels, ys
+
+
+def int_plot(ev: tv.Evaluation, t_now: float) -> dict:
+    labels, ys = int_series(ev)
+    data = with_cursor(ev.t, ys + [np.zeros(ev.t.size)], t_now)
+    series = (
+        uplot.Series(label="t (s)"),
+        *(
+            uplot.Series(label=lab, stroke=PALETTE[i % len(PALETTE)], width=2)
+            for i, lab in enumerate(labels)
+        ),
+        uplot.Series(label="0", stroke="#999999", width=1, dash=(4, 4)),
+        uplot.Series(label="now", stroke=CURSOR, width=1),
+    )
+    return spec(data, series)
+
+
+def jerk_plot(ev: tv.Evaluation, t_now: float) -> dict:
+    tau_l, tau_t = ev.params.tau_long, ev.params.tau_lat
+    n = ev.t.size
+    data = with_cursor(
+        ev.t,
+        [
+            ev.j_long,
+            ev.j_lat,
+            np.full(n, tau_l),
+            np.full(n, -tau_l),
+            np.full(n, tau_t),
+            np.full(n, -tau_t),
+        ],
+        t_now,
+    )
+    band = "#999999"
+    series = (
+        uplot.Series(label="t (s)"),
+        uplot.Series(label="j_long", stroke="#1f77b4", width=2),
+        uplot.Series(label="j_lat", stroke="#d62728", width=2),
+        uplot.Series(label="+tau_long", stroke=band, width=1, dash=(4, 4)),
+        uplot.Series(label="-tau_long", stroke=band, width=1, dash=(4, 4)),
+        uplot.Series(label="+tau_lat", stroke="#e8a0a0", width=1, dash=(2, 4)),
+        uplot.Series(label="-tau_lat", stroke="#e8a0a0", width=1, dash=(2, 4)),
+        uplot.Series(label="now", stroke=CURSOR, width=1),
+    )
+    return spec(data, series)
+
+
+def beta_plot(ev: tv.Evaluation) -> dict:
+    """beta(x) around the current max Int, with that point marked."""
+    p = ev.params.beta
+    worst = ev.worst
+    m = worst.max_int if worst is not None else 0.0
+    x = np.linspace(min(-5.0, m - 1.0), max(1.0, min(m + 0.5, 20.0)), 200)
+    x = np.insert(x, np.searchsorted(x, m), m)
+    y_all = tv.beta(x, p.M, p.p, p.alpha)
+    marker = np.where(x == m, y_all, np.nan)
+    series = (
+        uplot.Series(label="Int"),
+        uplot.Series(label="beta", stroke="#1f77b4", width=2),
+        uplot.Series(
+            label="max Int",
+            stroke="#e6394a",
+            width=0,
+            points=uplot.Series_Points(show=True, size=10, fill="#e6394a"),
+        ),
+    )
+    return spec((x, y_all, marker), series)
+
+
+def convergence_plot(best: list[float]) -> dict:
+    it = np.arange(len(best), dtype=float)
+    y = np.log10(np.maximum(np.asarray(best, float), 1e-300))
+    if it.size < 2:
+        it, y = np.array([0.0, 1.0]), np.r_[y, y][:2] if y.size else np.zeros(2)
+    return spec(
+        (it, y),
+        (
+            uplot.Series(label="iteration"),
+            uplot.Series(label="log10 best Q", stroke="#9b59b6", width=2),
+        ),
+    )
+
+
+def compare_plot(evals: dict[str, tv.Evaluation]) -> dict:
+    """j_lat of every candidate on a common time axis."""
+    t = np.unique(np.concatenate([e.t for e in evals.values()]))
+    ys = []
+    for e in evals.values():
+        y = np.interp(t, e.t, e.j_lat)
+        y[(t < e.t[0]) | (t > e.t[-1])] = np.nan
+        ys.append(y)
+    series = (
+        uplot.Series(label="t (s)"),
+        *(
+            uplot.Series(label=f"j_lat {name}", stroke=PALETTE[i % len(PALETTE)], width=2)
+            for i, name in enumerate(evals)
+        ),
+    )
+    return spec((t, *ys), series)

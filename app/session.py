@@ -1,0 +1,146 @@
+"""What the debugger is showing: scenario, parameters, time, evaluation, optimization.
+
+No UI code and no metric math: every number comes from ``trajeval_viz``.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from trajeval_viz.data import DATA_DIR
+
+import trajeval_viz as tv
+from trajeval_viz.evaluation import CANDIDATE
+from trajeval_viz.scenario import Scenario, scenario_from_dict, scenario_to_dict
+
+SESSION_VERSION = 1
+
+
+def bundled_scenarios() -> dict[str, Path]:
+    return {p.stem: p for p in sorted(DATA_DIR.glob("*.json"))}
+
+
+@dataclass
+class Session:
+    """The debugger's state. ``evaluation`` always matches ``scenario``, ``ego``,
+    ``opponents`` and ``params``; call :meth:`recompute` after changing them."""
+
+    scenario: Scenario
+    ego: str
+    opponents: list[str] | None = None  # None: every non-candidate agent
+    changes: dict[str, Any] = field(default_factory=dict)  # parameter overrides
+    time_index: int = 0
+    evaluation: tv.Evaluation | None = None
+    optimization: tv.OptimizationResult | None = None
+    uploads: dict[str, Scenario] = field(default_factory=dict)  # planner outputs to compare
+    lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
+
+    @staticmethod
+    def open(path: str | Path) -> Session:
+        sc = tv.load_scenario(path)
+        s = Session(sc, sc.ego)
+        s.recompute()
+        return s
+
+    @property
+    def params(self) -> tv.Params:
+        return self.scenario.params.updated(self.scenario.source, **self.changes)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.evaluation.t
+
+    @property
+    def time(self) -> float:
+        return float(self.t[min(self.time_index, self.t.size - 1)])
+
+    def set_scenario(self, sc: Scenario) -> None:
+        with self.lock:
+            self.scenario, self.ego, self.opponents = sc, sc.ego, None
+            self.optimization, self.time_index = None, 0
+            self.recompute()
+
+    def recompute(self) -> tv.Evaluation:
+        """Evaluate with the current choices (the scenario's own time grid)."""
+        with self.lock:
+            sc = self.scenario
+            if self.optimization is not None:
+                sc = self.optimization.scenario
+            self.evaluation = tv.evaluate(sc, ego=self.ego, others=self.opponents, **self.changes)
+            self.time_index = min(self.time_index, self.evaluation.t.size - 1)
+            return self.evaluation
+
+    def evaluate_alternative(self, **changes: Any) -> tv.Evaluation:
+        """The same evaluation with other parameters (e.g. another method)."""
+        sc = self.optimization.scenario if self.optimization is not None else self.scenario
+        return tv.evaluate(sc, ego=self.ego, others=self.opponents, **{**self.changes, **changes})
+
+    def candidates(self) -> dict[str, tv.Evaluation]:
+        """Every ego track there is to compare, evaluated against the same opponents:
+        the original, the optimized one, the scenario's candidates, uploaded ones."""
+        out = {}
+        base = self.scenario
+        opponents = self.opponents
+        out[f"original ({self.ego})"] = tv.evaluate(
+            base, ego=self.ego, others=opponents, **self.changes
+        )
+        if self.optimization is not None:
+            out["optimized"] = tv.evaluate(
+                self.optimization.scenario, ego=self.ego, others=opponents, **self.changes
+            )
+        for a in base.agents:
+            if a.type == CANDIDATE and a.id != self.ego:
+                swapped = base.with_ego_track(replace(a, id=self.ego))
+                out[a.id] = tv.evaluate(swapped, ego=self.ego, others=opponents, **self.changes)
+        for name, sc in self.uploads.items():
+            track = sc.agent(sc.ego)
+            swapped = base.with_ego_track(replace(track, id=self.ego, type="car"))
+            out[f"uploaded {name}"] = tv.evaluate(
+                swapped, ego=self.ego, others=opponents, **self.changes
+            )
+        return out
+
+    def to_json(self) -> str:
+        """Scenario (embedded, native form), parameters, ego, opponents and time."""
+        return json.dumps(
+            {
+                "version": SESSION_VERSION,
+                "scenario": scenario_to_dict(self.scenario),
+                "ego": self.ego,
+                "opponents": self.opponents,
+                "params": self.changes,
+                "time": self.time,
+            },
+            indent=1,
+        )
+
+    def load_json(self, text: str, file: str = "session") -> None:
+        """Restore a session written by :meth:`to_json` (ScenarioError if invalid)."""
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise tv.ScenarioError(file, "", f"malformed JSON: {err.msg}") from None
+        if not isinstance(data, dict) or data.get("version") != SESSION_VERSION:
+            raise tv.ScenarioError(
+                file, "version", f"not a trajeval-viz session (version {SESSION_VERSION} expected)"
+            )
+        unknown = set(data) - {"version", "scenario", "ego", "opponents", "params", "time"}
+        if unknown:
+            raise tv.ScenarioError(file, sorted(unknown)[0], "unknown field")
+        sc = scenario_from_dict(data["scenario"], file)
+        changes = data.get("params") or {}
+        sc.params.updated(file, **changes)  # validates
+        ego = str(data.get("ego", sc.ego))
+        sc.agent(ego)
+        with self.lock:
+            self.scenario, self.ego = sc, ego
+            self.opponents = data.get("opponents")
+            self.changes = dict(changes)
+            self.optimization = None
+            ev = self.recompute()
+            self.time_index = int(np.argmin(np.abs(ev.t - float(data.get("time", 0.0)))))

@@ -1,0 +1,151 @@
+"""The debugger driven from Python: GUI handle values set directly (their callbacks
+run synchronously), no browser."""
+
+import json
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import trajeval_viz.data
+from trajeval_viz_app import DebuggerApp, Session
+from viser import UploadedFile
+
+import trajeval_viz as tv
+
+DATA = trajeval_viz.data.DATA_DIR
+
+
+@pytest.fixture()
+def app():
+    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
+    yield a
+    a.server.stop()
+
+
+def max_int(app) -> float:
+    return app.s.evaluation.worst.max_int
+
+
+def test_parameter_change_recomputes_everything(app):
+    before = max_int(app)
+    before_md = app.metrics.content
+    app.ttc.value = 3.0
+    assert app.s.params.ttc_th == 3.0
+    assert max_int(app) > before
+    assert app.metrics.content != before_md and f"{max_int(app):.3f}" in app.metrics.content
+    app.method.value = "exact"
+    assert app.s.params.method == "exact"
+    assert "paper:" in app.metrics.content  # both numbers shown when they differ
+    app.beta_m.value = 2.0
+    assert app.s.evaluation.params.beta.M == 2.0
+    assert app.s.evaluation.c_safe == pytest.approx(float(tv.beta(max_int(app), 2.0, 5.0, 0.5)))
+
+
+def test_time_scrub_moves_the_zones(app):
+    zones = app.scene.handles["zones/ego"]
+    first = np.array(zones.points)
+    app.time_slider.value = 6.0
+    assert app.s.time == pytest.approx(6.0)
+    moved = np.array(zones.points)
+    assert np.abs(moved - first).max() > 5
+    box = app.scene.boxes["ego"]
+    ego = app.s.scenario.agent("ego")
+    k = app.s.time_index
+    np.testing.assert_allclose(box.position[:2], (ego.x[k], ego.y[k]), atol=1e-6)
+
+
+def test_overlap_shows_polygon_and_gap_hides(app):
+    app.time_slider.value = app.s.evaluation.worst.t_max_int
+    assert app.scene.handles["polygons"].visible
+    assert not app.scene.handles["gap_label"].visible
+    app.time_slider.value = 0.0
+    assert not app.scene.handles["polygons"].visible
+    assert app.scene.handles["gap_label"].visible and "D = " in app.scene.handles["gap_label"].text
+
+
+def test_bad_upload_is_an_error_notification_and_the_app_keeps_running(app, monkeypatch):
+    seen = []
+    monkeypatch.setattr(
+        app, "notify", lambda title, body, color="blue", client=None: seen.append((title, body))
+    )
+    name = app.s.scenario.name
+    event = SimpleNamespace(
+        target=SimpleNamespace(value=UploadedFile("bad.json", b"{nope")), client=None
+    )
+    app.guarded(app._on_upload)(event)
+    assert seen and seen[0][0] == "Invalid input" and "malformed JSON" in seen[0][1]
+    assert app.s.scenario.name == name
+    event = SimpleNamespace(target=SimpleNamespace(value=UploadedFile("x.exe", b"MZ")), client=None)
+    app.guarded(app._on_upload)(event)
+    assert "unknown format" in seen[-1][1]
+    big = SimpleNamespace(
+        target=SimpleNamespace(value=UploadedFile("big.json", b" " * (51 << 20))), client=None
+    )
+    app.guarded(app._on_upload)(big)
+    assert "larger than 50 MB" in seen[-1][1]
+    app.ttc.value = 2.0  # still serving
+    assert app.s.params.ttc_th == 2.0
+
+
+def test_upload_loads_a_scenario(app, tmp_path):
+    content = (DATA / "straight_road.json").read_bytes()
+    event = SimpleNamespace(
+        target=SimpleNamespace(value=UploadedFile("my road.json", content)), client=None
+    )
+    app.guarded(app._on_upload)(event)
+    assert app.s.scenario.name == "straight_following_overtaking"
+    assert "leader" in app.opp_dd.options
+
+
+def test_session_round_trip(app):
+    app.ttc.value = 2.5
+    app.time_slider.value = 4.0
+    text = app.s.to_json()
+    other = Session.open(DATA / "straight_road.json")
+    other.load_json(text)
+    assert other.scenario.name == "intersection_yield" and other.params.ttc_th == 2.5
+    assert other.time == pytest.approx(4.0)
+    with pytest.raises(tv.ScenarioError, match="not a trajeval-viz session"):
+        other.load_json(json.dumps({"version": 99}))
+
+
+def test_optimize_in_background(app):
+    app.particles.value, app.iterations.value = 10, 6
+    app._on_optimize(None)
+    app._opt_thread.join(timeout=60)
+    assert app.s.optimization is not None
+    assert app.iter_slider.visible and app.iter_slider.max == len(app.s.optimization.history) - 1
+    assert app.progress.value == 100.0 and "Done" in app.opt_md.content
+    assert "optimized" in app.compare_md.content
+    app.iter_slider.value = 0
+    assert "Iteration 0" in app.opt_md.content
+
+
+def test_compare_lists_every_candidate():
+    a = DebuggerApp(Session.open(DATA / "left_turn_profiles.json"), host="127.0.0.1", port=0)
+    try:
+        for name in ("original (balanced)", "conservative", "assertive"):
+            assert name in a.compare_md.content
+        assert len(a.compare_plot.data) == 1 + 3
+    finally:
+        a.server.stop()
+
+
+def test_layers_toggle(app):
+    app.layers["zones"].value = False
+    assert not app.scene.handles["zones/ego"].visible
+    app.layers["zones"].value = True
+    assert app.scene.handles["zones/ego"].visible
+    app.layers["ghosts"].value = True
+    assert app.scene.handles["ghosts"].visible
+
+
+def test_playback_advances_time(app):
+    app.speed.value = "4x"
+    app._playing = True
+    deadline = time.monotonic() + 10
+    while app.s.time_index < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    app._playing = False
+    assert app.s.time_index >= 3
