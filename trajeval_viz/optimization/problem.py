@@ -137,21 +137,14 @@ class PlanningProblem:
 
         max_int = np.full(free.shape[0], -np.inf)
         for steps, opp in self._opp:
-            if steps.size == 0:
+            # only the (particle, step) pairs before that particle reaches its goal
+            pi, si = np.nonzero(before_goal[:, steps])
+            if pi.size == 0:
                 continue
-            ego = safety_zone(
-                tr.x[:, steps],
-                tr.y[:, steps],
-                tr.heading[:, steps],
-                tr.v[:, steps],
-                self.length,
-                self.width,
-                p.ttc_th,
-                p.d_safe,
-            )
-            value = interaction(ego, opp, p.samples, p.method).value  # (P, S)
-            value = np.where(before_goal[:, steps], value, -np.inf)
-            max_int = np.maximum(max_int, value.max(axis=1))
+            cols = steps[si]
+            ego = safety_zone(tr.x[pi, cols], tr.y[pi, cols], tr.heading[pi, cols], tr.v[pi, cols],
+                              self.length, self.width, p.ttc_th, p.d_safe)
+            np.maximum.at(max_int, pi, interaction(ego, opp[si], p.samples, p.method).value)
         finite = np.isfinite(max_int)
         c_safe = np.where(
             finite, beta(np.where(finite, max_int, 0.0), p.beta.M, p.beta.p, p.beta.alpha), 0.0
