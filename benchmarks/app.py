@@ -13,9 +13,10 @@ from __future__ import annotations
 import statistics
 import time
 
-import trajeval_viz as tv
 import trajeval_viz.data
 from trajeval_viz_app import DebuggerApp, Session
+
+import trajeval_viz as tv
 
 
 def main() -> None:

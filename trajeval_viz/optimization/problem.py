@@ -142,8 +142,16 @@ class PlanningProblem:
             if pi.size == 0:
                 continue
             cols = steps[si]
-            ego = safety_zone(tr.x[pi, cols], tr.y[pi, cols], tr.heading[pi, cols], tr.v[pi, cols],
-                              self.length, self.width, p.ttc_th, p.d_safe)
+            ego = safety_zone(
+                tr.x[pi, cols],
+                tr.y[pi, cols],
+                tr.heading[pi, cols],
+                tr.v[pi, cols],
+                self.length,
+                self.width,
+                p.ttc_th,
+                p.d_safe,
+            )
             np.maximum.at(max_int, pi, interaction(ego, opp[si], p.samples, p.method).value)
         finite = np.isfinite(max_int)
         c_safe = np.where(
