@@ -4,25 +4,36 @@
 
 from __future__ import annotations
 
-import time
+import time as _time
 from pathlib import Path
 
 from .gui import DebuggerApp
 from .session import Session
 
 
-def start(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080) -> DebuggerApp:
-    """Open ``scenario`` and serve the debugger (returns once the server is up)."""
-    return DebuggerApp(Session.open(scenario), host=host, port=port)
+def start(
+    scenario: str | Path,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    *,
+    ego: str | None = None,
+    against: str | None = None,
+    time: float | None = None,
+) -> DebuggerApp:
+    """Open ``scenario`` (optionally with an ego, one opponent and a start time in s)
+    and serve the debugger (returns once the server is up)."""
+    return DebuggerApp(
+        Session.open(scenario, ego=ego, against=against, time=time), host=host, port=port
+    )
 
 
-def run(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080) -> None:
+def run(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080, **options) -> None:
     """Serve until interrupted."""
-    app = start(scenario, host, port)
+    app = start(scenario, host, port, **options)
     print(f"trajeval-viz debugger on {app.url}  (Ctrl+C to stop)", flush=True)
     try:
         while True:
-            time.sleep(3600)
+            _time.sleep(3600)
     except KeyboardInterrupt:
         app.server.stop()
 

@@ -41,10 +41,17 @@ class Session:
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
 
     @staticmethod
-    def open(path: str | Path) -> Session:
+    def open(
+        path: str | Path,
+        ego: str | None = None,
+        against: str | None = None,
+        time: float | None = None,
+    ) -> Session:
         sc = tv.load_scenario(path)
-        s = Session(sc, sc.ego)
-        s.recompute()
+        s = Session(sc, ego or sc.ego, [against] if against else None)
+        ev = s.recompute()
+        if time is not None:
+            s.time_index = int(np.argmin(np.abs(ev.t - time)))
         return s
 
     @property

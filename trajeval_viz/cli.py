@@ -6,6 +6,7 @@ import argparse
 import csv
 import json
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -118,7 +119,37 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
     ap.add_argument("--port", type=int, default=8080)
+    ap.add_argument("--ego", help="ego agent id (default: the scenario's)")
+    ap.add_argument("--against", metavar="ID", help="show only this opponent")
+    ap.add_argument("--time", type=float, help="open at this time (s)")
     ap.set_defaults(run=_cmd_app)
+
+    bt = sub.add_parser(
+        "batch",
+        help="evaluate many scenario files on Dask",
+        description="Walk INPUTs, evaluate every ego-other pair of every "
+        "scenario file, stream one row per pair to --out (resumable).",
+    )
+    bt.add_argument("inputs", nargs="+", metavar="INPUT", help="scenario files or folders")
+    bt.add_argument("--out", required=True, metavar="results.csv|results.parquet")
+    bt.add_argument(
+        "--ego",
+        default="AV",
+        metavar="AV|focal|all|ID",
+        help="AV: each scenario's own ego (default); focal: the AV2 focal track; "
+        "all: every agent in turn; or an agent id",
+    )
+    bt.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
+    bt.add_argument("--method", choices=["paper", "paper-literal", "exact"])
+    bt.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    bt.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use an existing Dask scheduler")
+    bt.set_defaults(run=_cmd_batch)
+
+    tp = sub.add_parser("top", help="list the most critical interactions of a batch result")
+    tp.add_argument("results", metavar="RESULTS")
+    tp.add_argument("--by", default="max_int", help="column to rank by (default max_int)")
+    tp.add_argument("-n", type=int, default=20, help="how many (default 20)")
+    tp.set_defaults(run=_cmd_top)
     return parser
 
 
@@ -224,8 +255,57 @@ def _cmd_app(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     path = args.scenario or _default_scenario()
-    load_scenario(path)  # a bad file is a one-line error before any server starts
-    run(path, host=args.host, port=args.port)
+    sc = load_scenario(path)  # a bad file is a one-line error before any server starts
+    for agent_id in (args.ego, args.against):
+        if agent_id is not None:
+            sc.agent(agent_id)
+    run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, time=args.time)
+    return 0
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    from .batch import run_batch, text_progress
+    from .scenario import Params, parse_assignments
+
+    changes: dict[str, Any] = parse_assignments(args.assignments)
+    if args.method:
+        changes["method"] = args.method
+    Params().updated("--set", **changes)  # validate before any worker starts
+    if args.workers < 1:
+        raise CliError("--workers must be >= 1")
+    start = time.perf_counter()
+    counts = run_batch(
+        args.inputs,
+        args.out,
+        ego=args.ego,
+        changes=changes,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=text_progress,
+    )
+    print(
+        f"{counts['scenarios']} scenarios ({counts['skipped']} already in {args.out}), "
+        f"{counts['rows']} rows written, {counts['errors']} error rows, "
+        f"{time.perf_counter() - start:.1f} s"
+    )
+    return 0
+
+
+def _cmd_top(args: argparse.Namespace) -> int:
+    from .batch import app_command, top
+
+    if args.n < 1:
+        raise CliError("-n must be >= 1")
+    rows = top(args.results, by=args.by, n=args.n)
+    print(f"{'#':>3} {args.by:>11} {'t (s)':>7} {'ego':>10} {'other':>10}  scenario / open with")
+    for i, r in enumerate(rows, 1):
+        t = r.get("t_max_int")
+        print(
+            f"{i:>3} {_num(r[args.by]):>11} {_num(t, 1):>7} {str(r['ego']):>10} "
+            f"{str(r['other']):>10}  {r['scenario']}\n{'':>45}{app_command(r)}"
+        )
+    if not rows:
+        print("(no rows)")
     return 0
 
 
