@@ -46,19 +46,7 @@ COLUMNS = (
     "params",
     "error",
 )
-NUMERIC = (
-    "max_int",
-    "t_max_int",
-    "min_gap",
-    "overlap_s",
-    "c_safe",
-    "j_long_max",
-    "j_lat_max",
-    "c_longi",
-    "c_lat",
-    "t_global",
-    "q",
-)
+NUMERIC = COLUMNS[3:14]  # max_int ... q
 SUFFIXES = (".json", ".csv", ".parquet")
 
 
@@ -126,34 +114,35 @@ def evaluate_file(
             egos = [ego]
         rows = []
         for e in egos:
-            ev = evaluate(sc, ego=e)
-            d = ev.to_dict()
-            common = {
-                "scenario": str(path),
-                "ego": e,
-                "method": method,
-                "params": params_text,
-                "error": "",
-                **{k: d["comfort"][k] for k in ("j_long_max", "j_lat_max", "c_longi", "c_lat")},
-                "t_global": d["t_global"],
-                "q": d["q"],
-            }
-            for pr in d["pairs"]:
-                rows.append(
-                    {
-                        **common,
-                        "other": pr["other"],
-                        "_steps": len(pr["t"]),
-                        **{
-                            k: pr[k]
-                            for k in ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")
-                        },
-                    }
-                )
+            rows += pair_rows(evaluate(sc, ego=e), str(path), params_text)
         return rows or [_error_row(path, "no opponents to evaluate", method, params_text)]
     except Exception as err:  # noqa: BLE001 - a bad file is a row, the batch goes on
         text = str(err) if isinstance(err, ScenarioError) else f"{type(err).__name__}: {err}"
         return [_error_row(path, text, method, params_text)]
+
+
+def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
+    """The rows (``COLUMNS``, plus ``_steps``: the pair's time steps) of one evaluation."""
+    d = ev.to_dict()
+    common = {
+        "scenario": scenario,
+        "ego": d["ego"],
+        "method": ev.params.method,
+        "params": params,
+        "error": "",
+        **{k: d["comfort"][k] for k in ("j_long_max", "j_lat_max", "c_longi", "c_lat")},
+        "t_global": d["t_global"],
+        "q": d["q"],
+    }
+    return [
+        {
+            **common,
+            "other": pr["other"],
+            "_steps": len(pr["t"]),
+            **{k: pr[k] for k in ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")},
+        }
+        for pr in d["pairs"]
+    ]
 
 
 def _error_row(path: str, error: str, method: str, params: str) -> dict[str, Any]:

@@ -309,49 +309,13 @@ def _cmd_top(args: argparse.Namespace) -> int:
     return 0
 
 
-CSV_COLUMNS = (
-    "scenario",
-    "ego",
-    "other",
-    "max_int",
-    "t_max_int",
-    "min_gap",
-    "overlap_s",
-    "c_safe",
-    "j_long_max",
-    "j_lat_max",
-    "c_longi",
-    "c_lat",
-    "t_global",
-    "q",
-    "method",
-)
-
-
-def csv_rows(ev) -> list[dict[str, Any]]:
-    d = ev.to_dict()
-    common = {
-        "scenario": d["scenario"],
-        "ego": d["ego"],
-        **{k: d["comfort"][k] for k in ("j_long_max", "j_lat_max", "c_longi", "c_lat")},
-        "t_global": d["t_global"],
-        "q": d["q"],
-        "method": ev.params.method,
-    }
-    return [
-        {
-            **common,
-            "other": p["other"],
-            **{k: p[k] for k in ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")},
-        }
-        for p in d["pairs"]
-    ]
-
-
 def write_csv_rows(ev, stream) -> None:
-    writer = csv.DictWriter(stream, fieldnames=CSV_COLUMNS)
+    """``evaluate --format csv``: the batch columns, one row per pair."""
+    from .batch import COLUMNS, pair_rows
+
+    writer = csv.DictWriter(stream, fieldnames=COLUMNS, extrasaction="ignore")
     writer.writeheader()
-    writer.writerows(csv_rows(ev))
+    writer.writerows(pair_rows(ev, ev.scenario.name))
 
 
 def _num(v: float | None, digits: int = 3) -> str:
