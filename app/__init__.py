@@ -35,7 +35,7 @@ def run(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080, **optio
         while True:
             _time.sleep(3600)
     except KeyboardInterrupt:
-        app.server.stop()
+        app.close()
 
 
 __all__ = ["DebuggerApp", "Session", "run", "start"]

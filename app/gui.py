@@ -38,6 +38,7 @@ class DebuggerApp:
         self._tmp = tempfile.TemporaryDirectory(prefix="trajeval-viz-")
         self._playing = False
         self._cancel = threading.Event()
+        self._closed = threading.Event()
         self._opt_thread: threading.Thread | None = None
         self.last_update_s = 0.0  # server-side time of the last recompute + push
         self._quiet = False  # set while the GUI is synced from the session
@@ -48,6 +49,15 @@ class DebuggerApp:
         self._refresh_compare()
         self.server.on_client_connect(self.scene.camera_top_down)
         threading.Thread(target=self._playback_loop, daemon=True).start()
+
+    def close(self) -> None:
+        """Stop playback, any optimization, and the server."""
+        self._closed.set()
+        self._cancel.set()
+        if self._opt_thread is not None:
+            self._opt_thread.join(timeout=30)
+        self.server.stop()
+        self._tmp.cleanup()
 
     @property
     def url(self) -> str:
@@ -382,7 +392,7 @@ class DebuggerApp:
             self._playing = choice.endswith("Play")
 
     def _playback_loop(self) -> None:
-        while True:
+        while not self._closed.is_set():
             dt = float(np.median(np.diff(self.s.t))) if self.s.t.size > 1 else 0.1
             time.sleep(max(dt / SPEEDS.get(self.speed.value, 1.0), 0.03))
             if not self._playing:

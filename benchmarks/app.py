@@ -38,7 +38,7 @@ def main() -> None:
         print(f"time-slider move (redraw + push):    {m:6.1f} ms")
         print(f"bare evaluate() baseline:            {b:6.1f} ms   UI overhead {c / b:.1f}x")
     finally:
-        app.server.stop()
+        app.close()
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ ARGS = [
 def app():
     a = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
     yield a
-    a.server.stop()
+    a.close()
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,7 @@ DATA = trajeval_viz.data.DATA_DIR
 def app():
     a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
     yield a
-    a.server.stop()
+    a.close()
 
 
 def max_int(app) -> float:
@@ -129,7 +129,7 @@ def test_compare_lists_every_candidate():
             assert name in a.compare_md.content
         assert len(a.compare_plot.data) == 1 + 3
     finally:
-        a.server.stop()
+        a.close()
 
 
 def test_layers_toggle(app):

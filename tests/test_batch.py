@@ -157,3 +157,13 @@ def test_ego_all_and_cli(folder, tmp_path):
         text=True,
     )
     assert bad.returncode == 2 and "must end in .csv or .parquet" in bad.stderr
+
+
+def test_existing_scheduler(folder, tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        counts = run_batch(
+            [folder / "sub"], tmp_path / "s.csv", scheduler=cluster.scheduler_address
+        )
+    assert counts["rows"] == 10 and counts["errors"] == 0

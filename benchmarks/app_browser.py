@@ -1,0 +1,72 @@
+"""Debugger latency as a person sees it, in headless Chromium: from a parameter
+change to the updated "max Int" readout in the page. Two paths: the value set
+on the server (push only) and typed into the page's number box (round trip).
+Medians of 10 changes. Needs Debian's chromium.
+
+    CI=1 python benchmarks/app_browser.py
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import trajeval_viz.data
+from playwright.sync_api import sync_playwright
+from trajeval_viz_app import DebuggerApp, Session
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_app_browser import ARGS, CHROMIUM, number_box, readout  # noqa: E402
+
+VIEW = (1400, 900)  # px; software WebGL cost grows with it
+CHANGED = """before => {
+    const cells = [...document.querySelectorAll('td')];
+    const i = cells.findIndex(c => c.innerText === 'max Int');
+    return i >= 0 && cells[i + 1].innerText !== before;
+}"""
+
+
+def wait_change(page, before: str) -> float:
+    """Seconds until the readout differs, polled inside the page every frame."""
+    start = time.perf_counter()
+    page.wait_for_function(CHANGED, arg=before, polling="raf", timeout=10_000)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+            page = browser.new_page(viewport={"width": VIEW[0], "height": VIEW[1]})
+            page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
+            page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
+            page.get_by_role("tab", name="Parameters").click()
+            page.locator("label", has_text="TTC threshold").first.wait_for(timeout=10_000)
+            time.sleep(2)
+            push, typed = [], []
+            for i in range(10):
+                before = readout(page, "max Int")
+                start = time.perf_counter()
+                app.ttc.value = 1.0 + 0.15 * i
+                push.append(time.perf_counter() - start + wait_change(page, before))
+                before = readout(page, "max Int")
+                box = number_box(page, "TTC threshold")
+                box.fill(f"{2.6 + 0.15 * i:.2f}")
+                start = time.perf_counter()
+                box.press("Enter")
+                typed.append(time.perf_counter() - start + wait_change(page, before))
+            browser.close()
+        print(f"server-side change -> page readout: {1e3 * statistics.median(push):6.0f} ms")
+        print(
+            f"typed in the page -> page readout:  {1e3 * statistics.median(typed):6.0f} ms"
+            "   (target ~150 ms)"
+        )
+    finally:
+        app.close()
+
+
+if __name__ == "__main__":
+    main()
