@@ -131,7 +131,7 @@ class SceneView:
     def camera_top_down(self, client: viser.ClientHandle) -> None:
         c = self.centre
         client.camera.up_direction = (0.0, 1.0, 0.0)
-        client.camera.position = (float(c[0]), float(c[1]) - 0.01, 0.85 * self.extent)
+        client.camera.position = (float(c[0]), float(c[1]) - 0.01, 0.6 * self.extent)
         client.camera.look_at = (float(c[0]), float(c[1]), 0.0)
 
     # --- per time step ----------------------------------------------------
