@@ -4,7 +4,7 @@
 
 from __future__ import annotations
 
-import time as _time
+import time
 from pathlib import Path
 
 from .gui import DebuggerApp
@@ -18,12 +18,12 @@ def start(
     *,
     ego: str | None = None,
     against: str | None = None,
-    time: float | None = None,
+    at: float | None = None,
 ) -> DebuggerApp:
-    """Open ``scenario`` (optionally with an ego, one opponent and a start time in s)
-    and serve the debugger (returns once the server is up)."""
+    """Open ``scenario`` (optionally with an ego, one opponent and a start time ``at``
+    in s) and serve the debugger (returns once the server is up)."""
     return DebuggerApp(
-        Session.open(scenario, ego=ego, against=against, time=time), host=host, port=port
+        Session.open(scenario, ego=ego, against=against, time=at), host=host, port=port
     )
 
 
@@ -33,7 +33,7 @@ def run(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080, **optio
     print(f"trajeval-viz debugger on {app.url}  (Ctrl+C to stop)", flush=True)
     try:
         while True:
-            _time.sleep(3600)
+            time.sleep(3600)
     except KeyboardInterrupt:
         app.close()
 

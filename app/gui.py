@@ -9,6 +9,7 @@ import tempfile
 import threading
 import time
 import traceback
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -528,7 +529,7 @@ class DebuggerApp:
         try:
             sc = self.s.scenario
             res = tv.optimize(
-                replace_ego(sc, self.s.ego),
+                replace(sc, ego=self.s.ego),
                 particles=int(self.particles.value),
                 iterations=iterations,
                 seed=int(self.seed.value),
@@ -628,9 +629,3 @@ def _fmt(v) -> str:
     if v is None:
         return "–"
     return f"{v:.3e}" if abs(v) >= 1e5 else f"{v:.3f}"
-
-
-def replace_ego(sc: tv.Scenario, ego: str) -> tv.Scenario:
-    from dataclasses import replace
-
-    return replace(sc, ego=ego)

@@ -149,3 +149,55 @@ def test_playback_advances_time(app):
         time.sleep(0.05)
     app._playing = False
     assert app.s.time_index >= 3
+
+
+def test_cli_app_opens_at_an_interaction(tmp_path):
+    """The command `trajeval-viz top` prints: ego, one opponent, a time."""
+    import subprocess
+    import sys
+    import urllib.request
+
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "trajeval_viz",
+            "app",
+            str(DATA / "straight_road.json"),
+            "--ego",
+            "ego",
+            "--against",
+            "leader",
+            "--time",
+            "9",
+            "--port",
+            "0",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = ""
+        deadline = time.monotonic() + 30
+        while "debugger on" not in line and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+        assert "debugger on http://127.0.0.1:" in line
+        url = line.split("debugger on ")[1].split()[0]
+        assert urllib.request.urlopen(url, timeout=10).status == 200
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    bad = subprocess.run(
+        [sys.executable, "-m", "trajeval_viz", "app", "--ego", "nobody"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and "unknown agent id 'nobody'" in bad.stderr
+
+
+def test_session_open_with_opponent_and_time():
+    s = Session.open(DATA / "straight_road.json", ego="ego", against="leader", time=9.0)
+    assert [p.other for p in s.evaluation.pairs] == ["leader"]
+    assert s.time == pytest.approx(9.0)

@@ -259,7 +259,7 @@ def _cmd_app(args: argparse.Namespace) -> int:
     for agent_id in (args.ego, args.against):
         if agent_id is not None:
             sc.agent(agent_id)
-    run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, time=args.time)
+    run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, at=args.time)
     return 0
 
 
