@@ -274,6 +274,13 @@ class DebuggerApp:
         """Push the session's evaluation to the panels and the scene."""
         start = time.perf_counter()
         s, ev = self.s, self.s.evaluation
+        # the other method's max Int, shown beside ours when they differ (time-independent)
+        self._other_method = "exact" if ev.params.method != "exact" else "paper"
+        self._other_worst = (
+            s.evaluate_alternative(method=self._other_method).worst
+            if ev.worst is not None
+            else None
+        )
         self.scene.update(s)
         plots.apply(self.int_plot, plots.int_plot(ev, s.time))
         plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time))
@@ -297,9 +304,7 @@ class DebuggerApp:
             (pr.other, float(pr.int[i])) for pr in ev.pairs for i in np.flatnonzero(pr.steps == k)
         ]
         cur = max(now, key=lambda v: v[1]) if now else None
-        worst = ev.worst
-        other_method = "exact" if p.method != "exact" else "paper"
-        alt = s.evaluate_alternative(method=other_method).worst if worst is not None else None
+        worst, other_method, alt = ev.worst, self._other_method, self._other_worst
         o = ev.objective
         rows = [
             ("t", f"{s.time:.2f} s"),
