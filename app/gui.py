@@ -49,14 +49,20 @@ class DebuggerApp:
         self.refresh()
         self._refresh_compare()
         self.server.on_client_connect(self.scene.camera_top_down)
-        threading.Thread(target=self._playback_loop, daemon=True).start()
+        self._compare_due = threading.Event()
+        self._threads = [
+            threading.Thread(target=loop, daemon=True)
+            for loop in (self._playback_loop, self._compare_loop)
+        ]
+        for thread in self._threads:
+            thread.start()
 
     def close(self) -> None:
         """Stop playback, any optimization, and the server."""
         self._closed.set()
         self._cancel.set()
-        if self._opt_thread is not None:
-            self._opt_thread.join(timeout=30)
+        for thread in self._threads + ([self._opt_thread] if self._opt_thread else []):
+            thread.join(timeout=30)
         self.server.stop()
         self._tmp.cleanup()
 
@@ -500,7 +506,7 @@ class DebuggerApp:
         }
         self.s.recompute()
         self.refresh()
-        self._refresh_compare()
+        self._compare_due.set()  # the Compare tab follows in the background
         self.last_update_s = time.perf_counter() - start
 
     # --- optimization ------------------------------------------------------------
@@ -589,6 +595,18 @@ class DebuggerApp:
         )
 
     # --- compare and files ---------------------------------------------------------
+
+    def _compare_loop(self) -> None:
+        """Re-evaluate the Compare tab's candidates after parameter changes (latest wins)."""
+        while not self._closed.is_set():
+            if not self._compare_due.wait(timeout=0.5):
+                continue
+            self._compare_due.clear()
+            try:
+                self._refresh_compare()
+            except Exception as err:  # noqa: BLE001 - report, keep serving
+                traceback.print_exc(file=sys.stderr)
+                self.notify("Compare failed", f"{type(err).__name__}: {err}", "red")
 
     def _refresh_compare(self) -> None:
         evals = self.s.candidates()

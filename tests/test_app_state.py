@@ -201,3 +201,13 @@ def test_session_open_with_opponent_and_time():
     s = Session.open(DATA / "straight_road.json", ego="ego", against="leader", time=9.0)
     assert [p.other for p in s.evaluation.pairs] == ["leader"]
     assert s.time == pytest.approx(9.0)
+
+
+def test_compare_follows_parameter_changes_in_the_background(app):
+    before = app.compare_md.content
+    app.w1.value = 7.0
+    deadline = time.monotonic() + 10
+    while app.compare_md.content == before and time.monotonic() < deadline:
+        time.sleep(0.05)
+    q = app.s.evaluation.q
+    assert f"{q:.3e}" in app.compare_md.content or f"{q:.3f}" in app.compare_md.content
