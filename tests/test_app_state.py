@@ -211,3 +211,27 @@ def test_compare_follows_parameter_changes_in_the_background(app):
         time.sleep(0.05)
     q = app.s.evaluation.q
     assert f"{q:.3e}" in app.compare_md.content or f"{q:.3f}" in app.compare_md.content
+
+
+def test_save_rrd_and_session_downloads(app, tmp_path):
+    import shutil
+    import subprocess
+
+    got = {}
+    client = SimpleNamespace(send_file_download=lambda name, data: got.__setitem__(name, data))
+    app._on_save_rrd(SimpleNamespace(client=client))
+    (name, data), = got.items()
+    assert name == "intersection_yield.rrd"
+    path = tmp_path / name
+    path.write_bytes(data)
+    rerun = shutil.which("rerun")
+    out = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    got.clear()
+    app.ttc.value = 2.2
+    app._on_save_session(SimpleNamespace(client=client))
+    (name, data), = got.items()
+    assert name.endswith(".session.json")
+    restored = Session.open(DATA / "straight_road.json")
+    restored.load_json(data.decode())
+    assert restored.params.ttc_th == 2.2 and restored.scenario.name == "intersection_yield"
