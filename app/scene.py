@@ -10,16 +10,12 @@ import numpy as np
 import viser
 
 from trajeval_viz.evaluation import align
-from trajeval_viz.recording import outlines
+from trajeval_viz.recording import CLEAR, EGO, OTHER, OVERLAP, outlines
 from trajeval_viz.safety.zone import safety_zone
 
 from .session import Session
 
-EGO = (66, 135, 245)
-OTHER = (245, 158, 66)
-CANDIDATE = (160, 160, 160)
-OVERLAP = (230, 57, 70)
-CLEAR = (46, 204, 113)
+CANDIDATE = (160, 160, 160)  # the other colours are the recordings' (trajeval_viz.recording)
 GAP = (40, 40, 40)
 OPTIMIZED = (155, 89, 182)
 GHOST = (120, 150, 200)

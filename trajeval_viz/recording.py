@@ -35,6 +35,7 @@ import rerun.blueprint as rrb
 from .evaluation import Evaluation
 from .safety.zone import Array, Ellipse, safety_zone
 
+# colours shared by recordings and the debugger (RGB)
 EGO = (66, 135, 245)
 OTHER = (245, 158, 66)
 OVERLAP = (230, 57, 70)
