@@ -220,7 +220,7 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
     got = {}
     client = SimpleNamespace(send_file_download=lambda name, data: got.__setitem__(name, data))
     app._on_save_rrd(SimpleNamespace(client=client))
-    (name, data), = got.items()
+    ((name, data),) = got.items()
     assert name == "intersection_yield.rrd"
     path = tmp_path / name
     path.write_bytes(data)
@@ -230,7 +230,7 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
     got.clear()
     app.ttc.value = 2.2
     app._on_save_session(SimpleNamespace(client=client))
-    (name, data), = got.items()
+    ((name, data),) = got.items()
     assert name.endswith(".session.json")
     restored = Session.open(DATA / "straight_road.json")
     restored.load_json(data.decode())
