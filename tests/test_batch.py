@@ -167,3 +167,18 @@ def test_existing_scheduler(folder, tmp_path):
             [folder / "sub"], tmp_path / "s.csv", scheduler=cluster.scheduler_address
         )
     assert counts["rows"] == 10 and counts["errors"] == 0
+
+
+@pytest.mark.parametrize("name", ["other.csv", "other.parquet"])
+def test_never_appends_to_a_foreign_file(folder, tmp_path, name):
+    target = tmp_path / name
+    if name.endswith(".csv"):
+        target.write_text("a,b\n1,2\n")
+    else:
+        import pyarrow as pa
+
+        pq.write_table(pa.table({"x": [1.0]}), target)
+    before = target.read_bytes()
+    with pytest.raises(tv.ScenarioError, match="not a trajeval-viz results file"):
+        run_batch([folder / "sub"], target, workers=1)
+    assert target.read_bytes() == before

@@ -169,18 +169,17 @@ class CsvSink:
     def _existing(self) -> set[str]:
         if not self.path.exists():
             return set()
-        text = self.path.read_text(encoding="utf-8")
-        if text and not text.endswith("\n"):  # a partial line from an interrupted write
-            text = text[: text.rfind("\n") + 1]
-            self.path.write_text(text, encoding="utf-8")
-        rows = list(csv.DictReader(io.StringIO(text)))
-        if text and (not rows and not text.startswith("scenario,")):
+        text = self.path.read_text(encoding="utf-8", errors="replace")
+        if text and not text.startswith(",".join(COLUMNS)):
             raise ScenarioError(
                 str(self.path),
                 "",
                 "exists and is not a trajeval-viz results file; refusing to append to it",
             )
-        return {r["scenario"] for r in rows}
+        if text and not text.endswith("\n"):  # a partial line from an interrupted write
+            text = text[: text.rfind("\n") + 1]
+            self.path.write_text(text, encoding="utf-8")
+        return {r["scenario"] for r in csv.DictReader(io.StringIO(text))}
 
     def write(self, rows: list[dict[str, Any]]) -> None:
         buf = io.StringIO()
@@ -215,6 +214,16 @@ class ParquetSink:
         self.flush_every, self._last = flush_every, time.monotonic()
         self.done: set[str] = set()
         if path.exists():
+            try:
+                names = pq.read_schema(path).names
+            except Exception:  # noqa: BLE001 - any unreadable file is refused the same way
+                names = []
+            if names != list(COLUMNS):
+                raise ScenarioError(
+                    str(path),
+                    "",
+                    "exists and is not a trajeval-viz results file; refusing to overwrite it",
+                )
             self.done |= set(pq.read_table(path, columns=["scenario"]).column(0).to_pylist())
         for part in self.parts.glob("*.parquet"):
             self.done |= set(pq.read_table(part, columns=["scenario"]).column(0).to_pylist())
