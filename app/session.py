@@ -93,13 +93,13 @@ class Session:
         out = {}
         base = self.scenario
         opponents = self.opponents
-        out[f"original ({self.ego})"] = tv.evaluate(
-            base, ego=self.ego, others=opponents, **self.changes
-        )
-        if self.optimization is not None:
-            out["optimized"] = tv.evaluate(
-                self.optimization.scenario, ego=self.ego, others=opponents, **self.changes
+        if self.optimization is None:  # the current evaluation is the original's
+            out[f"original ({self.ego})"] = self.evaluation
+        else:
+            out[f"original ({self.ego})"] = tv.evaluate(
+                base, ego=self.ego, others=opponents, **self.changes
             )
+            out["optimized"] = self.evaluation
         for a in base.agents:
             if a.type == CANDIDATE and a.id != self.ego:
                 swapped = base.with_ego_track(replace(a, id=self.ego))

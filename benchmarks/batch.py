@@ -15,23 +15,16 @@ import tempfile
 import time
 from pathlib import Path
 
-from trajeval_viz.batch import run_batch
+from common import AV2, require_av2
 
-AV2 = (
-    Path(__file__).resolve().parents[2]
-    / "shared"
-    / "data"
-    / "av2"
-    / "scenario_0a1e6f0a-1817-4a98-b02e-db8c9327d151.parquet"
-)
+from trajeval_viz.batch import run_batch
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--copies", type=int, default=60)
     args = parser.parse_args()
-    if not AV2.exists():
-        raise SystemExit(f"needs the Argoverse 2 reference data at {AV2}")
+    require_av2()
     logging.getLogger("distributed").setLevel(logging.ERROR)
     work = Path(tempfile.mkdtemp())
     for k in range(args.copies):

@@ -5,10 +5,27 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
 import trajeval_viz as tv
+
+# the Argoverse 2 reference scenario beside the checkout (read-only, never copied)
+AV2 = (
+    Path(__file__).resolve().parents[2]
+    / "shared"
+    / "data"
+    / "av2"
+    / "scenario_0a1e6f0a-1817-4a98-b02e-db8c9327d151.parquet"
+)
+
+
+def require_av2() -> Path:
+    """The Argoverse 2 scenario, or exit with a clear message when it is absent."""
+    if not AV2.exists():
+        raise SystemExit(f"needs the Argoverse 2 reference data at {AV2}")
+    return AV2
 
 
 def realistic_pairs(n: int, seed: int = 0) -> tuple[tv.Ellipse, tv.Ellipse]:

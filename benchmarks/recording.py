@@ -16,25 +16,16 @@ import uuid
 from pathlib import Path
 
 import rerun as rr
-from common import median_time
+from common import AV2, median_time, require_av2
 
 from trajeval_viz.evaluation import evaluate
 from trajeval_viz.recording import entity, lift, outlines, record
 from trajeval_viz.scenario import load_scenario
 
-AV2 = (
-    Path(__file__).resolve().parents[2]
-    / "shared"
-    / "data"
-    / "av2"
-    / "scenario_0a1e6f0a-1817-4a98-b02e-db8c9327d151.parquet"
-)
-
 
 def main() -> None:
     os.environ.setdefault("CI", "1")
-    if not AV2.exists():
-        raise SystemExit(f"needs the Argoverse 2 reference data at {AV2}")
+    require_av2()
     out = Path(tempfile.mkdtemp()) / "av2.rrd"
 
     def columnar():

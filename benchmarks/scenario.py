@@ -9,22 +9,12 @@ loop a user would write), measured in the same run. Medians of 7 runs.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
-from common import median_time
+from common import AV2, median_time, require_av2
 
 from trajeval_viz.evaluation import align, evaluate
 from trajeval_viz.safety import interaction, safety_zone
 from trajeval_viz.scenario import load_scenario
-
-AV2 = (
-    Path(__file__).resolve().parents[2]
-    / "shared"
-    / "data"
-    / "av2"
-    / "scenario_0a1e6f0a-1817-4a98-b02e-db8c9327d151.parquet"
-)
 
 
 def vehicles(sc) -> list[str]:
@@ -53,8 +43,7 @@ def per_pair_loop() -> float:
 
 
 def main() -> None:
-    if not AV2.exists():
-        raise SystemExit(f"needs the Argoverse 2 reference data at {AV2}")
+    require_av2()
     sc = load_scenario(AV2)
     print(f"AV against {len(vehicles(sc))} vehicles, {sc.agent('AV').t.size} steps")
     fast = median_time(batched)

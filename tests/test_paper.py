@@ -9,27 +9,20 @@ import trajeval_viz as tv
 
 def _random_pairs(n: int, seed: int):
     rng = np.random.default_rng(seed)
-    speed = rng.uniform(0, 15, (2, n))
-    ego = tv.safety_zone(
-        rng.uniform(-8, 8, n),
-        rng.uniform(-8, 8, n),
-        rng.uniform(-np.pi, np.pi, n),
-        speed[0],
-        4.5,
-        1.8,
-        ttc_th=rng.uniform(0.5, 3.0),
-        d_safe=0.3,
-    )
-    opp = tv.safety_zone(
-        rng.uniform(-8, 8, n),
-        rng.uniform(-8, 8, n),
-        rng.uniform(-np.pi, np.pi, n),
-        speed[1],
-        4.5,
-        1.8,
-        ttc_th=rng.uniform(0.5, 3.0),
-        d_safe=0.3,
-    )
+
+    def zone():
+        return tv.safety_zone(
+            rng.uniform(-8, 8, n),
+            rng.uniform(-8, 8, n),
+            rng.uniform(-np.pi, np.pi, n),
+            rng.uniform(0, 15, n),
+            4.5,
+            1.8,
+            ttc_th=rng.uniform(0.5, 3.0),
+            d_safe=0.3,
+        )
+
+    ego, opp = zone(), zone()
     return ego, opp
 
 

@@ -153,13 +153,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def load_with_overrides(args: argparse.Namespace):
-    """The scenario of ``args`` with its --set/--method overrides applied."""
-    from .scenario import load_scenario, parse_assignments
+def overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The parameter changes of --set and --method."""
+    from .scenario import parse_assignments
 
     changes: dict[str, Any] = parse_assignments(args.assignments)
     if args.method:
         changes["method"] = args.method
+    return changes
+
+
+def load_with_overrides(args: argparse.Namespace):
+    """The scenario of ``args`` with its --set/--method overrides applied."""
+    from .scenario import load_scenario
+
+    changes = overrides(args)
     path = args.scenario or _default_scenario()
     sc = load_scenario(path, **({"ego": args.ego} if args.ego else {}))
     if not changes:
@@ -265,11 +273,9 @@ def _cmd_app(args: argparse.Namespace) -> int:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     from .batch import run_batch, text_progress
-    from .scenario import Params, parse_assignments
+    from .scenario import Params
 
-    changes: dict[str, Any] = parse_assignments(args.assignments)
-    if args.method:
-        changes["method"] = args.method
+    changes = overrides(args)
     Params().updated("--set", **changes)  # validate before any worker starts
     if args.workers < 1:
         raise CliError("--workers must be >= 1")
