@@ -48,7 +48,7 @@ def _along(
 ) -> dict:
     """A track driving ``path`` with the speed profile ``speed(t)`` (trapezoidal s)."""
     s = np.r_[0.0, np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))]
-    x, y, heading, _ = path.pose(s)
+    x, y, heading = path.pose(s)
     return _track(agent_id, t, x, y, heading, speed, kind)
 
 
@@ -123,7 +123,7 @@ def intersection_yield() -> dict:
     ego = _along(path, t, np.full(t.size, v_ego), "ego")
     # the conflict point: where the ego path crosses the eastbound lane centre
     s = np.linspace(0, path.length, 5000)
-    x, y, _, _ = path.pose(s)
+    x, y, _ = path.pose(s)
     k = int(np.argmin(np.abs(y + LANE / 2)))
     t_conflict = s[k] / v_ego
     x0 = x[k] - v_opp * (t_conflict + 2.5)  # the opponent is there 2.5 s after the ego

@@ -156,5 +156,5 @@ def test_default_scenario_is_the_papers_case():
     assert ev.c_longi <= 0 and ev.c_lat <= 0  # comfortable at constant speed: only safety fails
     # the path's curvature is continuous (no jumps between samples)
     path = tv.path.ReferencePath(sc.path)
-    k = path.pose(np.linspace(0, path.length, 4000))[3]
+    k = path.curvature(np.linspace(0, path.length, 4000))
     assert np.abs(np.diff(k)).max() < 5e-3 and np.abs(k).max() == pytest.approx(0.1, abs=0.01)

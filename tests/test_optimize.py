@@ -9,7 +9,10 @@ import pytest
 import trajeval_viz.data
 
 import trajeval_viz as tv
+from trajeval_viz.comfort import jerks
+from trajeval_viz.evaluation import align
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
+from trajeval_viz.optimization.optimize import seed_profiles
 from trajeval_viz.optimization.profile import SpeedProfile
 
 SCENARIO = trajeval_viz.data.DATA_DIR / "intersection_yield.json"
@@ -102,6 +105,47 @@ def test_swarm_batch_equals_per_particle(scenario):
     batch = prob.evaluate(x).q
     single = np.array([prob.evaluate(xi[None]).q[0] for xi in x])
     np.testing.assert_allclose(batch, single, rtol=1e-12)
+
+
+def test_swarm_terms_equal_a_plain_evaluation_of_every_step(scenario):
+    """The pruned pairs and the steps cut after every goal change nothing: Q's terms
+    equal those of all pairs and steps of the whole grid, masked to before the goal."""
+    prob = PlanningProblem(scenario)
+    p = prob.params
+    rng = np.random.default_rng(5)
+    x = np.concatenate((seed_profiles(prob), rng.uniform(0, 10, (30, prob.profile.size))))
+    got = prob.evaluate(x)
+    tr = prob.track(x)
+    before = tr.s < prob.goal
+    counted = np.concatenate((before[:, :1], before[:, :-1]), axis=1)
+    expected = np.full(len(x), -np.inf)
+    for opp in prob.opponents:
+        steps, ox, oy, oh, ov = align(opp, prob.t + prob.ego.t[0])
+        ego = tv.safety_zone(
+            tr.x[:, steps],
+            tr.y[:, steps],
+            tr.heading[:, steps],
+            tr.v[:, steps],
+            prob.length,
+            prob.width,
+            p.ttc_th,
+            p.d_safe,
+        )
+        size = (p.length or opp.length, p.width or opp.width)
+        other = tv.safety_zone(ox, oy, oh, ov, *size, p.ttc_th, p.d_safe)
+        value = tv.interaction(ego, other, p.samples, p.method).value
+        expected = np.maximum(expected, np.max(np.where(before[:, steps], value, -np.inf), axis=1))
+    assert np.sum(expected > 0) >= 5 and np.sum(np.isfinite(expected) & (expected < 0)) >= 5
+    np.testing.assert_allclose(got.max_int, expected, rtol=1e-12, atol=1e-12)
+    j_long, j_lat = jerks(prob.t, tr.v, tr.heading)
+    margin = 0.02  # the swarm aims inside tau (problem.COMFORT_MARGIN)
+    np.testing.assert_allclose(
+        got.c_longi, np.max(np.abs(np.where(counted, j_long, 0)), axis=1) - p.tau_long + margin
+    )
+    np.testing.assert_allclose(
+        got.c_lat, np.max(np.abs(np.where(counted, j_lat, 0)), axis=1) - p.tau_lat + margin
+    )
+    np.testing.assert_allclose(got.v_min, np.min(np.where(counted, tr.v, np.inf), axis=1))
 
 
 def test_pso_on_a_known_minimum():

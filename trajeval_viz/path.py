@@ -37,22 +37,29 @@ class ReferencePath:
         self.points = pts
         self.length = float(self._spline.x[-1])
 
-    def pose(self, s: ArrayLike) -> tuple[Array, Array, Array, Array]:
-        """x, y (m), heading (rad, unwrapped along s) and curvature (1/m) at arc
-        lengths ``s`` (m, clipped to [0, length]); every output has the shape of s."""
-        s = np.clip(np.asarray(s, dtype=np.float64), 0.0, self.length)
-        p, d, dd = self._spline(s), self._spline(s, 1), self._spline(s, 2)
-        heading = np.arctan2(d[..., 1], d[..., 0])
-        curvature = (d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]) / np.hypot(
+    def pose(self, s: ArrayLike) -> tuple[Array, Array, Array]:
+        """x, y (m) and heading (rad, in (-pi, pi]) at arc lengths ``s`` (m, clipped
+        to [0, length]); every output has the shape of s."""
+        s = self._clip(s)
+        p, d = self._spline(s), self._spline(s, 1)
+        return p[..., 0], p[..., 1], np.arctan2(d[..., 1], d[..., 0])
+
+    def curvature(self, s: ArrayLike) -> Array:
+        """Signed curvature (1/m, positive turning left) at arc lengths ``s`` (m)."""
+        s = self._clip(s)
+        d, dd = self._spline(s, 1), self._spline(s, 2)
+        return (d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]) / np.hypot(
             d[..., 0], d[..., 1]
         ) ** 3
-        return p[..., 0], p[..., 1], heading, curvature
+
+    def _clip(self, s: ArrayLike) -> Array:
+        return np.clip(np.asarray(s, dtype=np.float64), 0.0, self.length)
 
     def project(self, points: ArrayLike) -> Array:
         """Arc length of the closest path sample to each point (m), shape (N,)."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         s = np.linspace(0.0, self.length, max(200, int(self.length * 10)))
-        x, y, _, _ = self.pose(s)
+        x, y, _ = self.pose(s)
         d = (pts[:, None, 0] - x[None]) ** 2 + (pts[:, None, 1] - y[None]) ** 2
         return s[np.argmin(d, axis=1)]
 

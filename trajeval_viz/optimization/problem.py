@@ -22,14 +22,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..comfort import comfort_constraints, jerks
+from ..comfort import STOP_SPEED, comfort_constraints, jerks
 from ..efficiency import travel_time
 from ..evaluation import CANDIDATE, align
 from ..objective import psi
 from ..path import ReferencePath
-from ..safety.interaction import interaction
+from ..safety.interaction import max_interaction
 from ..safety.shaping import beta
-from ..safety.zone import Array, Ellipse, safety_zone
+from ..safety.zone import FIELDS, Array, Ellipse, safety_zone
 from ..scenario.errors import ScenarioError
 from ..scenario.model import Agent, Scenario
 from ..scenario.params import Params
@@ -96,7 +96,12 @@ class PlanningProblem:
         self.length = p.length if p.length is not None else ego.length
         self.width = p.width if p.width is not None else ego.width
         self.opponents = [a for a in scenario.agents if a.id != ego.id and a.type != CANDIDATE]
-        self._opp = [self._aligned(o) for o in self.opponents]
+        # all opponents' zones on the grid as one flat batch, with their grid steps
+        aligned = [self._aligned(o) for o in self.opponents]
+        self._opp_step = np.concatenate([st for st, _ in aligned] + [np.zeros(0, np.int64)])
+        self._opp = Ellipse(
+            *(np.concatenate([getattr(z, f) for _, z in aligned] + [np.zeros(0)]) for f in FIELDS)
+        )
 
     def _aligned(self, other: Agent) -> tuple[np.ndarray, Ellipse]:
         """Opponent zones on the planning grid (times relative to the ego's start)."""
@@ -108,23 +113,42 @@ class PlanningProblem:
         return steps, zones
 
     def track(self, free: Array) -> Track:
-        """The candidate's states on the grid; free (..., D)."""
+        """The candidate's states on the whole grid; free (..., D)."""
+        v, a, s = self._motion(free)
+        return self._track(v, a, s, self.t.size)
+
+    def _motion(self, free: Array) -> tuple[Array, Array, Array]:
+        """Speed v (m/s), acceleration a (m/s^2) and progress s (m), each (..., T)."""
         v, a = self.profile.speed(free)
         v = np.maximum(v, 0.0)
-        s = progress(self.t, v)
-        x, y, heading, _ = self.path.pose(self.s0 + np.minimum(s, self.goal))
-        return Track(self.t, s, v, a, x, y, heading)
+        return v, a, progress(self.t, v)
+
+    def _track(self, v: Array, a: Array, s: Array, n: int) -> Track:
+        """The first n grid steps of a motion, with its pose along the path."""
+        v, a, s = v[..., :n], a[..., :n], s[..., :n]
+        x, y, heading = self.path.pose(self.s0 + np.minimum(s, self.goal))
+        return Track(self.t[:n], s, v, a, x, y, heading)
+
+    def _columns(self, v: Array, s: Array) -> int:
+        """How many grid steps the candidates (P, T) need: up to the step after
+        each one's last step before the goal (the jerk stencil reaches one on),
+        and at least its first moving step (where its course is taken from)."""
+        t = self.t.size
+        last = t - 1 - np.argmax(s[:, ::-1] < self.goal, axis=1)  # the last step before it
+        last = np.where(s[:, 0] < self.goal, last, 0)
+        first_moving = np.argmax(v >= STOP_SPEED, axis=1)
+        return int(min(t, max(np.max(last) + 3, np.max(first_moving) + 1, 3)))
 
     def evaluate(self, free: Array) -> Breakdown:
         """Q with every term for candidates (P, D), all in one batch."""
         p = self.params
-        free = np.atleast_2d(free)
-        tr = self.track(free)
-        before_goal = tr.s < self.goal  # (P, T): the steps that count
-        t_global = travel_time(self.t, tr.s, self.goal, p.v_max)
+        v, a, s = self._motion(np.atleast_2d(free))
+        t_global = travel_time(self.t, s, self.goal, p.v_max)
+        tr = self._track(v, a, s, self._columns(v, s))  # later steps never count
+        before_goal = tr.s < self.goal  # (P, n): the steps that count
 
         # comfort up to the goal (after it the ego has arrived)
-        j_long, j_lat = jerks(self.t, tr.v, tr.heading)
+        j_long, j_lat = jerks(tr.t, tr.v, tr.heading)
         mask = np.concatenate((before_goal[:, :1], before_goal[:, :-1]), axis=1)
         c_longi, c_lat = comfort_constraints(
             np.where(mask, j_long, 0.0),
@@ -135,24 +159,22 @@ class PlanningProblem:
         c_acc = np.max(np.where(mask, np.maximum(tr.a - p.a_max, p.a_min - tr.a), -np.inf), axis=1)
         c_acc = np.where(np.isfinite(c_acc), c_acc, -1.0)
 
-        max_int = np.full(free.shape[0], -np.inf)
-        for steps, opp in self._opp:
-            # only the (particle, step) pairs before that particle reaches its goal
-            pi, si = np.nonzero(before_goal[:, steps])
-            if pi.size == 0:
-                continue
-            cols = steps[si]
-            ego = safety_zone(
-                tr.x[pi, cols],
-                tr.y[pi, cols],
-                tr.heading[pi, cols],
-                tr.v[pi, cols],
-                self.length,
-                self.width,
-                p.ttc_th,
-                p.d_safe,
-            )
-            np.maximum.at(max_int, pi, interaction(ego, opp[si], p.samples, p.method).value)
+        # every (particle, opponent row) before that particle reaches its goal
+        rows = np.flatnonzero(self._opp_step < tr.t.size)
+        pi, k = np.nonzero(before_goal[:, self._opp_step[rows]])
+        row = rows[k]
+        cols = self._opp_step[row]
+        ego = safety_zone(
+            tr.x[pi, cols],
+            tr.y[pi, cols],
+            tr.heading[pi, cols],
+            tr.v[pi, cols],
+            self.length,
+            self.width,
+            p.ttc_th,
+            p.d_safe,
+        )
+        max_int = max_interaction(ego, self._opp[row], pi, len(v), p.samples, p.method)
         finite = np.isfinite(max_int)
         c_safe = np.where(
             finite, beta(np.where(finite, max_int, 0.0), p.beta.M, p.beta.p, p.beta.alpha), 0.0

@@ -16,8 +16,9 @@ from typing import Literal
 
 import numpy as np
 
+from .bounds import interaction_upper_bound
 from .exact import exact_interaction
-from .paper import sampled_interaction
+from .paper import radial_gap, sampled_interaction
 from .zone import Array, Ellipse
 
 Method = Literal["paper", "paper-literal", "exact"]
@@ -139,3 +140,46 @@ def interaction(
         _vertices=vertices,
         _vertex_count=count,
     )
+
+
+def max_interaction(
+    ego: Ellipse,
+    opp: Ellipse,
+    group: np.ndarray,
+    groups: int,
+    samples: int = 64,
+    method: Method = "paper",
+) -> Array:
+    """The largest Int over the pairs of each group, shape (groups,) (-inf if empty).
+
+    ego, opp: flat batches (B,); group: (B,) integers in [0, groups). The values
+    are those of ``np.maximum.at(out, group, interaction(ego, opp).value)``, but
+    only pairs that can hold a group's maximum are evaluated: with the bound
+    ``Int <= U`` of :func:`~.bounds.interaction_upper_bound`, first each group's
+    pair of largest U, then the pairs whose U exceeds their group's best.
+    """
+    group = np.asarray(group, dtype=np.int64)
+    best = np.full(groups, -np.inf)
+    if group.size == 0:
+        return best
+    bound = interaction_upper_bound(ego, opp)
+    top = np.full(groups, -np.inf)
+    np.maximum.at(top, group, bound)
+    first = bound == top[group]
+    rows = np.flatnonzero(first)
+    np.maximum.at(best, group[rows], interaction(ego[rows], opp[rows], samples, method).value)
+    # a bound below the best (with a margin for rounding) cannot beat it
+    beat = ~first & (bound > best[group] - 1e-9 * np.abs(best[group]) - 1e-12)
+    for rows, separated in (
+        (np.flatnonzero(beat & (bound >= 0)), False),
+        (np.flatnonzero(beat & (bound < 0)), True),
+    ):
+        if rows.size == 0:
+            continue
+        e, o = ego[rows], opp[rows]
+        if separated and method != "exact":  # no sample inside the other: Int = -D
+            value = -radial_gap(e, o, samples)[0]
+        else:
+            value = interaction(e, o, samples, method).value
+        np.maximum.at(best, group[rows], value)
+    return best

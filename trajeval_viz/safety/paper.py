@@ -24,12 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bounds import gap_lower_bound
 from .zone import Array, Ellipse
 
 
 @dataclass(frozen=True)
 class SampledResult:
-    """Flat results for B pairs. polygon: (H, 2N, 2) CCW vertices of the H
+    """Flat results for B pairs. polygon: (H, K <= 2N, 2) CCW vertices of the H
     overlapping pairs ``polygon_rows`` (sorted), first ``polygon_size`` valid;
     n_v, n_o: (B, 2) gap end points (NaN if overlapping)."""
 
@@ -46,9 +47,9 @@ class SampledResult:
 def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool) -> SampledResult:
     """Run the paper's algorithm on flat batches ``ego``, ``opp`` of shape (B,).
 
-    Pairs separated along one of four cheap axes (centre line, each minor axis)
-    have no sample inside the other ellipse, so they skip the inside tests; the
-    result is the same as testing every sample.
+    Pairs with a positive :func:`~.bounds.gap_lower_bound` (separated on the
+    centre line or a minor axis) have no sample inside the other ellipse, so
+    they skip the inside tests; the result is the same as testing every sample.
     """
     if samples < 3:
         raise ValueError(f"samples must be >= 3, got {samples}")
@@ -61,7 +62,7 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     polygon = np.zeros((0, 2 * samples, 2))
     polygon_size = np.zeros(0, dtype=np.int64)
 
-    near = np.flatnonzero(~_separated_on_simple_axes(ego, opp))
+    near = np.flatnonzero(gap_lower_bound(ego, opp) <= 0)
     if near.size:
         v, o = ego[near], opp[near]
         opp_in_ego = _sample_levels(o, v, cos_phi, sin_phi) <= 1.0  # (H, N)
@@ -87,28 +88,6 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     return SampledResult(overlap, area, distance, rows, polygon, polygon_size, n_v, n_o)
 
 
-def _separated_on_simple_axes(e1: Ellipse, e2: Ellipse) -> np.ndarray:
-    """True where the projections on the centre line or on either minor axis are
-    disjoint (a separating axis: the closed ellipses do not meet)."""
-    dx, dy = e2.cx - e1.cx, e2.cy - e1.cy
-    norm = np.hypot(dx, dy)
-    axes = [(dx / np.where(norm > 0, norm, 1.0), dy / np.where(norm > 0, norm, 1.0))]
-    for e in (e1, e2):
-        axes.append((-np.sin(e.theta), np.cos(e.theta)))
-    separated = np.zeros(dx.shape, dtype=bool)
-    for ux, uy in axes:
-        gap = np.abs(ux * dx + uy * dy) - _support_radius(e1, ux, uy) - _support_radius(e2, ux, uy)
-        separated |= gap > 0
-    return separated & (norm > 0)
-
-
-def _support_radius(e: Ellipse, ux: Array, uy: Array) -> Array:
-    """Half-width of the ellipse's projection on the unit direction (ux, uy)."""
-    ua = ux * np.cos(e.theta) + uy * np.sin(e.theta)
-    ub = uy * np.cos(e.theta) - ux * np.sin(e.theta)
-    return np.sqrt((e.rx * ua) ** 2 + (e.ry * ub) ** 2)
-
-
 def _sample_levels(src: Ellipse, dst: Ellipse, cos_phi: Array, sin_phi: Array) -> Array:
     """Implicit level of ``src``'s boundary samples in ``dst`` (<= 1 inside), (B, N).
 
@@ -129,14 +108,16 @@ def _shoelace_of_inside(pts: Array, inside: np.ndarray) -> tuple[Array, Array, n
     """Shoelace area of the masked points sorted CCW around their centroid.
 
     pts: (H, K, 2); inside: (H, K) bool. Returns area (H,), the sorted points
-    (H, K, 2) (the first ``count`` valid, the rest NaN) and the count (H,).
+    (H, k, 2) with k the largest count (the first ``count`` valid, the rest NaN)
+    and the count (H,).
     """
     count = inside.sum(axis=1)
     weights = inside / np.maximum(count, 1)[:, None]
     gx = np.sum(weights * pts[..., 0], axis=1, keepdims=True)
     gy = np.sum(weights * pts[..., 1], axis=1, keepdims=True)
     x, y = pts[..., 0] - gx, pts[..., 1] - gy
-    order = np.argsort(np.where(inside, np.arctan2(y, x), np.inf), axis=1)
+    # sorted, the inside points come first: keep only as many columns as needed
+    order = np.argsort(np.where(inside, np.arctan2(y, x), np.inf), axis=1)[:, : max(count.max(), 1)]
     x, y = np.take_along_axis(x, order, 1), np.take_along_axis(y, order, 1)
     valid = np.arange(x.shape[1])[None, :] < count[:, None]
     # the successor of the last valid vertex is the first one (closing edge)
@@ -146,6 +127,12 @@ def _shoelace_of_inside(pts: Array, inside: np.ndarray) -> tuple[Array, Array, n
     area = 0.5 * np.sum(np.where(valid, x * y1 - x1 * y, 0.0), axis=1)
     sorted_pts = np.where(valid[..., None], np.stack((x + gx, y + gy), -1), np.nan)
     return area, sorted_pts, count
+
+
+def radial_gap(ego: Ellipse, opp: Ellipse, samples: int) -> tuple[Array, Array, Array]:
+    """The paper's gap D (m) of flat batches (G,) taken as separated, with N_v, N_o (G, 2)."""
+    phi = 2.0 * np.pi * np.arange(samples) / samples
+    return _radial_gap(ego, opp, np.cos(phi), np.sin(phi))
 
 
 def _radial_gap(
@@ -180,5 +167,6 @@ def _closest_direction(e: Ellipse, ux: Array, uy: Array, cos_phi: Array, sin_phi
     index = np.sort(np.mod(base[:, None] + np.arange(-1, 3)[None, :], n), axis=1)
     lx, ly = e.rx[:, None] * cos_phi[index], e.ry[:, None] * sin_phi[index]
     dot = (lx * da[:, None] + ly * db[:, None]) / np.sqrt(lx * lx + ly * ly)
-    best = np.take_along_axis(index, np.argmax(dot, axis=1)[:, None], axis=1)[:, 0]
-    return e.point_at(2.0 * np.pi * best / n)
+    best = np.argmax(dot, axis=1)[:, None]
+    lx, ly = np.take_along_axis(lx, best, 1)[:, 0], np.take_along_axis(ly, best, 1)[:, 0]
+    return np.stack((e.cx + c * lx - s * ly, e.cy + s * lx + c * ly), axis=-1)

@@ -65,13 +65,24 @@ class Ellipse:
         return np.pi * self.rx * self.ry
 
     def __getitem__(self, index) -> Ellipse:
-        return Ellipse(*(np.asarray(getattr(self, f))[index] for f in _FIELDS))
+        return self._derived(getattr(self, f)[index] for f in FIELDS)
 
     def ravel(self) -> Ellipse:
-        return Ellipse(*(np.ravel(getattr(self, f)) for f in _FIELDS))
+        return self._derived(np.ravel(getattr(self, f)) for f in FIELDS)
 
     def broadcast_to(self, shape: tuple[int, ...]) -> Ellipse:
-        return Ellipse(*(np.broadcast_to(getattr(self, f), shape) for f in _FIELDS))
+        if shape == self.shape:
+            return self
+        return Ellipse(*(np.broadcast_to(getattr(self, f), shape) for f in FIELDS))
+
+    @staticmethod
+    def _derived(fields) -> Ellipse:
+        """An Ellipse of fields taken from a validated one by the same index or
+        reshaping (still finite, positive and of one shape): no checks again."""
+        e = object.__new__(Ellipse)
+        for name, value in zip(FIELDS, fields, strict=True):
+            object.__setattr__(e, name, value)
+        return e
 
     def boundary(self, samples: int) -> Array:
         """The paper's boundary samples at angles 2*pi*n/N; shape ``(*shape, N, 2)``."""
@@ -112,11 +123,11 @@ class Ellipse:
         return self.level(points, expand) <= 1.0
 
     def _fields(self, expand: bool) -> tuple[Array, ...]:
-        values = tuple(np.asarray(getattr(self, f)) for f in _FIELDS)
+        values = tuple(np.asarray(getattr(self, f)) for f in FIELDS)
         return tuple(v[..., None] for v in values) if expand else values
 
 
-_FIELDS = ("cx", "cy", "rx", "ry", "theta")
+FIELDS = ("cx", "cy", "rx", "ry", "theta")
 
 
 def safety_zone(

@@ -1,0 +1,108 @@
+"""The separating-axis bounds on Int, and the pruned maximum that relies on them."""
+
+import math
+
+import numpy as np
+import pytest
+from cases import generate
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import trajeval_viz as tv
+from trajeval_viz.safety.bounds import gap_lower_bound, interaction_upper_bound
+from trajeval_viz.safety.interaction import max_interaction
+
+CASES = generate()
+FIELDS = ("cx", "cy", "rx", "ry", "theta")
+
+
+def _batch(ellipses) -> tv.Ellipse:
+    ellipses = list(ellipses)
+    return tv.Ellipse(*(np.array([float(getattr(e, f)) for e in ellipses]) for f in FIELDS))
+
+
+def test_gap_bound_is_below_the_exact_gap_on_the_generated_cases():
+    e1, e2 = _batch(c.e1 for c in CASES), _batch(c.e2 for c in CASES)
+    exact = tv.interaction(e1, e2, method="exact")
+    bound = gap_lower_bound(e1, e2)
+    assert np.all(bound <= exact.distance + 1e-9)
+    assert not np.any(exact.overlap & (bound > 0))  # a positive bound proves separation
+    # the bound is a real one: it proves most clearly separated cases
+    apart = exact.distance > 0.5
+    assert np.mean(bound[apart] > 0) > 0.9
+
+
+@pytest.mark.parametrize("method", tv.METHODS)
+def test_upper_bound_holds_for_every_method(method):
+    pairs = [(c.e1, c.e2) for c in CASES]
+    rng = np.random.default_rng(0)
+    for _ in range(2000):  # car-like zones, overlapping about half the time
+        a = tv.Ellipse(0, 0, rng.uniform(2, 25), rng.uniform(0.9, 1.6), rng.uniform(-4, 4))
+        r, phi = rng.uniform(0, 30), rng.uniform(-4, 4)
+        b = tv.Ellipse(r * math.cos(phi), r * math.sin(phi), rng.uniform(2, 25), 1.4, phi)
+        pairs.append((a, b))
+    e1, e2 = _batch(p[0] for p in pairs), _batch(p[1] for p in pairs)
+    value = tv.interaction(e1, e2, method=method).value
+    bound = interaction_upper_bound(e1, e2)
+    assert np.all(value <= bound + 1e-9 * (1 + np.abs(bound)))
+    assert np.mean(value > 0) > 0.2 and np.mean(value < 0) > 0.2
+
+
+ellipses = st.builds(
+    lambda cx, cy, rx, ratio, th: (cx, cy, rx, rx / ratio, th),
+    st.floats(-15, 15),
+    st.floats(-15, 15),
+    st.floats(0.5, 30.0),
+    st.floats(1.0, 30.0),
+    st.floats(-math.pi, math.pi),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(ellipses, ellipses)
+def test_bounds_hold_for_any_pair(a, b):
+    e1, e2 = tv.Ellipse(*a), tv.Ellipse(*b)
+    exact = tv.interaction(e1, e2, method="exact")
+    assert gap_lower_bound(e1, e2) <= exact.distance + 1e-9
+    bound = interaction_upper_bound(e1, e2)
+    for method in tv.METHODS:
+        value = exact.value if method == "exact" else tv.interaction(e1, e2, method=method).value
+        assert value <= bound + 1e-9 * (1 + abs(bound))
+
+
+def _passing_tracks(rng: np.random.Generator, groups: int, steps: int):
+    """An ego zone driving past a crossing opponent, one group per run: some runs
+    collide (Int > 0 somewhere), others pass at a distance, a few never get near."""
+    t = np.arange(steps) * 0.1
+    ego, opp, group = [], [], []
+    for g in range(groups):
+        v = rng.uniform(0, 12)
+        late = rng.uniform(-3, 3)
+        ego.append(tv.safety_zone(-20 + v * t, 0 * t, 0 * t, np.full(steps, v), 4.5, 1.8))
+        y = -30 + 8 * (t - late)
+        opp.append(
+            tv.safety_zone(rng.uniform(-5, 25) + 0 * t, y, np.pi / 2 + 0 * t, 8 + 0 * t, 4.5, 1.8)
+        )
+        group.append(np.full(steps, g))
+    cat = lambda zs: tv.Ellipse(*(np.concatenate([getattr(z, f) for z in zs]) for f in FIELDS))  # noqa: E731
+    return cat(ego), cat(opp), np.concatenate(group)
+
+
+@pytest.mark.parametrize("method", tv.METHODS)
+def test_pruned_maximum_equals_the_maximum_of_every_pair(method):
+    rng = np.random.default_rng(1)
+    ego, opp, group = _passing_tracks(rng, 60, 80)
+    order = rng.permutation(group.size)  # groups need not be contiguous
+    ego, opp, group = ego[order], opp[order], group[order]
+    groups = 62  # the last two are empty
+    expected = np.full(groups, -np.inf)
+    np.maximum.at(expected, group, tv.interaction(ego, opp, 64, method).value)
+    got = max_interaction(ego, opp, group, groups, 64, method)
+    assert np.sum(expected > 0) >= 10 and np.sum(np.isfinite(expected) & (expected < 0)) >= 10
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+    assert np.all(got[-2:] == -np.inf)
+
+
+def test_pruned_maximum_of_nothing():
+    empty = tv.Ellipse(np.zeros(0), np.zeros(0), np.ones(0), np.ones(0))
+    assert np.all(max_interaction(empty, empty, np.zeros(0, int), 3) == -np.inf)
