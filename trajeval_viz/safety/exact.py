@@ -46,13 +46,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bounds import ProjectionGap, maximise_projection_gap, projection_gap
 from .zone import Array, Ellipse
 
 ROOT_IMAG_TOL = 1e-6
 GAP_CERT_TOL = 1e-12
 _NEWTON_STEPS = 3
 _GAP_NEWTON_STEPS = 30
-_ANGLE_TOL = 1e-9
 _GAP_CANDIDATES = 32  # boundary normals per ellipse used as starting directions
 
 
@@ -79,7 +79,7 @@ def exact_interaction(e1: Ellipse, e2: Ellipse) -> ExactResult:
     search; any positive value is a separating axis, so those pairs skip the
     crossing computation.
     """
-    g = _GapPair.of(e1, e2)
+    g = ProjectionGap.of(e1, e2)
     start_phi, start_f = _gap_starts(g, e1, e2, _GAP_CANDIDATES)
     separated = start_f > 0
     overlap = np.zeros(separated.shape, dtype=bool)
@@ -234,69 +234,6 @@ def _area_from_crossings(e1: Ellipse, e2: Ellipse, t: Array) -> tuple[Array, Arr
 # --- gap --------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class _GapPair:
-    """Per-pair constants of F, as (B, 1) columns that broadcast against (B, K)."""
-
-    dcx: Array
-    dcy: Array
-    c1: Array
-    s1: Array
-    c2: Array
-    s2: Array
-    rx1: Array
-    ry1: Array
-    rx2: Array
-    ry2: Array
-
-    @staticmethod
-    def of(e1: Ellipse, e2: Ellipse) -> _GapPair:
-        col = lambda v: np.asarray(v, dtype=np.float64)[:, None]  # noqa: E731
-        return _GapPair(
-            col(e2.cx - e1.cx),
-            col(e2.cy - e1.cy),
-            col(np.cos(e1.theta)),
-            col(np.sin(e1.theta)),
-            col(np.cos(e2.theta)),
-            col(np.sin(e2.theta)),
-            col(e1.rx**2),
-            col(e1.ry**2),
-            col(e2.rx**2),
-            col(e2.ry**2),
-        )
-
-    def take(self, index: np.ndarray) -> _GapPair:
-        return _GapPair(*(getattr(self, f)[index] for f in self.__dataclass_fields__))
-
-
-def _support(c: Array, s: Array, rx2: Array, ry2: Array, ux: Array, uy: Array, order: int):
-    """Support radius h = sqrt(u^T M u) of a centred ellipse and (order 2) its first
-    two derivatives in the direction angle. u' = perp(u) gives ua' = -ub, ub' = ua."""
-    ua = ux * c + uy * s
-    ub = uy * c - ux * s
-    q = rx2 * ua * ua + ry2 * ub * ub
-    h = np.sqrt(q)
-    if order == 0:
-        return h, None, None
-    k = rx2 - ry2
-    dq = -2 * k * ua * ub
-    ddq = 2 * k * (ub * ub - ua * ua)
-    dh = dq / (2 * h)
-    return h, dh, ddq / (2 * h) - dh * dh / h
-
-
-def _projection_gap(g: _GapPair, phi: Array, order: int = 2):
-    """F(phi) = u.(c2 - c1) - h1(u) - h2(-u) and (order 2) its first two derivatives."""
-    ux, uy = np.cos(phi), np.sin(phi)
-    along = ux * g.dcx + uy * g.dcy
-    h1, dh1, ddh1 = _support(g.c1, g.s1, g.rx1, g.ry1, ux, uy, order)
-    h2, dh2, ddh2 = _support(g.c2, g.s2, g.rx2, g.ry2, ux, uy, order)  # h2(-u) = h2(u)
-    if order == 0:
-        return along - h1 - h2, None, None
-    across = ux * g.dcy - uy * g.dcx
-    return along - h1 - h2, across - dh1 - dh2, -along - ddh1 - ddh2
-
-
 def _normal_angles(e: Ellipse, count: int) -> Array:
     """Angles of the outward normals at ``count`` uniform parameters, (B, count)."""
     t = 2 * np.pi * np.arange(count) / count
@@ -309,14 +246,14 @@ def _normal_angles(e: Ellipse, count: int) -> Array:
 def exact_gap(e1: Ellipse, e2: Ellipse) -> tuple[Array, Array, Array]:
     """Boundary-to-boundary distance (m) of disjoint ellipses, flat (B,), with the
     closest points on each (B, 2)."""
-    g = _GapPair.of(e1, e2)
+    g = ProjectionGap.of(e1, e2)
     return _certified_gap(g, e1, e2, *_gap_starts(g, e1, e2, _GAP_CANDIDATES))
 
 
-def _gap_starts(g: _GapPair, e1: Ellipse, e2: Ellipse, starts: int) -> tuple[Array, Array]:
+def _gap_starts(g: ProjectionGap, e1: Ellipse, e2: Ellipse, starts: int) -> tuple[Array, Array]:
     """The best of ``2*starts`` boundary normals as start direction, and F there."""
     candidates = np.concatenate((_normal_angles(e1, starts), _normal_angles(e2, starts) + np.pi), 1)
-    values = _projection_gap(g, candidates, order=0)[0]
+    values = projection_gap(g, candidates, order=0)[0]
     best = np.argmax(values, axis=1)[:, None]
     return (
         np.take_along_axis(candidates, best, 1)[:, 0],
@@ -325,7 +262,7 @@ def _gap_starts(g: _GapPair, e1: Ellipse, e2: Ellipse, starts: int) -> tuple[Arr
 
 
 def _certified_gap(
-    g: _GapPair, e1: Ellipse, e2: Ellipse, phi: Array, f: Array
+    g: ProjectionGap, e1: Ellipse, e2: Ellipse, phi: Array, f: Array
 ) -> tuple[Array, Array, Array]:
     """Polish the start directions; certify by ``F(u) = |p2 - p1|`` at the result.
 
@@ -333,42 +270,15 @@ def _certified_gap(
     ``GAP_CERT_TOL``; pairs left uncertified (a very sharp peak of F between
     start directions) are restarted from 32x more directions.
     """
-    phi, f = _maximise_projection_gap(g, phi, f, np.pi / _GAP_CANDIDATES)
+    phi, f = maximise_projection_gap(g, phi, f, np.pi / _GAP_CANDIDATES, _GAP_NEWTON_STEPS)
     p1, p2 = _support_points(e1, e2, phi)
     bad = np.flatnonzero(np.hypot(*(p2 - p1).T) - f > GAP_CERT_TOL * (1.0 + np.abs(f)))
     if bad.size:
         gb, starts = g.take(bad), 32 * _GAP_CANDIDATES
         phi_b, f_b = _gap_starts(gb, e1[bad], e2[bad], starts)
-        phi_b, f[bad] = _maximise_projection_gap(gb, phi_b, f_b, np.pi / starts)
+        phi_b, f[bad] = maximise_projection_gap(gb, phi_b, f_b, np.pi / starts, _GAP_NEWTON_STEPS)
         p1[bad], p2[bad] = _support_points(e1[bad], e2[bad], phi_b)
     return f, p1, p2
-
-
-def _maximise_projection_gap(g: _GapPair, phi: Array, f: Array, cap0: float) -> tuple[Array, Array]:
-    """Maximise F over the direction angle from ``phi`` by Newton steps that are
-    accepted only if F grows (else the step bound, first ``cap0``, halves)."""
-    phi, f = phi.copy(), f.copy()
-    _, df, ddf = (v[:, 0] for v in _projection_gap(g, phi[:, None]))
-    cap = np.full_like(phi, cap0)
-    active = np.arange(phi.size)
-    for _ in range(_GAP_NEWTON_STEPS):
-        ga = g.take(active)
-        pa, fa, da, dda, ca = phi[active], f[active], df[active], ddf[active], cap[active]
-        step = np.where(dda < 0, -da / np.where(dda < 0, dda, -1.0), np.sign(da) * ca)
-        step = np.clip(step, -ca, ca)
-        fn, dn, ddn = (v[:, 0] for v in _projection_gap(ga, (pa + step)[:, None]))
-        ok = fn >= fa
-        phi[active] = np.where(ok, pa + step, pa)
-        f[active] = np.where(ok, fn, fa)
-        df[active] = np.where(ok, dn, da)
-        ddf[active] = np.where(ok, ddn, dda)
-        cap[active] = np.where(ok, ca, 0.5 * ca)
-        # F is quadratic at its maximum: an angle within 1e-9 rad gives F to ~1e-16 m
-        done = (np.abs(step) < _ANGLE_TOL) | (ca < _ANGLE_TOL)
-        active = active[~done]
-        if active.size == 0:
-            break
-    return phi, f
 
 
 def _support_points(e1: Ellipse, e2: Ellipse, phi: Array) -> tuple[Array, Array]:

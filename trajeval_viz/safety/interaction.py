@@ -16,7 +16,7 @@ from typing import Literal
 
 import numpy as np
 
-from .bounds import interaction_upper_bound
+from .bounds import circle_gap, interaction_upper_bound, refined_upper_bound
 from .exact import exact_interaction
 from .paper import radial_gap, sampled_interaction
 from .zone import Array, Ellipse
@@ -154,32 +154,70 @@ def max_interaction(
 
     ego, opp: flat batches (B,); group: (B,) integers in [0, groups). The values
     are those of ``np.maximum.at(out, group, interaction(ego, opp).value)``, but
-    only pairs that can hold a group's maximum are evaluated: with the bound
-    ``Int <= U`` of :func:`~.bounds.interaction_upper_bound`, first each group's
-    pair of largest U, then the pairs whose U exceeds their group's best.
+    only pairs that can hold a group's maximum are evaluated, using the upper
+    bounds on Int of :mod:`.bounds`: each group's pair of nearest bounding
+    circles gives a first maximum; the pairs whose circle bound beats it get
+    the separating-axis bound, refined where it does not prove them disjoint;
+    then each group's pair of largest bound is evaluated, and after it every
+    pair whose bound still beats its group's maximum. Pairs proven disjoint
+    need only their gap.
     """
     group = np.asarray(group, dtype=np.int64)
     best = np.full(groups, -np.inf)
     if group.size == 0:
         return best
-    bound = interaction_upper_bound(ego, opp)
-    top = np.full(groups, -np.inf)
-    np.maximum.at(top, group, bound)
-    first = bound == top[group]
-    rows = np.flatnonzero(first)
-    np.maximum.at(best, group[rows], interaction(ego[rows], opp[rows], samples, method).value)
-    # a bound below the best (with a margin for rounding) cannot beat it
-    beat = ~first & (bound > best[group] - 1e-9 * np.abs(best[group]) - 1e-12)
-    for rows, separated in (
-        (np.flatnonzero(beat & (bound >= 0)), False),
-        (np.flatnonzero(beat & (bound < 0)), True),
-    ):
-        if rows.size == 0:
-            continue
-        e, o = ego[rows], opp[rows]
-        if separated and method != "exact":  # no sample inside the other: Int = -D
-            value = -radial_gap(e, o, samples)[0]
-        else:
-            value = interaction(e, o, samples, method).value
-        np.maximum.at(best, group[rows], value)
+    circles = circle_gap(ego, opp)
+    first = _group_top(-circles, group, groups)
+    _raise(best, group, np.flatnonzero(first), ego, opp, samples, method)
+
+    coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
+    rows = np.flatnonzero(~first & _may_beat(coarse, best[group]))
+    bound = interaction_upper_bound(ego[rows], opp[rows])
+    keep = _may_beat(bound, best[group[rows]])
+    rows, bound = rows[keep], bound[keep]
+    near = bound >= 0  # not proven disjoint
+    if method != "exact" and near.any():
+        bound[near] = np.minimum(bound[near], refined_upper_bound(ego[rows[near]], opp[rows[near]]))
+
+    top = _group_top(bound, group[rows], groups)
+    for chosen in (top, ~top):
+        r, b = rows[chosen], bound[chosen]
+        keep = _may_beat(b, best[group[r]])
+        r, b = r[keep], b[keep]
+        _raise(best, group, r[b >= 0], ego, opp, samples, method)
+        _raise(best, group, r[b < 0], ego, opp, samples, method, separated=True)
     return best
+
+
+def _group_top(values: Array, group: np.ndarray, groups: int) -> np.ndarray:
+    """Where each value is its group's largest (ties all count)."""
+    top = np.full(groups, -np.inf)
+    np.maximum.at(top, group, values)
+    return values == top[group]
+
+
+def _may_beat(bound: Array, best: Array) -> np.ndarray:
+    """Where a pair with ``Int <= bound`` could exceed ``best`` (a margin for rounding)."""
+    return bound > best - 1e-9 * np.abs(best) - 1e-12
+
+
+def _raise(
+    best: Array,
+    group: np.ndarray,
+    rows: np.ndarray,
+    ego: Ellipse,
+    opp: Ellipse,
+    samples: int,
+    method: Method,
+    separated: bool = False,
+) -> None:
+    """best[group] = max(best[group], Int) over the pairs ``rows``; ``separated``
+    pairs (proven disjoint) need only the gap."""
+    if rows.size == 0:
+        return
+    e, o = ego[rows], opp[rows]
+    if separated and method != "exact":  # no sample inside the other: Int = -D
+        value = -radial_gap(e, o, samples)[0]
+    else:
+        value = interaction(e, o, samples, method).value
+    np.maximum.at(best, group[rows], value)
