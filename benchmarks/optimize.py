@@ -6,10 +6,11 @@
 2. The vectorized swarm against a per-particle loop of the same PSO (same
    seed, same result): speedup (target >= 20x).
 3. scipy's differential evolution on the same objective (vectorized), with its
-   default budget (until converged, at most 1000 generations) and with the
-   PSO's evaluation budget: best Q and time.
+   default budget (until converged, at most 1000 generations), with the
+   PSO's evaluation budget and, with --long-de, 2,000 generations without a
+   convergence tolerance: best Q and time.
 
-    python benchmarks/optimize.py [--seeds 20] [--no-de]
+    python benchmarks/optimize.py [--seeds 20] [--no-de] [--long-de]
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import time
 
 import numpy as np
 import trajeval_viz.data
+from common import median_time
 from scipy.optimize import differential_evolution
 
 import trajeval_viz as tv
@@ -35,7 +37,11 @@ def feasible(res) -> bool:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--repeats", type=int, default=3, help="runs of the swarm-vs-loop pair")
     parser.add_argument("--no-de", action="store_true")
+    parser.add_argument(
+        "--long-de", action="store_true", help="also run DE for 2,000 generations (minutes)"
+    )
     args = parser.parse_args()
     sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
 
@@ -66,16 +72,28 @@ def main() -> None:
     def loop(x):
         return np.array([prob.evaluate(xi[None, :]).q[0] for xi in x])
 
-    t0 = time.perf_counter()
-    fast = pso(batch, prob.lower, prob.upper, settings, seeds)
-    t_fast = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    slow = pso(loop, prob.lower, prob.upper, settings, seeds)
-    t_slow = time.perf_counter() - t0
+    fast_times, slow_times = [], []
+    for _ in range(args.repeats):  # alternated, so that load changes hit both alike
+        t0 = time.perf_counter()
+        fast = pso(batch, prob.lower, prob.upper, settings, seeds)
+        fast_times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        slow = pso(loop, prob.lower, prob.upper, settings, seeds)
+        slow_times.append(time.perf_counter() - t0)
+    t_fast, t_slow = statistics.median(fast_times), statistics.median(slow_times)
     same = np.allclose(fast.best_position, slow.best_position)
     print(
-        f"vectorized swarm {t_fast:.2f} s, per-particle loop {t_slow:.2f} s: "
-        f"speedup {t_slow / t_fast:.1f}x (same result: {same})"
+        f"vectorized swarm {t_fast:.2f} s, per-particle loop {t_slow:.2f} s (medians of "
+        f"{args.repeats}): speedup {t_slow / t_fast:.1f}x (same result: {same})"
+    )
+    # why the ratio is what it is: a fixed cost per call against a cost per particle
+    final = fast.history[-1].positions
+    one = median_time(lambda: prob.evaluate(final[:1]), repeats=21)
+    all_ = median_time(lambda: prob.evaluate(final), repeats=21)
+    print(
+        f"  one evaluate() on the final swarm: 1 particle {one * 1e3:.2f} ms, "
+        f"{len(final)} particles {all_ * 1e3:.2f} ms "
+        f"({(all_ - one) / (len(final) - 1) * 1e6:.0f} us per extra particle)"
     )
 
     if args.no_de:
@@ -89,10 +107,13 @@ def main() -> None:
         count[0] += len(x)
         return prob.evaluate(x).q
 
-    for label, kwargs in (
+    runs = [
         ("same budget", {"maxiter": max(1, fast.evaluations // (15 * prob.profile.size) - 1)}),
         ("scipy's default budget (maxiter 1000, tol 0.01)", {}),
-    ):
+    ]
+    if args.long_de:
+        runs.append(("2,000 generations, no tolerance", {"maxiter": 2000, "tol": 0, "atol": 0}))
+    for label, kwargs in runs:
         count[0] = 0
         t0 = time.perf_counter()
         de = differential_evolution(
@@ -100,7 +121,8 @@ def main() -> None:
         )
         dt = time.perf_counter() - t0
         print(
-            f"differential evolution, {label}: Q {de.fun:.3f} after {de.nfev} evaluations "
+            f"differential evolution, {label}: Q {de.fun:.3f} after {count[0]} evaluations "
+            f"({de.nit} generations) "
             f"in {dt:.1f} s"
         )
     print(f"PSO default budget: best Q {fast.best_value:.3f} after {fast.evaluations} evaluations")
