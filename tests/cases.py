@@ -7,12 +7,24 @@ classification is known without the library.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from hypothesis import strategies as st
 from reference import reference_gap
 
 import trajeval_viz as tv
+
+# hypothesis: one ellipse as (cx, cy, rx, ry, theta), aspect ratios up to 40:1
+ELLIPSES = st.builds(
+    lambda cx, cy, rx, ratio, th: (cx, cy, rx, rx / ratio, th),
+    st.floats(-15, 15),
+    st.floats(-15, 15),
+    st.floats(0.5, 40.0),
+    st.floats(1.0, 40.0),
+    st.floats(-math.pi, math.pi),
+)
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from cases import ELLIPSES as ellipses
 from cases import generate
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import trajeval_viz as tv
 from trajeval_viz.safety.bounds import gap_lower_bound, interaction_upper_bound
@@ -46,16 +46,6 @@ def test_upper_bound_holds_for_every_method(method):
     bound = interaction_upper_bound(e1, e2)
     assert np.all(value <= bound + 1e-9 * (1 + np.abs(bound)))
     assert np.mean(value > 0) > 0.2 and np.mean(value < 0) > 0.2
-
-
-ellipses = st.builds(
-    lambda cx, cy, rx, ratio, th: (cx, cy, rx, rx / ratio, th),
-    st.floats(-15, 15),
-    st.floats(-15, 15),
-    st.floats(0.5, 30.0),
-    st.floats(1.0, 30.0),
-    st.floats(-math.pi, math.pi),
-)
 
 
 @settings(max_examples=300, deadline=None)

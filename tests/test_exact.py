@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from cases import ELLIPSES as ellipses
 from cases import generate
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -104,16 +105,6 @@ def test_aligned_ellipses_closed_form():
     quarter = 0.5 * a2 * b2 * t2 + 0.5 * a * b * (math.pi / 2 - t1)
     res = tv.interaction(tv.Ellipse(0, 0, a, b), tv.Ellipse(0, 0, a2, b2), method="exact")
     assert res.area == pytest.approx(4 * quarter, rel=1e-12)
-
-
-ellipses = st.builds(
-    lambda cx, cy, rx, ratio, th: (cx, cy, rx, rx / ratio, th),
-    st.floats(-15, 15),
-    st.floats(-15, 15),
-    st.floats(0.5, 40.0),
-    st.floats(1.0, 40.0),
-    st.floats(-math.pi, math.pi),
-)
 
 
 def _pair(a, b):
