@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -107,10 +108,22 @@ def test_swarm_batch_equals_per_particle(scenario):
     np.testing.assert_allclose(batch, single, rtol=1e-12)
 
 
-def test_swarm_terms_equal_a_plain_evaluation_of_every_step(scenario):
+def crowded(scenario):
+    """The bundled case with five more opponents: a copy of the opponent 10 s later
+    in its lane, and four off it, some of them far away."""
+    opp = scenario.agent("opponent")
+    more = [
+        replace(opp, id=f"copy{i}", x=opp.x + dx, y=opp.y + dy)
+        for i, (dx, dy) in enumerate([(-80, 0), (0, 12), (0, 25), (60, -20), (-30, 60)])
+    ]
+    return replace(scenario, agents=scenario.agents + tuple(more))
+
+
+@pytest.mark.parametrize("crowd", [False, True], ids=["bundled", "nine-opponents"])
+def test_swarm_terms_equal_a_plain_evaluation_of_every_step(scenario, crowd):
     """The pruned pairs and the steps cut after every goal change nothing: Q's terms
     equal those of all pairs and steps of the whole grid, masked to before the goal."""
-    prob = PlanningProblem(scenario)
+    prob = PlanningProblem(crowded(scenario) if crowd else scenario)
     p = prob.params
     rng = np.random.default_rng(5)
     x = np.concatenate((seed_profiles(prob), rng.uniform(0, 10, (30, prob.profile.size))))

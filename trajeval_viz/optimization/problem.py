@@ -129,6 +129,52 @@ class PlanningProblem:
         x, y, heading = self.path.pose(self.s0 + np.minimum(s, self.goal))
         return Track(self.t[:n], s, v, a, x, y, heading)
 
+    def _max_interaction(self, tr: Track, before_goal: np.ndarray) -> Array:
+        """The largest Int (P,) of each candidate over every opponent and grid step
+        before its goal (-inf if none).
+
+        At one step all candidates' zones lie in one circle; its gap to an
+        opponent zone's circumscribed circle bounds Int for every candidate at
+        once. The opponent steps nearest that circle are evaluated first; the
+        others only for the candidates whose maximum they could still exceed.
+        """
+        p = self.params
+        rows = np.flatnonzero(self._opp_step < tr.t.size)
+        k = self._opp_step[rows]
+        reach = np.maximum(self.length / 2 + p.ttc_th * tr.v, self.width / 2 + p.d_safe)
+        cx, cy = tr.x.mean(axis=0), tr.y.mean(axis=0)
+        spread = np.max(np.hypot(tr.x - cx, tr.y - cy) + reach, axis=0)  # (n,)
+        o = self._opp[rows]
+        gap = np.hypot(o.cx - cx[k], o.cy - cy[k]) - np.maximum(o.rx, o.ry) - spread[k]
+        near = gap <= (max(np.min(gap), 0.0) if gap.size else 0.0)  # touching, or the nearest
+        best = self._pairs_max(tr, before_goal[:, k[near]], rows[near])
+        far = ~near
+        could = before_goal[:, k[far]] & (-gap[far] > best[:, None] - 1e-9 * np.abs(best[:, None]))
+        return self._pairs_max(tr, could, rows[far], best)
+
+    def _pairs_max(
+        self, tr: Track, use: np.ndarray, rows: np.ndarray, at_least: Array | None = None
+    ) -> Array:
+        """max_interaction over the (candidate, opponent row) pairs where ``use``
+        (P, R) is set, for the opponent rows ``rows`` (R,)."""
+        p = self.params
+        pi, j = np.nonzero(use)
+        row = rows[j]
+        cols = self._opp_step[row]
+        ego = safety_zone(
+            tr.x[pi, cols],
+            tr.y[pi, cols],
+            tr.heading[pi, cols],
+            tr.v[pi, cols],
+            self.length,
+            self.width,
+            p.ttc_th,
+            p.d_safe,
+        )
+        return max_interaction(
+            ego, self._opp[row], pi, len(use), p.samples, p.method, at_least=at_least
+        )
+
     def _columns(self, v: Array, s: Array) -> int:
         """How many grid steps the candidates (P, T) need: up to the step after
         each one's last step before the goal (the jerk stencil reaches one on),
@@ -159,22 +205,7 @@ class PlanningProblem:
         c_acc = np.max(np.where(mask, np.maximum(tr.a - p.a_max, p.a_min - tr.a), -np.inf), axis=1)
         c_acc = np.where(np.isfinite(c_acc), c_acc, -1.0)
 
-        # every (particle, opponent row) before that particle reaches its goal
-        rows = np.flatnonzero(self._opp_step < tr.t.size)
-        pi, k = np.nonzero(before_goal[:, self._opp_step[rows]])
-        row = rows[k]
-        cols = self._opp_step[row]
-        ego = safety_zone(
-            tr.x[pi, cols],
-            tr.y[pi, cols],
-            tr.heading[pi, cols],
-            tr.v[pi, cols],
-            self.length,
-            self.width,
-            p.ttc_th,
-            p.d_safe,
-        )
-        max_int = max_interaction(ego, self._opp[row], pi, len(v), p.samples, p.method)
+        max_int = self._max_interaction(tr, before_goal)
         finite = np.isfinite(max_int)
         c_safe = np.where(
             finite, beta(np.where(finite, max_int, 0.0), p.beta.M, p.beta.p, p.beta.alpha), 0.0

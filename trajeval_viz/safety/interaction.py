@@ -149,11 +149,14 @@ def max_interaction(
     groups: int,
     samples: int = 64,
     method: Method = "paper",
+    at_least: Array | None = None,
 ) -> Array:
     """The largest Int over the pairs of each group, shape (groups,) (-inf if empty).
 
-    ego, opp: flat batches (B,); group: (B,) integers in [0, groups). The values
-    are those of ``np.maximum.at(out, group, interaction(ego, opp).value)``, but
+    ego, opp: flat batches (B,); group: (B,) integers in [0, groups); at_least:
+    (groups,) values already known to be reached (by other pairs), which the
+    result includes. The values are those of
+    ``np.maximum.at(at_least, group, interaction(ego, opp).value)``, but
     only pairs that can hold a group's maximum are evaluated, using the upper
     bounds on Int of :mod:`.bounds`: each group's pair of nearest bounding
     circles gives a first maximum; the pairs whose circle bound beats it get
@@ -163,11 +166,12 @@ def max_interaction(
     need only their gap.
     """
     group = np.asarray(group, dtype=np.int64)
-    best = np.full(groups, -np.inf)
+    best = np.full(groups, -np.inf) if at_least is None else np.array(at_least, dtype=np.float64)
     if group.size == 0:
         return best
     circles = circle_gap(ego, opp)
     first = _group_top(-circles, group, groups)
+    first &= _may_beat(np.where(circles > 0, -circles, np.inf), best[group])
     _raise(best, group, np.flatnonzero(first), ego, opp, samples, method)
 
     coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
