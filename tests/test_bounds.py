@@ -13,16 +13,11 @@ from trajeval_viz.safety.bounds import gap_lower_bound, interaction_upper_bound
 from trajeval_viz.safety.interaction import max_interaction
 
 CASES = generate()
-FIELDS = ("cx", "cy", "rx", "ry", "theta")
-
-
-def _batch(ellipses) -> tv.Ellipse:
-    ellipses = list(ellipses)
-    return tv.Ellipse(*(np.array([float(getattr(e, f)) for e in ellipses]) for f in FIELDS))
+_batch = tv.Ellipse.concatenate
 
 
 def test_gap_bound_is_below_the_exact_gap_on_the_generated_cases():
-    e1, e2 = _batch(c.e1 for c in CASES), _batch(c.e2 for c in CASES)
+    e1, e2 = _batch([c.e1 for c in CASES]), _batch([c.e2 for c in CASES])
     exact = tv.interaction(e1, e2, method="exact")
     bound = gap_lower_bound(e1, e2)
     assert np.all(bound <= exact.distance + 1e-9)
@@ -41,7 +36,7 @@ def test_upper_bound_holds_for_every_method(method):
         r, phi = rng.uniform(0, 30), rng.uniform(-4, 4)
         b = tv.Ellipse(r * math.cos(phi), r * math.sin(phi), rng.uniform(2, 25), 1.4, phi)
         pairs.append((a, b))
-    e1, e2 = _batch(p[0] for p in pairs), _batch(p[1] for p in pairs)
+    e1, e2 = _batch([p[0] for p in pairs]), _batch([p[1] for p in pairs])
     value = tv.interaction(e1, e2, method=method).value
     bound = interaction_upper_bound(e1, e2)
     assert np.all(value <= bound + 1e-9 * (1 + np.abs(bound)))
@@ -74,8 +69,7 @@ def _passing_tracks(rng: np.random.Generator, groups: int, steps: int):
             tv.safety_zone(rng.uniform(-5, 25) + 0 * t, y, np.pi / 2 + 0 * t, 8 + 0 * t, 4.5, 1.8)
         )
         group.append(np.full(steps, g))
-    cat = lambda zs: tv.Ellipse(*(np.concatenate([getattr(z, f) for z in zs]) for f in FIELDS))  # noqa: E731
-    return cat(ego), cat(opp), np.concatenate(group)
+    return _batch(ego), _batch(opp), np.concatenate(group)
 
 
 @pytest.mark.parametrize("method", tv.METHODS)
@@ -96,3 +90,13 @@ def test_pruned_maximum_equals_the_maximum_of_every_pair(method):
 def test_pruned_maximum_of_nothing():
     empty = tv.Ellipse(np.zeros(0), np.zeros(0), np.ones(0), np.ones(0))
     assert np.all(max_interaction(empty, empty, np.zeros(0, int), 3) == -np.inf)
+
+
+def test_pruned_maximum_rejects_bad_groups():
+    e = tv.Ellipse(np.zeros(3), np.zeros(3), np.ones(3), np.ones(3))
+    with pytest.raises(ValueError, match=r"integers in \[0, 2\)"):
+        max_interaction(e, e, np.array([0, 1, 2]), 2)
+    with pytest.raises(ValueError, match="one length"):
+        max_interaction(e, e, np.array([0, 1]), 2)
+    with pytest.raises(ValueError, match="at_least"):
+        max_interaction(e, e, np.array([0, 1, 1]), 2, at_least=np.zeros(3))

@@ -18,12 +18,8 @@ CASES = generate()
 @pytest.fixture(scope="module")
 def batch():
     """All generated cases evaluated in one batch, as the library is meant to be used."""
-    e1 = tv.Ellipse(
-        *(np.array([float(getattr(c.e1, f)) for c in CASES]) for f in "cx cy rx ry theta".split())
-    )
-    e2 = tv.Ellipse(
-        *(np.array([float(getattr(c.e2, f)) for c in CASES]) for f in "cx cy rx ry theta".split())
-    )
+    e1 = tv.Ellipse.concatenate([c.e1 for c in CASES])
+    e2 = tv.Ellipse.concatenate([c.e2 for c in CASES])
     return tv.interaction(e1, e2, method="exact")
 
 

@@ -216,9 +216,8 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
     aligned = [align(o, t) for o in others]
     zones = [_zones(o, x, y, h, v, p) for o, (_, x, y, h, v) in zip(others, aligned, strict=True)]
     steps_all = np.concatenate([a[0] for a in aligned]) if aligned else np.zeros(0, int)
-    fields = ("cx", "cy", "rx", "ry", "theta")
     if steps_all.size:
-        opp = Ellipse(*(np.concatenate([np.asarray(getattr(z, f)) for z in zones]) for f in fields))
+        opp = Ellipse.concatenate(zones)
         ego_batch = ego_zone[steps_all]
         result = interaction(ego_batch, opp, p.samples, p.method)
     dt = float(np.median(np.diff(t)))

@@ -27,9 +27,9 @@ from ..efficiency import travel_time
 from ..evaluation import CANDIDATE, align
 from ..objective import psi
 from ..path import ReferencePath
-from ..safety.interaction import max_interaction
+from ..safety.interaction import max_interaction, may_beat
 from ..safety.shaping import beta
-from ..safety.zone import FIELDS, Array, Ellipse, safety_zone
+from ..safety.zone import Array, Ellipse, safety_zone
 from ..scenario.errors import ScenarioError
 from ..scenario.model import Agent, Scenario
 from ..scenario.params import Params
@@ -99,9 +99,7 @@ class PlanningProblem:
         # all opponents' zones on the grid as one flat batch, with their grid steps
         aligned = [self._aligned(o) for o in self.opponents]
         self._opp_step = np.concatenate([st for st, _ in aligned] + [np.zeros(0, np.int64)])
-        self._opp = Ellipse(
-            *(np.concatenate([getattr(z, f) for _, z in aligned] + [np.zeros(0)]) for f in FIELDS)
-        )
+        self._opp = Ellipse.concatenate([z for _, z in aligned])
 
     def _aligned(self, other: Agent) -> tuple[np.ndarray, Ellipse]:
         """Opponent zones on the planning grid (times relative to the ego's start)."""
@@ -149,7 +147,7 @@ class PlanningProblem:
         near = gap <= (max(np.min(gap), 0.0) if gap.size else 0.0)  # touching, or the nearest
         best = self._pairs_max(tr, before_goal[:, k[near]], rows[near])
         far = ~near
-        could = before_goal[:, k[far]] & (-gap[far] > best[:, None] - 1e-9 * np.abs(best[:, None]))
+        could = before_goal[:, k[far]] & may_beat(-gap[far], best[:, None])
         return self._pairs_max(tr, could, rows[far], best)
 
     def _pairs_max(

@@ -68,14 +68,10 @@ def refined_upper_bound(e1: Ellipse, e2: Ellipse, steps: int = 3) -> Array:
     k = np.argmax(values, axis=1)[:, None]
     phi = np.take_along_axis(start, k, 1)[:, 0]
     phi, f = maximise_projection_gap(g, phi, np.take_along_axis(values, k, 1)[:, 0], 0.3, steps)
-    ux, uy = np.cos(phi), np.sin(phi)
-    t = ux * (e2.cx - e1.cx) + uy * (e2.cy - e1.cy)
-    h1 = np.hypot(
-        e1.rx * (ux * g.c1[:, 0] + uy * g.s1[:, 0]), e1.ry * (uy * g.c1[:, 0] - ux * g.s1[:, 0])
-    )
-    h2 = np.hypot(
-        e2.rx * (ux * g.c2[:, 0] + uy * g.s2[:, 0]), e2.ry * (uy * g.c2[:, 0] - ux * g.s2[:, 0])
-    )
+    ux, uy = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    t = (ux * g.dcx + uy * g.dcy)[:, 0]
+    h1 = support(g.c1, g.s1, g.rx1, g.ry1, ux, uy, order=0)[0][:, 0]
+    h2 = support(g.c2, g.s2, g.rx2, g.ry2, ux, uy, order=0)[0][:, 0]
     return np.where(f > 0, -f, _strip_area(e1, e2, t, h1, h2))
 
 

@@ -165,19 +165,27 @@ def max_interaction(
     pair whose bound still beats its group's maximum. Pairs proven disjoint
     need only their gap.
     """
-    group = np.asarray(group, dtype=np.int64)
+    group = np.asarray(group)
+    if group.shape != ego.shape or ego.shape != opp.shape or len(ego.shape) != 1:
+        raise ValueError(
+            f"max_interaction: ego {ego.shape}, opp {opp.shape} and group {group.shape} "
+            "must be flat batches of one length"
+        )
+    if group.size and (group.dtype.kind not in "iu" or group.min() < 0 or group.max() >= groups):
+        raise ValueError(f"max_interaction: group must hold integers in [0, {groups})")
     best = np.full(groups, -np.inf) if at_least is None else np.array(at_least, dtype=np.float64)
+    if best.shape != (groups,):
+        raise ValueError(f"max_interaction: at_least has shape {best.shape}, expected ({groups},)")
     if group.size == 0:
         return best
     circles = circle_gap(ego, opp)
-    first = _group_top(-circles, group, groups)
-    first &= _may_beat(np.where(circles > 0, -circles, np.inf), best[group])
+    coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
+    first = _group_top(-circles, group, groups) & may_beat(coarse, best[group])
     _raise(best, group, np.flatnonzero(first), ego, opp, samples, method)
 
-    coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
-    rows = np.flatnonzero(~first & _may_beat(coarse, best[group]))
+    rows = np.flatnonzero(~first & may_beat(coarse, best[group]))
     bound = interaction_upper_bound(ego[rows], opp[rows])
-    keep = _may_beat(bound, best[group[rows]])
+    keep = may_beat(bound, best[group[rows]])
     rows, bound = rows[keep], bound[keep]
     near = bound >= 0  # not proven disjoint
     if method != "exact" and near.any():
@@ -186,7 +194,7 @@ def max_interaction(
     top = _group_top(bound, group[rows], groups)
     for chosen in (top, ~top):
         r, b = rows[chosen], bound[chosen]
-        keep = _may_beat(b, best[group[r]])
+        keep = may_beat(b, best[group[r]])
         r, b = r[keep], b[keep]
         _raise(best, group, r[b >= 0], ego, opp, samples, method)
         _raise(best, group, r[b < 0], ego, opp, samples, method, separated=True)
@@ -200,8 +208,9 @@ def _group_top(values: Array, group: np.ndarray, groups: int) -> np.ndarray:
     return values == top[group]
 
 
-def _may_beat(bound: Array, best: Array) -> np.ndarray:
-    """Where a pair with ``Int <= bound`` could exceed ``best`` (a margin for rounding)."""
+def may_beat(bound: Array, best: Array) -> np.ndarray:
+    """Where a pair with ``Int <= bound`` could exceed ``best`` (with a margin for
+    rounding, so that a pair whose bound equals the best is still evaluated)."""
     return bound > best - 1e-9 * np.abs(best) - 1e-12
 
 

@@ -53,8 +53,7 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     """
     if samples < 3:
         raise ValueError(f"samples must be >= 3, got {samples}")
-    phi = 2.0 * np.pi * np.arange(samples) / samples
-    cos_phi, sin_phi = np.cos(phi), np.sin(phi)
+    cos_phi, sin_phi = _sample_directions(samples)
     batch = ego.shape[0]
     overlap = np.zeros(batch, dtype=bool)
     area = np.zeros(batch)
@@ -86,6 +85,12 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     if gap.size:
         distance[gap], n_v[gap], n_o[gap] = _radial_gap(ego[gap], opp[gap], cos_phi, sin_phi)
     return SampledResult(overlap, area, distance, rows, polygon, polygon_size, n_v, n_o)
+
+
+def _sample_directions(samples: int) -> tuple[Array, Array]:
+    """cos and sin of the N sample angles 2*pi*n/N, (N,) each."""
+    phi = 2.0 * np.pi * np.arange(samples) / samples
+    return np.cos(phi), np.sin(phi)
 
 
 def _sample_levels(src: Ellipse, dst: Ellipse, cos_phi: Array, sin_phi: Array) -> Array:
@@ -131,8 +136,7 @@ def _shoelace_of_inside(pts: Array, inside: np.ndarray) -> tuple[Array, Array, n
 
 def radial_gap(ego: Ellipse, opp: Ellipse, samples: int) -> tuple[Array, Array, Array]:
     """The paper's gap D (m) of flat batches (G,) taken as separated, with N_v, N_o (G, 2)."""
-    phi = 2.0 * np.pi * np.arange(samples) / samples
-    return _radial_gap(ego, opp, np.cos(phi), np.sin(phi))
+    return _radial_gap(ego, opp, *_sample_directions(samples))
 
 
 def _radial_gap(

@@ -10,6 +10,7 @@ step, ...).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,14 @@ class Ellipse:
         if shape == self.shape:
             return self
         return Ellipse(*(np.broadcast_to(getattr(self, f), shape) for f in FIELDS))
+
+    @staticmethod
+    def concatenate(ellipses: Sequence[Ellipse]) -> Ellipse:
+        """One flat batch (B,) of every ellipse of the given batches (raveled)."""
+        return Ellipse._derived(
+            np.concatenate([np.ravel(getattr(e, f)) for e in ellipses] + [np.zeros(0)])
+            for f in FIELDS
+        )
 
     @staticmethod
     def _derived(fields) -> Ellipse:
