@@ -562,17 +562,19 @@ class DebuggerApp:
             rows = "\n".join(
                 f"| {k} | {_fmt(d['before'][k])} | {_fmt(d['after'][k])} |" for k in d["after"]
             )
+            warning = res.goal_warning()
             self.opt_md.content = (
                 f"**{'Cancelled' if res.pso.cancelled else 'Done'}**: {d['evaluations']} "
                 f"evaluations in {d['wall_time_s']:.2f} s; stop {d['stop_duration']:.1f} s.\n\n"
-                f"| | before | after |\n|---|---|---|\n{rows}"
+                + (f"**Warning**: {warning}\n\n" if warning else "")
+                + f"| | before | after |\n|---|---|---|\n{rows}"
             )
             self.refresh()
             self._refresh_compare()
             self.notify(
-                "Optimization finished",
+                "Optimization finished" + (": goal not reached" if warning else ""),
                 f"Q {_fmt(d['before']['q'])} → {_fmt(d['after']['q'])}",
-                "green",
+                "yellow" if warning else "green",
             )
         except Exception as err:  # noqa: BLE001 - report, keep serving
             traceback.print_exc(file=sys.stderr)

@@ -46,10 +46,12 @@ def test_ego_yields_and_stays_safe_and_comfortable(result):
     goal = result.scenario.path[-1]
     assert np.hypot(*(end - goal)) < 0.5
     assert d["after"]["t_global"] > d["before"]["t_global"]
+    assert d["reached_goal"] and result.shortfall == 0.0 and result.goal_warning() is None
     assert set(d) == {
         "before",
         "after",
         "stop_duration",
+        "reached_goal",
         "evaluations",
         "wall_time_s",
         "seed",
@@ -193,3 +195,43 @@ def test_cli_optimize_json_and_out(tmp_path):
     before = out.read_bytes()
     again = subprocess.run(cmd, capture_output=True, text=True)
     assert again.returncode == 2 and "--force" in again.stderr and out.read_bytes() == before
+
+
+def test_a_horizon_too_short_for_the_goal_is_reported(scenario):
+    """3 s at most 15 m/s cannot cover the 53 m path: the result says so, and how far
+    short it ends, instead of passing the track's 3 s off as T_global."""
+    r = tv.optimize(scenario, seed=0, particles=8, iterations=5, horizon=3.0)
+    tr = r.problem.track(r.pso.best_position)
+    assert not r.reached_goal and not r.to_dict()["reached_goal"]
+    assert r.shortfall == pytest.approx(r.problem.goal - tr.s[-1]) and r.shortfall > 20
+    assert "does not reach the goal within the 3 s horizon" in r.goal_warning()
+    # the swarm's own T_global carries the documented penalty
+    assert r.pso.best_value >= 3.0 + r.shortfall / r.problem.params.v_max
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--seed", "-1"], "--seed must be >= 0, got -1"),
+        (["--set", "horizon=0.05"], "params.horizon: must be at least 2 dt = 0.2 s"),
+    ],
+)
+def test_cli_optimize_rejects_bad_settings(args, message):
+    cmd = [sys.executable, "-m", "trajeval_viz", "optimize", *args]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
+
+
+def test_cli_optimize_warns_when_the_goal_is_out_of_reach():
+    cmd = [sys.executable, "-m", "trajeval_viz", "optimize", "--set", "horizon=3"]
+    res = subprocess.run(
+        cmd + ["--particles", "4", "--iterations", "2"], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    assert "warning: the optimized track does not reach the goal" in res.stderr
+
+
+def test_pso_settings_reject_a_negative_seed():
+    with pytest.raises(ValueError, match="seed must be an integer >= 0, got -1"):
+        PSOSettings(seed=-1)

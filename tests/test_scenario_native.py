@@ -116,6 +116,7 @@ BAD = [
     ("unknown ego", mutate("ego", "nobody"), "ego.*unknown agent id 'nobody'"),
     ("duplicate id", mutate("agents.1.id", "ego"), r"agents\[1\]: duplicate agent id"),
     ("non-positive dt", mutate("params.dt", 0), "params.dt: must be > 0"),
+    ("horizon below 2 dt", mutate("params.horizon", 0.1), "params.horizon: must be at least 2 dt"),
     ("bad method", mutate("params.method", "fast"), "params.method: must be one of"),
     ("malformed", '{"name": "demo", "ego": ', "malformed JSON"),
     ("truncated", json.dumps(MINIMAL)[:-40], "malformed JSON"),

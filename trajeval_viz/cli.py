@@ -9,10 +9,13 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
 from .scenario.errors import ScenarioError
+
+if TYPE_CHECKING:
+    from .optimization import OptimizationResult
 
 EXIT_BAD_INPUT = 2
 
@@ -198,6 +201,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
     if args.particles < 2 or args.iterations < 1:
         raise CliError("--particles must be >= 2 and --iterations >= 1")
+    _check_seed(args.seed)
     if args.out and Path(args.out).exists() and not args.force:
         raise CliError(f"{args.out} exists; pass --force to overwrite it")
     sc = load_with_overrides(args)
@@ -229,7 +233,19 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             f"\nstop {d['stop_duration']:.1f} s   {d['evaluations']} evaluations in "
             f"{d['wall_time_s']:.2f} s" + (f"   wrote {args.out}" if args.out else "")
         )
+    _warn_goal(res)
     return 0
+
+
+def _warn_goal(res: OptimizationResult) -> None:
+    warning = res.goal_warning()
+    if warning:
+        print(f"trajeval-viz: warning: {warning}", file=sys.stderr)
+
+
+def _check_seed(seed: int) -> None:
+    if seed < 0:
+        raise CliError(f"--seed must be >= 0, got {seed}")
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
@@ -241,12 +257,15 @@ def _cmd_record(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.exists() and not args.force:
         raise CliError(f"{out} exists; pass --force to overwrite it")
+    if args.optimize:
+        _check_seed(args.seed)
     sc = load_with_overrides(args)
     if args.optimize:
         from .optimization import optimize
 
         res = optimize(sc, seed=args.seed)
         record(res.after, out, optimization=res, overwrite=args.force)
+        _warn_goal(res)
     else:
         record(evaluate(sc), out, overwrite=args.force)
     print(f"wrote {out}  (open it with: rerun {out})")

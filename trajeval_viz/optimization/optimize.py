@@ -9,13 +9,12 @@ from typing import Any
 
 import numpy as np
 
+from ..comfort import STOP_SPEED
 from ..evaluation import Evaluation, evaluate
 from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
 from .problem import PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
-
-STOP_SPEED = 0.1  # m/s
 
 
 @dataclass
@@ -48,6 +47,29 @@ class OptimizationResult:
         dt = np.diff(t, append=t[-1])
         return float(np.sum(dt[v < STOP_SPEED]))
 
+    @property
+    def shortfall(self) -> float:
+        """Path length (m) the optimized profile still has ahead of it at the end
+        of the horizon; 0 when it reaches the goal."""
+        s = self.problem.track(self.pso.best_position).s
+        return float(max(self.problem.goal - s[-1], 0.0))
+
+    @property
+    def reached_goal(self) -> bool:
+        return self.shortfall == 0.0
+
+    def goal_warning(self) -> str | None:
+        """A sentence for the user when the goal is not reached within the horizon."""
+        if self.reached_goal:
+            return None
+        p = self.problem.params
+        return (
+            f"the optimized track does not reach the goal within the {p.horizon:g} s horizon: "
+            f"{self.shortfall:.1f} m of the {self.problem.goal:.1f} m path remain. The swarm "
+            f"counted T_global = horizon + remaining / v_max; 'after' shows the track's own "
+            f"{self.after.t_global:g} s. Raise params.horizon."
+        )
+
     def best_track(self, iteration: int) -> Agent:
         """The best-so-far ego track after ``iteration`` (for scrubbing the history)."""
         return self.problem_track(self.history[iteration].best_position)
@@ -61,6 +83,7 @@ class OptimizationResult:
             "before": summary(self.before),
             "after": summary(self.after),
             "stop_duration": self.stop_duration,
+            "reached_goal": self.reached_goal,
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,
             "seed": self.seed,

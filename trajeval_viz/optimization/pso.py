@@ -34,6 +34,8 @@ class PSOSettings:
             )
         if min(self.inertia) < 0 or self.cognitive < 0 or self.social < 0:
             raise ValueError("inertia, cognitive and social coefficients must be >= 0")
+        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if not 0 < self.velocity_clamp <= 1:
             raise ValueError(f"velocity_clamp must be in (0, 1], got {self.velocity_clamp}")
 

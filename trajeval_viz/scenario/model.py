@@ -7,11 +7,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..comfort import STOP_SPEED
 from ..safety.zone import Array
 from .errors import ScenarioError
 from .params import Params
-
-STOP_SPEED = 0.1  # m/s: below it the heading derived from positions is held
 
 
 @dataclass(frozen=True)

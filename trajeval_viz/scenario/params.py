@@ -76,6 +76,12 @@ class Params:
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise bad(name, f"must be > 0, got {v}")
+        if self.horizon < 2 * self.dt - 1e-9:
+            raise bad(
+                "horizon",
+                f"must be at least 2 dt = {2 * self.dt:g} s (three planning steps for the "
+                f"jerk's second differences), got {self.horizon:g}",
+            )
         if not self.a_min < 0 < self.a_max:
             raise bad("a_min", f"need a_min < 0 < a_max, got {self.a_min}, {self.a_max}")
         if self.samples < 3:
