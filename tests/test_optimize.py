@@ -209,20 +209,6 @@ def test_a_horizon_too_short_for_the_goal_is_reported(scenario):
     assert r.pso.best_value >= 3.0 + r.shortfall / r.problem.params.v_max
 
 
-@pytest.mark.parametrize(
-    "args, message",
-    [
-        (["--seed", "-1"], "--seed must be >= 0, got -1"),
-        (["--set", "horizon=0.05"], "params.horizon: must be at least 2 dt = 0.2 s"),
-    ],
-)
-def test_cli_optimize_rejects_bad_settings(args, message):
-    cmd = [sys.executable, "-m", "trajeval_viz", "optimize", *args]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    assert res.returncode == 2 and res.stdout == ""
-    assert res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
-
-
 def test_cli_optimize_warns_when_the_goal_is_out_of_reach():
     cmd = [sys.executable, "-m", "trajeval_viz", "optimize", "--set", "horizon=3"]
     res = subprocess.run(

@@ -9,6 +9,7 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import __version__
@@ -182,6 +183,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .evaluation import evaluate
 
     sc = load_with_overrides(args)
+    for i, other in enumerate(args.against or ()):
+        sc.agent(other, f"--against[{i}]")
     ev = evaluate(sc, others=args.against)
     if args.format == "json":
         json.dump(ev.to_dict(), sys.stdout, indent=1)
@@ -194,16 +197,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .optimization import optimize
     from .scenario import save_native
 
     if args.particles < 2 or args.iterations < 1:
         raise CliError("--particles must be >= 2 and --iterations >= 1")
     _check_seed(args.seed)
-    if args.out and Path(args.out).exists() and not args.force:
-        raise CliError(f"{args.out} exists; pass --force to overwrite it")
+    if args.out:
+        _check_output(args.out, "--out", args.force)
     sc = load_with_overrides(args)
     res = optimize(sc, particles=args.particles, iterations=args.iterations, seed=args.seed)
     if args.out:
@@ -243,20 +244,30 @@ def _warn_goal(res: OptimizationResult) -> None:
         print(f"trajeval-viz: warning: {warning}", file=sys.stderr)
 
 
+def _check_output(path: str, flag: str, force: bool, resumable: bool = False) -> Path:
+    """The output file ``path`` of option ``flag``, checked before any work starts:
+    its folder exists, it is not a folder, and it exists only with --force (or when
+    a ``resumable`` run appends to it)."""
+    out = Path(path)
+    if out.is_dir():
+        raise CliError(f"{flag} {out}: is a folder, not a file")
+    if not out.parent.is_dir():
+        raise CliError(f"{flag} {out}: the folder {out.parent} does not exist")
+    if out.exists() and not (force or resumable):
+        raise CliError(f"{out} exists; pass --force to overwrite it")
+    return out
+
+
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise CliError(f"--seed must be >= 0, got {seed}")
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from .evaluation import evaluate
     from .recording import record
 
-    out = Path(args.output)
-    if out.exists() and not args.force:
-        raise CliError(f"{out} exists; pass --force to overwrite it")
+    out = _check_output(args.output, "--output", args.force)
     if args.optimize:
         _check_seed(args.seed)
     sc = load_with_overrides(args)
@@ -281,11 +292,13 @@ def _cmd_app(args: argparse.Namespace) -> int:
         ) from None
     from .scenario import load_scenario
 
+    if not 0 <= args.port <= 65535:
+        raise CliError(f"--port must be in 0..65535 (0: any free port), got {args.port}")
     path = args.scenario or _default_scenario()
     sc = load_scenario(path)  # a bad file is a one-line error before any server starts
-    for agent_id in (args.ego, args.against):
+    for agent_id, flag in ((args.ego, "--ego"), (args.against, "--against")):
         if agent_id is not None:
-            sc.agent(agent_id)
+            sc.agent(agent_id, flag)
     run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, at=args.time)
     return 0
 
@@ -298,6 +311,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     Params().updated("--set", **changes)  # validate before any worker starts
     if args.workers < 1:
         raise CliError("--workers must be >= 1")
+    _check_output(args.out, "--out", force=False, resumable=True)
     start = time.perf_counter()
     counts = run_batch(
         args.inputs,

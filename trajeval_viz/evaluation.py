@@ -139,7 +139,7 @@ def evaluate(
     if others is None:  # candidates are alternative ego tracks, never opponents
         other_agents = [a for a in scenario.agents if a.id != ego_agent.id and a.type != CANDIDATE]
     else:
-        other_agents = [scenario.agent(o) for o in others]
+        other_agents = [scenario.agent(o, f"others[{i}]") for i, o in enumerate(others)]
         if any(a.id == ego_agent.id for a in other_agents):
             raise ScenarioError(
                 scenario.source, "others", f"the ego {ego_agent.id!r} cannot be its own opponent"

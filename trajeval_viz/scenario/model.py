@@ -69,12 +69,13 @@ class Scenario:
     source: str = "<memory>"
     format: str = "native"
 
-    def agent(self, agent_id: str) -> Agent:
+    def agent(self, agent_id: str, role: str = "ego") -> Agent:
+        """The agent ``agent_id``; ``role`` names the field an unknown id came from."""
         for a in self.agents:
             if a.id == agent_id:
                 return a
         known = ", ".join(a.id for a in self.agents[:20])
-        raise ScenarioError(self.source, "ego", f"unknown agent id {agent_id!r} (known: {known})")
+        raise ScenarioError(self.source, role, f"unknown agent id {agent_id!r} (known: {known})")
 
     @property
     def ids(self) -> list[str]:
