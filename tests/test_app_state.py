@@ -12,6 +12,7 @@ from trajeval_viz_app import DebuggerApp, Session
 from viser import UploadedFile
 
 import trajeval_viz as tv
+from trajeval_viz.scenario import save_native
 
 DATA = trajeval_viz.data.DATA_DIR
 
@@ -120,6 +121,19 @@ def test_optimize_in_background(app):
     assert "optimized" in app.compare_md.content
     app.iter_slider.value = 0
     assert "Iteration 0" in app.opt_md.content
+
+
+def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
+    short = tv.load_scenario(DATA / "intersection_yield.json").with_params(horizon=3.0)
+    save_native(short, tmp_path / "short.json")
+    a = DebuggerApp(Session.open(tmp_path / "short.json"), host="127.0.0.1", port=0)
+    try:
+        a.particles.value, a.iterations.value = 4, 2
+        a._on_optimize(None)
+        a._opt_thread.join(timeout=60)
+        assert "**Warning**: the optimized track does not reach the goal" in a.opt_md.content
+    finally:
+        a.close()
 
 
 def test_compare_lists_every_candidate():
