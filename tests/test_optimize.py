@@ -218,6 +218,25 @@ def test_cli_optimize_warns_when_the_goal_is_out_of_reach():
     assert "warning: the optimized track does not reach the goal" in res.stderr
 
 
-def test_pso_settings_reject_a_negative_seed():
-    with pytest.raises(ValueError, match="seed must be an integer >= 0, got -1"):
-        PSOSettings(seed=-1)
+@pytest.mark.parametrize(
+    "settings, message",
+    [
+        ({"seed": -1}, "PSOSettings.seed must be an integer >= 0, got -1"),
+        ({"seed": 1.5}, "PSOSettings.seed must be an integer >= 0, got 1.5"),
+        ({"particles": 2.5}, "PSOSettings.particles must be an integer >= 2, got 2.5"),
+        ({"particles": "10"}, "PSOSettings.particles must be an integer >= 2, got '10'"),
+        ({"iterations": 0}, "PSOSettings.iterations must be an integer >= 1, got 0"),
+        ({"inertia": (0.9,)}, r"PSOSettings.inertia must be \(start, end\)"),
+        ({"inertia": (0.9, float("nan"))}, r"PSOSettings.inertia\[1\] must be a finite number"),
+        ({"cognitive": float("nan")}, "PSOSettings.cognitive must be a finite number >= 0"),
+        ({"social": -1}, "PSOSettings.social must be a finite number >= 0, got -1"),
+        ({"velocity_clamp": 0}, r"PSOSettings.velocity_clamp must be in \(0, 1\]"),
+    ],
+)
+def test_bad_swarm_settings_are_clear_errors(scenario, settings, message):
+    with pytest.raises(ValueError, match=message):
+        PSOSettings(**settings)
+    swarm = {k: v for k, v in settings.items() if k != "velocity_clamp"}
+    if swarm:  # optimize() refuses them before any evaluation, with the same message
+        with pytest.raises(ValueError, match=message):
+            tv.optimize(scenario, **swarm)

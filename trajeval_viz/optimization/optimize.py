@@ -169,8 +169,6 @@ def optimize(
     :class:`~trajeval_viz.optimization.pso.Cancelled` in it to stop early.
     """
     start = time.perf_counter()
-    sc = scenario.with_params(**params) if params else scenario
-    problem = PlanningProblem(sc)
     settings = PSOSettings(
         particles=particles,
         iterations=iterations,
@@ -179,6 +177,8 @@ def optimize(
         social=social,
         seed=seed,
     )
+    sc = scenario.with_params(**params) if params else scenario
+    problem = PlanningProblem(sc)
     result = pso(
         lambda x: problem.evaluate(x).q,
         problem.lower,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -28,16 +29,22 @@ class PSOSettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.particles < 2 or self.iterations < 1:
-            raise ValueError(
-                f"need particles >= 2 and iterations >= 1, got {self.particles}, {self.iterations}"
-            )
-        if min(self.inertia) < 0 or self.cognitive < 0 or self.social < 0:
-            raise ValueError("inertia, cognitive and social coefficients must be >= 0")
-        if not isinstance(self.seed, int | np.integer) or self.seed < 0:
-            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        for name, least in (("particles", 2), ("iterations", 1), ("patience", 1), ("seed", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < least:
+                raise ValueError(f"PSOSettings.{name} must be an integer >= {least}, got {value!r}")
+        if not isinstance(self.inertia, tuple | list) or len(self.inertia) != 2:
+            raise ValueError(f"PSOSettings.inertia must be (start, end), got {self.inertia!r}")
+        numbers = {"inertia[0]": self.inertia[0], "inertia[1]": self.inertia[1]}
+        numbers |= {"cognitive": self.cognitive, "social": self.social, "tol": self.tol}
+        for name, value in numbers.items():
+            number = isinstance(value, int | float | np.number) and not isinstance(value, bool)
+            if not (number and math.isfinite(value) and value >= 0):
+                raise ValueError(f"PSOSettings.{name} must be a finite number >= 0, got {value!r}")
         if not 0 < self.velocity_clamp <= 1:
-            raise ValueError(f"velocity_clamp must be in (0, 1], got {self.velocity_clamp}")
+            raise ValueError(
+                f"PSOSettings.velocity_clamp must be in (0, 1], got {self.velocity_clamp!r}"
+            )
 
 
 @dataclass
