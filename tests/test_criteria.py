@@ -31,6 +31,18 @@ def test_c_safe_is_beta_of_the_maximum():
     np.testing.assert_allclose(tv.c_safe(values), tv.beta(np.array([0.5, -7.0])))
     with pytest.raises(ValueError, match="NaN"):
         tv.c_safe([0.0, np.nan])
+    assert tv.c_safe(-2.0) == tv.beta(-2.0)  # one value
+
+
+def test_nan_never_passes_silently_through_beta_psi_and_q():
+    with pytest.raises(ValueError, match=r"beta: x is NaN at index \(1,\)"):
+        tv.beta([0.0, np.nan])
+    with pytest.raises(ValueError, match=r"psi: x is NaN at index \(\)"):
+        tv.psi(np.nan)
+    with pytest.raises(ValueError, match="objective: c_lat is NaN"):
+        tv.objective(10.0, 0.1, -0.2, np.nan)
+    # infinite gaps and overlaps have limits: no gap cost, a huge finite overlap cost
+    assert tv.beta(-np.inf) == 0.0 and np.isfinite(tv.beta(np.inf)) and tv.psi(-np.inf) == 0.0
 
 
 def test_psi():

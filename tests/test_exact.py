@@ -157,3 +157,5 @@ def test_batch_shapes_broadcast():
         assert res.n_v.shape == (3, 4, 2)
         poly = res.polygon((0, 0))
         assert poly.ndim == 2 and poly.shape[1] == 2 and len(poly) >= 3
+    with pytest.raises(ValueError, match=r"ego \(3, 1\) and opp \(2, 1\) batches do not"):
+        tv.interaction(ego, tv.Ellipse(np.zeros((2, 1)), 0.0, 1.0, 1.0))

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .safety.shaping import _MAX_EXPONENT, _check_shape_params
+from .safety.shaping import _MAX_EXPONENT, _check_shape_params, reject_nan
 from .safety.zone import Array
 
 
@@ -16,6 +16,7 @@ def psi(x: ArrayLike, M: float = 1.0, p: float = 5.0) -> Array:
     ``(exp(M p x) - 1) / M`` for x >= 0 (slope p at 0+)."""
     _check_shape_params(M, p)
     x = np.asarray(x, dtype=np.float64)
+    reject_nan("psi: x", x)
     grown = np.expm1(np.minimum(M * p * np.maximum(x, 0.0), _MAX_EXPONENT)) / M
     return np.where(x < 0, 0.0, grown)
 
@@ -52,6 +53,9 @@ def objective(
     """Q = w1*T_global + w2*C_safe + psi(C_longi) + psi(C_lat), with every term."""
     if w1 < 0 or w2 < 0:
         raise ValueError(f"weights must be >= 0, got w1={w1}, w2={w2}")
+    inputs = {"t_global": t_global, "c_safe": c_safe, "c_longi": c_longi, "c_lat": c_lat}
+    for name, value in inputs.items():
+        reject_nan(f"objective: {name}", np.asarray(value, dtype=np.float64))
     time_term = w1 * np.asarray(t_global, dtype=np.float64)
     safety_term = w2 * np.asarray(c_safe, dtype=np.float64)
     longi, lat = psi(c_longi, psi_M, psi_p), psi(c_lat, psi_M, psi_p)

@@ -115,7 +115,12 @@ def interaction(
     if int(samples) != samples or samples < 3:
         raise ValueError(f"samples must be an integer >= 3, got {samples!r}")
     samples = int(samples)
-    shape = np.broadcast_shapes(ego.shape, opp.shape)
+    try:
+        shape = np.broadcast_shapes(ego.shape, opp.shape)
+    except ValueError:
+        raise ValueError(
+            f"interaction: ego {ego.shape} and opp {opp.shape} batches do not broadcast"
+        ) from None
     e1, e2 = ego.broadcast_to(shape).ravel(), opp.broadcast_to(shape).ravel()
     if method == "exact":
         r = exact_interaction(e1, e2)

@@ -20,6 +20,15 @@ def _check_shape_params(M: float, p: float, alpha: float | None = None) -> None:
         raise ValueError(f"beta parameter alpha must be > 0, got {alpha}")
 
 
+def reject_nan(name: str, x: Array) -> None:
+    """A ValueError naming ``name`` and the first index where x is NaN (inf is allowed:
+    an infinite gap or overlap has a defined limit)."""
+    bad = np.isnan(x)
+    if bad.any():
+        index = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(f"{name} is NaN at index {index}")
+
+
 def beta(x: ArrayLike, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> Array:
     """Shaping of the interaction value x (m^2 if > 0, -m if <= 0), dimensionless.
 
@@ -29,6 +38,7 @@ def beta(x: ArrayLike, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> Ar
     """
     _check_shape_params(M, p, alpha)
     x = np.asarray(x, dtype=np.float64)
+    reject_nan("beta: x", x)
     neg = np.minimum(x, 0.0)
     pos = np.maximum(x, 0.0)
     gap_part = M * (1.0 - p * neg / (M * alpha)) ** (-alpha)
@@ -41,6 +51,8 @@ def c_safe(
 ) -> Array:
     """C_safe = beta(max_t Int(t)) over ``axis`` (time), keeping the other axes."""
     values = np.asarray(int_values, dtype=np.float64)
+    if values.ndim == 0:  # one value: C_safe = beta(Int)
+        values = values[None]
     if values.size == 0 or values.shape[axis] == 0:
         raise ValueError("c_safe needs at least one Int(t) value")
     if not np.isfinite(values).all():
