@@ -172,7 +172,10 @@ class DebuggerApp:
             self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
             self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.conv_plot = gui.add_uplot(
-                **plots.convergence_plot([]), title="Convergence", aspect=1.8, visible=False
+                **plots.convergence_plot([]),
+                title="Convergence: log10 of best Q and its terms (floor -3)",
+                aspect=1.8,
+                visible=False,
             )
             self.iter_slider = gui.add_slider("Swarm iteration", 0, 1, 1, 0, visible=False)
             self.opt_md = gui.add_markdown(
@@ -554,7 +557,7 @@ class DebuggerApp:
                 self.s.optimization = res
                 self.s.recompute()
             self.progress.value = 100.0
-            plots.apply(self.conv_plot, plots.convergence_plot(best))
+            plots.apply(self.conv_plot, plots.convergence_plot(best, res.best_terms))
             self.iter_slider.max = len(res.history) - 1
             self.iter_slider.value = len(res.history) - 1
             self.iter_slider.visible = True

@@ -7,6 +7,7 @@ import numpy as np
 from viser import uplot
 
 import trajeval_viz as tv
+from trajeval_viz.optimization import Breakdown
 
 PALETTE = ("#e6394a", "#f59e42", "#2ecc71", "#9b59b6", "#1f77b4", "#8c564b")
 CURSOR = "#444444"
@@ -135,18 +136,39 @@ def beta_plot(ev: tv.Evaluation) -> dict:
     return spec((x, y_all, marker), series)
 
 
-def convergence_plot(best: list[float]) -> dict:
+TERM_FLOOR = 1e-3  # terms below it (0 when a constraint holds) are drawn at log10 = -3
+
+
+def _log10(values) -> np.ndarray:
+    """log10 for the convergence plot, floored at TERM_FLOOR (uPlot bridges NaN gaps,
+    so a zero term is drawn on the floor rather than left out)."""
+    return np.log10(np.maximum(np.asarray(values, float), TERM_FLOOR))
+
+
+def convergence_plot(best: list[float], terms: Breakdown | None = None) -> dict:
+    """log10 of the best Q so far per iteration; with ``terms`` (the best particle's
+    Breakdown per iteration, after the run) also log10 of each of its terms, so the
+    trade the swarm made shows: the safety cost falling while the time cost rises."""
     it = np.arange(len(best), dtype=float)
-    y = np.log10(np.maximum(np.asarray(best, float), 1e-300))
-    if it.size < 2:
-        it, y = np.array([0.0, 1.0]), np.r_[y, y][:2] if y.size else np.zeros(2)
-    return spec(
-        (it, y),
-        (
-            uplot.Series(label="iteration"),
-            uplot.Series(label="log10 best Q", stroke="#9b59b6", width=2),
-        ),
-    )
+    ys = [_log10(best)]
+    series = [
+        uplot.Series(label="iteration"),
+        uplot.Series(label="log10 best Q", stroke="#9b59b6", width=3),
+    ]
+    if terms is not None:
+        o = terms.terms
+        for label, values, color in (
+            ("w1·T_global", o.time_term, "#1f77b4"),
+            ("w2·C_safe", o.safety_term, "#e6394a"),
+            ("ψ(C_longi)", o.longi_penalty, "#f59e42"),
+            ("ψ(C_lat)", o.lat_penalty, "#2ecc71"),
+        ):
+            ys.append(_log10(values))
+            series.append(uplot.Series(label=label, stroke=color, width=1.5))
+    if it.size < 2:  # uPlot needs two x values
+        it = np.array([0.0, 1.0])
+        ys = [np.r_[y, y][:2] if y.size else np.full(2, np.nan) for y in ys]
+    return spec((it, *ys), tuple(series))
 
 
 def compare_plot(evals: dict[str, tv.Evaluation]) -> dict:

@@ -118,6 +118,16 @@ def test_optimize_in_background(app):
     assert app.s.optimization is not None
     assert app.iter_slider.visible and app.iter_slider.max == len(app.s.optimization.history) - 1
     assert app.progress.value == 100.0 and "Done" in app.opt_md.content
+    labels = [s["label"] for s in app.conv_plot.series]  # best Q and its four terms
+    assert labels == [
+        "iteration",
+        "log10 best Q",
+        "w1·T_global",
+        "w2·C_safe",
+        "ψ(C_longi)",
+        "ψ(C_lat)",
+    ]
+    assert len(app.conv_plot.data) == len(labels)
     assert "optimized" in app.compare_md.content
     app.iter_slider.value = 0
     assert "Iteration 0" in app.opt_md.content

@@ -90,6 +90,20 @@ def test_history_and_callback_and_cancel(scenario):
     assert tr.t.size >= 3 and np.isfinite(tr.x).all()
 
 
+def test_history_has_the_best_q_with_its_terms_per_iteration(result):
+    b = result.best_terms
+    best = np.array([it.best_value for it in result.history])
+    np.testing.assert_allclose(b.q, best, rtol=1e-12)
+    o = b.terms
+    parts = o.time_term + o.safety_term + o.longi_penalty + o.lat_penalty + b.acc_penalty
+    np.testing.assert_allclose(parts, b.q, rtol=1e-12)
+    p = result.problem.params
+    np.testing.assert_allclose(o.time_term, p.w1 * b.t_global)
+    # the trade the swarm makes on the bundled case: it ends later than its first best
+    # guess, within the comfort limits, with the zones apart
+    assert b.t_global[-1] != b.t_global[0] and b.c_longi[-1] <= 0 and b.max_int[-1] < 0
+
+
 def test_speed_profile_is_pinned_and_boxed():
     prof = SpeedProfile.build(10.0, 0.1, 1.5, v0=4.0, a0=0.5)
     rng = np.random.default_rng(0)

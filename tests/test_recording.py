@@ -39,6 +39,20 @@ def read(path: Path):
     return reader, rows, chunks, timelines
 
 
+def scalars(chunks, entity: str) -> np.ndarray:
+    """Every logged scalar of ``entity`` (one per row), in chunk order."""
+    values = np.concatenate(
+        [
+            np.asarray(ch.to_record_batch().column(name).to_pylist(), dtype=object).ravel()
+            for ch in chunks[entity]
+            if not ch.is_static
+            for name in ch.to_record_batch().schema.names
+            if name.endswith("scalars")
+        ]
+    )
+    return np.array([v[0] if isinstance(v, list) else v for v in values], dtype=float)
+
+
 def view_kinds(reader) -> list[str]:
     """The class identifiers of the blueprint's views ("3D", "TimeSeries", ...)."""
     kinds = []
@@ -73,17 +87,9 @@ def test_evaluation_recording(tmp_path):
         "/world/agents/opponent/trajectory",
     ):
         assert entity in chunks, entity
-    values = np.concatenate(
-        [
-            np.asarray(ch.to_record_batch().column(name).to_pylist(), dtype=object).ravel()
-            for ch in chunks["/int/opponent"]
-            if not ch.is_static
-            for name in ch.to_record_batch().schema.names
-            if name.endswith("scalars")
-        ]
+    np.testing.assert_allclose(
+        np.sort(scalars(chunks, "/int/opponent")), np.sort(pair.int), rtol=1e-12
     )
-    flat = np.array([v[0] if isinstance(v, list) else v for v in values], dtype=float)
-    np.testing.assert_allclose(np.sort(flat), np.sort(pair.int), rtol=1e-12)
     kinds = view_kinds(reader)
     assert kinds.count("3D") == 1 and kinds.count("TimeSeries") == 2 and "TextDocument" in kinds
 
@@ -98,6 +104,12 @@ def test_optimization_recording_has_the_iteration_timeline(tmp_path):
     assert view_kinds(reader).count("TimeSeries") == 3
     assert rows["/pso/best_q"] == len(res.history)
     assert rows["/world/pso/best_track"] == len(res.history)
+    safety = res.best_terms.terms.safety_term  # the best particle's terms, per iteration
+    np.testing.assert_allclose(
+        scalars(chunks, "/pso/terms/safety"), np.log10(np.maximum(safety, 1e-3)), rtol=1e-12
+    )
+    for term in ("time", "comfort_long", "comfort_lat"):
+        assert rows[f"/pso/terms/{term}"] == len(res.history)
     assert "/world/agents/original_ego/trajectory" in chunks
 
 

@@ -18,7 +18,7 @@ Bulk series go through ``send_columns``. Entities:
     jerk/j_long, jerk/j_lat, jerk/tau_plus, jerk/tau_minus  m/s^3
     summary                                               C_safe, T_global, Q and its terms, params
     pso/best_q, pso/spread, world/pso/best_track,         on pso_iteration
-    world/pso/best_zones
+    world/pso/best_zones, pso/terms/<term>                (the best particle's terms of Q)
 """
 
 from __future__ import annotations
@@ -43,6 +43,7 @@ CLEAR = (46, 204, 113)
 GAP = (120, 120, 120)
 MAP = (180, 180, 180)
 OUTLINE_SAMPLES = 48
+TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are logged at log10 = -3
 
 
 def entity(name: str) -> str:
@@ -335,6 +336,21 @@ def _log_optimization(rec, opt) -> None:
         "pso/spread", indexes=index, columns=rr.Scalars.columns(scalars=spread), recording=rec
     )
     rec.log("pso/spread", rr.SeriesLines(names="swarm spread (m/s)"), static=True)
+    o = opt.best_terms.terms  # the best particle's terms of Q, floored for the log scale
+    for name, label, values in (
+        ("time", "log10 w1·T_global", o.time_term),
+        ("safety", "log10 w2·C_safe", o.safety_term),
+        ("comfort_long", "log10 ψ(C_longi)", o.longi_penalty),
+        ("comfort_lat", "log10 ψ(C_lat)", o.lat_penalty),
+    ):
+        column = np.log10(np.maximum(values, TERM_FLOOR))
+        rr.send_columns(
+            f"pso/terms/{name}",
+            indexes=index,
+            columns=rr.Scalars.columns(scalars=column),
+            recording=rec,
+        )
+        rec.log(f"pso/terms/{name}", rr.SeriesLines(names=f"{label} (floor -3)"), static=True)
     tracks = [opt.best_track(k) for k in range(len(hist))]
     rr.send_columns(
         "world/pso/best_track",

@@ -2,10 +2,11 @@
 ego's speed profile along its path."""
 
 from .optimize import OptimizationResult, optimize, summary
-from .problem import PlanningProblem
+from .problem import Breakdown, PlanningProblem
 from .pso import Cancelled, Iteration, PSOSettings, pso
 
 __all__ = [
+    "Breakdown",
     "Cancelled",
     "Iteration",
     "OptimizationResult",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,7 @@ from ..comfort import STOP_SPEED
 from ..evaluation import Evaluation, evaluate
 from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
-from .problem import PlanningProblem
+from .problem import Breakdown, PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
 
 
@@ -46,6 +47,12 @@ class OptimizationResult:
         v, t = self.track.speed, self.track.t
         dt = np.diff(t, append=t[-1])
         return float(np.sum(dt[v < STOP_SPEED]))
+
+    @cached_property
+    def best_terms(self) -> Breakdown:
+        """Q, its criteria and its terms for the best-so-far particle after every
+        iteration: a Breakdown of (K,) arrays, K = len(history), in one batch."""
+        return self.problem.evaluate(np.stack([it.best_position for it in self.history]))
 
     @property
     def shortfall(self) -> float:

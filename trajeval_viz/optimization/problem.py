@@ -25,7 +25,7 @@ import numpy as np
 from ..comfort import STOP_SPEED, comfort_constraints, jerks
 from ..efficiency import travel_time
 from ..evaluation import CANDIDATE, align
-from ..objective import psi
+from ..objective import Objective, objective, psi
 from ..path import ReferencePath
 from ..safety.interaction import max_interaction, may_beat
 from ..safety.shaping import beta
@@ -44,7 +44,11 @@ COMFORT_MARGIN = 0.02
 
 @dataclass(frozen=True)
 class Breakdown:
-    """Q and its terms for a batch of candidates, arrays of shape (P,)."""
+    """Q, its criteria and its terms for a batch of candidates, arrays of shape (P,).
+
+    ``terms`` holds the paper's four terms of Q (w1*T_global, w2*C_safe,
+    psi(C_longi), psi(C_lat)); ``acc_penalty`` is psi(C_acc), 0 within the box.
+    """
 
     q: Array
     t_global: Array
@@ -54,6 +58,8 @@ class Breakdown:
     c_lat: Array
     c_acc: Array
     v_min: Array
+    terms: Objective
+    acc_penalty: Array
 
 
 @dataclass(frozen=True)
@@ -208,12 +214,18 @@ class PlanningProblem:
         c_safe = np.where(
             finite, beta(np.where(finite, max_int, 0.0), p.beta.M, p.beta.p, p.beta.alpha), 0.0
         )
-        q = (
-            p.w1 * t_global
-            + p.w2 * c_safe
-            + psi(c_longi, p.psi.M, p.psi.p)
-            + psi(c_lat, p.psi.M, p.psi.p)
-            + psi(c_acc, p.psi.M, p.psi.p)
-        )
+        terms = objective(t_global, c_safe, c_longi, c_lat, p.w1, p.w2, p.psi.M, p.psi.p)
+        acc_penalty = psi(c_acc, p.psi.M, p.psi.p)
         v_min = np.min(np.where(mask, tr.v, np.inf), axis=1)
-        return Breakdown(q, t_global, c_safe, max_int, c_longi, c_lat, c_acc, v_min)
+        return Breakdown(
+            terms.q + acc_penalty,
+            t_global,
+            c_safe,
+            max_int,
+            c_longi,
+            c_lat,
+            c_acc,
+            v_min,
+            terms,
+            acc_penalty,
+        )
