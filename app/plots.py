@@ -38,46 +38,52 @@ def apply(handle, props: dict) -> None:
 
 
 def with_cursor(x: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.ndarray, ...]:
-    """Insert (t_now, t_now) into x; interpolate every y there; add the cursor series
-    spanning the plotted range at those two samples."""
+    """Insert (t_now, t_now) into x; interpolate every y there (NaN where y has no
+    samples on both sides: uPlot bridges NaN, so a value there would draw a false
+    line into a gap); add the cursor series spanning the plotted range there."""
     k = int(np.searchsorted(x, t_now))
     xs = np.insert(x, k, [t_now, t_now])
-    out = [
-        np.insert(
-            y,
-            k,
-            np.interp([t_now, t_now], x[np.isfinite(y)], y[np.isfinite(y)])
-            if np.isfinite(y).any()
-            else [np.nan, np.nan],
-        )
-        for y in ys
-    ]
+    out = [np.insert(y, k, [_value_at(x, y, t_now, k)] * 2) for y in ys]
     finite = np.concatenate([y[np.isfinite(y)] for y in out] + [np.zeros(1)])
     cursor = np.full(xs.size, np.nan)
     cursor[k], cursor[k + 1] = finite.min(), finite.max()
     return (xs, *out, cursor)
 
 
-def int_series(ev: tv.Evaluation) -> tuple[list[str], list[np.ndarray]]:
-    """Int(t) of the most critical opponents on the ego's time steps (NaN where absent)."""
+def _value_at(x: np.ndarray, y: np.ndarray, t: float, k: int) -> float:
+    """y at t, linear between x[k-1] < t <= x[k]; NaN outside x or next to a NaN."""
+    if k < x.size and t == x[k]:
+        return float(y[k])
+    if k == 0 or k == x.size or not (np.isfinite(y[k - 1]) and np.isfinite(y[k])):
+        return float("nan")
+    return float(np.interp(t, x[k - 1 : k + 1], y[k - 1 : k + 1]))
+
+
+def int_series(ev: tv.Evaluation) -> tuple[list[str], list[str], list[np.ndarray]]:
+    """Int(t) of the most critical opponents on the ego's time steps: labels, colours
+    and values (NaN where absent). An opponent whose track has gaps gets one series
+    per contiguous run (uPlot would bridge the gap with a straight line)."""
     ranked = sorted((p for p in ev.pairs if p.max_int is not None), key=lambda p: -p.max_int)
-    labels, ys = [], []
-    for p in ranked[:MAX_SERIES]:
-        y = np.full(ev.t.size, np.nan)
-        y[p.steps] = p.int
-        labels.append(f"Int vs {p.other}")
-        ys.append(y)
-    return labels, ys
+    labels, colors, ys = [], [], []
+    for i, p in enumerate(ranked[:MAX_SERIES]):
+        runs = np.split(np.arange(p.steps.size), np.flatnonzero(np.diff(p.steps) > 1) + 1)
+        for j, run in enumerate(runs):
+            y = np.full(ev.t.size, np.nan)
+            y[p.steps[run]] = p.int[run]
+            labels.append(f"Int vs {p.other}" + (" (after a gap)" if j else ""))
+            colors.append(PALETTE[i % len(PALETTE)])
+            ys.append(y)
+    return labels, colors, ys
 
 
 def int_plot(ev: tv.Evaluation, t_now: float) -> dict:
-    labels, ys = int_series(ev)
+    labels, colors, ys = int_series(ev)
     data = with_cursor(ev.t, ys + [np.zeros(ev.t.size)], t_now)
     series = (
         uplot.Series(label="t (s)"),
         *(
-            uplot.Series(label=lab, stroke=PALETTE[i % len(PALETTE)], width=2)
-            for i, lab in enumerate(labels)
+            uplot.Series(label=lab, stroke=color, width=2)
+            for lab, color in zip(labels, colors, strict=True)
         ),
         uplot.Series(label="0", stroke="#999999", width=1, dash=(4, 4)),
         uplot.Series(label="now", stroke=CURSOR, width=1),

@@ -1,0 +1,45 @@
+"""The side-panel plot data: uPlot draws a straight line across NaN, so gaps in the
+data must never be next to a finite value that does not belong there."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import trajeval_viz.data
+from trajeval_viz_app import plots
+
+import trajeval_viz as tv
+
+
+def test_the_cursor_sample_is_nan_outside_a_series_and_in_its_gaps():
+    x = np.arange(6.0)
+    y = np.array([np.nan, np.nan, 1.0, 2.0, np.nan, 4.0])
+    for t in (0.5, -1.0, 9.0, 3.5):  # before the series, outside x, beside the NaN at 4
+        xs, got, _ = plots.with_cursor(x, [y], t)
+        k = int(np.searchsorted(x, t))
+        assert xs[k] == xs[k + 1] == t and np.isnan(got[k]) and np.isnan(got[k + 1]), t
+    for t, expected in ((2.5, 1.5), (3.0, 2.0), (2.0, 1.0)):
+        xs, got, cursor = plots.with_cursor(x, [y], t)
+        k = int(np.searchsorted(x, t))
+        assert got[k] == got[k + 1] == pytest.approx(expected)
+        assert np.nanmin(cursor) == 0.0 and np.nanmax(cursor) == 4.0  # the range, with 0
+        np.testing.assert_array_equal(np.delete(got, [k, k + 1]), y)  # the rest untouched
+
+
+def test_an_opponent_track_with_a_gap_is_drawn_as_separate_runs():
+    sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
+    opp = sc.agent("opponent")
+    keep = np.r_[0:40, 70 : opp.t.size]  # 3 s of the track missing
+    gappy = replace(opp, **{f: getattr(opp, f)[keep] for f in ("t", "x", "y", "heading", "speed")})
+    sc = replace(sc, agents=tuple(gappy if a.id == "opponent" else a for a in sc.agents))
+    ev = tv.evaluate(sc)
+    pair = ev.pair("opponent")
+    assert np.diff(pair.steps).max() > 1  # the evaluation knows the gap
+    labels, colors, ys = plots.int_series(ev)
+    assert labels == ["Int vs opponent", "Int vs opponent (after a gap)"]
+    assert colors[0] == colors[1]
+    first, second = (np.flatnonzero(np.isfinite(y)) for y in ys)
+    assert first.max() < second.min() - 1  # nothing drawn across the gap
+    np.testing.assert_array_equal(np.r_[first, second], pair.steps)
+    spec = plots.int_plot(ev, t_now=float(ev.t[first.max() + 2]))  # the cursor in the gap
+    assert len(spec["series"]) == len(spec["data"]) == 1 + 2 + 2
