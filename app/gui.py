@@ -615,13 +615,13 @@ class DebuggerApp:
 
     def _refresh_compare(self) -> None:
         evals = self.s.candidates()
-        rows = "\n".join(
-            f"| {name} | {e.t_global:.2f} | {_fmt(e.worst.max_int) if e.worst else '–'} | "
-            f"{_fmt(e.c_safe)} | {e.c_longi:+.2f} | {e.c_lat:+.2f} | {_fmt(e.q)} |"
+        rows = "\n".join(  # 3 significant digits: seven columns share the side panel
+            f"| {name} | {e.t_global:.1f} | {f'{e.worst.max_int:.3g}' if e.worst else '–'} | "
+            f"{e.c_safe:.3g} | {e.c_longi:+.2f} | {e.c_lat:+.2f} | {e.q:.3g} |"
             for name, e in evals.items()
         )
         self.compare_md.content = (
-            "| candidate | T_global (s) | max Int | C_safe | C_longi | "
+            "| candidate | T (s) | max Int | C_safe | C_longi | "
             "C_lat | Q |\n|---|---|---|---|---|---|---|\n" + rows
         )
         plots.apply(self.compare_plot, plots.compare_plot(evals))
@@ -629,9 +629,12 @@ class DebuggerApp:
     def _on_upload_track(self, event) -> None:
         path = self._save_upload(event, "tracks")
         sc = tv.load_scenario(path)
-        self.s.uploads[path.stem] = sc
+        key, warning = self.s.add_upload(path.stem, sc)
         self._refresh_compare()
-        self.notify("Candidate added", f"{path.name}: ego track {sc.ego}", "green", event.client)
+        if warning:
+            self.notify(f"Candidate {key} added, but", warning, "yellow", event.client)
+        else:
+            self.notify("Candidate added", f"{key}: ego track {sc.ego}", "green", event.client)
 
     def _on_save_rrd(self, event) -> None:
         out = Path(self._tmp.name) / f"run-{time.time_ns()}.rrd"

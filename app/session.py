@@ -15,10 +15,11 @@ import numpy as np
 from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
-from trajeval_viz.evaluation import CANDIDATE
+from trajeval_viz.evaluation import CANDIDATE, align
 from trajeval_viz.scenario import Scenario, scenario_from_dict, scenario_to_dict
 
 SESSION_VERSION = 1
+START_TOLERANCE = 2.0  # m: an uploaded ego track starting farther from the ego is flagged
 
 
 def bundled_scenarios() -> dict[str, Path]:
@@ -111,6 +112,29 @@ class Session:
                 swapped, ego=self.ego, others=opponents, **self.changes
             )
         return out
+
+    def add_upload(self, name: str, sc: Scenario) -> tuple[str, str | None]:
+        """Add a planner output to compare; returns its key (``name``, numbered if
+        taken) and a warning when its ego track does not start where this scenario's
+        ego is at that time (a track made for another scenario, or another ego)."""
+        key, n = name, 2
+        while key in self.uploads:
+            key, n = f"{name} ({n})", n + 1
+        self.uploads[key] = sc
+        track, ego = sc.agent(sc.ego), self.scenario.agent(self.ego)
+        steps, x, y, _, _ = align(ego, track.t[:1])
+        if not steps.size:
+            return key, (
+                f"its track starts at t = {track.t[0]:.2f} s, outside the ego's "
+                f"{ego.t[0]:.2f}-{ego.t[-1]:.2f} s"
+            )
+        away = float(np.hypot(x[0] - track.x[0], y[0] - track.y[0]))
+        if away > START_TOLERANCE:
+            return key, (
+                f"its track starts {away:.1f} m from the ego's position at "
+                f"t = {track.t[0]:.2f} s: is it for this scenario?"
+            )
+        return key, None
 
     def to_json(self) -> str:
         """Scenario (embedded, native form), parameters, ego, opponents and time."""

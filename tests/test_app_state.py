@@ -3,6 +3,7 @@ run synchronously), no browser."""
 
 import json
 import time
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -144,6 +145,20 @@ def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
         assert "**Warning**: the optimized track does not reach the goal" in a.opt_md.content
     finally:
         a.close()
+
+
+def test_planner_outputs_are_kept_apart_and_checked_against_the_scenario(app):
+    own = tv.load_scenario(DATA / "intersection_yield.json")
+    assert app.s.add_upload("plan", own) == ("plan", None)  # starts where the ego is
+    key, warning = app.s.add_upload("plan", tv.load_scenario(DATA / "straight_road.json"))
+    assert key == "plan (2)" and set(app.s.uploads) == {"plan", "plan (2)"}
+    assert "m from the ego's position at t = 0.00 s: is it for this scenario?" in warning
+    ego = own.agent(own.ego)
+    late = own.with_ego_track(replace(ego, t=ego.t + 100.0))
+    assert (
+        "starts at t = 100.00 s, outside the ego's 0.00-13.25 s" in app.s.add_upload("x", late)[1]
+    )
+    assert {"uploaded plan", "uploaded plan (2)", "uploaded x"} <= set(app.s.candidates())
 
 
 def test_compare_lists_every_candidate():
