@@ -244,12 +244,14 @@ def test_session_open_with_opponent_and_time():
 
 def test_compare_follows_parameter_changes_in_the_background(app):
     before = app.compare_md.content
-    app.w1.value = 7.0
+    app.ttc.value = 0.5  # smaller zones: the pair no longer overlaps, Q drops by 1e11
     deadline = time.monotonic() + 10
     while app.compare_md.content == before and time.monotonic() < deadline:
         time.sleep(0.05)
-    q = app.s.evaluation.q
-    assert f"{q:.3e}" in app.compare_md.content or f"{q:.3f}" in app.compare_md.content
+    ev = app.s.evaluation
+    assert ev.worst.max_int < 0
+    assert f"| {ev.worst.max_int:.3g} | {ev.c_safe:.3g} |" in app.compare_md.content
+    assert f"| {ev.q:.3g} |" in app.compare_md.content
 
 
 def test_save_rrd_and_session_downloads(app, tmp_path):
