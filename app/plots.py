@@ -8,6 +8,7 @@ from viser import uplot
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import Breakdown
+from trajeval_viz.recording import TERM_FLOOR
 
 PALETTE = ("#e6394a", "#f59e42", "#2ecc71", "#9b59b6", "#1f77b4", "#8c564b")
 CURSOR = "#444444"
@@ -142,12 +143,9 @@ def beta_plot(ev: tv.Evaluation) -> dict:
     return spec((x, y_all, marker), series)
 
 
-TERM_FLOOR = 1e-3  # terms below it (0 when a constraint holds) are drawn at log10 = -3
-
-
 def _log10(values) -> np.ndarray:
-    """log10 for the convergence plot, floored at TERM_FLOOR (uPlot bridges NaN gaps,
-    so a zero term is drawn on the floor rather than left out)."""
+    """log10 for the convergence plot, floored as in recordings (uPlot bridges NaN
+    gaps, so a zero term is drawn on the floor rather than left out)."""
     return np.log10(np.maximum(np.asarray(values, float), TERM_FLOOR))
 
 
