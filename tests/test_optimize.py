@@ -254,3 +254,13 @@ def test_bad_swarm_settings_are_clear_errors(scenario, settings, message):
     if swarm:  # optimize() refuses them before any evaluation, with the same message
         with pytest.raises(ValueError, match=message):
             tv.optimize(scenario, **swarm)
+
+
+def test_a_standing_ego_without_a_path_is_a_clear_error(scenario):
+    ego = scenario.agent(scenario.ego)
+    still = replace(
+        ego, x=np.full_like(ego.x, ego.x[0]), y=np.full_like(ego.y, ego.y[0]), speed=0 * ego.speed
+    )
+    sc = replace(scenario.with_ego_track(still), path=None)
+    with pytest.raises(tv.ScenarioError, match="path: none given, and the ego's own track"):
+        tv.optimize(sc, particles=4, iterations=1)

@@ -87,7 +87,15 @@ class PlanningProblem:
         try:
             self.path = ReferencePath(points)
         except ValueError as err:
-            raise ScenarioError(scenario.source, "path", str(err)) from None
+            why = (
+                str(err)
+                if scenario.path is not None
+                else (
+                    f"none given, and the ego's own track cannot serve as one: {err} "
+                    "(a standing ego needs a path to plan along)"
+                )
+            )
+            raise ScenarioError(scenario.source, "path", why) from None
         s0 = float(self.path.project([[ego.x[0], ego.y[0]]])[0])
         self.goal = self.path.length - s0
         self.s0 = s0
