@@ -21,6 +21,7 @@ OPTIMIZED = (155, 89, 182)
 GHOST = (120, 150, 200)
 Z_ZONE, Z_POLY, Z_GAP = 0.06, 0.1, 0.14
 LAYERS = ("map", "trajectories", "zones", "ghosts", "polygons", "gaps", "optimized")
+NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy scene has dozens)
 
 
 def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
@@ -150,7 +151,6 @@ class SceneView:
         overlap_now = any(pr.overlap[i] for pr in ev.pairs for i in np.flatnonzero(pr.steps == k))
         self._set("zones/ego", list(outlines(ego_zone)), Z_ZONE, OVERLAP if overlap_now else EGO)
         strips, colors, polys, gaps = [], [], [], []
-        focus = None
         for pr in ev.pairs:
             hit = np.flatnonzero(pr.steps == k)
             if not hit.size:
@@ -164,16 +164,17 @@ class SceneView:
                     polys.append(poly)
             else:
                 gap = np.stack((pr.interaction.n_v[i], pr.interaction.n_o[i]))
-                gaps.append(gap)
-                if focus is None or pr.interaction.distance[i] < focus[1]:
-                    focus = (gap, float(pr.interaction.distance[i]), pr.other)
+                gaps.append((float(pr.interaction.distance[i]), gap, pr.other))
+        gaps.sort(key=lambda g: g[0])  # the nearest first; far ones only clutter
+        focus = gaps[0] if gaps else None
         self._set("zones/others", strips, Z_ZONE, colors)
-        self._set("gaps", gaps, Z_GAP, GAP)
+        self._set("gaps", [g for _, g, _ in gaps[:NEAREST_GAPS]], Z_GAP, GAP)
         label = self.handles["gap_label"]
         if focus is not None:
-            mid = focus[0].mean(axis=0)
+            distance, gap, other = focus
+            mid = gap.mean(axis=0)
             label.position = (float(mid[0]), float(mid[1]), 0.5)
-            label.text = f"D = {focus[1]:.2f} m ({focus[2]})"
+            label.text = f"D = {distance:.2f} m ({other})"
         label.visible = focus is not None and self.visible["gaps"]
         self._set_polygons(polys)
         ghosts = []

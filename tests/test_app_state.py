@@ -9,7 +9,9 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trajeval_viz.data
+from shared_data import AV2_SCENARIO, needs_av2
 from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.scene import NEAREST_GAPS
 from viser import UploadedFile
 
 import trajeval_viz as tv
@@ -276,3 +278,19 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
     restored = Session.open(DATA / "straight_road.json")
     restored.load_json(data.decode())
     assert restored.params.ttc_th == 2.2 and restored.scenario.name == "intersection_yield"
+
+
+@needs_av2
+def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
+    a = DebuggerApp(Session.open(AV2_SCENARIO), host="127.0.0.1", port=0)
+    try:
+        a.time_slider.value = 5.0
+        ev, k = a.s.evaluation, a.s.time_index
+        separated = [p for p in ev.pairs if k in p.steps and not p.overlap[list(p.steps).index(k)]]
+        assert len(separated) > 10  # dozens of opponents in view
+        gaps = a.scene.handles["gaps"].points  # (segments, 2, 3): one segment per gap
+        assert len(gaps) == NEAREST_GAPS
+        nearest = min(p.interaction.distance[list(p.steps).index(k)] for p in separated)
+        assert a.scene.handles["gap_label"].text.startswith(f"D = {nearest:.2f} m")
+    finally:
+        a.close()
