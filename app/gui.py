@@ -570,6 +570,7 @@ class DebuggerApp:
                 f"**{'Cancelled' if res.pso.cancelled else 'Done'}**: {d['evaluations']} "
                 f"evaluations in {d['wall_time_s']:.2f} s; stop {d['stop_duration']:.1f} s.\n\n"
                 + (f"**Warning**: {warning}\n\n" if warning else "")
+                + f"{res.describe()}\n\n"
                 + f"| | before | after |\n|---|---|---|\n{rows}"
             )
             self.refresh()

@@ -72,6 +72,19 @@ def test_a_large_time_weight_changes_the_decision(scenario, result):
     hurried = tv.optimize(scenario, seed=0, w1=100.0)
     assert hurried.to_dict()["after"]["max_int"] > 0
     assert hurried.after.t_global < result.after.t_global - 1.0
+    assert "At worst its zone overlaps opponent's by 0.24 m²" in hurried.describe()
+    assert "Jerks beyond the comfort limits" in hurried.describe()
+
+
+def test_the_decision_is_described_in_plain_facts(result):
+    text = result.describe()
+    d = result.to_dict()
+    assert text.startswith(f"The optimized ego stands still for {d['stop_duration']:.1f} s")
+    dt = d["after"]["t_global"] - d["before"]["t_global"]
+    assert f"reaches the goal after {d['after']['t_global']:.2f} s, {dt:.2f} s later" in text
+    assert f"At worst its zone stays {-d['after']['max_int']:.2f} m from opponent's" in text
+    assert f"(the original's overlaps opponent's by {d['before']['max_int']:.2f} m²)" in text
+    assert "Jerks within the comfort limits" in text
 
 
 def test_history_and_callback_and_cancel(scenario):

@@ -6,6 +6,7 @@ import argparse
 import csv
 import json
 import sys
+import textwrap
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -234,6 +235,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             f"\nstop {d['stop_duration']:.1f} s   {d['evaluations']} evaluations in "
             f"{d['wall_time_s']:.2f} s" + (f"   wrote {args.out}" if args.out else "")
         )
+        print(f"\n{textwrap.fill(res.describe(), 88)}")
     _warn_goal(res)
     return 0
 

@@ -77,6 +77,41 @@ class OptimizationResult:
             f"{self.after.t_global:g} s. Raise params.horizon."
         )
 
+    def describe(self) -> str:
+        """The decision the swarm took, in one paragraph of plain facts: how the
+        ego's speed changed, when it arrives, how close the zones come, comfort."""
+        b, a = self.before, self.after
+        t, v = a.t - a.t[0], a.speed
+        k = int(np.argmin(v))
+        if self.stop_duration > 0:
+            first = t[np.argmax(v < STOP_SPEED)]
+            motion = f"stands still for {self.stop_duration:.1f} s from t = {first:.1f} s"
+        elif v[k] < b.speed.min() - 0.05:
+            motion = f"slows to {v[k]:.2f} m/s at t = {t[k]:.1f} s"
+        else:
+            motion = f"keeps at least {v[k]:.2f} m/s"
+        dt = a.t_global - b.t_global
+        timing = (
+            f"reaches the goal after {a.t_global:.2f} s, {abs(dt):.2f} s "
+            f"{'later' if dt > 0 else 'earlier'} than the original ({b.t_global:.2f} s)"
+            if self.reached_goal
+            else f"does not reach the goal within the horizon ({self.shortfall:.1f} m short)"
+        )
+        lines = [f"The optimized ego {motion} and {timing}."]
+        if a.worst is not None and b.worst is not None:
+            lines.append(
+                f"At worst its zone {_closeness(a.worst.max_int, a.worst.other)} "
+                f"(the original's {_closeness(b.worst.max_int, b.worst.other)})."
+            )
+        p = a.params
+        jl, jt = float(np.abs(a.j_long).max()), float(np.abs(a.j_lat).max())
+        within = "within" if a.c_longi <= 0 and a.c_lat <= 0 else "beyond"
+        lines.append(
+            f"Jerks {within} the comfort limits: max |j_long| {jl:.2f} (tau {p.tau_long:g}), "
+            f"max |j_lat| {jt:.2f} m/s³ (tau {p.tau_lat:g})."
+        )
+        return " ".join(lines)
+
     def best_track(self, iteration: int) -> Agent:
         """The best-so-far ego track after ``iteration`` (for scrubbing the history)."""
         return self.problem_track(self.history[iteration].best_position)
@@ -97,6 +132,13 @@ class OptimizationResult:
             "particles": self.particles,
             "iterations": self.iterations,
         }
+
+
+def _closeness(max_int: float, other: str) -> str:
+    """'overlaps X's by 0.24 m²' or 'stays 0.42 m from X's', for Int = A or -D."""
+    if max_int > 0:
+        return f"overlaps {other}'s by {max_int:.2f} m²"
+    return f"stays {-max_int:.2f} m from {other}'s"
 
 
 def summary(ev: Evaluation) -> dict[str, float | None]:
