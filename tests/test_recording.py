@@ -111,6 +111,8 @@ def test_optimization_recording_has_the_iteration_timeline(tmp_path):
     for term in ("time", "comfort_long", "comfort_lat"):
         assert rows[f"/pso/terms/{term}"] == len(res.history)
     assert "/world/agents/original_ego/trajectory" in chunks
+    summary = chunks["/summary"][0].to_record_batch().column("TextDocument:text").to_pylist()
+    assert res.describe() in summary[0][0]  # the decision, in words
 
 
 def test_never_overwrites_without_asking(tmp_path):

@@ -409,7 +409,8 @@ def record(ev: Evaluation, path: str | Path, *, optimization=None, overwrite: bo
         _log_optimization(rec, optimization)
         d = optimization.to_dict()
         extra = (
-            "## Optimization\n\n| | before | after |\n|---|---|---|\n"
+            f"## Optimization\n\n{optimization.describe()}\n\n"
+            "| | before | after |\n|---|---|---|\n"
             + "\n".join(
                 f"| {k} | {d['before'][k]:.6g} | {d['after'][k]:.6g} |"
                 for k in d["after"]
