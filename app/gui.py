@@ -295,7 +295,7 @@ class DebuggerApp:
         plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time))
         plots.apply(self.beta_plot, plots.beta_plot(ev))
         self.metrics.content = self._metrics_md()
-        self.explain.content = self._explain_md()
+        self.explain.content = f"**Explain.** {self.s.evaluation.explain()}"
         self.last_update_s = time.perf_counter() - start
 
     def _refresh_time(self) -> None:
@@ -352,40 +352,6 @@ class DebuggerApp:
         body = "\n".join(f"| {a} | {b} |" for a, b in rows)
         title = f"{s.scenario.name}, ego {s.ego}, {p.method} (N = {p.samples})"
         return f"**{title}**\n\n| metric | value |\n|---|---|\n{body}"
-
-    def _explain_md(self) -> str:
-        ev = self.s.evaluation
-        terms = ev.objective.components()
-        names = {
-            "time": "travel time (w1·T_global)",
-            "safety": "safety (w2·C_safe)",
-            "comfort_long": "longitudinal comfort ψ(C_longi)",
-            "comfort_lat": "lateral comfort ψ(C_lat)",
-        }
-        top = max(terms, key=lambda k: float(terms[k]))
-        share = float(terms[top]) / max(ev.q, 1e-300)
-        worst = ev.worst
-        lines = [f"**Explain.** {names[top]} dominates Q ({share:.0%})."]
-        if worst is not None:
-            what = (
-                f"their zones overlap by {worst.max_int:.2f} m²"
-                if worst.max_int > 0
-                else f"the zones stay {-worst.max_int:.2f} m apart at the closest"
-            )
-            lines.append(
-                f"The worst interaction is with **{worst.other}** at t = "
-                f"{worst.t_max_int:.1f} s: {what}"
-                + (f", overlapping for {worst.overlap_s:.1f} s." if worst.overlap_s else ".")
-            )
-        for name, c in (("longitudinal", ev.c_longi), ("lateral", ev.c_lat)):
-            if c > 0:
-                j = ev.j_long if name == "longitudinal" else ev.j_lat
-                k = int(np.argmax(np.abs(j)))
-                lines.append(
-                    f"The {name} jerk exceeds its threshold by {c:.2f} m/s³ "
-                    f"(peak at t = {ev.t[k]:.1f} s)."
-                )
-        return " ".join(lines)
 
     # --- callbacks -------------------------------------------------------------
 

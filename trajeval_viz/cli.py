@@ -6,7 +6,6 @@ import argparse
 import csv
 import json
 import sys
-import textwrap
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -235,7 +234,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             f"\nstop {d['stop_duration']:.1f} s   {d['evaluations']} evaluations in "
             f"{d['wall_time_s']:.2f} s" + (f"   wrote {args.out}" if args.out else "")
         )
-        print(f"\n{textwrap.fill(res.describe(), 88)}")
+        print(f"\n{res.describe()}")
     _warn_goal(res)
     return 0
 
@@ -399,6 +398,8 @@ def format_table(ev) -> str:
         f"objective     Q {_num(ev.q)} = w1*T {_num(float(o.time_term))} + w2*C_safe "
         f"{_num(float(o.safety_term))} + psi(C_longi) {_num(float(o.longi_penalty))} + "
         f"psi(C_lat) {_num(float(o.lat_penalty))}",
+        "",
+        f"why: {ev.explain()}",
     ]
     return "\n".join(lines)
 

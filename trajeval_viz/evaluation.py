@@ -96,6 +96,37 @@ class Evaluation:
         scored = [p for p in self.pairs if p.max_int is not None]
         return max(scored, key=lambda p: p.max_int) if scored else None
 
+    def explain(self) -> str:
+        """Why Q is what it is, in plain sentences: the term that dominates it, the
+        worst interaction (with whom, when, how close or how deep, for how long) and
+        any comfort threshold the jerks exceed (by how much, when)."""
+        terms = {k: float(v) for k, v in self.objective.components().items()}
+        top = max(terms, key=terms.__getitem__)
+        lines = [f"{_TERM_NAMES[top]} dominates Q ({terms[top] / max(self.q, 1e-300):.0%})."]
+        worst = self.worst
+        if worst is not None:
+            what = (
+                f"their zones overlap by {worst.max_int:.2f} m²"
+                if worst.max_int > 0
+                else f"the zones stay {-worst.max_int:.2f} m apart at the closest"
+            )
+            lines.append(
+                f"The worst interaction is with {worst.other} at t = {worst.t_max_int:.1f} s: "
+                + what
+                + (f", overlapping for {worst.overlap_s:.1f} s." if worst.overlap_s else ".")
+            )
+        for name, c, j in (
+            ("longitudinal", self.c_longi, self.j_long),
+            ("lateral", self.c_lat, self.j_lat),
+        ):
+            if c > 0:
+                k = int(np.argmax(np.abs(j)))
+                lines.append(
+                    f"The {name} jerk exceeds its threshold by {c:.2f} m/s³ "
+                    f"(peak at t = {self.t[k]:.1f} s)."
+                )
+        return " ".join(lines)
+
     def pair(self, other: str) -> PairResult:
         for p in self.pairs:
             if p.other == other:
@@ -119,6 +150,14 @@ class Evaluation:
             "c_safe": self.c_safe,
             "q": self.q,
         }
+
+
+_TERM_NAMES = {
+    "time": "Travel time (w1·T_global)",
+    "safety": "Safety (w2·C_safe)",
+    "comfort_long": "Longitudinal comfort ψ(C_longi)",
+    "comfort_lat": "Lateral comfort ψ(C_lat)",
+}
 
 
 def _floats(a: Array) -> list[float]:
