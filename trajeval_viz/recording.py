@@ -89,7 +89,12 @@ def blueprint(ev: Evaluation | None = None, optimizer: bool = False) -> rrb.Blue
                 rrb.TimeSeriesView(name="Int(t)", origin="/int", axis_y=int_axis),
                 rrb.TimeSeriesView(name="Jerk", origin="/jerk", axis_y=jerk_axis),
                 *(
-                    [rrb.TimeSeriesView(name="Optimizer (pso_iteration)", origin="/pso")]
+                    [
+                        rrb.TimeSeriesView(
+                            name="Optimizer: log10 Q and terms (floor -3), pso_iteration timeline",
+                            origin="/pso",
+                        )
+                    ]
                     if optimizer
                     else []
                 ),
@@ -325,32 +330,23 @@ def _log_optimization(rec, opt) -> None:
     index = [rr.TimeColumn("pso_iteration", sequence=it)]
     best = np.array([h.best_value for h in hist])
     spread = np.array([float(np.mean(np.std(h.positions, axis=0))) for h in hist])
-    rr.send_columns(
-        "pso/best_q",
-        indexes=index,
-        columns=rr.Scalars.columns(scalars=np.log10(np.maximum(best, 1e-300))),
-        recording=rec,
-    )
-    rec.log("pso/best_q", rr.SeriesLines(names="log10 best Q"), static=True)
-    rr.send_columns(
-        "pso/spread", indexes=index, columns=rr.Scalars.columns(scalars=spread), recording=rec
-    )
-    rec.log("pso/spread", rr.SeriesLines(names="swarm spread (m/s)"), static=True)
     o = opt.best_terms.terms  # the best particle's terms of Q, floored for the log scale
-    for name, label, values in (
-        ("time", "log10 w1·T_global", o.time_term),
-        ("safety", "log10 w2·C_safe", o.safety_term),
-        ("comfort_long", "log10 ψ(C_longi)", o.longi_penalty),
-        ("comfort_lat", "log10 ψ(C_lat)", o.lat_penalty),
+
+    def log10(values) -> np.ndarray:
+        return np.log10(np.maximum(values, TERM_FLOOR))
+
+    for path, label, column, color in (
+        ("pso/best_q", "log10 best Q", log10(best), (155, 89, 182)),
+        ("pso/spread", "swarm spread (m/s)", spread, GAP),
+        ("pso/terms/time", "log10 w1·T_global", log10(o.time_term), (31, 119, 180)),
+        ("pso/terms/safety", "log10 w2·C_safe", log10(o.safety_term), OVERLAP),
+        ("pso/terms/comfort_long", "log10 ψ(C_longi)", log10(o.longi_penalty), OTHER),
+        ("pso/terms/comfort_lat", "log10 ψ(C_lat)", log10(o.lat_penalty), CLEAR),
     ):
-        column = np.log10(np.maximum(values, TERM_FLOOR))
         rr.send_columns(
-            f"pso/terms/{name}",
-            indexes=index,
-            columns=rr.Scalars.columns(scalars=column),
-            recording=rec,
+            path, indexes=index, columns=rr.Scalars.columns(scalars=column), recording=rec
         )
-        rec.log(f"pso/terms/{name}", rr.SeriesLines(names=f"{label} (floor -3)"), static=True)
+        rec.log(path, rr.SeriesLines(names=label, colors=[color]), static=True)
     tracks = [opt.best_track(k) for k in range(len(hist))]
     rr.send_columns(
         "world/pso/best_track",
