@@ -81,7 +81,7 @@ class OptimizationResult:
         """The decision the swarm took, in one paragraph of plain facts: how the
         ego's speed changed, when it arrives, how close the zones come, comfort."""
         b, a = self.before, self.after
-        t, v = a.t - a.t[0], a.speed
+        t, v = a.t, a.speed  # scenario time, as in explain() and the app
         k = int(np.argmin(v))
         if self.stop_duration > 0:
             first = t[np.argmax(v < STOP_SPEED)]
