@@ -8,7 +8,7 @@ from viser import uplot
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import Breakdown
-from trajeval_viz.recording import TERM_FLOOR
+from trajeval_viz.recording import log10_floored
 
 PALETTE = ("#e6394a", "#f59e42", "#2ecc71", "#9b59b6", "#1f77b4", "#8c564b")
 CURSOR = "#444444"
@@ -143,18 +143,14 @@ def beta_plot(ev: tv.Evaluation) -> dict:
     return spec((x, y_all, marker), series)
 
 
-def _log10(values) -> np.ndarray:
-    """log10 for the convergence plot, floored as in recordings (uPlot bridges NaN
-    gaps, so a zero term is drawn on the floor rather than left out)."""
-    return np.log10(np.maximum(np.asarray(values, float), TERM_FLOOR))
-
-
 def convergence_plot(best: list[float], terms: Breakdown | None = None) -> dict:
     """log10 of the best Q so far per iteration; with ``terms`` (the best particle's
     Breakdown per iteration, after the run) also log10 of each of its terms, so the
-    trade the swarm made shows: the safety cost falling while the time cost rises."""
+    trade the swarm made shows: the safety cost falling while the time cost rises.
+    Floored as in recordings: uPlot bridges NaN gaps, so a zero term is drawn on
+    the floor rather than left out."""
     it = np.arange(len(best), dtype=float)
-    ys = [_log10(best)]
+    ys = [log10_floored(best)]
     series = [
         uplot.Series(label="iteration"),
         uplot.Series(label="log10 best Q", stroke="#9b59b6", width=3),
@@ -167,7 +163,7 @@ def convergence_plot(best: list[float], terms: Breakdown | None = None) -> dict:
             ("ψ(C_longi)", o.longi_penalty, "#f59e42"),
             ("ψ(C_lat)", o.lat_penalty, "#2ecc71"),
         ):
-            ys.append(_log10(values))
+            ys.append(log10_floored(values))
             series.append(uplot.Series(label=label, stroke=color, width=1.5))
     if it.size < 2:  # uPlot needs two x values
         it = np.array([0.0, 1.0])

@@ -46,6 +46,11 @@ OUTLINE_SAMPLES = 48
 TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are logged at log10 = -3
 
 
+def log10_floored(values) -> np.ndarray:
+    """log10 of Q or its terms for a log-scaled plot, floored at TERM_FLOOR."""
+    return np.log10(np.maximum(np.asarray(values, float), TERM_FLOOR))
+
+
 def entity(name: str) -> str:
     """A safe entity-path part for an agent id."""
     return re.sub(r"[^A-Za-z0-9_\-]", "_", name) or "_"
@@ -332,16 +337,13 @@ def _log_optimization(rec, opt) -> None:
     spread = np.array([float(np.mean(np.std(h.positions, axis=0))) for h in hist])
     o = opt.best_terms.terms  # the best particle's terms of Q, floored for the log scale
 
-    def log10(values) -> np.ndarray:
-        return np.log10(np.maximum(values, TERM_FLOOR))
-
     for path, label, column, color in (
-        ("pso/best_q", "log10 best Q", log10(best), (155, 89, 182)),
+        ("pso/best_q", "log10 best Q", log10_floored(best), (155, 89, 182)),
         ("pso/spread", "swarm spread (m/s)", spread, GAP),
-        ("pso/terms/time", "log10 w1·T_global", log10(o.time_term), (31, 119, 180)),
-        ("pso/terms/safety", "log10 w2·C_safe", log10(o.safety_term), OVERLAP),
-        ("pso/terms/comfort_long", "log10 ψ(C_longi)", log10(o.longi_penalty), OTHER),
-        ("pso/terms/comfort_lat", "log10 ψ(C_lat)", log10(o.lat_penalty), CLEAR),
+        ("pso/terms/time", "log10 w1·T_global", log10_floored(o.time_term), (31, 119, 180)),
+        ("pso/terms/safety", "log10 w2·C_safe", log10_floored(o.safety_term), OVERLAP),
+        ("pso/terms/comfort_long", "log10 ψ(C_longi)", log10_floored(o.longi_penalty), OTHER),
+        ("pso/terms/comfort_lat", "log10 ψ(C_lat)", log10_floored(o.lat_penalty), CLEAR),
     ):
         rr.send_columns(
             path, indexes=index, columns=rr.Scalars.columns(scalars=column), recording=rec

@@ -54,7 +54,7 @@ class OptimizationResult:
         iteration: a Breakdown of (K,) arrays, K = len(history), in one batch."""
         return self.problem.evaluate(np.stack([it.best_position for it in self.history]))
 
-    @property
+    @cached_property
     def shortfall(self) -> float:
         """Path length (m) the optimized profile still has ahead of it at the end
         of the horizon; 0 when it reaches the goal."""
