@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from .comfort import comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
@@ -324,5 +323,7 @@ def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
     window = min(p.savgol_window, agent.t.size if agent.t.size % 2 else agent.t.size - 1)
     if window <= p.savgol_order:
         return agent.speed, course
+    from scipy.signal import savgol_filter  # 0.7 s to import: only when smoothing
+
     speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
     return np.maximum(speed, 0.0), savgol_filter(course, window, p.savgol_order, mode="interp")

@@ -6,9 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from .argoverse2 import load_av2
 from .errors import ScenarioError
-from .interaction_csv import load_interaction
 from .model import Scenario
 from .native import load_native
 
@@ -49,7 +47,11 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
             sc.agent(str(ego))
             sc = replace(sc, ego=str(ego))
     elif fmt == "interaction":
+        from .interaction_csv import load_interaction
+
         sc = load_interaction(p, ego=ego, map_path=map_path)
     else:
+        from .argoverse2 import load_av2
+
         sc = load_av2(p, ego=ego or "AV", map_path=map_path)
     return sc.with_params(**options) if options else sc
