@@ -1,41 +1,97 @@
-"""uPlot data for the side-panel plots. A vertical cursor at the current time is
-drawn as an extra series over two duplicated x samples (uPlot has no markers)."""
+"""uPlot specs for the debugger's plots, and their HTML legends.
+
+uPlot's own legend is off: each plot has an HTML legend below it that names
+only the data series, in their colours, with their values at the current time.
+The current time is a vertical cursor, drawn as an extra series over two
+duplicated x samples (uPlot has no markers); named moments are dots.
+"""
 
 from __future__ import annotations
+
+import html
 
 import numpy as np
 from viser import uplot
 
 import trajeval_viz as tv
+from trajeval_viz.moments import Moment
 from trajeval_viz.optimization import Breakdown
+from trajeval_viz.palette import (
+    BEST_Q,
+    CANDIDATE,
+    EGO,
+    J_LAT,
+    J_LONG,
+    OPPONENTS,
+    OPTIMIZED,
+    RGB,
+    TERM_COLORS,
+    THRESHOLD,
+    hex_color,
+)
 from trajeval_viz.recording import log10_floored
 
-PALETTE = ("#e6394a", "#f59e42", "#2ecc71", "#9b59b6", "#1f77b4", "#8c564b")
-CURSOR = "#444444"
+from .fmt import interaction, num, short_id
+
+CURSOR = "#111827"
+MOMENT = "#111827"
 MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
+ASINH = 1.0  # Int axis: linear within +-1 (m or m^2), logarithmic beyond
+INT_TICKS = (-200, -100, -50, -20, -10, -5, -2, -1, 0, 1, 2, 5, 10, 20, 50, 100, 200)
+Y_AXIS = 58  # px kept for the y tick labels (never clipped)
+PADDING = (12, 16, 0, 4)  # px around the plot (top room for the top tick label)
+HIDDEN = uplot.Legend(show=False)
 
 
-def scales(x: np.ndarray, ys) -> dict[str, uplot.Scale]:
-    """Explicit ranges: uPlot's auto-range fails on NaN, which marks gaps here."""
+def _x_scale(x: np.ndarray) -> uplot.Scale:
+    """The time range with 1% of room on each side, so a cursor at t0 stays visible."""
+    x0, x1 = float(np.nanmin(x)), float(np.nanmax(x))
+    pad = 0.01 * max(x1 - x0, 1e-6)
+    return uplot.Scale(time=False, auto=False, range=(x0 - pad, x1 + pad if x1 > x0 else x0 + 1))
+
+
+def _y_range(ys, pad: float = 0.08) -> tuple[float, float]:
     finite = np.concatenate([np.asarray(y)[np.isfinite(y)] for y in ys] + [np.zeros(0)])
     lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (-1.0, 1.0)
-    pad = 0.06 * max(hi - lo, 1e-6)
-    x0, x1 = float(np.nanmin(x)), float(np.nanmax(x))
+    span = max(hi - lo, 1e-6)
+    return lo - pad * span, hi + pad * span
+
+
+def _axes(x_label: str, y_label: str, **y) -> tuple[uplot.Axis, uplot.Axis]:
+    return (
+        uplot.Axis(label=x_label, labelSize=18, size=36),
+        uplot.Axis(label=y_label, labelSize=18, size=Y_AXIS, **y),
+    )
+
+
+def spec(
+    data: tuple, series: tuple, y_label: str, x_label: str = "t (s)", y_scale=None, **axis
+) -> dict:
+    """Keyword arguments for ``add_uplot`` (and the props to update a plot)."""
+    lo, hi = _y_range(data[1:])
     return {
-        "x": uplot.Scale(time=False, auto=False, range=(x0, x1 if x1 > x0 else x0 + 1.0)),
-        "y": uplot.Scale(auto=False, range=(lo - pad, hi + pad)),
+        "data": data,
+        "series": series,
+        "scales": {
+            "x": _x_scale(data[0]),
+            "y": y_scale or uplot.Scale(auto=False, range=(lo, hi)),
+        },
+        "axes": _axes(x_label, y_label, **axis),
+        "legend": HIDDEN,
+        "padding": PADDING,
     }
 
 
-def spec(data: tuple, series: tuple) -> dict:
-    """Keyword arguments for ``add_uplot`` (and the props to update a plot)."""
-    return {"data": data, "series": series, "scales": scales(data[0], data[1:])}
-
-
 def apply(handle, props: dict) -> None:
-    """Update a plot in place."""
+    """Update a plot in place (only what changed: a new series list rebuilds it)."""
     for key, value in props.items():
+        if key in ("series", "axes", "scales") and _same(getattr(handle, key), value):
+            continue
         setattr(handle, key, value)
+
+
+def _same(a, b) -> bool:
+    return repr(a) == repr(b)
 
 
 def with_cursor(x: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.ndarray, ...]:
@@ -44,15 +100,16 @@ def with_cursor(x: np.ndarray, ys: list[np.ndarray], t_now: float) -> tuple[np.n
     line into a gap); add the cursor series spanning the plotted range there."""
     k = int(np.searchsorted(x, t_now))
     xs = np.insert(x, k, [t_now, t_now])
-    out = [np.insert(y, k, [_value_at(x, y, t_now, k)] * 2) for y in ys]
+    out = [np.insert(y, k, [value_at(x, y, t_now, k)] * 2) for y in ys]
     finite = np.concatenate([y[np.isfinite(y)] for y in out] + [np.zeros(1)])
     cursor = np.full(xs.size, np.nan)
     cursor[k], cursor[k + 1] = finite.min(), finite.max()
     return (xs, *out, cursor)
 
 
-def _value_at(x: np.ndarray, y: np.ndarray, t: float, k: int) -> float:
+def value_at(x: np.ndarray, y: np.ndarray, t: float, k: int | None = None) -> float:
     """y at t, linear between x[k-1] < t <= x[k]; NaN outside x or next to a NaN."""
+    k = int(np.searchsorted(x, t)) if k is None else k
     if k < x.size and t == x[k]:
         return float(y[k])
     if k == 0 or k == x.size or not (np.isfinite(y[k - 1]) and np.isfinite(y[k])):
@@ -60,69 +117,160 @@ def _value_at(x: np.ndarray, y: np.ndarray, t: float, k: int) -> float:
     return float(np.interp(t, x[k - 1 : k + 1], y[k - 1 : k + 1]))
 
 
-def int_series(ev: tv.Evaluation) -> tuple[list[str], list[str], list[np.ndarray]]:
-    """Int(t) of the most critical opponents on the ego's time steps: labels, colours
-    and values (NaN where absent). An opponent whose track has gaps gets one series
-    per contiguous run (uPlot would bridge the gap with a straight line)."""
+def _line(label: str, color: RGB | str, width: float = 2.0, dash=None) -> uplot.Series:
+    stroke = color if isinstance(color, str) else hex_color(color)
+    extra = {"dash": dash} if dash else {}
+    return uplot.Series(label=label, stroke=stroke, width=width, **extra)
+
+
+def _dots(label: str) -> uplot.Series:
+    return uplot.Series(
+        label=label,
+        stroke=MOMENT,
+        width=0,
+        points=uplot.Series_Points(show=True, size=9, fill="#ffffff", width=2, stroke=MOMENT),
+    )
+
+
+def _moment_dots(t: np.ndarray, ys: list[np.ndarray], moments: list[Moment], keys) -> np.ndarray:
+    """A series on the grid ``t``: the largest of ``ys`` at each moment of ``keys``."""
+    dots = np.full(t.size, np.nan)
+    for m in moments:
+        if m.key in keys:
+            k = int(np.argmin(np.abs(t - m.t)))
+            vals = [y[k] for y in ys if np.isfinite(y[k])]
+            if vals:
+                dots[k] = max(vals, key=abs) if "peak" in m.key else max(vals)
+    return dots
+
+
+# --- Int(t) -----------------------------------------------------------------
+
+
+def int_series(
+    ev: tv.Evaluation, colors: dict[str, RGB]
+) -> tuple[list[str], list[RGB], list[np.ndarray]]:
+    """Int(t) of the most critical opponents on the ego's time steps: their ids,
+    colours and values (NaN where absent). An opponent whose track has gaps gets
+    one series per contiguous run (uPlot would bridge the gap with a line)."""
     ranked = sorted((p for p in ev.pairs if p.max_int is not None), key=lambda p: -p.max_int)
-    labels, colors, ys = [], [], []
-    for i, p in enumerate(ranked[:MAX_SERIES]):
+    labels, cols, ys = [], [], []
+    for p in ranked[:MAX_SERIES]:
         runs = np.split(np.arange(p.steps.size), np.flatnonzero(np.diff(p.steps) > 1) + 1)
-        for j, run in enumerate(runs):
+        for run in runs:
             y = np.full(ev.t.size, np.nan)
             y[p.steps[run]] = p.int[run]
-            labels.append(f"Int vs {p.other}" + (" (after a gap)" if j else ""))
-            colors.append(PALETTE[i % len(PALETTE)])
+            labels.append(p.other)
+            cols.append(colors.get(p.other, OPPONENTS[0]))
             ys.append(y)
-    return labels, colors, ys
+    return labels, cols, ys
 
 
-def int_plot(ev: tv.Evaluation, t_now: float) -> dict:
-    labels, colors, ys = int_series(ev)
-    data = with_cursor(ev.t, ys + [np.zeros(ev.t.size)], t_now)
+def _int_ticks(lo: float, hi: float) -> tuple[tuple[float, ...], tuple[str, ...]]:
+    ticks = tuple(float(v) for v in INT_TICKS if lo <= v <= hi)
+    names = tuple("0" if v == 0 else (f"{v:g} m²" if v > 0 else f"{v:g} m") for v in ticks)
+    return ticks, tuple(n.replace("-", "−") for n in names)
+
+
+def int_plot(
+    ev: tv.Evaluation, t_now: float, colors: dict[str, RGB], moments: list[Moment] = ()
+) -> dict:
+    """Int(t) on an arcsinh axis: overlaps (m², up) and gaps (m, down) both readable."""
+    labels, cols, ys = int_series(ev, colors)
+    dots = _moment_dots(ev.t, ys, moments, ("first_overlap", "worst_int", "closest_gap"))
+    data = with_cursor(ev.t, ys + [np.zeros(ev.t.size), dots], t_now)
+    lo, hi = _y_range(data[1:-1], pad=0.0)
+    lo, hi = min(lo, -1.0), max(hi, 1.0)
+    ticks, names = _int_ticks(lo * 1.15, hi * 1.15)
     series = (
         uplot.Series(label="t (s)"),
-        *(
-            uplot.Series(label=lab, stroke=color, width=2)
-            for lab, color in zip(labels, colors, strict=True)
-        ),
-        uplot.Series(label="0", stroke="#999999", width=1, dash=(4, 4)),
-        uplot.Series(label="now", stroke=CURSOR, width=1),
+        *(_line(lab, c) for lab, c in zip(labels, cols, strict=True)),
+        _line("0", "#9ca3af", 1, dash=(4, 4)),
+        _dots("moments"),
+        _line("now", CURSOR, 1.5),
     )
-    return spec(data, series)
+    scale = uplot.Scale(auto=False, distr=4, asinh=ASINH, range=(lo * 1.15, hi * 1.15))
+    return spec(data, series, "Int: A (m²) ↑, −D (m) ↓", y_scale=scale, splits=ticks, values=names)
 
 
-def jerk_plot(ev: tv.Evaluation, t_now: float) -> dict:
+def swatch(color: RGB | str, text: str, dash: bool = False, title: str = "") -> str:
+    """An inline legend entry: a coloured line (or dashed) and its text."""
+    c = color if isinstance(color, str) else hex_color(color)
+    style = "dashed" if dash else "solid"
+    tip = f' title="{html.escape(title)}"' if title else ""
+    return (
+        f'<span class="tv-key"{tip}><span class="tv-line" style="border-top:3px {style} {c}">'
+        f"</span>{text}</span>"
+    )
+
+
+def dot(text: str) -> str:
+    return f'<span class="tv-key"><span class="tv-dot"></span>{text}</span>'
+
+
+def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
+    """The Int(t) legend: each opponent's value at the current time."""
+    labels, cols, ys = int_series(ev, colors)
+    values: dict[str, tuple[RGB, float]] = {}
+    for lab, c, y in zip(labels, cols, ys, strict=True):  # an opponent's runs: the one at t
+        v = value_at(ev.t, y, t_now)
+        if lab not in values or np.isfinite(v):
+            values[lab] = (c, v)
+    parts = [
+        swatch(c, f"{html.escape(short_id(lab))} <b>{interaction(v)}</b>", title=lab)
+        for lab, (c, v) in values.items()
+    ]
+    more = len([p for p in ev.pairs if p.max_int is not None]) - len(values)
+    tail = f'<span class="tv-muted">+{more} farther opponents not drawn</span>' if more > 0 else ""
+    return " ".join(parts + [dot("moments"), tail])
+
+
+# --- jerks ------------------------------------------------------------------
+
+
+def jerk_plot(ev: tv.Evaluation, t_now: float, moments: list[Moment] = ()) -> dict:
     tau_l, tau_t = ev.params.tau_long, ev.params.tau_lat
     n = ev.t.size
-    data = with_cursor(
-        ev.t,
-        [
-            ev.j_long,
-            ev.j_lat,
-            np.full(n, tau_l),
-            np.full(n, -tau_l),
-            np.full(n, tau_t),
-            np.full(n, -tau_t),
-        ],
-        t_now,
-    )
-    band = "#999999"
+    dots = _moment_dots(ev.t, [ev.j_long], moments, ("peak_j_long",))
+    lat_dots = _moment_dots(ev.t, [ev.j_lat], moments, ("peak_j_lat",))
+    dots = np.where(np.isfinite(dots), dots, lat_dots)
+    bands = [np.full(n, v) for v in (tau_l, -tau_l, tau_t, -tau_t)]
+    data = with_cursor(ev.t, [ev.j_long, ev.j_lat, *bands, dots], t_now)
     series = (
         uplot.Series(label="t (s)"),
-        uplot.Series(label="j_long", stroke="#1f77b4", width=2),
-        uplot.Series(label="j_lat", stroke="#d62728", width=2),
-        uplot.Series(label="+tau_long", stroke=band, width=1, dash=(4, 4)),
-        uplot.Series(label="-tau_long", stroke=band, width=1, dash=(4, 4)),
-        uplot.Series(label="+tau_lat", stroke="#e8a0a0", width=1, dash=(2, 4)),
-        uplot.Series(label="-tau_lat", stroke="#e8a0a0", width=1, dash=(2, 4)),
-        uplot.Series(label="now", stroke=CURSOR, width=1),
+        _line("j_long", J_LONG),
+        _line("j_lat", J_LAT),
+        *(_line(lab, THRESHOLD, 1, dash=(4, 4)) for lab in ("+τ_long", "−τ_long")),
+        *(_line(lab, THRESHOLD, 1, dash=(1, 3)) for lab in ("+τ_lat", "−τ_lat")),
+        _dots("peaks"),
+        _line("now", CURSOR, 1.5),
     )
-    return spec(data, series)
+    return spec(data, series, "jerk (m/s³)")
+
+
+def jerk_legend(ev: tv.Evaluation, t_now: float) -> str:
+    p = ev.params
+    vals = [value_at(ev.t, j, t_now) for j in (ev.j_long, ev.j_lat)]
+    tau = (
+        f"±τ {p.tau_long:g} m/s³"
+        if p.tau_long == p.tau_lat
+        else f"±τ_long {p.tau_long:g}, ±τ_lat {p.tau_lat:g} m/s³"
+    )
+    return " ".join(
+        (
+            swatch(J_LONG, f"j_long <b>{num(vals[0], 'm/s³', sign=True)}</b>"),
+            swatch(J_LAT, f"j_lat <b>{num(vals[1], 'm/s³', sign=True)}</b>"),
+            swatch(THRESHOLD, tau, dash=True),
+            dot("peaks"),
+        )
+    )
+
+
+# --- beta, convergence, compare --------------------------------------------
 
 
 def beta_plot(ev: tv.Evaluation) -> dict:
-    """beta(x) around the current max Int, with that point marked."""
+    """beta(x) around the current max Int on a log axis, with that point marked."""
     p = ev.params.beta
     worst = ev.worst
     m = worst.max_int if worst is not None else 0.0
@@ -130,60 +278,117 @@ def beta_plot(ev: tv.Evaluation) -> dict:
     x = np.insert(x, np.searchsorted(x, m), m)
     y_all = tv.beta(x, p.M, p.p, p.alpha)
     marker = np.where(x == m, y_all, np.nan)
+    lo, hi = float(y_all.min()), float(y_all.max())
     series = (
         uplot.Series(label="Int"),
-        uplot.Series(label="beta", stroke="#1f77b4", width=2),
+        _line("β", EGO),
         uplot.Series(
             label="max Int",
-            stroke="#e6394a",
+            stroke=hex_color(TERM_COLORS["safety"]),
             width=0,
-            points=uplot.Series_Points(show=True, size=10, fill="#e6394a"),
+            points=uplot.Series_Points(show=True, size=10, fill=hex_color(TERM_COLORS["safety"])),
         ),
     )
-    return spec((x, y_all, marker), series)
+    scale = uplot.Scale(auto=False, distr=3, log=10, range=(lo / 2, hi * 2))
+    return spec((x, y_all, marker), series, "β (log)", x_label="Int (m² or −m)", y_scale=scale)
 
 
-def convergence_plot(best: list[float], terms: Breakdown | None = None) -> dict:
+TERMS = (
+    ("time", "w1·T_global", "time_term"),
+    ("safety", "w2·C_safe", "safety_term"),
+    ("comfort_long", "ψ(C_longi)", "longi_penalty"),
+    ("comfort_lat", "ψ(C_lat)", "lat_penalty"),
+)
+
+
+def convergence_plot(
+    best: list[float], terms: Breakdown | None = None, selected: int | None = None
+) -> dict:
     """log10 of the best Q so far per iteration; with ``terms`` (the best particle's
     Breakdown per iteration, after the run) also log10 of each of its terms, so the
-    trade the swarm made shows: the safety cost falling while the time cost rises.
-    Floored as in recordings: uPlot bridges NaN gaps, so a zero term is drawn on
-    the floor rather than left out."""
+    trade the swarm made shows. Floored as in recordings (uPlot bridges NaN gaps,
+    so a zero term is drawn on the floor). ``selected``: the iteration's cursor."""
     it = np.arange(len(best), dtype=float)
     ys = [log10_floored(best)]
-    series = [
-        uplot.Series(label="iteration"),
-        uplot.Series(label="log10 best Q", stroke="#9b59b6", width=3),
-    ]
+    series = [uplot.Series(label="iteration"), _line("log10 best Q", BEST_Q, 3)]
     if terms is not None:
         o = terms.terms
-        for label, values, color in (
-            ("w1·T_global", o.time_term, "#1f77b4"),
-            ("w2·C_safe", o.safety_term, "#e6394a"),
-            ("ψ(C_longi)", o.longi_penalty, "#f59e42"),
-            ("ψ(C_lat)", o.lat_penalty, "#2ecc71"),
-        ):
-            ys.append(log10_floored(values))
-            series.append(uplot.Series(label=label, stroke=color, width=1.5))
+        for key, label, field in TERMS:
+            ys.append(log10_floored(getattr(o, field)))
+            series.append(_line(label, TERM_COLORS[key], 1.5))
     if it.size < 2:  # uPlot needs two x values
         it = np.array([0.0, 1.0])
         ys = [np.r_[y, y][:2] if y.size else np.full(2, np.nan) for y in ys]
-    return spec((it, *ys), tuple(series))
+    data = with_cursor(it, ys, float(selected if selected is not None else it[-1]))
+    series.append(_line("selected", CURSOR, 1.5))
+    return spec(data, tuple(series), "log10", x_label="iteration")
 
 
-def compare_plot(evals: dict[str, tv.Evaluation]) -> dict:
-    """j_lat of every candidate on a common time axis."""
+def convergence_legend(terms: Breakdown | None) -> str:
+    parts = [swatch(BEST_Q, "best Q")]
+    if terms is not None:
+        parts += [swatch(TERM_COLORS[key], label) for key, label, _ in TERMS]
+    return " ".join(parts) + ' <span class="tv-muted">(log10, floor −3)</span>'
+
+
+def track_colors(names: list[str]) -> dict[str, RGB]:
+    """A colour per compared track: original blue, optimized purple, the rest greys
+    and the opponent palette (a different plot family: colour = track here)."""
+    out, rest = {}, iter((CANDIDATE,) + OPPONENTS)
+    for name in names:
+        if name.startswith("original"):
+            out[name] = EGO
+        elif name == "optimized":
+            out[name] = OPTIMIZED
+        else:
+            out[name] = next(rest, CANDIDATE)
+    return out
+
+
+COMPARED = (
+    ("speed", "v (m/s)"),
+    ("int", "max Int (asinh)"),
+    ("j_long", "j_long (m/s³)"),
+    ("j_lat", "j_lat (m/s³)"),
+)
+
+
+def compare_signal(e: tv.Evaluation, key: str) -> np.ndarray:
+    """A compared signal on the track's own steps: speed, the largest Int over the
+    opponents at each step (NaN where none is present), j_long or j_lat."""
+    if key != "int":
+        return getattr(e, key)
+    env = np.full(e.t.size, -np.inf)
+    for p in e.pairs:
+        np.maximum.at(env, p.steps, p.int)
+    return np.where(np.isfinite(env), env, np.nan)
+
+
+def compare_plots(evals: dict[str, tv.Evaluation]) -> dict[str, dict]:
+    """v(t), max Int(t), j_long(t) and j_lat(t) of every compared track on one time axis."""
     t = np.unique(np.concatenate([e.t for e in evals.values()]))
-    ys = []
-    for e in evals.values():
-        y = np.interp(t, e.t, e.j_lat)
-        y[(t < e.t[0]) | (t > e.t[-1])] = np.nan
-        ys.append(y)
-    series = (
-        uplot.Series(label="t (s)"),
-        *(
-            uplot.Series(label=f"j_lat {name}", stroke=PALETTE[i % len(PALETTE)], width=2)
-            for i, name in enumerate(evals)
-        ),
-    )
-    return spec((t, *ys), series)
+    colors = track_colors(list(evals))
+    out = {}
+    for key, label in COMPARED:
+        ys = []
+        for e in evals.values():
+            y = np.interp(t, e.t, compare_signal(e, key))
+            y[(t < e.t[0]) | (t > e.t[-1])] = np.nan
+            ys.append(y)
+        series = (
+            uplot.Series(label="t (s)"),
+            *(_line(name, colors[name]) for name in evals),
+        )
+        scale = None
+        if key == "int":
+            lo, hi = _y_range(ys, pad=0.0)
+            scale = uplot.Scale(
+                auto=False, distr=4, asinh=ASINH, range=(min(lo, -1) * 1.15, max(hi, 1) * 1.15)
+            )
+        out[key] = spec((t, *ys), series, label, y_scale=scale)
+    return out
+
+
+def compare_legend(names: list[str]) -> str:
+    colors = track_colors(names)
+    return " ".join(swatch(colors[n], html.escape(n)) for n in names)

@@ -1,27 +1,44 @@
 """The 3D scene: map, agents, safety zones, overlap polygons and gap segments.
 
 Handles are created once per scenario and then mutated in place on every time
-or parameter change.
+or parameter change. Every line handle has one uniform colour for its whole
+life (viser renders a line whose colours later become per-vertex grey, and
+per-vertex colours washed out), so lines are grouped by colour.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import viser
 
+from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
 from trajeval_viz.evaluation import align
-from trajeval_viz.recording import CLEAR, EGO, OTHER, OVERLAP, outlines
+from trajeval_viz.palette import (
+    CANDIDATE,
+    EGO,
+    GAP,
+    MAP,
+    OPPONENTS,
+    OPTIMIZED,
+    OVERLAP,
+    RGB,
+    tint,
+)
+from trajeval_viz.recording import boxes, outlines
 from trajeval_viz.safety.zone import safety_zone
 
-from .session import Session
+from .fmt import short_id
+from .session import OPTIMIZED as SHOWN_OPTIMIZED
+from .session import ORIGINAL, Session
 
-CANDIDATE = (160, 160, 160)  # the other colours are the recordings' (trajeval_viz.recording)
-GAP = (40, 40, 40)
-OPTIMIZED = (155, 89, 182)
-GHOST = (120, 150, 200)
-Z_ZONE, Z_POLY, Z_GAP = 0.06, 0.1, 0.14
-LAYERS = ("map", "trajectories", "zones", "ghosts", "polygons", "gaps", "optimized")
+FIRST_OVERLAP: RGB = (127, 29, 29)  # the ego's footprint at its first overlap
+WORST_RING: RGB = (17, 24, 39)  # the ring around the worst opponent
+Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.06, 0.1, 0.14, 1.5
+LAYERS = ("map", "trajectories", "zones", "ghosts", "polygons", "gaps", "labels")
 NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy scene has dozens)
+GHOST_TINT = 0.55  # the track not shown, and future zones: lighter
 
 
 def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
@@ -37,6 +54,20 @@ def _wxyz(heading: float) -> tuple[float, float, float, float]:
     return (float(np.cos(heading / 2)), 0.0, 0.0, float(np.sin(heading / 2)))
 
 
+def track_color(shown: str) -> RGB:
+    """The colour of an ego track: original blue, optimized purple, a candidate grey."""
+    return {ORIGINAL: EGO, SHOWN_OPTIMIZED: OPTIMIZED}.get(shown, CANDIDATE)
+
+
+def label_anchor(direction: np.ndarray) -> str:
+    """The label anchor that puts text on the side ``direction`` points to, so a
+    label placed there never covers what lies the other way."""
+    dx, dy = float(direction[0]), float(direction[1])
+    if abs(dx) >= abs(dy):
+        return "center-left" if dx >= 0 else "center-right"
+    return "bottom-center" if dy >= 0 else "top-center"
+
+
 class SceneView:
     """Draws a :class:`Session` into a viser scene."""
 
@@ -47,6 +78,9 @@ class SceneView:
         self.boxes: dict[str, object] = {}
         self.visible = dict.fromkeys(LAYERS, True)
         self.visible["ghosts"] = False
+        self.selected: str | None = None
+        self.on_select: Callable[[str], None] | None = None
+        self.scene.configure_fog(0.0, 1e6, enabled=False)
 
     # --- building ---------------------------------------------------------
 
@@ -56,88 +90,126 @@ class SceneView:
             h.remove()
         self.handles.clear()
         self.boxes.clear()
+        self.selected = None
         sc = s.scenario
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
         lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
-        self.centre, self.extent = (lo + hi) / 2, float(np.max(hi - lo))
+        centre = (lo + hi) / 2
         self.handles["grid"] = self.scene.add_grid(
             "/ground",
             width=float(hi[0] - lo[0]),
             height=float(hi[1] - lo[1]),
-            position=(float(self.centre[0]), float(self.centre[1]), -0.01),
+            position=(float(centre[0]), float(centre[1]), -0.01),
             cell_size=5.0,
             section_size=25.0,
+            cell_color=(236, 236, 236),
+            section_color=(215, 215, 215),
             plane="xy",
         )
         if sc.map is not None:
             lanes = [lane.centerline for lane in sc.map.lanes]
             bounds = [b for lane in sc.map.lanes for b in (lane.left, lane.right) if b is not None]
             areas = [np.concatenate((a, a[:1])) for a in sc.map.areas]
-            self._lines("map/lanes", lanes, 0.0, (150, 150, 150), 1.0)
-            self._lines("map/bounds", bounds + areas, 0.0, (90, 90, 90), 1.5)
+            self._lines("map/lanes", lanes, 0.0, tint(MAP, 0.4), 1.0)
+            self._lines("map/bounds", bounds + areas, 0.0, MAP, 1.5)
         for a in sc.agents:
-            color = EGO if a.id == s.ego else (CANDIDATE if a.type == "candidate" else OTHER)
-            self.boxes[a.id] = self.scene.add_box(
+            color = self.agent_color(s, a.id, a.type)
+            box = self.scene.add_box(
                 f"/agents/{a.id}",
                 color=color,
                 dimensions=(a.length, a.width, 1.4),
                 position=(float(a.x[0]), float(a.y[0]), 0.7),
                 wxyz=_wxyz(float(a.heading[0])),
+                material="toon3",
                 opacity=0.9,
             )
+            box.on_click(lambda _e, agent=a.id: self._clicked(agent))
+            self.boxes[a.id] = box
         ego = sc.agent(s.ego)
-        self.handles["original_ego"] = self.scene.add_box(
-            "/agents/__original_ego",
+        self.handles["ghost_ego"] = self.scene.add_box(
+            "/agents/__ghost_ego",
             color=EGO,
             dimensions=(ego.length, ego.width, 1.4),
+            material="toon3",
             opacity=0.3,
             visible=False,
         )
-        others = [np.stack((a.x, a.y), -1) for a in sc.agents if a.id != s.ego]
-        self._lines("trajectories/others", others, 0.02, OTHER, 1.5)
-        self._lines("trajectories/ego", [np.stack((ego.x, ego.y), -1)], 0.03, EGO, 2.5)
-        for name in ("zones/ego", "zones/others", "ghosts", "gaps"):
-            self._lines(name, [], 0.0, EGO, 2.5)
-        self._lines("trajectories/optimized", [], 0.04, OPTIMIZED, 3.0)
+        groups: dict[RGB, list[np.ndarray]] = {}
+        for a in sc.agents:
+            if a.id != s.ego:
+                groups.setdefault(self.agent_color(s, a.id, a.type), []).append(
+                    np.stack((a.x, a.y), -1)
+                )
+        for k, (color, strips) in enumerate(groups.items()):
+            self._lines(f"trajectories/others/{k}", strips, 0.02, tint(color, 0.35), 1.5)
+        for name in ("shown", "other"):
+            self._lines(f"trajectories/{name}", [], 0.03, EGO, 3.0)
+        self._lines("trajectories/swarm", [], 0.05, OPTIMIZED, 2.0)
+        self._lines("zones/ego", [], Z_ZONE, EGO, 2.5)
+        for k, color in enumerate(OPPONENTS):
+            self._lines(f"zones/others/{k}", [], Z_ZONE, color, 2.0)
+        self._lines("zones/others/overlap", [], Z_ZONE, OVERLAP, 3.0)
+        self._lines("ghosts", [], Z_ZONE / 2, tint(EGO, GHOST_TINT), 1.5)
+        self._lines("gaps", [], Z_GAP, GAP, 2.0)
+        self._lines("labels/headings", [], Z_MARK, GAP, 2.0)
+        self._lines("labels/worst_ring", [], Z_MARK, WORST_RING, 3.5)
+        self._lines("labels/first_overlap", [], Z_MARK, FIRST_OVERLAP, 3.5)
         self.handles["polygons"] = self.scene.add_mesh_simple(
             "/polygons",
             vertices=np.zeros((3, 3)),
             faces=np.array([[0, 1, 2]]),
             color=OVERLAP,
-            opacity=0.6,
+            opacity=0.55,
+            material="toon3",
             side="double",
             cast_shadow=False,
             receive_shadow=False,
         )
-        self.handles["gap_label"] = self.scene.add_label("/gap_label", "", font_screen_scale=1.2)
+        self.handles["gap_label"] = self.scene.add_label("/gap_label", "", font_screen_scale=1.1)
+        for name in ("ego", "worst", "selected", "first_overlap"):
+            self.handles[f"labels/{name}"] = self.scene.add_label(
+                f"/labels/{name}", "", font_screen_scale=1.0, anchor="bottom-center"
+            )
         self.update(s)
 
-    def _lines(self, name: str, strips, z: float, color, width: float) -> None:
+    @staticmethod
+    def agent_color(s: Session, agent: str, kind: str = "") -> RGB:
+        if agent == s.ego:
+            return EGO
+        if kind == CANDIDATE_TYPE:
+            return CANDIDATE
+        return s.colors.get(agent, OPPONENTS[0])
+
+    def _lines(self, name: str, strips, z: float, color: RGB, width: float) -> None:
         self.handles[name] = self.scene.add_line_segments(
-            f"/{name}", segments(strips, z), color, thickness=width, thickness_units="screen"
+            f"/{name}",
+            segments(strips, z),
+            np.array(color, np.uint8),
+            thickness=width,
+            thickness_units="screen",
+            visible=bool(strips),
         )
 
+    def _clicked(self, agent: str) -> None:
+        self.selected = None if self.selected == agent else agent
+        if self.on_select is not None:
+            self.on_select(agent)
+
     def set_layer(self, layer: str, on: bool) -> None:
+        """Show or hide a layer; the drawn-once parts (map, others' tracks) at once, the
+        rest at the next :meth:`update`."""
         self.visible[layer] = on
         for name, h in self.handles.items():
-            if name.split("/")[0] == layer or (layer == "gaps" and name == "gap_label"):
+            if name.startswith(("map/", "trajectories/others/")) and name.split("/")[0] == layer:
                 h.visible = on
-        if layer == "trajectories":
-            self.handles["trajectories/optimized"].visible = on and self.visible["optimized"]
-
-    def camera_top_down(self, client: viser.ClientHandle) -> None:
-        c = self.centre
-        client.camera.up_direction = (0.0, 1.0, 0.0)
-        client.camera.position = (float(c[0]), float(c[1]) - 0.01, 0.6 * self.extent)
-        client.camera.look_at = (float(c[0]), float(c[1]), 0.0)
 
     # --- per time step ----------------------------------------------------
 
     def update(self, s: Session) -> None:
         """Move everything to the session's current time."""
-        ev, k = s.evaluation, s.time_index
-        t = s.time
-        sc = s.optimization.scenario if s.optimization is not None else s.scenario
+        ev, k, t = s.evaluation, s.time_index, s.time
+        sc = s.shown_scenario()
+        positions: dict[str, tuple[float, float, float]] = {}
         for a in sc.agents:
             box = self.boxes.get(a.id)
             if box is None:
@@ -147,36 +219,11 @@ class SceneView:
             if steps.size:
                 box.position = (float(x[0]), float(y[0]), 0.7)
                 box.wxyz = _wxyz(float(h[0]))
-        ego_zone = ev.ego_zone[k : k + 1]
-        overlap_now = any(pr.overlap[i] for pr in ev.pairs for i in np.flatnonzero(pr.steps == k))
-        self._set("zones/ego", list(outlines(ego_zone)), Z_ZONE, OVERLAP if overlap_now else EGO)
-        strips, colors, polys, gaps = [], [], [], []
-        for pr in ev.pairs:
-            hit = np.flatnonzero(pr.steps == k)
-            if not hit.size:
-                continue
-            i = int(hit[0])
-            strips.append(outlines(pr.other_zone[i : i + 1])[0])
-            colors.append(OVERLAP if pr.overlap[i] else CLEAR)
-            if pr.overlap[i]:
-                poly = pr.interaction.polygon(i)
-                if len(poly) >= 3:
-                    polys.append(poly)
-            else:
-                gap = np.stack((pr.interaction.n_v[i], pr.interaction.n_o[i]))
-                gaps.append((float(pr.interaction.distance[i]), gap, pr.other))
-        gaps.sort(key=lambda g: g[0])  # the nearest first; far ones only clutter
-        focus = gaps[0] if gaps else None
-        self._set("zones/others", strips, Z_ZONE, colors)
-        self._set("gaps", [g for _, g, _ in gaps[:NEAREST_GAPS]], Z_GAP, GAP)
-        label = self.handles["gap_label"]
-        if focus is not None:
-            distance, gap, other = focus
-            mid = gap.mean(axis=0)
-            label.position = (float(mid[0]), float(mid[1]), 0.5)
-            label.text = f"D = {distance:.2f} m ({other})"
-        label.visible = focus is not None and self.visible["gaps"]
-        self._set_polygons(polys)
+                positions[a.id] = (float(x[0]), float(y[0]), float(h[0]))
+        self.positions = positions
+        self._zones(s, k)
+        self._tracks(s, t)
+        self._marks(s, positions)
         ghosts = []
         if self.visible["ghosts"]:
             ahead = np.arange(k, min(k + 40, ev.t.size), 5)
@@ -185,43 +232,133 @@ class SceneView:
             if worst is not None:
                 sel = np.flatnonzero((worst.steps >= k) & (worst.steps < k + 40))[::5]
                 ghosts += list(outlines(worst.other_zone[sel])) if sel.size else []
-        self._set("ghosts", ghosts, Z_ZONE / 2, GHOST)
-        opt = s.optimization
-        ghost = self.handles["original_ego"]
-        ghost.visible = opt is not None and self.visible["optimized"]
-        if opt is not None:  # where the original ego would be now, beside the optimized one
-            steps, x, y, h, _ = align(s.scenario.agent(s.ego), np.array([t]))
-            ghost.visible = ghost.visible and bool(steps.size)
+        self._set("ghosts", ghosts, Z_ZONE / 2)
+
+    def _zones(self, s: Session, k: int) -> None:
+        ev = s.evaluation
+        by_color: dict[str, list[np.ndarray]] = {}
+        polys, gaps, any_overlap = [], [], False
+        for pr in ev.pairs:
+            hit = np.flatnonzero(pr.steps == k)
+            if not hit.size:
+                continue
+            i = int(hit[0])
+            outline = outlines(pr.other_zone[i : i + 1])[0]
+            if pr.overlap[i]:
+                any_overlap = True
+                by_color.setdefault("overlap", []).append(outline)
+                poly = pr.interaction.polygon(i)
+                if len(poly) >= 3:
+                    polys.append(poly)
+            else:
+                color = s.colors.get(pr.other, OPPONENTS[0])
+                by_color.setdefault(str(OPPONENTS.index(color)), []).append(outline)
+                gap = np.stack((pr.interaction.n_v[i], pr.interaction.n_o[i]))
+                gaps.append((float(pr.interaction.distance[i]), gap, pr.other))
+        for key in [str(j) for j in range(len(OPPONENTS))] + ["overlap"]:
+            self._set(f"zones/others/{key}", by_color.get(key, []), Z_ZONE)
+        ego = self.handles["zones/ego"]
+        ego.colors = np.array(OVERLAP if any_overlap else EGO, np.uint8)
+        self._set("zones/ego", list(outlines(ev.ego_zone[k : k + 1])), Z_ZONE)
+        gaps.sort(key=lambda g: g[0])  # the nearest first; far ones only clutter
+        self._set("gaps", [g for _, g, _ in gaps[:NEAREST_GAPS]], Z_GAP)
+        label = self.handles["gap_label"]
+        if gaps:
+            distance, gap, other = gaps[0]
+            mid, along = gap.mean(axis=0), gap[1] - gap[0]
+            side = np.array([-along[1], along[0]])
+            side = side / np.hypot(*side) if np.hypot(*side) > 0 else np.array([0.0, 1.0])
+            label.position = (float(mid[0] + 0.3 * side[0]), float(mid[1] + 0.3 * side[1]), 0.5)
+            label.anchor = label_anchor(side)
+            label.text = f"D = {distance:.2f} m ({short_id(other)})"
+        label.visible = bool(gaps) and self.visible["gaps"]
+        self._set_polygons(polys)
+
+    def _tracks(self, s: Session, t: float) -> None:
+        """The shown ego track in its colour; the other one (original or optimized) as
+        a ghost line with a ghost box where it would be now."""
+        shown = s.shown_scenario().agent(s.ego)
+        self.handles["trajectories/shown"].colors = np.array(track_color(s.shown), np.uint8)
+        self._set("trajectories/shown", [np.stack((shown.x, shown.y), -1)], 0.03)
+        other_name = None
+        if s.optimization is not None:
+            other_name = ORIGINAL if s.shown != ORIGINAL else SHOWN_OPTIMIZED
+        ghost = self.handles["ghost_ego"]
+        line = self.handles["trajectories/other"]
+        if other_name is None:
+            self._set("trajectories/other", [], 0.025)
+            ghost.visible = False
+            return
+        sc = s.scenario if other_name == ORIGINAL else s.optimization.scenario
+        other = sc.agent(s.ego)
+        color = tint(track_color(other_name), GHOST_TINT)
+        line.colors = np.array(color, np.uint8)
+        self._set("trajectories/other", [np.stack((other.x, other.y), -1)], 0.025)
+        steps, x, y, h, _ = align(other, np.array([t]))
+        ghost.color = track_color(other_name)
+        ghost.visible = bool(steps.size) and self.visible["trajectories"]
+        if steps.size:
+            ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), _wxyz(float(h[0]))
+
+    def _marks(self, s: Session, positions: dict[str, tuple[float, float, float]]) -> None:
+        """Heading chevrons, id labels (ego, worst opponent, selected agent), the ring
+        around the worst opponent and the ego's footprint at its first overlap."""
+        sc, ev = s.shown_scenario(), s.evaluation
+        chevrons = []
+        for agent, (x, y, h) in positions.items():
+            a = sc.agent(agent)
+            c, sn = np.cos(h), np.sin(h)
+            tip = np.array([x + c * a.length / 2, y + sn * a.length / 2])
+            back = np.array([x + c * a.length / 6, y + sn * a.length / 6])
+            side = np.array([-sn, c]) * a.width / 3
+            chevrons.append(np.stack((back + side, tip, back - side)))
+        self._set("labels/headings", chevrons, Z_MARK)
+        worst = ev.worst.other if ev.worst is not None else None
+        for name, agent, prefix in (
+            ("ego", s.ego, "" if s.ego == "ego" else "ego: "),
+            ("worst", worst, "worst: "),
+            ("selected", self.selected, ""),
+        ):
+            label = self.handles[f"labels/{name}"]
+            shown = agent in positions and (name != "selected" or agent not in (s.ego, worst))
+            label.visible = shown and self.visible["labels"]
+            if shown:
+                x, y, _ = positions[agent]
+                label.position = (x, y, 2.0)
+                label.text = f"{prefix}{short_id(agent)}"
+        ring = []
+        if worst in positions:
+            x, y, h = positions[worst]
+            a = sc.agent(worst)
+            ring = list(
+                boxes(np.array([x]), np.array([y]), np.array([h]), a.length + 1.2, a.width + 1.2)
+            )
+        self._set("labels/worst_ring", ring, Z_MARK)
+        first = next((m for m in s.moments if m.key == "first_overlap"), None)
+        footprint, label = [], self.handles["labels/first_overlap"]
+        if first is not None:
+            ego = sc.agent(s.ego)
+            steps, x, y, h, _ = align(ego, np.array([first.t]))
             if steps.size:
-                ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), _wxyz(float(h[0]))
-            tr = opt.track
-            self._set("trajectories/optimized", [np.stack((tr.x, tr.y), -1)], 0.04, OPTIMIZED)
-            orig = s.scenario.agent(s.ego)
-            self._set("trajectories/ego", [np.stack((orig.x, orig.y), -1)], 0.03, EGO)
-        self.handles["trajectories/optimized"].visible = (
-            opt is not None and self.visible["optimized"] and self.visible["trajectories"]
-        )
+                footprint = list(boxes(x, y, h, ego.length, ego.width))
+                label.position = (float(x[0]), float(y[0]), 2.0)
+                label.anchor = "top-center"
+                label.text = f"first overlap {first.t:.2f} s"
+        self._set("labels/first_overlap", footprint, Z_MARK)
+        label.visible = bool(footprint) and self.visible["labels"]
 
     def show_track(self, xy: np.ndarray, zones_xy: list[np.ndarray]) -> None:
         """Draw a track being scrubbed (e.g. the swarm's best at an iteration)."""
-        self._set("trajectories/optimized", [xy] + zones_xy, 0.04, OPTIMIZED)
-        self.handles["trajectories/optimized"].visible = True
+        self._set("trajectories/swarm", [xy] + zones_xy, 0.05)
 
-    def _set(self, name: str, strips, z: float, colors) -> None:
+    def hide_track(self) -> None:
+        self._set("trajectories/swarm", [], 0.05)
+
+    def _set(self, name: str, strips, z: float) -> None:
         h = self.handles[name]
-        seg = segments(strips, z)
-        if isinstance(colors, list):  # one colour per strip
-            per = [
-                np.tile(np.array(c, np.uint8), (len(s) - 1, 2, 1))
-                for s, c in zip(strips, colors, strict=True)
-            ]
-            col = np.concatenate(per) if per else np.zeros((1, 2, 3), np.uint8)
-        else:
-            col = np.broadcast_to(np.array(colors, np.uint8), seg.shape).copy()
-        h.points = seg
-        h.colors = col
+        h.points = segments(strips, z)
         layer = name.split("/")[0]
-        h.visible = bool(strips) and self.visible.get(layer, True)
+        h.visible = bool(strips) and (self.visible.get(layer, True) or name.endswith("swarm"))
 
     def _set_polygons(self, polys: list[np.ndarray]) -> None:
         h = self.handles["polygons"]

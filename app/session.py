@@ -16,10 +16,13 @@ from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
 from trajeval_viz.evaluation import CANDIDATE, align
+from trajeval_viz.moments import Moment, jerk_noise_warning, named_moments
+from trajeval_viz.palette import RGB, opponent_colors
 from trajeval_viz.scenario import Scenario, scenario_from_dict, scenario_to_dict
 
 SESSION_VERSION = 1
 START_TOLERANCE = 2.0  # m: an uploaded ego track starting farther from the ego is flagged
+ORIGINAL, OPTIMIZED = "original", "optimized"  # the shown track, besides the candidates
 
 
 def bundled_scenarios() -> dict[str, Path]:
@@ -29,7 +32,9 @@ def bundled_scenarios() -> dict[str, Path]:
 @dataclass
 class Session:
     """The debugger's state. ``evaluation`` always matches ``scenario``, ``ego``,
-    ``opponents`` and ``params``; call :meth:`recompute` after changing them."""
+    ``opponents``, ``params`` and the ``shown`` track (``"original"``,
+    ``"optimized"`` or a candidate agent's id driven as the ego); call
+    :meth:`recompute` after changing them."""
 
     scenario: Scenario
     ego: str
@@ -39,6 +44,10 @@ class Session:
     evaluation: tv.Evaluation | None = None
     optimization: tv.OptimizationResult | None = None
     uploads: dict[str, Scenario] = field(default_factory=dict)  # planner outputs to compare
+    shown: str = ORIGINAL
+    moments: list[Moment] = field(default_factory=list)  # of the evaluation
+    noise_warning: str | None = None  # of the evaluation's jerks
+    colors: dict[str, RGB] = field(default_factory=dict)  # per opponent, stable per scenario
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
 
     @staticmethod
@@ -48,9 +57,12 @@ class Session:
         against: str | None = None,
         time: float | None = None,
     ) -> Session:
+        """Open ``path``; the time is ``time`` (s) or else the worst interaction's."""
         sc = tv.load_scenario(path)
         s = Session(sc, ego or sc.ego, [against] if against else None)
         ev = s.recompute()
+        if time is None and ev.worst is not None:
+            time = ev.worst.t_max_int
         if time is not None:
             s.time_index = int(np.argmin(np.abs(ev.t - time)))
         return s
@@ -69,24 +81,63 @@ class Session:
 
     def set_scenario(self, sc: Scenario) -> None:
         with self.lock:
-            self.scenario, self.ego, self.opponents = sc, sc.ego, None
-            self.optimization, self.time_index = None, 0
+            self.scenario, self.opponents = sc, None
+            self.set_ego(sc.ego)
+
+    def set_ego(self, ego: str) -> None:
+        """Another ego: its opponents are all the others, no optimization, time at 0."""
+        with self.lock:
+            self.ego, self.opponents = ego, None
+            self.optimization, self.shown, self.time_index = None, ORIGINAL, 0
             self.recompute()
 
-    def recompute(self) -> tv.Evaluation:
-        """Evaluate with the current choices (the scenario's own time grid)."""
+    def set_optimization(self, opt: tv.OptimizationResult | None) -> None:
+        """A finished optimization run, shown at once (None: forget it)."""
         with self.lock:
-            sc = self.scenario
-            if self.optimization is not None:
-                sc = self.optimization.scenario
-            self.evaluation = tv.evaluate(sc, ego=self.ego, others=self.opponents, **self.changes)
-            self.time_index = min(self.time_index, self.evaluation.t.size - 1)
-            return self.evaluation
+            self.optimization = opt
+            self.shown = OPTIMIZED if opt is not None else ORIGINAL
+            self.recompute()
+
+    def track_names(self) -> list[str]:
+        """The tracks the ego can be shown driving: original, optimized, candidates."""
+        names = [ORIGINAL] + ([OPTIMIZED] if self.optimization is not None else [])
+        return names + [
+            a.id for a in self.scenario.agents if a.type == CANDIDATE and a.id != self.ego
+        ]
+
+    def shown_scenario(self) -> Scenario:
+        """The scenario with the shown track as the ego's."""
+        if self.shown == OPTIMIZED and self.optimization is not None:
+            return self.optimization.scenario
+        if self.shown != ORIGINAL:
+            cand = self.scenario.agent(self.shown)
+            return self.scenario.with_ego_track(replace(cand, id=self.ego))
+        return self.scenario
+
+    def recompute(self) -> tv.Evaluation:
+        """Evaluate the shown track with the current choices (its own time grid)."""
+        with self.lock:
+            if self.shown not in self.track_names():
+                self.shown = ORIGINAL
+            ev = tv.evaluate(
+                self.shown_scenario(), ego=self.ego, others=self.opponents, **self.changes
+            )
+            if set(self.colors) != set(self.scenario.ids) - {self.ego}:
+                self.colors = opponent_colors(self.scenario, self.ego)
+            self.evaluation = ev
+            self.moments = named_moments(ev)
+            self.noise_warning = jerk_noise_warning(ev) if self.shown == ORIGINAL else None
+            self.time_index = min(self.time_index, ev.t.size - 1)
+            return ev
 
     def evaluate_alternative(self, **changes: Any) -> tv.Evaluation:
         """The same evaluation with other parameters (e.g. another method)."""
-        sc = self.optimization.scenario if self.optimization is not None else self.scenario
-        return tv.evaluate(sc, ego=self.ego, others=self.opponents, **{**self.changes, **changes})
+        return tv.evaluate(
+            self.shown_scenario(),
+            ego=self.ego,
+            others=self.opponents,
+            **{**self.changes, **changes},
+        )
 
     def candidates(self) -> dict[str, tv.Evaluation]:
         """Every ego track there is to compare, evaluated against the same opponents:
@@ -94,13 +145,20 @@ class Session:
         out = {}
         base = self.scenario
         opponents = self.opponents
-        if self.optimization is None:  # the current evaluation is the original's
+        if self.shown == ORIGINAL:
             out[f"original ({self.ego})"] = self.evaluation
         else:
             out[f"original ({self.ego})"] = tv.evaluate(
                 base, ego=self.ego, others=opponents, **self.changes
             )
-            out["optimized"] = self.evaluation
+        if self.optimization is not None:
+            out[OPTIMIZED] = (
+                self.evaluation
+                if self.shown == OPTIMIZED
+                else tv.evaluate(
+                    self.optimization.scenario, ego=self.ego, others=opponents, **self.changes
+                )
+            )
         for a in base.agents:
             if a.type == CANDIDATE and a.id != self.ego:
                 swapped = base.with_ego_track(replace(a, id=self.ego))
@@ -172,6 +230,6 @@ class Session:
             self.scenario, self.ego = sc, ego
             self.opponents = data.get("opponents")
             self.changes = dict(changes)
-            self.optimization = None
+            self.optimization, self.shown = None, ORIGINAL
             ev = self.recompute()
             self.time_index = int(np.argmin(np.abs(ev.t - float(data.get("time", 0.0)))))

@@ -25,10 +25,10 @@ def main() -> None:
         change, move, bare = [], [], []
         for i in range(21):
             start = time.perf_counter()
-            app.ttc.value = 1.0 + 0.1 * (i % 20)  # runs the callback: recompute + push
+            app.params.ttc.value = 1.0 + 0.1 * (i % 20)  # runs the callback: recompute + push
             change.append(time.perf_counter() - start)
             start = time.perf_counter()
-            app.time_slider.value = float(app.s.t[(7 * i) % app.s.t.size])
+            app.readout.slider.value = float(app.s.t[(7 * i) % app.s.t.size])
             move.append(time.perf_counter() - start)
             start = time.perf_counter()
             tv.evaluate(app.s.scenario, **app.s.changes)

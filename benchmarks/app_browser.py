@@ -25,7 +25,7 @@ CHANGED = """before => {
     const cells = [...document.querySelectorAll('td')];
     const i = cells.findIndex(c => c.innerText === 'max Int');
     return i >= 0 && cells[i + 1].innerText !== before;
-}"""
+}"""  # the metrics table: each label cell is followed by its value cell
 
 
 def wait_change(page, before: str) -> float:
@@ -43,14 +43,14 @@ def main() -> None:
             page = browser.new_page(viewport={"width": VIEW[0], "height": VIEW[1]})
             page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
             page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
-            page.get_by_role("tab", name="Parameters").click()
+            page.get_by_role("tab", name="Params").click()
             page.locator("label", has_text="TTC threshold").first.wait_for(timeout=10_000)
             time.sleep(2)
             push, typed = [], []
             for i in range(10):
                 before = readout(page, "max Int")
                 start = time.perf_counter()
-                app.ttc.value = 1.0 + 0.15 * i
+                app.params.ttc.value = 1.0 + 0.15 * i
                 push.append(time.perf_counter() - start + wait_change(page, before))
                 before = readout(page, "max Int")
                 box = number_box(page, "TTC threshold")

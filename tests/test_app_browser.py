@@ -10,6 +10,9 @@ import pytest
 import trajeval_viz.data
 from PIL import Image
 from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.fmt import interaction
+
+from trajeval_viz.palette import OPTIMIZED
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 pytestmark = pytest.mark.skipif(
@@ -26,9 +29,10 @@ ARGS = [
     "--disable-sync",
     "--disable-dev-shm-usage",
 ]
+SIZES = ((1400, 900), (1920, 1080))
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture()
 def app():
     a = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
     yield a
@@ -45,10 +49,11 @@ def browser():
         b.close()
 
 
-def open_page(browser, app):
-    page = browser.new_page(viewport={"width": 1400, "height": 900})
+def open_page(browser, app, size=(1400, 900)):
+    page = browser.new_page(viewport={"width": size[0], "height": size[1]})
     page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
     page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
+    assert wait_until(lambda: len(app.clients) > 0)
     return page
 
 
@@ -68,9 +73,14 @@ def set_number(page, label: str, value: str) -> None:
     box.press("Enter")
 
 
+def readout_cell(page, row: str):
+    """The value cell of a metrics row."""
+    key = page.locator("td", has_text=re.compile(f"^{re.escape(row)}$")).first
+    return key.locator("xpath=following-sibling::td[1]")
+
+
 def readout(page, row: str) -> str:
-    cell = page.locator("tr", has=page.locator("td", has_text=re.compile(f"^{row}$"))).first
-    return cell.locator("td").nth(1).inner_text()
+    return readout_cell(page, row).inner_text()
 
 
 def wait_until(fn, timeout=15.0):
@@ -82,16 +92,65 @@ def wait_until(fn, timeout=15.0):
     return False
 
 
-def test_page_loads_and_ttc_changes_max_int(browser, app):
-    page = open_page(browser, app)
+def canvas_pixels(page) -> tuple[np.ndarray, dict]:
+    box = page.locator("canvas").first.bounding_box()
+    img = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+    x0, y0 = int(box["x"]), int(box["y"])
+    return img[y0 : y0 + int(box["height"]), x0 : x0 + int(box["width"])], box
+
+
+def screen_point(client, box: dict, xy) -> tuple[float, float]:
+    """Where the ground point ``xy`` appears in the page (px), from the client's camera."""
+    cam = client.camera
+    eye, target = np.array(cam.position), np.array(cam.look_at)
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, np.array(cam.up_direction))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rel = np.array([xy[0], xy[1], 0.0]) - eye
+    depth = rel @ forward
+    tan = np.tan(cam.fov / 2)
+    ndc_x = (rel @ right) / (depth * tan * cam.aspect)
+    ndc_y = (rel @ up) / (depth * tan)
+    return (
+        box["x"] + (ndc_x + 1) / 2 * box["width"],
+        box["y"] + (1 - ndc_y) / 2 * box["height"],
+    )
+
+
+@pytest.mark.parametrize("size", SIZES)
+def test_a_typed_ttc_changes_max_int_on_screen_without_scrolling(browser, app, size):
+    page = open_page(browser, app, size)
     before = readout(page, "max Int")
-    assert before.startswith(f"{app.s.evaluation.worst.max_int:.3f}")
-    page.get_by_role("tab", name="Parameters").click()
-    page.locator("label", has_text="TTC threshold").first.wait_for(timeout=10_000)
+    assert before.startswith(interaction(app.s.evaluation.worst.max_int))
+    page.get_by_role("tab", name="Params").click()
     set_number(page, "TTC threshold", "3")
-    assert wait_until(lambda: app.s.params.ttc_th == 3.0)
     assert wait_until(lambda: readout(page, "max Int") != before)
-    assert readout(page, "max Int").startswith(f"{app.s.evaluation.worst.max_int:.3f}")
+    assert readout(page, "max Int").startswith(interaction(app.s.evaluation.worst.max_int))
+    cell = readout_cell(page, "max Int").bounding_box()
+    ttc = page.locator("label", has_text="TTC threshold").first.bounding_box()
+    for b in (cell, ttc):  # the control and what it changed, both in view
+        assert b["x"] >= 0 and b["y"] >= 0
+        assert b["x"] + b["width"] <= size[0] and b["y"] + b["height"] <= size[1]
+    plot = page.locator(".uplot >> visible=true").first.bounding_box()  # and the Int(t) plot
+    assert plot["y"] + plot["height"] <= size[1]
+    assert page.evaluate("() => [window.scrollX, window.scrollY]") == [0, 0]
+    page.close()
+
+
+def test_the_camera_opens_on_the_ego_and_the_worst_opponent(browser, app):
+    page = open_page(browser, app)
+    client = app.clients[0]
+    assert wait_until(lambda: client.camera.position[2] < 200)
+    time.sleep(1.0)
+    _, box = canvas_pixels(page)
+    panels = page.locator(".uplot >> visible=true").first.bounding_box()  # in the right-hand panel
+    for agent in (app.s.ego, app.s.evaluation.worst.other):
+        x, y, _ = app.scene.positions[agent]
+        sx, sy = screen_point(client, box, (x, y))
+        assert box["x"] < sx < box["x"] + box["width"], agent
+        assert box["y"] < sy < box["y"] + box["height"], agent
+        assert sx < panels["x"], agent  # not under the docked readout
     page.close()
 
 
@@ -99,37 +158,74 @@ def test_scrubbing_time_moves_the_ellipses(browser, app):
     page = open_page(browser, app)
     zones = app.scene.handles["zones/ego"]
     start = np.array(zones.points)
-    set_number(page, "Time (s)", "6")
-    assert wait_until(lambda: abs(app.s.time - 6.0) < 1e-6)
+    set_number(page, "Time (s)", "1")
+    assert wait_until(lambda: abs(app.s.time - 1.0) < 1e-6)
     assert np.abs(np.array(zones.points) - start).max() > 5
-    assert wait_until(lambda: readout(page, "t") == "6.00 s")
+    assert wait_until(lambda: "t = 1.00 s" in page.locator(".tv-state").first.inner_text())
     page.close()
 
 
-def test_a_small_optimization_shows_progress_and_result(browser, app):
+def test_focus_worst_moves_the_time_there(browser, app):
+    page = open_page(browser, app)
+    set_number(page, "Time (s)", "0")
+    assert wait_until(lambda: app.s.time == 0.0)
+    page.get_by_role("button", name="Focus worst").click()
+    worst = app.s.evaluation.worst.t_max_int
+    assert wait_until(lambda: abs(app.s.time - worst) < 1e-6)
+    assert wait_until(lambda: f"t = {worst:.2f} s" in page.locator(".tv-state").first.inner_text())
+    page.close()
+
+
+def test_opponent_colour_is_kept_across_a_parameter_change(browser, app):
+    page = open_page(browser, app)
+
+    def swatch() -> str:
+        legend = page.locator(".tv-plot-legend", has_text="opponent").first
+        return legend.locator(".tv-line").first.get_attribute("style")
+
+    before = swatch()
+    assert "#ea8a00" in before
+    page.get_by_role("tab", name="Params").click()
+    old = readout(page, "max Int")
+    set_number(page, "TTC threshold", "3")
+    assert wait_until(lambda: readout(page, "max Int") != old)
+    assert swatch() == before
+    page.close()
+
+
+def test_optimize_done_then_cancelled_and_the_optimized_path_in_colour(browser, app):
     page = open_page(browser, app)
     page.get_by_role("tab", name="Optimize").click()
-    page.locator("label", has_text="Particles").first.wait_for(timeout=10_000)
-    set_number(page, "Particles", "10")
-    set_number(page, "Iterations", "8")
-    assert wait_until(lambda: app.particles.value == 10 and app.iterations.value == 8)
     page.get_by_role("button", name="Optimize").click()
-    page.get_by_text("Convergence").first.wait_for(timeout=20_000)
-    page.get_by_text(re.compile(r"Done|Cancelled")).first.wait_for(timeout=60_000)
-    assert app.s.optimization is not None
-    assert page.get_by_text("Optimization finished").first.is_visible()
+    page.locator(".tv-status", has_text="Done").first.wait_for(timeout=60_000)
+    opt = app.s.optimization
+    assert opt is not None and app.optimize.state == "done" and not app.optimize.progress.animated
+    assert page.locator(".tv-state", has_text="optimized").first.is_visible()
+    thumb = page.locator("label", has_text="Time (s)").first.get_attribute("for")
+    slider = page.locator(f'[id="{thumb}"]').locator("[role=slider]").first
+    assert wait_until(lambda: float(slider.get_attribute("aria-valuemax")) >= opt.track.t[-1])
+
+    def purple() -> int:
+        px, _ = canvas_pixels(page)
+        return int((np.abs(px - np.array(OPTIMIZED)).sum(axis=-1) < 60).sum())
+
+    assert wait_until(lambda: purple() > 150, timeout=20)  # saturated, not grey
+    set_number(page, "Iterations", "2000")
+    assert wait_until(lambda: app.optimize.iterations.value == 2000)
+    page.get_by_role("button", name="Optimize").click()
+    page.locator(".tv-status", has_text="Running").first.wait_for(timeout=20_000)
+    page.get_by_role("button", name="Cancel").click()
+    page.locator(".tv-status", has_text="Cancelled").first.wait_for(timeout=60_000)
+    assert app.optimize.state == "cancelled" and not app.optimize.progress.animated
+    assert not page.locator(".tv-status", has_text="Done").count()
     page.close()
 
 
 def test_screenshot_shows_the_3d_view(browser, app):
     page = open_page(browser, app)
-    canvas = page.locator("canvas").first
-    box = canvas.bounding_box()
 
     def drawn() -> int:
-        img = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
-        x0, y0 = int(box["x"]), int(box["y"])
-        area = img[y0 + 50 : y0 + int(box["height"]) - 50, x0 + 50 : x0 + int(box["width"]) // 2]
+        area, _ = canvas_pixels(page)
         background = np.median(area.reshape(-1, 3), axis=0)
         return int((np.abs(area - background).sum(axis=-1) > 60).sum())
 
@@ -137,13 +233,29 @@ def test_screenshot_shows_the_3d_view(browser, app):
     page.close()
 
 
+def test_save_view_as_png_sends_the_render(browser, app, monkeypatch):
+    page = open_page(browser, app)
+    sent = {}
+    client = app.clients[0]
+    monkeypatch.setattr(client, "send_file_download", lambda name, data: sent.update({name: data}))
+    page.get_by_role("tab", name="Files").click()
+    page.get_by_role("button", name="Save view as PNG").click()
+    assert wait_until(lambda: sent, timeout=30)
+    ((name, data),) = sent.items()
+    img = np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
+    assert img.shape == (1080, 1620, 3) and img.std() > 5  # a picture, not a blank
+    assert name.startswith("intersection_yield-original-t") and name.endswith(".png")
+    page.close()
+
+
 def test_five_clients_at_once(browser, app):
     pages = [open_page(browser, app) for _ in range(5)]
     assert wait_until(lambda: len(app.server.get_clients()) >= 5)
-    pages[0].get_by_role("tab", name="Parameters").click()
+    old = readout(pages[0], "max Int")
+    pages[0].get_by_role("tab", name="Params").click()
     set_number(pages[0], "TTC threshold", "2")
-    assert wait_until(lambda: app.s.params.ttc_th == 2.0)
-    expected = f"{app.s.evaluation.worst.max_int:.3f}"
+    assert wait_until(lambda: readout(pages[0], "max Int") != old)
+    expected = interaction(app.s.evaluation.worst.max_int)
     for p in pages:
         assert wait_until(lambda p=p: readout(p, "max Int").startswith(expected))
     for p in pages:

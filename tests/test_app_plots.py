@@ -35,11 +35,28 @@ def test_an_opponent_track_with_a_gap_is_drawn_as_separate_runs():
     ev = tv.evaluate(sc)
     pair = ev.pair("opponent")
     assert np.diff(pair.steps).max() > 1  # the evaluation knows the gap
-    labels, colors, ys = plots.int_series(ev)
-    assert labels == ["Int vs opponent", "Int vs opponent (after a gap)"]
-    assert colors[0] == colors[1]
+    labels, colors, ys = plots.int_series(ev, {"opponent": (1, 2, 3)})
+    assert labels == ["opponent", "opponent"] and colors == [(1, 2, 3)] * 2
     first, second = (np.flatnonzero(np.isfinite(y)) for y in ys)
     assert first.max() < second.min() - 1  # nothing drawn across the gap
     np.testing.assert_array_equal(np.r_[first, second], pair.steps)
-    spec = plots.int_plot(ev, t_now=float(ev.t[first.max() + 2]))  # the cursor in the gap
-    assert len(spec["series"]) == len(spec["data"]) == 1 + 2 + 2
+    spec = plots.int_plot(ev, float(ev.t[first.max() + 2]), {})  # the cursor in the gap
+    assert len(spec["series"]) == len(spec["data"]) == 1 + 2 + 3  # + zero, moments, cursor
+    legend = plots.int_legend(ev, float(ev.t[first.max() + 2]), {})
+    assert legend.count('title="opponent"') == 1 and "<b>–</b>" in legend  # none in the gap
+
+
+def test_int_axis_ticks_are_labelled_with_their_units():
+    ticks, names = plots._int_ticks(-60.0, 6.0)
+    assert ticks == (-50, -20, -10, -5, -2, -1, 0, 1, 2, 5)
+    assert names[0] == "−50 m" and names[-1] == "5 m²" and "0" in names
+
+
+def test_the_legend_states_values_at_the_cursor_and_leaves_helpers_out():
+    ev = tv.evaluate(tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO))
+    t = float(ev.worst.t_max_int)
+    legend = plots.jerk_legend(ev, t)
+    k = int(np.argmin(np.abs(ev.t - t)))
+    assert f"{ev.j_long[k]:+.4f}".replace("-", "−") in legend
+    assert "now" not in legend and "τ" in legend
+    assert "5.218 m²" in plots.int_legend(ev, t, {})

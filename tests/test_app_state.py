@@ -11,6 +11,7 @@ import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, needs_av2
 from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.fmt import interaction, num
 from trajeval_viz_app.scene import NEAREST_GAPS
 from viser import UploadedFile
 
@@ -33,23 +34,25 @@ def max_int(app) -> float:
 
 def test_parameter_change_recomputes_everything(app):
     before = max_int(app)
-    before_md = app.metrics.content
-    app.ttc.value = 3.0
+    before_md = app.readout.metrics.content
+    app.params.ttc.value = 3.0
     assert app.s.params.ttc_th == 3.0
     assert max_int(app) > before
-    assert app.metrics.content != before_md and f"{max_int(app):.3f}" in app.metrics.content
-    app.method.value = "exact"
+    assert app.readout.metrics.content != before_md
+    assert interaction(max_int(app)) in app.readout.metrics.content
+    app.params.method.value = "exact"
     assert app.s.params.method == "exact"
-    assert "paper:" in app.metrics.content  # both numbers shown when they differ
-    app.beta_m.value = 2.0
+    assert "paper:" in app.readout.metrics.content  # both numbers shown when they differ
+    app.params.beta_m.value = 2.0
     assert app.s.evaluation.params.beta.M == 2.0
     assert app.s.evaluation.c_safe == pytest.approx(float(tv.beta(max_int(app), 2.0, 5.0, 0.5)))
 
 
 def test_time_scrub_moves_the_zones(app):
+    app.readout.slider.value = 0.0
     zones = app.scene.handles["zones/ego"]
     first = np.array(zones.points)
-    app.time_slider.value = 6.0
+    app.readout.slider.value = 6.0
     assert app.s.time == pytest.approx(6.0)
     moved = np.array(zones.points)
     assert np.abs(moved - first).max() > 5
@@ -60,10 +63,10 @@ def test_time_scrub_moves_the_zones(app):
 
 
 def test_overlap_shows_polygon_and_gap_hides(app):
-    app.time_slider.value = app.s.evaluation.worst.t_max_int
+    app.readout.slider.value = app.s.evaluation.worst.t_max_int
     assert app.scene.handles["polygons"].visible
     assert not app.scene.handles["gap_label"].visible
-    app.time_slider.value = 0.0
+    app.readout.slider.value = 0.0
     assert not app.scene.handles["polygons"].visible
     assert app.scene.handles["gap_label"].visible and "D = " in app.scene.handles["gap_label"].text
 
@@ -77,18 +80,18 @@ def test_bad_upload_is_an_error_notification_and_the_app_keeps_running(app, monk
     event = SimpleNamespace(
         target=SimpleNamespace(value=UploadedFile("bad.json", b"{nope")), client=None
     )
-    app.guarded(app._on_upload)(event)
+    app.guarded(app.scenario.on_upload)(event)
     assert seen and seen[0][0] == "Invalid input" and "malformed JSON" in seen[0][1]
     assert app.s.scenario.name == name
     event = SimpleNamespace(target=SimpleNamespace(value=UploadedFile("x.exe", b"MZ")), client=None)
-    app.guarded(app._on_upload)(event)
+    app.guarded(app.scenario.on_upload)(event)
     assert "unknown format" in seen[-1][1]
     big = SimpleNamespace(
         target=SimpleNamespace(value=UploadedFile("big.json", b" " * (51 << 20))), client=None
     )
-    app.guarded(app._on_upload)(big)
+    app.guarded(app.scenario.on_upload)(big)
     assert "larger than 50 MB" in seen[-1][1]
-    app.ttc.value = 2.0  # still serving
+    app.params.ttc.value = 2.0  # still serving
     assert app.s.params.ttc_th == 2.0
 
 
@@ -97,14 +100,14 @@ def test_upload_loads_a_scenario(app, tmp_path):
     event = SimpleNamespace(
         target=SimpleNamespace(value=UploadedFile("my road.json", content)), client=None
     )
-    app.guarded(app._on_upload)(event)
+    app.guarded(app.scenario.on_upload)(event)
     assert app.s.scenario.name == "straight_following_overtaking"
-    assert "leader" in app.opp_dd.options
+    assert any(o.startswith("leader · car") for o in app.scenario.opp_dd.options)
 
 
 def test_session_round_trip(app):
-    app.ttc.value = 2.5
-    app.time_slider.value = 4.0
+    app.params.ttc.value = 2.5
+    app.readout.slider.value = 4.0
     text = app.s.to_json()
     other = Session.open(DATA / "straight_road.json")
     other.load_json(text)
@@ -114,14 +117,25 @@ def test_session_round_trip(app):
         other.load_json(json.dumps({"version": 99}))
 
 
+def run_optimizer(app, particles=10, iterations=6, cancel=False):
+    panel = app.optimize
+    panel.particles.value, panel.iterations.value = particles, iterations
+    panel.on_run(None)
+    assert panel.state == "running" and panel.progress.animated and panel.cancel_btn.visible
+    if cancel:
+        panel._cancel.set()
+    panel._thread.join(timeout=60)
+    return panel
+
+
 def test_optimize_in_background(app):
-    app.particles.value, app.iterations.value = 10, 6
-    app._on_optimize(None)
-    app._opt_thread.join(timeout=60)
-    assert app.s.optimization is not None
-    assert app.iter_slider.visible and app.iter_slider.max == len(app.s.optimization.history) - 1
-    assert app.progress.value == 100.0 and "Done" in app.opt_md.content
-    labels = [s["label"] for s in app.conv_plot.series]  # best Q and its four terms
+    panel = run_optimizer(app)
+    opt = app.s.optimization
+    assert opt is not None and panel.state == "done"
+    assert panel.iter_slider.visible and panel.iter_slider.max == len(opt.history) - 1
+    assert panel.progress.value == 100.0 and not panel.progress.animated
+    assert "Done" in panel.status.content and not panel.cancel_btn.visible
+    labels = [s["label"] for s in panel.conv_plot.series]  # best Q, its four terms, the cursor
     assert labels == [
         "iteration",
         "log10 best Q",
@@ -129,11 +143,48 @@ def test_optimize_in_background(app):
         "w2·C_safe",
         "ψ(C_longi)",
         "ψ(C_lat)",
+        "selected",
     ]
-    assert len(app.conv_plot.data) == len(labels)
-    assert "optimized" in app.compare_md.content
-    app.iter_slider.value = 0
-    assert "Iteration 0" in app.opt_md.content
+    assert len(panel.conv_plot.data) == len(labels)
+    for row in ("T_global", "max Int", "C_longi (m/s³)", "min speed"):
+        assert f"<td class='k'>{row}</td>" in panel.result.content
+    assert "optimized" in app.compare.table.content
+    panel.iter_slider.value = 0
+    assert "Iteration 0" in panel.conv_legend.content
+    cursor = panel.conv_plot.data[-1]
+    assert np.nanmin(cursor) < np.nanmax(cursor) and panel.conv_plot.data[0][0] == 0.0
+    # the shown track is the optimized one, says so, and the slider spans it
+    assert app.s.shown == "optimized" and app.readout.track.value == "optimized"
+    assert "optimized</span> track" in app.readout.state.content
+    assert app.readout.slider.max >= opt.track.t[-1] - 1e-9
+    app.readout.track.value = "original"
+    assert app.s.shown == "original"
+    assert app.readout.slider.max == pytest.approx(app.s.scenario.agent("ego").t[-1])
+    assert app.scene.handles["trajectories/other"].visible  # the optimized one, as a ghost
+
+
+def test_a_new_run_clears_the_last_results_and_a_cancelled_run_says_so(app):
+    panel = run_optimizer(app)
+    assert panel.iter_slider.visible and panel.result.content
+    panel = run_optimizer(app, particles=10, iterations=400, cancel=True)
+    assert panel.state == "cancelled" and "Cancelled" in panel.status.content
+    assert "stopped at iteration" in panel.status.content and not panel.progress.animated
+    assert panel.progress.value < 100.0
+    panel.particles.value = 4
+    panel._cancel.clear()
+    panel.on_run(None)  # a new run: the old table and slider go at once
+    assert not panel.iter_slider.visible and panel.result.content == ""
+    panel._thread.join(timeout=60)
+
+
+def test_a_failed_run_is_shown_as_failed(app, monkeypatch):
+    def boom(*_a, **_k):
+        raise RuntimeError("no path")
+
+    monkeypatch.setattr(tv, "optimize", boom)
+    panel = run_optimizer(app)
+    assert panel.state == "failed" and "RuntimeError: no path" in panel.status.content
+    assert not panel.progress.animated and not panel.cancel_btn.visible
 
 
 def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
@@ -141,12 +192,39 @@ def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
     save_native(short, tmp_path / "short.json")
     a = DebuggerApp(Session.open(tmp_path / "short.json"), host="127.0.0.1", port=0)
     try:
-        a.particles.value, a.iterations.value = 4, 2
-        a._on_optimize(None)
-        a._opt_thread.join(timeout=60)
-        assert "**Warning**: the optimized track does not reach the goal" in a.opt_md.content
+        run_optimizer(a, particles=4, iterations=2)
+        assert "the optimized track does not reach the goal" in a.optimize.result.content
     finally:
         a.close()
+
+
+def test_opponent_colours_are_stable_across_parameter_changes(app):
+    def stroke():
+        return {s["label"]: s["stroke"] for s in app.readout.int_plot.series[1:-3]}
+
+    before = stroke()
+    assert before == {"opponent": "#ea8a00"}  # the palette's first colour
+    app.params.ttc.value = 3.0
+    app.params.method.value = "exact"
+    assert stroke() == before and app.s.colors == {"opponent": (234, 138, 0)}
+
+
+def test_focus_worst_and_jumps_move_the_time(app):
+    app.readout.slider.value = 0.0
+    app.readout.camera.value = "Focus worst"
+    app.readout.focus_worst()
+    assert app.s.time == pytest.approx(app.s.evaluation.worst.t_max_int)
+    first = next(m for m in app.s.moments if m.key == "first_overlap")
+    label = next(k for k in app.readout.jump.options if k.startswith("1st overlap"))
+    app.readout.jump.value = label
+    app.readout._on_jump(None)
+    assert app.s.time == pytest.approx(first.t, abs=0.051)
+    assert app.scene.handles["labels/first_overlap"].visible
+
+
+def test_session_opens_at_the_worst_moment():
+    s = Session.open(DATA / "intersection_yield.json")
+    assert s.time == pytest.approx(s.evaluation.worst.t_max_int)
 
 
 def test_planner_outputs_are_kept_apart_and_checked_against_the_scenario(app):
@@ -167,28 +245,30 @@ def test_compare_lists_every_candidate():
     a = DebuggerApp(Session.open(DATA / "left_turn_profiles.json"), host="127.0.0.1", port=0)
     try:
         for name in ("original (balanced)", "conservative", "assertive"):
-            assert name in a.compare_md.content
-        assert len(a.compare_plot.data) == 1 + 3
+            assert name in a.compare.table.content
+        for key in ("speed", "int", "j_long", "j_lat"):
+            assert len(a.compare.plots[key].data) == 1 + 3
     finally:
         a.close()
 
 
 def test_layers_toggle(app):
-    app.layers["zones"].value = False
+    app.scenario.layers["zones"].value = False
     assert not app.scene.handles["zones/ego"].visible
-    app.layers["zones"].value = True
+    app.scenario.layers["zones"].value = True
     assert app.scene.handles["zones/ego"].visible
-    app.layers["ghosts"].value = True
+    app.scenario.layers["ghosts"].value = True
     assert app.scene.handles["ghosts"].visible
 
 
 def test_playback_advances_time(app):
-    app.speed.value = "4x"
-    app._playing = True
+    app.readout.slider.value = 0.0
+    app.scenario.speed.value = "4x"
+    app.readout.playing = True
     deadline = time.monotonic() + 10
     while app.s.time_index < 3 and time.monotonic() < deadline:
         time.sleep(0.05)
-    app._playing = False
+    app.readout.playing = False
     assert app.s.time_index >= 3
 
 
@@ -245,15 +325,15 @@ def test_session_open_with_opponent_and_time():
 
 
 def test_compare_follows_parameter_changes_in_the_background(app):
-    before = app.compare_md.content
-    app.ttc.value = 0.5  # smaller zones: the pair no longer overlaps, Q drops by 1e11
+    before = app.compare.table.content
+    app.params.ttc.value = 0.5  # smaller zones: the pair no longer overlaps, Q drops by 1e11
     deadline = time.monotonic() + 10
-    while app.compare_md.content == before and time.monotonic() < deadline:
+    while app.compare.table.content == before and time.monotonic() < deadline:
         time.sleep(0.05)
     ev = app.s.evaluation
     assert ev.worst.max_int < 0
-    assert f"| {ev.worst.max_int:.3g} | {ev.c_safe:.3g} |" in app.compare_md.content
-    assert f"| {ev.q:.3g} |" in app.compare_md.content
+    assert f"<td class='v'>{interaction(ev.worst.max_int)}</td>" in app.compare.table.content
+    assert f"<td class='v'>{num(ev.q)}</td>" in app.compare.table.content
 
 
 def test_save_rrd_and_session_downloads(app, tmp_path):
@@ -262,7 +342,7 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
 
     got = {}
     client = SimpleNamespace(send_file_download=lambda name, data: got.__setitem__(name, data))
-    app._on_save_rrd(SimpleNamespace(client=client))
+    app.files.on_save_rrd(SimpleNamespace(client=client))
     ((name, data),) = got.items()
     assert name == "intersection_yield.rrd"
     path = tmp_path / name
@@ -271,8 +351,8 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
     out = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     got.clear()
-    app.ttc.value = 2.2
-    app._on_save_session(SimpleNamespace(client=client))
+    app.params.ttc.value = 2.2
+    app.files.on_save_session(SimpleNamespace(client=client))
     ((name, data),) = got.items()
     assert name.endswith(".session.json")
     restored = Session.open(DATA / "straight_road.json")
@@ -284,7 +364,7 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
 def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
     a = DebuggerApp(Session.open(AV2_SCENARIO), host="127.0.0.1", port=0)
     try:
-        a.time_slider.value = 5.0
+        a.readout.slider.value = 5.0
         ev, k = a.s.evaluation, a.s.time_index
         separated = [p for p in ev.pairs if k in p.steps and not p.overlap[list(p.steps).index(k)]]
         assert len(separated) > 10  # dozens of opponents in view
@@ -292,5 +372,13 @@ def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
         assert len(gaps) == NEAREST_GAPS
         nearest = min(p.interaction.distance[list(p.steps).index(k)] for p in separated)
         assert a.scene.handles["gap_label"].text.startswith(f"D = {nearest:.2f} m")
+        # the label sits beside its segment: its anchor points away from the line
+        seg = gaps[0][:, :2]
+        along = seg[1] - seg[0]
+        pos = np.array(a.scene.handles["gap_label"].position[:2]) - seg.mean(axis=0)
+        assert abs(np.dot(pos, along)) < 1e-3 * np.hypot(*pos) * np.hypot(*along)
+        assert np.hypot(*pos) > 0.2
+        # a recorded human drive: the explanation warns that its jerks are noise
+        assert "noise" in a.readout.explain.content and "savgol" in a.readout.explain.content
     finally:
         a.close()

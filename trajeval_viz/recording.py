@@ -33,15 +33,21 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .evaluation import Evaluation
+from .palette import (
+    BEST_Q,
+    EGO,
+    GAP,
+    J_LAT,
+    J_LONG,
+    MAP,
+    OPTIMIZED,
+    OVERLAP,
+    TERM_COLORS,
+    THRESHOLD,
+    opponent_colors,
+)
 from .safety.zone import Array, Ellipse, safety_zone
 
-# colours shared by recordings and the debugger (RGB)
-EGO = (66, 135, 245)
-OTHER = (245, 158, 66)
-OVERLAP = (230, 57, 70)
-CLEAR = (46, 204, 113)
-GAP = (120, 120, 120)
-MAP = (180, 180, 180)
 OUTLINE_SAMPLES = 48
 TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are logged at log10 = -3
 
@@ -184,8 +190,9 @@ def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
     any_overlap = np.zeros(ev.t.size, dtype=bool)
     for pair in ev.pairs:
         any_overlap[pair.steps] |= pair.overlap
+    colors = opponent_colors(sc, ego.id)
     for agent in sc.agents:
-        color = EGO if agent.id == ego.id else OTHER
+        color = EGO if agent.id == ego.id else colors[agent.id]
         rec.log(
             f"world/agents/{entity(agent.id)}/trajectory",
             rr.LineStrips3D(
@@ -218,14 +225,14 @@ def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
             f"world/agents/{name}/box",
             pair.t,
             boxes(np.asarray(z.cx), np.asarray(z.cy), heading, other.length, other.width),
-            OTHER,
+            colors[pair.other],
         )
         _strips(
             rec,
             f"world/zones/{name}",
             pair.t,
             outlines(z),
-            np.where(pair.overlap[:, None], OVERLAP, CLEAR),
+            np.where(pair.overlap[:, None], OVERLAP, colors[pair.other]),
         )
         r = pair.interaction
         shapes = {int(i): r.polygon(int(i)) for i in np.flatnonzero(pair.overlap)}
@@ -272,7 +279,11 @@ def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
             columns=rr.Scalars.columns(scalars=pair.int),
             recording=rec,
         )
-        rec.log(f"int/{name}", rr.SeriesLines(names=f"Int vs {pair.other}"), static=True)
+        rec.log(
+            f"int/{name}",
+            rr.SeriesLines(names=f"Int vs {pair.other}", colors=[colors[pair.other]]),
+            static=True,
+        )
 
 
 def _log_series(rec, ev: Evaluation) -> None:
@@ -285,10 +296,10 @@ def _log_series(rec, ev: Evaluation) -> None:
     )
     rec.log("int/zero", rr.SeriesLines(colors=(128, 128, 128), names="0"), static=True)
     series = {
-        "j_long": (ev.j_long, (31, 119, 180)),
-        "j_lat": (ev.j_lat, (214, 39, 40)),
-        "tau_plus": (np.full(ev.t.size, p.tau_long), (150, 150, 150)),
-        "tau_minus": (np.full(ev.t.size, -p.tau_long), (150, 150, 150)),
+        "j_long": (ev.j_long, J_LONG),
+        "j_lat": (ev.j_lat, J_LAT),
+        "tau_plus": (np.full(ev.t.size, p.tau_long), THRESHOLD),
+        "tau_minus": (np.full(ev.t.size, -p.tau_long), THRESHOLD),
     }
     labels = {"tau_plus": "+tau", "tau_minus": "-tau"}
     for name, (values, color) in series.items():
@@ -338,12 +349,27 @@ def _log_optimization(rec, opt) -> None:
     o = opt.best_terms.terms  # the best particle's terms of Q, floored for the log scale
 
     for path, label, column, color in (
-        ("pso/best_q", "log10 best Q", log10_floored(best), (155, 89, 182)),
+        ("pso/best_q", "log10 best Q", log10_floored(best), BEST_Q),
         ("pso/spread", "swarm spread (m/s)", spread, GAP),
-        ("pso/terms/time", "log10 w1·T_global", log10_floored(o.time_term), (31, 119, 180)),
-        ("pso/terms/safety", "log10 w2·C_safe", log10_floored(o.safety_term), OVERLAP),
-        ("pso/terms/comfort_long", "log10 ψ(C_longi)", log10_floored(o.longi_penalty), OTHER),
-        ("pso/terms/comfort_lat", "log10 ψ(C_lat)", log10_floored(o.lat_penalty), CLEAR),
+        ("pso/terms/time", "log10 w1·T_global", log10_floored(o.time_term), TERM_COLORS["time"]),
+        (
+            "pso/terms/safety",
+            "log10 w2·C_safe",
+            log10_floored(o.safety_term),
+            TERM_COLORS["safety"],
+        ),
+        (
+            "pso/terms/comfort_long",
+            "log10 ψ(C_longi)",
+            log10_floored(o.longi_penalty),
+            TERM_COLORS["comfort_long"],
+        ),
+        (
+            "pso/terms/comfort_lat",
+            "log10 ψ(C_lat)",
+            log10_floored(o.lat_penalty),
+            TERM_COLORS["comfort_lat"],
+        ),
     ):
         rr.send_columns(
             path, indexes=index, columns=rr.Scalars.columns(scalars=column), recording=rec
@@ -355,7 +381,7 @@ def _log_optimization(rec, opt) -> None:
         indexes=index,
         columns=rr.LineStrips3D.columns(
             strips=[lift(np.stack((a.x, a.y), -1), 0.03) for a in tracks],
-            colors=[(155, 89, 182)] * len(tracks),
+            colors=[OPTIMIZED] * len(tracks),
             radii=[0.08] * len(tracks),
         ),
         recording=rec,
@@ -373,7 +399,7 @@ def _log_optimization(rec, opt) -> None:
         "world/pso/best_zones",
         indexes=index,
         columns=rr.LineStrips3D.columns(
-            strips=zones, colors=[(155, 89, 182)] * len(zones), radii=[0.04] * len(zones)
+            strips=zones, colors=[OPTIMIZED] * len(zones), radii=[0.04] * len(zones)
         ).partition(counts),
         recording=rec,
     )

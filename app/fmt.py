@@ -1,0 +1,47 @@
+"""How the debugger writes numbers and ids: one precision everywhere."""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+
+SIG = 4  # significant digits of every metric
+ID_CHARS = 14  # longer agent ids are shortened (in full on hover)
+
+
+def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> str:
+    """``v`` with ``sig`` significant digits (plain notation from 1e-3 to 1e6), and ``unit``."""
+    if v is None or not np.isfinite(v):
+        return "–" if v is None else str(v)
+    if v != 0 and not 1e-3 <= abs(v) < 1e6:
+        text = f"{v:+.{sig - 1}e}" if sign else f"{v:.{sig - 1}e}"
+    else:
+        digits = max(sig - 1 - int(np.floor(np.log10(abs(v)))), 0) if v else sig - 1
+        text = f"{v:+.{digits}f}" if sign else f"{v:.{digits}f}"
+    text = text.replace("-", "−")
+    return f"{text} {unit}" if unit else text
+
+
+def seconds(t: float) -> str:
+    """A time on the scenario's 0.01 s grid: '13.25 s'."""
+    return f"{t:.2f} s"
+
+
+def interaction(v: float | None) -> str:
+    """Int with its unit: an overlap in m², a gap (negative) in m."""
+    if v is None or not np.isfinite(v):
+        return "–"
+    return num(v, "m²") if v > 0 else num(v, "m")
+
+
+def short_id(agent: str) -> str:
+    """An id that fits a table cell: the first and last characters of a long one."""
+    if len(agent) <= ID_CHARS:
+        return agent
+    return f"{agent[: ID_CHARS // 2 - 1]}…{agent[-(ID_CHARS // 2 - 1) :]}"
+
+
+def id_html(agent: str) -> str:
+    """The short id as HTML, in full on hover."""
+    return f'<span title="{html.escape(agent)}">{html.escape(short_id(agent))}</span>'

@@ -1,0 +1,35 @@
+"""The debugger's panels, one module each: what it shows and what its controls do."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..gui import DebuggerApp
+    from ..session import Session
+
+
+class Panel:
+    """A part of the GUI built inside the current container. Hooks, all optional:
+    ``sync`` sets controls from the session (callbacks muted), ``refresh`` shows a
+    new evaluation, ``start``/``stop`` run and end its background work."""
+
+    def __init__(self, app: DebuggerApp):
+        self.app = app
+        self.gui = app.server.gui
+
+    @property
+    def s(self) -> Session:
+        return self.app.s
+
+    def sync(self) -> None:
+        pass
+
+    def refresh(self) -> None:
+        pass
+
+    def start(self) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass

@@ -1,0 +1,90 @@
+"""The Compare tab (right): every ego track there is (original, optimized, the
+scenario's candidates, uploaded planner outputs) in one table and in v(t),
+max Int(t), j_long(t) and j_lat(t), re-evaluated after each parameter change."""
+
+from __future__ import annotations
+
+import html
+import sys
+import threading
+import traceback
+
+import trajeval_viz as tv
+
+from .. import plots
+from ..fmt import interaction, num, seconds
+from . import Panel
+
+PLOT_HEIGHT = 130  # px
+
+
+class ComparePanel(Panel):
+    def __init__(self, app):
+        super().__init__(app)
+        gui = self.gui
+        self.table = gui.add_html("")
+        self.legend = gui.add_html("")
+        specs = plots.compare_plots({"-": self.s.evaluation})
+        self.plots = {k: gui.add_uplot(**v, height=PLOT_HEIGHT) for k, v in specs.items()}
+        self.upload_track = gui.add_upload_button(
+            "Add planner output (ego track)",
+            icon="upload",
+            hint="a scenario file whose ego track is compared against this scenario's opponents",
+        )
+        self.upload_track.on_upload(app.guarded(self._on_upload_track))
+        self.due = threading.Event()
+
+    def sync(self) -> None:
+        self.update()
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._thread.join(timeout=30)
+
+    def update(self) -> None:
+        """Re-evaluate every compared track and redraw the table and plots."""
+        evals = self.s.candidates()
+        colors = plots.track_colors(list(evals))
+        rows = "".join(
+            f"<tr><td class='k'>{plots.swatch(colors[name], html.escape(name))}</td>"
+            f"<td class='v'>{seconds(e.t_global)}</td>"
+            f"<td class='v'>{interaction(e.worst.max_int) if e.worst else '–'}</td>"
+            f"<td class='v'>{num(e.c_longi, sign=True)} / {num(e.c_lat, sign=True)}</td>"
+            f"<td class='v'>{num(e.q)}</td></tr>"
+            for name, e in evals.items()
+        )
+        self.table.content = (
+            "<table class='tv-metrics'><tr><td class='k'>track</td><td class='k'>T_global</td>"
+            "<td class='k'>max Int</td><td class='k'>C_longi / C_lat (m/s³)</td>"
+            f"<td class='k'>Q</td></tr>{rows}</table>"
+        )
+        self.legend.content = (
+            f"<div class='tv-plot-legend'>colour = track: {plots.compare_legend(list(evals))}</div>"
+        )
+        for key, spec in plots.compare_plots(evals).items():
+            plots.apply(self.plots[key], spec)
+
+    def _loop(self) -> None:
+        """Follow parameter changes in the background (the latest wins)."""
+        while not self.app.closed.is_set():
+            if not self.due.wait(timeout=0.5):
+                continue
+            self.due.clear()
+            try:
+                self.update()
+            except Exception as err:  # noqa: BLE001 - report, keep serving
+                traceback.print_exc(file=sys.stderr)
+                self.app.notify("Compare failed", f"{type(err).__name__}: {err}", "red")
+
+    def _on_upload_track(self, event) -> None:
+        path = self.app.scenario.save_upload(event, "tracks")
+        sc = tv.load_scenario(path)
+        key, warning = self.s.add_upload(path.stem, sc)
+        self.update()
+        if warning:
+            self.app.notify(f"Candidate {key} added, but", warning, "yellow", event.client)
+        else:
+            self.app.notify("Candidate added", f"{key}: ego track {sc.ego}", "green", event.client)

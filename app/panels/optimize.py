@@ -1,0 +1,211 @@
+"""The Optimize tab (left): the swarm's settings, a run in the background with an
+honest state (idle, running, done, cancelled, failed), its convergence and the
+before/after table; the best track of any iteration can be scrubbed."""
+
+from __future__ import annotations
+
+import html
+import sys
+import threading
+import time
+import traceback
+from dataclasses import replace
+
+import numpy as np
+
+import trajeval_viz as tv
+from trajeval_viz.optimization import Cancelled
+
+from .. import plots
+from ..fmt import interaction, num, seconds
+from ..scene import zone_outlines_of
+from . import Panel
+
+# the before/after rows: key of OptimizationResult.to_dict()["before"], name, formatter
+ROWS = (
+    ("t_global", "T_global", seconds),
+    ("max_int", "max Int", interaction),
+    ("c_safe", "C_safe", num),
+    ("c_longi", "C_longi (m/s³)", lambda v: num(v, sign=True)),
+    ("c_lat", "C_lat (m/s³)", lambda v: num(v, sign=True)),
+    ("q", "Q", num),
+    ("v_min", "min speed", lambda v: num(v, "m/s")),
+)
+STATES = {  # state: (background, text colour, progress bar colour)
+    "idle": ("#f3f4f6", "#374151", "gray"),
+    "running": ("#dbeafe", "#1e3a8a", "blue"),
+    "done": ("#dcfce7", "#14532d", "green"),
+    "cancelled": ("#fef3c7", "#78350f", "yellow"),
+    "failed": ("#fee2e2", "#7f1d1d", "red"),
+}
+IDLE_TEXT = "Optimize the ego's speed profile along its path: the swarm minimizes Q."
+
+
+class OptimizePanel(Panel):
+    def __init__(self, app):
+        super().__init__(app)
+        gui = self.gui
+        self.particles = gui.add_number("Particles", 40, min=2, max=500, step=1)
+        self.iterations = gui.add_number("Iterations", 60, min=1, max=2000, step=1)
+        self.seed = gui.add_number("Seed", 0, min=0, max=2**31 - 1, step=1)
+        with gui.add_folder("Swarm dynamics", expand_by_default=False):
+            self.inertia0 = gui.add_number("Inertia (start)", 0.9, min=0.0, max=2.0, step=0.05)
+            self.inertia1 = gui.add_number("Inertia (end)", 0.4, min=0.0, max=2.0, step=0.05)
+            self.cognitive = gui.add_number("Cognitive", 1.5, min=0.0, max=4.0, step=0.05)
+            self.social = gui.add_number("Social", 1.5, min=0.0, max=4.0, step=0.05)
+        self.run_btn = gui.add_button("Optimize", icon="player-play", color="violet")
+        self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
+        self.status = gui.add_html("")
+        self.progress = gui.add_progress_bar(0.0, visible=False, animated=False)
+        self.conv_plot = gui.add_uplot(**plots.convergence_plot([]), height=150, visible=False)
+        self.conv_legend = gui.add_html("")
+        self.iter_slider = gui.add_slider("Swarm iteration", 0, 1, 1, 0, visible=False)
+        self.result = gui.add_html("")
+        self.state = "idle"
+        self._cancel = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._best: list[float] = []
+        g = app.guarded
+        self.run_btn.on_click(g(self.on_run))
+        self.cancel_btn.on_click(g(lambda _e: self._cancel.set()))
+        self.iter_slider.on_update(g(self._on_iteration))
+        self._show("idle", IDLE_TEXT)
+
+    def stop(self) -> None:
+        self._cancel.set()
+        if self._thread is not None:
+            self._thread.join(timeout=30)
+
+    def sync(self) -> None:
+        """A new scenario or ego: the last run's results no longer apply."""
+        if self.s.optimization is None and self.state != "running":
+            self._clear()
+            self._show("idle", IDLE_TEXT)
+
+    # --- state -------------------------------------------------------------------
+
+    def _show(self, state: str, text: str) -> None:
+        """Put the panel in ``state``: its colour, the progress bar, the buttons."""
+        self.state = state
+        bg, fg, bar = STATES[state]
+        self.status.content = (
+            f'<div class="tv-status" style="background:{bg};color:{fg}">'
+            f"<b>{state.capitalize()}</b>: {text}</div>"
+        )
+        self.progress.animated = state == "running"
+        self.progress.color = bar
+        self.progress.visible = state != "idle"
+        self.run_btn.disabled = state == "running"
+        self.cancel_btn.visible = state == "running"
+
+    def _clear(self) -> None:
+        """Hide the previous run's plot, table and iteration slider."""
+        self.conv_plot.visible = self.iter_slider.visible = False
+        self.conv_legend.content = self.result.content = ""
+        self.app.scene.hide_track()
+
+    # --- running -----------------------------------------------------------------
+
+    def on_run(self, _event) -> None:
+        if self._thread is not None and self._thread.is_alive():
+            return
+        self._cancel.clear()
+        self._clear()
+        self.progress.value = 0.0
+        self.conv_plot.visible = True
+        self.conv_legend.content = (
+            f'<div class="tv-plot-legend">{plots.convergence_legend(None)}</div>'
+        )
+        self._show("running", f"0 of {int(self.iterations.value)} iterations")
+        self._thread = threading.Thread(target=self._worker, daemon=True)
+        self._thread.start()
+
+    def _worker(self) -> None:
+        iterations = int(self.iterations.value)
+        self._best = best = []
+        last_push = [0.0]
+
+        def progress(it) -> None:
+            best.append(it.best_value)
+            now = time.perf_counter()
+            if now - last_push[0] > 0.1:
+                last_push[0] = now
+                self.progress.value = 100.0 * it.index / iterations
+                self._show(
+                    "running", f"{it.index} of {iterations} iterations, best Q {num(it.best_value)}"
+                )
+                plots.apply(self.conv_plot, plots.convergence_plot(best))
+            if self._cancel.is_set():
+                raise Cancelled
+
+        try:
+            res = tv.optimize(
+                replace(self.s.scenario, ego=self.s.ego),
+                particles=int(self.particles.value),
+                iterations=iterations,
+                seed=int(self.seed.value),
+                inertia=(float(self.inertia0.value), float(self.inertia1.value)),
+                cognitive=float(self.cognitive.value),
+                social=float(self.social.value),
+                callback=progress,
+                **self.s.changes,
+            )
+        except Exception as err:  # noqa: BLE001 - report, keep serving
+            traceback.print_exc(file=sys.stderr)
+            self._show("failed", html.escape(f"{type(err).__name__}: {err}"))
+            self.progress.value = 100.0
+            return
+        self.s.set_optimization(res)
+        self.app.recompute()
+        self.app.compare.update()
+        self._show_result(res)
+
+    def _show_result(self, res: tv.OptimizationResult) -> None:
+        d = res.to_dict()
+        ran = len(res.history) - 1
+        self.progress.value = 100.0 * ran / max(res.iterations, 1)
+        plots.apply(self.conv_plot, plots.convergence_plot(self._best, res.best_terms, ran))
+        self.conv_legend.content = (
+            f'<div class="tv-plot-legend">{plots.convergence_legend(res.best_terms)}</div>'
+        )
+        self.iter_slider.max = ran
+        self.iter_slider.value = ran
+        self.iter_slider.visible = True
+        cell = lambda f, v: f(v) if v is not None else "–"  # noqa: E731
+        rows = "".join(
+            f"<tr><td class='k'>{name}</td><td class='v'>{cell(f, d['before'][key])}</td>"
+            f"<td class='v'>{cell(f, d['after'][key])}</td></tr>"
+            for key, name, f in ROWS
+        )
+        warning = res.goal_warning()
+        facts = (
+            f"{d['evaluations']} evaluations in {d['wall_time_s']:.2f} s, "
+            f"{ran} of {res.iterations} iterations; stop {d['stop_duration']:.1f} s"
+        )
+        if res.pso.cancelled:
+            self._show(
+                "cancelled", f"stopped at iteration {ran}: the best track so far is shown. {facts}"
+            )
+        else:
+            self._show("done", facts)
+        self.result.content = (
+            (f'<div class="tv-warn">⚠ {html.escape(warning)}</div>' if warning else "")
+            + f'<div class="tv-explain">{html.escape(res.describe())}</div>'
+            + "<table class='tv-metrics'><tr><td class='k'></td><td class='k'>original</td>"
+            + f"<td class='k'>optimized</td></tr>{rows}</table>"
+        )
+
+    def _on_iteration(self, _event) -> None:
+        opt = self.s.optimization
+        if opt is None:
+            return
+        k = int(self.iter_slider.value)
+        track = opt.best_track(k)
+        self.app.scene.show_track(
+            np.stack((track.x, track.y), -1), zone_outlines_of(track, opt.problem.params)
+        )
+        plots.apply(self.conv_plot, plots.convergence_plot(self._best, opt.best_terms, k))
+        self.conv_legend.content = (
+            f'<div class="tv-plot-legend">{plots.convergence_legend(opt.best_terms)}<br>'
+            f"Iteration {k}: best Q {num(opt.history[k].best_value)} (the purple track)</div>"
+        )

@@ -1,0 +1,275 @@
+"""The Readout tab (right): which track is shown, the time, the metrics, the
+explanation with its named moments, and the Int(t) and jerk plots."""
+
+from __future__ import annotations
+
+import html
+import sys
+import threading
+import time
+import traceback
+
+import numpy as np
+
+from trajeval_viz.palette import hex_color
+
+from .. import camera, plots
+from ..fmt import id_html, interaction, num, seconds
+from ..scene import track_color
+from . import Panel
+from .style import CSS
+
+PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
+FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
+INT_HEIGHT, JERK_HEIGHT = 165, 118  # px
+
+
+class ReadoutPanel(Panel):
+    def __init__(self, app):
+        super().__init__(app)
+        gui, ev = self.gui, self.s.evaluation
+        self.state = gui.add_html("")
+        self.track = gui.add_dropdown(
+            "Shown track", ("original",), hint="the ego track the readout and plots show"
+        )
+        self.slider = gui.add_slider("Time (s)", 0.0, 1.0, 0.1, 0.0)
+        self.playback = gui.add_button_group("Playback", PLAY)
+        self.camera = gui.add_button_group("Camera", (FOCUS, FRAME_ALL, FOLLOW_OFF))
+        self.metrics = gui.add_html("")
+        self.explain = gui.add_html("")
+        self.jump = gui.add_button_group("Jump to", ("–",))
+        self.int_plot = gui.add_uplot(
+            **plots.int_plot(ev, 0.0, self.s.colors), height=INT_HEIGHT, title=None
+        )
+        self.int_legend = gui.add_html("")
+        self.jerk_plot = gui.add_uplot(**plots.jerk_plot(ev, 0.0), height=JERK_HEIGHT)
+        self.jerk_legend = gui.add_html("")
+        self.following = False
+        self.playing = False
+        self._jumps: dict[str, float] = {}
+        self._other_method = "exact"
+        self._other_worst = None
+        g = app.guarded
+        self.track.on_update(g(self._on_track))
+        self.slider.on_update(g(self._on_time))
+        self.playback.on_click(g(self._on_playback))
+        self.camera.on_click(g(self._on_camera))
+        self.jump.on_click(g(self._on_jump))
+
+    # --- hooks -----------------------------------------------------------------
+
+    def sync(self) -> None:
+        s = self.s
+        t = s.evaluation.t
+        self.track.options = tuple(s.track_names())
+        self.track.value = s.shown
+        self.slider.min, self.slider.max = float(t[0]), float(t[-1])
+        self.slider.step = float(np.round(np.median(np.diff(t)), 6)) if t.size > 1 else 0.1
+        self.slider.value = s.time
+
+    def refresh(self) -> None:
+        s, ev = self.s, self.s.evaluation
+        # the other method's max Int, shown beside ours when they differ (time-independent)
+        self._other_method = "exact" if ev.params.method != "exact" else "paper"
+        self._other_worst = (
+            s.evaluate_alternative(method=self._other_method).worst
+            if ev.worst is not None
+            else None
+        )
+        plots.apply(self.int_plot, plots.int_plot(ev, s.time, s.colors, s.moments))
+        plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time, s.moments))
+        self._jumps = {f"{m.label} {m.t:.1f}": m.t for m in s.moments}
+        self.jump.options = tuple(self._jumps) or ("–",)
+        warning = (
+            f'<br><span class="tv-warn">⚠ {html.escape(s.noise_warning)}</span>'
+            if s.noise_warning
+            else ""
+        )
+        self.explain.content = (
+            f'<div class="tv-explain"><b>Explain.</b> {html.escape(ev.explain())}{warning}</div>'
+        )
+        self.refresh_time(full=True)
+
+    def refresh_time(self, full: bool = False) -> None:
+        """What depends on the current time: state line, metrics, cursors, legends."""
+        s, ev = self.s, self.s.evaluation
+        self.state.content = CSS + self._state_html()
+        self.metrics.content = self._metrics_html()
+        if not full:
+            self.int_plot.data = plots.int_plot(ev, s.time, s.colors, s.moments)["data"]
+            self.jerk_plot.data = plots.jerk_plot(ev, s.time, s.moments)["data"]
+        self.int_legend.content = (
+            f'<div class="tv-plot-legend">{plots.int_legend(ev, s.time, s.colors)}</div>'
+        )
+        self.jerk_legend.content = (
+            f'<div class="tv-plot-legend">{plots.jerk_legend(ev, s.time)}</div>'
+        )
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._playback_loop, daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self.playing = False
+        self._thread.join(timeout=30)
+
+    # --- text ------------------------------------------------------------------
+
+    def _state_html(self) -> str:
+        s, ev = self.s, self.s.evaluation
+        p = ev.params
+        color = hex_color(track_color(s.shown))
+        opponents = (
+            f"all {len(ev.pairs)} opponents"
+            if s.opponents is None
+            else ", ".join(id_html(o) for o in s.opponents)
+        )
+        return (
+            f'<div class="tv-state"><b>{html.escape(s.scenario.name)}</b> · ego '
+            f"<b>{id_html(s.ego)}</b> vs {opponents}<br>showing the "
+            f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
+            f"track ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
+            f"{html.escape(p.method)}, N = {p.samples} · <b>t = {seconds(s.time)}</b></div>"
+        )
+
+    def _metrics_html(self) -> str:
+        s, ev = self.s, self.s.evaluation
+        k, o = s.time_index, ev.objective
+        now = [
+            (pr.other, float(pr.int[i])) for pr in ev.pairs for i in np.flatnonzero(pr.steps == k)
+        ]
+        cur = max(now, key=lambda v: v[1]) if now else None
+        worst, alt = ev.worst, self._other_worst
+        max_int = "–"
+        if worst is not None:
+            max_int = (
+                f"{interaction(worst.max_int)} at {seconds(worst.t_max_int)} "
+                f"vs {id_html(worst.other)}"
+            )
+            if alt is not None and abs(alt.max_int - worst.max_int) > 1e-6:
+                max_int += (
+                    f' <span class="tv-muted">({self._other_method}: '
+                    f"{interaction(alt.max_int)})</span>"
+                )
+        rows = [
+            ("current Int", f"{interaction(cur[1])} vs {id_html(cur[0])}" if cur else "–"),
+            ("max Int", max_int),
+            ("C_safe", f"{num(ev.c_safe)} <span class='tv-muted'>= β(max Int)</span>"),
+            (
+                "max |j_long|, |j_lat|",
+                f"{num(float(np.abs(ev.j_long).max()))}, "
+                f"{num(float(np.abs(ev.j_lat).max()), 'm/s³')}",
+            ),
+            (
+                "C_longi, C_lat",
+                f"{num(ev.c_longi, sign=True)}, {num(ev.c_lat, 'm/s³', sign=True)} "
+                "<span class='tv-muted'>= max |j| − τ, ≤ 0 comfortable</span>",
+            ),
+            ("T_global", seconds(ev.t_global)),
+            (
+                "Q",
+                f"<b>{num(ev.q)}</b> <span class='tv-muted'>= w1·T {num(float(o.time_term))}"
+                f" + w2·C_safe {num(float(o.safety_term))} + ψ(C_longi) "
+                f"{num(float(o.longi_penalty))} + ψ(C_lat) {num(float(o.lat_penalty))}</span>",
+            ),
+        ]
+        selected = self.app.scene.selected
+        if selected is not None:
+            rows.append(("selected", self._agent_html(selected)))
+        body = "".join(f'<tr><td class="k">{a}</td><td class="v">{b}</td></tr>' for a, b in rows)
+        return f'<table class="tv-metrics">{body}</table>'
+
+    def _agent_html(self, agent: str) -> str:
+        s, ev = self.s, self.s.evaluation
+        a = s.shown_scenario().agent(agent)
+        k = int(np.argmin(np.abs(a.t - s.time)))
+        text = (
+            f"{id_html(agent)} ({html.escape(a.type)}, {num(a.length)} × {num(a.width, 'm')}), "
+            f"v {num(float(a.speed[k]), 'm/s')}"
+        )
+        pair = next((p for p in ev.pairs if p.other == agent), None)
+        if pair is not None:
+            hit = np.flatnonzero(pair.steps == s.time_index)
+            if hit.size:
+                text += f", Int now {interaction(float(pair.int[hit[0]]))}"
+            if pair.max_int is not None:
+                text += f", max {interaction(pair.max_int)} at {seconds(pair.t_max_int)}"
+        return text
+
+    # --- callbacks -------------------------------------------------------------
+
+    def _on_track(self, _event) -> None:
+        if self.track.value == self.s.shown:
+            return
+        self.s.shown = self.track.value
+        self.app.recompute()
+
+    def _on_time(self, _event) -> None:
+        self.s.time_index = int(np.argmin(np.abs(self.s.t - self.slider.value)))
+        self.app.refresh_time()
+
+    def step(self, delta: int) -> None:
+        k = int(np.clip(self.s.time_index + delta, 0, self.s.t.size - 1))
+        self.slider.value = float(self.s.t[k])
+
+    def go_to(self, t: float) -> None:
+        """Move the time to ``t`` (s), snapped to the shown track's steps."""
+        k = int(np.argmin(np.abs(self.s.t - t)))
+        self.slider.value = float(self.s.t[k])
+
+    def _on_playback(self, _event) -> None:
+        choice = self.playback.value
+        if choice == PLAY[0]:
+            self.step(-1)
+        elif choice == PLAY[3]:
+            self.step(+1)
+        else:
+            self.playing = choice == PLAY[1]
+
+    def focus_worst(self) -> None:
+        """Jump to the worst moment and frame the ego and the worst opponent there."""
+        worst = self.s.evaluation.worst
+        if worst is None:
+            return
+        self.go_to(worst.t_max_int)
+        for c in self.app.clients:
+            self.app.frame_action(c, worst.t_max_int)
+
+    def _on_camera(self, _event) -> None:
+        choice = self.camera.value
+        if choice == FOCUS:
+            self.focus_worst()
+        elif choice == FRAME_ALL:
+            sc = self.s.shown_scenario()
+            xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
+            for c in self.app.clients:
+                camera.frame(c, xy.min(axis=0), xy.max(axis=0))
+        else:
+            self.set_following(choice == FOLLOW_OFF)
+
+    def set_following(self, on: bool) -> None:
+        self.following = on
+        self.camera.options = (FOCUS, FRAME_ALL, FOLLOW_ON if on else FOLLOW_OFF)
+        if on:
+            self.app.refresh_time()
+
+    def _on_jump(self, _event) -> None:
+        t = self._jumps.get(self.jump.value)
+        if t is not None:
+            self.go_to(t)
+
+    def _playback_loop(self) -> None:
+        while not self.app.closed.is_set():
+            t = self.s.t
+            dt = float(np.median(np.diff(t))) if t.size > 1 else 0.1
+            time.sleep(max(dt / self.app.scenario.speed_factor, 0.03))
+            if not self.playing:
+                continue
+            try:
+                if self.s.time_index >= self.s.t.size - 1:
+                    self.playing = False
+                else:
+                    self.step(+1)
+            except Exception:  # noqa: BLE001 - playback must not die
+                traceback.print_exc(file=sys.stderr)
+                self.playing = False

@@ -1,0 +1,178 @@
+"""The Scenario tab (left): bundled and uploaded scenarios, the ego, the
+opponents, playback speed, the scene's layers and the legend of its colours."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import trajeval_viz as tv
+from trajeval_viz.palette import EGO, GAP, OPPONENTS, OPTIMIZED, OVERLAP, hex_color, tint
+
+from .. import plots
+from ..fmt import interaction, short_id
+from ..scene import FIRST_OVERLAP, GHOST_TINT, LAYERS, WORST_RING
+from ..session import bundled_scenarios
+from . import Panel
+
+UPLOAD_LIMIT = 50 * 1024 * 1024  # bytes
+UPLOAD_SUFFIX = re.compile(r"\.(json|csv|parquet)$", re.IGNORECASE)
+SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "4x": 4.0}
+ALL = "all opponents"
+
+
+def scene_legend() -> str:
+    """What every colour and line style of the scene means."""
+    fill = f'<span class="tv-fill" style="background:{hex_color(tint(OVERLAP, 0.4))}"></span>'
+    keys = [
+        plots.swatch(EGO, "ego (zone, box, original track)"),
+        plots.swatch(OPTIMIZED, "optimized track"),
+        plots.swatch(tint(EGO, GHOST_TINT), "the track not shown (ghost box)"),
+        plots.swatch(OPPONENTS[0], "opponents: one colour each")
+        + "".join(
+            f'<span class="tv-fill" style="background:{hex_color(c)}"></span>'
+            for c in OPPONENTS[1:5]
+        ),
+        plots.swatch(OVERLAP, "zone overlapping the ego's"),
+        f'<span class="tv-key">{fill}overlap polygon (area A)</span>',
+        plots.swatch(GAP, "gap N_v–N_o (D), five nearest"),
+        plots.swatch(WORST_RING, "ring: worst opponent"),
+        plots.swatch(FIRST_OVERLAP, "ego footprint at the first overlap"),
+        '<span class="tv-key">▲ chevron: heading · click a box for its id</span>',
+    ]
+    return f'<div class="tv-legend"><b>Legend</b><br>{"<br>".join(keys)}</div>'
+
+
+class ScenarioPanel(Panel):
+    def __init__(self, app):
+        super().__init__(app)
+        gui = self.gui
+        self.scenario_dd = gui.add_dropdown("Scenario", tuple(bundled_scenarios()) or ("-",))
+        self.upload = gui.add_upload_button(
+            "Upload scenario",
+            icon="upload",
+            hint="native .json, INTERACTION .csv or Argoverse 2 .parquet, up to 50 MB",
+        )
+        self.ego_dd = gui.add_dropdown("Ego", ("-",))
+        self.opp_dd = gui.add_dropdown(
+            "Opponents", (ALL,), hint="id · type · max Int against the ego (all opponents)"
+        )
+        self.speed = gui.add_dropdown("Playback speed", tuple(SPEEDS), initial_value="1x")
+        with gui.add_folder("Layers", expand_by_default=False):
+            self.layers = {
+                name: gui.add_checkbox(name.capitalize(), app.scene.visible[name])
+                for name in LAYERS
+            }
+        self.legend = gui.add_html(scene_legend())
+        self._opp_ids: dict[str, str | None] = {ALL: None}
+        self._max_int: dict[str, float | None] = {}
+        g = app.guarded
+        self.scenario_dd.on_update(g(self._on_scenario))
+        self.upload.on_upload(g(self.on_upload))
+        self.ego_dd.on_update(g(self._on_ego))
+        self.opp_dd.on_update(g(self._on_opponents))
+        for name, box in self.layers.items():
+            box.on_update(g(lambda _e, name=name: self._on_layer(name)))
+
+    @property
+    def speed_factor(self) -> float:
+        return SPEEDS.get(self.speed.value, 1.0)
+
+    def sync(self) -> None:
+        s = self.s
+        names = tuple(bundled_scenarios()) + tuple(self._uploaded())
+        self.scenario_dd.options = names or ("-",)
+        if s.scenario.name in names:
+            self.scenario_dd.value = s.scenario.name
+        self.ego_dd.options = tuple(s.scenario.ids)
+        self.ego_dd.value = s.ego
+        self._sync_opponents()
+
+    def refresh(self) -> None:
+        self._sync_opponents()
+
+    def _sync_opponents(self) -> None:
+        """Readable opponent choices: id, type and max Int against the ego, worst first."""
+        s = self.s
+        if s.opponents is None:  # against everyone: remember each opponent's max Int
+            self._max_int = {p.other: p.max_int for p in s.evaluation.pairs}
+        worst = self._max_int
+        others = [a for a in s.scenario.agents if a.id != s.ego and a.type != "candidate"]
+        others.sort(key=lambda a: -(worst.get(a.id) if worst.get(a.id) is not None else -1e9))
+        self._opp_ids = {ALL: None}
+        for a in others:
+            v = worst.get(a.id)
+            label = f"{short_id(a.id)} · {a.type}" + (f" · max {interaction(v)}" if v else "")
+            self._opp_ids[label] = a.id
+        chosen = s.opponents[0] if s.opponents else None
+        label = next((k for k, v in self._opp_ids.items() if v == chosen), ALL)
+        if s.opponents is None or tuple(self.opp_dd.options) != tuple(self._opp_ids):
+            self.app.quiet, quiet = True, self.app.quiet
+            try:
+                self.opp_dd.options = tuple(self._opp_ids)
+                self.opp_dd.value = label
+            finally:
+                self.app.quiet = quiet
+
+    def _uploaded(self) -> list[str]:
+        return [f.stem for f in Path(self.app.tmp.name).glob("scenario/*")]
+
+    def _on_scenario(self, _event) -> None:
+        name = self.scenario_dd.value
+        path = bundled_scenarios().get(name) or next(
+            (f for f in Path(self.app.tmp.name).glob("scenario/*") if f.stem == name), None
+        )
+        if path is None or name == self.s.scenario.name:
+            return
+        self.s.set_scenario(tv.load_scenario(path))
+        self.app.reload()
+
+    def save_upload(self, event, folder: str) -> Path:
+        """Store an uploaded file in the app's private folder (checked: size, format)."""
+        f = event.target.value
+        if len(f.content) > UPLOAD_LIMIT:
+            raise tv.ScenarioError(f.name, "", f"file is larger than {UPLOAD_LIMIT >> 20} MB")
+        match = UPLOAD_SUFFIX.search(f.name)
+        if match is None:
+            raise tv.ScenarioError(f.name, "", "unknown format (upload .json, .csv or .parquet)")
+        stem = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(f.name).name)[: -len(match.group(0))] or "up"
+        target = Path(self.app.tmp.name) / folder / f"{stem}{match.group(0).lower()}"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(f.content)
+        return target
+
+    def on_upload(self, event) -> None:
+        path = self.save_upload(event, "scenario")
+        try:
+            sc = tv.load_scenario(path)
+        except tv.ScenarioError:
+            path.unlink(missing_ok=True)
+            raise
+        self.s.set_scenario(sc)
+        self.app.reload()
+        self.app.quiet = True
+        try:
+            self.scenario_dd.value = path.stem
+        finally:
+            self.app.quiet = False
+        self.app.notify(
+            "Scenario loaded",
+            f"{event.target.value.name}: {len(sc.agents)} agents",
+            "green",
+            event.client,
+        )
+
+    def _on_ego(self, _event) -> None:
+        if self.ego_dd.value == self.s.ego:
+            return
+        self.s.set_ego(self.ego_dd.value)
+        self.app.reload()
+
+    def _on_opponents(self, _event) -> None:
+        chosen = self._opp_ids.get(self.opp_dd.value)
+        self.s.opponents = None if chosen is None else [chosen]
+        self.app.recompute()
+
+    def _on_layer(self, name: str) -> None:
+        self.app.scene.set_layer(name, self.layers[name].value)
+        self.app.scene.update(self.s)

@@ -1,0 +1,122 @@
+"""Named moments of an evaluation (first overlap, worst Int, closest gap, comfort
+peaks) and a warning when the jerks of a recorded track are noise-dominated.
+
+The debugger marks these moments on its plots and jumps to them; they are
+facts of the :class:`~trajeval_viz.evaluation.Evaluation`, computed here once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .comfort import hold_course, jerks
+from .evaluation import Evaluation
+
+NOISE_RATE = 2.0  # sign changes per second of a jerk beyond which it is called noise
+
+
+@dataclass(frozen=True)
+class Moment:
+    """A time worth jumping to. key: stable name; label: short words; t: s;
+    other: the opponent involved (None for comfort peaks); text: what happens."""
+
+    key: str
+    label: str
+    t: float
+    other: str | None
+    text: str
+
+
+def named_moments(ev: Evaluation) -> list[Moment]:
+    """The evaluation's moments in time order: the first overlap of any pair, the
+    worst Int, the closest gap (smallest D over separated steps) and the peaks of
+    |j_long| and |j_lat|."""
+    out = []
+    first = [(p.t[np.argmax(p.overlap)], p) for p in ev.pairs if p.overlap.any()]
+    if first:
+        t, p = min(first, key=lambda v: v[0])
+        i = int(np.argmax(p.overlap))
+        out.append(Moment("first_overlap", "1st overlap", float(t), p.other, f"{p.int[i]:.3g} m²"))
+    worst = ev.worst
+    if worst is not None:
+        unit = "m²" if worst.max_int > 0 else "m"
+        out.append(
+            Moment(
+                "worst_int",
+                "worst Int",
+                worst.t_max_int,
+                worst.other,
+                f"{worst.max_int:.3g} {unit}",
+            )
+        )
+    gaps = [(float(-p.int[i]), i, p) for p in ev.pairs for i in _closest_separated(p)]
+    if gaps:
+        d, i, p = min(gaps, key=lambda v: v[0])
+        out.append(Moment("closest_gap", "closest gap", float(p.t[i]), p.other, f"{d:.3g} m"))
+    for key, name, j in (("peak_j_long", "j_long", ev.j_long), ("peak_j_lat", "j_lat", ev.j_lat)):
+        k = int(np.argmax(np.abs(j)))
+        if abs(j[k]) < 1e-6:  # no jerk at all: nothing to point at
+            continue
+        out.append(Moment(key, name, float(ev.t[k]), None, f"{j[k]:+.3g} m/s³"))
+    return sorted(out, key=lambda m: m.t)
+
+
+def _closest_separated(p) -> list[int]:
+    """The step of a pair's smallest gap D over its separated steps (none if always overlapping)."""
+    sep = np.flatnonzero(~p.overlap)
+    return [int(sep[np.argmax(p.int[sep])])] if sep.size else []
+
+
+def jerk_noise_warning(ev: Evaluation) -> str | None:
+    """A sentence when the ego's jerks look like differentiated noise, else None.
+
+    A jerk is called noise-dominated when it changes sign more than
+    :data:`NOISE_RATE` times per second (positions differentiated three times
+    oscillate; a planned profile changes sign a few times per manoeuvre) and its
+    peak exceeds its threshold. The sentence says what smoothing would change:
+    the recorded speed and course Savitzky-Golay filtered with the evaluation's
+    window (or twice it plus one, when already smoothed) and order. Needs a
+    uniform time grid; None otherwise.
+    """
+    p = ev.params
+    steps = np.diff(ev.t)
+    if steps.size < 2 or steps.max() > 1.01 * steps.min():
+        return None
+    rate = {
+        name: np.count_nonzero(np.diff(np.sign(j)) != 0) / max(ev.t_global, 1e-9)
+        for name, j in (("j_long", ev.j_long), ("j_lat", ev.j_lat))
+    }
+    tau = {"j_long": p.tau_long, "j_lat": p.tau_lat}
+    peak = {"j_long": float(np.abs(ev.j_long).max()), "j_lat": float(np.abs(ev.j_lat).max())}
+    noisy = [n for n in rate if rate[n] > NOISE_RATE and peak[n] > tau[n]]
+    if not noisy:
+        return None
+    window = p.savgol_window if p.smoothing == "none" else 2 * p.savgol_window + 1
+    window = min(window, ev.t.size if ev.t.size % 2 else ev.t.size - 1)
+    lines = [
+        f"{n} changes sign {rate[n]:.1f} times per second: it is dominated by noise "
+        "from differentiating recorded positions"
+        for n in noisy
+    ]
+    if window > p.savgol_order:
+        from scipy.signal import savgol_filter  # slow to import: only when needed
+
+        agent = ev.scenario.agent(ev.ego)
+        speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
+        course = savgol_filter(
+            hold_course(agent.speed, agent.heading), window, p.savgol_order, mode="interp"
+        )
+        j = dict(zip(("j_long", "j_lat"), jerks(agent.t, speed, course), strict=True))
+        c_now = {"j_long": ev.c_longi, "j_lat": ev.c_lat}
+        changes = [
+            f"max |{n}| {peak[n]:.3g} → {np.abs(j[n]).max():.3g} m/s³ "
+            f"(margin to τ {c_now[n]:+.3g} → {np.abs(j[n]).max() - tau[n]:+.3g})"
+            for n in noisy
+        ]
+        lines.append(
+            f"with smoothing = savgol (window {window}, order {p.savgol_order}): "
+            + ", ".join(changes)
+        )
+    return "; ".join(lines) + "."

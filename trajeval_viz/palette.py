@@ -1,0 +1,77 @@
+"""Colours shared by the debugger's scene and plots and by the recordings (RGB 0-255).
+
+One meaning per colour: the ego is blue, the optimized track purple, an overlap
+red; every opponent keeps one colour of :data:`OPPONENTS` for a given scenario
+and ego, whatever the parameters (see :func:`opponent_colors`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .evaluation import align
+from .scenario import Scenario
+
+RGB = tuple[int, int, int]
+
+EGO: RGB = (37, 99, 235)
+OPTIMIZED: RGB = (147, 51, 234)
+OVERLAP: RGB = (220, 38, 38)
+GAP: RGB = (17, 24, 39)
+CANDIDATE: RGB = (107, 114, 128)
+MAP: RGB = (160, 160, 160)
+# opponents: saturated, distinct from the ego's blue, the optimized purple and overlap red
+OPPONENTS: tuple[RGB, ...] = (
+    (234, 138, 0),  # orange
+    (0, 150, 136),  # teal
+    (141, 85, 36),  # brown
+    (219, 39, 160),  # magenta
+    (101, 163, 13),  # lime
+    (8, 145, 178),  # cyan
+    (202, 160, 0),  # gold
+    (71, 85, 105),  # slate
+)
+
+
+def hex_color(rgb: RGB) -> str:
+    """'#rrggbb' for CSS and uPlot."""
+    return "#{:02x}{:02x}{:02x}".format(*rgb)
+
+
+def tint(rgb: RGB, amount: float) -> RGB:
+    """``rgb`` blended towards white by ``amount`` in [0, 1] (ghosts, faded tracks)."""
+    return tuple(int(round(c + (255 - c) * amount)) for c in rgb)  # type: ignore[return-value]
+
+
+def opponent_colors(scenario: Scenario, ego: str) -> dict[str, RGB]:
+    """One colour per agent other than ``ego``, stable for this scenario and ego.
+
+    Agents are ranked by their closest centre distance (m) to the ego over the
+    ego's time steps (those never present come last, then by id) and take the
+    palette in that order, so the nearest eight never share a colour. The rank
+    depends on the recorded tracks only, so no parameter change recolours an
+    opponent.
+    """
+    me = scenario.agent(ego)
+    closest = {}
+    for a in scenario.agents:
+        if a.id == ego:
+            continue
+        steps, x, y, _, _ = align(a, me.t)
+        d = np.hypot(x - me.x[steps], y - me.y[steps]) if steps.size else np.array([np.inf])
+        closest[a.id] = float(d.min())
+    ranked = sorted(closest, key=lambda i: (closest[i], i))
+    return {i: OPPONENTS[k % len(OPPONENTS)] for k, i in enumerate(ranked)}
+
+
+# plot families: jerks and the terms of Q (a comfort term has its jerk's colour)
+J_LONG: RGB = (14, 116, 144)
+J_LAT: RGB = (217, 119, 6)
+BEST_Q: RGB = (17, 24, 39)
+TERM_COLORS: dict[str, RGB] = {
+    "time": EGO,
+    "safety": OVERLAP,
+    "comfort_long": J_LONG,
+    "comfort_lat": J_LAT,
+}
+THRESHOLD: RGB = (120, 120, 120)
