@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from reference import reference_gap
 
@@ -24,6 +25,86 @@ ELLIPSES = st.builds(
     st.floats(0.5, 40.0),
     st.floats(1.0, 40.0),
     st.floats(-math.pi, math.pi),
+)
+
+# a fixed example sequence (derandomized), so that a failure reproduces on every run
+PINNED = settings(
+    derandomize=True,
+    deadline=None,
+    max_examples=150,
+    suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow],
+)
+
+Params = tuple[float, float, float, float, float]
+
+
+def _beside(
+    first: Params, rx: float, ry: float, heading: float, along: float, across: float
+) -> tuple[Params, Params]:
+    """first and an ellipse (rx, ry, heading) centred at (along, across) in first's
+    frame (m), heading relative to first's."""
+    cx, cy, _, _, th = first
+    c, s = math.cos(th), math.sin(th)
+    return first, (cx + c * along - s * across, cy + s * along + c * across, rx, ry, th + heading)
+
+
+def _side_by_side(first: Params, ratio: float, along: float, gap: float, flip: bool):
+    """A parallel ellipse beside ``first`` across its minor axis, offset by ``along``
+    (a fraction of the two major semi-axes) along it: separated by at least ``gap``."""
+    rx, ry = first[2], first[2] / ratio
+    across = (first[3] + ry + gap) * (-1 if flip else 1)
+    return _beside(first, rx, ry, math.pi if flip else 0.0, along * (first[2] + rx), across)
+
+
+def _end_to_end(first: Params, ratio: float, across: float, gap: float):
+    """A parallel ellipse ahead of ``first`` on its major axis, offset across it by
+    ``across`` (a fraction of the two minor semi-axes): separated by at least ``gap``."""
+    rx = first[2] / ratio
+    return _beside(first, rx, rx / 2, 0.0, first[2] + rx + gap, across * (first[3] + rx / 2))
+
+
+def _small_beside_long(rx: float, ratio: float, heading: float, along: float, gap: float):
+    """A small ellipse (any heading) beside a 40:1 one (40 m x 1 m), outside its strip."""
+    long = (0.0, 0.0, 40.0, 1.0, 0.0)
+    ry = rx / ratio
+    return _beside(long, rx, ry, heading, along, 1.0 + max(rx, ry) + gap)
+
+
+def _apart(pair: tuple[Params, Params], angle: float, spread: float):
+    """The second ellipse moved to ``spread`` times the sum of the largest semi-axes
+    from the first, in direction ``angle`` (separated or not: filter afterwards)."""
+    (a, b), reach = pair, max(pair[0][2:4]) + max(pair[1][2:4])
+    return a, (
+        a[0] + spread * reach * math.cos(angle),
+        a[1] + spread * reach * math.sin(angle),
+        *b[2:],
+    )
+
+
+def _disjoint(pair: tuple[Params, Params]) -> bool:
+    res = tv.interaction(tv.Ellipse(*pair[0]), tv.Ellipse(*pair[1]), method="exact")
+    return not bool(res.overlap) and float(res.distance) > 1e-6
+
+
+_FRACTION = st.floats(-1.5, 1.5)
+_GAP = st.floats(1e-4, 5.0)
+
+# separated pairs ((cx, cy, rx, ry, theta), (...)): random placements, long
+# ellipses side by side and end to end, a small ellipse beside a 40:1 one
+SEPARATED_PAIRS = st.one_of(
+    st.builds(
+        _apart, st.tuples(ELLIPSES, ELLIPSES), st.floats(-math.pi, math.pi), st.floats(0.3, 1.5)
+    ).filter(_disjoint),
+    st.builds(_side_by_side, ELLIPSES, st.floats(1.0, 40.0), _FRACTION, _GAP, st.booleans()),
+    st.builds(_end_to_end, ELLIPSES, st.floats(0.5, 4.0), _FRACTION, _GAP),
+    st.builds(
+        _small_beside_long,
+        st.floats(0.3, 2.0),
+        st.floats(1.0, 3.0),
+        st.floats(-math.pi, math.pi),
+        st.floats(-45.0, 45.0),
+        _GAP,
+    ),
 )
 
 

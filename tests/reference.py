@@ -7,7 +7,9 @@ Nothing here uses the library's algorithms:
   digits between breakpoints found by a dense scan and refined by bisection;
 * gap: the squared distance between parametrised boundary points is minimised
   on a 720 x 720 grid and polished by Newton's method in 40-digit arithmetic;
-* the paper's sampled algorithm is transcribed loop by loop from its equations.
+* the paper's sampled algorithm is transcribed loop by loop from its equations;
+* the sampled polygon is also built by a full sort of the inside samples
+  (:func:`argsort_polygon`), against which the library's merge is checked.
 """
 
 from __future__ import annotations
@@ -180,6 +182,44 @@ def _inside(p, q):
     return u * u + v * v <= 1.0
 
 
+def paper_polygon(e1, e2, n: int) -> list[tuple[float, float]]:
+    """The inside samples (ego's inside the opponent, then the opponent's inside
+    the ego) sorted by angle around their centroid, as the paper's area uses them."""
+    pv, po = _params(e1), _params(e2)
+    sv, so = _samples(pv, n), _samples(po, n)
+    return _sorted_around_centroid(
+        [q for q in sv if _inside(po, q)] + [q for q in so if _inside(pv, q)]
+    )
+
+
+def _sorted_around_centroid(pts):
+    if not pts:
+        return []
+    gx = sum(q[0] for q in pts) / len(pts)
+    gy = sum(q[1] for q in pts) / len(pts)
+    return sorted(pts, key=lambda q: math.atan2(q[1] - gy, q[0] - gx))
+
+
+def argsort_polygon(pts: np.ndarray, inside: np.ndarray):
+    """The sampled polygon by a full sort: the masked points of each row of pts
+    (H, K, 2), inside (H, K), sorted by atan2 around their centroid, and the
+    shoelace area. Returns the area (H,), the vertices (H, k, 2) (NaN-padded,
+    k the largest count) and the count (H,)."""
+    count = inside.sum(axis=1)
+    weights = inside / np.maximum(count, 1)[:, None]
+    gx = np.sum(weights * pts[..., 0], axis=1, keepdims=True)
+    gy = np.sum(weights * pts[..., 1], axis=1, keepdims=True)
+    x, y = pts[..., 0] - gx, pts[..., 1] - gy
+    order = np.argsort(np.where(inside, np.arctan2(y, x), np.inf), axis=1)[:, : max(count.max(), 1)]
+    x, y = np.take_along_axis(x, order, 1), np.take_along_axis(y, order, 1)
+    valid = np.arange(x.shape[1])[None, :] < count[:, None]
+    last = np.arange(x.shape[1])[None, :] == (count - 1)[:, None]
+    x1 = np.where(last, x[:, :1], np.roll(x, -1, axis=1))
+    y1 = np.where(last, y[:, :1], np.roll(y, -1, axis=1))
+    area = 0.5 * np.sum(np.where(valid, x * y1 - x1 * y, 0.0), axis=1)
+    return area, np.where(valid[..., None], np.stack((x + gx, y + gy), -1), np.nan), count
+
+
 def paper_transcription(e1, e2, n: int, literal: bool) -> tuple[bool, float, float]:
     """(overlap, A, D) of one pair, written as plainly as the equations."""
     pv, po = _params(e1), _params(e2)
@@ -190,32 +230,66 @@ def paper_transcription(e1, e2, n: int, literal: bool) -> tuple[bool, float, flo
     if not literal:
         overlap = overlap or len(ego_in) > 0 or _inside(po, pv[:2]) or _inside(pv, po[:2])
     if overlap:
-        pts = ego_in + opp_in
+        pts = _sorted_around_centroid(ego_in + opp_in)
         if len(pts) < 3:
             return True, 0.0, 0.0
         gx = sum(q[0] for q in pts) / len(pts)
         gy = sum(q[1] for q in pts) / len(pts)
-        pts = sorted(pts, key=lambda q: math.atan2(q[1] - gy, q[0] - gx))
         s = 0.0
         for k in range(len(pts)):
             x0, y0 = pts[k][0] - gx, pts[k][1] - gy
             x1, y1 = pts[(k + 1) % len(pts)][0] - gx, pts[(k + 1) % len(pts)][1] - gy
             s += x0 * y1 - x1 * y0
         return True, 0.5 * s, 0.0
-    dx, dy = po[0] - pv[0], po[1] - pv[1]
-    norm = math.hypot(dx, dy)
-    ux, uy = (dx / norm, dy / norm) if norm > 0 else (1.0, 0.0)
+    n_v = _nearest_projection(pv, so)[0]
+    n_o = _nearest_projection(po, sv)[0]
+    return False, 0.0, math.hypot(n_v[0] - n_o[0], n_v[1] - n_o[1])
 
-    def closest(samples, centre, ux, uy):
-        best, best_q = math.inf, None
-        for q in samples:
-            rx, ry = q[0] - centre[0], q[1] - centre[1]
-            r = math.hypot(rx, ry)
-            m = (rx / r - ux) ** 2 + (ry / r - uy) ** 2
-            if m < best:
-                best, best_q = m, q
-        return best_q
 
-    nv = closest(sv, pv, ux, uy)
-    no = closest(so, po, -ux, -uy)
-    return False, 0.0, math.hypot(no[0] - nv[0], no[1] - nv[1])
+def paper_gap_alternatives(e1, e2, n: int, rel: float = 1e-9) -> list[float]:
+    """Every D the published equations allow when an argmin is tied up to ``rel``
+    (mirror-symmetric pairs): one value per choice of k-bar* and k*."""
+    pv, po = _params(e1), _params(e2)
+    sv, so = _samples(pv, n), _samples(po, n)
+    return [
+        math.hypot(a[0] - b[0], a[1] - b[1])
+        for a in _nearest_projection(pv, so, rel)
+        for b in _nearest_projection(po, sv, rel)
+    ]
+
+
+def _unit_frame(p, q):
+    """Delta-tilde: the point q in the frame where ellipse p is the unit circle."""
+    cx, cy, a, b, th = p
+    dx, dy = q[0] - cx, q[1] - cy
+    return (
+        (math.cos(th) * dx + math.sin(th) * dy) / a,
+        (-math.sin(th) * dx + math.cos(th) * dy) / b,
+    )
+
+
+def _radial_projection(p, q):
+    """P_zeta(q): from the centre of ellipse p along the ray through q onto its
+    boundary, c + R(theta) diag(a, b) Delta-tilde / |Delta-tilde|; None at the centre."""
+    cx, cy, a, b, th = p
+    d1, d2 = _unit_frame(p, q)
+    norm = math.sqrt(d1 * d1 + d2 * d2)
+    if norm == 0.0:
+        return None
+    w1, w2 = a * d1 / norm, b * d2 / norm
+    return cx + math.cos(th) * w1 - math.sin(th) * w2, cy + math.sin(th) * w1 + math.cos(th) * w2
+
+
+def _nearest_projection(p, samples, rel: float = 0.0):
+    """P_zeta(m*) for m* = argmin over the samples m of |P_zeta(m) - m|^2 (the first
+    minimum), followed by the projections of every sample within ``rel`` of it."""
+    scored = []
+    for m in samples:
+        proj = _radial_projection(p, m)
+        if proj is not None:
+            scored.append(((proj[0] - m[0]) ** 2 + (proj[1] - m[1]) ** 2, proj))
+    best_cost, best = scored[0]
+    for cost, proj in scored:
+        if cost < best_cost:
+            best_cost, best = cost, proj
+    return [best] + [q for c, q in scored if q is not best and c <= best_cost * (1 + rel)]

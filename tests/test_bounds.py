@@ -5,12 +5,18 @@ import math
 import numpy as np
 import pytest
 from cases import ELLIPSES as ellipses
-from cases import generate
+from cases import PINNED, SEPARATED_PAIRS, generate
 from hypothesis import given, settings
 
 import trajeval_viz as tv
-from trajeval_viz.safety.bounds import gap_lower_bound, interaction_upper_bound
+from trajeval_viz.safety.bounds import (
+    circle_gap,
+    gap_lower_bound,
+    interaction_upper_bound,
+    refined_upper_bound,
+)
 from trajeval_viz.safety.interaction import max_interaction
+from trajeval_viz.safety.paper import radial_gap
 
 CASES = generate()
 _batch = tv.Ellipse.concatenate
@@ -53,6 +59,26 @@ def test_bounds_hold_for_any_pair(a, b):
     for method in tv.METHODS:
         value = exact.value if method == "exact" else tv.interaction(e1, e2, method=method).value
         assert value <= bound + 1e-9 * (1 + abs(bound))
+
+
+@pytest.mark.parametrize("samples", [16, 64, 129])
+@PINNED
+@given(SEPARATED_PAIRS)
+def test_published_gap_respects_the_pruning_bounds(samples, pair):
+    """N_v and N_o are boundary points, so the published D is at least the true gap,
+    and Int = -D stays below every bound max_interaction prunes with; the gap of
+    pairs proven separated (radial_gap) is the one interaction() returns."""
+    e1, e2 = _batch([tv.Ellipse(*pair[0])]), _batch([tv.Ellipse(*pair[1])])
+    exact = tv.interaction(e1, e2, method="exact")
+    tol = 1e-12 * (1 + max(abs(v) for v in pair[0] + pair[1]))  # rounding of coordinates
+    for method in ("paper", "paper-literal"):
+        res = tv.interaction(e1, e2, samples, method)
+        assert not res.overlap[0]
+        assert res.distance[0] >= exact.distance[0] - tol
+        assert res.value[0] <= interaction_upper_bound(e1, e2)[0] + tol
+        assert res.value[0] <= refined_upper_bound(e1, e2)[0] + tol
+        assert circle_gap(e1, e2)[0] <= 0 or res.value[0] <= -circle_gap(e1, e2)[0] + tol
+        assert radial_gap(e1, e2, samples)[0][0] == res.distance[0]
 
 
 def _passing_tracks(rng: np.random.Generator, groups: int, steps: int):
