@@ -33,11 +33,10 @@ def frame(client: viser.ClientHandle, lo: np.ndarray, hi: np.ndarray) -> None:
 
 def action_box(s: Session, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The ground box (lo, hi) around the ego and the worst opponent within
-    :data:`WINDOW` of ``t`` (default: the worst moment; the ego alone if none)."""
+    :data:`WINDOW` of ``t`` (default: the current time; the ego alone if no opponent)."""
     ev = s.evaluation
     worst = ev.worst
-    if t is None:
-        t = worst.t_max_int if worst is not None else s.time
+    t = s.time if t is None else t
     sc = s.shown_scenario()
     ids = [s.ego] + ([worst.other] if worst is not None else [])
     ts = np.linspace(t - WINDOW, t + WINDOW, 9)

@@ -96,8 +96,8 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
     window = p.savgol_window if p.smoothing == "none" else 2 * p.savgol_window + 1
     window = min(window, ev.t.size if ev.t.size % 2 else ev.t.size - 1)
     lines = [
-        f"{n} changes sign {rate[n]:.1f} times per second: it is dominated by noise "
-        "from differentiating recorded positions"
+        f"{n} changes sign {rate[n]:.1f} times per second: noise from differentiating "
+        "recorded positions"
         for n in noisy
     ]
     if window > p.savgol_order:

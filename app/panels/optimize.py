@@ -200,10 +200,13 @@ class OptimizePanel(Panel):
         if opt is None:
             return
         k = int(self.iter_slider.value)
-        track = opt.best_track(k)
-        self.app.scene.show_track(
-            np.stack((track.x, track.y), -1), zone_outlines_of(track, opt.problem.params)
-        )
+        if k == len(opt.history) - 1:  # the final best: that is the optimized track shown
+            self.app.scene.hide_track()
+        else:
+            track = opt.best_track(k)
+            self.app.scene.show_track(
+                np.stack((track.x, track.y), -1), zone_outlines_of(track, opt.problem.params)
+            )
         plots.apply(self.conv_plot, plots.convergence_plot(self._best, opt.best_terms, k))
         self.conv_legend.content = (
             f'<div class="tv-plot-legend">{plots.convergence_legend(opt.best_terms)}<br>'

@@ -81,9 +81,10 @@ class ScenarioPanel(Panel):
     def sync(self) -> None:
         s = self.s
         names = tuple(bundled_scenarios()) + tuple(self._uploaded())
-        self.scenario_dd.options = names or ("-",)
-        if s.scenario.name in names:
-            self.scenario_dd.value = s.scenario.name
+        if s.scenario.name not in names:  # opened from the command line: say which
+            names = (s.scenario.name,) + names
+        self.scenario_dd.options = names
+        self.scenario_dd.value = s.scenario.name
         self.ego_dd.options = tuple(s.scenario.ids)
         self.ego_dd.value = s.ego
         self._sync_opponents()
