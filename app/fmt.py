@@ -35,13 +35,13 @@ def interaction(v: float | None) -> str:
     return num(v, "m²") if v > 0 else num(v, "m")
 
 
-def short_id(agent: str) -> str:
+def short_id(agent: str, limit: int = ID_CHARS) -> str:
     """An id that fits a table cell: the first and last characters of a long one."""
-    if len(agent) <= ID_CHARS:
+    if len(agent) <= limit:
         return agent
-    return f"{agent[: ID_CHARS // 2 - 1]}…{agent[-(ID_CHARS // 2 - 1) :]}"
+    return f"{agent[: limit // 2 - 1]}…{agent[-(limit // 2 - 1) :]}"
 
 
-def id_html(agent: str) -> str:
+def id_html(agent: str, limit: int = ID_CHARS) -> str:
     """The short id as HTML, in full on hover."""
-    return f'<span title="{html.escape(agent)}">{html.escape(short_id(agent))}</span>'
+    return f'<span title="{html.escape(agent)}">{html.escape(short_id(agent, limit))}</span>'

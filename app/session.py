@@ -49,6 +49,7 @@ class Session:
     noise_warning: str | None = None  # of the evaluation's jerks
     colors: dict[str, RGB] = field(default_factory=dict)  # per opponent, stable per scenario
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
+    _noise_key: tuple = field(default=(), repr=False)
 
     @staticmethod
     def open(
@@ -126,7 +127,12 @@ class Session:
                 self.colors = opponent_colors(self.scenario, self.ego)
             self.evaluation = ev
             self.moments = named_moments(ev)
-            self.noise_warning = jerk_noise_warning(ev) if self.shown == ORIGINAL else None
+            p = ev.params  # the warning depends on the ego track, smoothing and tau only
+            key = (self.shown, self.scenario.name, self.ego, p.smoothing, p.savgol_window,
+                   p.savgol_order, p.tau_long, p.tau_lat)  # fmt: skip
+            if key != self._noise_key:
+                self._noise_key = key
+                self.noise_warning = jerk_noise_warning(ev) if self.shown == ORIGINAL else None
             self.time_index = min(self.time_index, ev.t.size - 1)
             return ev
 

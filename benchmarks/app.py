@@ -14,13 +14,21 @@ import statistics
 import time
 
 import trajeval_viz.data
+from common import AV2
 from trajeval_viz_app import DebuggerApp, Session
 
 import trajeval_viz as tv
 
 
 def main() -> None:
-    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
+    for path in (trajeval_viz.data.DEFAULT_SCENARIO, AV2):
+        if path.exists():
+            print(f"--- {path.name}")
+            measure(path)
+
+
+def measure(path) -> None:
+    app = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
     try:
         change, move, bare = [], [], []
         for i in range(21):

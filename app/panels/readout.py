@@ -125,7 +125,7 @@ class ReadoutPanel(Panel):
             else ", ".join(id_html(o) for o in s.opponents)
         )
         return (
-            f'<div class="tv-state"><b>{id_html(s.scenario.name)}</b> · ego '
+            f'<div class="tv-state"><b>{id_html(s.scenario.name, 30)}</b> · ego '
             f"<b>{id_html(s.ego)}</b> vs {opponents}<br>showing the "
             f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
             f"track ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
