@@ -107,21 +107,31 @@ def _unit_map(src: Ellipse, dst: Ellipse) -> Array:
     return np.stack((np.stack(row1, -1), np.stack(row2, -1)), axis=1)
 
 
-def _world_map(e: Ellipse) -> Array:
-    """The affine map taking e's sample directions to its boundary points (m), (B, 2, 3)."""
-    c, s = np.cos(e.theta), np.sin(e.theta)
-    return np.stack((e.rx * c, -e.ry * s, e.cx, e.rx * s, e.ry * c, e.cy), -1).reshape(-1, 2, 3)
+# samples per block of the (rows, N) work arrays: small enough to stay in cache, and
+# to keep each matrix product single-threaded (threads only cost on a busy machine)
+_BLOCK = 1 << 14
 
 
-def _apply(m: Array, basis: Array) -> Array:
-    """Affine maps m (B, 2, 3) applied to the sample basis (3, N): (B, 2, N)."""
-    return (m.reshape(-1, 3) @ basis).reshape(m.shape[0], 2, basis.shape[1])
+def _blocks(rows: int, samples: int) -> list[slice]:
+    """Consecutive row slices of at most ``_BLOCK`` samples each (at least one row)."""
+    step = max(1, _BLOCK // samples)
+    return [slice(start, min(start + step, rows)) for start in range(0, rows, step)]
 
 
 def _sample_levels(src: Ellipse, dst: Ellipse, basis: Array) -> Array:
     """Implicit level ``|u|^2`` of ``src``'s boundary samples in ``dst`` (<= 1 inside), (B, N)."""
-    u = _apply(_unit_map(src, dst), basis)
-    return u[:, 0] ** 2 + u[:, 1] ** 2
+    m = np.ascontiguousarray(_unit_map(src, dst).transpose(1, 0, 2))
+    level = np.empty((m.shape[1], basis.shape[1]))
+    blocks = _blocks(*level.shape)
+    work = np.empty((blocks[0].stop if blocks else 0, basis.shape[1]))
+    for rows in blocks:
+        a, b = level[rows], work[: rows.stop - rows.start]
+        np.matmul(m[0, rows], basis, out=a)
+        np.matmul(m[1, rows], basis, out=b)
+        a *= a
+        b *= b
+        a += b
+    return level
 
 
 def _inside_polygon(
@@ -135,37 +145,56 @@ def _inside_polygon(
     vertices (H, K, 2) in m with K the largest count (the first ``count``
     valid, the rest NaN) and the count (H,).
 
-    Without a sort of all samples: every inside sample lies on the boundary of
-    the convex overlap, so each ellipse's inside samples, in sample order, are
-    already in cyclic angular order around the centroid (at most two runs of
-    indices). Each is rotated to start at its smallest angle and the two sorted
-    sequences are merged by binary search (ties put v's sample first).
+    An arc merge, not a sort of all samples: every inside sample lies on the
+    boundary of the convex overlap, so consecutive inside samples of one
+    ellipse are consecutive in angle around the centroid. Each ellipse's inside
+    samples are cut into arcs (runs of consecutive sample indices, also cut
+    where the angle wraps at -pi); the arcs of a pair (at most four, and the
+    cuts) are put in order of their first angle. Rows where that order is not
+    sorted (two crossings between neighbouring samples, ties, or no overlap
+    geometry) are sorted instead.
     """
     h = v_in.shape[0]
     a, b = _Inside.of(v, v_in, basis), _Inside.of(o, o_in, basis)
     count = a.count + b.count
-    total = count.sum()
     g = _centroid((a, b), count)
-    keys_a, position_a = a.angular_order(g)
-    keys_b, position_b = b.angular_order(g)
-    sorted_b = np.empty_like(keys_b)
-    sorted_b[b.start[b.row] + position_b] = keys_b
-    at_a = a.start[a.row] + position_a + np.searchsorted(sorted_b, keys_a)
-    # b's samples, in their sorted order, fill the places a's leave free
-    ordered = np.empty(total, dtype=np.complex128)
-    ordered[at_a] = a.z
-    free = np.ones(total, dtype=bool)
-    free[at_a] = False
-    b_sorted = np.empty_like(b.z)
-    b_sorted[b.start[b.row] + position_b] = b.z
-    ordered[free] = b_sorted
-    row = np.repeat(np.arange(h), count)
+    angle_a, angle_b = a.angles(g), b.angles(g)
+    arc = np.concatenate((a.arc_starts(angle_a), a.row.size + b.arc_starts(angle_b)))
+    row = np.concatenate((a.row, b.row))
+    angle = np.concatenate((angle_a, angle_b))
+    length = np.diff(np.append(arc, row.size))
+    # arcs by (pair, first angle): angles lie in [-pi, pi], so 8 * row + angle orders
+    # the rows apart; its rounding can only swap arcs of nearly equal first angles,
+    # which leaves a descent that the check below sorts out
+    order = np.argsort(8.0 * row[arc] + angle[arc], kind="stable")
+    # laid out in that order the rows stay contiguous, so a plain running sum places them
+    shift = np.empty_like(order)
+    shift[order] = np.cumsum(length[order]) - length[order]
+    shift -= arc
+    at = np.arange(row.size) + np.repeat(shift, length)
+    ordered = np.empty(row.size, dtype=np.complex128)
+    ordered[at] = np.concatenate((a.z, b.z))
+    sorted_angle = np.empty(row.size)
+    sorted_angle[at] = angle
+    sorted_row = np.repeat(np.arange(h), count)
+    _sort_unsorted_rows(ordered, sorted_angle, sorted_row)
     start = _starts(count)
     return (
-        _shoelace(ordered - g[row], row, start, count),
-        _padded(ordered, row, start, count),
+        _shoelace(ordered - g[sorted_row], sorted_row, start, count),
+        _padded(ordered, sorted_row, start, count),
         count,
     )
+
+
+def _sort_unsorted_rows(z: np.ndarray, angle: Array, row: np.ndarray) -> None:
+    """Sort by angle, in place, the rows of the row-major ragged z whose angles
+    (flat, same layout) are not ascending."""
+    down = np.flatnonzero((angle[1:] < angle[:-1]) & (row[1:] == row[:-1]))
+    if down.size == 0:
+        return
+    redo = np.flatnonzero(np.isin(row, row[down]))
+    order = redo[np.lexsort((angle[redo], row[redo]))]
+    z[redo] = z[order]
 
 
 def _starts(count: np.ndarray) -> np.ndarray:
@@ -204,57 +233,38 @@ def _padded(z: np.ndarray, row: np.ndarray, start: np.ndarray, count: np.ndarray
 class _Inside:
     """One ellipse's inside samples of H pairs, flat in row-major order (M,).
 
-    z: the samples as x + iy (m); row: their pair; start, count: (H,) each
-    row's first flat index and its number of samples.
+    z: the samples as x + iy (m); row: their pair; index: their sample
+    index; count: (H,) each row's number of samples.
     """
 
     z: np.ndarray
     row: np.ndarray
-    start: np.ndarray
+    index: np.ndarray
     count: np.ndarray
 
     @staticmethod
     def of(e: Ellipse, inside: np.ndarray, basis: Array) -> _Inside:
         """The samples of ``e`` (H,) where ``inside`` (H, N)."""
-        pts = _apply(_world_map(e), basis)
-        flat = np.flatnonzero(inside)
-        row = flat // inside.shape[1]
-        z = np.empty(flat.size, dtype=np.complex128)
-        z.real = pts[:, 0].reshape(-1)[flat]
-        z.imag = pts[:, 1].reshape(-1)[flat]
-        count = np.bincount(row, minlength=inside.shape[0])
-        return _Inside(z, row, _starts(count), count)
+        row, index = np.divmod(np.flatnonzero(inside), inside.shape[1])
+        c, s = np.cos(e.theta), np.sin(e.theta)
+        cos_phi, sin_phi = basis[0, index], basis[1, index]
+        z = np.empty(row.size, dtype=np.complex128)
+        z.real = (e.rx * c)[row] * cos_phi - (e.ry * s)[row] * sin_phi + e.cx[row]
+        z.imag = (e.rx * s)[row] * cos_phi + (e.ry * c)[row] * sin_phi + e.cy[row]
+        return _Inside(z, row, index, np.bincount(row, minlength=inside.shape[0]))
 
-    def angular_order(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Keys (row + i angle around the centroid g (H,) complex; numpy orders complex
-        numbers lexicographically) and each sample's place in its row's ascending order.
-
-        The samples of a row are in cyclic ascending order, so the row's sorted
-        order starts after its one cyclic descent. A row with more than one
-        descent, or with equal angles only (a centroid on the boundary:
-        collinear or repeated points), is sorted instead.
-        """
+    def angles(self, g: np.ndarray) -> Array:
+        """atan2 angle (rad) of each sample around its pair's centroid g (H,) complex."""
         d = self.z - g[self.row]
-        angle = np.arctan2(d.imag, d.real)
-        keys = np.empty(angle.size, dtype=np.complex128)
-        keys.real, keys.imag = self.row, angle
-        index = np.arange(angle.size)
-        local = index - self.start[self.row]
-        size = self.count[self.row]
-        successor = np.where(local == size - 1, self.start[self.row], index + 1)
-        descent = angle[successor] < angle
-        lowest = np.zeros(self.count.size, dtype=np.int64)
-        lowest[self.row[descent]] = local[successor[descent]]
-        position = local - lowest[self.row]
-        position[position < 0] += size[position < 0]
-        descents = np.bincount(self.row[descent], minlength=self.count.size)
-        irregular = np.flatnonzero(((descents != 1) & (self.count > 1))[self.row])
-        if irregular.size:
-            order = irregular[np.lexsort((angle[irregular], self.row[irregular]))]
-            position[order] = (
-                index[: order.size] - _starts(np.bincount(self.row[order]))[self.row[order]]
-            )
-        return keys, position
+        return np.arctan2(d.imag, d.real)
+
+    def arc_starts(self, angle: Array) -> np.ndarray:
+        """Flat indices where an arc starts: a row's first sample, a sample whose
+        predecessor is not the previous sample index, or whose angle is smaller."""
+        cut = np.ones(self.row.size, dtype=bool)
+        cut[1:] = (self.row[1:] != self.row[:-1]) | (self.index[1:] != self.index[:-1] + 1)
+        cut[1:] |= angle[1:] < angle[:-1]
+        return np.flatnonzero(cut)
 
 
 def radial_gap(ego: Ellipse, opp: Ellipse, samples: int) -> tuple[Array, Array, Array]:
@@ -272,10 +282,6 @@ def _published_gap(ego: Ellipse, opp: Ellipse, basis: Array) -> tuple[Array, Arr
     )
     n_v, n_o = ends[:g], ends[g:]
     return np.hypot(*(n_v - n_o).T), n_v, n_o
-
-
-# pairs per block of the gap's (block, N) work arrays, small enough to stay in cache
-_BLOCK = 256
 
 
 def _nearest_projection(src: Ellipse, dst: Ellipse, basis: Array) -> Array:
@@ -304,11 +310,11 @@ def _argmin_cost(m: Array, rx2: Array, ry2: Array, basis: Array) -> np.ndarray:
     """
     g, n = m.shape[1], basis.shape[1]
     k = np.empty(g, dtype=np.int64)
-    u1, u2, t, q = np.empty((4, min(g, _BLOCK), n))
+    blocks = _blocks(g, n)
+    u1, u2, t, q = np.empty((4, blocks[0].stop if blocks else 0, n))
     with np.errstate(divide="ignore", invalid="ignore"):
-        for start in range(0, g, _BLOCK):
-            rows = slice(start, min(start + _BLOCK, g))
-            size = rows.stop - start
+        for rows in blocks:
+            size = rows.stop - rows.start
             a, b, c, d = u1[:size], u2[:size], t[:size], q[:size]
             np.matmul(m[0, rows], basis, out=a)
             np.matmul(m[1, rows], basis, out=b)
