@@ -3,9 +3,10 @@
 900 realistic car-zone pairs (benchmarks.common.realistic_pairs, 300 of them
 moved to a thin overlap of 0.01-0.3 m penetration depth along their
 closest-point direction). Prints, for N = 16 ... 256 and both overlap tests:
-missed overlaps (all / thin), the area error on pairs both call overlapping,
-and the D error on pairs both call separated. The table in docs/metrics.md
-is this script's output.
+missed overlaps (all / thin) and the area error on pairs both call
+overlapping; then, for N = 16 ... 4096, the published D's relative error
+against the exact gap on pairs both call separated (median, 90th percentile,
+worst). The tables in docs/metrics.md are this script's output.
 
     python benchmarks/paper_accuracy.py
 """
@@ -46,9 +47,9 @@ def main() -> None:
     )
     print(
         "| N | method | missed overlaps | missed thin | false overlaps | area rel. err. "
-        "median / max | D rel. err. median / max |"
+        "median / max |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for n in (16, 32, 64, 128, 256):
         for method in ("paper-literal", "paper"):
             r = tv.interaction(ego, opp, samples=n, method=method)
@@ -57,19 +58,27 @@ def main() -> None:
             false = (~ov & r.overlap).sum()
             both = ov & r.overlap
             a_err = np.abs(r.area[both] - ex.area[both]) / ex.area[both]
-            sep = ~ov & ~r.overlap
-            d_err = (r.distance[sep] - ex.distance[sep]) / ex.distance[sep]
             print(
                 f"| {n} | {method} | {missed:.1%} | {missed_thin:.1%} | {false} | "
-                f"{np.median(a_err):.1%} / {a_err.max():.0%} | "
-                f"{np.median(d_err):+.0%} / {d_err.max():+.0%} |"
+                f"{np.median(a_err):.1%} / {a_err.max():.0%} |"
             )
-    r = tv.interaction(ego, opp, samples=4096, method="paper")
-    sep = ~ov & ~r.overlap
-    d_err = (r.distance[sep] - ex.distance[sep]) / ex.distance[sep]
+    print()
+    print("published D against the exact gap, pairs both call separated (paper method):")
+    print("| N | D rel. err. median | 90th percentile | worst | D < exact gap |")
+    print("|---|---|---|---|---|")
+    for n in (16, 32, 64, 128, 256, 1024, 4096):
+        r = tv.interaction(ego, opp, samples=n, method="paper")
+        sep = ~ov & ~r.overlap
+        d_err = (r.distance[sep] - ex.distance[sep]) / ex.distance[sep]
+        print(
+            f"| {n} | {np.median(d_err):+.1%} | {np.percentile(d_err, 90):+.0%} | "
+            f"{d_err.max():+.0%} | {np.sum(d_err < -1e-9)} |"
+        )
+    worst = np.flatnonzero(sep)[np.argmax(d_err)]
     print(
-        f"N = 4096, D relative error: median {np.median(d_err):+.0%}, "
-        f"90th percentile {np.percentile(d_err, 90):+.0%}, max {d_err.max():+.0%}"
+        f"worst at N = 4096: exact gap {ex.distance[worst]:.2f} m, D {r.distance[worst]:.2f} m; "
+        f"ego rx {float(ego.rx[worst]):.1f} m, opponent rx {float(opp.rx[worst]):.1f} m, "
+        f"relative heading {np.degrees(float(opp.theta[worst] - ego.theta[worst])) % 360:.0f} deg"
     )
     inside = tv.interaction(
         tv.Ellipse(0, 0, 2.25, 1.3), tv.Ellipse(0, 0, 47.0, 1.5), method="paper-literal"
