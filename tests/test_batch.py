@@ -11,7 +11,16 @@ import pytest
 import trajeval_viz.data
 
 import trajeval_viz as tv
-from trajeval_viz.batch import COLUMNS, evaluate_file, read_results, run_batch, top
+from trajeval_viz.batch import (
+    COLUMNS,
+    BatchError,
+    app_command,
+    connect,
+    evaluate_file,
+    read_results,
+    run_batch,
+    top,
+)
 
 BASE = json.loads((trajeval_viz.data.DATA_DIR / "intersection_yield.json").read_text())
 
@@ -68,14 +77,15 @@ def test_cluster_rows_equal_single_process_and_resume(folder, tmp_path):
     assert "colour: unknown field" in errors["unknown_field.json"]
     with out.open() as fh:
         assert tuple(next(csv.reader(fh))) == COLUMNS
-    # resume: nothing left to do; a new scenario is picked up alone
+    # resume: only the three failed files run again (and fail again, replacing their rows)
     again = run_batch([folder], out, workers=2)
-    assert again["skipped"] == 33 and again["rows"] == 0
+    assert again["skipped"] == 30 and again["retried"] == 3 and again["rows"] == 3
+    assert again["failed"] == 3 and len(read_results(out)) == 33
     d = json.loads(json.dumps(BASE))
     (folder / "late.json").write_text(json.dumps(d))
     try:
         third = run_batch([folder], out, workers=2)
-        assert third["skipped"] == 33 and third["rows"] == 1
+        assert third["skipped"] == 30 and third["rows"] == 4
         assert len(read_results(out)) == 34
     finally:
         (folder / "late.json").unlink()
@@ -182,3 +192,92 @@ def test_never_appends_to_a_foreign_file(folder, tmp_path, name):
     with pytest.raises(tv.ScenarioError, match="not a trajeval-viz results file"):
         run_batch([folder / "sub"], target, workers=1)
     assert target.read_bytes() == before
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_resume_retries_failed_files_and_replaces_their_rows(tmp_path, suffix):
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    broken = inputs / "fixed_later.json"
+    broken.write_text('{"name": ')
+    (inputs / "good.json").write_text(json.dumps(BASE))
+    out = tmp_path / f"r{suffix}"
+    first = run_batch([inputs], out, workers=1)
+    assert first["failed"] == 1 and first["errors"] == 1
+    broken.write_text(json.dumps(BASE))  # the user fixes the file
+    second = run_batch([inputs], out, workers=1)
+    assert second["skipped"] == 1 and second["retried"] == 1 and second["errors"] == 0
+    rows = read_results(out)
+    assert len(rows) == 2 and not any(r["error"] for r in rows)
+    assert {r["scenario"] for r in rows} == {str(broken), str(inputs / "good.json")}
+    assert list(tmp_path.glob("*.tmp")) == [] and list(tmp_path.glob("*.parts")) == []
+
+
+def test_nothing_to_evaluate_is_a_row_without_error(tmp_path):
+    path = str(trajeval_viz.data.DATA_DIR / "left_turn_profiles.json")
+    (row,) = evaluate_file(path)
+    assert row["error"] == "" and row["other"] == "" and row["max_int"] is None
+    assert row["ego"] == "balanced" and np.isfinite(row["q"])
+    counts = run_batch([path], tmp_path / "r.csv", workers=1)
+    assert counts["nothing"] == 1 and counts["errors"] == 0 and counts["failed"] == 0
+    (best,) = top(tmp_path / "r.csv", by="q")
+    assert "--against" not in app_command(best)
+
+
+def test_all_inputs_failing_exits_2_with_one_line(folder, tmp_path, capsys):
+    from trajeval_viz.cli import main
+
+    out = tmp_path / "r.csv"
+    assert main(["batch", str(folder / "sub"), "--out", str(out), "--ego", "nobody"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        err[-1]
+        == f"trajeval-viz: error: all 10 scenarios failed; the error column of {out} says why"
+    )
+    assert len(read_results(out)) == 10
+
+
+def test_an_unreachable_scheduler_is_one_line_quickly_and_writes_nothing(folder, tmp_path, capsys):
+    import socket
+    import time
+
+    from trajeval_viz.cli import main
+
+    with socket.socket() as closed:  # a free loopback port nobody listens on
+        closed.bind(("127.0.0.1", 0))
+        port = closed.getsockname()[1]
+    out = tmp_path / "r.csv"
+    start = time.perf_counter()
+    code = main(
+        ["batch", str(folder / "sub"), "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"]
+    )
+    assert code == 2 and time.perf_counter() - start < 10
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"--scheduler tcp://127.0.0.1:{port}: cannot connect" in err
+    assert not out.exists()
+
+
+def test_a_silent_server_is_not_a_scheduler(tmp_path):
+    import socket
+    import time
+
+    with socket.socket() as silent:  # accepts connections and never answers
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        start = time.perf_counter()
+        with pytest.raises(BatchError, match="no Dask scheduler answered within 1 s"):
+            connect(f"127.0.0.1:{silent.getsockname()[1]}", timeout=1.0)
+        assert time.perf_counter() - start < 5
+
+
+def test_results_files_are_checked_and_dask_missing_names_the_extra(tmp_path, monkeypatch):
+    import pyarrow as pa
+
+    pq.write_table(pa.table({"x": [1.0]}), tmp_path / "notav2.parquet")
+    with pytest.raises(tv.ScenarioError, match="not a trajeval-viz results file"):
+        top(tmp_path / "notav2.parquet")
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails
+    with pytest.raises(
+        BatchError, match=r"optional 'batch' extra: pip install 'trajeval-viz\[batch\]'"
+    ):
+        run_batch([tmp_path], tmp_path / "r.csv")

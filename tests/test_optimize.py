@@ -57,7 +57,11 @@ def test_ego_yields_and_stays_safe_and_comfortable(result):
         "seed",
         "particles",
         "iterations",
+        "iterations_run",
+        "stop_reason",
     }
+    assert d["iterations_run"] == d["iterations"] == 60 and d["stop_reason"] == "budget"
+    assert result.stopped() == "ran all 60 iterations (the budget)"
     assert set(d["after"]) == {"max_int", "c_safe", "t_global", "c_longi", "c_lat", "q", "v_min"}
 
 
@@ -100,6 +104,7 @@ def test_history_and_callback_and_cancel(scenario):
 
     r = tv.optimize(scenario, seed=1, particles=10, iterations=50, callback=cb)
     assert r.pso.cancelled and len(seen) == 6
+    assert r.stop_reason == "cancelled" and r.stopped() == "cancelled after 5 of 50 iterations"
     assert all(b <= a for a, b in zip(seen, seen[1:], strict=False))  # best-so-far never worsens
     assert r.history[-1].positions.shape == (10, r.problem.profile.size)
     tr = r.best_track(3)
@@ -280,3 +285,20 @@ def test_a_standing_ego_without_a_path_is_a_clear_error(scenario):
     sc = replace(scenario.with_ego_track(still), path=None)
     with pytest.raises(tv.ScenarioError, match="path: none given, and the ego's own track"):
         tv.optimize(sc, particles=4, iterations=1)
+
+
+def test_patience_stop_is_stated_with_the_iterations_run(capsys):
+    from trajeval_viz.cli import main
+
+    assert main(["optimize", "--iterations", "1000", "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["stop_reason"] == "patience" and d["iterations"] == 1000
+    k = d["iterations_run"]
+    assert 25 < k < 1000
+    assert main(["optimize", "--iterations", "1000"]) == 0
+    head = capsys.readouterr().out.splitlines()[:2]
+    assert head[0].endswith(f"40 particles x {k} iterations")
+    assert head[1] == (
+        f"swarm stopped after {k} of 1000 iterations (patience): Q improved by no more than "
+        f"1e-06 (relative) in the 25 iterations since iteration {k - 25}"
+    )

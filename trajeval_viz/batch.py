@@ -1,9 +1,11 @@
 """Batch evaluation of many scenario files on Dask, streamed to CSV or parquet.
 
 One row per ego-other pair (``COLUMNS``); a file that cannot be read or
-evaluated becomes one row with ``error`` filled. Results are written as each
-scenario finishes, so memory stays flat, and a re-run with the same output
-skips the scenarios already in it.
+evaluated becomes one row with ``error`` filled, and an ego with nothing to
+evaluate (no opponent) one row with ``other`` empty and no error. Results are
+written as each scenario finishes, so memory stays flat, and a re-run with the
+same output skips the scenarios already in it, except the failed ones: their
+error rows are replaced by the new attempt.
 
 Output safety: a CSV gets each scenario's rows in one flushed write (a
 trailing partial line left by a kill is dropped when resuming). A parquet
@@ -19,11 +21,14 @@ import io
 import json
 import math
 import os
+import socket
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlsplit
 
 from .scenario.errors import ScenarioError
 
@@ -48,6 +53,14 @@ COLUMNS = (
 )
 NUMERIC = COLUMNS[3:14]  # max_int ... q
 SUFFIXES = (".json", ".csv", ".parquet")
+CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
+DASK_MISSING = (
+    "batch needs Dask, from the optional 'batch' extra: pip install 'trajeval-viz[batch]'"
+)
+
+
+class BatchError(RuntimeError):
+    """The batch cannot run (Dask missing, scheduler unreachable): one line."""
 
 
 def discover(inputs: Iterable[str | Path], exclude: Iterable[Path] = ()) -> list[Path]:
@@ -114,17 +127,19 @@ def evaluate_file(
             egos = [ego]
         rows = []
         for e in egos:
-            rows += pair_rows(evaluate(sc, ego=e), str(path), params_text)
-        return rows or [_error_row(path, "no opponents to evaluate", method, params_text)]
+            ev = evaluate(sc, ego=e)
+            pairs = pair_rows(ev, str(path), params_text)
+            rows += pairs or [nothing_row(ev, str(path), params_text)]
+        return rows or [_error_row(path, "", method, params_text)]  # ego "all", no agent
     except Exception as err:  # noqa: BLE001 - a bad file is a row, the batch goes on
         text = str(err) if isinstance(err, ScenarioError) else f"{type(err).__name__}: {err}"
         return [_error_row(path, text, method, params_text)]
 
 
-def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
-    """The rows (``COLUMNS``, plus ``_steps``: the pair's time steps) of one evaluation."""
+def _ego_columns(ev, scenario: str, params: str) -> dict[str, Any]:
+    """The columns of an evaluation that do not depend on the opponent."""
     d = ev.to_dict()
-    common = {
+    return {
         "scenario": scenario,
         "ego": d["ego"],
         "method": ev.params.method,
@@ -134,6 +149,23 @@ def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
         "t_global": d["t_global"],
         "q": d["q"],
     }
+
+
+def nothing_row(ev, scenario: str, params: str = "{}") -> dict[str, Any]:
+    """The row of an ego with no opponent: its comfort, T_global and Q; ``other``
+    empty and no error (a distinct, successful status)."""
+    return {**dict.fromkeys(COLUMNS), **_ego_columns(ev, scenario, params), "other": ""}
+
+
+def is_nothing(row: dict[str, Any]) -> bool:
+    """A row of an ego with nothing to evaluate (see :func:`nothing_row`)."""
+    return not row.get("error") and not row.get("other")
+
+
+def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
+    """The rows (``COLUMNS``, plus ``_steps``: the pair's time steps) of one evaluation."""
+    d = ev.to_dict()
+    common = _ego_columns(ev, scenario, params)
     return [
         {
             **common,
@@ -146,29 +178,39 @@ def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
 
 
 def _error_row(path: str, error: str, method: str, params: str) -> dict[str, Any]:
+    """A row with only the file's columns and ``error`` (empty: nothing to evaluate)."""
     row = dict.fromkeys(COLUMNS)
     row.update(scenario=str(path), method=method, params=params, error=error.replace("\n", " "))
+    row["other"] = "" if not error else None
     return row
+
+
+def scenario_status(rows: Iterable[dict[str, Any]]) -> tuple[set[str], set[str]]:
+    """The scenarios of ``rows`` that are done (a row without error) and those that
+    failed (only error rows)."""
+    done, seen = set(), set()
+    for r in rows:
+        seen.add(r["scenario"])
+        if not r.get("error"):
+            done.add(r["scenario"])
+    return done, seen - done
 
 
 # --- output ----------------------------------------------------------------------
 
 
 class CsvSink:
-    """Appends rows to a CSV, one flushed write per scenario."""
+    """Appends rows to a CSV, one flushed write per scenario. Nothing is created
+    until the first write."""
 
     def __init__(self, path: Path):
         self.path = path
-        self.done = self._existing()
-        new = not path.exists() or path.stat().st_size == 0
-        self.fh = path.open("a", newline="", encoding="utf-8")
-        if new:
-            self.fh.write(",".join(COLUMNS) + "\n")
-            self.fh.flush()
+        self.fh = None
+        self.done, self.failed = scenario_status(self._existing())
 
-    def _existing(self) -> set[str]:
+    def _existing(self) -> list[dict[str, str]]:
         if not self.path.exists():
-            return set()
+            return []
         text = self.path.read_text(encoding="utf-8", errors="replace")
         if text and not text.startswith(",".join(COLUMNS)):
             raise ScenarioError(
@@ -179,9 +221,28 @@ class CsvSink:
         if text and not text.endswith("\n"):  # a partial line from an interrupted write
             text = text[: text.rfind("\n") + 1]
             self.path.write_text(text, encoding="utf-8")
-        return {r["scenario"] for r in csv.DictReader(io.StringIO(text))}
+        return list(csv.DictReader(io.StringIO(text)))
+
+    def forget(self, scenarios: set[str]) -> None:
+        """Drop the rows of ``scenarios`` (failed ones about to be tried again),
+        rewriting the file atomically."""
+        if not scenarios:
+            return
+        keep = [r for r in self._existing() if r["scenario"] not in scenarios]
+        buf = io.StringIO()
+        buf.write(",".join(COLUMNS) + "\n")  # as written, so the file reads the same
+        csv.DictWriter(buf, fieldnames=COLUMNS).writerows(keep)
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        tmp.write_text(buf.getvalue(), encoding="utf-8", newline="")
+        tmp.replace(self.path)
+        self.failed -= scenarios
 
     def write(self, rows: list[dict[str, Any]]) -> None:
+        if self.fh is None:
+            new = not self.path.exists() or self.path.stat().st_size == 0
+            self.fh = self.path.open("a", newline="", encoding="utf-8")
+            if new:
+                self.fh.write(",".join(COLUMNS) + "\n")
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=COLUMNS)
         for r in rows:
@@ -191,7 +252,8 @@ class CsvSink:
         os.fsync(self.fh.fileno())
 
     def close(self) -> None:
-        self.fh.close()
+        if self.fh is not None:
+            self.fh.close()
 
 
 def _csv_value(v: Any) -> Any:
@@ -203,16 +265,15 @@ def _csv_value(v: Any) -> Any:
 
 
 class ParquetSink:
-    """Keeps finished scenarios as part files; rewrites OUT atomically on each flush."""
+    """Keeps finished scenarios as part files; rewrites OUT atomically on each flush.
+    Nothing is created until the first write."""
 
     def __init__(self, path: Path, flush_every: float = 5.0):
         import pyarrow.parquet as pq
 
         self.pq = pq
         self.path, self.parts = path, path.with_name(path.name + ".parts")
-        self.parts.mkdir(exist_ok=True)
         self.flush_every, self._last = flush_every, time.monotonic()
-        self.done: set[str] = set()
         if path.exists():
             try:
                 names = pq.read_schema(path).names
@@ -224,12 +285,35 @@ class ParquetSink:
                     "",
                     "exists and is not a trajeval-viz results file; refusing to overwrite it",
                 )
-            self.done |= set(pq.read_table(path, columns=["scenario"]).column(0).to_pylist())
-        for part in self.parts.glob("*.parquet"):
-            self.done |= set(pq.read_table(part, columns=["scenario"]).column(0).to_pylist())
+        rows = [r for f in self._files() for r in self._status_rows(f)]
+        self.done, self.failed = scenario_status(rows)
         self._count = len(list(self.parts.glob("*.parquet")))
 
+    def _files(self) -> list[Path]:
+        """The output and the part files of an interrupted run."""
+        return ([self.path] if self.path.exists() else []) + sorted(self.parts.glob("*.parquet"))
+
+    def _status_rows(self, f: Path) -> list[dict[str, Any]]:
+        return self.pq.read_table(f, columns=["scenario", "error"]).to_pylist()
+
+    def forget(self, scenarios: set[str]) -> None:
+        """Drop the rows of ``scenarios`` (failed ones about to be tried again) from
+        the output and the part files, each rewritten atomically."""
+        if not scenarios:
+            return
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        for f in self._files():
+            table = self.pq.read_table(f)
+            drop = pc.is_in(table.column("scenario"), value_set=pa.array(sorted(scenarios)))
+            tmp = f.with_name(f.name + ".tmp")
+            self.pq.write_table(table.filter(pc.invert(drop)), tmp)
+            tmp.replace(f)
+        self.failed -= scenarios
+
     def write(self, rows: list[dict[str, Any]]) -> None:
+        self.parts.mkdir(exist_ok=True)
         self.pq.write_table(_table(rows), self.parts / f"{self._count:08d}.parquet")
         self._count += 1
         if time.monotonic() - self._last > self.flush_every:
@@ -238,6 +322,8 @@ class ParquetSink:
     def flush(self) -> None:
         import pyarrow as pa
 
+        if not self.parts.exists():
+            return
         tables = [self.pq.read_table(self.path)] if self.path.exists() else []
         parts = sorted(self.parts.glob("*.parquet"))
         tables += [self.pq.read_table(p) for p in parts]
@@ -290,34 +376,45 @@ def run_batch(
     """Evaluate every scenario under ``inputs`` on Dask and stream rows to ``out``.
 
     A local cluster of ``workers`` processes unless ``scheduler`` names an
-    existing one. Returns counts: scenarios, skipped (already in ``out``),
-    rows, errors, pair_steps (time steps evaluated over all pairs).
+    existing one. Scenarios already in ``out`` are skipped, except failed ones
+    (only error rows), which run again and replace their rows. Returns counts:
+    scenarios, skipped (done in ``out``), retried (failed in ``out``, run again),
+    rows, errors (error rows), failed (scenarios of this run with only error
+    rows), nothing (scenarios with nothing to evaluate), pair_steps (time steps
+    evaluated over all pairs). Raises :class:`BatchError` when Dask is missing
+    or ``scheduler`` does not answer; nothing is written then.
     """
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import LocalCluster, as_completed
     except ImportError:
-        raise ScenarioError(
-            "--scheduler", "", "batch needs Dask: pip install 'trajeval-viz[batch]'"
-        ) from None
+        raise BatchError(DASK_MISSING) from None
     out = Path(out)
     files = discover(inputs, exclude=[out])
+    if not files:
+        names = ", ".join(str(i) for i in inputs)
+        raise ScenarioError(names, "", f"no scenario files ({', '.join(SUFFIXES)}) found")
     sink = open_sink(out)
     todo = [f for f in files if str(f) not in sink.done]
+    retry = sink.failed & {str(f) for f in todo}
     counts = {
         "scenarios": len(files),
         "skipped": len(files) - len(todo),
+        "retried": len(retry),
         "rows": 0,
         "errors": 0,
+        "failed": 0,
+        "nothing": 0,
         "pair_steps": 0,
     }
-    cluster = None
     if not todo:
-        sink.close()
         return counts
+    client = connect(scheduler) if scheduler else None
+    cluster = None
+    sink.forget(retry)
     try:
-        if scheduler:
-            client = Client(scheduler, timeout="20s")
-        else:
+        if client is None:
+            from dask.distributed import Client
+
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
             )
@@ -338,17 +435,58 @@ def run_batch(
             finished += 1
             counts["rows"] += len(rows)
             counts["errors"] += sum(1 for r in rows if r.get("error"))
+            counts["failed"] += all(r.get("error") for r in rows)
+            counts["nothing"] += all(is_nothing(r) for r in rows)
             counts["pair_steps"] += sum(r.get("_steps") or 0 for r in rows)
             if progress:
                 progress(finished, len(todo), counts["rows"])
             for f in _take(pending, 1):
                 running.add(client.submit(evaluate_file, str(f), ego, changes, pure=False))
-        client.close()
     finally:
+        if client is not None:
+            client.close()
         sink.close()
         if cluster is not None:
             cluster.close()
     return counts
+
+
+def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
+    """A Dask client of the scheduler at ``scheduler`` (``tcp://HOST:PORT`` or
+    ``HOST:PORT``); :class:`BatchError` in at most about ``timeout`` s if it does
+    not answer. A TCP address is probed first, so a closed port fails at once."""
+    from dask.distributed import Client
+
+    address = scheduler if "://" in scheduler else f"tcp://{scheduler}"
+    parts = urlsplit(address)
+    try:
+        host, port = parts.hostname, parts.port or 8786
+    except ValueError:
+        raise BatchError(f"--scheduler {scheduler}: not an address tcp://HOST:PORT") from None
+    if parts.scheme == "tcp" and host:
+        try:
+            socket.create_connection((host, port), timeout=timeout).close()
+        except OSError as err:
+            raise BatchError(f"--scheduler {scheduler}: cannot connect ({err})") from None
+    # Client's own timeout does not cover a server that accepts and never answers:
+    # wait for it in a daemon thread, which cannot keep the process alive.
+    result: dict[str, Any] = {}
+
+    def attempt() -> None:
+        try:
+            result["client"] = Client(address, timeout=f"{timeout}s")
+        except Exception as err:  # noqa: BLE001 - reported below as one line
+            result["error"] = err
+
+    thread = threading.Thread(target=attempt, daemon=True)
+    thread.start()
+    thread.join(timeout + 1.0)
+    if "client" in result:
+        return result["client"]
+    why = f" ({result['error']})" if "error" in result else ""
+    raise BatchError(
+        f"--scheduler {scheduler}: no Dask scheduler answered within {timeout:g} s{why}"
+    )
 
 
 def _take(it, n: int) -> list:
@@ -384,6 +522,12 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
     if p.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 
+        try:
+            names = pq.read_schema(p).names
+        except Exception:  # noqa: BLE001 - any unreadable file is refused the same way
+            names = []
+        if names != list(COLUMNS):
+            raise ScenarioError(str(p), "", "not a trajeval-viz results file")
         return pq.read_table(p).to_pylist()
     if p.suffix.lower() != ".csv":
         raise ScenarioError(str(p), "", "results must be .csv or .parquet")
@@ -417,9 +561,9 @@ def app_command(row: dict[str, Any]) -> str:
     """The command line that opens this interaction in the debugger at its worst time."""
     import shlex
 
-    t = row.get("t_max_int")
+    t, other = row.get("t_max_int"), row.get("other")
     return (
         f"trajeval-viz app {shlex.quote(str(row['scenario']))} --ego {shlex.quote(str(row['ego']))}"
-        f" --against {shlex.quote(str(row['other']))}"
+        + (f" --against {shlex.quote(str(other))}" if other else "")
         + (f" --time {t:.2f}" if t is not None else "")
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -13,6 +14,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from . import __version__
+from .batch import NUMERIC
+from .limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLES, PATIENCE
 from .scenario.errors import ScenarioError
 
 if TYPE_CHECKING:
@@ -43,18 +46,24 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ego", help="ego agent id (Argoverse 2: also 'focal'); default: the scenario's"
     )
+    _override_args(p)
+
+
+def _override_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--set",
         dest="assignments",
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="override a parameter, e.g. --set ttc_th=2 --set beta.M=3 (repeatable)",
+        help="override a parameter, e.g. --set ttc_th=2 --set beta.M=3 (repeatable; "
+        "default: the scenario's parameters; keys in docs/scenario-format.md)",
     )
     p.add_argument(
         "--method",
         choices=["paper", "paper-literal", "exact"],
-        help="Int(t) geometry (shortcut for --set method=...)",
+        help="Int(t) geometry, a shortcut for --set method=... (default: the scenario's, "
+        "else paper)",
     )
 
 
@@ -75,7 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _scenario_args(ev)
     ev.add_argument("--against", nargs="+", metavar="ID", help="opponents (default: all others)")
-    ev.add_argument("--format", choices=["table", "json", "csv"], default="table")
+    ev.add_argument(
+        "--format",
+        choices=["table", "json", "csv"],
+        default="table",
+        help="table for reading, json (documented keys) or csv (the batch columns); default table",
+    )
     ev.set_defaults(run=_cmd_evaluate)
 
     op = sub.add_parser(
@@ -85,16 +99,37 @@ def build_parser() -> argparse.ArgumentParser:
         "psi(C_lat) over the ego's speed profile along its path.",
     )
     _scenario_args(op)
-    op.add_argument("--seed", type=int, default=0)
-    op.add_argument("--particles", type=int, default=40)
-    op.add_argument("--iterations", type=int, default=60)
-    op.add_argument("--format", choices=["table", "json"], default="table")
+    op.add_argument("--seed", type=int, default=0, help="random seed, >= 0 (default 0)")
+    op.add_argument(
+        "--particles",
+        type=int,
+        default=40,
+        help=f"swarm size, 2..{MAX_PARTICLES} (default 40)",
+    )
+    op.add_argument(
+        "--iterations",
+        type=int,
+        default=60,
+        help=f"iteration budget, 1..{MAX_ITERATIONS}; the swarm stops earlier after "
+        f"{PATIENCE} iterations without improvement, and says so (default 60; at most "
+        f"{MAX_EVALUATIONS:,} particles x (iterations + 1))",
+    )
+    op.add_argument(
+        "--format",
+        choices=["table", "json"],
+        default="table",
+        help="the summary on stdout: table, or json (before/after figures, not the "
+        "scenario: that goes to --out); default table",
+    )
     op.add_argument(
         "--out",
         metavar="FILE.json",
-        help="write the scenario with the optimized ego track (native JSON)",
+        help="also write the scenario with the optimized ego track (native JSON) to this "
+        "file (default: none)",
     )
-    op.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    op.add_argument(
+        "--force", action="store_true", help="overwrite --out if it exists (default: refuse)"
+    )
     op.set_defaults(run=_cmd_optimize)
 
     rc = sub.add_parser(
@@ -103,10 +138,18 @@ def build_parser() -> argparse.ArgumentParser:
         description="Write a rerun recording with a ready layout; open it with 'rerun FILE.rrd'.",
     )
     _scenario_args(rc)
-    rc.add_argument("-o", "--output", required=True, metavar="FILE.rrd")
-    rc.add_argument("--optimize", action="store_true", help="also run and record the optimizer")
-    rc.add_argument("--seed", type=int, default=0)
-    rc.add_argument("--force", action="store_true", help="overwrite FILE.rrd if it exists")
+    rc.add_argument(
+        "-o", "--output", required=True, metavar="FILE.rrd", help="the recording (required)"
+    )
+    rc.add_argument(
+        "--optimize",
+        action="store_true",
+        help="also run and record the optimizer (default: the evaluation only)",
+    )
+    rc.add_argument("--seed", type=int, default=0, help="optimizer seed, >= 0 (default 0)")
+    rc.add_argument(
+        "--force", action="store_true", help="overwrite FILE.rrd if it exists (default: refuse)"
+    )
     rc.set_defaults(run=_cmd_record)
 
     ap = sub.add_parser(
@@ -121,11 +164,22 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SCENARIO",
         help="scenario file; default: the bundled intersection_yield.json",
     )
-    ap.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
-    ap.add_argument("--port", type=int, default=8080)
+    ap.add_argument(
+        "--host", default="127.0.0.1", help="address or name to listen on (default 127.0.0.1)"
+    )
+    ap.add_argument(
+        "--port",
+        type=int,
+        default=8080,
+        help="port, 0 for any free one; a port in use is refused (default 8080)",
+    )
     ap.add_argument("--ego", help="ego agent id (default: the scenario's)")
-    ap.add_argument("--against", metavar="ID", help="show only this opponent")
-    ap.add_argument("--time", type=float, help="open at this time (s)")
+    ap.add_argument("--against", metavar="ID", help="show only this opponent (default: all)")
+    ap.add_argument(
+        "--time",
+        type=float,
+        help="open at this time (s, within the ego's track; default: the worst interaction)",
+    )
     ap.set_defaults(run=_cmd_app)
 
     bt = sub.add_parser(
@@ -135,7 +189,13 @@ def build_parser() -> argparse.ArgumentParser:
         "scenario file, stream one row per pair to --out (resumable).",
     )
     bt.add_argument("inputs", nargs="+", metavar="INPUT", help="scenario files or folders")
-    bt.add_argument("--out", required=True, metavar="results.csv|results.parquet")
+    bt.add_argument(
+        "--out",
+        required=True,
+        metavar="results.csv|results.parquet",
+        help="results file (required); an existing one is resumed: its scenarios are "
+        "skipped, except those that failed, which are tried again",
+    )
     bt.add_argument(
         "--ego",
         default="AV",
@@ -143,15 +203,29 @@ def build_parser() -> argparse.ArgumentParser:
         help="AV: each scenario's own ego (default); focal: the AV2 focal track; "
         "all: every agent in turn; or an agent id",
     )
-    bt.add_argument("--set", dest="assignments", action="append", default=[], metavar="KEY=VALUE")
-    bt.add_argument("--method", choices=["paper", "paper-literal", "exact"])
+    _override_args(bt)
     bt.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
-    bt.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use an existing Dask scheduler")
+    bt.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="use an existing Dask scheduler (default: start a local cluster)",
+    )
     bt.set_defaults(run=_cmd_batch)
 
-    tp = sub.add_parser("top", help="list the most critical interactions of a batch result")
-    tp.add_argument("results", metavar="RESULTS")
-    tp.add_argument("--by", default="max_int", help="column to rank by (default max_int)")
+    tp = sub.add_parser(
+        "top",
+        help="list the most critical interactions of a batch result",
+        description="The N rows of a batch results file with the largest --by value "
+        "(error rows left out), each with the 'trajeval-viz app' command that opens the "
+        "debugger at that interaction's worst time.",
+    )
+    tp.add_argument("results", metavar="RESULTS", help="results.csv or results.parquet of batch")
+    tp.add_argument(
+        "--by",
+        default="max_int",
+        metavar="COLUMN",
+        help=f"column to rank by, largest first: {', '.join(NUMERIC)} (default max_int)",
+    )
     tp.add_argument("-n", type=int, default=20, help="how many (default 20)")
     tp.set_defaults(run=_cmd_top)
     return parser
@@ -196,17 +270,62 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_optimize(args: argparse.Namespace) -> int:
+class SwarmProgress:
+    """A progress line on stderr for a swarm that runs longer than ``after`` s:
+    rewritten in place on a terminal, else one line every ``every`` s."""
+
+    def __init__(self, budget: int, after: float = 2.0, every: float = 5.0, stream=None):
+        self.budget, self.after, self.stream = budget, after, stream or sys.stderr
+        self.every = 0.5 if self.stream.isatty() else every
+        self.start = time.perf_counter()
+        self.last = -1.0
+        self.shown = False
+
+    def __call__(self, it) -> None:
+        now = time.perf_counter() - self.start
+        if now < self.after or now - self.last < self.every:
+            return
+        self.last, self.shown = now, True
+        end = "\r" if self.stream.isatty() else "\n"
+        self.stream.write(
+            f"optimize: iteration {it.index}/{self.budget}, best Q {it.best_value:.4g}, "
+            f"{now:.0f} s{end}"
+        )
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.shown and self.stream.isatty():
+            self.stream.write("\n")
+
+
+def _check_swarm(particles: int, iterations: int) -> None:
+    from .optimization.optimize import budget_problem
+
+    problem = budget_problem(particles, iterations)
+    if problem:
+        raise CliError(f"--{problem}")
+
+
+def _run_swarm(sc, **settings: Any) -> OptimizationResult:
+    """optimize() with a progress line on stderr when it takes a while."""
     from .optimization import optimize
+
+    progress = SwarmProgress(settings.get("iterations", 60))
+    try:
+        return optimize(sc, callback=progress, **settings)
+    finally:
+        progress.done()
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
     from .scenario import save_native
 
-    if args.particles < 2 or args.iterations < 1:
-        raise CliError("--particles must be >= 2 and --iterations >= 1")
+    _check_swarm(args.particles, args.iterations)
     _check_seed(args.seed)
     if args.out:
         _check_output(args.out, "--out", args.force)
     sc = load_with_overrides(args)
-    res = optimize(sc, particles=args.particles, iterations=args.iterations, seed=args.seed)
+    res = _run_swarm(sc, particles=args.particles, iterations=args.iterations, seed=args.seed)
     if args.out:
         save_native(res.scenario, args.out, overwrite=args.force)
     if args.format == "json":
@@ -225,7 +344,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         ]
         print(
             f"scenario {sc.name}  ego {sc.ego}  seed {args.seed}  {args.particles} particles x "
-            f"{args.iterations} iterations"
+            f"{res.iterations_run} iterations\nswarm {res.stopped()}"
         )
         print(f"\n{'':>16} {'before':>12} {'after':>12}")
         for label, key in rows:
@@ -269,13 +388,13 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from .recording import record
 
     out = _check_output(args.output, "--output", args.force)
+    if out.suffix.lower() != ".rrd":
+        raise CliError(f"--output {out}: a rerun recording must end in .rrd")
     if args.optimize:
         _check_seed(args.seed)
     sc = load_with_overrides(args)
     if args.optimize:
-        from .optimization import optimize
-
-        res = optimize(sc, seed=args.seed)
+        res = _run_swarm(sc, seed=args.seed)
         record(res.after, out, optimization=res, overwrite=args.force)
         _warn_goal(res)
     else:
@@ -285,13 +404,8 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
 
 def _cmd_app(args: argparse.Namespace) -> int:
-    try:
-        from trajeval_viz_app import run
-    except ImportError as err:
-        raise CliError(
-            f"the debugger UI is not installed ({err}); reinstall trajeval-viz"
-        ) from None
     from .scenario import load_scenario
+    from .scenario.load import bundled
 
     if not 0 <= args.port <= 65535:
         raise CliError(f"--port must be in 0..65535 (0: any free port), got {args.port}")
@@ -300,12 +414,60 @@ def _cmd_app(args: argparse.Namespace) -> int:
     for agent_id, flag in ((args.ego, "--ego"), (args.against, "--against")):
         if agent_id is not None:
             sc.agent(agent_id, flag)
+    if args.time is not None:
+        _check_time(args.time, sc.agent(args.ego or sc.ego).t)
+    check_listen(args.host, args.port)
+    try:
+        from trajeval_viz_app import run
+    except ImportError as err:
+        raise CliError(
+            f"the debugger UI is not installed ({err}); reinstall trajeval-viz"
+        ) from None
+    path = bundled(path) or path
     run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, at=args.time)
     return 0
 
 
+def _check_time(at: float, t) -> None:
+    """--time must be a finite time within the ego's track ``t`` (s)."""
+    t0, t1 = float(t[0]), float(t[-1])
+    if not math.isfinite(at):
+        raise CliError(f"--time {at:g}: not a finite time")
+    if not t0 <= at <= t1:
+        raise CliError(f"--time {at:g}: outside the ego's track, {t0:g}..{t1:g} s")
+
+
+def check_listen(host: str, port: int) -> None:
+    """Resolve ``host`` and bind ``port`` on it once, so a bad address or a port in
+    use is a one-line error before the server starts (a busy port is refused, not
+    moved). Numeric addresses are never looked up by name."""
+    import errno
+    import ipaddress
+    import socket
+
+    if host.replace(".", "").isdigit():
+        try:
+            ipaddress.IPv4Address(host)
+        except ValueError:
+            raise CliError(f"--host {host}: not a valid IPv4 address") from None
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    except (socket.gaierror, UnicodeError) as err:
+        raise CliError(f"--host {host}: cannot resolve it ({err})") from None
+    with socket.socket(family, kind, proto) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as the server does
+        try:
+            probe.bind(address)
+        except OSError as err:
+            if err.errno == errno.EADDRINUSE:
+                raise CliError(
+                    f"--port {port}: already in use on {host}; choose another (0: any free port)"
+                ) from None
+            raise CliError(f"--host {host}: cannot listen on it ({err.strerror})") from None
+
+
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from .batch import run_batch, text_progress
+    from .batch import BatchError, run_batch, text_progress
     from .scenario import Params
 
     changes = overrides(args)
@@ -314,20 +476,28 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         raise CliError("--workers must be >= 1")
     _check_output(args.out, "--out", force=False, resumable=True)
     start = time.perf_counter()
-    counts = run_batch(
-        args.inputs,
-        args.out,
-        ego=args.ego,
-        changes=changes,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        progress=text_progress,
-    )
+    try:
+        counts = run_batch(
+            args.inputs,
+            args.out,
+            ego=args.ego,
+            changes=changes,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=text_progress,
+        )
+    except BatchError as err:
+        raise CliError(str(err)) from None
+    retried = f", {counts['retried']} failed before and tried again" if counts["retried"] else ""
+    nothing = f", {counts['nothing']} with nothing to evaluate" if counts["nothing"] else ""
     print(
-        f"{counts['scenarios']} scenarios ({counts['skipped']} already in {args.out}), "
-        f"{counts['rows']} rows written, {counts['errors']} error rows, "
+        f"{counts['scenarios']} scenarios ({counts['skipped']} already in {args.out}{retried}), "
+        f"{counts['rows']} rows written, {counts['errors']} error rows{nothing}, "
         f"{time.perf_counter() - start:.1f} s"
     )
+    ran = counts["scenarios"] - counts["skipped"]
+    if ran and counts["failed"] == ran:
+        raise CliError(f"all {ran} scenarios failed; the error column of {args.out} says why")
     return 0
 
 

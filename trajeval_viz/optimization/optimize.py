@@ -12,10 +12,26 @@ import numpy as np
 
 from ..comfort import STOP_SPEED
 from ..evaluation import Evaluation, evaluate
+from ..limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLES
 from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
 from .problem import Breakdown, PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
+
+
+def budget_problem(particles: int, iterations: int) -> str | None:
+    """Why a swarm of ``particles`` x ``iterations`` is refused, or None when it is
+    within the bounds of :mod:`trajeval_viz.limits`."""
+    if not 2 <= particles <= MAX_PARTICLES:
+        return f"particles must be in 2..{MAX_PARTICLES}, got {particles}"
+    if not 1 <= iterations <= MAX_ITERATIONS:
+        return f"iterations must be in 1..{MAX_ITERATIONS}, got {iterations}"
+    if particles * (iterations + 1) > MAX_EVALUATIONS:
+        return (
+            f"particles x (iterations + 1) = {particles * (iterations + 1):,} evaluations is "
+            f"above the bound of {MAX_EVALUATIONS:,} (minutes of work); use fewer of either"
+        )
+    return None
 
 
 @dataclass
@@ -40,6 +56,29 @@ class OptimizationResult:
     @property
     def evaluations(self) -> int:
         return self.pso.evaluations
+
+    @property
+    def iterations_run(self) -> int:
+        """Iterations the swarm actually ran (``iterations`` is the budget)."""
+        return self.pso.iterations
+
+    @property
+    def stop_reason(self) -> str:
+        """Why the swarm stopped: ``"budget"``, ``"patience"`` or ``"cancelled"``."""
+        return self.pso.stop_reason
+
+    def stopped(self) -> str:
+        """One sentence: where the swarm stopped and why."""
+        run = f"{self.iterations_run} of {self.iterations} iterations"
+        if self.stop_reason == "budget":
+            return f"ran all {self.iterations} iterations (the budget)"
+        if self.stop_reason == "cancelled":
+            return f"cancelled after {run}"
+        patience, tol = PSOSettings.patience, PSOSettings.tol
+        return (
+            f"stopped after {run} (patience): Q improved by no more than {tol:g} (relative) "
+            f"in the {patience} iterations since iteration {self.iterations_run - patience}"
+        )
 
     @property
     def stop_duration(self) -> float:
@@ -131,6 +170,8 @@ class OptimizationResult:
             "seed": self.seed,
             "particles": self.particles,
             "iterations": self.iterations,
+            "iterations_run": self.iterations_run,
+            "stop_reason": self.stop_reason,
         }
 
 
@@ -216,6 +257,8 @@ def optimize(
     params: overrides of the scenario's parameters (as for ``evaluate``).
     callback: called with each :class:`Iteration`; raise
     :class:`~trajeval_viz.optimization.pso.Cancelled` in it to stop early.
+    Refuses (ValueError) a swarm beyond ``MAX_PARTICLES``, ``MAX_ITERATIONS``
+    or ``MAX_EVALUATIONS``.
     """
     start = time.perf_counter()
     settings = PSOSettings(
@@ -226,6 +269,9 @@ def optimize(
         social=social,
         seed=seed,
     )
+    refused = budget_problem(particles, iterations)  # after the settings checked the types
+    if refused:
+        raise ValueError(refused)
     sc = scenario.with_params(**params) if params else scenario
     problem = PlanningProblem(sc)
     result = pso(

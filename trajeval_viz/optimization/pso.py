@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..limits import PATIENCE
 from ..safety.zone import Array
 
 
@@ -24,7 +25,7 @@ class PSOSettings:
     cognitive: float = 1.5
     social: float = 1.5
     velocity_clamp: float = 0.25
-    patience: int = 25
+    patience: int = PATIENCE
     tol: float = 1e-6
     seed: int = 0
 
@@ -67,6 +68,10 @@ class PSOResult:
     iterations: int
     history: list[Iteration] = field(default_factory=list)
     cancelled: bool = False
+    stop_reason: str = "budget"  # one of STOP_REASONS
+
+
+STOP_REASONS = ("budget", "patience", "cancelled")
 
 
 class Cancelled(Exception):
@@ -86,7 +91,8 @@ def pso(
     ``seeds`` (S, D) replace the first S random particles. Positions that leave
     the box are clipped to it and their velocity component is zeroed.
     ``callback`` gets every :class:`Iteration`; raising :class:`Cancelled` in it
-    stops the run early.
+    stops the run early. ``PSOResult.stop_reason`` says why it stopped: the
+    iteration budget, the patience, or a cancel.
     """
     rng = np.random.default_rng(settings.seed)
     lower, upper = np.asarray(lower, float), np.asarray(upper, float)
@@ -104,7 +110,7 @@ def pso(
     g = int(np.argmin(f))
     gbest, gbest_f = x[g].copy(), float(f[g])
     history = [Iteration(0, gbest_f, gbest.copy(), x.copy(), f.copy(), evaluations)]
-    stall, cancelled = 0, False
+    stall, reason = 0, "budget"
     try:
         if callback:
             callback(history[-1])
@@ -133,7 +139,10 @@ def pso(
             if callback:
                 callback(history[-1])
             if stall >= settings.patience:
+                reason = "patience"
                 break
     except Cancelled:
-        cancelled = True
-    return PSOResult(gbest, gbest_f, evaluations, history[-1].index, history, cancelled)
+        reason = "cancelled"
+    return PSOResult(
+        gbest, gbest_f, evaluations, history[-1].index, history, reason == "cancelled", reason
+    )

@@ -11,10 +11,28 @@ from .model import Scenario
 from .native import load_native
 
 FORMATS = {".json": "native", ".csv": "interaction", ".parquet": "av2"}
+BUNDLED = ("intersection_yield", "left_turn_profiles", "straight_road")  # in data/
+
+
+def _bare(path: str | Path) -> bool:
+    """A name without folder or suffix, such as ``intersection_yield``."""
+    p = Path(path)
+    return str(path) == p.name and not p.suffix
+
+
+def bundled(path: str | Path) -> Path | None:
+    """The bundled scenario called ``path`` (a bare name such as
+    ``"intersection_yield"``) when no file of that name exists, else None."""
+    from ..data import DATA_DIR
+
+    if str(path) not in BUNDLED or Path(path).exists():
+        return None
+    return DATA_DIR / f"{path}.json"
 
 
 def load_scenario(path: str | Path, **options: Any) -> Scenario:
-    """Load a scenario, detecting the format from the file.
+    """Load a scenario, detecting the format from the file; a bare name such as
+    ``"intersection_yield"`` opens that bundled scenario (names: ``BUNDLED``).
 
     ``.json`` native (docs/scenario-format.md), ``.csv`` INTERACTION tracks,
     ``.parquet`` Argoverse 2. Options: ``ego`` (an id; for AV2 also
@@ -22,9 +40,10 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     :class:`~trajeval_viz.scenario.params.Params` as an override.
     """
     file = str(path)
-    p = Path(path)
+    p = bundled(path) or Path(path)
     if not p.exists():
-        raise ScenarioError(file, "", "no such file")
+        hint = f" (bundled scenarios: {', '.join(BUNDLED)})" if _bare(path) else ""
+        raise ScenarioError(file, "", "no such file" + hint)
     if p.is_dir():
         raise ScenarioError(file, "", "is a directory, not a scenario file")
     fmt = FORMATS.get(p.suffix.lower())

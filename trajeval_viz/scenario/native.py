@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..limits import MAX_DEPTH, MAX_JSON_MIB
 from .errors import ScenarioError
 from .model import Agent, Lane, MapData, Scenario, check_scenario, make_agent
 from .params import Params, params_from_dict
@@ -17,11 +18,17 @@ AGENT_FIELDS = {"id", "type", "length", "width", "t", "x", "y", "heading", "spee
 AGENT_REQUIRED = ("id", "length", "width", "t", "x", "y")
 MAP_FIELDS = {"lanes", "areas"}
 LANE_FIELDS = {"id", "centerline", "left", "right"}
+MAX_JSON_BYTES = MAX_JSON_MIB * 2**20
 
 
 def load_native(path: str | Path) -> Scenario:
     """Read a native JSON scenario; every problem is a :class:`ScenarioError`."""
     file = str(path)
+    size = Path(path).stat().st_size
+    if size > MAX_JSON_BYTES:
+        raise ScenarioError(
+            file, "", f"too large: {size / 2**20:.0f} MiB (native JSON up to {MAX_JSON_MIB} MiB)"
+        )
     try:
         text = Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
@@ -32,7 +39,27 @@ def load_native(path: str | Path) -> Scenario:
         raise ScenarioError(
             file, "", f"malformed JSON: {err.msg} at line {err.lineno} column {err.colno}"
         ) from None
+    except RecursionError:
+        raise ScenarioError(file, "", f"nested too deeply (at most {MAX_DEPTH} levels)") from None
+    _check_depth(data, file)
     return scenario_from_dict(data, file)
+
+
+def _check_depth(data: Any, file: str) -> None:
+    """Refuse JSON nested deeper than ``MAX_DEPTH`` (the format needs 5), naming
+    the first field that is too deep; iterative, so any depth is safe."""
+    stack: list[tuple[Any, str, int]] = [(data, "", 1)]
+    while stack:
+        value, where, depth = stack.pop()
+        if isinstance(value, dict):
+            items = [(f"{where}.{k}" if where else str(k), v) for k, v in value.items()]
+        elif isinstance(value, list):
+            items = [(f"{where}[{i}]", v) for i, v in enumerate(value)]
+        else:
+            continue
+        if depth > MAX_DEPTH:
+            raise ScenarioError(file, where, f"nested too deeply (at most {MAX_DEPTH} levels)")
+        stack += [(v, w, depth + 1) for w, v in items if isinstance(v, dict | list)]
 
 
 def scenario_from_dict(data: Any, file: str) -> Scenario:

@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..limits import MAX_SAMPLES
 from ..safety.interaction import METHODS
 from .errors import ScenarioError
 
@@ -84,8 +85,11 @@ class Params:
             )
         if not self.a_min < 0 < self.a_max:
             raise bad("a_min", f"need a_min < 0 < a_max, got {self.a_min}, {self.a_max}")
-        if self.samples < 3:
-            raise bad("samples", f"must be >= 3, got {self.samples}")
+        if not 3 <= self.samples <= MAX_SAMPLES:
+            raise bad(
+                "samples",
+                f"must be in 3..{MAX_SAMPLES} (time and memory grow with N), got {self.samples}",
+            )
         if self.method not in METHODS:
             raise bad("method", f"must be one of {', '.join(METHODS)}, got {self.method!r}")
         if self.smoothing not in SMOOTHING:

@@ -1,0 +1,22 @@
+"""The bounds on sizes a user can ask for, each from the memory and time it costs.
+
+Measured on the shared 2-core machine; the work grows linearly in each.
+"""
+
+# Native JSON scenarios: nesting depth (the format needs 5 levels) and file size
+# (parsed into Python objects a file takes about 6 times its size in memory).
+MAX_DEPTH = 32
+MAX_JSON_MIB = 256
+
+# Boundary samples N of the paper method: the Argoverse 2 reference scenario
+# (31 opponents x 110 steps) takes 3.8 s and 0.6 GB at N = 4096.
+MAX_SAMPLES = 4096
+
+# The swarm. One batch of P particles holds about 0.2 MB per particle on the
+# Argoverse 2 reference scenario, which evaluates about 1,600 particles/s: 1000
+# particles take 0.2 GB, and 500,000 evaluations about 5 minutes (the bundled
+# intersection_yield about 2 minutes).
+MAX_PARTICLES = 1000
+MAX_ITERATIONS = 5000
+MAX_EVALUATIONS = 500_000  # particles x (iterations + 1)
+PATIENCE = 25  # iterations without improvement after which the swarm stops
