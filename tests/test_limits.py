@@ -91,3 +91,14 @@ def test_main_prints_no_traceback_for_deep_json_in_process(tmp_path, capsys):
     deep.write_text('{"a":' * 5000 + "1" + "}" * 5000)
     assert main(["evaluate", str(deep)]) == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_planning_grid_bounds():
+    sc = tv.load_scenario("intersection_yield")
+    with pytest.raises(
+        tv.ScenarioError, match=r"params.horizon: horizon / dt = 10,000,001 planning"
+    ):
+        sc.with_params(horizon=1e6)
+    long = sc.with_params(horizon=900.0)  # 9001 steps: allowed, but not with many particles
+    with pytest.raises(ValueError, match=r"particles x planning steps = 40 x 9,001 is above"):
+        tv.optimize(long)

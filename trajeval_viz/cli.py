@@ -298,10 +298,10 @@ class SwarmProgress:
             self.stream.write("\n")
 
 
-def _check_swarm(particles: int, iterations: int) -> None:
+def _check_swarm(particles: int, iterations: int, steps: int = 0) -> None:
     from .optimization.optimize import budget_problem
 
-    problem = budget_problem(particles, iterations)
+    problem = budget_problem(particles, iterations, steps)
     if problem:
         raise CliError(f"--{problem}")
 
@@ -325,6 +325,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     if args.out:
         _check_output(args.out, "--out", args.force)
     sc = load_with_overrides(args)
+    _check_swarm(args.particles, args.iterations, sc.params.planning_steps)
     res = _run_swarm(sc, particles=args.particles, iterations=args.iterations, seed=args.seed)
     if args.out:
         save_native(res.scenario, args.out, overwrite=args.force)

@@ -19,4 +19,10 @@ MAX_SAMPLES = 4096
 MAX_PARTICLES = 1000
 MAX_ITERATIONS = 5000
 MAX_EVALUATIONS = 500_000  # particles x (iterations + 1)
+
+# The planning grid: horizon / dt steps (1000 s at the default 0.1 s), and the
+# swarm's batch memory, about 0.6 KB per particle and step for one opponent
+# (more with more opponents): 1000 particles on the bundled 301-step horizon.
+MAX_PLANNING_STEPS = 10_000
+MAX_PARTICLE_STEPS = 350_000
 PATIENCE = 25  # iterations without improvement after which the swarm stops

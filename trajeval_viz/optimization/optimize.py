@@ -12,16 +12,16 @@ import numpy as np
 
 from ..comfort import STOP_SPEED
 from ..evaluation import Evaluation, evaluate
-from ..limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLES
+from ..limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLE_STEPS, MAX_PARTICLES
 from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
 from .problem import Breakdown, PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
 
 
-def budget_problem(particles: int, iterations: int) -> str | None:
-    """Why a swarm of ``particles`` x ``iterations`` is refused, or None when it is
-    within the bounds of :mod:`trajeval_viz.limits`."""
+def budget_problem(particles: int, iterations: int, steps: int = 0) -> str | None:
+    """Why a swarm of ``particles`` x ``iterations`` on a planning grid of ``steps``
+    is refused, or None when it is within the bounds of :mod:`trajeval_viz.limits`."""
     if not 2 <= particles <= MAX_PARTICLES:
         return f"particles must be in 2..{MAX_PARTICLES}, got {particles}"
     if not 1 <= iterations <= MAX_ITERATIONS:
@@ -30,6 +30,11 @@ def budget_problem(particles: int, iterations: int) -> str | None:
         return (
             f"particles x (iterations + 1) = {particles * (iterations + 1):,} evaluations is "
             f"above the bound of {MAX_EVALUATIONS:,} (minutes of work); use fewer of either"
+        )
+    if particles * steps > MAX_PARTICLE_STEPS:
+        return (
+            f"particles x planning steps = {particles} x {steps:,} is above the bound of "
+            f"{MAX_PARTICLE_STEPS:,} (memory); use fewer particles or a shorter horizon"
         )
     return None
 
@@ -269,10 +274,10 @@ def optimize(
         social=social,
         seed=seed,
     )
-    refused = budget_problem(particles, iterations)  # after the settings checked the types
-    if refused:
-        raise ValueError(refused)
     sc = scenario.with_params(**params) if params else scenario
+    refused = budget_problem(particles, iterations, sc.params.planning_steps)
+    if refused:  # checked after the settings, which check the types
+        raise ValueError(refused)
     problem = PlanningProblem(sc)
     result = pso(
         lambda x: problem.evaluate(x).q,

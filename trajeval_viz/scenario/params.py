@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..limits import MAX_SAMPLES
+from ..limits import MAX_PLANNING_STEPS, MAX_SAMPLES
 from ..safety.interaction import METHODS
 from .errors import ScenarioError
 
@@ -83,6 +83,12 @@ class Params:
                 f"must be at least 2 dt = {2 * self.dt:g} s (three planning steps for the "
                 f"jerk's second differences), got {self.horizon:g}",
             )
+        if self.planning_steps > MAX_PLANNING_STEPS:
+            raise bad(
+                "horizon",
+                f"horizon / dt = {self.planning_steps:,} planning steps, above the bound of "
+                f"{MAX_PLANNING_STEPS:,} (time and memory grow with them)",
+            )
         if not self.a_min < 0 < self.a_max:
             raise bad("a_min", f"need a_min < 0 < a_max, got {self.a_min}, {self.a_max}")
         if not 3 <= self.samples <= MAX_SAMPLES:
@@ -103,6 +109,11 @@ class Params:
                 v = getattr(shape, key)
                 if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                     raise bad(f"{name}.{key}", f"must be a finite number > 0, got {v!r}")
+
+    @property
+    def planning_steps(self) -> int:
+        """Steps of the optimizer's planning grid, 0..horizon every dt."""
+        return int(math.floor(self.horizon / self.dt + 1e-9)) + 1
 
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
