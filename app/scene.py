@@ -79,6 +79,9 @@ class SceneView:
         self.visible = dict.fromkeys(LAYERS, True)
         self.visible["ghosts"] = False
         self.selected: str | None = None
+        self.positions: dict[str, tuple[float, float, float]] = {}
+        self._pose_key: object = None
+        self._pose_cache: dict[str, np.ndarray] = {}
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
 
@@ -90,7 +93,7 @@ class SceneView:
             h.remove()
         self.handles.clear()
         self.boxes.clear()
-        self.selected = None
+        self.selected, self._pose_key = None, None
         sc = s.scenario
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
         lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
@@ -205,21 +208,36 @@ class SceneView:
 
     # --- per time step ----------------------------------------------------
 
+    def _poses(self, s: Session) -> dict[str, np.ndarray]:
+        """Every agent's (x, y, heading) on the evaluation's time steps, (T, 3), NaN
+        where absent; computed once per shown track, so a time move only indexes."""
+        ev = s.evaluation
+        key = (s.shown, id(s.scenario), id(s.optimization), ev.t.tobytes())
+        if self._pose_key != key:
+            self._pose_key, self._pose_cache = key, {}
+            for a in s.shown_scenario().agents:
+                steps, x, y, h, _ = align(a, ev.t)
+                pose = np.full((ev.t.size, 3), np.nan)
+                pose[steps] = np.stack((x, y, h), -1)
+                self._pose_cache[a.id] = pose
+        return self._pose_cache
+
     def update(self, s: Session) -> None:
         """Move everything to the session's current time."""
         ev, k, t = s.evaluation, s.time_index, s.time
-        sc = s.shown_scenario()
         positions: dict[str, tuple[float, float, float]] = {}
-        for a in sc.agents:
-            box = self.boxes.get(a.id)
+        for agent, pose in self._poses(s).items():
+            box = self.boxes.get(agent)
             if box is None:
                 continue
-            steps, x, y, h, _ = align(a, np.array([t]))
-            box.visible = bool(steps.size)
-            if steps.size:
-                box.position = (float(x[0]), float(y[0]), 0.7)
-                box.wxyz = _wxyz(float(h[0]))
-                positions[a.id] = (float(x[0]), float(y[0]), float(h[0]))
+            present = bool(np.isfinite(pose[k, 0]))
+            if box.visible != present:
+                box.visible = present
+            if present:
+                x, y, h = (float(v) for v in pose[k])
+                box.position = (x, y, 0.7)
+                box.wxyz = _wxyz(h)
+                positions[agent] = (x, y, h)
         self.positions = positions
         self._zones(s, k)
         self._tracks(s, t)

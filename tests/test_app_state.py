@@ -42,6 +42,7 @@ def test_parameter_change_recomputes_everything(app):
     assert interaction(max_int(app)) in app.readout.metrics.content
     app.params.method.value = "exact"
     assert app.s.params.method == "exact"
+    assert app.readout.alternative.wait()  # the other method runs in the background
     assert "paper:" in app.readout.metrics.content  # both numbers shown when they differ
     app.params.beta_m.value = 2.0
     assert app.s.evaluation.params.beta.M == 2.0
@@ -117,11 +118,12 @@ def test_session_round_trip(app):
         other.load_json(json.dumps({"version": 99}))
 
 
-def run_optimizer(app, particles=10, iterations=6, cancel=False):
+def run_optimizer(app, particles=10, iterations=6, cancel=False, check_running=True):
     panel = app.optimize
     panel.particles.value, panel.iterations.value = particles, iterations
     panel.on_run(None)
-    assert panel.state == "running" and panel.progress.animated and panel.cancel_btn.visible
+    if check_running:  # (a run that fails at once may be over already)
+        assert panel.state == "running" and panel.progress.animated and panel.cancel_btn.visible
     if cancel:
         panel._cancel.set()
     panel._thread.join(timeout=60)
@@ -182,7 +184,7 @@ def test_a_failed_run_is_shown_as_failed(app, monkeypatch):
         raise RuntimeError("no path")
 
     monkeypatch.setattr(tv, "optimize", boom)
-    panel = run_optimizer(app)
+    panel = run_optimizer(app, check_running=False)
     assert panel.state == "failed" and "RuntimeError: no path" in panel.status.content
     assert not panel.progress.animated and not panel.cancel_btn.visible
 

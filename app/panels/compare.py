@@ -1,18 +1,17 @@
 """The Compare tab (right): every ego track there is (original, optimized, the
 scenario's candidates, uploaded planner outputs) in one table and in v(t),
-max Int(t), j_long(t) and j_lat(t), re-evaluated after each parameter change."""
+max Int(t), j_long(t) and j_lat(t), re-evaluated in the background after each
+parameter change."""
 
 from __future__ import annotations
 
 import html
-import sys
-import threading
-import traceback
 
 import trajeval_viz as tv
 
 from .. import plots
 from ..fmt import interaction, num, seconds
+from ..worker import LatestWins
 from . import Panel
 
 PLOT_HEIGHT = 130  # px
@@ -32,17 +31,19 @@ class ComparePanel(Panel):
             hint="a scenario file whose ego track is compared against this scenario's opponents",
         )
         self.upload_track.on_upload(app.guarded(self._on_upload_track))
-        self.due = threading.Event()
+        self.worker = LatestWins(
+            self.update,
+            lambda err: app.notify("Compare failed", f"{type(err).__name__}: {err}", "red"),
+        )
 
     def sync(self) -> None:
         self.update()
 
     def start(self) -> None:
-        self._thread = threading.Thread(target=self._loop, daemon=True)
-        self._thread.start()
+        self.worker.start()
 
     def stop(self) -> None:
-        self._thread.join(timeout=30)
+        self.worker.stop()
 
     def update(self) -> None:
         """Re-evaluate every compared track and redraw the table and plots."""
@@ -66,18 +67,6 @@ class ComparePanel(Panel):
         )
         for key, spec in plots.compare_plots(evals).items():
             plots.apply(self.plots[key], spec)
-
-    def _loop(self) -> None:
-        """Follow parameter changes in the background (the latest wins)."""
-        while not self.app.closed.is_set():
-            if not self.due.wait(timeout=0.5):
-                continue
-            self.due.clear()
-            try:
-                self.update()
-            except Exception as err:  # noqa: BLE001 - report, keep serving
-                traceback.print_exc(file=sys.stderr)
-                self.app.notify("Compare failed", f"{type(err).__name__}: {err}", "red")
 
     def _on_upload_track(self, event) -> None:
         path = self.app.scenario.save_upload(event, "tracks")

@@ -103,4 +103,4 @@ class ParametersPanel(Panel):
     def _on_change(self, _event) -> None:
         self.s.changes = self.changes()
         self.app.recompute()
-        self.app.compare.due.set()  # the Compare tab follows in the background
+        self.app.compare.worker.request()  # the Compare tab follows in the background

@@ -16,6 +16,7 @@ from trajeval_viz.palette import hex_color
 from .. import camera, plots
 from ..fmt import id_html, interaction, num, seconds
 from ..scene import track_color
+from ..worker import LatestWins
 from . import Panel
 from .style import CSS
 
@@ -49,6 +50,10 @@ class ReadoutPanel(Panel):
         self._jumps: dict[str, float] = {}
         self._other_method = "exact"
         self._other_worst = None
+        self.alternative = LatestWins(
+            self._compute_alternative,
+            lambda err: app.notify("Error", f"{type(err).__name__}: {err}", "red"),
+        )
         g = app.guarded
         self.track.on_update(g(self._on_track))
         self.slider.on_update(g(self._on_time))
@@ -69,13 +74,8 @@ class ReadoutPanel(Panel):
 
     def refresh(self) -> None:
         s, ev = self.s, self.s.evaluation
-        # the other method's max Int, shown beside ours when they differ (time-independent)
-        self._other_method = "exact" if ev.params.method != "exact" else "paper"
-        self._other_worst = (
-            s.evaluate_alternative(method=self._other_method).worst
-            if ev.worst is not None
-            else None
-        )
+        self._other_worst = None
+        self.alternative.request()
         plots.apply(self.int_plot, plots.int_plot(ev, s.time, s.colors, s.moments))
         plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time, s.moments))
         self._jumps = {f"{m.label} {m.t:.1f}": m.t for m in s.moments}
@@ -106,12 +106,25 @@ class ReadoutPanel(Panel):
         )
 
     def start(self) -> None:
+        self.alternative.start()
         self._thread = threading.Thread(target=self._playback_loop, daemon=True)
         self._thread.start()
 
     def stop(self) -> None:
         self.playing = False
+        self.alternative.stop()
         self._thread.join(timeout=30)
+
+    def _compute_alternative(self) -> None:
+        """The other method's max Int, shown beside ours when they differ; computed in
+        the background (a second evaluation) and dropped if the session moved on."""
+        s = self.s
+        ev = s.evaluation
+        other = "exact" if ev.params.method != "exact" else "paper"
+        worst = s.evaluate_alternative(method=other).worst if ev.worst is not None else None
+        if s.evaluation is ev:
+            self._other_method, self._other_worst = other, worst
+            self.metrics.content = self._metrics_html()
 
     # --- text ------------------------------------------------------------------
 
