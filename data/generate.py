@@ -2,11 +2,17 @@
 
     python -m trajeval_viz.data.generate [OUT_DIR]     (default: this folder)
 
-CI regenerates them and checks they equal the committed files.
+Also writes two of them in the dataset layouts the readers take, for the README's
+examples: ``examples/straight_road.csv`` (INTERACTION tracks; ids 1 ego, 2 leader,
+3 overtaker) and ``examples/scenario_straight_road.parquet`` (Argoverse 2; the ego
+is ``AV``, the overtaker the focal track). CI regenerates everything and checks
+it equals the committed files.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import sys
 from pathlib import Path
@@ -241,8 +247,81 @@ SCENARIOS = {
 }
 
 
+INTERACTION_COLUMNS = (
+    "track_id",
+    "frame_id",
+    "timestamp_ms",
+    "agent_type",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "psi_rad",
+    "length",
+    "width",
+)
+
+
 def render(build) -> str:
     return json.dumps(build(), indent=1) + "\n"
+
+
+def _samples(scenario: dict):
+    """(agent index, agent, step index) for every sample of every agent."""
+    for i, agent in enumerate(scenario["agents"]):
+        for k in range(len(agent["t"])):
+            yield i, agent, k
+
+
+def interaction_csv(scenario: dict) -> str:
+    """``scenario`` as an INTERACTION track file: track ids 1, 2, ... in agent order
+    (the first is the reader's default ego), 10 Hz frames, velocities from speed and
+    heading."""
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(INTERACTION_COLUMNS)
+    for i, a, k in _samples(scenario):
+        v, psi = a["speed"][k], a["heading"][k]
+        t_ms = round(a["t"][k] * 1000)
+        writer.writerow(
+            [i + 1, t_ms // 100 + 1, t_ms, a["type"], a["x"][k], a["y"][k]]
+            + [round(v * np.cos(psi), 4), round(v * np.sin(psi), 4), psi, a["length"], a["width"]]
+        )
+    return buf.getvalue()
+
+
+def av2_table(scenario: dict, focal: str):
+    """``scenario`` as an Argoverse 2 scenario table: the ego's track id is ``AV``,
+    10 Hz time steps, object type vehicle (footprints come from the type)."""
+    import pyarrow as pa
+
+    rows = {name: [] for name in ("track_id", "object_type", "timestep", "position_x")}
+    rows |= {name: [] for name in ("position_y", "heading", "velocity_x", "velocity_y")}
+    for _, a, k in _samples(scenario):
+        v, psi = a["speed"][k], a["heading"][k]
+        rows["track_id"].append("AV" if a["id"] == scenario["ego"] else a["id"])
+        rows["object_type"].append("vehicle")
+        rows["timestep"].append(round(a["t"][k] * 10))
+        rows["position_x"].append(a["x"][k])
+        rows["position_y"].append(a["y"][k])
+        rows["heading"].append(psi)
+        rows["velocity_x"].append(round(v * np.cos(psi), 4))
+        rows["velocity_y"].append(round(v * np.sin(psi), 4))
+    rows["focal_track_id"] = [focal] * len(rows["track_id"])
+    return pa.table(rows)
+
+
+def write_examples(out: Path) -> list[Path]:
+    """The dataset-layout examples in ``out``/examples."""
+    import pyarrow.parquet as pq
+
+    folder = out / "examples"
+    folder.mkdir(exist_ok=True)
+    csv_path = folder / "straight_road.csv"
+    csv_path.write_text(interaction_csv(straight_road()), encoding="utf-8")
+    parquet_path = folder / "scenario_straight_road.parquet"
+    pq.write_table(av2_table(straight_road(), focal="overtaker"), parquet_path)
+    return [csv_path, parquet_path]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -252,6 +331,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, build in SCENARIOS.items():
         (out / name).write_text(render(build), encoding="utf-8")
         print(out / name)
+    for path in write_examples(out):
+        print(path)
     return 0
 
 

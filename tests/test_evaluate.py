@@ -6,6 +6,7 @@ import sys
 
 import jsonschema
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, needs_av2
@@ -164,6 +165,25 @@ def test_bundled_scenarios_are_reproducible(tmp_path):
     for name in names:
         assert (tmp_path / name).read_text() == (DATA / name).read_text(), name
         jsonschema.validate(json.loads((DATA / name).read_text()), schema)
+    examples = tmp_path / "examples"
+    csv_name, parquet_name = "straight_road.csv", "scenario_straight_road.parquet"
+    assert sorted(p.name for p in examples.iterdir()) == sorted([csv_name, parquet_name])
+    assert (examples / csv_name).read_text() == (DATA / "examples" / csv_name).read_text()
+    new, committed = examples / parquet_name, DATA / "examples" / parquet_name
+    assert pq.read_table(new).equals(pq.read_table(committed))  # bytes name pyarrow's version
+
+
+def test_the_dataset_layout_examples_read_as_their_source():
+    native = load_scenario(DATA / "straight_road.json")
+    tracks = load_scenario(DATA / "examples" / "straight_road.csv", smoothing="none")
+    av2 = load_scenario(DATA / "examples" / "scenario_straight_road.parquet", smoothing="none")
+    assert [a.id for a in tracks.agents] == ["1", "2", "3"] and tracks.ego == "1"
+    assert av2.ego == "AV" and load_scenario(av2.source, ego="focal").ego == "overtaker"
+    expected = evaluate(native)
+    for sc, other in ((tracks, "3"), (av2, "overtaker")):
+        ev = evaluate(sc)
+        assert ev.pair(other).max_int == pytest.approx(expected.pair("overtaker").max_int, rel=1e-3)
+        assert ev.t_global == pytest.approx(expected.t_global)
 
 
 def test_default_scenario_is_the_papers_case():
