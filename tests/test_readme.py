@@ -37,3 +37,16 @@ def test_every_command_in_the_readme_exists():
     assert "pip install -e '.[test]' && python -m pytest" in README
     ci = (ROOT / ".ci" / "run").read_text()
     assert "pip install -e '.[test]' && python -m pytest" in ci
+
+
+def test_the_readme_evaluate_examples_run(monkeypatch, capsys):
+    import shlex
+
+    from trajeval_viz.cli import main
+
+    monkeypatch.chdir(ROOT)
+    lines = re.findall(r"^trajeval-viz (evaluate.*)$", README, flags=re.M)
+    assert len(lines) >= 4
+    for line in lines:
+        assert main(shlex.split(line, comments=True)) == 0, line
+    assert capsys.readouterr().err == ""
