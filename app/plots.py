@@ -220,6 +220,8 @@ def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
         swatch(c, f"{html.escape(short_id(lab))} <b>{interaction(v)}</b>", title=lab)
         for lab, (c, v) in values.items()
     ]
+    if not values:
+        return '<span class="tv-muted">no opponent to evaluate against the ego</span>'
     more = len([p for p in ev.pairs if p.max_int is not None]) - len(values)
     tail = f'<span class="tv-muted">+{more} farther opponents not drawn</span>' if more > 0 else ""
     return " ".join(parts + [dot("moments"), tail])
@@ -290,7 +292,19 @@ def beta_plot(ev: tv.Evaluation) -> dict:
         ),
     )
     scale = uplot.Scale(auto=False, distr=3, log=10, range=(lo / 2, hi * 2))
-    return spec((x, y_all, marker), series, "β (log)", x_label="Int (m² or −m)", y_scale=scale)
+    decades = np.arange(np.ceil(np.log10(lo / 2)), np.floor(np.log10(hi * 2)) + 1)
+    step = max(1, int(np.ceil(decades.size / 5)))  # at most ~5 labelled decades
+    ticks = tuple(float(10**d) for d in decades[::step])
+    names = tuple(f"1e{int(d)}" if abs(d) > 2 else f"{10**d:g}" for d in decades[::step])
+    return spec(
+        (x, y_all, marker),
+        series,
+        "β (log)",
+        x_label="Int (m² or −m)",
+        y_scale=scale,
+        splits=ticks,
+        values=tuple(n.replace("-", "−") for n in names),
+    )
 
 
 TERMS = (

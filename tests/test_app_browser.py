@@ -210,8 +210,10 @@ def test_optimize_done_then_cancelled_and_the_optimized_path_in_colour(browser, 
         return int((np.abs(px - np.array(OPTIMIZED)).sum(axis=-1) < 60).sum())
 
     assert wait_until(lambda: purple() > 150, timeout=20)  # saturated, not grey
+    set_number(page, "Particles", "200")  # a run long enough to be cancelled (seconds)
     set_number(page, "Iterations", "2000")
     assert wait_until(lambda: app.optimize.iterations.value == 2000)
+    assert wait_until(lambda: app.optimize.particles.value == 200)
     page.get_by_role("button", name="Optimize").click()
     page.locator(".tv-status", has_text="Running").first.wait_for(timeout=20_000)
     page.get_by_role("button", name="Cancel").click()

@@ -179,15 +179,18 @@ class OptimizePanel(Panel):
         )
         warning = res.goal_warning()
         facts = (
-            f"{d['evaluations']} evaluations in {d['wall_time_s']:.2f} s, "
-            f"{ran} of {res.iterations} iterations; stop {d['stop_duration']:.1f} s"
+            f"{d['evaluations']} evaluations in {d['wall_time_s']:.2f} s; the ego stands "
+            f"still for {d['stop_duration']:.1f} s"
         )
         if res.pso.cancelled:
             self._show(
-                "cancelled", f"stopped at iteration {ran}: the best track so far is shown. {facts}"
+                "cancelled",
+                f"stopped at iteration {ran} of {res.iterations}: the best track so far is "
+                f"shown. {facts}",
             )
         else:
-            self._show("done", facts)
+            self.progress.value = 100.0
+            self._show("done", f"{html.escape(res.stopped())}. {facts}")
         self.result.content = (
             (f'<div class="tv-warn">⚠ {html.escape(warning)}</div>' if warning else "")
             + f'<div class="tv-explain">{html.escape(res.describe())}</div>'
