@@ -12,7 +12,7 @@ import trajeval_viz as tv
 from trajeval_viz.cli import SwarmProgress, main
 from trajeval_viz.optimization.optimize import budget_problem
 from trajeval_viz.optimization.pso import Iteration
-from trajeval_viz.scenario import native
+from trajeval_viz.scenario import load
 
 BASE = json.loads((trajeval_viz.data.DATA_DIR / "intersection_yield.json").read_text())
 
@@ -39,11 +39,12 @@ def test_json_deep_but_parsable_names_the_field(tmp_path):
         tv.load_scenario(path)
 
 
-def test_a_json_file_above_the_size_bound_is_refused_unread(tmp_path, monkeypatch):
-    monkeypatch.setattr(native, "MAX_JSON_BYTES", 1000)
-    path = tmp_path / "big.json"
-    path.write_text(json.dumps(BASE))
-    with pytest.raises(tv.ScenarioError, match=r"big.json: too large: 0 MiB \(native JSON up to"):
+@pytest.mark.parametrize("suffix", [".json", ".csv", ".parquet"])
+def test_a_file_above_the_size_bound_is_refused_unread(tmp_path, monkeypatch, suffix):
+    monkeypatch.setattr(load, "MAX_FILE_BYTES", 1000)
+    path = tmp_path / f"big{suffix}"
+    path.write_text("x" * 1001)
+    with pytest.raises(tv.ScenarioError, match=r"big\.\w+: too large: 0 MiB \(scenario files up"):
         tv.load_scenario(path)
 
 
@@ -102,3 +103,18 @@ def test_planning_grid_bounds():
     long = sc.with_params(horizon=900.0)  # 9001 steps: allowed, but not with many particles
     with pytest.raises(ValueError, match=r"particles x planning steps = 40 x 9,001 is above"):
         tv.optimize(long)
+
+
+def test_a_long_evaluation_says_it_is_still_working():
+    import time
+
+    from trajeval_viz.cli import still_working
+
+    stream = io.StringIO()
+    with still_working("evaluating ego against 3 agents", after=0.05, every=10.0, stream=stream):
+        time.sleep(0.3)
+    assert stream.getvalue() == "trajeval-viz: evaluating ego against 3 agents, 0 s\n"
+    quiet = io.StringIO()
+    with still_working("quick", after=5.0, stream=quiet):
+        pass
+    assert quiet.getvalue() == ""

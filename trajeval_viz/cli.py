@@ -7,8 +7,10 @@ import csv
 import json
 import math
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -253,13 +255,44 @@ def load_with_overrides(args: argparse.Namespace):
     return replace(sc, params=sc.params.updated("--set", **changes))
 
 
-def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from .evaluation import evaluate
+@contextmanager
+def still_working(what: str, after: float = 3.0, every: float = 5.0, stream=None) -> Iterator[None]:
+    """``trajeval-viz: WHAT, N s`` on stderr every ``every`` s once the block has run
+    for ``after`` s (for one long numpy call, which has no progress of its own)."""
+    stream = stream or sys.stderr
+    done, start = threading.Event(), time.perf_counter()
 
+    def beat() -> None:
+        wait = after
+        while not done.wait(wait):
+            stream.write(f"trajeval-viz: {what}, {time.perf_counter() - start:.0f} s\n")
+            stream.flush()
+            wait = every
+
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+
+
+def _evaluate_noting(sc, others: list[str] | None = None):
+    """evaluate() with a still-working line on stderr when it takes a while."""
+    from .evaluation import CANDIDATE, evaluate
+
+    p = sc.params
+    n = len(others) if others else sum(a.type != CANDIDATE for a in sc.agents) - 1
+    with still_working(f"evaluating {sc.ego} against {n} agents ({p.method}, N = {p.samples})"):
+        return evaluate(sc, others=others)
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
     sc = load_with_overrides(args)
     for i, other in enumerate(args.against or ()):
         sc.agent(other, f"--against[{i}]")
-    ev = evaluate(sc, others=args.against)
+    ev = _evaluate_noting(sc, args.against)
     if args.format == "json":
         json.dump(ev.to_dict(), sys.stdout, indent=1)
         print()
@@ -385,7 +418,6 @@ def _check_seed(seed: int) -> None:
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
-    from .evaluation import evaluate
     from .recording import record
 
     out = _check_output(args.output, "--output", args.force)
@@ -399,7 +431,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
         record(res.after, out, optimization=res, overwrite=args.force)
         _warn_goal(res)
     else:
-        record(evaluate(sc), out, overwrite=args.force)
+        record(_evaluate_noting(sc), out, overwrite=args.force)
     print(f"wrote {out}  (open it with: rerun {out})")
     return 0
 

@@ -3,10 +3,11 @@
 Measured on the shared 2-core machine; the work grows linearly in each.
 """
 
-# Native JSON scenarios: nesting depth (the format needs 5 levels) and file size
-# (parsed into Python objects a file takes about 6 times its size in memory).
+# Native JSON scenarios: nesting depth (the format needs 5 levels). Scenario files
+# of every format: size (parsed into Python objects, a JSON or CSV file takes about
+# 6 to 10 times its size in memory).
 MAX_DEPTH = 32
-MAX_JSON_MIB = 256
+MAX_FILE_MIB = 256
 
 # Boundary samples N of the paper method: the Argoverse 2 reference scenario
 # (31 opponents x 110 steps) takes 3.8 s and 0.6 GB at N = 4096.

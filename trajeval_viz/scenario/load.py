@@ -6,12 +6,14 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from ..limits import MAX_FILE_MIB
 from .errors import ScenarioError
 from .model import Scenario
 from .native import load_native
 
 FORMATS = {".json": "native", ".csv": "interaction", ".parquet": "av2"}
 BUNDLED = ("intersection_yield", "left_turn_profiles", "straight_road")  # in data/
+MAX_FILE_BYTES = MAX_FILE_MIB * 2**20
 
 
 def _bare(path: str | Path) -> bool:
@@ -53,6 +55,11 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
             "",
             f"unknown format {p.suffix!r} (known: .json native, "
             ".csv INTERACTION, .parquet Argoverse 2)",
+        )
+    size = p.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ScenarioError(
+            file, "", f"too large: {size / 2**20:.0f} MiB (scenario files up to {MAX_FILE_MIB} MiB)"
         )
     if fmt == "native" and p.name.startswith("log_map_archive_"):
         raise ScenarioError(file, "", "this is an Argoverse 2 map; open the scenario parquet")

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..limits import MAX_DEPTH, MAX_JSON_MIB
+from ..limits import MAX_DEPTH
 from .errors import ScenarioError
 from .model import Agent, Lane, MapData, Scenario, check_scenario, make_agent
 from .params import Params, params_from_dict
@@ -18,17 +18,11 @@ AGENT_FIELDS = {"id", "type", "length", "width", "t", "x", "y", "heading", "spee
 AGENT_REQUIRED = ("id", "length", "width", "t", "x", "y")
 MAP_FIELDS = {"lanes", "areas"}
 LANE_FIELDS = {"id", "centerline", "left", "right"}
-MAX_JSON_BYTES = MAX_JSON_MIB * 2**20
 
 
 def load_native(path: str | Path) -> Scenario:
     """Read a native JSON scenario; every problem is a :class:`ScenarioError`."""
     file = str(path)
-    size = Path(path).stat().st_size
-    if size > MAX_JSON_BYTES:
-        raise ScenarioError(
-            file, "", f"too large: {size / 2**20:.0f} MiB (native JSON up to {MAX_JSON_MIB} MiB)"
-        )
     try:
         text = Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
