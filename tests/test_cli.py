@@ -43,6 +43,7 @@ def test_readme_example_runs():
             "--against[1]: unknown agent id 'nobody'",
         ),
         (["app", "--port", "99999"], "--port must be in 0..65535"),
+        (["batch", "{tmp}", "--out", "{tmp}/r.csv", "--workers", "100000"], "--workers must be in"),
         (["app", "--host", "999.1.1.1"], "--host 999.1.1.1: not a valid IPv4 address"),
         (["app", "--host", "192.0.2.1"], "--host 192.0.2.1: cannot listen on it"),
         (["app", "--time", "nan"], "--time nan: not a finite time"),

@@ -206,7 +206,12 @@ def build_parser() -> argparse.ArgumentParser:
         "all: every agent in turn; or an agent id",
     )
     _override_args(bt)
-    bt.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    bt.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        help="local worker processes, at most 4 per CPU; ignored with --scheduler (default 2)",
+    )
     bt.add_argument(
         "--scheduler",
         metavar="tcp://HOST:PORT",
@@ -505,8 +510,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
     changes = overrides(args)
     Params().updated("--set", **changes)  # validate before any worker starts
-    if args.workers < 1:
-        raise CliError("--workers must be >= 1")
+    most = max_workers()
+    if not 1 <= args.workers <= most:
+        raise CliError(f"--workers must be in 1..{most} (4 per CPU), got {args.workers}")
     _check_output(args.out, "--out", force=False, resumable=True)
     start = time.perf_counter()
     try:
@@ -532,6 +538,13 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     if ran and counts["failed"] == ran:
         raise CliError(f"all {ran} scenarios failed; the error column of {args.out} says why")
     return 0
+
+
+def max_workers() -> int:
+    """The most local worker processes a batch may start: 4 per CPU."""
+    import os
+
+    return 4 * (os.cpu_count() or 1)
 
 
 def _cmd_top(args: argparse.Namespace) -> int:
