@@ -67,7 +67,7 @@ def opponent_colors(scenario: Scenario, ego: str) -> dict[str, RGB]:
 # plot families: jerks and the terms of Q (a comfort term has its jerk's colour)
 J_LONG: RGB = (14, 116, 144)
 J_LAT: RGB = (217, 119, 6)
-BEST_Q: RGB = (17, 24, 39)
+BEST_Q: RGB = OPTIMIZED  # the best Q so far is the optimized track's
 TERM_COLORS: dict[str, RGB] = {
     "time": EGO,
     "safety": OVERLAP,

@@ -36,7 +36,6 @@ from .evaluation import Evaluation
 from .palette import (
     BEST_Q,
     EGO,
-    GAP,
     J_LAT,
     J_LONG,
     MAP,
@@ -49,6 +48,7 @@ from .palette import (
 from .safety.zone import Array, Ellipse, safety_zone
 
 OUTLINE_SAMPLES = 48
+GAP_ON_DARK = (210, 210, 210)  # gap segments: rerun's viewer is dark (the app's GAP is not)
 TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are logged at log10 = -3
 
 
@@ -259,7 +259,7 @@ def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
                 indexes=_time(pair.t),
                 columns=rr.LineStrips3D.columns(
                     strips=list(lift(segments, 0.1)),
-                    colors=[GAP] * len(segments),
+                    colors=[GAP_ON_DARK] * len(segments),
                     radii=[0.06] * len(segments),
                 ).partition(counts),
                 recording=rec,
@@ -350,7 +350,7 @@ def _log_optimization(rec, opt) -> None:
 
     for path, label, column, color in (
         ("pso/best_q", "log10 best Q", log10_floored(best), BEST_Q),
-        ("pso/spread", "swarm spread (m/s)", spread, GAP),
+        ("pso/spread", "swarm spread (m/s)", spread, THRESHOLD),
         ("pso/terms/time", "log10 w1·T_global", log10_floored(o.time_term), TERM_COLORS["time"]),
         (
             "pso/terms/safety",

@@ -3,13 +3,13 @@ toasts closed) and rerun's viewer on an optimization recording.
 
     CI=1 python docs/images/capture.py
 
-Needs Debian's chromium; the rerun picture also needs mesa-vulkan-drivers.
+Needs Debian's chromium; the rerun picture also needs mesa-vulkan-drivers (the
+headless viewer renders with Vulkan in software).
 """
 
 from __future__ import annotations
 
-import shutil
-import subprocess
+import socket
 import sys
 import tempfile
 import time
@@ -51,18 +51,27 @@ def app_picture(out: Path, size=(1400, 900)) -> None:
 
 
 def rerun_picture(out: Path) -> None:
-    """rerun's viewer on an optimization recording, at the last swarm iteration."""
-    rerun = shutil.which("rerun")
+    """rerun's viewer on an optimization recording, on the pso_iteration timeline at
+    the last iteration (its optimizer view populated), once the start-up toasts are gone."""
+    from rerun.experimental import ViewerClient
+
     with tempfile.TemporaryDirectory() as tmp:
         sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
         rrd = Path(tmp) / "opt.rrd"
         opt = tv.optimize(sc)
         record(opt.after, rrd, optimization=opt)
-        subprocess.run(
-            [rerun, "--headless", "--port", "auto", "--window-size", "1400x800",
-             "--screenshot-to", str(out), str(rrd)],
-            check=True, timeout=120,
-        )  # fmt: skip
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        viewer = ViewerClient.spawn(headless=True, port=port, hide_welcome_screen=True)
+        try:
+            viewer.open(str(rrd))
+            time.sleep(3)
+            viewer.set_time("pso_iteration", sequence=len(opt.history) - 1, play_state="paused")
+            time.sleep(10)  # the viewer's start-up notifications fade
+            viewer.save_screenshot(str(out))
+        finally:
+            viewer.quit()
 
 
 if __name__ == "__main__":
