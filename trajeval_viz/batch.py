@@ -388,7 +388,7 @@ def run_batch(
         from dask.distributed import LocalCluster, as_completed
     except ImportError:
         raise BatchError(DASK_MISSING) from None
-    out = Path(out)
+    out, inputs = Path(out), list(inputs)
     files = discover(inputs, exclude=[out])
     if not files:
         names = ", ".join(str(i) for i in inputs)

@@ -348,7 +348,7 @@ def _run_swarm(sc, **settings: Any) -> OptimizationResult:
     """optimize() with a progress line on stderr when it takes a while."""
     from .optimization import optimize
 
-    progress = SwarmProgress(settings.get("iterations", 60))
+    progress = SwarmProgress(settings.get("iterations", optimize.__kwdefaults__["iterations"]))
     try:
         return optimize(sc, callback=progress, **settings)
     finally:
@@ -434,6 +434,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     if args.optimize:
         res = _run_swarm(sc, seed=args.seed)
         record(res.after, out, optimization=res, overwrite=args.force)
+        print(f"optimizer {res.stopped()}")
         _warn_goal(res)
     else:
         record(_evaluate_noting(sc), out, overwrite=args.force)
