@@ -110,3 +110,12 @@ def test_every_option_has_a_help_text_with_its_default():
                 continue
             text = action.help or ""
             assert "default" in text or "required" in text, (name, action.dest, text)
+
+
+def test_csv_of_an_ego_without_opponents_is_one_row_without_error(capsys):
+    import csv
+    import io
+
+    assert main(["evaluate", "left_turn_profiles", "--format", "csv"]) == 0
+    (row,) = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
+    assert row["ego"] == "balanced" and row["other"] == "" and row["error"] == ""

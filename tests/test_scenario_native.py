@@ -167,3 +167,15 @@ def test_round_trip_and_no_silent_overwrite(tmp_path):
     with pytest.raises(FileExistsError):
         save_native(sc, out)
     assert out.read_bytes() == before
+
+
+def test_bundled_names_are_the_bundled_files_and_a_real_file_wins(tmp_path, monkeypatch):
+    from trajeval_viz.scenario.load import BUNDLED
+
+    assert set(BUNDLED) == {p.stem for p in trajeval_viz.data.DATA_DIR.glob("*.json")}
+    for name in BUNDLED:
+        assert load_scenario(name).source == str(trajeval_viz.data.DATA_DIR / f"{name}.json")
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "straight_road").write_text("{}")  # a file of that name, without suffix
+    with pytest.raises(ScenarioError, match=r"^straight_road: unknown format ''"):
+        load_scenario("straight_road")

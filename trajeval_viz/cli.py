@@ -567,12 +567,14 @@ def _cmd_top(args: argparse.Namespace) -> int:
 
 
 def write_csv_rows(ev, stream) -> None:
-    """``evaluate --format csv``: the batch columns, one row per pair."""
-    from .batch import COLUMNS, pair_rows
+    """``evaluate --format csv``: the batch columns, one row per pair (one row with
+    ``other`` empty when the ego has no opponent, as in a batch)."""
+    from .batch import COLUMNS, nothing_row, pair_rows
 
     writer = csv.DictWriter(stream, fieldnames=COLUMNS, extrasaction="ignore")
     writer.writeheader()
-    writer.writerows(pair_rows(ev, ev.scenario.name))
+    name = ev.scenario.name
+    writer.writerows(pair_rows(ev, name) or [nothing_row(ev, name)])
 
 
 def _num(v: float | None, digits: int = 3) -> str:
