@@ -50,6 +50,23 @@ def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
     return np.concatenate((seg, np.full(seg.shape[:2] + (1,), z)), axis=-1)
 
 
+UNIT_BOX = (
+    np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]),
+    np.array(
+        [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+         [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+    ),
+)  # fmt: skip
+
+
+def linear_rgb(srgb: np.ndarray) -> np.ndarray:
+    """sRGB colours (..., 3) 0-255 as the linear values viser's per-instance colours
+    expect (it hands them to three.js as linear, which washes sRGB values out)."""
+    c = np.asarray(srgb, float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(255 * lin).astype(np.uint8)
+
+
 def _wxyz(heading: float) -> tuple[float, float, float, float]:
     return (float(np.cos(heading / 2)), 0.0, 0.0, float(np.sin(heading / 2)))
 
@@ -75,7 +92,7 @@ class SceneView:
         self.server = server
         self.scene = server.scene
         self.handles: dict[str, object] = {}
-        self.boxes: dict[str, object] = {}
+        self.agent_ids: list[str] = []
         self.visible = dict.fromkeys(LAYERS, True)
         self.visible["ghosts"] = False
         self.selected: str | None = None
@@ -89,10 +106,9 @@ class SceneView:
 
     def build(self, s: Session) -> None:
         """(Re)create the handles for the session's scenario."""
-        for h in list(self.handles.values()) + list(self.boxes.values()):
+        for h in self.handles.values():
             h.remove()
         self.handles.clear()
-        self.boxes.clear()
         self.selected, self._pose_key = None, None
         sc = s.scenario
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
@@ -115,19 +131,27 @@ class SceneView:
             areas = [np.concatenate((a, a[:1])) for a in sc.map.areas]
             self._lines("map/lanes", lanes, 0.0, tint(MAP, 0.4), 1.0)
             self._lines("map/bounds", bounds + areas, 0.0, MAP, 1.5)
-        for a in sc.agents:
-            color = self.agent_color(s, a.id, a.type)
-            box = self.scene.add_box(
-                f"/agents/{a.id}",
-                color=color,
-                dimensions=(a.length, a.width, 1.4),
-                position=(float(a.x[0]), float(a.y[0]), 0.7),
-                wxyz=_wxyz(float(a.heading[0])),
-                material="toon3",
-                opacity=0.9,
-            )
-            box.on_click(lambda _e, agent=a.id: self._clicked(agent))
-            self.boxes[a.id] = box
+        # every agent's box in one batched mesh: one message per time step, not one per agent
+        self.agent_ids = [a.id for a in sc.agents]
+        self.sizes = np.array([(a.length, a.width, 1.4) for a in sc.agents])
+        colors = [self.agent_color(s, a.id, a.type) for a in sc.agents]
+        n = len(sc.agents)
+        self.handles["agents"] = agents = self.scene.add_batched_meshes_simple(
+            "/agents/boxes",
+            vertices=UNIT_BOX[0],
+            faces=UNIT_BOX[1],
+            batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
+            batched_positions=np.zeros((n, 3)),
+            batched_scales=np.zeros((n, 3)),
+            batched_colors=linear_rgb(np.array(colors)),
+            material="toon3",
+            flat_shading=True,
+            opacity=0.9,
+            lod="off",
+            cast_shadow=False,
+            receive_shadow=False,
+        )
+        agents.on_click(lambda e: self._clicked(self.agent_ids[e.instance_index]))
         ego = sc.agent(s.ego)
         self.handles["ghost_ego"] = self.scene.add_box(
             "/agents/__ghost_ego",
@@ -225,19 +249,22 @@ class SceneView:
     def update(self, s: Session) -> None:
         """Move everything to the session's current time."""
         ev, k, t = s.evaluation, s.time_index, s.time
-        positions: dict[str, tuple[float, float, float]] = {}
-        for agent, pose in self._poses(s).items():
-            box = self.boxes.get(agent)
-            if box is None:
-                continue
-            present = bool(np.isfinite(pose[k, 0]))
-            if box.visible != present:
-                box.visible = present
-            if present:
-                x, y, h = (float(v) for v in pose[k])
-                box.position = (x, y, 0.7)
-                box.wxyz = _wxyz(h)
-                positions[agent] = (x, y, h)
+        poses = self._poses(s)
+        now = np.array([poses[a][k] if a in poses else (np.nan,) * 3 for a in self.agent_ids])
+        present = np.isfinite(now[:, 0])
+        xyh = np.where(present[:, None], now, 0.0)
+        agents = self.handles["agents"]
+        agents.batched_positions = np.stack((xyh[:, 0], xyh[:, 1], np.full(len(xyh), 0.7)), -1)
+        agents.batched_wxyzs = np.stack(
+            (np.cos(xyh[:, 2] / 2), np.zeros(len(xyh)), np.zeros(len(xyh)), np.sin(xyh[:, 2] / 2)),
+            -1,
+        )
+        agents.batched_scales = self.sizes * present[:, None]  # an absent agent: no size
+        positions = {
+            a: (float(x), float(y), float(h))
+            for a, (x, y, h), here in zip(self.agent_ids, now, present, strict=True)
+            if here
+        }
         self.positions = positions
         self._zones(s, k)
         self._tracks(s, t)
@@ -340,9 +367,11 @@ class SceneView:
             label = self.handles[f"labels/{name}"]
             shown = agent in positions and (name != "selected" or agent not in (s.ego, worst))
             label.visible = shown and self.visible["labels"]
-            if shown:
-                x, y, _ = positions[agent]
-                label.position = (x, y, 2.0)
+            if shown:  # below the box's rear: gap labels sit beside zones, ahead
+                x, y, h = positions[agent]
+                back = sc.agent(agent).length / 2
+                label.position = (x - back * np.cos(h), y - back * np.sin(h), 2.0)
+                label.anchor = label_anchor(-np.array([np.cos(h), np.sin(h)]))
                 label.text = f"{prefix}{short_id(agent)}"
         ring = []
         if worst in positions:

@@ -57,10 +57,20 @@ def test_time_scrub_moves_the_zones(app):
     assert app.s.time == pytest.approx(6.0)
     moved = np.array(zones.points)
     assert np.abs(moved - first).max() > 5
-    box = app.scene.boxes["ego"]
+    boxes = app.scene.handles["agents"]
+    i = app.scene.agent_ids.index("ego")
     ego = app.s.scenario.agent("ego")
     k = app.s.time_index
-    np.testing.assert_allclose(box.position[:2], (ego.x[k], ego.y[k]), atol=1e-6)
+    np.testing.assert_allclose(boxes.batched_positions[i, :2], (ego.x[k], ego.y[k]), atol=1e-5)
+    np.testing.assert_allclose(boxes.batched_scales[i], (ego.length, ego.width, 1.4), atol=1e-6)
+
+
+def test_clicking_a_box_selects_its_agent(app):
+    app.scene._clicked("opponent")
+    assert app.scene.selected == "opponent"
+    assert "<td class=\"k\">selected</td>" in app.readout.metrics.content
+    app.scene._clicked("opponent")  # a second click lets go
+    assert app.scene.selected is None
 
 
 def test_overlap_shows_polygon_and_gap_hides(app):
