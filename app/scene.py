@@ -402,10 +402,15 @@ class SceneView:
         self._set("trajectories/swarm", [], 0.05)
 
     def _set(self, name: str, strips, z: float) -> None:
+        """Draw ``strips`` with a line handle (hidden when empty or its layer is off);
+        an empty handle already hidden is left alone (each change is a message)."""
         h = self.handles[name]
-        h.points = segments(strips, z)
         layer = name.split("/")[0]
-        h.visible = bool(strips) and (self.visible.get(layer, True) or name.endswith("swarm"))
+        visible = bool(strips) and (self.visible.get(layer, True) or name.endswith("swarm"))
+        if visible:
+            h.points = segments(strips, z)
+        if h.visible != visible:
+            h.visible = visible
 
     def _set_polygons(self, polys: list[np.ndarray]) -> None:
         h = self.handles["polygons"]
