@@ -14,7 +14,7 @@ from reference import (
 )
 
 import trajeval_viz as tv
-from trajeval_viz.safety.paper import _inside_polygon, _sample_basis, _sample_levels
+from trajeval_viz.safety.paper import _Frames, _inside_polygon, _sample_basis, _sample_levels
 
 
 def _random_pairs(n: int, seed: int):
@@ -125,7 +125,8 @@ def test_merged_polygon_is_the_sorted_polygon(samples):
     order (from the smallest atan2 angle) and the same area, for the same masks."""
     ego, opp = _identity_cases()
     basis = _sample_basis(samples)
-    ego_in, opp_in = _sample_levels(ego, opp, basis) <= 1, _sample_levels(opp, ego, basis) <= 1
+    inside = _sample_levels(_Frames.of(ego, opp).m, basis) <= 1
+    opp_in, ego_in = inside[: ego.shape[0]], inside[ego.shape[0] :]
     area, poly, count = _inside_polygon(ego, opp, ego_in, opp_in, basis)
     pts = np.concatenate((ego.boundary(samples), opp.boundary(samples)), axis=1)
     ref_area, ref_poly, ref_count = argsort_polygon(pts, np.concatenate((ego_in, opp_in), 1))

@@ -45,7 +45,13 @@ def interaction_upper_bound(e1: Ellipse, e2: Ellipse) -> Array:
     separates the zones (< 0), else the smallest strip area bound (>= 0)."""
     t, h1, h2 = _axes(e1, e2)
     gap = np.max(np.abs(t) - h1 - h2, axis=0)
-    return np.where(gap > 0, -gap, np.min(_strip_area(e1, e2, t, h1, h2), axis=0))
+    bound = np.array(-gap, dtype=np.float64)
+    near = np.flatnonzero(gap <= 0)  # only these need the strip bound
+    if near.size:
+        t, h1, h2 = (v.reshape(3, -1)[:, near] for v in (t, h1, h2))
+        e1, e2 = (e.broadcast_to(gap.shape).ravel()[near] for e in (e1, e2))
+        bound.reshape(-1)[near] = np.min(_strip_area(e1, e2, t, h1, h2), axis=0)
+    return bound
 
 
 def refined_upper_bound(e1: Ellipse, e2: Ellipse, steps: int = 3) -> Array:

@@ -66,12 +66,13 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     near = np.flatnonzero(gap_lower_bound(ego, opp) <= 0)
     if near.size:
         v, o = ego[near], opp[near]
-        opp_in_ego = _sample_levels(o, v, basis) <= 1.0  # (H, N)
-        ego_in_opp = _sample_levels(v, o, basis) <= 1.0
+        frames = _Frames.of(v, o)
+        inside = _sample_levels(frames.m, basis) <= 1.0  # (2H, N)
+        opp_in_ego, ego_in_opp = inside[: near.size], inside[near.size :]
         hit = opp_in_ego.any(axis=1)
         if not literal:
-            hit |= ego_in_opp.any(axis=1)
-            hit |= o.contains(np.stack((v.cx, v.cy), -1)) | v.contains(np.stack((o.cx, o.cy), -1))
+            centre_in = frames.m[0, :, 2] ** 2 + frames.m[1, :, 2] ** 2 <= 1.0  # (2H,)
+            hit |= ego_in_opp.any(axis=1) | centre_in[: near.size] | centre_in[near.size :]
         overlap[near] = hit
         h = np.flatnonzero(hit)
         if h.size:
@@ -96,15 +97,55 @@ def _sample_basis(samples: int) -> Array:
     return np.stack((np.cos(phi), np.sin(phi), np.ones(samples)))
 
 
-def _unit_map(src: Ellipse, dst: Ellipse) -> Array:
-    """The affine map taking src's sample directions into dst's unit frame, (B, 2, 3):
-    ``u = M @ (cos phi, sin phi, 1)`` (dimensionless)."""
-    alpha = src.theta - dst.theta
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    b = dst.unit_coords(np.stack((src.cx, src.cy), axis=-1))
-    row1 = (src.rx * ca / dst.rx, -src.ry * sa / dst.rx, b[:, 0])
-    row2 = (src.rx * sa / dst.ry, src.ry * ca / dst.ry, b[:, 1])
-    return np.stack((np.stack(row1, -1), np.stack(row2, -1)), axis=1)
+@dataclass(frozen=True)
+class _Frames:
+    """Each ellipse of B pairs seen in the other's unit frame, stacked into 2R = 2B rows:
+    row r < B maps the opponent's samples into the ego zone's frame, row B + r
+    the ego's into the opponent's.
+
+    m: (2, 2B, 3) the affine maps, ``u = (m[0], m[1]) @ (cos phi, sin phi, 1)``
+    (dimensionless; ``m[:, :, 2]`` is the other centre). cx, cy, rx, ry (m) and
+    c, s (cos and sin of the heading): (2B,) the frame's ellipse.
+    """
+
+    m: Array
+    cx: Array
+    cy: Array
+    rx: Array
+    ry: Array
+    c: Array
+    s: Array
+
+    @staticmethod
+    def of(ego: Ellipse, opp: Ellipse) -> _Frames:
+        both = lambda a, b: np.concatenate((a, b))  # noqa: E731
+        cv, sv, co, so = np.cos(ego.theta), np.sin(ego.theta), np.cos(opp.theta), np.sin(opp.theta)
+        c, s, rx, ry = both(cv, co), both(sv, so), both(ego.rx, opp.rx), both(ego.ry, opp.ry)
+        src_c, src_s, src_rx, src_ry = (
+            both(co, cv),
+            both(so, sv),
+            both(opp.rx, ego.rx),
+            both(opp.ry, ego.ry),
+        )
+        dx, dy = both(opp.cx - ego.cx, ego.cx - opp.cx), both(opp.cy - ego.cy, ego.cy - opp.cy)
+        ca, sa = c * src_c + s * src_s, c * src_s - s * src_c  # cos, sin of the relative heading
+        m = np.empty((2, c.size, 3))
+        m[0] = np.stack((src_rx * ca / rx, -src_ry * sa / rx, (c * dx + s * dy) / rx), -1)
+        m[1] = np.stack((src_rx * sa / ry, src_ry * ca / ry, (c * dy - s * dx) / ry), -1)
+        return _Frames(m, both(ego.cx, opp.cx), both(ego.cy, opp.cy), rx, ry, c, s)
+
+    def project(self, k: np.ndarray, basis: Array) -> Array:
+        """The radial projection onto each row's frame ellipse of its sample k (2B,):
+        ``c + R diag(rx, ry) u/|u|``, (2B, 2) in m."""
+        cos_k, sin_k = basis[0, k], basis[1, k]
+        u1, u2 = (
+            self.m[i, :, 0] * cos_k + self.m[i, :, 1] * sin_k + self.m[i, :, 2] for i in (0, 1)
+        )
+        norm = np.hypot(u1, u2)
+        lx, ly = self.rx * u1 / norm, self.ry * u2 / norm
+        return np.stack(
+            (self.cx + self.c * lx - self.s * ly, self.cy + self.s * lx + self.c * ly), -1
+        )
 
 
 # samples per block of the (rows, N) work arrays: small enough to stay in cache, and
@@ -118,9 +159,9 @@ def _blocks(rows: int, samples: int) -> list[slice]:
     return [slice(start, min(start + step, rows)) for start in range(0, rows, step)]
 
 
-def _sample_levels(src: Ellipse, dst: Ellipse, basis: Array) -> Array:
-    """Implicit level ``|u|^2`` of ``src``'s boundary samples in ``dst`` (<= 1 inside), (B, N)."""
-    m = np.ascontiguousarray(_unit_map(src, dst).transpose(1, 0, 2))
+def _sample_levels(m: Array, basis: Array) -> Array:
+    """Implicit level ``|u|^2`` (<= 1 inside) of the samples mapped by m (2, R, 3)
+    (see :class:`_Frames`), (R, N)."""
     level = np.empty((m.shape[1], basis.shape[1]))
     blocks = _blocks(*level.shape)
     work = np.empty((blocks[0].stop if blocks else 0, basis.shape[1]))
@@ -274,39 +315,27 @@ def radial_gap(ego: Ellipse, opp: Ellipse, samples: int) -> tuple[Array, Array, 
 
 
 def _published_gap(ego: Ellipse, opp: Ellipse, basis: Array) -> tuple[Array, Array, Array]:
-    """D = |N_v - N_o|, N_v = P_v(opponent sample nearest its projection onto the
-    ego ellipse), N_o the same the other way round. Shapes (G,), (G, 2), (G, 2)."""
-    g = ego.shape[0]
-    ends = _nearest_projection(
-        Ellipse.concatenate((opp, ego)), Ellipse.concatenate((ego, opp)), basis
-    )
-    n_v, n_o = ends[:g], ends[g:]
-    return np.hypot(*(n_v - n_o).T), n_v, n_o
+    """D = |N_v - N_o| of G pairs, (G,), and N_v, N_o (G, 2).
 
-
-def _nearest_projection(src: Ellipse, dst: Ellipse, basis: Array) -> Array:
-    """``P_dst(m_k*)``, ``k* = argmin_k |P_dst(m_k) - m_k|^2`` over src's samples m_k, (G, 2).
-
-    With u the sample in dst's unit frame and s = |u|, the radial projection is
-    ``P = c + R diag(rx, ry) u / s``, so ``|P - m|^2 = (1 - 1/s)^2 (rx^2 u1^2 + ry^2 u2^2)``.
-    A sample at dst's centre (s = 0, projection undefined) is skipped; the
-    lowest index wins ties, as in a loop keeping the first strict minimum.
+    N_v = P_v(m_o*), m_o* the opponent sample nearest its radial projection onto
+    the ego ellipse; N_o = P_o(m_v*) the other way round. With u a sample in the
+    other ellipse's unit frame and s = |u|, ``|P - m|^2 = (1 - 1/s)^2 (rx^2 u1^2 +
+    ry^2 u2^2)``: O(N) per pair. A sample at the other centre (s = 0, no
+    projection) is skipped; the lowest index wins ties (a loop keeping the
+    first strict minimum).
     """
-    m = _unit_map(src, dst)
-    k = _argmin_cost(np.ascontiguousarray(m.transpose(1, 0, 2)), dst.rx**2, dst.ry**2, basis)
-    u1, u2 = (np.sum(m[:, i] * basis[:, k].T, axis=1) for i in (0, 1))
-    s = np.sqrt(u1 * u1 + u2 * u2)
-    lx, ly = dst.rx * u1 / s, dst.ry * u2 / s
-    c, sn = np.cos(dst.theta), np.sin(dst.theta)
-    return np.stack((dst.cx + c * lx - sn * ly, dst.cy + sn * lx + c * ly), axis=-1)
+    frames = _Frames.of(ego, opp)
+    ends = frames.project(_argmin_cost(frames.m, frames.rx**2, frames.ry**2, basis), basis)
+    n_v, n_o = ends[: ego.shape[0]], ends[ego.shape[0] :]
+    return np.hypot(*(n_v - n_o).T), n_v, n_o
 
 
 def _argmin_cost(m: Array, rx2: Array, ry2: Array, basis: Array) -> np.ndarray:
     """Per pair, the sample index of the least ``(1 - 1/s)^2 (rx^2 u1^2 + ry^2 u2^2)``,
     ``u = m @ basis``, s = |u|, skipping u = 0 (NaN there).
 
-    m: (2, G, 3) the unit-frame maps, first and second rows; rx2, ry2: (G,) in
-    m^2; basis: (3, N). Returns (G,). Works in blocks of preallocated arrays.
+    m: (2, R, 3) the unit-frame maps (see :class:`_Frames`); rx2, ry2: (R,) in
+    m^2; basis: (3, N). Returns (R,). Works in blocks of preallocated arrays.
     """
     g, n = m.shape[1], basis.shape[1]
     k = np.empty(g, dtype=np.int64)
