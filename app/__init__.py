@@ -17,14 +17,19 @@ def start(
     port: int = 8080,
     *,
     ego: str | None = None,
-    against: str | None = None,
+    against: str | list[str] | None = None,
     at: float | None = None,
 ) -> DebuggerApp:
-    """Open ``scenario`` (optionally with an ego, one opponent and a start time ``at``
-    in s) and serve the debugger (returns once the server is up)."""
-    return DebuggerApp(
+    """Open ``scenario`` (optionally with an ego, opponents and a start time ``at`` in
+    s) and serve the debugger (returns once the server is up). A port that is taken
+    is an OSError: viser would silently move to the next one."""
+    app = DebuggerApp(
         Session.open(scenario, ego=ego, against=against, time=at), host=host, port=port
     )
+    if port and app.server.get_port() != port:
+        app.close()
+        raise OSError(f"port {port} is in use")
+    return app
 
 
 def run(scenario: str | Path, host: str = "127.0.0.1", port: int = 8080, **options) -> None:

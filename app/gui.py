@@ -27,7 +27,8 @@ from .panels.files import FilesPanel
 from .panels.optimize import OptimizePanel
 from .panels.parameters import ParametersPanel
 from .panels.readout import ReadoutPanel
-from .panels.scenario import ScenarioPanel
+from .panels.scenario import ScenarioPanel, scene_legend
+from .panels.style import CSS
 from .scene import SceneView
 from .session import Session
 
@@ -62,8 +63,8 @@ class DebuggerApp:
         with right.add_tab("Compare", icon="chart-line"):
             self.compare = ComparePanel(self)
         gui.add_html(
-            '<div class="tv-title"><b>trajeval-viz</b>: why is this trajectory safe, '
-            "comfortable, efficient?</div>"
+            CSS + '<div class="tv-title"><b>trajeval-viz</b>: why is this trajectory safe, '
+            "comfortable, efficient?</div>" + scene_legend()
         )
         tabs = gui.add_tab_group()
         with tabs.add_tab("Scenario", icon="map"):

@@ -388,8 +388,10 @@ class SceneView:
             steps, x, y, h, _ = align(ego, np.array([first.t]))
             if steps.size:
                 footprint = list(boxes(x, y, h, ego.length, ego.width))
-                label.position = (float(x[0]), float(y[0]), 2.0)
-                label.anchor = "top-center"
+                ahead = np.array([np.cos(h[0]), np.sin(h[0])])  # ahead of that footprint
+                front = np.array([x[0], y[0]]) + ego.length / 2 * ahead
+                label.position = (float(front[0]), float(front[1]), 2.0)
+                label.anchor = label_anchor(ahead)
                 label.text = f"first overlap {first.t:.2f} s"
         self._set("labels/first_overlap", footprint, Z_MARK)
         label.visible = bool(footprint) and self.visible["labels"]

@@ -55,12 +55,14 @@ class Session:
     def open(
         path: str | Path,
         ego: str | None = None,
-        against: str | None = None,
+        against: str | list[str] | None = None,
         time: float | None = None,
     ) -> Session:
-        """Open ``path``; the time is ``time`` (s) or else the worst interaction's."""
+        """Open ``path`` against all opponents or ``against`` (one id or several); the
+        time is ``time`` (s) or else the worst interaction's."""
         sc = tv.load_scenario(path)
-        s = Session(sc, ego or sc.ego, [against] if against else None)
+        opponents = [against] if isinstance(against, str) else (list(against or []) or None)
+        s = Session(sc, ego or sc.ego, opponents)
         ev = s.recompute()
         if time is None and ev.worst is not None:
             time = ev.worst.t_max_int
@@ -220,6 +222,8 @@ class Session:
             data = json.loads(text)
         except json.JSONDecodeError as err:
             raise tv.ScenarioError(file, "", f"malformed JSON: {err.msg}") from None
+        except RecursionError:
+            raise tv.ScenarioError(file, "", "nested too deeply to be a session") from None
         if not isinstance(data, dict) or data.get("version") != SESSION_VERSION:
             raise tv.ScenarioError(
                 file, "version", f"not a trajeval-viz session (version {SESSION_VERSION} expected)"

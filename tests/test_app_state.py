@@ -68,7 +68,7 @@ def test_time_scrub_moves_the_zones(app):
 def test_clicking_a_box_selects_its_agent(app):
     app.scene._clicked("opponent")
     assert app.scene.selected == "opponent"
-    assert "<td class=\"k\">selected</td>" in app.readout.metrics.content
+    assert '<td class="k">selected</td>' in app.readout.metrics.content
     app.scene._clicked("opponent")  # a second click lets go
     assert app.scene.selected is None
 
@@ -394,3 +394,35 @@ def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
         assert "noise" in a.readout.explain.content and "savgol" in a.readout.explain.content
     finally:
         a.close()
+
+
+@needs_av2
+def test_several_opponents_from_the_command_line_are_one_choice():
+    s = Session.open(AV2_SCENARIO, against=["139509", "139417"])
+    assert [p.other for p in s.evaluation.pairs] == ["139509", "139417"]
+    a = DebuggerApp(s, host="127.0.0.1", port=0)
+    try:
+        assert a.scenario.opp_dd.value == "2 chosen: 139509, 139417"
+        a.scenario.opp_dd.value = next(o for o in a.scenario.opp_dd.options if o.startswith("1395"))
+        assert len(a.s.opponents) == 1
+    finally:
+        a.close()
+
+
+def test_a_taken_port_is_refused_not_moved():
+    import socket
+
+    from trajeval_viz_app import start
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        with pytest.raises(OSError, match=f"port {port} is in use"):
+            start(DATA / "intersection_yield.json", "127.0.0.1", port)
+
+
+def test_a_deeply_nested_session_is_a_clear_error():
+    s = Session.open(DATA / "straight_road.json")
+    with pytest.raises(tv.ScenarioError, match="nested too deeply"):
+        s.load_json("[" * 100_000 + "]" * 100_000, "deep.json")

@@ -176,7 +176,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="port, 0 for any free one; a port in use is refused (default 8080)",
     )
     ap.add_argument("--ego", help="ego agent id (default: the scenario's)")
-    ap.add_argument("--against", metavar="ID", help="show only this opponent (default: all)")
+    ap.add_argument(
+        "--against", nargs="+", metavar="ID", help="show only these opponents (default: all)"
+    )
     ap.add_argument(
         "--time",
         type=float,
@@ -450,9 +452,10 @@ def _cmd_app(args: argparse.Namespace) -> int:
         raise CliError(f"--port must be in 0..65535 (0: any free port), got {args.port}")
     path = args.scenario or _default_scenario()
     sc = load_scenario(path)  # a bad file is a one-line error before any server starts
-    for agent_id, flag in ((args.ego, "--ego"), (args.against, "--against")):
-        if agent_id is not None:
-            sc.agent(agent_id, flag)
+    if args.ego is not None:
+        sc.agent(args.ego, "--ego")
+    for i, other in enumerate(args.against or ()):
+        sc.agent(other, f"--against[{i}]")
     if args.time is not None:
         _check_time(args.time, sc.agent(args.ego or sc.ego).t)
     check_listen(args.host, args.port)

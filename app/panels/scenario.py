@@ -1,5 +1,6 @@
 """The Scenario tab (left): bundled and uploaded scenarios, the ego, the
-opponents, playback speed, the scene's layers and the legend of its colours."""
+opponents, playback speed and the scene's layers; and the legend of the scene's
+colours, shown above the tabs."""
 
 from __future__ import annotations
 
@@ -24,23 +25,23 @@ ALL = "all opponents"
 def scene_legend() -> str:
     """What every colour and line style of the scene means."""
     fill = f'<span class="tv-fill" style="background:{hex_color(tint(OVERLAP, 0.4))}"></span>'
+    swatches = "".join(
+        f'<span class="tv-fill" style="background:{hex_color(c)}"></span>' for c in OPPONENTS[:4]
+    )
     keys = [
-        plots.swatch(EGO, "ego (zone, box, original track)"),
+        plots.swatch(EGO, "ego: zone, box, track"),
         plots.swatch(OPTIMIZED, "optimized track"),
-        plots.swatch(tint(EGO, GHOST_TINT), "the track not shown (ghost box)"),
-        plots.swatch(OPPONENTS[0], "opponents: one colour each")
-        + "".join(
-            f'<span class="tv-fill" style="background:{hex_color(c)}"></span>'
-            for c in OPPONENTS[1:5]
-        ),
-        plots.swatch(OVERLAP, "zone overlapping the ego's"),
-        f'<span class="tv-key">{fill}overlap polygon (area A)</span>',
-        plots.swatch(GAP, "gap N_v–N_o (D), five nearest"),
+        f'<span class="tv-key">{swatches}opponents</span>',
+        plots.swatch(tint(EGO, GHOST_TINT), "track not shown"),
+        plots.swatch(OVERLAP, "zone overlapping ego's"),
+        f'<span class="tv-key">{fill}overlap area A</span>',
+        plots.swatch(GAP, "gap D (N_v–N_o)"),
         plots.swatch(WORST_RING, "ring: worst opponent"),
-        plots.swatch(FIRST_OVERLAP, "ego footprint at the first overlap"),
-        '<span class="tv-key">▲ chevron: heading · click a box for its id</span>',
+        plots.swatch(FIRST_OVERLAP, "ego at 1st overlap"),
+        '<span class="tv-key">∧ heading · click: id</span>',
     ]
-    return f'<div class="tv-legend"><b>Legend</b><br>{"<br>".join(keys)}</div>'
+    cells = "".join(f"<div>{k}</div>" for k in keys)
+    return f'<div class="tv-legend tv-grid">{cells}</div>'
 
 
 class ScenarioPanel(Panel):
@@ -63,8 +64,7 @@ class ScenarioPanel(Panel):
                 name: gui.add_checkbox(name.capitalize(), app.scene.visible[name])
                 for name in LAYERS
             }
-        self.legend = gui.add_html(scene_legend())
-        self._opp_ids: dict[str, str | None] = {ALL: None}
+        self._opp_ids: dict[str, list[str] | None] = {ALL: None}
         self._max_int: dict[str, float | None] = {}
         g = app.guarded
         self.scenario_dd.on_update(g(self._on_scenario))
@@ -101,12 +101,14 @@ class ScenarioPanel(Panel):
         others = [a for a in s.scenario.agents if a.id != s.ego and a.type != "candidate"]
         others.sort(key=lambda a: -(worst.get(a.id) if worst.get(a.id) is not None else -1e9))
         self._opp_ids = {ALL: None}
+        if s.opponents and len(s.opponents) > 1:  # several, from the command line
+            names = ", ".join(short_id(o) for o in s.opponents)
+            self._opp_ids[f"{len(s.opponents)} chosen: {names}"] = list(s.opponents)
         for a in others:
             v = worst.get(a.id)
             label = f"{short_id(a.id)} · {a.type}" + (f" · max {interaction(v)}" if v else "")
-            self._opp_ids[label] = a.id
-        chosen = s.opponents[0] if s.opponents else None
-        label = next((k for k, v in self._opp_ids.items() if v == chosen), ALL)
+            self._opp_ids[label] = [a.id]
+        label = next((k for k, v in self._opp_ids.items() if v == s.opponents), ALL)
         if s.opponents is None or tuple(self.opp_dd.options) != tuple(self._opp_ids):
             self.app.quiet, quiet = True, self.app.quiet
             try:
@@ -171,7 +173,7 @@ class ScenarioPanel(Panel):
 
     def _on_opponents(self, _event) -> None:
         chosen = self._opp_ids.get(self.opp_dd.value)
-        self.s.opponents = None if chosen is None else [chosen]
+        self.s.opponents = None if chosen is None else list(chosen)
         self.app.recompute()
 
     def _on_layer(self, name: str) -> None:

@@ -6,6 +6,8 @@ CSS = """<style>
 .tv-state b{font-weight:600}
 .tv-badge{display:inline-block;padding:0 6px;border-radius:8px;color:#fff;font-size:12px}
 .tv-legend,.tv-plot-legend{font-size:11.5px;line-height:1.6;color:#374151}
+.tv-grid{display:grid;grid-template-columns:1fr 1fr;column-gap:6px;line-height:1.45;
+  margin:2px 0 4px;padding:3px 5px;border:1px solid #e5e7eb;border-radius:6px}
 .tv-key{display:inline-block;margin-right:9px;white-space:nowrap}
 .tv-line{display:inline-block;width:16px;height:0;vertical-align:middle;margin-right:4px}
 .tv-fill{display:inline-block;width:12px;height:10px;vertical-align:middle;margin-right:4px;
