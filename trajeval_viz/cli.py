@@ -466,7 +466,10 @@ def _cmd_app(args: argparse.Namespace) -> int:
             f"the debugger UI is not installed ({err}); reinstall trajeval-viz"
         ) from None
     path = bundled(path) or path
-    run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, at=args.time)
+    try:
+        run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, at=args.time)
+    except OSError as err:  # the port taken between the check and the start
+        raise CliError(f"--port: {err}") from None
     return 0
 
 
