@@ -129,19 +129,27 @@ class ReadoutPanel(Panel):
     # --- text ------------------------------------------------------------------
 
     def _state_html(self) -> str:
+        """Which scenario, ego, opponents, track (and optimization run), method, time."""
         s, ev = self.s, self.s.evaluation
         p = ev.params
         color = hex_color(track_color(s.shown))
-        opponents = (
-            f"all {len(ev.pairs)} opponents"
-            if s.opponents is None
-            else ", ".join(id_html(o) for o in s.opponents)
+        n = len(ev.pairs)
+        if s.opponents is None:
+            opponents = f"its {n} opponent" if n == 1 else f"all {n} opponents"
+        else:
+            opponents = ", ".join(id_html(o) for o in s.opponents)
+        ego = "the ego" if s.ego == "ego" else f"ego <b>{id_html(s.ego)}</b>"
+        opt = s.optimization
+        run = (  # which optimization run: seed, particles × iterations run
+            f" (seed {opt.seed}, {opt.particles}×{opt.iterations_run})"
+            if opt is not None and s.shown == "optimized"
+            else ""
         )
         return (
-            f'<div class="tv-state"><b>{id_html(s.scenario.name, 30)}</b> · ego '
-            f"<b>{id_html(s.ego)}</b> vs {opponents}<br>showing the "
+            f'<div class="tv-state"><b>{id_html(s.scenario.name, 30)}</b> · {ego} vs '
+            f"{opponents}<br>showing the "
             f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
-            f"track ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
+            f"track{run} ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
             f"{html.escape(p.method)}, N = {p.samples} · <b>t = {seconds(s.time)}</b></div>"
         )
 
