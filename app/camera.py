@@ -17,6 +17,7 @@ from .session import Session
 MARGIN = 1.25  # the framed region fills 1/MARGIN of the canvas
 MIN_EXTENT = 30.0  # m: never closer than this across
 WINDOW = 2.0  # s: the action around a moment, before and after
+FOLLOW_HALF = 25.0  # m: what "follow ego" keeps in view around the ego
 
 
 def frame(client: viser.ClientHandle, lo: np.ndarray, hi: np.ndarray) -> None:
@@ -31,11 +32,16 @@ def frame(client: viser.ClientHandle, lo: np.ndarray, hi: np.ndarray) -> None:
     client.camera.look_at = (float(centre[0]), float(centre[1]), 0.0)
 
 
-def action_box(s: Session, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The ground box (lo, hi) around the ego and the worst opponent within
-    :data:`WINDOW` of ``t`` (default: the current time; the ego alone if no opponent)."""
+def action_box(
+    s: Session, t: float | None = None, other: str | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ground box (lo, hi) around the ego and ``other`` (default: the worst
+    opponent) within :data:`WINDOW` of ``t`` (default: the current time; the ego
+    alone if there is no opponent)."""
     ev = s.evaluation
     worst = ev.worst
+    if other is not None:
+        worst = next((p for p in ev.pairs if p.other == other), worst)
     t = s.time if t is None else t
     sc = s.shown_scenario()
     ids = [s.ego] + ([worst.other] if worst is not None else [])
@@ -58,6 +64,11 @@ def action_box(s: Session, t: float | None = None) -> tuple[np.ndarray, np.ndarr
         ego = sc.agent(s.ego)
         xy = np.stack((ego.x, ego.y), -1)
     return xy.min(axis=0), xy.max(axis=0)
+
+
+def around(client: viser.ClientHandle, x: float, y: float, half: float = FOLLOW_HALF) -> None:
+    """Frame the square of half-side ``half`` (m) around (x, y)."""
+    frame(client, np.array([x - half, y - half]), np.array([x + half, y + half]))
 
 
 def follow(client: viser.ClientHandle, x: float, y: float) -> None:

@@ -14,6 +14,8 @@ def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> 
     """``v`` with ``sig`` significant digits (plain notation from 1e-3 to 1e6), and ``unit``."""
     if v is None or not np.isfinite(v):
         return "–" if v is None else str(v)
+    if abs(v) < 5e-5:  # below the last shown digit of a metric: zero, not 1.2e-06
+        v = 0.0
     if v != 0 and not 1e-3 <= abs(v) < 1e6:
         text = f"{v:+.{sig - 1}e}" if sign else f"{v:.{sig - 1}e}"
     else:

@@ -174,13 +174,21 @@ class DebuggerApp:
         """Only what depends on the current time."""
         self.scene.update(self.s)
         self.readout.refresh_time()
+        self.compare.move_cursor()
         if self.readout.following:
             x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
             if x is not None:
                 for c in self.clients:
                     camera.follow(c, x, y)
 
-    def frame_action(self, client: viser.ClientHandle, t: float | None = None) -> None:
-        """Point a client's camera at the ego and the worst opponent around ``t``."""
-        lo, hi = camera.action_box(self.s, t)
+    def frame_action(
+        self, client: viser.ClientHandle, t: float | None = None, other: str | None = None
+    ) -> None:
+        """Point a client's camera at the ego and ``other`` (default: the worst
+        opponent) around ``t`` (default: now)."""
+        lo, hi = camera.action_box(self.s, t, other)
         camera.frame(client, lo, hi)
+
+    def frame_all_clients(self, t: float | None = None, other: str | None = None) -> None:
+        for c in self.clients:
+            self.frame_action(c, t, other)

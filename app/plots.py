@@ -166,10 +166,32 @@ def int_series(
     return labels, cols, ys
 
 
-def _int_ticks(lo: float, hi: float) -> tuple[tuple[float, ...], tuple[str, ...]]:
-    ticks = tuple(float(v) for v in INT_TICKS if lo <= v <= hi)
+def _int_ticks(lo: float, hi: float, count: int = 7) -> tuple[tuple[float, ...], tuple[str, ...]]:
+    """Unit-labelled ticks of the arcsinh Int axis in [lo, hi]: 0, and on each side the
+    1-2-5 values from the outermost inwards, each at least 1/count of the axis from
+    the ticks kept (so labels never overlap, and the largest magnitudes are named)."""
+    pos = lambda v: float(np.arcsinh(v / ASINH))  # noqa: E731
+    gap = (pos(hi) - pos(lo)) / count
+    kept = [0.0] if lo <= 0 <= hi else []
+    for side in (1, -1):
+        last = None
+        for v in sorted((c for c in INT_TICKS if c * side > 0 and lo <= c <= hi), key=abs)[::-1]:
+            far = abs(pos(v)) >= gap and (last is None or abs(pos(v) - pos(last)) >= gap)
+            if far:
+                kept.append(float(v))
+                last = v
+    ticks = tuple(sorted(kept))
     names = tuple("0" if v == 0 else (f"{v:g} m²" if v > 0 else f"{v:g} m") for v in ticks)
     return ticks, tuple(n.replace("-", "−") for n in names)
+
+
+def int_scale(ys) -> tuple[uplot.Scale, dict]:
+    """The arcsinh Int scale around ``ys`` (always spanning -1..1) and its tick axis."""
+    lo, hi = _y_range(ys, pad=0.0)
+    lo, hi = min(lo, -1.0) * 1.15, max(hi, 1.0) * 1.15
+    ticks, names = _int_ticks(lo, hi)
+    scale = uplot.Scale(auto=False, distr=4, asinh=ASINH, range=(lo, hi))
+    return scale, {"splits": ticks, "values": names}
 
 
 def int_plot(
@@ -179,9 +201,7 @@ def int_plot(
     labels, cols, ys = int_series(ev, colors)
     dots = _moment_dots(ev.t, ys, moments, ("first_overlap", "worst_int", "closest_gap"))
     data = with_cursor(ev.t, ys + [np.zeros(ev.t.size), dots], t_now)
-    lo, hi = _y_range(data[1:-1], pad=0.0)
-    lo, hi = min(lo, -1.0), max(hi, 1.0)
-    ticks, names = _int_ticks(lo * 1.15, hi * 1.15)
+    scale, ticks = int_scale(data[1:-1])
     series = (
         uplot.Series(label="t (s)"),
         *(_line(lab, c) for lab, c in zip(labels, cols, strict=True)),
@@ -189,8 +209,7 @@ def int_plot(
         _dots("moments"),
         _line("now", CURSOR, 1.5),
     )
-    scale = uplot.Scale(auto=False, distr=4, asinh=ASINH, range=(lo * 1.15, hi * 1.15))
-    return spec(data, series, "Int: A (m²) ↑, −D (m) ↓", y_scale=scale, splits=ticks, values=names)
+    return spec(data, series, "Int: A (m²) ↑, −D (m) ↓", y_scale=scale, **ticks)
 
 
 def swatch(color: RGB | str, text: str, dash: bool = False, title: str = "") -> str:
@@ -247,7 +266,19 @@ def jerk_plot(ev: tv.Evaluation, t_now: float, moments: list[Moment] = ()) -> di
         _dots("peaks"),
         _line("now", CURSOR, 1.5),
     )
-    return spec(data, series, "jerk (m/s³)")
+    return spec(data, series, "jerk (m/s³)", **jerk_ticks(ev))
+
+
+def jerk_ticks(ev: tv.Evaluation) -> dict:
+    """Ticks at 0, ±tau and, when the jerks go well beyond tau, ±their rounded peak."""
+    tau = max(ev.params.tau_long, ev.params.tau_lat)
+    peak = float(max(np.abs(ev.j_long).max(), np.abs(ev.j_lat).max()))
+    marks = [0.0, tau, -tau]
+    if peak > 2 * tau:
+        top = float(f"{peak:.1g}")
+        marks += [top, -top]
+    ticks = tuple(sorted(set(marks)))
+    return {"splits": ticks, "values": tuple(f"{v:g}".replace("-", "−") for v in ticks)}
 
 
 def jerk_legend(ev: tv.Evaluation, t_now: float) -> str:
@@ -272,18 +303,18 @@ def jerk_legend(ev: tv.Evaluation, t_now: float) -> str:
 
 
 def beta_plot(ev: tv.Evaluation) -> dict:
-    """beta(x) around the current max Int on a log axis, with that point marked."""
+    """log10 beta(x) around the current max Int, with that point marked. A linear axis
+    of log10 with decade ticks (uPlot draws the NaN of a log-scaled marker series)."""
     p = ev.params.beta
     worst = ev.worst
     m = worst.max_int if worst is not None else 0.0
     x = np.linspace(min(-5.0, m - 1.0), max(1.0, min(m + 0.5, 20.0)), 200)
     x = np.insert(x, np.searchsorted(x, m), m)
-    y_all = tv.beta(x, p.M, p.p, p.alpha)
+    y_all = np.log10(tv.beta(x, p.M, p.p, p.alpha))
     marker = np.where(x == m, y_all, np.nan)
-    lo, hi = float(y_all.min()), float(y_all.max())
     series = (
         uplot.Series(label="Int"),
-        _line("β", EGO),
+        _line("log10 β", EGO),
         uplot.Series(
             label="max Int",
             stroke=hex_color(TERM_COLORS["safety"]),
@@ -291,11 +322,12 @@ def beta_plot(ev: tv.Evaluation) -> dict:
             points=uplot.Series_Points(show=True, size=10, fill=hex_color(TERM_COLORS["safety"])),
         ),
     )
-    scale = uplot.Scale(auto=False, distr=3, log=10, range=(lo / 2, hi * 2))
-    decades = np.arange(np.ceil(np.log10(lo / 2)), np.floor(np.log10(hi * 2)) + 1)
+    lo, hi = float(y_all.min()), float(y_all.max())
+    decades = np.arange(np.floor(lo), np.ceil(hi) + 1)
     step = max(1, int(np.ceil(decades.size / 5)))  # at most ~5 labelled decades
-    ticks = tuple(float(10**d) for d in decades[::step])
+    ticks = tuple(float(d) for d in decades[::step])
     names = tuple(f"1e{int(d)}" if abs(d) > 2 else f"{10**d:g}" for d in decades[::step])
+    scale = uplot.Scale(auto=False, range=(lo - 0.3, hi + 0.3 + 0.08 * (hi - lo)))
     return spec(
         (x, y_all, marker),
         series,
@@ -345,23 +377,34 @@ def convergence_legend(terms: Breakdown | None) -> str:
     return " ".join(parts) + ' <span class="tv-muted">(log10, floor −3)</span>'
 
 
-def track_colors(names: list[str]) -> dict[str, RGB]:
-    """A colour per compared track: original blue, optimized purple, the rest greys
-    and the opponent palette (a different plot family: colour = track here)."""
-    out, rest = {}, iter((CANDIDATE,) + OPPONENTS)
+# the candidates' lines: greys in three line styles (never an opponent's or the ego's hue)
+CANDIDATE_STYLES: tuple[tuple[RGB, tuple[float, ...] | None], ...] = (
+    (CANDIDATE, None),
+    ((30, 41, 59), (6, 3)),
+    (CANDIDATE, (1.5, 3)),
+    ((30, 41, 59), None),
+    ((156, 163, 175), (6, 3)),
+)
+
+
+def track_styles(names: list[str]) -> dict[str, tuple[RGB, tuple[float, ...] | None]]:
+    """Colour and dash per compared track: original blue, optimized purple, the
+    scenario's candidates and uploads greys in distinct line styles."""
+    out, k = {}, 0
     for name in names:
         if name.startswith("original"):
-            out[name] = EGO
+            out[name] = (EGO, None)
         elif name == "optimized":
-            out[name] = OPTIMIZED
+            out[name] = (OPTIMIZED, None)
         else:
-            out[name] = next(rest, CANDIDATE)
+            out[name] = CANDIDATE_STYLES[k % len(CANDIDATE_STYLES)]
+            k += 1
     return out
 
 
 COMPARED = (
     ("speed", "v (m/s)"),
-    ("int", "max Int (asinh)"),
+    ("int", "max Int"),
     ("j_long", "j_long (m/s³)"),
     ("j_lat", "j_lat (m/s³)"),
 )
@@ -378,10 +421,12 @@ def compare_signal(e: tv.Evaluation, key: str) -> np.ndarray:
     return np.where(np.isfinite(env), env, np.nan)
 
 
-def compare_plots(evals: dict[str, tv.Evaluation]) -> dict[str, dict]:
-    """v(t), max Int(t), j_long(t) and j_lat(t) of every compared track on one time axis."""
+def compare_plots(evals: dict[str, tv.Evaluation], t_now: float) -> dict[str, dict]:
+    """v(t), max Int(t) (arcsinh axis, as in the Readout), j_long(t) and j_lat(t) with
+    ±tau of every compared track on one time axis, with the time cursor."""
     t = np.unique(np.concatenate([e.t for e in evals.values()]))
-    colors = track_colors(list(evals))
+    styles = track_styles(list(evals))
+    first = next(iter(evals.values())).params
     out = {}
     for key, label in COMPARED:
         ys = []
@@ -389,20 +434,23 @@ def compare_plots(evals: dict[str, tv.Evaluation]) -> dict[str, dict]:
             y = np.interp(t, e.t, compare_signal(e, key))
             y[(t < e.t[0]) | (t > e.t[-1])] = np.nan
             ys.append(y)
-        series = (
-            uplot.Series(label="t (s)"),
-            *(_line(name, colors[name]) for name in evals),
-        )
-        scale = None
+        series = [uplot.Series(label="t (s)")]
+        series += [_line(name, c, dash=d) for name, (c, d) in styles.items()]
+        extra: dict = {}
+        if key in ("j_long", "j_lat"):
+            tau = first.tau_long if key == "j_long" else first.tau_lat
+            ys += [np.full(t.size, tau), np.full(t.size, -tau)]
+            series += [_line(f"{sign}τ", THRESHOLD, 1, dash=(4, 4)) for sign in "+−"]
+        data = with_cursor(t, ys, t_now)
+        series.append(_line("now", CURSOR, 1.5))
         if key == "int":
-            lo, hi = _y_range(ys, pad=0.0)
-            scale = uplot.Scale(
-                auto=False, distr=4, asinh=ASINH, range=(min(lo, -1) * 1.15, max(hi, 1) * 1.15)
-            )
-        out[key] = spec((t, *ys), series, label, y_scale=scale)
+            scale, ticks = int_scale(data[1:-1])
+            extra = {"y_scale": scale, **ticks}
+        out[key] = spec(data, tuple(series), label, **extra)
     return out
 
 
 def compare_legend(names: list[str]) -> str:
-    colors = track_colors(names)
-    return " ".join(swatch(colors[n], html.escape(n)) for n in names)
+    styles = track_styles(names)
+    keys = [swatch(c, html.escape(n), dash=d is not None) for n, (c, d) in styles.items()]
+    return " ".join(keys) + ' <span class="tv-muted">· dashed grey: ±τ</span>'

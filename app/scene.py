@@ -33,7 +33,7 @@ from .fmt import short_id
 from .session import OPTIMIZED as SHOWN_OPTIMIZED
 from .session import ORIGINAL, Session
 
-FIRST_OVERLAP: RGB = (127, 29, 29)  # the ego's footprint at its first overlap
+FIRST_OVERLAP: RGB = (236, 72, 153)  # pink: the ego's footprint at its first overlap
 WORST_RING: RGB = (17, 24, 39)  # the ring around the worst opponent
 Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.06, 0.1, 0.14, 1.5
 LAYERS = ("map", "trajectories", "zones", "ghosts", "polygons", "gaps", "labels")
@@ -98,6 +98,7 @@ class SceneView:
         self.selected: str | None = None
         self.positions: dict[str, tuple[float, float, float]] = {}
         self._pose_key: object = None
+        self._ego_color: RGB | None = None
         self._pose_cache: dict[str, np.ndarray] = {}
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
@@ -109,7 +110,7 @@ class SceneView:
         for h in self.handles.values():
             h.remove()
         self.handles.clear()
-        self.selected, self._pose_key = None, None
+        self.selected, self._pose_key, self._ego_color = None, None, EGO
         sc = s.scenario
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
         lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
@@ -260,6 +261,12 @@ class SceneView:
             -1,
         )
         agents.batched_scales = self.sizes * present[:, None]  # an absent agent: no size
+        ego_color = track_color(s.shown)
+        if ego_color != self._ego_color:  # the ego's box in the shown track's colour
+            self._ego_color = ego_color
+            colors = np.array([self.agent_color(s, a.id, a.type) for a in s.scenario.agents])
+            colors[self.agent_ids.index(s.ego)] = ego_color
+            agents.batched_colors = linear_rgb(colors)
         positions = {
             a: (float(x), float(y), float(h))
             for a, (x, y, h), here in zip(self.agent_ids, now, present, strict=True)

@@ -101,6 +101,18 @@ class Session:
             self.shown = OPTIMIZED if opt is not None else ORIGINAL
             self.recompute()
 
+    def changed_params(self, since: tv.Params | None = None) -> dict[str, tuple[Any, Any]]:
+        """The parameters now in effect that differ from ``since`` (default: the
+        scenario's own), as {dotted name: (then, now)}."""
+        then = _flat((since or self.scenario.params).to_dict())
+        now = _flat(self.params.to_dict())
+        return {k: (then.get(k), v) for k, v in now.items() if then.get(k) != v}
+
+    def stale_optimization(self) -> dict[str, tuple[Any, Any]]:
+        """What changed since the shown optimization ran ({} if none or nothing)."""
+        opt = self.optimization
+        return {} if opt is None else self.changed_params(opt.problem.params)
+
     def track_names(self) -> list[str]:
         """The tracks the ego can be shown driving: original, optimized, candidates."""
         names = [ORIGINAL] + ([OPTIMIZED] if self.optimization is not None else [])
@@ -243,3 +255,14 @@ class Session:
             self.optimization, self.shown = None, ORIGINAL
             ev = self.recompute()
             self.time_index = int(np.argmin(np.abs(ev.t - float(data.get("time", 0.0)))))
+
+
+def _flat(d: dict, prefix: str = "") -> dict[str, Any]:
+    """{"beta": {"M": 1}} -> {"beta.M": 1}."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out

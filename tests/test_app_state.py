@@ -175,6 +175,17 @@ def test_optimize_in_background(app):
     assert app.scene.handles["trajectories/other"].visible  # the optimized one, as a ghost
 
 
+def test_a_run_goes_stale_when_the_parameters_change(app):
+    run_optimizer(app)
+    assert not app.optimize.stale.content and "optimized for other" not in app.readout.state.content
+    app.params.ttc.value = 3.0
+    assert "ttc_th 3" in app.readout.state.content  # the parameters in effect
+    assert "optimized for other parameters (ttc_th 1.5 → 3.0)" in app.readout.state.content
+    assert "Stale" in app.optimize.stale.content
+    app.params.ttc.value = 1.5
+    assert not app.optimize.stale.content
+
+
 def test_a_new_run_clears_the_last_results_and_a_cancelled_run_says_so(app):
     panel = run_optimizer(app)
     assert panel.iter_slider.visible and panel.result.content
@@ -258,8 +269,12 @@ def test_compare_lists_every_candidate():
     try:
         for name in ("original (balanced)", "conservative", "assertive"):
             assert name in a.compare.table.content
-        for key in ("speed", "int", "j_long", "j_lat"):
-            assert len(a.compare.plots[key].data) == 1 + 3
+        for key, extra in (("speed", 1), ("int", 1), ("j_long", 3), ("j_lat", 3)):
+            assert len(a.compare.plots[key].data) == 1 + 3 + extra  # + cursor (and ±τ)
+        labels = [s["label"] for s in a.compare.plots["j_long"].series]
+        assert labels[1:4] == ["original (balanced)", "conservative", "assertive"]
+        strokes = {s["stroke"] for s in a.compare.plots["j_long"].series[2:4]}
+        assert not strokes & {"#ea8a00", "#009688"}  # candidates never in opponent colours
     finally:
         a.close()
 

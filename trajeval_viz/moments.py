@@ -95,11 +95,7 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
         return None
     window = p.savgol_window if p.smoothing == "none" else 2 * p.savgol_window + 1
     window = min(window, ev.t.size if ev.t.size % 2 else ev.t.size - 1)
-    lines = [
-        f"{n} changes sign {rate[n]:.1f} times per second: noise from differentiating "
-        "recorded positions"
-        for n in noisy
-    ]
+    lines = [f"{n} changes sign {rate[n]:.1f}×/s: noise of differentiated positions" for n in noisy]
     if window > p.savgol_order:
         from scipy.signal import savgol_filter  # slow to import: only when needed
 
@@ -112,11 +108,11 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
         c_now = {"j_long": ev.c_longi, "j_lat": ev.c_lat}
         changes = [
             f"max |{n}| {peak[n]:.3g} → {np.abs(j[n]).max():.3g} m/s³ "
-            f"(margin to τ {c_now[n]:+.3g} → {np.abs(j[n]).max() - tau[n]:+.3g})"
+            f"(margin {c_now[n]:+.3g} → {np.abs(j[n]).max() - tau[n]:+.3g})"
             for n in noisy
         ]
         lines.append(
-            f"with smoothing = savgol (window {window}, order {p.savgol_order}): "
+            f"savgol smoothing (window {window}, order {p.savgol_order}) would give "
             + ", ".join(changes)
         )
     return "; ".join(lines) + "."

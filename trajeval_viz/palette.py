@@ -17,7 +17,7 @@ RGB = tuple[int, int, int]
 EGO: RGB = (37, 99, 235)
 OPTIMIZED: RGB = (147, 51, 234)
 OVERLAP: RGB = (220, 38, 38)
-GAP: RGB = (17, 24, 39)
+GAP: RGB = (100, 116, 139)  # slate grey: gap segments
 CANDIDATE: RGB = (107, 114, 128)
 MAP: RGB = (160, 160, 160)
 # opponents: saturated, distinct from the ego's blue, the optimized purple and overlap red
@@ -25,11 +25,11 @@ OPPONENTS: tuple[RGB, ...] = (
     (234, 138, 0),  # orange
     (0, 150, 136),  # teal
     (141, 85, 36),  # brown
-    (219, 39, 160),  # magenta
+    (128, 128, 0),  # olive
     (101, 163, 13),  # lime
     (8, 145, 178),  # cyan
     (202, 160, 0),  # gold
-    (71, 85, 105),  # slate
+    (22, 101, 52),  # dark green
 )
 
 

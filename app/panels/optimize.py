@@ -56,6 +56,7 @@ class OptimizePanel(Panel):
         self.run_btn = gui.add_button("Optimize", icon="player-play", color="violet")
         self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
         self.status = gui.add_html("")
+        self.stale = gui.add_html("")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=False)
         self.conv_plot = gui.add_uplot(**plots.convergence_plot([]), height=150, visible=False)
         self.conv_legend = gui.add_html("")
@@ -75,6 +76,18 @@ class OptimizePanel(Panel):
         self._cancel.set()
         if self._thread is not None:
             self._thread.join(timeout=30)
+
+    def refresh(self) -> None:
+        """Say so when the parameters changed since the shown run."""
+        stale = self.s.stale_optimization()
+        self.stale.content = (
+            '<div class="tv-warn">⚠ Stale: the parameters changed since this run ('
+            + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+            + "). The optimized track is re-scored under the new ones, not re-optimized: "
+            "press Optimize again.</div>"
+            if stale and self.state != "running"
+            else ""
+        )
 
     def sync(self) -> None:
         """A new scenario or ego: the last run's results no longer apply."""
@@ -157,6 +170,7 @@ class OptimizePanel(Panel):
             return
         self.s.set_optimization(res)
         self.app.recompute()
+        self.app.frame_all_clients()  # on the optimized ego, wherever it is now
         self.app.compare.update()
         self._show_result(res)
 
@@ -178,9 +192,9 @@ class OptimizePanel(Panel):
             for key, name, f in ROWS
         )
         warning = res.goal_warning()
-        facts = (
-            f"{d['evaluations']} evaluations in {d['wall_time_s']:.2f} s; the ego stands "
-            f"still for {d['stop_duration']:.1f} s"
+        stands = d["stop_duration"]
+        facts = f"{d['evaluations']} evaluations in {d['wall_time_s']:.2f} s" + (
+            f"; the ego stands still for {stands:.1f} s" if stands > 0 else ""
         )
         if res.pso.cancelled:
             self._show(
@@ -213,5 +227,6 @@ class OptimizePanel(Panel):
         plots.apply(self.conv_plot, plots.convergence_plot(self._best, opt.best_terms, k))
         self.conv_legend.content = (
             f'<div class="tv-plot-legend">{plots.convergence_legend(opt.best_terms)}<br>'
-            f"Iteration {k}: best Q {num(opt.history[k].best_value)} (the purple track)</div>"
+            f"Iteration {k}: the swarm's best Q {num(opt.history[k].best_value)} on the "
+            "planning grid (the Readout scores the track on the scenario's grid)</div>"
         )

@@ -23,6 +23,7 @@ from .style import CSS
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
 INT_HEIGHT, JERK_HEIGHT = 165, 118  # px
+MOMENT_ORDER = ("first_overlap", "worst_int", "closest_gap", "peak_j_long", "peak_j_lat")
 
 
 class ReadoutPanel(Panel):
@@ -47,7 +48,7 @@ class ReadoutPanel(Panel):
         self.jerk_legend = gui.add_html("")
         self.following = False
         self.playing = False
-        self._jumps: dict[str, float] = {}
+        self._jumps: dict = {}
         self._other_method = "exact"
         self._other_worst = None
         self.alternative = LatestWins(
@@ -78,7 +79,9 @@ class ReadoutPanel(Panel):
         self.alternative.request()
         plots.apply(self.int_plot, plots.int_plot(ev, s.time, s.colors, s.moments))
         plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time, s.moments))
-        self._jumps = {f"{m.label} {m.t:.1f}": m.t for m in s.moments}
+        order = {k: i for i, k in enumerate(MOMENT_ORDER)}  # fixed slots, not time order
+        moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
+        self._jumps = {f"{m.label} {m.t:.1f} s": m for m in moments}
         self.jump.options = tuple(self._jumps) or ("–",)
         warning = (
             f'<br><span class="tv-warn">⚠ {html.escape(s.noise_warning)}</span>'
@@ -131,7 +134,6 @@ class ReadoutPanel(Panel):
     def _state_html(self) -> str:
         """Which scenario, ego, opponents, track (and optimization run), method, time."""
         s, ev = self.s, self.s.evaluation
-        p = ev.params
         color = hex_color(track_color(s.shown))
         n = len(ev.pairs)
         if s.opponents is None:
@@ -145,12 +147,28 @@ class ReadoutPanel(Panel):
             if opt is not None and s.shown == "optimized"
             else ""
         )
+        changed = s.changed_params()
+        params = (
+            "parameters: " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                                       for k, (_, v) in changed.items())
+            if changed
+            else "the scenario's parameters"
+        )  # fmt: skip
+        stale = s.stale_optimization() if s.shown == "optimized" else {}
+        warning = (
+            '<br><span class="tv-warn">⚠ optimized for other parameters ('
+            + ", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items())
+            + "): re-scored, not re-optimized</span>"
+            if stale
+            else ""
+        )
         return (
             f'<div class="tv-state"><b>{id_html(s.scenario.name, 30)}</b> · {ego} vs '
             f"{opponents}<br>showing the "
             f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
             f"track{run} ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
-            f"{html.escape(p.method)}, N = {p.samples} · <b>t = {seconds(s.time)}</b></div>"
+            f"<b>t = {seconds(s.time)}</b><br>"
+            f'<span class="tv-muted">{html.escape(params)}</span>{warning}</div>'
         )
 
     def _metrics_html(self) -> str:
@@ -224,6 +242,7 @@ class ReadoutPanel(Panel):
             return
         self.s.shown = self.track.value
         self.app.recompute()
+        self.app.frame_all_clients()  # the shown ego may be elsewhere now
 
     def _on_time(self, _event) -> None:
         self.s.time_index = int(np.argmin(np.abs(self.s.t - self.slider.value)))
@@ -253,8 +272,7 @@ class ReadoutPanel(Panel):
         if worst is None:
             return
         self.go_to(worst.t_max_int)
-        for c in self.app.clients:
-            self.app.frame_action(c, worst.t_max_int)
+        self.app.frame_all_clients(worst.t_max_int)
 
     def _on_camera(self, _event) -> None:
         choice = self.camera.value
@@ -269,15 +287,21 @@ class ReadoutPanel(Panel):
             self.set_following(choice == FOLLOW_OFF)
 
     def set_following(self, on: bool) -> None:
+        """Follow the ego at a close zoom (FOLLOW_HALF around it), or stop following."""
         self.following = on
         self.camera.options = (FOCUS, FRAME_ALL, FOLLOW_ON if on else FOLLOW_OFF)
-        if on:
-            self.app.refresh_time()
+        pose = self.app.scene.positions.get(self.s.ego)
+        if on and pose is not None:
+            for c in self.app.clients:
+                camera.around(c, pose[0], pose[1])
 
     def _on_jump(self, _event) -> None:
-        t = self._jumps.get(self.jump.value)
-        if t is not None:
-            self.go_to(t)
+        """To a named moment: its time, and the camera on the ego and whom it involves."""
+        m = self._jumps.get(self.jump.value)
+        if m is not None:
+            self.go_to(m.t)
+            if not self.following:
+                self.app.frame_all_clients(m.t, m.other)
 
     def _playback_loop(self) -> None:
         while not self.app.closed.is_set():
