@@ -14,7 +14,7 @@ from trajeval_viz.evaluation import align
 
 from .session import Session
 
-MARGIN = 1.25  # the framed region fills 1/MARGIN of the canvas
+MARGIN = 1.5  # the framed region fills 1/MARGIN of the canvas (room for labels)
 MIN_EXTENT = 30.0  # m: never closer than this across
 WINDOW = 2.0  # s: the action around a moment, before and after
 FOLLOW_HALF = 25.0  # m: what "follow ego" keeps in view around the ego

@@ -11,12 +11,12 @@ ID_CHARS = 14  # longer agent ids are shortened (in full on hover)
 
 
 def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> str:
-    """``v`` with ``sig`` significant digits (plain notation from 1e-3 to 1e6), and ``unit``."""
+    """``v`` with ``sig`` significant digits (plain notation from 1e-4 to 1e6), and ``unit``."""
     if v is None or not np.isfinite(v):
         return "–" if v is None else str(v)
     if abs(v) < 5e-5:  # below the last shown digit of a metric: zero, not 1.2e-06
         v = 0.0
-    if v != 0 and not 1e-3 <= abs(v) < 1e6:
+    if v != 0 and not 1e-4 <= abs(v) < 1e6:
         text = f"{v:+.{sig - 1}e}" if sign else f"{v:.{sig - 1}e}"
     else:
         digits = max(sig - 1 - int(np.floor(np.log10(abs(v)))), 0) if v else sig - 1
