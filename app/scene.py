@@ -67,6 +67,30 @@ def linear_rgb(srgb: np.ndarray) -> np.ndarray:
     return np.round(255 * lin).astype(np.uint8)
 
 
+LABEL_PRIORITY = (  # the first keeps its place when two labels collide
+    "labels/worst",
+    "labels/selected",
+    "labels/ego",
+    "gap_label",
+    "labels/first_overlap",
+)
+CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
+
+
+def _text_box(label, mpp: float) -> tuple[float, float, float, float]:
+    """The ground box (x0, y0, x1, y1) a label's text covers, from its anchor."""
+    w, h = len(label.text) * CHAR_PX * mpp, LINE_PX * mpp
+    x, y = float(label.position[0]), float(label.position[1])
+    vert, horiz = label.anchor.split("-")
+    x0 = {"left": x, "center": x - w / 2, "right": x - w}[horiz]
+    y0 = {"bottom": y, "center": y - h / 2, "top": y - h}[vert]
+    return x0, y0, x0 + w, y0 + h
+
+
+def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
 def _wxyz(heading: float) -> tuple[float, float, float, float]:
     return (float(np.cos(heading / 2)), 0.0, 0.0, float(np.sin(heading / 2)))
 
@@ -285,6 +309,29 @@ class SceneView:
                 sel = np.flatnonzero((worst.steps >= k) & (worst.steps < k + 40))[::5]
                 ghosts += list(outlines(worst.other_zone[sel])) if sel.size else []
         self._set("ghosts", ghosts, Z_ZONE / 2)
+        self._declutter()
+
+    def _declutter(self) -> None:
+        """Hide a label whose text would overlap a more important one's on screen, as
+        seen from the first client's camera (labels are shared by all clients)."""
+        clients = list(self.server.get_clients().values())
+        if not clients:
+            return
+        cam = clients[0].camera
+        height_px = float(cam.image_height or 0)
+        if height_px <= 0:
+            return
+        mpp = 2 * abs(float(cam.position[2])) * np.tan(float(cam.fov) / 2) / height_px  # m/px
+        kept: list[tuple[float, float, float, float]] = []
+        for name in LABEL_PRIORITY:
+            label = self.handles[name]
+            if not label.visible:
+                continue
+            box = _text_box(label, mpp)
+            if any(_overlaps(box, k) for k in kept):
+                label.visible = False
+            else:
+                kept.append(box)
 
     def _zones(self, s: Session, k: int) -> None:
         ev = s.evaluation

@@ -441,3 +441,17 @@ def test_a_deeply_nested_session_is_a_clear_error():
     s = Session.open(DATA / "straight_road.json")
     with pytest.raises(tv.ScenarioError, match="nested too deeply"):
         s.load_json("[" * 100_000 + "]" * 100_000, "deep.json")
+
+
+def test_a_label_that_would_cover_a_more_important_one_is_hidden(app, monkeypatch):
+    camera = SimpleNamespace(image_height=900, position=(0.0, 0.0, 60.0), fov=1.3)
+    monkeypatch.setattr(app.server, "get_clients", lambda: {0: SimpleNamespace(camera=camera)})
+    worst, ego = app.scene.handles["labels/worst"], app.scene.handles["labels/ego"]
+    for label in (worst, ego):
+        label.visible, label.position, label.anchor = True, (10.0, 5.0, 2.0), "center-left"
+    worst.text, ego.text = "worst: opponent", "ego"
+    app.scene._declutter()
+    assert worst.visible and not ego.visible  # the worst opponent's label wins
+    ego.visible, ego.position = True, (10.0, -20.0, 2.0)  # far apart: both stay
+    app.scene._declutter()
+    assert worst.visible and ego.visible

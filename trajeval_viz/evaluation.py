@@ -98,21 +98,22 @@ class Evaluation:
     def explain(self) -> str:
         """Why Q is what it is, in plain sentences: the term that dominates it, the
         worst interaction (with whom, when, how close or how deep, for how long) and
-        any comfort threshold the jerks exceed (by how much, when)."""
+        any comfort threshold the jerks exceed (by how much, when). Values with 4
+        significant digits, times to 0.01 s, as the debugger shows them."""
         terms = {k: float(v) for k, v in self.objective.components().items()}
         top = max(terms, key=terms.__getitem__)
         lines = [f"{_TERM_NAMES[top]} dominates Q ({terms[top] / max(self.q, 1e-300):.0%})."]
         worst = self.worst
         if worst is not None:
             what = (
-                f"their zones overlap by {worst.max_int:.2f} m²"
+                f"their zones overlap by {worst.max_int:.4g} m²"
                 if worst.max_int > 0
-                else f"the zones stay {-worst.max_int:.2f} m apart at the closest"
+                else f"the zones stay {-worst.max_int:.4g} m apart at the closest"
             )
             lines.append(
-                f"The worst interaction is with {worst.other} at t = {worst.t_max_int:.1f} s: "
+                f"The worst interaction is with {worst.other} at t = {worst.t_max_int:.2f} s: "
                 + what
-                + (f", overlapping for {worst.overlap_s:.1f} s." if worst.overlap_s else ".")
+                + (f", overlapping for {worst.overlap_s:.2f} s." if worst.overlap_s else ".")
             )
         for name, c, j in (
             ("longitudinal", self.c_longi, self.j_long),
@@ -121,8 +122,8 @@ class Evaluation:
             if c > 0:
                 k = int(np.argmax(np.abs(j)))
                 lines.append(
-                    f"The {name} jerk exceeds its threshold by {c:.2f} m/s³ "
-                    f"(peak at t = {self.t[k]:.1f} s)."
+                    f"The {name} jerk exceeds its threshold by {c:.4g} m/s³ "
+                    f"(peak at t = {self.t[k]:.2f} s)."
                 )
         return " ".join(lines)
 

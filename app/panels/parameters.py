@@ -17,30 +17,30 @@ class ParametersPanel(Panel):
             self.ttc = gui.add_slider("TTC threshold (s)", 0.0, 5.0, 0.1, 1.5)
             self.d_safe = gui.add_slider("d_safe (m)", 0.0, 3.0, 0.05, 0.5)
             self.length = gui.add_number(
-                "Length override (m, 0 = as recorded)", 0.0, min=0.0, max=30.0, step=0.1
+                "Length (m, 0: as recorded)", 0.0, min=0.0, max=30.0, step=0.1
             )
             self.width = gui.add_number(
-                "Width override (m, 0 = as recorded)", 0.0, min=0.0, max=5.0, step=0.1
+                "Width (m, 0: as recorded)", 0.0, min=0.0, max=5.0, step=0.1
             )
             self.samples = gui.add_slider("Samples N", 8, 512, 8, 64)
             self.method = gui.add_dropdown("Method", tv.METHODS, initial_value="paper")
         with gui.add_folder("Weights and comfort"):
             self.w1 = gui.add_number("w1 (time)", 1.0, min=0.0, max=1e6, step=0.1)
             self.w2 = gui.add_number("w2 (safety)", 1.0, min=0.0, max=1e6, step=0.1)
-            self.tau_long = gui.add_number("tau_long (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
-            self.tau_lat = gui.add_number("tau_lat (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
+            self.tau_long = gui.add_number("τ_long (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
+            self.tau_lat = gui.add_number("τ_lat (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
         with gui.add_folder("Shaping β and ψ", expand_by_default=False):
-            self.beta_m = gui.add_number("beta M", 1.0, min=0.01, max=100.0, step=0.1)
-            self.beta_p = gui.add_number("beta p", 5.0, min=0.01, max=100.0, step=0.1)
-            self.beta_alpha = gui.add_number("beta alpha", 0.5, min=0.01, max=10.0, step=0.05)
+            self.beta_m = gui.add_number("β M", 1.0, min=0.01, max=100.0, step=0.1)
+            self.beta_p = gui.add_number("β p", 5.0, min=0.01, max=100.0, step=0.1)
+            self.beta_alpha = gui.add_number("β α", 0.5, min=0.01, max=10.0, step=0.05)
             self.beta_plot = gui.add_uplot(**plots.beta_plot(self.s.evaluation), height=150)
             self.beta_legend = gui.add_html(
                 '<div class="tv-plot-legend">'
                 + plots.swatch((37, 99, 235), "β(x) = C_safe for max Int x")
                 + ' <span class="tv-key">● the current max Int</span></div>'
             )
-            self.psi_m = gui.add_number("psi M", 1.0, min=0.01, max=100.0, step=0.1)
-            self.psi_p = gui.add_number("psi p", 5.0, min=0.01, max=100.0, step=0.1)
+            self.psi_m = gui.add_number("ψ M", 1.0, min=0.01, max=100.0, step=0.1)
+            self.psi_p = gui.add_number("ψ p", 5.0, min=0.01, max=100.0, step=0.1)
         for handle in self._controls():
             handle.on_update(app.guarded(self._on_change))
 

@@ -4,6 +4,7 @@ colours, shown above the tabs."""
 
 from __future__ import annotations
 
+import html
 import re
 from pathlib import Path
 
@@ -20,6 +21,15 @@ UPLOAD_LIMIT = 50 * 1024 * 1024  # bytes
 UPLOAD_SUFFIX = re.compile(r"\.(json|csv|parquet)$", re.IGNORECASE)
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "4x": 4.0}
 ALL = "all opponents"
+LAYER_LABELS = {
+    "map": "Map",
+    "trajectories": "Tracks",
+    "zones": "Safety zones",
+    "ghosts": "Zones ahead (ego, worst; 0.5 s apart)",
+    "polygons": "Overlap polygons",
+    "gaps": "Gap segments (N_v–N_o)",
+    "labels": "Labels, headings, marks",
+}
 
 
 def scene_legend() -> str:
@@ -61,9 +71,10 @@ class ScenarioPanel(Panel):
         self.speed = gui.add_dropdown("Playback speed", tuple(SPEEDS), initial_value="1x")
         with gui.add_folder("Layers", expand_by_default=False):
             self.layers = {
-                name: gui.add_checkbox(name.capitalize(), app.scene.visible[name])
+                name: gui.add_checkbox(LAYER_LABELS[name], app.scene.visible[name])
                 for name in LAYERS
             }
+        self.about = gui.add_html("")
         self._opp_ids: dict[str, list[str] | None] = {ALL: None}
         self._max_int: dict[str, float | None] = {}
         g = app.guarded
@@ -88,6 +99,13 @@ class ScenarioPanel(Panel):
         self.ego_dd.options = tuple(s.scenario.ids)
         self.ego_dd.value = s.ego
         self._sync_opponents()
+        sc = s.scenario
+        about = html.escape(sc.description) if sc.description else "no description"
+        self.about.content = (
+            f'<div class="tv-explain"><b>{html.escape(sc.name)}</b>: {about} '
+            f'<span class="tv-muted">({len(sc.agents)} agents, {html.escape(Path(sc.source).name)})'
+            "</span></div>"
+        )
 
     def refresh(self) -> None:
         self._sync_opponents()
