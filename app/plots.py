@@ -227,6 +227,11 @@ def dot(text: str) -> str:
     return f'<span class="tv-key"><span class="tv-dot"></span>{text}</span>'
 
 
+def _present(v: float) -> str:
+    """Int at the cursor, or 'absent' (an en dash would read as a minus)."""
+    return interaction(v) if np.isfinite(v) else "absent"
+
+
 def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
     """The Int(t) legend: each opponent's value at the current time."""
     labels, cols, ys = int_series(ev, colors)
@@ -236,7 +241,7 @@ def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
         if lab not in values or np.isfinite(v):
             values[lab] = (c, v)
     parts = [
-        swatch(c, f"{html.escape(short_id(lab))} <b>{interaction(v)}</b>", title=lab)
+        swatch(c, f"{html.escape(short_id(lab))} <b>{_present(v)}</b>", title=lab)
         for lab, (c, v) in values.items()
     ]
     if not values:
@@ -276,7 +281,7 @@ def jerk_ticks(ev: tv.Evaluation) -> dict:
     marks = [0.0, tau, -tau]
     if peak > 2 * tau:
         top = float(f"{peak:.1g}")
-        marks += [top, -top]
+        marks = [0.0, top, -top] + ([tau, -tau] if top < 4 * tau else [])  # ±tau: dashed
     ticks = tuple(sorted(set(marks)))
     return {"splits": ticks, "values": tuple(f"{v:g}".replace("-", "−") for v in ticks)}
 

@@ -43,7 +43,7 @@ def test_an_opponent_track_with_a_gap_is_drawn_as_separate_runs():
     spec = plots.int_plot(ev, float(ev.t[first.max() + 2]), {})  # the cursor in the gap
     assert len(spec["series"]) == len(spec["data"]) == 1 + 2 + 3  # + zero, moments, cursor
     legend = plots.int_legend(ev, float(ev.t[first.max() + 2]), {})
-    assert legend.count('title="opponent"') == 1 and "<b>–</b>" in legend  # none in the gap
+    assert legend.count('title="opponent"') == 1 and "<b>absent</b>" in legend  # in the gap
 
 
 def test_int_axis_ticks_are_labelled_with_their_units():

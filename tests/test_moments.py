@@ -36,7 +36,7 @@ def test_a_noisy_speed_is_called_noise_and_smoothing_is_quantified():
     noisy = replace(ego, speed=ego.speed + rng.normal(0, 0.05, ego.speed.size))
     ev = tv.evaluate(sc.with_ego_track(noisy))
     text = jerk_noise_warning(ev)
-    assert text is not None and "j_long changes sign" in text and "savgol" in text
+    assert text is not None and "j_long: " in text and "sign changes/s" in text and "savgol" in text
     # the quantified change: the raw peak first, the smoothed one after the arrow
     assert f"{np.abs(ev.j_long).max():.3g} →" in text
 
@@ -52,6 +52,6 @@ def test_opponent_colours_follow_closeness_not_parameters():
 def test_the_argoverse_drive_is_flagged_noisy():
     ev = tv.evaluate(tv.load_scenario(AV2_SCENARIO))
     text = jerk_noise_warning(ev)
-    assert text is not None and text.startswith("j_long changes sign")
+    assert text is not None and text.startswith("j_long: ")
     colors = opponent_colors(ev.scenario, ev.ego)
     assert len(set(list(colors.values())[:8])) == 8  # the nearest eight never share

@@ -95,7 +95,7 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
         return None
     window = p.savgol_window if p.smoothing == "none" else 2 * p.savgol_window + 1
     window = min(window, ev.t.size if ev.t.size % 2 else ev.t.size - 1)
-    lines = [f"{n} changes sign {rate[n]:.1f}×/s: noise of differentiated positions" for n in noisy]
+    lines = [f"{n}: {rate[n]:.1f} sign changes/s, noise of differentiated positions" for n in noisy]
     if window > p.savgol_order:
         from scipy.signal import savgol_filter  # slow to import: only when needed
 
@@ -111,8 +111,5 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
             f"(margin {c_now[n]:+.3g} → {np.abs(j[n]).max() - tau[n]:+.3g})"
             for n in noisy
         ]
-        lines.append(
-            f"savgol smoothing (window {window}, order {p.savgol_order}) would give "
-            + ", ".join(changes)
-        )
+        lines.append(f"savgol ({window}, {p.savgol_order}) would give " + ", ".join(changes))
     return "; ".join(lines) + "."

@@ -148,11 +148,11 @@ class ReadoutPanel(Panel):
             else ""
         )
         changed = s.changed_params()
-        params = (
-            "parameters: " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
-                                       for k, (_, v) in changed.items())
+        params = (  # only what differs from the scenario's own parameters
+            "<br>changed: " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                                        for k, (_, v) in changed.items())
             if changed
-            else "the scenario's parameters"
+            else ""
         )  # fmt: skip
         stale = s.stale_optimization() if s.shown == "optimized" else {}
         warning = (
@@ -167,8 +167,9 @@ class ReadoutPanel(Panel):
             f"{opponents}<br>showing the "
             f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
             f"track{run} ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
-            f"<b>t = {seconds(s.time)}</b><br>"
-            f'<span class="tv-muted">{html.escape(params)}</span>{warning}</div>'
+            f"<b>t = {seconds(s.time)}</b>"
+            f'<span class="tv-muted">{html.escape(params).replace("&lt;br&gt;", "<br>")}</span>'
+            f"{warning}</div>"
         )
 
     def _metrics_html(self) -> str:
