@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from trajeval_viz.path import ReferencePath, clothoid_turn
+from trajeval_viz.scenario.interaction_csv import VEHICLE_COLUMNS
 
 LANE = 3.5  # m, lane width
 CAR = (4.5, 1.8)  # m, length and width
@@ -247,19 +248,7 @@ SCENARIOS = {
 }
 
 
-INTERACTION_COLUMNS = (
-    "track_id",
-    "frame_id",
-    "timestamp_ms",
-    "agent_type",
-    "x",
-    "y",
-    "vx",
-    "vy",
-    "psi_rad",
-    "length",
-    "width",
-)
+INTERACTION_COLUMNS = VEHICLE_COLUMNS  # the reader's own layout, written back
 
 
 def render(build) -> str:
