@@ -426,9 +426,9 @@ def compare_signal(e: tv.Evaluation, key: str) -> np.ndarray:
     return np.where(np.isfinite(env), env, np.nan)
 
 
-def compare_plots(evals: dict[str, tv.Evaluation], t_now: float) -> dict[str, dict]:
-    """v(t), max Int(t) (arcsinh axis, as in the Readout), j_long(t) and j_lat(t) with
-    ±tau of every compared track on one time axis, with the time cursor."""
+def compare_lines(evals: dict[str, tv.Evaluation]) -> dict[str, tuple]:
+    """Per compared signal: the common time axis (s), every track's values on it
+    (NaN outside the track), ±tau for the jerks, and the series styles."""
     t = np.unique(np.concatenate([e.t for e in evals.values()]))
     styles = track_styles(list(evals))
     first = next(iter(evals.values())).params
@@ -441,17 +441,26 @@ def compare_plots(evals: dict[str, tv.Evaluation], t_now: float) -> dict[str, di
             ys.append(y)
         series = [uplot.Series(label="t (s)")]
         series += [_line(name, c, dash=d) for name, (c, d) in styles.items()]
-        extra: dict = {}
         if key in ("j_long", "j_lat"):
             tau = first.tau_long if key == "j_long" else first.tau_lat
             ys += [np.full(t.size, tau), np.full(t.size, -tau)]
             series += [_line(f"{sign}τ", THRESHOLD, 1, dash=(4, 4)) for sign in "+−"]
-        data = with_cursor(t, ys, t_now)
         series.append(_line("now", CURSOR, 1.5))
+        out[key] = (label, t, ys, tuple(series))
+    return out
+
+
+def compare_plots(lines: dict[str, tuple], t_now: float) -> dict[str, dict]:
+    """v(t), max Int(t) (arcsinh axis, as in the Readout), j_long(t) and j_lat(t) with
+    ±tau of every compared track (:func:`compare_lines`), with the time cursor."""
+    out = {}
+    for key, (label, t, ys, series) in lines.items():
+        data = with_cursor(t, ys, t_now)
+        extra: dict = {}
         if key == "int":
             scale, ticks = int_scale(data[1:-1])
             extra = {"y_scale": scale, **ticks}
-        out[key] = spec(data, tuple(series), label, **extra)
+        out[key] = spec(data, series, label, **extra)
     return out
 
 

@@ -23,7 +23,7 @@ class ComparePanel(Panel):
         gui = self.gui
         self.table = gui.add_html("")
         self.legend = gui.add_html("")
-        specs = plots.compare_plots({"-": self.s.evaluation}, 0.0)
+        specs = plots.compare_plots(plots.compare_lines({"-": self.s.evaluation}), 0.0)
         self.plots = {k: gui.add_uplot(**v, height=PLOT_HEIGHT) for k, v in specs.items()}
         self.upload_track = gui.add_upload_button(
             "Add planner output (ego track)",
@@ -31,7 +31,7 @@ class ComparePanel(Panel):
             hint="a scenario file whose ego track is compared against this scenario's opponents",
         )
         self.upload_track.on_upload(app.guarded(self._on_upload_track))
-        self._evals: dict = {}
+        self._lines: dict[str, tuple] = {}
         self.worker = LatestWins(
             self.update,
             lambda err: app.notify("Compare failed", f"{type(err).__name__}: {err}", "red"),
@@ -49,7 +49,7 @@ class ComparePanel(Panel):
     def update(self) -> None:
         """Re-evaluate every compared track and redraw the table and plots."""
         evals = self.s.candidates()
-        self._evals = evals
+        self._lines = plots.compare_lines(evals)
         styles = plots.track_styles(list(evals))
         key = {n: plots.swatch(c, html.escape(n), d is not None) for n, (c, d) in styles.items()}
         rows = "".join(
@@ -68,14 +68,14 @@ class ComparePanel(Panel):
         self.legend.content = (
             f"<div class='tv-plot-legend'>colour = track: {plots.compare_legend(list(evals))}</div>"
         )
-        for key, spec in plots.compare_plots(evals, self.s.time).items():
+        for key, spec in plots.compare_plots(self._lines, self.s.time).items():
             plots.apply(self.plots[key], spec)
 
     def move_cursor(self) -> None:
         """The time cursor of the compare plots to the current time (data only)."""
-        if self._evals:
-            for key, spec in plots.compare_plots(self._evals, self.s.time).items():
-                self.plots[key].data = spec["data"]
+        if self._lines:
+            for key, (_, t, ys, _) in self._lines.items():
+                self.plots[key].data = plots.with_cursor(t, ys, self.s.time)
 
     def _on_upload_track(self, event) -> None:
         path = self.app.scenario.save_upload(event, "tracks")
