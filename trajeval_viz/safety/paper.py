@@ -7,8 +7,8 @@ Each ellipse is sampled at N boundary points at angles 2*pi*n/N.
   ego sample inside the opponent, or either centre inside the other ellipse, so
   that an ego zone lying inside the opponent's is detected.
 * Area A: the samples of each ellipse lying inside the other, sorted
-  counter-clockwise by angle around their centroid, closed by the shoelace
-  formula.
+  counter-clockwise by angle around their centroid (by an arc merge, see
+  :func:`_inside_polygon`), closed by the shoelace formula.
 * Gap D: ``P_v(m) = c_v + R(theta_v) diag(rx, ry) u/|u|``, u the point m in the
   ego ellipse's unit frame, is the radial projection of m onto the ego ellipse
   (``P_o`` likewise onto the opponent's). N_v = P_v(m_o) for the opponent
@@ -99,7 +99,7 @@ def _sample_basis(samples: int) -> Array:
 
 @dataclass(frozen=True)
 class _Frames:
-    """Each ellipse of B pairs seen in the other's unit frame, stacked into 2R = 2B rows:
+    """Each ellipse of B pairs seen in the other's unit frame, stacked in 2B rows:
     row r < B maps the opponent's samples into the ego zone's frame, row B + r
     the ego's into the opponent's.
 
