@@ -1,6 +1,58 @@
+"""Test set-up: hypothesis profiles, and what a missing ../shared/data means.
+
+hypothesis profiles (``HYPOTHESIS_PROFILE``, default ``ci``):
+
+- ``ci``: derandomized (a fixed example sequence, so a failure reproduces on
+  every run and on every machine), ``max_examples=200`` per property, no
+  deadline (a shared 2-core machine has no stable timings). About 20 s for all
+  the property tests together.
+- ``dev``: random examples, ``max_examples=2000``, to explore more before a
+  change lands: ``HYPOTHESIS_PROFILE=dev python -m pytest tests/test_exact.py``.
+  A failure prints its ``@reproduce_failure`` blob.
+
+Reference data (``tests/shared_data.py``): the tests marked ``needs_av2`` /
+``needs_interaction`` skip, with the reason, when ``../shared/data`` is absent;
+with ``TRAJEVAL_REQUIRE_SHARED=1``, or on CI (``CI`` set and not ``0``/``false``
+before this file runs, as ``.ci/run`` does) they *fail* instead, so CI never
+passes silently without them. ``TRAJEVAL_REQUIRE_SHARED=0`` skips even on CI.
+"""
+
 import os
 import sys
 from pathlib import Path
 
+import pytest
+from hypothesis import HealthCheck, settings
+
+_ci = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+os.environ.setdefault("TRAJEVAL_REQUIRE_SHARED", "1" if _ci else "0")
 os.environ.setdefault("CI", "1")  # keeps rerun's analytics off in every test
 sys.path.insert(0, str(Path(__file__).parent))
+
+_QUIET = [HealthCheck.too_slow, HealthCheck.filter_too_much]
+settings.register_profile(
+    "ci", derandomize=True, max_examples=200, deadline=None, suppress_health_check=_QUIET
+)
+settings.register_profile(
+    "dev", max_examples=2000, deadline=None, print_blob=True, suppress_health_check=_QUIET
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers",
+        "shared_data(path, reason): needs a file of ../shared/data; skips without it, "
+        "fails without it when TRAJEVAL_REQUIRE_SHARED=1 (CI)",
+    )
+
+
+def pytest_runtest_setup(item):
+    from shared_data import missing_reason
+
+    for mark in item.iter_markers("shared_data"):
+        reason = missing_reason(*mark.args)
+        if reason and reason.startswith("required"):
+            pytest.fail(reason, pytrace=False)
+        if reason:
+            pytest.skip(reason)

@@ -84,15 +84,15 @@ def test_summaries_and_json_equal_cli(tmp_path):
     pair = ev.pair("opponent")
     assert pair.max_int > 0 and pair.overlap_s > 0 and pair.min_gap == 0
     assert pair.t_max_int == pytest.approx(pair.t[np.argmax(pair.int)])
-    assert ev.c_safe == pytest.approx(float(tv.beta(pair.max_int)))
-    assert ev.q == pytest.approx(
-        float(
-            ev.objective.time_term
-            + ev.objective.safety_term
-            + ev.objective.longi_penalty
-            + ev.objective.lat_penalty
-        )
-    )
+    # the paper's shaping for an overlap A > 0, C_safe = M exp(p A / M) (M 1, p 5), and
+    # Q = w1 T_global + w2 C_safe + psi(C_longi) + psi(C_lat) with both comfort
+    # constraints met (psi = 0 below 0) and T_global the ego track's duration, read
+    # from the file
+    raw = json.loads((DATA / "intersection_yield.json").read_text())
+    t_ego = next(a["t"] for a in raw["agents"] if a["id"] == raw["ego"])
+    assert ev.c_longi < 0 and ev.c_lat < 0 and ev.params.w1 == ev.params.w2 == 1.0
+    assert ev.c_safe == pytest.approx(np.exp(5 * pair.max_int), rel=1e-12)
+    assert ev.q == pytest.approx(t_ego[-1] - t_ego[0] + np.exp(5 * pair.max_int), rel=1e-12)
     out = subprocess.run(
         [sys.executable, "-m", "trajeval_viz", "evaluate", "--format", "json"],
         capture_output=True,
@@ -195,3 +195,153 @@ def test_default_scenario_is_the_papers_case():
     path = tv.path.ReferencePath(sc.path)
     k = path.curvature(np.linspace(0, path.length, 4000))
     assert np.abs(np.diff(k)).max() < 5e-3 and np.abs(k).max() == pytest.approx(0.1, abs=0.01)
+
+
+# Hand-computable scenarios. Every agent drives east (heading 0) at 5 m/s, so by
+# eq. (1) rx = L/2 + ttc_th * 5 and ry = W/2 + d_safe, with ttc_th = 1.5 and
+# d_safe = 0.5. Two parallel zones with aligned centres are closest across their
+# minor axes: gap = |dy| - ry1 - ry2; two in one lane across their major axes:
+# gap = |dx| - rx1 - rx2.
+T_HAND = np.round(np.arange(0, 4.0001, 0.1), 10)
+
+
+def side_by_side(**params):
+    """a (W 1.8, ry 1.4) at y 0, b (W 2.2, ry 1.6) at y 4, c (W 1.0, ry 1.0) at
+    y 10: gaps a-b 1.0 m, a-c 7.6 m, b-c 3.4 m; d (L 6, rx 10.5) 30 m ahead of a
+    (L 4, rx 9.5) in its lane: gap 10 m."""
+    x = 5 * T_HAND
+    zero = 0 * T_HAND
+    return {
+        "name": "hand",
+        "ego": "a",
+        "agents": [
+            {**agent("a", T_HAND, x, zero), "length": 4.0, "width": 1.8},
+            {**agent("b", T_HAND, x, zero + 4), "length": 4.0, "width": 2.2},
+            {**agent("c", T_HAND, x, zero + 10), "length": 4.0, "width": 1.0},
+            {**agent("d", T_HAND, x + 30, zero), "length": 6.0, "width": 1.8},
+        ],
+        "params": {"method": "exact", **params},
+    }
+
+
+def test_the_footprint_override_replaces_every_agents_length_and_width():
+    sc = scenario_from_dict(side_by_side(), "mem")
+    ev = evaluate(sc)
+    gaps = {o: -ev.pair(o).int for o in "bcd"}
+    for o, gap in {"b": 1.0, "c": 7.6, "d": 10.0}.items():
+        np.testing.assert_allclose(gaps[o], gap, atol=1e-9)  # exact method, well separated
+    # width 2.4 for all: ry = 1.7, a-b 4 - 3.4 = 0.6, a-c 10 - 3.4 = 6.6; rx unchanged
+    wide = evaluate(sc, width=2.4)
+    for o, gap in {"b": 0.6, "c": 6.6, "d": 10.0}.items():
+        np.testing.assert_allclose(-wide.pair(o).int, gap, atol=1e-9)
+    # length 2 for all: rx = 8.5, a-d 30 - 17 = 13; ry unchanged
+    short = evaluate(sc, length=2.0)
+    for o, gap in {"b": 1.0, "c": 7.6, "d": 13.0}.items():
+        np.testing.assert_allclose(-short.pair(o).int, gap, atol=1e-9)
+    np.testing.assert_allclose(short.ego_zone.rx, 8.5, rtol=1e-12)
+    np.testing.assert_allclose(wide.ego_zone.ry, 1.7, rtol=1e-12)
+
+
+def test_overlap_s_counts_overlapping_steps_times_the_tracks_dt():
+    """dt 0.2 s (not the planner's 0.1): a in its lane at 5 m/s (rx 2 + 7.5 = 9.5),
+    e 40 m behind it at 10 m/s (rx 2 + 15 = 17), dx = 5 t - 40. The zones overlap
+    while |dx| < 26.5, for 2.7 < t < 13.3: the samples 2.8 ... 13.2, 53 of them, 10.6 s."""
+    t = np.round(np.arange(0, 16.0001, 0.2), 10)
+    sc = scenario_from_dict(
+        {
+            "name": "o",
+            "ego": "a",
+            "agents": [
+                {**agent("a", t, 5 * t, 0 * t), "length": 4.0},
+                {**agent("e", t, 10 * t - 40, 0 * t), "length": 4.0},
+            ],
+            "params": {"method": "exact"},
+        },
+        "mem",
+    )
+    pair = evaluate(sc).pair("e")
+    np.testing.assert_array_equal(pair.t[pair.overlap], t[14:67])  # 2.8 ... 13.2
+    assert pair.overlap_s == pytest.approx(53 * 0.2, rel=1e-12)
+    assert pair.to_dict()["overlap_s"] == pytest.approx(10.6, rel=1e-12)
+
+
+def test_a_single_missing_sample_is_bridged_two_are_not():
+    """The usual step is 0.1 s; a gap of 0.2 s (one sample missing) is within 2.5
+    steps and interpolated, 0.3 s (two missing) is not. Linear motion, so the
+    interpolated opponent is exactly where it would have been: gap 4 - 2.8 = 1.2 m."""
+    t = T_HAND
+    one = np.delete(t, 20)  # 2.0 s missing
+    two = np.delete(t, [20, 21])  # 2.0 and 2.1 s missing
+    sc = scenario_from_dict(
+        {
+            "name": "m",
+            "ego": "a",
+            "agents": [
+                agent("a", t, 5 * t, 0 * t),
+                agent("one", one, 5 * one, 0 * one + 4),
+                agent("two", two, 5 * two, 0 * two - 4),
+            ],
+            "params": {"method": "exact"},
+        },
+        "mem",
+    )
+    ev = evaluate(sc)
+    bridged = ev.pair("one")
+    np.testing.assert_allclose(bridged.t, t, atol=1e-12)  # 2.0 s included
+    np.testing.assert_allclose(bridged.int, -1.2, atol=1e-9)
+    unbridged = ev.pair("two").t
+    assert not np.isclose(unbridged, 2.0).any() and not np.isclose(unbridged, 2.1).any()
+    assert unbridged.size == t.size - 2
+
+
+@pytest.mark.parametrize("given_heading", [False, True], ids=["from-positions", "recorded"])
+def test_an_ego_starting_from_standstill_keeps_its_first_moving_course(given_heading):
+    """Standing for 1 s, then driving north with v = (t - 1)^2 (for t >= 1): the course
+    is north (pi/2) throughout, also on the standing samples (whatever heading is
+    recorded there), so j_lat = 2 v' psi' + v psi'' = 0. j_long = v'' = 2 m/s^3 where
+    the three-point stencil sees only the parabola (t >= 1.1 s)."""
+    t = T_HAND
+    s = np.where(t >= 1.0, (t - 1.0) ** 3 / 3, 0.0)  # ds/dt = v
+    v = np.where(t >= 1.0, (t - 1.0) ** 2, 0.0)
+    ego = agent("ego", t, 0 * t + 3.0, s, speed=list(v))
+    if given_heading:
+        ego["heading"] = list(np.where(v < 0.1, 0.3, np.pi / 2))  # parked askew
+    sc = scenario_from_dict({"name": "s", "ego": "ego", "agents": [ego]}, "mem")
+    ev = evaluate(sc)
+    if not given_heading:  # the standing zone points where the ego will drive
+        np.testing.assert_allclose(sc.agent("ego").heading, np.pi / 2, atol=1e-12)
+        np.testing.assert_allclose(ev.ego_zone.theta, np.pi / 2, atol=1e-12)
+    np.testing.assert_allclose(ev.course, np.pi / 2, atol=1e-12)
+    np.testing.assert_allclose(ev.j_lat, 0.0, atol=1e-9)
+    np.testing.assert_allclose(ev.j_long[t >= 1.15], 2.0, rtol=1e-9)
+    assert ev.c_lat == pytest.approx(-0.9, abs=1e-9)
+
+
+def test_savgol_smoothing_is_a_local_least_squares_fit():
+    """Savitzky-Golay is, by definition, a least-squares polynomial of savgol_order
+    fitted to each savgol_window samples, evaluated at the centre (mode interp: the
+    first and last windows' fits evaluated at the edge samples). Built here from
+    np.linalg.lstsq on a speed ramp with +-0.05 m/s alternating noise: raw, the
+    noise's second difference is 4 * 0.05 / dt^2 = 20 m/s^3; smoothed, a ramp is
+    reproduced exactly and the noise shrinks."""
+    t = np.round(np.arange(0, 6.0001, 0.1), 10)
+    noise = 0.05 * (-1.0) ** np.arange(t.size)
+    v = 4.0 + 0.5 * t + noise
+    ego = agent("ego", t, np.cumsum(v) * 0.1, 0 * t, speed=list(v), heading=list(0 * t))
+    sc = scenario_from_dict({"name": "n", "ego": "ego", "agents": [ego]}, "mem")
+    window, order = 11, 2
+    smooth = evaluate(sc, smoothing="savgol", savgol_window=window, savgol_order=order)
+    raw = evaluate(sc, smoothing="none")
+    half = window // 2
+    offsets = np.arange(-half, half + 1) * 0.1
+    vander = np.vander(offsets, order + 1, increasing=True)
+    expected = np.empty_like(v)
+    for i in range(t.size):
+        centre = min(max(i, half), t.size - 1 - half)
+        coef = np.linalg.lstsq(vander, v[centre - half : centre + half + 1], rcond=None)[0]
+        expected[i] = np.polyval(coef[::-1], (i - centre) * 0.1)
+    # an 11 x 3 least-squares problem with condition number ~20: 1e-12 is ample
+    np.testing.assert_allclose(smooth.speed, expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(raw.speed, v, rtol=0, atol=0)
+    assert np.abs(raw.j_long[2:-2]).min() == pytest.approx(20.0, rel=1e-9)
+    assert np.abs(smooth.j_long).max() < 0.2 * np.abs(raw.j_long).max()
