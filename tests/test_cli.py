@@ -119,3 +119,125 @@ def test_csv_of_an_ego_without_opponents_is_one_row_without_error(capsys):
     assert main(["evaluate", "left_turn_profiles", "--format", "csv"]) == 0
     (row,) = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
     assert row["ego"] == "balanced" and row["other"] == "" and row["error"] == ""
+
+
+# The hand-computed side-by-side scenario of tests/hand.py: ego a, b 1.0 m from a and
+# 3.4 m from c, exact method; constant speed, so both comfort constraints are -tau,
+# psi = 0, and Q = w1 * T_global + w2 * C_safe with T_global = 4 s.
+
+
+def beta_gap(gap: float, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> float:
+    """The paper's beta for Int = -gap <= 0: M (1 + p gap / (M alpha))^(-alpha)."""
+    return M * (1 + p * gap / (M * alpha)) ** -alpha
+
+
+def test_evaluate_ego_and_nested_set_change_the_right_numbers(tmp_path, capsys):
+    import json
+
+    from hand import side_by_side, write
+
+    path = str(write(tmp_path, side_by_side()))
+    argv = ["evaluate", path, "--ego", "b", "--against", "a", "c", "--format", "json"]
+    assert main(argv + ["--set", "beta.M=3", "--set", "beta.alpha=0.25", "--set", "w1=2"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["ego"] == "b" and [p["other"] for p in d["pairs"]] == ["a", "c"]
+    assert d["params"]["beta"] == {"M": 3.0, "p": 5.0, "alpha": 0.25} and d["params"]["w1"] == 2
+    assert d["pairs"][0]["max_int"] == pytest.approx(-1.0, abs=1e-9)
+    assert d["pairs"][1]["max_int"] == pytest.approx(-3.4, abs=1e-9)
+    c_safe = 3 * (1 + 5 * 1.0 / (3 * 0.25)) ** -0.25  # = 3 (23/3)^(-1/4) = 1.8014
+    assert d["c_safe"] == pytest.approx(c_safe, rel=1e-9)
+    assert d["pairs"][1]["c_safe"] == pytest.approx(3 * (1 + 5 * 3.4 / 0.75) ** -0.25, rel=1e-9)
+    assert d["q"] == pytest.approx(2 * 4.0 + c_safe, rel=1e-9)
+    # the defaults, and the table names the ego
+    assert main(["evaluate", path, "--ego", "b", "--against", "a"]) == 0
+    table = capsys.readouterr().out
+    assert table.startswith("scenario hand  ego b  method exact")
+    assert f"C_safe {beta_gap(1.0):.3f}" in table and f"Q {4.0 + beta_gap(1.0):.3f}" in table
+
+
+def test_optimize_ego_optimizes_that_agent_only(tmp_path, capsys):
+    import numpy as np
+    from hand import T_HAND, side_by_side, write
+
+    path = str(write(tmp_path, side_by_side()))
+    out = tmp_path / "opt.json"
+    argv = ["optimize", path, "--ego", "b", "--particles", "4", "--iterations", "2"]
+    assert main(argv + ["--out", str(out)]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    assert head == "scenario hand  ego b  seed 0  4 particles x 2 iterations"
+    sc = tv.load_scenario(out)
+    assert sc.ego == "b"
+    b = sc.agent("b")
+    assert not (b.t.size == T_HAND.size and np.allclose(b.x, 5 * T_HAND))  # re-planned
+    np.testing.assert_allclose(b.y, 4.0, atol=1e-9)  # along its own (straight) path
+    for other in "acd":  # the others are kept as they were
+        np.testing.assert_allclose(sc.agent(other).x, 5 * T_HAND + (30 if other == "d" else 0))
+
+
+def test_record_ego_and_record_optimize(tmp_path, capsys):
+    import numpy as np
+    from hand import T_HAND, side_by_side, write
+    from test_recording import read, scalars, verify
+
+    path = str(write(tmp_path, side_by_side()))
+    plain = tmp_path / "plain.rrd"
+    assert main(["record", path, "--ego", "b", "-o", str(plain)]) == 0
+    capsys.readouterr()
+    _, rows, chunks, timelines = read(plain)
+    assert {"/int/a", "/int/c", "/int/d"} <= set(chunks) and "/int/b" not in chunks
+    assert "pso_iteration" not in timelines
+    np.testing.assert_allclose(scalars(chunks, "/int/a"), -1.0, atol=1e-9)  # b to a: 1.0 m
+    np.testing.assert_allclose(scalars(chunks, "/int/c"), -3.4, atol=1e-9)  # b to c: 3.4 m
+
+    opt = tmp_path / "opt.rrd"
+    assert main(["record", path, "--ego", "b", "--optimize", "--seed", "3", "-o", str(opt)]) == 0
+    said = capsys.readouterr().out.splitlines()
+    assert said[0] == "optimizer ran all 60 iterations (the budget)", said
+    verify(opt)
+    _, rows, chunks, timelines = read(opt)
+    assert {"time", "pso_iteration"} <= timelines
+    assert rows["/pso/best_q"] == 61  # iterations 0..60
+    best = scalars(chunks, "/pso/best_q")
+    assert np.all(np.diff(best) <= 0)  # the best so far never worsens
+    # the original ego is b: its recorded trajectory is b's input, 4 m north of a's
+    original = chunks["/world/agents/original_ego/trajectory"][0].to_record_batch()
+    strips = [c for c in original.schema.names if c.endswith("strips")]
+    points = np.asarray(original.column(strips[0]).to_pylist()[0][0], dtype=float)
+    np.testing.assert_allclose(points[:, 1], 4.0, atol=1e-6)
+    np.testing.assert_allclose(points[:, 0], 5 * T_HAND, atol=1e-6)
+    assert "/int/b" not in chunks and "/int/a" in chunks
+
+
+def test_top_by_ranks_by_that_column_and_refuses_an_unknown_one(tmp_path, capsys):
+    from trajeval_viz.batch import COLUMNS, NUMERIC
+
+    rows = [  # scenario, ego, other, min_gap, q, t_max_int, error
+        ("s1.json", "e", "x", 0.5, 9.0, 1.0, ""),
+        ("s2.json", "e", "y", 3.0, 1.0, 2.0, ""),
+        ("s3.json", "e", "z", 7.0, 5.0, 3.0, "boom"),  # an error row: never listed
+        ("s4.json", "e", "w", 2.0, 4.0, 4.0, ""),
+    ]
+    results = tmp_path / "r.csv"
+    lines = [",".join(COLUMNS)]
+    for s, e, o, gap, q, t, err in rows:
+        row = dict.fromkeys(COLUMNS, "")
+        row.update(scenario=s, ego=e, other=o, min_gap=gap, q=q, t_max_int=t, max_int=-gap)
+        row.update(error=err, method="exact", params="{}")
+        lines.append(",".join(str(row[c]) for c in COLUMNS))
+    results.write_text("\n".join(lines) + "\n")
+
+    assert main(["top", str(results), "--by", "min_gap", "-n", "2"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].split()[:2] == ["#", "min_gap"]
+    assert out[1].split()[:5] == ["1", "3.000", "2.0", "e", "y"] and out[1].endswith("s2.json")
+    assert out[2].strip() == "trajeval-viz app s2.json --ego e --against y --time 2.00"
+    assert out[3].split()[:5] == ["2", "2.000", "4.0", "e", "w"] and len(out) == 5
+    assert main(["top", str(results), "--by", "q", "-n", "5"]) == 0
+    ranked = [line.split()[4] for line in capsys.readouterr().out.splitlines()[1::2]]
+    assert ranked == ["x", "w", "y"]  # q 9, 4, 1; the error row (q 5) left out
+    for bad in ("nosuch", "error", "ego"):
+        assert main(["top", str(results), "--by", bad]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and err == (
+            f"trajeval-viz: error: --by: {bad}: must be one of {', '.join(NUMERIC)}\n"
+        )

@@ -9,6 +9,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import trajeval_viz.data
+from hand import T_HAND, side_by_side
 from shared_data import AV2_SCENARIO, needs_av2
 
 import trajeval_viz as tv
@@ -195,33 +196,6 @@ def test_default_scenario_is_the_papers_case():
     path = tv.path.ReferencePath(sc.path)
     k = path.curvature(np.linspace(0, path.length, 4000))
     assert np.abs(np.diff(k)).max() < 5e-3 and np.abs(k).max() == pytest.approx(0.1, abs=0.01)
-
-
-# Hand-computable scenarios. Every agent drives east (heading 0) at 5 m/s, so by
-# eq. (1) rx = L/2 + ttc_th * 5 and ry = W/2 + d_safe, with ttc_th = 1.5 and
-# d_safe = 0.5. Two parallel zones with aligned centres are closest across their
-# minor axes: gap = |dy| - ry1 - ry2; two in one lane across their major axes:
-# gap = |dx| - rx1 - rx2.
-T_HAND = np.round(np.arange(0, 4.0001, 0.1), 10)
-
-
-def side_by_side(**params):
-    """a (W 1.8, ry 1.4) at y 0, b (W 2.2, ry 1.6) at y 4, c (W 1.0, ry 1.0) at
-    y 10: gaps a-b 1.0 m, a-c 7.6 m, b-c 3.4 m; d (L 6, rx 10.5) 30 m ahead of a
-    (L 4, rx 9.5) in its lane: gap 10 m."""
-    x = 5 * T_HAND
-    zero = 0 * T_HAND
-    return {
-        "name": "hand",
-        "ego": "a",
-        "agents": [
-            {**agent("a", T_HAND, x, zero), "length": 4.0, "width": 1.8},
-            {**agent("b", T_HAND, x, zero + 4), "length": 4.0, "width": 2.2},
-            {**agent("c", T_HAND, x, zero + 10), "length": 4.0, "width": 1.0},
-            {**agent("d", T_HAND, x + 30, zero), "length": 6.0, "width": 1.8},
-        ],
-        "params": {"method": "exact", **params},
-    }
 
 
 def test_the_footprint_override_replaces_every_agents_length_and_width():
