@@ -302,3 +302,32 @@ def test_patience_stop_is_stated_with_the_iterations_run(capsys):
         f"swarm stopped after {k} of 1000 iterations (patience): Q improved by no more than "
         f"1e-06 (relative) in the 25 iterations since iteration {k - 25}"
     )
+
+
+@pytest.mark.parametrize("patience", [1, 3, 25])
+def test_patience_stops_a_swarm_that_cannot_improve(patience):
+    """A constant objective never improves: the swarm stops after exactly ``patience``
+    iterations (evaluations = particles x (patience + 1)). An objective whose best
+    improves by a relative 1e-9 per step (below tol = 1e-6) stalls the same way."""
+    flat = pso(
+        lambda x: np.zeros(len(x)), -np.ones(3), np.ones(3), PSOSettings(8, 100, patience=patience)
+    )
+    assert flat.stop_reason == "patience" and flat.iterations == patience
+    assert flat.evaluations == 8 * (patience + 1) and len(flat.history) == patience + 1
+
+    def creeping(x):  # values in [1 - 3e-9, 1 + 3e-9]
+        return 1.0 + 1e-9 * np.sum(x, axis=1)
+
+    slow = pso(creeping, -np.ones(3), np.ones(3), PSOSettings(8, 100, patience=patience))
+    assert slow.stop_reason == "patience" and slow.iterations == patience
+    # with a budget below the patience, the budget stops it
+    settings = PSOSettings(8, patience, patience=patience + 1)
+    short = pso(lambda x: np.zeros(len(x)), -np.ones(3), np.ones(3), settings)
+    assert short.stop_reason == "budget" and short.iterations == patience
+
+
+def test_a_swarm_that_keeps_improving_runs_its_budget():
+    """min over the box of sum(x) is at the corner -1: a best that improves by more
+    than tol at least once every 25 iterations is never stopped by patience."""
+    r = pso(lambda x: np.sum(x, axis=1), -np.ones(2), np.ones(2), PSOSettings(6, 20, patience=25))
+    assert r.stop_reason == "budget" and r.iterations == 20
