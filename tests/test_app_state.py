@@ -364,7 +364,6 @@ def test_compare_follows_parameter_changes_in_the_background(app):
 
 
 def test_save_rrd_and_session_downloads(app, tmp_path):
-    import shutil
     import subprocess
 
     got = {}
@@ -374,8 +373,11 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
     assert name == "intersection_yield.rrd"
     path = tmp_path / name
     path.write_bytes(data)
-    rerun = shutil.which("rerun")
-    out = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True)
+    from test_recording import rerun_command
+
+    out = subprocess.run(
+        rerun_command() + ["rrd", "verify", str(path)], capture_output=True, text=True
+    )
     assert out.returncode == 0, out.stderr
     got.clear()
     app.params.ttc.value = 2.2

@@ -15,9 +15,17 @@ import trajeval_viz as tv
 from trajeval_viz.recording import record
 
 SCENARIO = trajeval_viz.data.DATA_DIR / "intersection_yield.json"
-RERUN = (
-    [shutil.which("rerun") or "rerun"] if shutil.which("rerun") else [sys.executable, "-m", "rerun"]
-)
+
+
+def rerun_command() -> list[str]:
+    """The rerun CLI: ``rerun`` on PATH, else the console script beside this Python
+    (a venv whose bin is not on PATH), else ``python -m rerun``. Never ``python -m
+    rerun_cli``: it exits 0 even when verification fails."""
+    found = shutil.which("rerun") or shutil.which("rerun", path=str(Path(sys.executable).parent))
+    return [found] if found else [sys.executable, "-m", "rerun"]
+
+
+RERUN = rerun_command()
 
 
 def verify(path: Path) -> None:
@@ -104,10 +112,14 @@ def test_optimization_recording_has_the_iteration_timeline(tmp_path):
     assert view_kinds(reader).count("TimeSeries") == 3
     assert rows["/pso/best_q"] == len(res.history)
     assert rows["/world/pso/best_track"] == len(res.history)
-    safety = res.best_terms.terms.safety_term  # the best particle's terms, per iteration
-    np.testing.assert_allclose(
-        scalars(chunks, "/pso/terms/safety"), np.log10(np.maximum(safety, 1e-3)), rtol=1e-12
-    )
+    # the best particle's terms, per iteration, as log10 floored at 1e-3: 10^v gives the
+    # term back where it is above the floor, and the floor is -3
+    safety = res.best_terms.terms.safety_term
+    logged = scalars(chunks, "/pso/terms/safety")
+    above = safety >= 1e-3
+    assert above.any()
+    np.testing.assert_allclose(10 ** logged[above], safety[above], rtol=1e-12)
+    np.testing.assert_array_equal(logged[~above], -3.0)
     for term in ("time", "comfort_long", "comfort_lat"):
         assert rows[f"/pso/terms/{term}"] == len(res.history)
     assert "/world/agents/original_ego/trajectory" in chunks
@@ -144,3 +156,27 @@ def test_truncated_recording_fails_verification(tmp_path):
     bad.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
     out = subprocess.run(RERUN + ["rrd", "verify", str(bad)], capture_output=True, text=True)
     assert out.returncode != 0
+
+
+def test_log10_floored_by_hand():
+    from trajeval_viz.recording import log10_floored
+
+    got = log10_floored([1e3, 1.0, 0.01, 1e-3, 1e-5, 0.0])
+    np.testing.assert_allclose(got, [3.0, 0.0, -2.0, -3.0, -3.0, -3.0], rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("on_path", [True, False], ids=["rerun-on-path", "venv-bin-not-on-path"])
+def test_the_rerun_cli_is_found_and_its_verdict_counts(tmp_path, monkeypatch, on_path):
+    """Without the venv's bin on PATH the console script beside sys.executable (or
+    python -m rerun) verifies; a truncated recording fails with either."""
+    if not on_path:
+        monkeypatch.setenv("PATH", "/nonexistent")
+    command = rerun_command()
+    assert command[0] != "rerun" and "rerun_cli" not in command
+    ev = tv.evaluate(tv.load_scenario(SCENARIO))
+    good = record(ev, tmp_path / "good.rrd")
+    bad = tmp_path / "bad.rrd"
+    bad.write_bytes(good.read_bytes()[: good.stat().st_size // 3])
+    for path, ok in ((good, True), (bad, False)):
+        out = subprocess.run(command + ["rrd", "verify", str(path)], capture_output=True)
+        assert (out.returncode == 0) == ok, (command, path, out.stderr)
