@@ -2,6 +2,7 @@
 
 import copy
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -133,15 +134,26 @@ def test_bad_input_is_a_clear_error(tmp_path, data, message):
     assert "\n" not in str(info.value)
 
 
-@pytest.mark.parametrize("data, message", [b[1:] for b in BAD[::4]], ids=[b[0] for b in BAD[::4]])
-def test_cli_exits_2_with_one_line(tmp_path, data, message):
+@pytest.mark.parametrize("data, message", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
+def test_cli_exits_2_with_one_line_naming_the_problem(tmp_path, capsys, data, message):
+    from trajeval_viz.cli import main
+
+    p = write(tmp_path, data)
+    assert main(["evaluate", str(p)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert re.match(rf"trajeval-viz: error: {re.escape(str(p))}: .*{message}", err), err
+
+
+@pytest.mark.parametrize("data, message", [b[1:] for b in BAD[::9]], ids=[b[0] for b in BAD[::9]])
+def test_a_real_process_exits_2_without_a_traceback(tmp_path, data, message):
     p = write(tmp_path, data)
     out = subprocess.run(
         [sys.executable, "-m", "trajeval_viz", "evaluate", str(p)], capture_output=True, text=True
     )
-    assert out.returncode == 2
+    assert out.returncode == 2 and out.stdout == ""
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("trajeval-viz: error: ")
+    assert len(lines) == 1 and re.search(message, lines[0]), out.stderr
     assert "Traceback" not in out.stderr
 
 
