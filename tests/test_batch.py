@@ -281,3 +281,45 @@ def test_results_files_are_checked_and_dask_missing_names_the_extra(tmp_path, mo
         BatchError, match=r"optional 'batch' extra: pip install 'trajeval-viz\[batch\]'"
     ):
         run_batch([tmp_path], tmp_path / "r.csv")
+
+
+def test_batch_ego_id_and_set_reach_every_row_with_the_params_column(tmp_path):
+    """The hand-computed scenario of tests/hand.py with --ego b --set width=2.4 --set
+    beta.M=3: every ry is 1.2 + 0.5 = 1.7, so b is 4 - 3.4 = 0.6 m from a and
+    6 - 3.4 = 2.6 m from c, and C_safe(b, a) = 3 (1 + 5 * 0.6 / (3 * 0.5))^(-1/2) = sqrt 3."""
+    from hand import side_by_side, write
+
+    (tmp_path / "in").mkdir()
+    write(tmp_path / "in", side_by_side())
+    out = tmp_path / "r.csv"
+    argv = ["batch", str(tmp_path / "in"), "--out", str(out), "--workers", "1", "--ego", "b"]
+    res = subprocess.run(
+        [sys.executable, "-m", "trajeval_viz"] + argv + ["--set", "width=2.4", "--set", "beta.M=3"],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    rows = {r["other"]: r for r in read_results(out)}
+    assert set(rows) == {"a", "c", "d"} and {r["ego"] for r in rows.values()} == {"b"}
+    assert {r["params"] for r in rows.values()} == {'{"beta": {"M": 3}, "width": 2.4}'}
+    assert {r["method"] for r in rows.values()} == {"exact"} and not any(
+        r["error"] for r in rows.values()
+    )
+    assert rows["a"]["max_int"] == pytest.approx(-0.6, abs=1e-9)
+    assert rows["a"]["min_gap"] == pytest.approx(0.6, abs=1e-9)
+    assert rows["c"]["max_int"] == pytest.approx(-2.6, abs=1e-9)
+    assert rows["a"]["c_safe"] == pytest.approx(3**0.5, rel=1e-9)
+    assert rows["a"]["t_global"] == pytest.approx(4.0)
+
+
+def test_batch_ego_focal_is_the_argoverse_focal_track():
+    path = str(trajeval_viz.data.DATA_DIR / "examples" / "scenario_straight_road.parquet")
+    focal = evaluate_file(path, ego="focal")
+    assert [(r["ego"], r["other"]) for r in focal] == [("overtaker", "AV"), ("overtaker", "leader")]
+    own = evaluate_file(path)
+    assert [(r["ego"], r["other"]) for r in own] == [("AV", "leader"), ("AV", "overtaker")]
+    by_id = evaluate_file(path, ego="leader", changes={"ttc_th": 0.0})
+    assert [(r["ego"], r["other"]) for r in by_id] == [("leader", "AV"), ("leader", "overtaker")]
+    assert {r["params"] for r in by_id} == {'{"ttc_th": 0.0}'}
+    missing = evaluate_file(path, ego="nobody")
+    assert len(missing) == 1 and "unknown agent id 'nobody'" in missing[0]["error"]
