@@ -1,0 +1,1 @@
+"""Generated protobuf modules of the Waymo Open Motion Scenario (see README.md)."""
