@@ -300,6 +300,206 @@ def av2_table(scenario: dict, focal: str):
     return pa.table(rows)
 
 
+def _numbered(scenario: dict) -> list[tuple[int, dict]]:
+    """(integer id, agent): the others 1, 2, ... in order, the ego the highest id
+    (so a reader that found the ego by "lowest id" would be caught)."""
+    others = [a for a in scenario["agents"] if a["id"] != scenario["ego"]]
+    ego = [a for a in scenario["agents"] if a["id"] == scenario["ego"]]
+    return list(enumerate(others + ego, start=1))
+
+
+def _lines(scenario: dict) -> list[np.ndarray]:
+    return [
+        np.c_[lane["centerline"]["x"], lane["centerline"]["y"]]
+        for lane in scenario.get("map", {}).get("lanes", [])
+    ]
+
+
+def commonroad_xml(scenario: dict, version: str = "2020a", planning_problem: bool = True) -> str:
+    """``scenario`` as CommonRoad XML: agents as dynamic obstacles (2020a
+    ``<dynamicObstacle>``, 2018b ``<obstacle><role>dynamic``) with ids from
+    :func:`_numbered`, time steps of 0.1 s, and each map lane as a 3.5 m lanelet
+    about its centre line; the planning problem starts at the ego's initial state."""
+    import xml.etree.ElementTree as ET
+
+    def sub(parent, tag, text=None, **attrs):
+        e = ET.SubElement(parent, tag, {k: str(v) for k, v in attrs.items()})
+        if text is not None:
+            e.text = f"{text:.10g}" if isinstance(text, float) else str(text)
+        return e
+
+    def point(parent, x, y):
+        p = sub(parent, "point")
+        sub(p, "x", float(x))
+        sub(p, "y", float(y))
+
+    def state(parent, tag, a, k):
+        s = sub(parent, tag)
+        point(sub(s, "position"), a["x"][k], a["y"][k])
+        for name, value in (
+            ("orientation", float(a["heading"][k])),
+            ("time", round(a["t"][k] / DT)),
+            ("velocity", float(a["speed"][k])),
+        ):
+            sub(sub(s, name), "exact", value)
+        return s
+
+    root = ET.Element(
+        "commonRoad",
+        benchmarkID=scenario["name"],
+        commonRoadVersion=version,
+        timeStepSize=str(DT),
+        author="trajeval-viz data/generate.py",
+    )
+    for i, line in enumerate(_lines(scenario), start=1000):
+        lanelet = sub(root, "lanelet", id=i)
+        d = np.gradient(line, axis=0)
+        normal = np.c_[-d[:, 1], d[:, 0]] / np.hypot(d[:, 0], d[:, 1])[:, None]
+        for tag, side in (("leftBound", 1), ("rightBound", -1)):
+            bound = sub(lanelet, tag)
+            for x, y in line + side * LANE / 2 * normal:
+                point(bound, x, y)
+    for oid, a in _numbered(scenario):
+        if version == "2018b":
+            obstacle = sub(root, "obstacle", id=oid)
+            sub(obstacle, "role", "dynamic")
+        else:
+            obstacle = sub(root, "dynamicObstacle", id=oid)
+        sub(obstacle, "type", a["type"])
+        rect = sub(sub(obstacle, "shape"), "rectangle")
+        sub(rect, "length", float(a["length"]))
+        sub(rect, "width", float(a["width"]))
+        state(obstacle, "initialState", a, 0)
+        trajectory = sub(obstacle, "trajectory")
+        for k in range(1, len(a["t"])):
+            state(trajectory, "state", a, k)
+    if planning_problem:
+        ego = next(a for a in scenario["agents"] if a["id"] == scenario["ego"])
+        problem = sub(root, "planningProblem", id=1)
+        state(problem, "initialState", ego, 0)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, "unicode") + "\n"
+
+
+def waymo_scenario(scenario: dict, scenario_id: str = "", invalid: dict | None = None) -> bytes:
+    """``scenario`` as a serialized Waymo Open Motion ``Scenario``: tracks with
+    ids from :func:`_numbered` on the ego's time steps (states off those steps or in
+    ``invalid[agent id]`` (step indices) marked invalid), the ego the SDC, map lanes
+    as lane centres and areas as crosswalks."""
+    from trajeval_viz.scenario.waymo_protos import map_pb2, scenario_pb2
+
+    invalid = invalid or {}
+    ego = next(a for a in scenario["agents"] if a["id"] == scenario["ego"])
+    steps = np.asarray(ego["t"])
+    msg = scenario_pb2.Scenario(scenario_id=scenario_id or scenario["name"])
+    msg.timestamps_seconds.extend(steps.tolist())
+    for index, (oid, a) in enumerate(_numbered(scenario)):
+        track = msg.tracks.add(id=oid, object_type=1 if a["type"] in ("car", "vehicle") else 4)
+        at = {round(float(t) / DT): k for k, t in enumerate(a["t"])}
+        for j, t in enumerate(steps):
+            k = at.get(round(float(t) / DT))
+            if k is None or j in invalid.get(a["id"], ()):
+                track.states.add(valid=False)
+                continue
+            v, psi = a["speed"][k], a["heading"][k]
+            track.states.add(
+                center_x=a["x"][k],
+                center_y=a["y"][k],
+                length=a["length"],
+                width=a["width"],
+                heading=psi,
+                velocity_x=v * np.cos(psi),
+                velocity_y=v * np.sin(psi),
+                valid=True,
+            )
+        if a["id"] == scenario["ego"]:
+            msg.sdc_track_index = index
+    for i, line in enumerate(_lines(scenario)):
+        feature = msg.map_features.add(id=i)
+        feature.lane.polyline.extend(map_pb2.MapPoint(x=x, y=y) for x, y in line)
+    for i, area in enumerate(scenario.get("map", {}).get("areas", []), start=100):
+        feature = msg.map_features.add(id=i)
+        feature.crosswalk.polygon.extend(
+            map_pb2.MapPoint(x=x, y=y) for x, y in zip(area["x"], area["y"], strict=True)
+        )
+    return msg.SerializeToString(deterministic=True)
+
+
+def tfrecord(records: list[bytes]) -> bytes:
+    """TFRecord framing: uint64 length, masked CRC32C of it, the record, masked CRC32C."""
+    import struct
+
+    import google_crc32c
+
+    def masked(data: bytes) -> int:
+        crc = google_crc32c.value(data)
+        return (((crc >> 15) | (crc << 17)) + 0xA282EAD8) & 0xFFFFFFFF
+
+    out = bytearray()
+    for rec in records:
+        length = struct.pack("<Q", len(rec))
+        out += length + struct.pack("<I", masked(length)) + rec + struct.pack("<I", masked(rec))
+    return bytes(out)
+
+
+def scenarionet_dict(scenario: dict) -> dict:
+    """``scenario`` in ScenarioNet's unified layout (the dict a ``sd_*.pkl`` holds):
+    track ids from :func:`_numbered` as strings, float32 states on the ego's time
+    steps with a ``valid`` mask, the ego ``metadata.sdc_id``, lanes and areas as
+    ``LANE_SURFACE_STREET`` and ``CROSSWALK`` map features."""
+    ego = next(a for a in scenario["agents"] if a["id"] == scenario["ego"])
+    steps = np.asarray(ego["t"])
+    n = steps.size
+    tracks = {}
+    for oid, a in _numbered(scenario):
+        at = {round(float(t) / DT): k for k, t in enumerate(a["t"])}
+        rows = [at.get(round(float(t) / DT)) for t in steps]
+        valid = np.array([k is not None for k in rows])
+        pick = np.array([k if k is not None else 0 for k in rows])
+
+        def col(key, pick=pick, valid=valid, a=a):
+            return np.where(valid, np.asarray(a[key], float)[pick], 0.0).astype(np.float32)
+
+        v, psi = col("speed"), col("heading")
+        tracks[str(oid)] = {
+            "type": "VEHICLE",
+            "state": {
+                "position": np.c_[col("x"), col("y"), np.zeros(n)].astype(np.float32),
+                "length": np.where(valid, a["length"], 0.0).astype(np.float32),
+                "width": np.where(valid, a["width"], 0.0).astype(np.float32),
+                "height": np.where(valid, 1.5, 0.0).astype(np.float32),
+                "heading": psi,
+                "velocity": np.c_[v * np.cos(psi), v * np.sin(psi)].astype(np.float32),
+                "valid": valid,
+            },
+            "metadata": {"track_length": n, "type": "VEHICLE", "object_id": str(oid)},
+        }
+        if a["id"] == scenario["ego"]:
+            sdc = str(oid)
+    features = {
+        str(i): {"type": "LANE_SURFACE_STREET", "polyline": np.c_[line, np.zeros(len(line))]}
+        for i, line in enumerate(_lines(scenario))
+    }
+    for i, area in enumerate(scenario.get("map", {}).get("areas", []), start=100):
+        features[str(i)] = {"type": "CROSSWALK", "polygon": np.c_[area["x"], area["y"]]}
+    return {
+        "id": scenario["name"],
+        "version": "v1.2",
+        "length": n,
+        "tracks": tracks,
+        "dynamic_map_states": {},
+        "map_features": features,
+        "metadata": {
+            "id": scenario["name"],
+            "ts": steps.astype(np.float32),
+            "sdc_id": sdc,
+            "dataset": "trajeval-viz",
+            "scenario_id": scenario["name"],
+            "track_length": n,
+        },
+    }
+
+
 def write_examples(out: Path) -> list[Path]:
     """The dataset-layout examples in ``out``/examples."""
     import pyarrow.parquet as pq

@@ -31,6 +31,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from .scenario.errors import ScenarioError
+from .scenario.names import is_tfrecord
 
 COLUMNS = (
     "scenario",
@@ -52,7 +53,7 @@ COLUMNS = (
     "error",
 )
 NUMERIC = COLUMNS[3:14]  # max_int ... q
-SUFFIXES = (".json", ".csv", ".parquet")
+SUFFIXES = (".json", ".csv", ".parquet", ".xml", ".tfrecord", ".pkl")  # and Waymo shards
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
 DASK_MISSING = (
     "batch needs Dask, from the optional 'batch' extra: pip install 'trajeval-viz[batch]'"
@@ -74,14 +75,30 @@ def discover(inputs: Iterable[str | Path], exclude: Iterable[Path] = ()) -> list
             raise ScenarioError(str(p), "", "no such file or folder")
         files = [p] if p.is_file() else [f for f in p.rglob("*") if f.is_file()]
         for f in files:
-            if f.suffix.lower() not in SUFFIXES or f.resolve() in skip:
+            if not _scenario_name(f) or f.resolve() in skip:
                 continue
+            if p.is_dir() and f.suffix.lower() == ".xml" and not _is_commonroad(f):
+                continue  # other XML in a folder (maps, configs) is not a scenario
             if f.name.startswith("log_map_archive_") or f.name.endswith(".session.json"):
                 continue
             if any(part.endswith(".parts") for part in f.parts) or _is_results(f):
                 continue
             found.add(f)
     return sorted(found)
+
+
+def _scenario_name(f: Path) -> bool:
+    """A name a reader takes: ``SUFFIXES`` or a Waymo shard ``*.tfrecord-NNNNN-of-NNNNN``."""
+    return f.suffix.lower() in SUFFIXES or is_tfrecord(f)
+
+
+def _is_commonroad(f: Path) -> bool:
+    """An XML file whose first 4 KiB open a ``<commonRoad`` element."""
+    try:
+        with f.open("rb") as fh:
+            return b"<commonRoad" in fh.read(4096)
+    except OSError:
+        return True  # unreadable: let the evaluation report it
 
 
 def _is_results(f: Path) -> bool:

@@ -42,11 +42,19 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
         nargs="?",
         default=None,
         metavar="SCENARIO",
-        help="scenario file: .json (native), .csv (INTERACTION), .parquet (Argoverse 2); "
+        help="scenario file: .json (native), .csv (INTERACTION), .parquet (Argoverse 2), "
+        ".xml (CommonRoad), .tfrecord (Waymo Open Motion), .pkl (ScenarioNet); "
         "default: the bundled intersection_yield.json",
     )
     p.add_argument(
         "--ego", help="ego agent id (Argoverse 2: also 'focal'); default: the scenario's"
+    )
+    p.add_argument(
+        "--scenario",
+        dest="choice",
+        metavar="ID",
+        help="which scenario of a Waymo tfrecord that holds several: its scenario id or "
+        "record index (default: the first)",
     )
     _override_args(p)
 
@@ -256,7 +264,10 @@ def load_with_overrides(args: argparse.Namespace):
 
     changes = overrides(args)
     path = args.scenario or _default_scenario()
-    sc = load_scenario(path, **({"ego": args.ego} if args.ego else {}))
+    options = {"ego": args.ego} if args.ego else {}
+    if getattr(args, "choice", None) is not None:
+        options["scenario"] = args.choice
+    sc = load_scenario(path, **options)
     if not changes:
         return sc
     return replace(sc, params=sc.params.updated("--set", **changes))

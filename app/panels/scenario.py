@@ -18,7 +18,7 @@ from ..session import bundled_scenarios
 from . import Panel
 
 UPLOAD_LIMIT = 50 * 1024 * 1024  # bytes
-UPLOAD_SUFFIX = re.compile(r"\.(json|csv|parquet)$", re.IGNORECASE)
+UPLOAD_SUFFIX = re.compile(r"(?i)\.(json|csv|parquet|xml|pkl|tfrecord(-\d{5}-of-\d{5})?)$")
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "4x": 4.0}
 ALL = "all opponents"
 LAYER_LABELS = {

@@ -9,9 +9,9 @@ from typing import Any
 from ..limits import MAX_FILE_MIB
 from .errors import ScenarioError
 from .model import Scenario
+from .names import FORMATS, KNOWN, detect  # noqa: F401 - FORMATS re-exported
 from .native import load_native
 
-FORMATS = {".json": "native", ".csv": "interaction", ".parquet": "av2"}
 BUNDLED = ("intersection_yield", "left_turn_profiles", "straight_road")  # in data/
 MAX_FILE_BYTES = MAX_FILE_MIB * 2**20
 
@@ -37,9 +37,12 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     ``"intersection_yield"`` opens that bundled scenario (names: ``BUNDLED``).
 
     ``.json`` native (docs/scenario-format.md), ``.csv`` INTERACTION tracks,
-    ``.parquet`` Argoverse 2. Options: ``ego`` (an id; for AV2 also
-    ``"focal"``), ``map_path`` (CSV and AV2), and any parameter of
-    :class:`~trajeval_viz.scenario.params.Params` as an override.
+    ``.parquet`` Argoverse 2, ``.xml`` CommonRoad, ``.tfrecord`` (or
+    ``*.tfrecord-NNNNN-of-NNNNN``) Waymo Open Motion, ``.pkl`` ScenarioNet.
+    Options: ``ego`` (an id; for AV2 also ``"focal"``), ``map_path`` (CSV and
+    AV2), ``scenario`` (Waymo: a scenario id or record index; default the
+    first), and any parameter of :class:`~trajeval_viz.scenario.params.Params`
+    as an override.
     """
     file = str(path)
     p = bundled(path) or Path(path)
@@ -48,14 +51,9 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
         raise ScenarioError(file, "", "no such file" + hint)
     if p.is_dir():
         raise ScenarioError(file, "", "is a directory, not a scenario file")
-    fmt = FORMATS.get(p.suffix.lower())
+    fmt = detect(p)
     if fmt is None:
-        raise ScenarioError(
-            file,
-            "",
-            f"unknown format {p.suffix!r} (known: .json native, "
-            ".csv INTERACTION, .parquet Argoverse 2)",
-        )
+        raise ScenarioError(file, "", f"unknown format {p.suffix!r} (known: {KNOWN})")
     size = p.stat().st_size
     if size > MAX_FILE_BYTES:
         raise ScenarioError(
@@ -65,6 +63,11 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
         raise ScenarioError(file, "", "this is an Argoverse 2 map; open the scenario parquet")
     ego = options.pop("ego", None)
     map_path = options.pop("map_path", None)
+    choice = options.pop("scenario", None)
+    if choice is not None and fmt != "waymo":
+        raise ScenarioError(file, "scenario", "only Waymo tfrecords hold several scenarios")
+    if map_path is not None and fmt in ("commonroad", "waymo", "scenarionet"):
+        raise ScenarioError(file, "map_path", f"{fmt} scenarios carry their own map")
     if fmt == "native":
         if map_path is not None:
             raise ScenarioError(file, "map_path", "native scenarios carry their own map")
@@ -76,8 +79,20 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
         from .interaction_csv import load_interaction
 
         sc = load_interaction(p, ego=ego, map_path=map_path)
-    else:
+    elif fmt == "av2":
         from .argoverse2 import load_av2
 
         sc = load_av2(p, ego=ego or "AV", map_path=map_path)
+    elif fmt == "commonroad":
+        from .commonroad import load_commonroad
+
+        sc = load_commonroad(p, ego=ego)
+    elif fmt == "waymo":
+        from .waymo import load_waymo
+
+        sc = load_waymo(p, ego=ego, scenario=choice)
+    else:
+        from .scenarionet import load_scenarionet
+
+        sc = load_scenarionet(p, ego=ego)
     return sc.with_params(**options) if options else sc
