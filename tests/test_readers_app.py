@@ -1,0 +1,66 @@
+"""The debugger opens and uploads the CommonRoad, Waymo and ScenarioNet files
+(written from a bundled scenario, and the reference files when present)."""
+
+import pickle
+from types import SimpleNamespace
+
+import pytest
+from shared_data import SHARED
+from trajeval_viz.data.generate import (
+    commonroad_xml,
+    scenarionet_dict,
+    straight_road,
+    tfrecord,
+    waymo_scenario,
+)
+from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.panels.scenario import UPLOAD_SUFFIX
+from viser import UploadedFile
+
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
+needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
+
+
+def _contents() -> dict[str, bytes]:
+    raw = straight_road()
+    return {
+        "road.xml": commonroad_xml(raw).encode(),
+        "road.tfrecord": tfrecord([waymo_scenario(raw)]),
+        "road.tfrecord-00003-of-00010": tfrecord([waymo_scenario(raw)]),
+        "sd_road.pkl": pickle.dumps(scenarionet_dict(raw)),
+    }
+
+
+def test_upload_filter_takes_the_new_names():
+    for name in list(_contents()) + ["A.XML", "x.TFRecord"]:
+        assert UPLOAD_SUFFIX.search(name), name
+    for name in ("x.tfrecord-1-of-2", "x.xml.gz", "x.pickle"):
+        assert not UPLOAD_SUFFIX.search(name), name
+
+
+@pytest.mark.parametrize("name", sorted(_contents()))
+def test_open_and_upload(tmp_path, name):
+    content = _contents()[name]
+    (tmp_path / name).write_bytes(content)
+    opened = Session.open(tmp_path / name)
+    assert opened.ego == "3" and opened.evaluation.worst is not None
+    app = DebuggerApp(Session.open("intersection_yield"), host="127.0.0.1", port=0)
+    try:
+        seen = []
+        app.notify = lambda title, body, color="blue", client=None: seen.append((title, body))
+        value = UploadedFile(name, content)
+        app.guarded(app.scenario.on_upload)(SimpleNamespace(target=SimpleNamespace(value=value)))
+        assert not [t for t, _ in seen if t == "Invalid input"], seen
+        assert app.s.scenario.name == "straight_following_overtaking"
+        assert app.s.scenario.source.endswith(name.split(".", 1)[1].lower())
+    finally:
+        app.close()
+
+
+@needs_waymo
+def test_open_the_waymo_sample():
+    app = DebuggerApp(Session.open(WAYMO), host="127.0.0.1", port=0)
+    try:
+        assert app.s.ego == "2406" and len(app.s.scenario.agents) == 83
+    finally:
+        app.close()
