@@ -67,7 +67,9 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     if near.size:
         v, o = ego[near], opp[near]
         frames = _Frames.of(v, o)
-        inside = _sample_levels(frames.m, basis) <= 1.0  # (2H, N)
+        # a sample on the other's boundary (identical zones: all of them) is inside;
+        # rounding puts its level a few eps from 1 either way
+        inside = _sample_levels(frames.m, basis) <= 1.0 + 1e-12  # (2H, N)
         opp_in_ego, ego_in_opp = inside[: near.size], inside[near.size :]
         hit = opp_in_ego.any(axis=1)
         if not literal:
