@@ -22,10 +22,14 @@ def test_module_version_and_help():
 
 
 def test_readme_example_runs():
-    value = tv.interaction(
-        tv.Ellipse(0, 0, 5, 1.5, 0.0), tv.Ellipse(4, 1, 5, 1.5, 0.5), method="exact"
-    ).value
-    assert value > 0
+    from reference import reference_area
+
+    e1, e2 = tv.Ellipse(0, 0, 5, 1.5, 0.0), tv.Ellipse(4, 1, 5, 1.5, 0.5)
+    res = tv.interaction(e1, e2, method="exact")
+    # against the 40-digit quadrature of the common chord (tests/reference.py); the
+    # crossings are transversal here, so the area is well conditioned
+    assert bool(res.overlap) and float(res.value) == float(res.area)
+    assert float(res.area) == pytest.approx(reference_area(e1, e2), rel=1e-10)
 
 
 @pytest.mark.parametrize(

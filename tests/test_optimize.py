@@ -72,11 +72,17 @@ def test_same_seed_same_result(scenario, result):
 
 
 def test_a_large_time_weight_changes_the_decision(scenario, result):
-    """w1 = 100: arriving 1.7 s earlier outweighs a small zone overlap."""
+    """w1 = 100: the ego arrives earlier and accepts an overlap. How large an overlap
+    A follows from optimality: under w1 = 100 the hurried track's Q, 100 T_h + e^(5A)
+    + psi (M 1, p 5, psi >= 0), is at most that of the yielding track found with
+    w1 = 1 (T_y, C_y, its comfort met), so e^(5A) <= 100 (T_y - T_h) + C_y."""
     hurried = tv.optimize(scenario, seed=0, w1=100.0)
     overlap = hurried.to_dict()["after"]["max_int"]
-    assert 0 < overlap < 0.5  # a clipped zone, not a collision course
-    assert hurried.after.t_global < result.after.t_global - 1.0
+    t_h, t_y, c_y = hurried.after.t_global, result.after.t_global, result.after.c_safe
+    assert result.after.c_longi <= 0 and result.after.c_lat <= 0
+    assert t_h < t_y - 1.0  # earlier, by more than a second
+    assert 0 < overlap <= np.log(100 * (t_y - t_h) + c_y) / 5  # an overlap, and bounded
+    assert hurried.after.q <= 100 * t_y + c_y
     assert f"At worst its zone overlaps opponent's by {overlap:.2f} m²" in hurried.describe()
     assert "Jerks beyond the comfort limits" in hurried.describe()
 

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
@@ -33,6 +35,33 @@ def test_every_command_in_the_readme_exists():
             env=env,
         )
         assert out.returncode == 0, (sub, out.stderr)
+        assert out.stdout.startswith(f"usage: trajeval-viz {sub} "), out.stdout[:80]
+
+
+def test_every_command_line_in_the_readme_parses_to_its_command(capsys):
+    """Each example command line (a code line, or one in backticks) is accepted by the
+    real parser as that command, with the options it shows, e.g. ``top --by max_int``."""
+    import shlex
+
+    from trajeval_viz.cli import build_parser
+
+    lines = re.findall(r"^trajeval-viz (.+)$", README, flags=re.M)
+    named = re.findall(r"`trajeval-viz ([^`\[]+)`", README)
+    lines += [line for line in named if " " in line.strip()]  # not a bare command name
+    examples = [shlex.split(line, comments=True) for line in lines]
+    examples = [argv for argv in examples if argv and argv[0] != "--help"]
+    assert len(examples) >= 10
+    parser = build_parser()
+    for argv in examples:
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit:
+            pytest.fail(f"README: trajeval-viz {shlex.join(argv)}: {capsys.readouterr().err}")
+        assert args.command == argv[0]
+        for option in (a for a in argv if a.startswith("--")):
+            name = option.split("=")[0].lstrip("-").replace("-", "_")
+            dest = {"set": "assignments"}.get(name, name)
+            assert getattr(args, dest, None) not in (None, False, []), (argv, option)
     assert "pip install -e . && trajeval-viz app" in README
     assert "pip install -e '.[test]' && python -m pytest" in README
     ci = (ROOT / ".ci" / "run").read_text()
