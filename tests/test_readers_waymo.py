@@ -155,3 +155,27 @@ def test_missing_extra_names_it(tmp_path, monkeypatch):
     monkeypatch.setattr(builtins, "__import__", no_protobuf)
     with pytest.raises(ScenarioError, match=r"needs the 'waymo' extra.*trajeval-viz\[waymo\]"):
         load_scenario(f)
+
+
+def test_records_are_read_one_at_a_time(tmp_path, monkeypatch):
+    import trajeval_viz.scenario.load as load
+
+    one = waymo_scenario(straight_road(), scenario_id="s0")
+    records = [waymo_scenario(straight_road(), scenario_id=f"s{i}") for i in range(5)]
+    f = _file(tmp_path, records)
+    # a file larger than the bound opens: the bound is per record
+    monkeypatch.setattr(load, "MAX_FILE_BYTES", 2 * len(one))
+    assert load_scenario(f, scenario="s4").name == "s4"
+    monkeypatch.setattr(load, "MAX_FILE_BYTES", len(one) // 2)
+    with pytest.raises(ScenarioError, match=r"record\[0\]: too large"):
+        load_scenario(f)
+    # a damaged record is found when it is read, and named
+    data = bytearray(f.read_bytes())
+    data[3 * (len(one) + 16) + 200] ^= 0xFF
+    f.write_bytes(bytes(data))
+    monkeypatch.undo()
+    assert load_scenario(f).name == "s0"
+    with pytest.raises(ScenarioError, match=r"record\[3\]: CRC mismatch in the data"):
+        load_scenario(f, scenario=3)
+    with pytest.raises(ScenarioError, match=r"record\[3\]: CRC mismatch"):
+        load_scenario(f, scenario="nope")  # listing the ids reads every record

@@ -55,7 +55,9 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     if fmt is None:
         raise ScenarioError(file, "", f"unknown format {p.suffix!r} (known: {KNOWN})")
     size = p.stat().st_size
-    if size > MAX_FILE_BYTES:
+    # a Waymo shard holds hundreds of scenarios and is read one record at a time:
+    # the bound applies to each record (load_waymo's limit), not to the file
+    if size > MAX_FILE_BYTES and fmt != "waymo":
         raise ScenarioError(
             file, "", f"too large: {size / 2**20:.0f} MiB (scenario files up to {MAX_FILE_MIB} MiB)"
         )
@@ -90,7 +92,7 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     elif fmt == "waymo":
         from .waymo import load_waymo
 
-        sc = load_waymo(p, ego=ego, scenario=choice)
+        sc = load_waymo(p, ego=ego, scenario=choice, limit=MAX_FILE_BYTES)
     else:
         from .scenarionet import load_scenarionet
 

@@ -51,47 +51,87 @@ def masked_crc(data: bytes | memoryview, crc32c) -> int:
     return (((crc >> 15) | (crc << 17)) + _MASK_DELTA) & 0xFFFFFFFF
 
 
-def read_records(path: str | Path, crc32c=None) -> list[memoryview]:
-    """The records of a TFRecord file, each CRC-checked; errors name the record index."""
-    file = str(path)
-    if crc32c is None:
-        crc32c = _need(file)[2]
-    data = memoryview(Path(path).read_bytes())
-    out: list[memoryview] = []
-    pos = 0
-    while pos < len(data):
-        i = len(out)
-        if len(data) - pos < _HEADER.size:
-            raise ScenarioError(
-                file, "record", f"truncated: {len(data) - pos} bytes where a header needs 12", i
-            )
-        length, length_crc = _HEADER.unpack_from(data, pos)
-        if masked_crc(data[pos : pos + 8], crc32c) != length_crc:
-            raise ScenarioError(
-                file, "record", "CRC mismatch in the length (damaged file or not a tfrecord)", i
-            )
-        body = pos + _HEADER.size
-        end = body + length + _FOOTER.size
-        if end > len(data):
-            raise ScenarioError(
-                file,
-                "record",
-                f"truncated: {length} bytes announced, {max(len(data) - body - 4, 0)} present",
-                i,
-            )
-        payload = data[body : body + length]
-        if masked_crc(payload, crc32c) != _FOOTER.unpack_from(data, body + length)[0]:
-            raise ScenarioError(file, "record", "CRC mismatch in the data (damaged file)", i)
-        out.append(payload)
-        pos = end
-    if not out:
-        raise ScenarioError(file, "", "empty tfrecord (no records)")
-    return out
+class Records:
+    """The records of a TFRecord file, read on demand: :meth:`index` walks the
+    headers (each length CRC-checked, truncation found from the file size) and
+    :meth:`payload` reads one record and checks its data CRC. Only one record is
+    in memory at a time, so a dataset shard of any size opens."""
+
+    def __init__(self, path: str | Path, crc32c, limit: int):
+        self.file, self.crc32c, self.limit = str(path), crc32c, limit
+        self.fh = Path(path).open("rb")
+        self.size = Path(path).stat().st_size
+        self.spans: list[tuple[int, int]] = []  # (offset of the data, length)
+
+    def __enter__(self) -> Records:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.fh.close()
+
+    def index(self) -> list[tuple[int, int]]:
+        pos = 0
+        while pos < self.size:
+            i = len(self.spans)
+            self.fh.seek(pos)
+            head = self.fh.read(_HEADER.size)
+            if len(head) < _HEADER.size:
+                raise ScenarioError(
+                    self.file,
+                    "record",
+                    f"truncated: {len(head)} bytes where a header needs 12",
+                    i,
+                )
+            length, length_crc = _HEADER.unpack(head)
+            if masked_crc(head[:8], self.crc32c) != length_crc:
+                raise ScenarioError(
+                    self.file,
+                    "record",
+                    "CRC mismatch in the length (damaged file or not a tfrecord)",
+                    i,
+                )
+            body = pos + _HEADER.size
+            end = body + length + _FOOTER.size
+            if end > self.size:
+                present = max(self.size - body - _FOOTER.size, 0)
+                raise ScenarioError(
+                    self.file,
+                    "record",
+                    f"truncated: {length} bytes announced, {present} present",
+                    i,
+                )
+            if length > self.limit:
+                raise ScenarioError(
+                    self.file,
+                    "record",
+                    f"too large: {length / 2**20:.0f} MiB (records up to {self.limit >> 20} MiB)",
+                    i,
+                )
+            self.spans.append((body, length))
+            pos = end
+        if not self.spans:
+            raise ScenarioError(self.file, "", "empty tfrecord (no records)")
+        return self.spans
+
+    def payload(self, i: int) -> bytes:
+        body, length = self.spans[i]
+        self.fh.seek(body)
+        data = self.fh.read(length + _FOOTER.size)
+        if masked_crc(data[:length], self.crc32c) != _FOOTER.unpack_from(data, length)[0]:
+            raise ScenarioError(self.file, "record", "CRC mismatch in the data (damaged file)", i)
+        return data[:length]
 
 
-def _decode(file: str, record: memoryview, index: int, pb, decode_error) -> Any:
+def read_records(path: str | Path, crc32c=None, limit: int = 2**40) -> list[bytes]:
+    """Every record of a TFRecord file, each CRC-checked; errors name the record index."""
+    crc32c = crc32c or _need(str(path))[2]
+    with Records(path, crc32c, limit) as records:
+        return [records.payload(i) for i in range(len(records.index()))]
+
+
+def _decode(file: str, record: bytes, index: int, pb, decode_error) -> Any:
     try:
-        msg = pb.Scenario.FromString(bytes(record))
+        msg = pb.Scenario.FromString(record)
     except decode_error as err:
         raise ScenarioError(file, "record", f"not a Waymo Scenario ({err})", index) from None
     if not msg.tracks or not msg.timestamps_seconds:
@@ -100,22 +140,24 @@ def _decode(file: str, record: memoryview, index: int, pb, decode_error) -> Any:
     return msg
 
 
-def _scenario_id(file: str, record: memoryview, index: int, pb, decode_error) -> str:
-    return _decode(file, record, index, pb, decode_error).scenario_id
-
-
-def load_waymo(path: str | Path, ego: str | None = None, scenario: str | int | None = None):
+def load_waymo(
+    path: str | Path,
+    ego: str | None = None,
+    scenario: str | int | None = None,
+    limit: int = 256 * 2**20,
+):
     """Read one ``Scenario`` of a Waymo Open Motion tfrecord.
 
     scenario: a scenario id or a record index (default 0, the first); an unknown
     one is an error listing those in the file. ego: a track id (default the
-    ``sdc_track_index`` track).
+    ``sdc_track_index`` track). limit: the largest record read (bytes); the file
+    itself may be of any size (records are read one at a time).
     """
     file = str(path)
     pb, decode_error, crc32c = _need(file)
-    records = read_records(path, crc32c)
-    index = _choose(file, records, scenario, pb, decode_error)
-    msg = _decode(file, records[index], index, pb, decode_error)
+    with Records(path, crc32c, limit) as records:
+        count = len(records.index())
+        index, msg = _choose(file, records, scenario, pb, decode_error)
     t = np.asarray(msg.timestamps_seconds, dtype=np.float64)
     tracks = msg.tracks
     for k, track in enumerate(tracks):
@@ -182,7 +224,7 @@ def load_waymo(path: str | Path, ego: str | None = None, scenario: str | int | N
         params=Params(smoothing="savgol"),
         map=_map(msg.map_features),
         description=(
-            f"Waymo Open Motion scenario {sid} (record {index} of {len(records)}); "
+            f"Waymo Open Motion scenario {sid} (record {index} of {count}); "
             f"ego: {'the SDC' if ego is None else 'chosen'}"
         ),
         source=file,
@@ -191,18 +233,21 @@ def load_waymo(path: str | Path, ego: str | None = None, scenario: str | int | N
     return check_scenario(sc)
 
 
-def _choose(file: str, records: list[memoryview], scenario, pb, decode_error) -> int:
-    """The record index of ``scenario`` (an id, an index, or None for the first)."""
-    if scenario is None:
-        return 0
-    text = str(scenario).strip()
+def _choose(file: str, records: Records, scenario, pb, decode_error) -> tuple[int, Any]:
+    """The record index and decoded Scenario of ``scenario`` (an id, an index, or None
+    for the first)."""
+    count = len(records.spans)
+    text = "0" if scenario is None else str(scenario).strip()
     if isinstance(scenario, int) or text.isdigit():
         k = int(text)
-        if 0 <= k < len(records):
-            return k
-    ids = [_scenario_id(file, r, i, pb, decode_error) for i, r in enumerate(records)]
-    if text in ids:
-        return ids.index(text)
+        if 0 <= k < count:
+            return k, _decode(file, records.payload(k), k, pb, decode_error)
+    ids = []
+    for i in range(count):
+        msg = _decode(file, records.payload(i), i, pb, decode_error)
+        if msg.scenario_id == text:
+            return i, msg
+        ids.append(msg.scenario_id)
     listed = ", ".join(f"{i}: {s}" for i, s in enumerate(ids[:20]))
     more = f", ... ({len(ids)} in all)" if len(ids) > 20 else ""
     raise ScenarioError(
