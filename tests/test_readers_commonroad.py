@@ -128,6 +128,27 @@ def test_bad_input_is_one_line(tmp_path, text, message):
     assert str(f) in str(err.value) and "\n" not in str(err.value)
 
 
+def test_entities_are_neither_fetched_nor_expanded(tmp_path):
+    bomb = "".join(
+        f'<!ENTITY a{i + 1} "{f"&a{i};" * 10}">' for i in range(8)
+    )  # 10**8 copies of "ha" if expanded
+    bomb = (
+        f'<!DOCTYPE c [<!ENTITY a0 "ha">{bomb}]>\n<commonRoad timeStepSize="0.1">&a8;</commonRoad>'
+    )
+    with pytest.raises(ScenarioError, match="malformed XML at line 2"):
+        load_scenario(_bad(tmp_path, bomb, "bomb.xml"))
+    secret = tmp_path / "secret.txt"
+    secret.write_text("42")
+    ext = (
+        f'<!DOCTYPE c [<!ENTITY e SYSTEM "{secret.as_uri()}">]>\n'
+        '<commonRoad timeStepSize="0.1"><dynamicObstacle id="1"><type>&e;</type>'
+        "</dynamicObstacle></commonRoad>"
+    )
+    with pytest.raises(ScenarioError, match="malformed XML at line 2") as err:
+        load_scenario(_bad(tmp_path, ext, "ext.xml"))
+    assert "42" not in str(err.value)
+
+
 def test_bad_state_names_the_obstacle_and_state(tmp_path):
     xml = commonroad_xml(straight_road()).replace("<x>1.3</x>", "<x>a lot</x>", 1)
     with pytest.raises(

@@ -1,5 +1,8 @@
 """CommonRoad XML scenarios (format 2018b and 2020a), read with the standard library.
 
+ElementTree does not fetch external entities, and expat (>= 2.4) refuses entity
+expansion bombs: both are "malformed XML" errors.
+
 Not with ``commonroad-io``: it pins ``protobuf==3.20.2`` exactly, which the
 Waymo reader's generated module (protobuf 7) cannot run on, and it brings
 shapely, matplotlib and more for what is here a few hundred lines of XML
@@ -35,7 +38,10 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         root = ET.parse(path).getroot()
     except ET.ParseError as err:
         line, col = err.position
-        raise ScenarioError(file, "", f"malformed XML at line {line}, column {col + 1}") from None
+        reason = str(err).split(":")[0]  # expat's words, e.g. "undefined entity"
+        raise ScenarioError(
+            file, "", f"malformed XML at line {line}, column {col + 1} ({reason})"
+        ) from None
     except OSError as err:
         raise ScenarioError(file, "", f"cannot read it ({err.strerror})") from None
     if root.tag != "commonRoad":
