@@ -91,13 +91,32 @@ def test_a_pickle_that_would_run_code_is_refused_and_runs_nothing(tmp_path, caps
 
 
 @pytest.mark.parametrize(
-    "module, name", [("builtins", "eval"), ("builtins", "getattr"), ("numpy", "load")]
+    "module, name",
+    [
+        ("builtins", "eval"),
+        ("builtins", "getattr"),
+        ("builtins", "bytes"),  # bytes(10**12): a size the file names
+        ("numpy", "load"),
+        ("os", "system"),
+    ],
 )
 def test_other_globals_are_refused(tmp_path, module, name):
     data = b"\x80\x04c" + f"{module}\n{name}\n".encode() + b"\x85."
     f = tmp_path / "g.pkl"
     f.write_bytes(data)
     with pytest.raises(ScenarioError, match=f"refused pickle global {module}.{name}"):
+        load_scenario(f)
+
+
+def test_an_array_of_a_size_the_file_merely_names_is_refused(tmp_path):
+    # _reconstruct(ndarray, (2**40,), b"b"): numpy's pickles always pass shape (0,)
+    data = (
+        b"\x80\x04cnumpy._core.multiarray\n_reconstruct\ncnumpy\nndarray\n"
+        b"\x8a\x06\x00\x00\x00\x00\x00\x01\x85C\x01b\x87R."
+    )
+    f = tmp_path / "big.pkl"
+    f.write_bytes(data)
+    with pytest.raises(ScenarioError, match="array reconstruction of shape"):
         load_scenario(f)
 
 

@@ -22,22 +22,11 @@ from .footprints import footprint
 from .model import Lane, MapData, Scenario, check_scenario, make_agent
 from .params import Params
 
+# Not bytes or bytearray: bytes(10**12) would allocate whatever size a file asks
+# for (pickles write bytes with their own opcodes, or _codecs.encode in protocol 2).
 ALLOWED = {
-    "builtins": {
-        "bool",
-        "bytearray",
-        "bytes",
-        "complex",
-        "dict",
-        "float",
-        "frozenset",
-        "int",
-        "list",
-        "set",
-        "slice",
-        "str",
-        "tuple",
-    },
+    "builtins": {"bool", "complex", "dict", "float", "frozenset", "int", "list", "set"}
+    | {"str", "tuple"},
     "collections": {"OrderedDict", "defaultdict"},
     "_codecs": {"encode"},  # how protocol 2 writes bytes (str -> latin-1 bytes)
     "numpy": {"ndarray", "dtype"},
@@ -71,10 +60,24 @@ class SafeUnpickler(pickle.Unpickler):
             allowed = name in names
         if not allowed:
             raise RefusedGlobal(module, name)
-        return super().find_class(module, name)
+        found = super().find_class(module, name)
+        return _empty_reconstruct(found) if name == "_reconstruct" else found
 
     def persistent_load(self, pid: Any) -> Any:
         raise pickle.UnpicklingError(f"persistent id {pid!r} (not used by ScenarioNet files)")
+
+
+def _empty_reconstruct(reconstruct):
+    """numpy's ``_reconstruct`` as its pickles call it: an empty array (shape (0,)) that
+    ``__setstate__`` then fills from the file's own data; any other shape, which
+    would allocate a size the file merely names, is refused."""
+
+    def checked(cls, shape, dtype):
+        if cls is not np.ndarray or tuple(np.atleast_1d(shape)) != (0,):
+            raise pickle.UnpicklingError(f"array reconstruction of shape {shape!r}")
+        return reconstruct(cls, shape, dtype)
+
+    return checked
 
 
 def safe_load(file: str, data: bytes) -> Any:
