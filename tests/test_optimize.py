@@ -10,8 +10,6 @@ import pytest
 import trajeval_viz.data
 
 import trajeval_viz as tv
-from trajeval_viz.comfort import jerks
-from trajeval_viz.evaluation import align
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
 from trajeval_viz.optimization.optimize import seed_profiles
 from trajeval_viz.optimization.profile import SpeedProfile
@@ -121,11 +119,21 @@ def test_history_has_the_best_q_with_its_terms_per_iteration(result):
     b = result.best_terms
     best = np.array([it.best_value for it in result.history])
     np.testing.assert_allclose(b.q, best, rtol=1e-12)
-    o = b.terms
-    parts = o.time_term + o.safety_term + o.longi_penalty + o.lat_penalty + b.acc_penalty
-    np.testing.assert_allclose(parts, b.q, rtol=1e-12)
+    # Q from the criteria by the paper's equations, written out here: beta (M 1, p 5,
+    # alpha 0.5) of max Int, psi(x) = (e^(M p x) - 1) / M for x >= 0 (else 0) of each
+    # constraint, the acceleration box's C_acc included
     p = result.problem.params
-    np.testing.assert_allclose(o.time_term, p.w1 * b.t_global)
+    assert (p.beta.M, p.beta.p, p.beta.alpha, p.psi.M, p.psi.p) == (1.0, 5.0, 0.5, 1.0, 5.0)
+
+    def beta(x):
+        return np.where(x > 0, np.exp(5 * np.maximum(x, 0)), (1 - 10 * np.minimum(x, 0)) ** -0.5)
+
+    def psi(x):
+        return np.where(x >= 0, np.expm1(5 * np.maximum(x, 0)), 0.0)
+
+    np.testing.assert_allclose(b.c_safe, beta(b.max_int), rtol=1e-12)
+    q = p.w1 * b.t_global + p.w2 * beta(b.max_int) + psi(b.c_longi) + psi(b.c_lat)
+    np.testing.assert_allclose(b.q, q + psi(b.c_acc), rtol=1e-12)
     # the trade the swarm makes on the bundled case: it ends later than its first best
     # guess, within the comfort limits, with the zones apart
     assert b.t_global[-1] != b.t_global[0] and b.c_longi[-1] <= 0 and b.max_int[-1] < 0
@@ -151,57 +159,61 @@ def test_swarm_batch_equals_per_particle(scenario):
     np.testing.assert_allclose(batch, single, rtol=1e-12)
 
 
-def crowded(scenario):
-    """The bundled case with five more opponents: a copy of the opponent 10 s later
-    in its lane, and four off it, some of them far away."""
-    opp = scenario.agent("opponent")
-    more = [
-        replace(opp, id=f"copy{i}", x=opp.x + dx, y=opp.y + dy)
-        for i, (dx, dy) in enumerate([(-80, 0), (0, 12), (0, 25), (60, -20), (-30, 60)])
-    ]
-    return replace(scenario, agents=scenario.agents + tuple(more))
+def lane(*extra):
+    """Ego a (L 4) follows its own straight 20 m track at 5 m/s; d (L 6) drives 30 m
+    ahead in its lane at 5 m/s; ``extra`` agents far away. With ttc_th 1.5 and
+    d_safe 0.5, rx_a = 2 + 1.5 v, rx_d = 3 + 7.5 = 10.5, so the gap is
+    30 + int(5 - v) dt - rx_a - 10.5: 10 m at t = 0, and never less while v <= 5.
+    A car parks on the goal from 6 s on: it counts only for an ego not there yet."""
+    from hand import T_HAND, agent
+
+    x, zero = 5 * T_HAND, 0 * T_HAND
+    later = np.round(np.arange(6.0, 8.0001, 0.1), 10)
+    agents = [
+        {**agent("a", T_HAND, x, zero), "length": 4.0},
+        {**agent("d", T_HAND, x + 30, zero), "length": 6.0},
+        agent("parked", later, 20 + 0 * later, 0 * later),  # on the goal, from 6 s on
+    ] + [agent(f"far{i}", T_HAND, x + dx, zero + dy) for i, (dx, dy) in enumerate(extra)]
+    data = {"name": "lane", "ego": "a", "agents": agents, "params": {"method": "exact"}}
+    from trajeval_viz.scenario import scenario_from_dict
+
+    return scenario_from_dict(data, "mem")
 
 
-@pytest.mark.parametrize("crowd", [False, True], ids=["bundled", "nine-opponents"])
-def test_swarm_terms_equal_a_plain_evaluation_of_every_step(scenario, crowd):
-    """The pruned pairs and the steps cut after every goal change nothing: Q's terms
-    equal those of all pairs and steps of the whole grid, masked to before the goal."""
-    prob = PlanningProblem(crowded(scenario) if crowd else scenario)
-    p = prob.params
-    rng = np.random.default_rng(5)
-    x = np.concatenate((seed_profiles(prob), rng.uniform(0, 10, (30, prob.profile.size))))
+@pytest.mark.parametrize("far", [(), ((500, 300), (-400, 0), (0, 80))], ids=["one", "pruned"])
+def test_swarm_terms_of_known_profiles_in_closed_form(far):
+    """The swarm's terms for profiles whose Int, jerk and travel time are known:
+    keeping 5 m/s (seed 0) stays 10 m from d (Int -10), has no jerk (C = 0 - tau +
+    the 0.02 comfort margin the swarm aims inside), reaches the 20 m goal at 4 s of
+    the 20 s horizon (the later steps cut), so Q = 4 + beta(-10) = 4 + 101^(-1/2).
+    Any other profile that stays apart from d and arrives before the car parks on
+    the goal: Int along the lane in closed form. Far agents, pruned, change nothing."""
+    prob = PlanningProblem(lane(*far))
+    assert prob.goal == pytest.approx(20.0, rel=1e-9) and prob.params.horizon == 20.0
+    x = seed_profiles(prob)
     got = prob.evaluate(x)
+    v, _ = prob.profile.speed(x)
+    assert np.allclose(v[0], 5.0, atol=1e-9)  # seed 0 keeps the speed
+    assert got.max_int[0] == pytest.approx(-10.0, abs=1e-9)
+    assert got.c_longi[0] == pytest.approx(-0.88, abs=1e-9)
+    assert got.c_lat[0] == pytest.approx(-0.88, abs=1e-9)
+    assert got.v_min[0] == pytest.approx(5.0, abs=1e-9)
+    assert got.t_global[0] == pytest.approx(4.0, abs=1e-9)
+    assert got.q[0] == pytest.approx(4.0 + 101**-0.5, rel=1e-12)
+    # any profile: two zones on one line, closest along it, gap(t) = (30 + 5 t) - x(t)
+    # - (2 + 1.5 v(t)) - 10.5 while d exists (t <= 4 s) and the ego is short of the goal
     tr = prob.track(x)
-    before = tr.s < prob.goal
-    counted = np.concatenate((before[:, :1], before[:, :-1]), axis=1)
-    expected = np.full(len(x), -np.inf)
-    for opp in prob.opponents:
-        steps, ox, oy, oh, ov = align(opp, prob.t + prob.ego.t[0])
-        ego = tv.safety_zone(
-            tr.x[:, steps],
-            tr.y[:, steps],
-            tr.heading[:, steps],
-            tr.v[:, steps],
-            prob.length,
-            prob.width,
-            p.ttc_th,
-            p.d_safe,
-        )
-        size = (p.length or opp.length, p.width or opp.width)
-        other = tv.safety_zone(ox, oy, oh, ov, *size, p.ttc_th, p.d_safe)
-        value = tv.interaction(ego, other, p.samples, p.method).value
-        expected = np.maximum(expected, np.max(np.where(before[:, steps], value, -np.inf), axis=1))
-    assert np.sum(expected > 0) >= 5 and np.sum(np.isfinite(expected) & (expected < 0)) >= 5
-    np.testing.assert_allclose(got.max_int, expected, rtol=1e-12, atol=1e-12)
-    j_long, j_lat = jerks(prob.t, tr.v, tr.heading)
-    margin = 0.02  # the swarm aims inside tau (problem.COMFORT_MARGIN)
-    np.testing.assert_allclose(
-        got.c_longi, np.max(np.abs(np.where(counted, j_long, 0)), axis=1) - p.tau_long + margin
-    )
-    np.testing.assert_allclose(
-        got.c_lat, np.max(np.abs(np.where(counted, j_lat, 0)), axis=1) - p.tau_lat + margin
-    )
-    np.testing.assert_allclose(got.v_min, np.min(np.where(counted, tr.v, np.inf), axis=1))
+    t = prob.t
+    gap = 30 + 5 * t - tr.x - (2 + 1.5 * tr.v) - 10.5
+    counted = (tr.s < prob.goal) & (t <= 4.0 + 1e-9)
+    np.testing.assert_allclose(tr.y, 0.0, atol=1e-9)
+    there = tr.s[:, np.searchsorted(t, 6.0 - 1e-9)] >= prob.goal  # before the car parks
+    clear = np.all(np.where(counted, gap, np.inf) > 0, axis=1)
+    apart = clear & there
+    assert apart.sum() >= 12 and (~clear).sum() >= 1  # most seeds; the fastest overlaps
+    expected = np.max(np.where(counted, -gap, -np.inf), axis=1)
+    np.testing.assert_allclose(got.max_int[apart], expected[apart], atol=1e-9)
+    assert np.all(got.max_int[~clear] > 0)
 
 
 def test_pso_on_a_known_minimum():
