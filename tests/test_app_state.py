@@ -457,3 +457,107 @@ def test_a_label_that_would_cover_a_more_important_one_is_hidden(app, monkeypatc
     ego.visible, ego.position = True, (10.0, -20.0, 2.0)  # far apart: both stay
     app.scene._declutter()
     assert worst.visible and ego.visible
+
+
+@pytest.fixture()
+def hand_app(tmp_path):
+    """The hand-computed scenario of tests/hand.py: ego a; b 1.0 m from a and 3.4 m
+    from c; c 7.6 m from a (exact method)."""
+    from hand import side_by_side, write
+
+    a = DebuggerApp(Session.open(write(tmp_path, side_by_side())), host="127.0.0.1", port=0)
+    yield a
+    a.close()
+
+
+def beta_gap(gap: float, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> float:
+    """The paper's beta for Int = -gap <= 0."""
+    return M * (1 + p * gap / (M * alpha)) ** -alpha
+
+
+def test_the_ego_dropdown_evaluates_the_chosen_ego(hand_app):
+    app = hand_app
+    assert app.s.ego == "a" and tuple(app.scenario.ego_dd.options) == ("a", "b", "c", "d")
+    app.scenario.ego_dd.value = "b"
+    ev = app.s.evaluation
+    assert app.s.ego == ev.ego == "b" and {p.other for p in ev.pairs} == {"a", "c", "d"}
+    assert ev.pair("a").max_int == pytest.approx(-1.0, abs=1e-9)
+    assert ev.pair("c").max_int == pytest.approx(-3.4, abs=1e-9)
+    assert ev.c_safe == pytest.approx(beta_gap(1.0), rel=1e-9)
+    assert 'ego <b><span title="b">b</span></b> vs all 3 opponents' in app.readout.state.content
+    assert not any(o.startswith("b · ") for o in app.scenario.opp_dd.options)  # not its own
+    assert any(o.startswith("a · car") for o in app.scenario.opp_dd.options)
+
+
+def test_the_opponent_dropdown_restricts_the_pairs(hand_app):
+    app = hand_app
+    (label,) = [o for o in app.scenario.opp_dd.options if o.startswith("c · ")]
+    app.scenario.opp_dd.value = label
+    ev = app.s.evaluation
+    assert app.s.opponents == ["c"] and [p.other for p in ev.pairs] == ["c"]
+    assert ev.worst.max_int == pytest.approx(-7.6, abs=1e-9)  # a to c, not a to b
+    assert ev.c_safe == pytest.approx(beta_gap(7.6), rel=1e-9)
+    app.scenario.opp_dd.value = app.scenario.opp_dd.options[0]  # all opponents again
+    assert app.s.opponents is None and {p.other for p in app.s.evaluation.pairs} == set("bcd")
+    assert app.s.evaluation.worst.max_int == pytest.approx(-1.0, abs=1e-9)
+
+
+def test_load_session_restores_scenario_ego_opponents_parameters_and_time(app):
+    """A session file (the documented fields) uploaded on the Files tab: d_safe 0.3
+    gives ry 1.2 (a) and 1.4 (b), so b is 4 - 2.6 = 1.4 m from a."""
+    from hand import side_by_side
+    from trajeval_viz_app.session import SESSION_VERSION
+
+    text = json.dumps(
+        {
+            "version": SESSION_VERSION,
+            "scenario": side_by_side(),
+            "ego": "b",
+            "opponents": ["a"],
+            "params": {"d_safe": 0.3},
+            "time": 2.0,
+        }
+    )
+    event = SimpleNamespace(
+        target=SimpleNamespace(value=UploadedFile("mine.session.json", text.encode())), client=None
+    )
+    app.guarded(app.files._on_load_session)(event)
+    s = app.s
+    assert s.scenario.name == "hand" and s.ego == "b" and s.opponents == ["a"]
+    assert s.params.d_safe == 0.3 and app.params.d_safe.value == pytest.approx(0.3)
+    assert app.scenario.ego_dd.value == "b" and app.scenario.scenario_dd.value == "hand"
+    assert [p.other for p in s.evaluation.pairs] == ["a"]
+    assert s.evaluation.worst.max_int == pytest.approx(-1.4, abs=1e-9)
+    assert s.time == pytest.approx(2.0)
+
+
+def test_a_planner_output_upload_is_compared_against_the_same_opponents(hand_app, monkeypatch):
+    """A planner's ego track 0.5 m to the left of a's: 4 - 0.5 - 3.0 = 0.5 m from b,
+    10 - 0.5 - 2.4 = 7.1 m from c; it starts 0.5 m from the ego (within 2 m: no
+    warning)."""
+    import numpy as np
+    from hand import T_HAND, agent
+
+    app = hand_app
+    seen = []
+    monkeypatch.setattr(
+        app, "notify", lambda title, body, color="blue", client=None: seen.append((title, body))
+    )
+    t = T_HAND
+    plan = {
+        "name": "planner",
+        "ego": "mine",
+        "agents": [{**agent("mine", t, 5 * t, 0 * t + 0.5), "length": 4.0, "width": 1.8}],
+    }
+    event = SimpleNamespace(
+        target=SimpleNamespace(value=UploadedFile("plan.json", json.dumps(plan).encode())),
+        client=None,
+    )
+    app.guarded(app.compare._on_upload_track)(event)
+    assert seen == [("Candidate added", "plan: ego track mine")]
+    ev = app.s.candidates()["uploaded plan"]
+    assert ev.ego == "a" and {p.other for p in ev.pairs} == set("bcd")
+    np.testing.assert_allclose(ev.pair("b").int, -0.5, atol=1e-9)
+    np.testing.assert_allclose(ev.pair("c").int, -7.1, atol=1e-9)
+    assert "uploaded plan" in app.compare.table.content
+    assert app.s.evaluation.worst.max_int == pytest.approx(-1.0, abs=1e-9)  # the original
