@@ -80,6 +80,14 @@ def test_written_from_a_bundled_scenario_reads_back(tmp_path, version):
     assert load_scenario(tmp_path / "np.xml").ego == "1"  # no planning problem: lowest id
 
 
+@needs_commonroad
+def test_a_reference_file_too_short_to_evaluate_is_one_line(capsys):
+    f = COMMONROAD / "test_reading_obstacles.xml"
+    assert main(["evaluate", str(f), "--ego", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "the ego needs at least 3 time steps" in err and err.count("\n") == 1
+
+
 def test_circles_and_intervals(tmp_path):
     xml = commonroad_xml(straight_road())
     xml = xml.replace(
