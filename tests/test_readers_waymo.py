@@ -179,3 +179,18 @@ def test_records_are_read_one_at_a_time(tmp_path, monkeypatch):
         load_scenario(f, scenario=3)
     with pytest.raises(ScenarioError, match=r"record\[3\]: CRC mismatch"):
         load_scenario(f, scenario="nope")  # listing the ids reads every record
+
+
+def test_inconsistent_scenarios_name_the_field(tmp_path):
+    from trajeval_viz.scenario.waymo_protos import scenario_pb2
+
+    msg = scenario_pb2.Scenario.FromString(waymo_scenario(straight_road()))
+    msg.sdc_track_index = 99
+    f = _file(tmp_path, [msg.SerializeToString()])
+    with pytest.raises(ScenarioError, match=r"record\[0\].sdc_track_index: 99 is not a track"):
+        load_scenario(f)
+    assert load_scenario(f, ego="2").ego == "2"
+    del msg.tracks[1].states[-1]
+    f = _file(tmp_path, [msg.SerializeToString()])
+    with pytest.raises(ScenarioError, match=r"tracks\[1\] \(id 2\).states: has 120 states for 121"):
+        load_scenario(f, ego="2")
