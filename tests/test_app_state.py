@@ -299,40 +299,64 @@ def test_playback_advances_time(app):
     assert app.s.time_index >= 3
 
 
-def test_cli_app_opens_at_an_interaction(tmp_path):
-    """The command `trajeval-viz top` prints: ego, one opponent, a time."""
+def test_cli_app_opens_at_an_interaction(monkeypatch):
+    """The command `trajeval-viz top` prints: ego, one opponent, a time. The app it
+    starts (the real start, in this process, on a free port) shows that ego against
+    that opponent only, at that time."""
+    import trajeval_viz_app
+
+    from trajeval_viz.cli import main
+
+    opened = []
+
+    def serve_once(path, host, port, **options):
+        opened.append(trajeval_viz_app.start(path, host, 0, **options))
+
+    monkeypatch.setattr(trajeval_viz_app, "run", serve_once)
+    argv = ["app", str(DATA / "straight_road.json"), "--ego", "overtaker", "--against", "leader"]
+    assert main(argv + ["--time", "9", "--port", "0"]) == 0
+    (app,) = opened
+    try:
+        assert app.s.ego == "overtaker" and app.s.opponents == ["leader"]
+        assert [p.other for p in app.s.evaluation.pairs] == ["leader"]
+        assert app.s.time == pytest.approx(9.0, abs=1e-9) and app.readout.slider.value == 9.0
+        assert app.scenario.ego_dd.value == "overtaker"
+        assert app.scenario.opp_dd.value.startswith("leader · ")
+    finally:
+        app.close()
+
+
+def test_cli_app_serves_and_refuses_a_bad_ego():
+    """A real process: it prints its URL within 30 s (enforced: the output is read on
+    a thread), and the URL serves the page."""
+    import queue
     import subprocess
     import sys
+    import threading
     import urllib.request
 
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "trajeval_viz",
-            "app",
-            str(DATA / "straight_road.json"),
-            "--ego",
-            "ego",
-            "--against",
-            "leader",
-            "--time",
-            "9",
-            "--port",
-            "0",
-        ],
+        [sys.executable, "-m", "trajeval_viz", "app", str(DATA / "straight_road.json")]
+        + ["--ego", "ego", "--against", "leader", "--time", "9", "--port", "0"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    lines: queue.Queue[str] = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
     try:
-        line = ""
-        deadline = time.monotonic() + 30
-        while "debugger on" not in line and time.monotonic() < deadline:
-            line = proc.stdout.readline()
+        deadline, line = time.monotonic() + 30, ""
+        while "debugger on" not in line:
+            left = deadline - time.monotonic()
+            assert left > 0, "no URL within 30 s"
+            try:
+                line = lines.get(timeout=left)
+            except queue.Empty:
+                pytest.fail("no URL within 30 s")
         assert "debugger on http://127.0.0.1:" in line
         url = line.split("debugger on ")[1].split()[0]
-        assert urllib.request.urlopen(url, timeout=10).status == 200
+        page = urllib.request.urlopen(url, timeout=10)
+        assert page.status == 200 and b"<html" in page.read().lower()
     finally:
         proc.terminate()
         proc.wait(timeout=10)
