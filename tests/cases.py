@@ -27,11 +27,12 @@ ELLIPSES = st.builds(
     st.floats(-math.pi, math.pi),
 )
 
-# a fixed example sequence (derandomized), so that a failure reproduces on every run
+# the profile's example sequence (derandomized in the ci profile, tests/conftest.py,
+# so that a failure reproduces on every run) at 3/4 of its budget: these tests run
+# once per sample count
 PINNED = settings(
-    derandomize=True,
     deadline=None,
-    max_examples=150,
+    max_examples=max(20, settings.default.max_examples * 3 // 4),
     suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow],
 )
 

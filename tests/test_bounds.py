@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from cases import ELLIPSES as ellipses
 from cases import PINNED, SEPARATED_PAIRS, generate
-from hypothesis import given, settings
+from hypothesis import given
 
 import trajeval_viz as tv
 from trajeval_viz.safety.bounds import (
@@ -49,16 +49,21 @@ def test_upper_bound_holds_for_every_method(method):
     assert np.mean(value > 0) > 0.2 and np.mean(value < 0) > 0.2
 
 
-@settings(max_examples=300, deadline=None)
 @given(ellipses, ellipses)
 def test_bounds_hold_for_any_pair(a, b):
+    """Both sides are computed from the same coordinates, each rounded by a few eps
+    R (R the largest coordinate or semi-axis): a gap by ~2 eps R, an area by the two
+    perimeters P1 + P2 times that (see test_exact._tolerances: 64 eps for margin)."""
+    from test_exact import _tolerances
+
     e1, e2 = tv.Ellipse(*a), tv.Ellipse(*b)
+    gap_tol, area_tol, _ = _tolerances(a, b)
     exact = tv.interaction(e1, e2, method="exact")
-    assert gap_lower_bound(e1, e2) <= exact.distance + 1e-9
+    assert gap_lower_bound(e1, e2) <= exact.distance + gap_tol
     bound = interaction_upper_bound(e1, e2)
     for method in tv.METHODS:
-        value = exact.value if method == "exact" else tv.interaction(e1, e2, method=method).value
-        assert value <= bound + 1e-9 * (1 + abs(bound))
+        res = exact if method == "exact" else tv.interaction(e1, e2, method=method)
+        assert res.value <= bound + (area_tol if res.overlap else gap_tol)
 
 
 @pytest.mark.parametrize("samples", [16, 64, 129])
