@@ -46,7 +46,8 @@ def test_parameter_change_recomputes_everything(app):
     assert "paper:" in app.readout.metrics.content  # both numbers shown when they differ
     app.params.beta_m.value = 2.0
     assert app.s.evaluation.params.beta.M == 2.0
-    assert app.s.evaluation.c_safe == pytest.approx(float(tv.beta(max_int(app), 2.0, 5.0, 0.5)))
+    overlap = max_int(app)  # the paper's beta for an overlap: M exp(p A / M), M 2, p 5
+    assert overlap > 0 and app.s.evaluation.c_safe == pytest.approx(2 * np.exp(2.5 * overlap))
 
 
 def test_time_scrub_moves_the_zones(app):
