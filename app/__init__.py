@@ -19,12 +19,16 @@ def start(
     ego: str | None = None,
     against: str | list[str] | None = None,
     at: float | None = None,
+    options: dict | None = None,
 ) -> DebuggerApp:
     """Open ``scenario`` (optionally with an ego, opponents and a start time ``at`` in
-    s) and serve the debugger (returns once the server is up). A port that is taken
-    is an OSError: viser would silently move to the next one."""
+    s) and serve the debugger (returns once the server is up); ``options`` go to
+    ``load_scenario`` (e.g. ``scenario=`` of a Waymo file). A port that is taken is
+    an OSError: viser would silently move to the next one."""
     app = DebuggerApp(
-        Session.open(scenario, ego=ego, against=against, time=at), host=host, port=port
+        Session.open(scenario, ego=ego, against=against, time=at, **(options or {})),
+        host=host,
+        port=port,
     )
     if port and app.server.get_port() != port:
         app.close()

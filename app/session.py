@@ -57,10 +57,12 @@ class Session:
         ego: str | None = None,
         against: str | list[str] | None = None,
         time: float | None = None,
+        **options: Any,
     ) -> Session:
         """Open ``path`` against all opponents or ``against`` (one id or several); the
-        time is ``time`` (s) or else the worst interaction's."""
-        sc = tv.load_scenario(path)
+        time is ``time`` (s) or else the worst interaction's; ``options`` go to
+        ``load_scenario`` (e.g. ``scenario=`` of a Waymo file)."""
+        sc = tv.load_scenario(path, **options)
         opponents = [against] if isinstance(against, str) else (list(against or []) or None)
         s = Session(sc, ego or sc.ego, opponents)
         ev = s.recompute()

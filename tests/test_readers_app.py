@@ -64,3 +64,21 @@ def test_open_the_waymo_sample():
         assert app.s.ego == "2406" and len(app.s.scenario.agents) == 83
     finally:
         app.close()
+
+
+def test_app_opens_the_chosen_scenario_of_a_tfrecord(tmp_path):
+    import subprocess
+    import sys
+
+    raw = straight_road()
+    path = tmp_path / "two.tfrecord"
+    path.write_bytes(tfrecord([waymo_scenario(raw, "first"), waymo_scenario(raw, "second")]))
+    assert Session.open(path, scenario="second").scenario.name == "second"
+    assert Session.open(path).scenario.name == "first"
+    bad = subprocess.run(
+        [sys.executable, "-m", "trajeval_viz", "app", str(path), "--scenario", "nope"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 2 and "nope" in bad.stderr and "second" in bad.stderr

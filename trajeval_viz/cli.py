@@ -172,7 +172,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="?",
         default=None,
         metavar="SCENARIO",
-        help="scenario file; default: the bundled intersection_yield.json",
+        help="scenario file (any format evaluate reads); default: the bundled "
+        "intersection_yield.json",
     )
     ap.add_argument(
         "--host", default="127.0.0.1", help="address or name to listen on (default 127.0.0.1)"
@@ -191,6 +192,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--time",
         type=float,
         help="open at this time (s, within the ego's track; default: the worst interaction)",
+    )
+    ap.add_argument(
+        "--scenario",
+        dest="choice",
+        metavar="ID",
+        help="which scenario of a Waymo tfrecord that holds several: its scenario id or "
+        "record index (default: the first)",
     )
     ap.set_defaults(run=_cmd_app)
 
@@ -462,7 +470,8 @@ def _cmd_app(args: argparse.Namespace) -> int:
     if not 0 <= args.port <= 65535:
         raise CliError(f"--port must be in 0..65535 (0: any free port), got {args.port}")
     path = args.scenario or _default_scenario()
-    sc = load_scenario(path)  # a bad file is a one-line error before any server starts
+    options = {} if args.choice is None else {"scenario": args.choice}
+    sc = load_scenario(path, **options)  # a bad file: one line, before any server starts
     if args.ego is not None:
         sc.agent(args.ego, "--ego")
     for i, other in enumerate(args.against or ()):
@@ -478,7 +487,15 @@ def _cmd_app(args: argparse.Namespace) -> int:
         ) from None
     path = bundled(path) or path
     try:
-        run(path, host=args.host, port=args.port, ego=args.ego, against=args.against, at=args.time)
+        run(
+            path,
+            host=args.host,
+            port=args.port,
+            ego=args.ego,
+            against=args.against,
+            at=args.time,
+            options=options,
+        )
     except OSError as err:  # the port taken between the check and the start
         raise CliError(f"--port: {err}") from None
     return 0

@@ -62,7 +62,8 @@ class ScenarioPanel(Panel):
         self.upload = gui.add_upload_button(
             "Upload scenario",
             icon="upload",
-            hint="native .json, INTERACTION .csv or Argoverse 2 .parquet, up to 50 MB",
+            hint="native .json, INTERACTION .csv, Argoverse 2 .parquet, CommonRoad .xml, "
+            "Waymo .tfrecord or ScenarioNet .pkl, up to 50 MB",
         )
         self.ego_dd = gui.add_dropdown("Ego", ("-",))
         self.opp_dd = gui.add_dropdown(
@@ -155,7 +156,9 @@ class ScenarioPanel(Panel):
             raise tv.ScenarioError(f.name, "", f"file is larger than {UPLOAD_LIMIT >> 20} MB")
         match = UPLOAD_SUFFIX.search(f.name)
         if match is None:
-            raise tv.ScenarioError(f.name, "", "unknown format (upload .json, .csv or .parquet)")
+            raise tv.ScenarioError(
+                f.name, "", "unknown format (upload .json, .csv, .parquet, .xml, .tfrecord or .pkl)"
+            )
         stem = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(f.name).name)[: -len(match.group(0))] or "up"
         target = Path(self.app.tmp.name) / folder / f"{stem}{match.group(0).lower()}"
         target.parent.mkdir(parents=True, exist_ok=True)
