@@ -84,7 +84,7 @@ class DebuggerApp:
             self.files,
         )
         self.reload(frame=False)
-        self.server.on_client_connect(lambda client: self.frame_action(client))
+        self.server.on_client_connect(self._on_connect)
         for panel in self.panels:
             panel.start()
 
@@ -180,6 +180,12 @@ class DebuggerApp:
             if x is not None:
                 for c in self.clients:
                     camera.follow(c, x, y)
+
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        """Fit the plots to the window's height (the docked panels span it; the GUI
+        is shared, so the last client to connect sets it) and frame the action."""
+        self.readout.fit_height(int(client.camera.image_height or 0))
+        self.frame_action(client)
 
     def frame_action(
         self, client: viser.ClientHandle, t: float | None = None, other: str | None = None

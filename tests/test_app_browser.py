@@ -132,8 +132,9 @@ def test_a_typed_ttc_changes_max_int_on_screen_without_scrolling(browser, app, s
     for b in (cell, ttc):  # the control and what it changed, both in view
         assert b["x"] >= 0 and b["y"] >= 0
         assert b["x"] + b["width"] <= size[0] and b["y"] + b["height"] <= size[1]
-    plot = page.locator(".uplot >> visible=true").first.bounding_box()  # and the Int(t) plot
-    assert plot["y"] + plot["height"] <= size[1]
+    for plot in page.locator(".uplot >> visible=true").all():  # and the Int(t), jerk plots
+        b = plot.bounding_box()
+        assert b["y"] + b["height"] <= size[1]
     assert page.evaluate("() => [window.scrollX, window.scrollY]") == [0, 0]
     page.close()
 

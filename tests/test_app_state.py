@@ -586,3 +586,10 @@ def test_a_planner_output_upload_is_compared_against_the_same_opponents(hand_app
     np.testing.assert_allclose(ev.pair("c").int, -7.1, atol=1e-9)
     assert "uploaded plan" in app.compare.table.content
     assert app.s.evaluation.worst.max_int == pytest.approx(-1.0, abs=1e-9)  # the original
+
+
+def test_plots_grow_in_a_tall_window(app):
+    app.readout.fit_height(900)
+    short = app.readout.int_plot.height, app.readout.jerk_plot.height
+    app.readout.fit_height(1080)
+    assert app.readout.int_plot.height > short[0] and app.readout.jerk_plot.height > short[1]

@@ -22,7 +22,8 @@ from .style import CSS
 
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
-INT_HEIGHT, JERK_HEIGHT = 165, 118  # px
+INT_HEIGHT, JERK_HEIGHT = 165, 118  # px, for a 900 px tall window
+TALL = (1000, 90, 60)  # from this window height (px), the plots grow by these (px)
 MOMENT_ORDER = ("first_overlap", "worst_int", "closest_gap", "peak_j_long", "peak_j_lat")
 
 
@@ -117,6 +118,12 @@ class ReadoutPanel(Panel):
         self.playing = False
         self.alternative.stop()
         self._thread.join(timeout=30)
+
+    def fit_height(self, window_px: int) -> None:
+        """Taller plots in a taller window (everything still fits without scrolling)."""
+        grow = window_px >= TALL[0]
+        self.int_plot.height = INT_HEIGHT + (TALL[1] if grow else 0)
+        self.jerk_plot.height = JERK_HEIGHT + (TALL[2] if grow else 0)
 
     def _compute_alternative(self) -> None:
         """The other method's max Int, shown beside ours when they differ; computed in
