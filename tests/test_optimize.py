@@ -216,6 +216,72 @@ def test_swarm_terms_of_known_profiles_in_closed_form(far):
     assert np.all(got.max_int[~clear] > 0)
 
 
+def test_a_pair_the_bound_calls_far_still_counts_when_it_holds_the_maximum():
+    """One candidate keeping 5 m/s (rx = 9.5 m): s beside it at 8 m has a touching
+    bounding circle but is 8 - 1.4 - 1.4 = 5.2 m away; d 22 m ahead in the lane has a
+    circle 22 - 9.5 - 10.5 = 2 m away, which along the lane is also the true gap. The
+    worst Int is d's -2, not s's -5.2."""
+    from hand import T_HAND, agent
+
+    from trajeval_viz.scenario import scenario_from_dict
+
+    x, zero = 5 * T_HAND, 0 * T_HAND
+    agents = [
+        {**agent("a", T_HAND, x, zero), "length": 4.0},
+        {**agent("d", T_HAND, x + 22, zero), "length": 6.0},
+        {**agent("s", T_HAND, x, zero + 8), "length": 4.0},
+    ]
+    sc = scenario_from_dict(
+        {"name": "p", "ego": "a", "agents": agents, "params": {"method": "exact"}}, "m"
+    )
+    prob = PlanningProblem(sc)
+    keep = seed_profiles(prob)[:1]
+    assert np.allclose(prob.profile.speed(keep)[0], 5.0, atol=1e-9)
+    assert prob.evaluate(keep).max_int[0] == pytest.approx(-2.0, abs=1e-9)
+    alone = PlanningProblem(replace(sc, agents=sc.agents[::2]))  # without d: s's -5.2
+    assert alone.evaluate(keep).max_int[0] == pytest.approx(-5.2, abs=1e-9)
+
+
+def crowded(scenario):
+    """The bundled case with five more opponents: a copy of the opponent 10 s later
+    in its lane, and four off it, some of them far away."""
+    opp = scenario.agent("opponent")
+    more = [
+        replace(opp, id=f"copy{i}", x=opp.x + dx, y=opp.y + dy)
+        for i, (dx, dy) in enumerate([(-80, 0), (0, 12), (0, 25), (60, -20), (-30, 60)])
+    ]
+    return replace(scenario, agents=scenario.agents + tuple(more))
+
+
+@pytest.mark.parametrize("crowd", [False, True], ids=["bundled", "six-opponents"])
+def test_the_pruned_swarm_max_int_is_that_of_evaluate(scenario, crowd):
+    """The swarm prunes pairs and cuts the steps after the goal; evaluate() (its
+    numbers pinned to closed forms in test_evaluate.py and above) does neither. Each
+    candidate's track up to its goal, evaluated as the ego against every opponent,
+    has the swarm's max Int."""
+    from trajeval_viz.scenario.model import Agent
+
+    prob = PlanningProblem(crowded(scenario) if crowd else scenario)
+    rng = np.random.default_rng(5)
+    x = np.concatenate((seed_profiles(prob), rng.uniform(0, 10, (30, prob.profile.size))))
+    got = prob.evaluate(x).max_int
+    tr, ego, sc = prob.track(x), prob.ego, prob.scenario
+    checked = 0
+    for i in range(len(x)):
+        n = int(np.sum(tr.s[i] < prob.goal))  # the steps that count
+        if n < 3:
+            continue
+        track = Agent(
+            ego.id, ego.type, ego.length, ego.width, prob.t[:n] + ego.t[0],
+            tr.x[i, :n], tr.y[i, :n], np.unwrap(tr.heading[i, :n]), tr.v[i, :n],
+        )  # fmt: skip
+        ev = tv.evaluate(sc.with_ego_track(track))
+        maxima = [p.max_int for p in ev.pairs if p.max_int is not None]
+        assert got[i] == pytest.approx(max(maxima), rel=1e-12, abs=1e-12), i
+        checked += 1
+    assert checked >= 30 and np.sum(got > 0) >= 5 and np.sum(got < 0) >= 5
+
+
 def test_pso_on_a_known_minimum():
     def sphere(x):
         return np.sum((x - 0.3) ** 2, axis=1)
