@@ -23,6 +23,7 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
+from hypothesis.database import DirectoryBasedExampleDatabase
 
 _ci = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 os.environ.setdefault("TRAJEVAL_REQUIRE_SHARED", "1" if _ci else "0")
@@ -30,11 +31,25 @@ os.environ.setdefault("CI", "1")  # keeps rerun's analytics off in every test
 sys.path.insert(0, str(Path(__file__).parent))
 
 _QUIET = [HealthCheck.too_slow, HealthCheck.filter_too_much]
+# every setting that matters is explicit: on CI hypothesis would otherwise start
+# from its own built-in "ci" profile (derandomized, no database)
 settings.register_profile(
-    "ci", derandomize=True, max_examples=200, deadline=None, suppress_health_check=_QUIET
+    "ci",
+    derandomize=True,
+    database=None,
+    max_examples=200,
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=_QUIET,
 )
 settings.register_profile(
-    "dev", max_examples=2000, deadline=None, print_blob=True, suppress_health_check=_QUIET
+    "dev",
+    derandomize=False,
+    database=DirectoryBasedExampleDatabase(Path(__file__).parents[1] / ".hypothesis" / "examples"),
+    max_examples=2000,
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=_QUIET,
 )
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
