@@ -1,0 +1,299 @@
+"""Certified continuous-time contact and the supremum of the exact Int between samples.
+
+Model between two samples (of the ego, and of an opponent aligned on the ego's
+time grid): position, speed and heading vary linearly in time, the heading on
+the shorter arc; the zone at time t is :func:`~.zone.safety_zone` of the
+interpolated state, so ``rx = length/2 + ttc_th * v(t)`` changes with the speed.
+
+Certificate (Lipschitz). Every point of a zone ``c(t) + R(theta(t)) diag(rx(t),
+ry) w`` (``|w| <= 1``) moves at most at ``S = |c'| + |theta'| r_max + |rx'|``
+(``r_max`` the largest semi-axis over the step, reached at an end since rx is
+linear), so the distance D(t) between two zones changes at most at ``L = S1 +
+S2`` and, on a step [a, b] where both ends are separated,
+``D(t) >= (D(a) + D(b) - L (b - a)) / 2``. Where that bound is positive the
+step is certified contact-free; elsewhere it is halved (all such steps of all
+pairs in one batched exact call per level) until every piece is certified, or
+shows a sign change of Int (bisected to ``TIME_TOL``), or is ``TIME_TOL`` wide
+with the bound still not positive (a graze within ``L * TIME_TOL / 2`` of
+touching, reported as a contact: conservative). The overlap area changes at
+most at ``perimeter * L <= 2 pi min(r_max1, r_max2) L``, which bounds Int on
+steps that may overlap.
+
+Supremum: the same bounds prune steps that cannot beat the best Int found so
+far (branch and bound, ``SUP_LEVELS`` halvings), then a golden-section search
+refines every remaining piece (``GOLDEN_STEPS`` steps, assuming Int unimodal on
+a piece of at most 1/2**SUP_LEVELS of a step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .exact import exact_interaction
+from .zone import Array, Ellipse, safety_zone
+
+TIME_TOL = 1e-7  # s, width at which contact bisection stops
+SUP_LEVELS = 4
+GOLDEN_STEPS = 40
+_GOLD = (np.sqrt(5.0) - 1.0) / 2.0
+
+
+@dataclass(frozen=True)
+class Track:
+    """Sampled states of one agent (flat, (n,)): time (s), x, y (m), heading (rad),
+    speed (m/s); footprint length, width (m, scalars or (n,))."""
+
+    t: Array
+    x: Array
+    y: Array
+    heading: Array
+    speed: Array
+    length: Array
+    width: Array
+
+
+@dataclass(frozen=True)
+class ContinuousResult:
+    """Per pair: sup of exact Int over its span and its time, the first contact time
+    (None if none), and whether a contact falls between two samples that the
+    chosen method's sampled Int shows both negative."""
+
+    sup_int: float | None
+    sup_int_t: float | None
+    first_contact_t: float | None
+    missed_contact: bool
+
+    def to_dict(self) -> dict:
+        return {
+            "sup_int": self.sup_int,
+            "sup_int_t": self.sup_int_t,
+            "first_contact_t": self.first_contact_t,
+            "missed_contact": self.missed_contact,
+        }
+
+
+def _wrap(a: Array) -> Array:
+    """Angle differences on the shorter arc, in [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+class _Steps:
+    """Flat batch of step intervals with both agents' start states and increments."""
+
+    def __init__(self, ego: Track, opp: Track, lo: np.ndarray, ttc: float, d_safe: float):
+        hi = lo + 1
+        self.t0 = ego.t[lo]
+        self.h = ego.t[hi] - ego.t[lo]
+        self.ttc, self.d_safe = ttc, d_safe
+        self.s = []
+        for tr in (ego, opp):
+            length = np.broadcast_to(tr.length, tr.t.shape)
+            width = np.broadcast_to(tr.width, tr.t.shape)
+            start = (tr.x[lo], tr.y[lo], tr.heading[lo], tr.speed[lo])
+            delta = (
+                tr.x[hi] - tr.x[lo],
+                tr.y[hi] - tr.y[lo],
+                _wrap(tr.heading[hi] - tr.heading[lo]),
+                tr.speed[hi] - tr.speed[lo],
+            )
+            self.s.append((start, delta, length[lo], width[lo]))
+        rate, rmax = [], []
+        for tr, (_, (dx, dy, dth, dv), length, width) in zip((ego, opp), self.s, strict=True):
+            rx = length / 2 + ttc * np.maximum(tr.speed[lo], tr.speed[hi])
+            r = np.maximum(rx, width / 2 + d_safe)
+            rmax.append(r)
+            rate.append(np.hypot(dx, dy) + np.abs(dth) * r + ttc * np.abs(dv))  # per unit fraction
+        self.lip = rate[0] + rate[1]  # m per unit fraction of the step
+        self.lip_area = 2 * np.pi * np.minimum(rmax[0], rmax[1]) * self.lip  # m^2 per fraction
+
+    def zones(self, i: np.ndarray, f: Array) -> tuple[Ellipse, Ellipse]:
+        out = []
+        for (x, y, th, v), (dx, dy, dth, dv), length, width in self.s:
+            out.append(
+                safety_zone(
+                    x[i] + f * dx[i],
+                    y[i] + f * dy[i],
+                    th[i] + f * dth[i],
+                    np.maximum(v[i] + f * dv[i], 0.0),
+                    length[i],
+                    width[i],
+                    self.ttc,
+                    self.d_safe,
+                )
+            )
+        return out[0], out[1]
+
+    def value(self, i: np.ndarray, f: Array) -> Array:
+        """Exact Int at fraction f of steps i (flat)."""
+        if i.size == 0:
+            return np.zeros(0)
+        e1, e2 = self.zones(i, f)
+        r = exact_interaction(e1, e2)
+        return np.where(r.overlap, r.area, -r.distance)
+
+
+def exact_values(ego: Track, opp: Track, ttc: float, d_safe: float) -> Array:
+    """Exact Int at the samples."""
+    e1 = safety_zone(ego.x, ego.y, ego.heading, ego.speed, ego.length, ego.width, ttc, d_safe)
+    e2 = safety_zone(opp.x, opp.y, opp.heading, opp.speed, opp.length, opp.width, ttc, d_safe)
+    r = exact_interaction(e1.ravel(), e2.ravel())
+    return np.where(r.overlap, r.area, -r.distance)
+
+
+def _upper(lip: Array, lip_area: Array, fa: Array, fb: Array, w: Array) -> Array:
+    """Upper bound on Int over a piece of width w (fraction) with end values fa, fb."""
+    gap_lb = (-fa - fb - lip * w) / 2
+    separated = (fa < 0) & (fb < 0) & (gap_lb > 0)
+    both = (fa >= 0) & (fb >= 0)
+    area_ub = np.where(
+        both, (fa + fb + lip_area * w) / 2, np.maximum(np.maximum(fa, fb), 0.0) + lip_area * w
+    )
+    return np.where(separated, -gap_lb, area_ub)
+
+
+def continuous_pairs(
+    ego: Track,
+    opp: Track,
+    pair: np.ndarray,
+    pairs: int,
+    sampled: Array,
+    ttc: float,
+    d_safe: float,
+    link: np.ndarray,
+    exact: Array | None = None,
+) -> list[ContinuousResult]:
+    """Continuous-time facts of ``pairs`` pairs whose samples are concatenated.
+
+    ego, opp: the two agents' states at the same times, flat (n,), pair by pair in
+    time order; pair (n,) the pair index of each sample; sampled (n,) the chosen
+    method's Int at the samples; exact (n,) the exact Int there (computed if None).
+    link (n - 1,): whether samples k and k + 1 are one step of the model (same
+    pair, consecutive on the ego's grid).
+    """
+    v = exact_values(ego, opp, ttc, d_safe) if exact is None else np.asarray(exact, float)
+    lo = np.flatnonzero(link & (pair[1:] == pair[:-1]) & (np.diff(ego.t) > 0))
+    st = _Steps(ego, opp, lo, ttc, d_safe)
+    sp = pair[lo]
+    va, vb = v[lo], v[lo + 1]
+
+    # --- contacts -------------------------------------------------------------
+    contact_t = np.full(lo.size, np.inf)  # first contact in each step
+    contact_t[va >= 0] = st.t0[va >= 0]
+    search = np.flatnonzero((va < 0) & ((vb >= 0) | ((-va - vb - st.lip) / 2 <= 0)))
+    _first_roots(st, search, va[search], vb[search], contact_t)
+
+    first = np.full(pairs, np.inf)
+    np.minimum.at(first, pair[v >= 0], ego.t[v >= 0])
+    np.minimum.at(first, sp, contact_t)
+    missed = np.zeros(pairs, bool)
+    hidden = (sampled[lo] < 0) & (sampled[lo + 1] < 0) & np.isfinite(contact_t)
+    missed[sp[hidden]] = True
+
+    # --- supremum -------------------------------------------------------------
+    best = np.full(pairs, -np.inf)
+    np.maximum.at(best, pair, v)
+    best_t = np.full(pairs, np.nan)
+    _argmax_into(best, best_t, pair, v, ego.t)
+    touched = np.isfinite(contact_t) & (va < 0) & (vb < 0)  # a contact between negative ends
+    for k in np.flatnonzero(touched):
+        if best[sp[k]] < 0:
+            best[sp[k]], best_t[sp[k]] = 0.0, contact_t[k]
+    _supremum(st, sp, va, vb, best, best_t)
+
+    out = []
+    for k in range(pairs):
+        has = np.isfinite(best[k])
+        out.append(
+            ContinuousResult(
+                float(best[k]) if has else None,
+                float(best_t[k]) if has else None,
+                float(first[k]) if np.isfinite(first[k]) else None,
+                bool(missed[k]),
+            )
+        )
+    return out
+
+
+def _argmax_into(best, best_t, group, values, times) -> None:
+    hit = np.flatnonzero(values == best[group])
+    best_t[group[hit[::-1]]] = times[hit[::-1]]  # the earliest on ties
+
+
+def _first_roots(st: _Steps, idx: np.ndarray, fa: Array, fb: Array, out: Array) -> None:
+    """out[idx] = the first time Int >= 0 in each step (inf if certified none)."""
+    a = np.zeros(idx.size)
+    b = np.ones(idx.size)
+    while idx.size:
+        w = b - a
+        # pieces after the earliest sign change of their step do not matter
+        definite = fb >= 0
+        earliest = np.full(st.h.size, np.inf)
+        np.minimum.at(earliest, idx[definite], a[definite])
+        keep = a <= earliest[idx]
+        keep &= definite | ((-fa - fb - st.lip[idx] * w) / 2 <= 0)
+        idx, a, b, fa, fb, w = (z[keep] for z in (idx, a, b, fa, fb, w))
+        done = w * st.h[idx] <= TIME_TOL
+        if done.any():
+            # a sign change (root in (a, b]) or a graze within L*TIME_TOL/2: contact
+            t = st.t0[idx[done]] + 0.5 * (a[done] + b[done]) * st.h[idx[done]]
+            np.minimum.at(out, idx[done], t)
+            idx, a, b, fa, fb = (z[~done] for z in (idx, a, b, fa, fb))
+            # a step with a found contact: later pieces of it are irrelevant
+            found = np.isfinite(out[idx])
+            keep = ~found | (st.t0[idx] + a * st.h[idx] < out[idx])
+            idx, a, b, fa, fb = (z[keep] for z in (idx, a, b, fa, fb))
+        if not idx.size:
+            break
+        m = 0.5 * (a + b)
+        fm = st.value(idx, m)
+        idx = np.concatenate((idx, idx))
+        a, b = np.concatenate((a, m)), np.concatenate((m, b))
+        fa, fb = np.concatenate((fa, fm)), np.concatenate((fm, fb))
+        left = fa >= 0  # a piece starting inside an overlap: the contact is earlier
+        idx, a, b, fa, fb = (z[~left] for z in (idx, a, b, fa, fb))
+
+
+def _supremum(st: _Steps, sp: np.ndarray, va: Array, vb: Array, best: Array, best_t: Array):
+    """Raise best/best_t per pair to the supremum of Int over its steps."""
+    idx = np.arange(sp.size)
+    a, b, fa, fb = np.zeros(idx.size), np.ones(idx.size), va.copy(), vb.copy()
+    for level in range(SUP_LEVELS + 1):
+        ub = _upper(st.lip[idx], st.lip_area[idx], fa, fb, b - a)
+        keep = ub > best[sp[idx]] + 1e-12 * np.abs(best[sp[idx]])
+        idx, a, b, fa, fb = (z[keep] for z in (idx, a, b, fa, fb))
+        if level == SUP_LEVELS or not idx.size:
+            break
+        m = 0.5 * (a + b)
+        fm = st.value(idx, m)
+        _raise(best, best_t, sp[idx], fm, st.t0[idx] + m * st.h[idx])
+        idx = np.concatenate((idx, idx))
+        a, b = np.concatenate((a, m)), np.concatenate((m, b))
+        fa, fb = np.concatenate((fa, fm)), np.concatenate((fm, fb))
+    if not idx.size:
+        return
+    # golden section for the maximum on each remaining piece
+    x1, x2 = b - _GOLD * (b - a), a + _GOLD * (b - a)
+    f1, f2 = st.value(idx, x1), st.value(idx, x2)
+    for _ in range(GOLDEN_STEPS):
+        right = f2 > f1  # the maximum lies in [x1, b]
+        a, b = np.where(right, x1, a), np.where(right, b, x2)
+        new = np.where(right, a + _GOLD * (b - a), b - _GOLD * (b - a))
+        fn = st.value(idx, new)
+        x1, x2 = np.where(right, x2, new), np.where(right, new, x1)
+        f1, f2 = np.where(right, f2, fn), np.where(right, fn, f1)
+    for x, f in ((x1, f1), (x2, f2)):
+        _raise(best, best_t, sp[idx], f, st.t0[idx] + x * st.h[idx])
+
+
+def _raise(best, best_t, group, values, times) -> None:
+    """best[g] = max(best[g], values) with the time of the new maximum."""
+    cand = np.full(best.size, -np.inf)
+    np.maximum.at(cand, group, values)
+    better = np.flatnonzero(cand > best)
+    if better.size:
+        hit = np.flatnonzero(values == cand[group])
+        tt = np.full(best.size, np.nan)
+        tt[group[hit[::-1]]] = times[hit[::-1]]
+        best[better], best_t[better] = cand[better], tt[better]
