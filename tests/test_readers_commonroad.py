@@ -146,7 +146,7 @@ def test_entities_are_neither_fetched_nor_expanded(tmp_path):
     with pytest.raises(ScenarioError, match="malformed XML at line 2"):
         load_scenario(_bad(tmp_path, bomb, "bomb.xml"))
     secret = tmp_path / "secret.txt"
-    secret.write_text("42")
+    secret.write_text("the-secret-content-7f3a")  # text no temporary path can contain
     ext = (
         f'<!DOCTYPE c [<!ENTITY e SYSTEM "{secret.as_uri()}">]>\n'
         '<commonRoad timeStepSize="0.1"><dynamicObstacle id="1"><type>&e;</type>'
@@ -154,7 +154,7 @@ def test_entities_are_neither_fetched_nor_expanded(tmp_path):
     )
     with pytest.raises(ScenarioError, match="malformed XML at line 2") as err:
         load_scenario(_bad(tmp_path, ext, "ext.xml"))
-    assert "42" not in str(err.value)
+    assert "the-secret-content-7f3a" not in str(err.value)
 
 
 def test_bad_state_names_the_obstacle_and_state(tmp_path):
