@@ -250,3 +250,89 @@ def test_no_contact_dense_sampling_finds_is_missed(case):
     assert res.sup_int >= sup - tol
     if first is not None or sup < -1e-3:
         assert res.sup_int <= sup + max(tol, 1e-6)
+
+
+# --- evaluate(..., continuous=True) -----------------------------------------
+
+
+def slipping_scenario():
+    """The fast crossing above as a scenario file: 1 s steps, ttc_th 0.2 s."""
+    from trajeval_viz.scenario import scenario_from_dict
+
+    ego, opp = crossing(step=1.0, phase=0.5, offset=5.0, v_opp=40.0)
+
+    def agent(agent_id, tr):
+        return {
+            "id": agent_id,
+            "length": 4.5,
+            "width": 1.8,
+            **{k: [float(v) for v in getattr(tr, k)] for k in ("t", "x", "y", "heading", "speed")},
+        }
+
+    data = {
+        "name": "slip",
+        "ego": "ego",
+        "agents": [agent("ego", ego), agent("fast", opp)],
+        "params": {"ttc_th": TTC, "d_safe": DSAFE},
+    }
+    return scenario_from_dict(data, "slip.json"), ego, opp, data
+
+
+@pytest.mark.parametrize("method", ["paper", "exact"])
+def test_evaluate_reports_the_contact_between_samples(method):
+    from trajeval_viz.evaluation import evaluate
+
+    sc, ego, opp, _ = slipping_scenario()
+    plain = evaluate(sc, method=method)
+    ev = evaluate(sc, method=method, continuous=True)
+    pr = ev.pair("fast")
+    assert pr.max_int < 0 and plain.pair("fast").missed_contact is None
+    first, sup, _ = dense_reference(ego, opp)
+    assert pr.missed_contact and abs(pr.first_contact_t - first) <= 1e-6
+    assert pr.sup_int == pytest.approx(sup, rel=1e-6)
+    # C_safe: the paper's sampled definition unless asked for the continuous one
+    assert ev.c_safe == plain.c_safe and ev.c_safe_from == "sampled"
+    cont = evaluate(sc, method=method, continuous=True, c_safe_from="continuous")
+    assert cont.c_safe == pytest.approx(float(tv.beta(sup, 1.0, 5.0, 0.5)), rel=1e-5)
+    assert cont.c_safe > ev.c_safe
+    with pytest.raises(ValueError, match="needs continuous=True"):
+        evaluate(sc, c_safe_from="continuous")
+    # JSON: the continuous block only when enabled, the other keys unchanged
+    d, d0 = ev.to_dict(), plain.to_dict()
+    assert "continuous" not in d0["pairs"][0] and "continuous" not in d0["params"]
+    assert d["pairs"][0]["continuous"] == {
+        "sup_int": pr.sup_int,
+        "sup_int_t": pr.sup_int_t,
+        "first_contact_t": pr.first_contact_t,
+        "missed_contact": True,
+    }
+    d["pairs"][0].pop("continuous")
+    d["params"].pop("continuous")
+    assert d == d0
+
+
+def test_continuous_parameter_from_set_and_its_validation():
+    from trajeval_viz.scenario import ScenarioError
+    from trajeval_viz.scenario.params import Params, parse_assignments
+
+    assert Params().updated(**parse_assignments(["continuous=true"])).continuous is True
+    assert Params().updated(**parse_assignments(["continuous=False"])).continuous is False
+    for bad in ("yes", 1):
+        with pytest.raises(ScenarioError, match="params.continuous: expected true or false"):
+            Params().updated(continuous=bad)
+
+
+def test_cli_table_states_the_missed_contact(tmp_path, capsys):
+    import json
+
+    from trajeval_viz.cli import main
+
+    path = tmp_path / "slip.json"
+    path.write_text(json.dumps(slipping_scenario()[3]))
+    assert main(["evaluate", str(path), "--set", "continuous=true"]) == 0
+    out = capsys.readouterr().out
+    header = next(line for line in out.splitlines() if "max Int" in line)
+    row = next(line for line in out.splitlines() if line.strip().startswith("fast"))
+    assert header.split()[-1] == "missed" and row.split()[-1] == "MISSED"
+    assert main(["evaluate", str(path)]) == 0
+    assert "missed" not in capsys.readouterr().out

@@ -631,12 +631,19 @@ def format_table(ev) -> str:
         f"{'other':>16} {'max Int':>11} {'at t (s)':>9} {'min gap (m)':>12} "
         f"{'overlap (s)':>12} {'C_safe':>11}"
     )
+    cont = p.continuous  # continuous=true: the exact Int between samples, and missed contacts
+    if cont:
+        header += f" {'sup Int':>11} {'contact (s)':>11} {'missed':>6}"
     lines += [header, "-" * len(header)]
     for pr in sorted(ev.pairs, key=lambda r: -1e300 if r.max_int is None else -r.max_int):
-        lines.append(
+        row = (
             f"{pr.other:>16} {_num(pr.max_int):>11} {_num(pr.t_max_int, 1):>9} "
             f"{_num(pr.min_gap):>12} {pr.overlap_s:>12.1f} {_num(pr.c_safe):>11}"
         )
+        if cont:
+            missed = "MISSED" if pr.missed_contact else "-"
+            row += f" {_num(pr.sup_int):>11} {_num(pr.first_contact_t):>11} {missed:>6}"
+        lines.append(row)
     if not ev.pairs:
         lines.append(f"{'(no opponents)':>16}")
     jl, jt = abs(ev.j_long).max(), abs(ev.j_lat).max()

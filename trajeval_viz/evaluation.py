@@ -11,6 +11,7 @@ import numpy as np
 from .comfort import comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
 from .objective import Objective, objective
+from .safety.continuous import ContinuousResult, Track, continuous_pairs
 from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
 from .safety.zone import Array, Ellipse, safety_zone
@@ -40,6 +41,29 @@ class PairResult:
     other_zone: Ellipse = field(repr=False)
     interaction: Interaction = field(repr=False)
     steps: np.ndarray = field(repr=False)  # indices into the ego's time steps
+    # with ``continuous=True``: the exact Int between the samples (docs/metrics.md)
+    continuous: ContinuousResult | None = field(default=None, repr=False)
+
+    @property
+    def sup_int(self) -> float | None:
+        """Supremum of the exact Int over the span (continuous=True; else None)."""
+        return self.continuous.sup_int if self.continuous else None
+
+    @property
+    def sup_int_t(self) -> float | None:
+        return self.continuous.sup_int_t if self.continuous else None
+
+    @property
+    def first_contact_t(self) -> float | None:
+        """First time the zones touch under the model between samples (None: never,
+        or continuous=False)."""
+        return self.continuous.first_contact_t if self.continuous else None
+
+    @property
+    def missed_contact(self) -> bool | None:
+        """A contact between two samples where the method's sampled Int is negative
+        on both (None when continuous=False)."""
+        return self.continuous.missed_contact if self.continuous else None
 
     @property
     def span(self) -> tuple[float, float] | None:
@@ -57,7 +81,10 @@ class PairResult:
             "min_gap": self.min_gap,
             "overlap_s": self.overlap_s,
             "c_safe": self.c_safe,
-        }
+        } | ({"continuous": self.continuous.to_dict()} if self.continuous else {})
+
+
+C_SAFE_FROM = ("sampled", "continuous")
 
 
 @dataclass(frozen=True)
@@ -66,7 +93,9 @@ class Evaluation:
 
     t, speed, course: the ego's time steps (s), speed (m/s) and course (rad)
     after smoothing; j_long, j_lat (m/s^3) per step; ego_zone (T,) its safety
-    zones.
+    zones. c_safe_from: ``"sampled"`` (the paper's definition, the default):
+    C_safe = beta(the largest sampled Int of the method); ``"continuous"``
+    (needs ``continuous=True``): beta(the largest continuous sup Int).
     """
 
     scenario: Scenario
@@ -84,6 +113,7 @@ class Evaluation:
     t_global: float
     c_safe: float
     objective: Objective
+    c_safe_from: str = "sampled"
 
     @property
     def q(self) -> float:
@@ -165,15 +195,29 @@ def _floats(a: Array) -> list[float]:
 
 
 def evaluate(
-    scenario: Scenario, ego: str | None = None, others: list[str] | None = None, **params: Any
+    scenario: Scenario,
+    ego: str | None = None,
+    others: list[str] | None = None,
+    *,
+    c_safe_from: str = "sampled",
+    **params: Any,
 ) -> Evaluation:
     """Evaluate ``ego`` (default: the scenario's) against ``others`` (default: every
     agent but the ego and those of type ``"candidate"``).
 
     params: overrides of the scenario's :class:`Params` (nested ``beta``/``psi``
-    as partial dicts), e.g. ``evaluate(sc, ttc_th=2.0, method="exact")``.
+    as partial dicts), e.g. ``evaluate(sc, ttc_th=2.0, method="exact")``;
+    ``continuous=True`` adds the exact Int between the samples to every pair.
+    c_safe_from: ``"sampled"`` (default) or ``"continuous"`` (C_safe from the
+    continuous sup Int; needs ``continuous=True``), see :class:`Evaluation`.
     """
     p = scenario.params.updated(scenario.source, **params) if params else scenario.params
+    if c_safe_from not in C_SAFE_FROM:
+        raise ValueError(
+            f"c_safe_from must be one of {', '.join(C_SAFE_FROM)}; got {c_safe_from!r}"
+        )
+    if c_safe_from == "continuous" and not p.continuous:
+        raise ValueError('c_safe_from="continuous" needs continuous=True')
     ego_agent = scenario.agent(ego or scenario.ego)
     if others is None:  # candidates are alternative ego tracks, never opponents
         other_agents = [a for a in scenario.agents if a.id != ego_agent.id and a.type != CANDIDATE]
@@ -196,7 +240,10 @@ def evaluate(
     speed, course = _smoothed(ego_agent, p, scenario.source)
     j_long, j_lat = jerks(t, speed, course)
     c_longi, c_lat = (float(v) for v in comfort_constraints(j_long, j_lat, p.tau_long, p.tau_lat))
-    maxima = [pr.max_int for pr in pairs if pr.max_int is not None]
+    if c_safe_from == "continuous":
+        maxima = [pr.sup_int for pr in pairs if pr.sup_int is not None]
+    else:
+        maxima = [pr.max_int for pr in pairs if pr.max_int is not None]
     # no opponent ever near: the gap is unbounded and beta tends to 0
     c_safe = float(beta(max(maxima), p.beta.M, p.beta.p, p.beta.alpha)) if maxima else 0.0
     t_global = float(travel_time(t))
@@ -217,6 +264,7 @@ def evaluate(
         t_global,
         c_safe,
         obj,
+        c_safe_from,
     )
 
 
@@ -255,10 +303,13 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
     aligned = [align(o, t) for o in others]
     zones = [_zones(o, x, y, h, v, p) for o, (_, x, y, h, v) in zip(others, aligned, strict=True)]
     steps_all = np.concatenate([a[0] for a in aligned]) if aligned else np.zeros(0, int)
+    facts = [ContinuousResult(None, None, None, False)] * len(others)  # pairs never coexisting
     if steps_all.size:
         opp = Ellipse.concatenate(zones)
         ego_batch = ego_zone[steps_all]
         result = interaction(ego_batch, opp, p.samples, p.method)
+        if p.continuous:
+            facts = _continuous(ego, others, aligned, steps_all, result, p)
     dt = float(np.median(np.diff(t)))
     out, start = [], 0
     for other, (steps, *_), zone in zip(others, aligned, zones, strict=True):
@@ -282,6 +333,7 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                     zone,
                     None,
                     steps,
+                    facts[len(out)] if p.continuous else None,
                 )
             )
             continue
@@ -303,9 +355,61 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                 other_zone=zone,
                 interaction=result[sl],
                 steps=steps,
+                continuous=facts[len(out)] if p.continuous else None,
             )
         )
     return tuple(out)
+
+
+def _continuous(
+    ego: Agent,
+    others: list[Agent],
+    aligned: list[tuple],
+    steps_all: np.ndarray,
+    result: Interaction,
+    p: Params,
+) -> list[ContinuousResult]:
+    """The continuous-time facts of every pair (:mod:`.safety.continuous`), in one
+    batch: the model steps between consecutive ego time steps both agents exist."""
+    pair = np.concatenate([np.full(a[0].size, i) for i, a in enumerate(aligned)])
+
+    def dims(agent: Agent) -> tuple[float, float]:
+        return (
+            p.length if p.length is not None else agent.length,
+            p.width if p.width is not None else agent.width,
+        )
+
+    el, ew = dims(ego)
+    ego_track = Track(
+        ego.t[steps_all],
+        ego.x[steps_all],
+        ego.y[steps_all],
+        ego.heading[steps_all],
+        ego.speed[steps_all],
+        np.full(steps_all.size, el, dtype=float),
+        np.full(steps_all.size, ew, dtype=float),
+    )
+    sizes = [dims(o) for o, a in zip(others, aligned, strict=True) for _ in range(a[0].size)]
+    size = np.array(sizes, dtype=float).reshape(-1, 2)
+    opp_track = Track(
+        ego.t[steps_all],
+        *(np.concatenate([a[j] for a in aligned]) for j in range(1, 5)),
+        size[:, 0],
+        size[:, 1],
+    )
+    link = (np.diff(steps_all) == 1) & (pair[1:] == pair[:-1])
+    value = result.value
+    return continuous_pairs(
+        ego_track,
+        opp_track,
+        pair,
+        len(others),
+        value,
+        p.ttc_th,
+        p.d_safe,
+        link,
+        exact=value if p.method == "exact" else None,
+    )
 
 
 def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:

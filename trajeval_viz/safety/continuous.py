@@ -20,9 +20,12 @@ most at ``perimeter * L <= 2 pi min(r_max1, r_max2) L``, which bounds Int on
 steps that may overlap.
 
 Supremum: the same bounds prune steps that cannot beat the best Int found so
-far (branch and bound, ``SUP_LEVELS`` halvings), then a golden-section search
-refines every remaining piece (``GOLDEN_STEPS`` steps, assuming Int unimodal on
-a piece of at most 1/2**SUP_LEVELS of a step).
+far (branch and bound, ``SUP_LEVELS`` halvings, evaluating every surviving
+piece's midpoint), then a golden-section search (until the pieces are ``SUP_TIME_TOL``
+wide) refines the surviving pieces next
+to each pair's best point. Assumed, not certified: Int is unimodal there, and
+no other surviving piece holds a higher interior peak than its sampled points
+show (the bounds only say such a peak is possible).
 """
 
 from __future__ import annotations
@@ -35,8 +38,8 @@ from .exact import exact_interaction
 from .zone import Array, Ellipse, safety_zone
 
 TIME_TOL = 1e-7  # s, width at which contact bisection stops
-SUP_LEVELS = 4
-GOLDEN_STEPS = 40
+SUP_LEVELS = 3
+SUP_TIME_TOL = 1e-6  # s, width at which golden section stops
 _GOLD = (np.sqrt(5.0) - 1.0) / 2.0
 
 
@@ -271,12 +274,20 @@ def _supremum(st: _Steps, sp: np.ndarray, va: Array, vb: Array, best: Array, bes
         idx = np.concatenate((idx, idx))
         a, b = np.concatenate((a, m)), np.concatenate((m, b))
         fa, fb = np.concatenate((fa, fm)), np.concatenate((fm, fb))
+    # golden section on the pieces next to (or around) each pair's best point so far
+    ta, tb = st.t0[idx] + a * st.h[idx], st.t0[idx] + b * st.h[idx]
+    bt = best_t[sp[idx]]
+    near = (np.abs(ta - bt) <= 1e-12 * (1 + np.abs(bt))) | (
+        np.abs(tb - bt) <= 1e-12 * (1 + np.abs(bt))
+    )
+    near |= (ta < bt) & (bt < tb)
+    idx, a, b = idx[near], a[near], b[near]
     if not idx.size:
         return
-    # golden section for the maximum on each remaining piece
     x1, x2 = b - _GOLD * (b - a), a + _GOLD * (b - a)
     f1, f2 = st.value(idx, x1), st.value(idx, x2)
-    for _ in range(GOLDEN_STEPS):
+    widest = float(np.max((b - a) * st.h[idx]))
+    for _ in range(max(0, int(np.ceil(np.log(SUP_TIME_TOL / widest) / np.log(_GOLD))))):
         right = f2 > f1  # the maximum lies in [x1, b]
         a, b = np.where(right, x1, a), np.where(right, b, x2)
         new = np.where(right, a + _GOLD * (b - a), b - _GOLD * (b - a))

@@ -35,7 +35,9 @@ class Params:
     T_global and C_safe in Q. a_min, a_max (m/s^2), v_max (m/s): planning box.
     horizon (s), dt (s): planning horizon and step. smoothing: none | savgol,
     applied to speed and course before differentiation; savgol_window
-    (samples, odd), savgol_order.
+    (samples, odd), savgol_order. continuous: also compute, per pair, the exact
+    Int between the samples (sup Int, first contact, missed contacts; see
+    docs/metrics.md, "Between the samples"); ``--set continuous=true``.
     """
 
     ttc_th: float = 1.5
@@ -58,6 +60,7 @@ class Params:
     smoothing: str = "none"
     savgol_window: int = 15
     savgol_order: int = 3
+    continuous: bool = False
 
     def __post_init__(self) -> None:
         self.validate("params")
@@ -66,6 +69,8 @@ class Params:
         def bad(name: str, why: str) -> ScenarioError:
             return ScenarioError(file, f"params.{name}", why)
 
+        if not isinstance(self.continuous, bool):
+            raise bad("continuous", f"must be true or false, got {self.continuous!r}")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not math.isfinite(v):
@@ -118,6 +123,8 @@ class Params:
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         out["psi"].pop("alpha")
+        if not self.continuous:  # off: the documented JSON stays as it was
+            out.pop("continuous")
         return out
 
     def updated(self, file: str = "params", **changes: Any) -> Params:
@@ -177,6 +184,8 @@ def params_from_dict(data: Any, file: str, prefix: str = "params") -> Params:
                     f"expected {want[0].__name__}, got {type(value).__name__} {value!r}",
                 )
             kwargs[key] = value
+        elif key == "continuous":
+            kwargs[key] = _boolean(value, file, where)
         elif value is None and key in ("length", "width"):
             kwargs[key] = None
         else:
@@ -186,6 +195,17 @@ def params_from_dict(data: Any, file: str, prefix: str = "params") -> Params:
         return Params(**kwargs)
     except ScenarioError as err:  # re-issued with the file it came from
         raise ScenarioError(file, err.field, err.problem) from None
+
+
+def _boolean(value: Any, file: str, where: str) -> bool:
+    """A JSON boolean, or ``true``/``false`` as ``--set`` gives it (any case)."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in ("true", "false"):
+        return value.lower() == "true"
+    raise ScenarioError(
+        file, where, f"expected true or false, got {type(value).__name__} {value!r}"
+    )
 
 
 def _check_number(value: Any, file: str, where: str) -> None:
