@@ -39,7 +39,7 @@ from .zone import Array, Ellipse, safety_zone
 
 TIME_TOL = 1e-7  # s, width at which contact bisection stops
 SUP_LEVELS = 3
-SUP_TIME_TOL = 1e-6  # s, width at which golden section stops
+SUP_TIME_TOL = 1e-5  # s, width at which golden section stops
 _GOLD = (np.sqrt(5.0) - 1.0) / 2.0
 
 
