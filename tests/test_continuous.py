@@ -13,6 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from reference import reference_area, reference_gap
+from shared_data import AV2_SCENARIO, needs_av2
 
 import trajeval_viz as tv
 from trajeval_viz.safety.continuous import Track, continuous_pairs
@@ -336,3 +337,46 @@ def test_cli_table_states_the_missed_contact(tmp_path, capsys):
     assert header.split()[-1] == "missed" and row.split()[-1] == "MISSED"
     assert main(["evaluate", str(path)]) == 0
     assert "missed" not in capsys.readouterr().out
+
+
+def test_parallel_traffic_just_apart_is_decided_without_blowing_up():
+    """Side by side at 15 m/s, the zones 1e-4 m apart for 4 s: the relative motion is
+    nil, so the Lipschitz bound decides every step at once (no contact)."""
+    t = np.arange(0.0, 4.01, 0.1)
+    ego = track(t, 15 * t, 0 * t, 0 * t, 15.0)
+    opp = track(t, 15 * t, 2 * (0.9 + DSAFE) + 1e-4, 0 * t, 15.0)
+    res = run(ego, opp)
+    assert res.first_contact_t is None and not res.missed_contact
+    assert res.sup_int == pytest.approx(-1e-4, abs=1e-9)
+
+
+def test_a_track_gap_is_not_bridged():
+    """Steps join consecutive ego time steps only: a contact inside a gap of the
+    opponent's aligned samples is outside the model."""
+    ego, opp = crossing(step=1.0, phase=0.5, offset=5.0, v_opp=40.0)
+    n = ego.t.size
+    sampled = int_at(ego, opp, ego.t)
+    link = np.ones(n - 1, bool)
+    link[2] = False  # the step holding the crossing
+    res = continuous_pairs(ego, opp, np.zeros(n, int), 1, sampled, TTC, DSAFE, link)[0]
+    assert res.first_contact_t is None and not res.missed_contact
+
+
+@needs_av2
+def test_argoverse_2_continuous_facts_are_consistent_with_the_samples():
+    """On the recorded 0.1 s scenario: sup Int is never below the sampled exact max,
+    it lies in the pair's span, and a pair whose samples overlap has its first
+    contact no later than its first overlapping sample."""
+    from trajeval_viz.evaluation import evaluate
+    from trajeval_viz.scenario import load_scenario
+
+    ev = evaluate(load_scenario(AV2_SCENARIO), method="exact", continuous=True)
+    assert ev.pairs and all(p.continuous is not None for p in ev.pairs)
+    for p in ev.pairs:
+        if p.max_int is None:
+            assert p.sup_int is None and p.first_contact_t is None
+            continue
+        assert p.sup_int >= p.max_int - 1e-12
+        assert p.span[0] <= p.sup_int_t <= p.span[1]
+        if p.overlap.any():
+            assert p.first_contact_t <= p.t[np.argmax(p.overlap)] + 1e-12

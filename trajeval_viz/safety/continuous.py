@@ -8,22 +8,24 @@ interpolated state, so ``rx = length/2 + ttc_th * v(t)`` changes with the speed.
 Certificate (Lipschitz). Every point of a zone ``c(t) + R(theta(t)) diag(rx(t),
 ry) w`` (``|w| <= 1``) moves at most at ``S = |c'| + |theta'| r_max + |rx'|``
 (``r_max`` the largest semi-axis over the step, reached at an end since rx is
-linear), so the distance D(t) between two zones changes at most at ``L = S1 +
-S2`` and, on a step [a, b] where both ends are separated,
+linear), so the distance D(t) between two zones, which depends on their
+relative position only, changes at most at ``L = |c2' - c1'| + sum over both of
+(|theta'| r_max + |rx'|)`` and, on a step [a, b] where both ends are separated,
 ``D(t) >= (D(a) + D(b) - L (b - a)) / 2``. Where that bound is positive the
 step is certified contact-free; elsewhere it is halved (all such steps of all
 pairs in one batched exact call per level) until every piece is certified, or
 shows a sign change of Int (bisected to ``TIME_TOL``), or is ``TIME_TOL`` wide
 with the bound still not positive (a graze within ``L * TIME_TOL / 2`` of
-touching, reported as a contact: conservative). The overlap area changes at
+touching, reported as a contact: conservative; so are all pieces at once if
+more than ``MAX_PIECES`` are undecided). The overlap area changes at
 most at ``perimeter * L <= 2 pi min(r_max1, r_max2) L``, which bounds Int on
 steps that may overlap.
 
 Supremum: the same bounds prune steps that cannot beat the best Int found so
 far (branch and bound, ``SUP_LEVELS`` halvings, evaluating every surviving
-piece's midpoint), then a golden-section search (until the pieces are ``SUP_TIME_TOL``
-wide) refines the surviving pieces next
-to each pair's best point. Assumed, not certified: Int is unimodal there, and
+piece's midpoint), then a golden-section search (until the pieces are
+``SUP_TIME_TOL`` wide) refines the surviving pieces next to each pair's best
+point. Assumed, not certified: Int is unimodal there, and
 no other surviving piece holds a higher interior peak than its sampled points
 show (the bounds only say such a peak is possible).
 """
@@ -38,6 +40,7 @@ from .exact import exact_interaction
 from .zone import Array, Ellipse, safety_zone
 
 TIME_TOL = 1e-7  # s, width at which contact bisection stops
+MAX_PIECES = 200_000  # undecided pieces at once; beyond, all count as contacts (conservative)
 SUP_LEVELS = 3
 SUP_TIME_TOL = 1e-5  # s, width at which golden section stops
 _GOLD = (np.sqrt(5.0) - 1.0) / 2.0
@@ -103,12 +106,14 @@ class _Steps:
             )
             self.s.append((start, delta, length[lo], width[lo]))
         rate, rmax = [], []
-        for tr, (_, (dx, dy, dth, dv), length, width) in zip((ego, opp), self.s, strict=True):
+        for tr, (_, (_dx, _dy, dth, dv), length, width) in zip((ego, opp), self.s, strict=True):
             rx = length / 2 + ttc * np.maximum(tr.speed[lo], tr.speed[hi])
             r = np.maximum(rx, width / 2 + d_safe)
             rmax.append(r)
-            rate.append(np.hypot(dx, dy) + np.abs(dth) * r + ttc * np.abs(dv))  # per unit fraction
-        self.lip = rate[0] + rate[1]  # m per unit fraction of the step
+            rate.append(np.abs(dth) * r + ttc * np.abs(dv))  # turning and growing, per fraction
+        # D depends on the relative position only: the centres count by their relative motion
+        (_, (ex, ey, _, _), _, _), (_, (ox, oy, _, _), _, _) = self.s
+        self.lip = np.hypot(ox - ex, oy - ey) + rate[0] + rate[1]  # m per unit fraction
         self.lip_area = 2 * np.pi * np.minimum(rmax[0], rmax[1]) * self.lip  # m^2 per fraction
 
     def zones(self, i: np.ndarray, f: Array) -> tuple[Ellipse, Ellipse]:
@@ -237,7 +242,7 @@ def _first_roots(st: _Steps, idx: np.ndarray, fa: Array, fb: Array, out: Array) 
         keep = a <= earliest[idx]
         keep &= definite | ((-fa - fb - st.lip[idx] * w) / 2 <= 0)
         idx, a, b, fa, fb, w = (z[keep] for z in (idx, a, b, fa, fb, w))
-        done = w * st.h[idx] <= TIME_TOL
+        done = (w * st.h[idx] <= TIME_TOL) | (idx.size > MAX_PIECES)
         if done.any():
             # a sign change (root in (a, b]) or a graze within L*TIME_TOL/2: contact
             t = st.t0[idx[done]] + 0.5 * (a[done] + b[done]) * st.h[idx[done]]
