@@ -35,6 +35,7 @@ from .fmt import interaction, num, short_id
 
 CURSOR = "#111827"
 MOMENT = "#111827"
+MISSED = "#ec4899"  # pink, as the scene's marks of first contacts
 MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
 ASINH = 1.0  # Int axis: linear within +-1 (m or m^2), logarithmic beyond
 INT_TICKS = (-200, -100, -50, -20, -10, -5, -2, -1, 0, 1, 2, 5, 10, 20, 50, 100, 200)
@@ -123,13 +124,23 @@ def _line(label: str, color: RGB | str, width: float = 2.0, dash=None) -> uplot.
     return uplot.Series(label=label, stroke=stroke, width=width, **extra)
 
 
-def _dots(label: str) -> uplot.Series:
+def _dots(label: str, color: str = MOMENT) -> uplot.Series:
     return uplot.Series(
         label=label,
-        stroke=MOMENT,
+        stroke=color,
         width=0,
-        points=uplot.Series_Points(show=True, size=9, fill="#ffffff", width=2, stroke=MOMENT),
+        points=uplot.Series_Points(show=True, size=9, fill="#ffffff", width=2, stroke=color),
     )
+
+
+def missed_marks(ev: tv.Evaluation) -> np.ndarray:
+    """On the ego's steps: 0 at the step nearest each contact the samples missed
+    (continuous=True), NaN elsewhere."""
+    marks = np.full(ev.t.size, np.nan)
+    for p in ev.pairs:
+        if p.missed_contact:
+            marks[int(np.argmin(np.abs(ev.t - p.first_contact_t)))] = 0.0
+    return marks
 
 
 def _moment_dots(t: np.ndarray, ys: list[np.ndarray], moments: list[Moment], keys) -> np.ndarray:
@@ -200,13 +211,14 @@ def int_plot(
     """Int(t) on an arcsinh axis: overlaps (m², up) and gaps (m, down) both readable."""
     labels, cols, ys = int_series(ev, colors)
     dots = _moment_dots(ev.t, ys, moments, ("first_overlap", "worst_int", "closest_gap"))
-    data = with_cursor(ev.t, ys + [np.zeros(ev.t.size), dots], t_now)
+    data = with_cursor(ev.t, ys + [np.zeros(ev.t.size), dots, missed_marks(ev)], t_now)
     scale, ticks = int_scale(data[1:-1])
     series = (
         uplot.Series(label="t (s)"),
         *(_line(lab, c) for lab, c in zip(labels, cols, strict=True)),
         _line("0", "#9ca3af", 1, dash=(4, 4)),
         _dots("moments"),
+        _dots("missed contact", MISSED),
         _line("now", CURSOR, 1.5),
     )
     return spec(data, series, "Int: A (m²) ↑, −D (m) ↓", y_scale=scale, **ticks)
@@ -248,7 +260,13 @@ def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
         return '<span class="tv-muted">no opponent to evaluate against the ego</span>'
     more = len([p for p in ev.pairs if p.max_int is not None]) - len(values)
     tail = f'<span class="tv-muted">+{more} farther opponents not drawn</span>' if more > 0 else ""
-    return " ".join(parts + [dot("moments"), tail])
+    missed = (
+        '<span class="tv-key"><span class="tv-dot" style="border-color:#ec4899"></span>'
+        "contact missed by the samples</span>"
+        if any(p.missed_contact for p in ev.pairs)
+        else ""
+    )
+    return " ".join(parts + [dot("moments"), missed, tail])
 
 
 # --- jerks ------------------------------------------------------------------

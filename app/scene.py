@@ -73,6 +73,7 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
     "labels/ego",
     "gap_label",
     "labels/first_overlap",
+    "labels/contact_at",
 )
 CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
 
@@ -206,6 +207,7 @@ class SceneView:
         self._lines("labels/headings", [], Z_MARK, GAP, 2.0)
         self._lines("labels/worst_ring", [], Z_MARK, WORST_RING, 3.5)
         self._lines("labels/first_overlap", [], Z_MARK, FIRST_OVERLAP, 3.5)
+        self._lines("labels/contact", [], Z_MARK, FIRST_OVERLAP, 2.0)
         self.handles["polygons"] = self.scene.add_mesh_simple(
             "/polygons",
             vertices=np.zeros((3, 3)),
@@ -218,7 +220,7 @@ class SceneView:
             receive_shadow=False,
         )
         self.handles["gap_label"] = self.scene.add_label("/gap_label", "", font_screen_scale=1.1)
-        for name in ("ego", "worst", "selected", "first_overlap"):
+        for name in ("ego", "worst", "selected", "first_overlap", "contact_at"):
             self.handles[f"labels/{name}"] = self.scene.add_label(
                 f"/labels/{name}", "", font_screen_scale=1.0, anchor="bottom-center"
             )
@@ -449,6 +451,32 @@ class SceneView:
                 label.text = f"first overlap {first.t:.2f} s"
         self._set("labels/first_overlap", footprint, Z_MARK)
         label.visible = bool(footprint) and self.visible["labels"]
+        self._contact(s)
+
+    def _contact(self, s: Session) -> None:
+        """Both zones at the first contact the samples missed (continuous=True), as
+        the model between samples has them (docs/metrics.md)."""
+        ev, sc = s.evaluation, s.shown_scenario()
+        missed = [p for p in ev.pairs if p.missed_contact]
+        label, strips = self.handles["labels/contact_at"], []
+        if missed:
+            pair = min(missed, key=lambda p: p.first_contact_t)
+            t = float(pair.first_contact_t)
+            p = ev.params
+            for agent in (sc.agent(s.ego), sc.agent(pair.other)):
+                steps, x, y, h, v = align(agent, np.array([t]))
+                if steps.size:
+                    zone = safety_zone(
+                        x, y, h, v, p.length or agent.length, p.width or agent.width,
+                        p.ttc_th, p.d_safe,
+                    )  # fmt: skip
+                    strips.append(outlines(zone)[0])
+            if strips:
+                c = strips[0].mean(axis=0)
+                label.position, label.anchor = (float(c[0]), float(c[1]), 2.0), "bottom-center"
+                label.text = f"missed contact {t:.3f} s ({short_id(pair.other)})"
+        self._set("labels/contact", strips, Z_MARK)
+        label.visible = bool(strips) and self.visible["labels"]
 
     def show_track(self, xy: np.ndarray, zones_xy: list[np.ndarray]) -> None:
         """Draw a track being scrubbed (e.g. the swarm's best at an iteration)."""

@@ -16,7 +16,7 @@ from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
 from trajeval_viz.evaluation import CANDIDATE, align
-from trajeval_viz.moments import Moment, jerk_noise_warning, named_moments
+from trajeval_viz.moments import Moment, jerk_noise_warning, missed_contact_warning, named_moments
 from trajeval_viz.palette import RGB, opponent_colors
 from trajeval_viz.scenario import Scenario, scenario_from_dict, scenario_to_dict
 
@@ -47,6 +47,7 @@ class Session:
     shown: str = ORIGINAL
     moments: list[Moment] = field(default_factory=list)  # of the evaluation
     noise_warning: str | None = None  # of the evaluation's jerks
+    contact_warning: str | None = None  # contacts between the samples (continuous=True)
     colors: dict[str, RGB] = field(default_factory=dict)  # per opponent, stable per scenario
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
     _noise_key: tuple = field(default=(), repr=False)
@@ -143,6 +144,7 @@ class Session:
                 self.colors = opponent_colors(self.scenario, self.ego)
             self.evaluation = ev
             self.moments = named_moments(ev)
+            self.contact_warning = missed_contact_warning(ev)
             p = ev.params  # the warning depends on the ego track, smoothing and tau only
             key = (self.shown, self.scenario.name, self.ego, p.smoothing, p.savgol_window,
                    p.savgol_order, p.tau_long, p.tau_lat)  # fmt: skip

@@ -41,7 +41,7 @@ def test_an_opponent_track_with_a_gap_is_drawn_as_separate_runs():
     assert first.max() < second.min() - 1  # nothing drawn across the gap
     np.testing.assert_array_equal(np.r_[first, second], pair.steps)
     spec = plots.int_plot(ev, float(ev.t[first.max() + 2]), {})  # the cursor in the gap
-    assert len(spec["series"]) == len(spec["data"]) == 1 + 2 + 3  # + zero, moments, cursor
+    assert len(spec["series"]) == len(spec["data"]) == 1 + 2 + 4  # + zero, moments, missed, now
     legend = plots.int_legend(ev, float(ev.t[first.max() + 2]), {})
     assert legend.count('title="opponent"') == 1 and "<b>absent</b>" in legend  # in the gap
 

@@ -224,7 +224,8 @@ def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
 
 def test_opponent_colours_are_stable_across_parameter_changes(app):
     def stroke():
-        return {s["label"]: s["stroke"] for s in app.readout.int_plot.series[1:-3]}
+        ids = set(app.s.scenario.ids)
+        return {s["label"]: s["stroke"] for s in app.readout.int_plot.series if s["label"] in ids}
 
     before = stroke()
     assert before == {"opponent": "#ea8a00"}  # the palette's first colour

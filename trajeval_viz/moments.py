@@ -31,8 +31,9 @@ class Moment:
 
 def named_moments(ev: Evaluation) -> list[Moment]:
     """The evaluation's moments in time order: the first overlap of any pair, the
-    worst Int, the closest gap (smallest D over separated steps) and the peaks of
-    |j_long| and |j_lat|."""
+    worst Int, the first contact between the samples (``continuous=True``), the
+    closest gap (smallest D over separated steps) and the peaks of |j_long| and
+    |j_lat|."""
     out = []
     first = [(p.t[np.argmax(p.overlap)], p) for p in ev.pairs if p.overlap.any()]
     if first:
@@ -51,6 +52,11 @@ def named_moments(ev: Evaluation) -> list[Moment]:
                 f"{worst.max_int:.3g} {unit}",
             )
         )
+    contacts = [(p.first_contact_t, p) for p in ev.pairs if p.first_contact_t is not None]
+    if contacts:  # continuous=True: the first touch between the samples
+        t, p = min(contacts, key=lambda v: v[0])
+        what = "missed by the samples" if p.missed_contact else "seen by the samples"
+        out.append(Moment("first_contact", "1st contact", float(t), p.other, what))
     gaps = [(float(-p.int[i]), i, p) for p in ev.pairs for i in _closest_separated(p)]
     if gaps:
         d, i, p = min(gaps, key=lambda v: v[0])
@@ -113,3 +119,17 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
         ]
         lines.append(f"savgol ({window}, {p.savgol_order}) would give " + ", ".join(changes))
     return "; ".join(lines) + "."
+
+
+def missed_contact_warning(ev: Evaluation) -> str | None:
+    """A sentence when the continuous check found contacts the sampled Int missed
+    (``continuous=True``), else None."""
+    missed = [p for p in ev.pairs if p.missed_contact]
+    if not missed:
+        return None
+    first = min(missed, key=lambda p: p.first_contact_t)
+    return (
+        f"the zones touch between the samples, where the sampled Int is negative on both "
+        f"sides: {len(missed)} opponent(s), first {first.other} at t = "
+        f"{first.first_contact_t:.3f} s (sup Int {first.sup_int:.4g})"
+    )

@@ -24,6 +24,11 @@ class ParametersPanel(Panel):
             )
             self.samples = gui.add_slider("Samples N", 8, 512, 8, 64)
             self.method = gui.add_dropdown("Method", tv.METHODS, initial_value="paper")
+            self.continuous = gui.add_checkbox(
+                "Check between samples",
+                False,
+                hint="exact contact and sup Int between the time samples (docs/metrics.md)",
+            )
         with gui.add_folder("Weights and comfort"):
             self.w1 = gui.add_number("w1 (time)", 1.0, min=0.0, max=1e6, step=0.1)
             self.w2 = gui.add_number("w2 (safety)", 1.0, min=0.0, max=1e6, step=0.1)
@@ -47,7 +52,7 @@ class ParametersPanel(Panel):
     def _controls(self):
         return (
             self.ttc, self.d_safe, self.length, self.width, self.samples, self.method,
-            self.w1, self.w2, self.tau_long, self.tau_lat,
+            self.continuous, self.w1, self.w2, self.tau_long, self.tau_lat,
             self.beta_m, self.beta_p, self.beta_alpha, self.psi_m, self.psi_p,
         )  # fmt: skip
 
@@ -62,6 +67,7 @@ class ParametersPanel(Panel):
                 p.width or 0.0,
                 p.samples,
                 p.method,
+                p.continuous,
                 p.w1,
                 p.w2,
                 p.tau_long,
@@ -88,6 +94,7 @@ class ParametersPanel(Panel):
             "width": float(self.width.value) or None,
             "samples": int(self.samples.value),
             "method": self.method.value,
+            "continuous": bool(self.continuous.value),
             "beta": {
                 "M": float(self.beta_m.value),
                 "p": float(self.beta_p.value),

@@ -24,7 +24,14 @@ PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
 INT_HEIGHT, JERK_HEIGHT = 165, 118  # px, for a 900 px tall window
 TALL = (1000, 90, 60)  # from this window height (px), the plots grow by these (px)
-MOMENT_ORDER = ("first_overlap", "worst_int", "closest_gap", "peak_j_long", "peak_j_lat")
+MOMENT_ORDER = (
+    "first_overlap",
+    "first_contact",
+    "worst_int",
+    "closest_gap",
+    "peak_j_long",
+    "peak_j_lat",
+)
 
 
 class ReadoutPanel(Panel):
@@ -84,10 +91,10 @@ class ReadoutPanel(Panel):
         moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
         self._jumps = {f"{m.label} {m.t:.1f} s": m for m in moments}
         self.jump.options = tuple(self._jumps) or ("–",)
-        warning = (
-            f'<br><span class="tv-warn">⚠ {html.escape(s.noise_warning)}</span>'
-            if s.noise_warning
-            else ""
+        warning = "".join(
+            f'<br><span class="tv-warn">⚠ {html.escape(w)}</span>'
+            for w in (s.contact_warning, s.noise_warning)
+            if w
         )
         self.explain.content = (
             f'<div class="tv-explain"><b>Explain.</b> {html.escape(ev.explain())}{warning}</div>'

@@ -47,7 +47,7 @@ def scene_legend() -> str:
         f'<span class="tv-key">{fill}overlap area A</span>',
         plots.swatch(GAP, "gap D (N_v–N_o)"),
         plots.swatch(WORST_RING, "ring: worst opponent"),
-        plots.swatch(FIRST_OVERLAP, "ego at 1st overlap"),
+        plots.swatch(FIRST_OVERLAP, "1st overlap, missed contact"),
         '<span class="tv-key">∧ heading · click: id</span>',
     ]
     cells = "".join(f"<div>{k}</div>" for k in keys)

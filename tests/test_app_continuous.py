@@ -1,0 +1,43 @@
+"""The debugger shows where the samples lied: a contact between two samples that
+both show a gap (continuous=True), on the plot, in the scene and in the words."""
+
+import json
+
+import numpy as np
+import pytest
+from test_continuous import slipping_scenario
+from trajeval_viz_app import DebuggerApp, Session
+
+
+@pytest.fixture()
+def app(tmp_path):
+    _, _, _, data = slipping_scenario()
+    path = tmp_path / "slip.json"
+    path.write_text(json.dumps(data))
+    a = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
+    yield a
+    a.close()
+
+
+def test_a_missed_contact_is_marked_named_and_drawn(app):
+    assert app.s.evaluation.worst.max_int < 0  # the samples show only gaps
+    assert not app.s.contact_warning and "missed contact" not in app.readout.int_legend.content
+    app.params.continuous.value = True
+    pair = app.s.evaluation.pair("fast")
+    assert pair.missed_contact and app.s.params.continuous
+    assert "touch between the samples" in app.readout.explain.content
+    first = next(m for m in app.s.moments if m.key == "first_contact")
+    assert first.t == pytest.approx(pair.first_contact_t)
+    assert any(o.startswith("1st contact") for o in app.readout.jump.options)
+    labels = [s["label"] for s in app.readout.int_plot.series]
+    t, marks = (
+        app.readout.int_plot.data[0],
+        app.readout.int_plot.data[labels.index("missed contact")],
+    )
+    (at,) = np.flatnonzero(np.isfinite(marks))  # one mark, on the zero line
+    assert marks[at] == 0.0 and abs(t[at] - pair.first_contact_t) <= 0.5  # the nearest 1 s step
+    assert "missed by the samples" in app.readout.int_legend.content
+    assert app.scene.handles["labels/contact"].visible  # both zones at the contact time
+    assert app.scene.handles["labels/contact_at"].text.startswith("missed contact")
+    app.params.continuous.value = False
+    assert not app.s.contact_warning and not app.scene.handles["labels/contact"].visible
