@@ -41,3 +41,24 @@ def test_a_missed_contact_is_marked_named_and_drawn(app):
     assert app.scene.handles["labels/contact_at"].text.startswith("missed contact")
     app.params.continuous.value = False
     assert not app.s.contact_warning and not app.scene.handles["labels/contact"].visible
+
+
+def test_a_recording_marks_the_missed_contact(tmp_path):
+    from test_recording import read, verify
+
+    import trajeval_viz as tv
+    from trajeval_viz.recording import record
+
+    sc, _, _, _ = slipping_scenario()
+    ev = tv.evaluate(sc, continuous=True)
+    pair = ev.pair("fast")
+    out = record(ev, tmp_path / "slip.rrd")
+    verify(out)
+    _, rows, chunks, _ = read(out)
+    assert rows["/int/fast/missed"] == 1 and rows["/world/contacts/fast"] == 1
+    (chunk,) = [c for c in chunks["/world/contacts/fast"] if not c.is_static]
+    batch = chunk.to_record_batch()
+    nanoseconds = batch.column("time").cast("int64").to_pylist()[0]
+    assert nanoseconds / 1e9 == pytest.approx(pair.first_contact_t, abs=1e-6)
+    plain = record(tv.evaluate(sc), tmp_path / "plain.rrd")
+    assert "/int/fast/missed" not in read(plain)[1]  # only with the continuous check

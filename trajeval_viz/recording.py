@@ -17,6 +17,8 @@ Bulk series go through ``send_columns``. Entities:
     int/<id>, int/zero                                    Int(t)
     jerk/j_long, jerk/j_lat, jerk/tau_plus, jerk/tau_minus  m/s^3
     summary                                               C_safe, T_global, Q and its terms, params
+    int/<id>/missed, world/contacts/<id>                  contacts between samples that the
+                                                          samples missed (continuous=True)
     pso/best_q, pso/spread, world/pso/best_track,         on pso_iteration
     world/pso/best_zones, pso/terms/<term>                (the best particle's terms of Q)
 """
@@ -32,7 +34,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .evaluation import Evaluation
+from .evaluation import Evaluation, align
 from .palette import (
     BEST_Q,
     EGO,
@@ -314,6 +316,35 @@ def _log_series(rec, ev: Evaluation) -> None:
         )
 
 
+MISSED = (236, 72, 153)  # pink: a contact between the samples that the samples missed
+
+
+def _log_missed_contacts(rec, ev: Evaluation) -> None:
+    """With ``continuous=True``: each contact the sampled Int missed, as a point on
+    Int(t) at its time and both zones at that moment (the model between samples)."""
+    p, sc = ev.params, ev.scenario
+    ego = sc.agent(ev.ego)
+    for pair in ev.pairs:
+        if not pair.missed_contact:
+            continue
+        t, name = float(pair.first_contact_t), entity(pair.other)
+        rec.set_time("time", duration=t)
+        rec.log(f"int/{name}/missed", rr.Scalars(0.0))
+        rec.log(
+            f"int/{name}/missed",
+            rr.SeriesPoints(colors=[MISSED], names=f"missed contact {pair.other}", marker_sizes=6),
+            static=True,
+        )
+        zones = []
+        for agent in (ego, sc.agent(pair.other)):
+            steps, x, y, h, v = align(agent, np.array([t]))
+            if steps.size:
+                length, width = p.length or agent.length, p.width or agent.width
+                zone = safety_zone(x, y, h, v, length, width, p.ttc_th, p.d_safe)
+                zones.append(lift(outlines(zone)[0], 0.15))
+        rec.log(f"world/contacts/{name}", rr.LineStrips3D(zones, colors=MISSED, radii=0.1))
+
+
 def summary_markdown(ev: Evaluation, extra: str = "") -> str:
     o, worst = ev.objective, ev.worst
     rows = [
@@ -428,6 +459,7 @@ def record(ev: Evaluation, path: str | Path, *, optimization=None, overwrite: bo
     _log_map(rec, ev)
     _log_agents_and_pairs(rec, ev)
     _log_series(rec, ev)
+    _log_missed_contacts(rec, ev)
     extra = ""
     if optimization is not None:
         _log_optimization(rec, optimization)
