@@ -1,5 +1,8 @@
 """INTERACTION and Argoverse 2 readers, on the real files and on files the tests write."""
 
+import csv
+import io
+import json
 import shutil
 import subprocess
 import sys
@@ -8,6 +11,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from reference import reference_area
 from shared_data import (
     AV2_MAP,
     AV2_SCENARIO,
@@ -16,6 +20,7 @@ from shared_data import (
     needs_interaction,
 )
 
+import trajeval_viz as tv
 from trajeval_viz.evaluation import evaluate
 from trajeval_viz.scenario import ScenarioError, load_scenario
 
@@ -166,6 +171,10 @@ def test_cli_on_every_format(which, tmp_path):
         )
     else:
         f = None
+    # the expected pair, by hand: two cars passing on parallel lines 3 m apart, their
+    # zones aligned with the lines, so the gap is smallest when the centres are abreast:
+    # D = 3 - (W1/2 + d_safe) - (W2/2 + d_safe) (the native one overlaps: ego yields late)
+    runs = {}
     for fmt in ("table", "json", "csv"):
         cmd = (
             [sys.executable, "-m", "trajeval_viz", "evaluate"]
@@ -174,4 +183,28 @@ def test_cli_on_every_format(which, tmp_path):
         )
         out = subprocess.run(cmd, capture_output=True, text=True)
         assert out.returncode == 0, out.stderr
-        assert out.stdout.strip()
+        runs[fmt] = out.stdout
+    got = json.loads(runs["json"])
+    (pair,) = got["pairs"]
+    if f is None:
+        assert (got["ego"], pair["other"]) == ("ego", "opponent") and pair["max_int"] > 0
+    else:
+        sc = load_scenario(f)
+        ego, other = {"av2": ("AV", "42"), "interaction": ("7", "8")}[which]
+        assert (got["ego"], pair["other"]) == (ego, other)
+        p = got["params"]
+        ry = [sc.agent(a).width / 2 + p["d_safe"] for a in (ego, other)]
+        abreast = {"av2": 1.3, "interaction": 1.0}[which]  # s: x1(t) = x2(t), to a step
+        if which == "interaction":  # 1.8 m wide cars: a gap of 3 - 2 (0.9 + 0.5) = 0.2 m
+            assert pair["max_int"] == pytest.approx(-(3.0 - sum(ry)), abs=0.01)
+            assert pair["t_max_int"] == pytest.approx(abreast, abs=0.051)
+        else:  # a 2.5 m wide bus: the zones overlap; the paper's polygon is inscribed
+            car = tv.Ellipse(13.0, 0.0, 4.5 / 2 + p["ttc_th"] * 10, ry[0], 0.0)
+            bus = tv.Ellipse(13.5, 3.0, 12.0 / 2 + p["ttc_th"] * 5, ry[1], np.pi)
+            area = reference_area(car, bus)
+            assert 0.9 * area < pair["max_int"] <= area * (1 + 1e-9)
+            assert pair["t_max_int"] == pytest.approx(abreast, abs=0.11)
+    rows = list(csv.DictReader(io.StringIO(runs["csv"])))
+    assert [(r["ego"], r["other"]) for r in rows] == [(got["ego"], pair["other"])]
+    assert float(rows[0]["max_int"]) == pytest.approx(pair["max_int"], rel=1e-6)
+    assert pair["other"] in runs["table"]
