@@ -14,7 +14,7 @@ import numpy as np
 import viser
 
 from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
-from trajeval_viz.evaluation import align
+from trajeval_viz.evaluation import align, zones_at
 from trajeval_viz.palette import (
     CANDIDATE,
     EGO,
@@ -27,7 +27,6 @@ from trajeval_viz.palette import (
     tint,
 )
 from trajeval_viz.recording import boxes, outlines
-from trajeval_viz.safety.zone import safety_zone
 
 from .fmt import short_id
 from .session import OPTIMIZED as SHOWN_OPTIMIZED
@@ -92,8 +91,10 @@ def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
-def _wxyz(heading: float) -> tuple[float, float, float, float]:
-    return (float(np.cos(heading / 2)), 0.0, 0.0, float(np.sin(heading / 2)))
+def _wxyz(heading) -> np.ndarray:
+    """Quaternions (..., 4) of rotations by ``heading`` (rad) about the vertical."""
+    h = np.asarray(heading, dtype=np.float64) / 2
+    return np.stack((np.cos(h), np.zeros_like(h), np.zeros_like(h), np.sin(h)), axis=-1)
 
 
 def track_color(shown: str) -> RGB:
@@ -282,10 +283,7 @@ class SceneView:
         xyh = np.where(present[:, None], now, 0.0)
         agents = self.handles["agents"]
         agents.batched_positions = np.stack((xyh[:, 0], xyh[:, 1], np.full(len(xyh), 0.7)), -1)
-        agents.batched_wxyzs = np.stack(
-            (np.cos(xyh[:, 2] / 2), np.zeros(len(xyh)), np.zeros(len(xyh)), np.sin(xyh[:, 2] / 2)),
-            -1,
-        )
+        agents.batched_wxyzs = _wxyz(xyh[:, 2])
         agents.batched_scales = self.sizes * present[:, None]  # an absent agent: no size
         ego_color = track_color(s.shown)
         if ego_color != self._ego_color:  # the ego's box in the shown track's colour
@@ -462,15 +460,11 @@ class SceneView:
         if missed:
             pair = min(missed, key=lambda p: p.first_contact_t)
             t = float(pair.first_contact_t)
-            p = ev.params
-            for agent in (sc.agent(s.ego), sc.agent(pair.other)):
-                steps, x, y, h, v = align(agent, np.array([t]))
-                if steps.size:
-                    zone = safety_zone(
-                        x, y, h, v, p.length or agent.length, p.width or agent.width,
-                        p.ttc_th, p.d_safe,
-                    )  # fmt: skip
-                    strips.append(outlines(zone)[0])
+            strips = [
+                outline
+                for agent in (sc.agent(s.ego), sc.agent(pair.other))
+                for outline in outlines(zones_at(agent, [t], ev.params))
+            ]
             if strips:
                 c = strips[0].mean(axis=0)
                 label.position, label.anchor = (float(c[0]), float(c[1]), 2.0), "bottom-center"
@@ -516,15 +510,4 @@ class SceneView:
 
 def zone_outlines_of(track, params, every: int = 10) -> list[np.ndarray]:
     """Safety-zone outlines along a track, every ``every`` steps (for scrubbing)."""
-    k = np.arange(0, track.t.size, every)
-    z = safety_zone(
-        track.x[k],
-        track.y[k],
-        track.heading[k],
-        track.speed[k],
-        track.length,
-        track.width,
-        params.ttc_th,
-        params.d_safe,
-    )
-    return list(outlines(z, 32))
+    return list(outlines(zones_at(track, track.t[::every], params), 32))

@@ -274,6 +274,14 @@ def _zones(agent: Agent, x: Array, y: Array, heading: Array, speed: Array, p: Pa
     return safety_zone(x, y, heading, speed, length, width, p.ttc_th, p.d_safe)
 
 
+def zones_at(agent: Agent, t: Array, p: Params) -> Ellipse:
+    """The agent's safety zones (eq. 1, with the footprint override of ``p``) at the
+    times ``t`` (s) where it exists, its state interpolated as :func:`align` does;
+    a flat batch, empty where the agent is absent."""
+    _, x, y, heading, speed = align(agent, np.asarray(t, dtype=np.float64))
+    return _zones(agent, x, y, heading, speed, p)
+
+
 def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Array]:
     """The agent's state on the times ``t`` where it exists: (steps, x, y, heading, speed).
 

@@ -7,12 +7,12 @@ facts of the :class:`~trajeval_viz.evaluation.Evaluation`, computed here once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .comfort import hold_course, jerks
-from .evaluation import Evaluation
+from .comfort import jerks
+from .evaluation import Evaluation, _smoothed
 
 NOISE_RATE = 2.0  # sign changes per second of a jerk beyond which it is called noise
 
@@ -102,14 +102,10 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
     window = p.savgol_window if p.smoothing == "none" else 2 * p.savgol_window + 1
     window = min(window, ev.t.size if ev.t.size % 2 else ev.t.size - 1)
     lines = [f"{n}: {rate[n]:.1f} sign changes/s, noise of differentiated positions" for n in noisy]
-    if window > p.savgol_order:
-        from scipy.signal import savgol_filter  # slow to import: only when needed
-
+    if window > p.savgol_order:  # the evaluation's own smoothing, with that window
         agent = ev.scenario.agent(ev.ego)
-        speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
-        course = savgol_filter(
-            hold_course(agent.speed, agent.heading), window, p.savgol_order, mode="interp"
-        )
+        smoothed = replace(p, smoothing="savgol", savgol_window=window)
+        speed, course = _smoothed(agent, smoothed, ev.scenario.source)
         j = dict(zip(("j_long", "j_lat"), jerks(agent.t, speed, course), strict=True))
         c_now = {"j_long": ev.c_longi, "j_lat": ev.c_lat}
         changes = [

@@ -34,7 +34,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .evaluation import Evaluation, align
+from .evaluation import Evaluation, zones_at
 from .palette import (
     BEST_Q,
     EGO,
@@ -335,13 +335,11 @@ def _log_missed_contacts(rec, ev: Evaluation) -> None:
             rr.SeriesPoints(colors=[MISSED], names=f"missed contact {pair.other}", marker_sizes=6),
             static=True,
         )
-        zones = []
-        for agent in (ego, sc.agent(pair.other)):
-            steps, x, y, h, v = align(agent, np.array([t]))
-            if steps.size:
-                length, width = p.length or agent.length, p.width or agent.width
-                zone = safety_zone(x, y, h, v, length, width, p.ttc_th, p.d_safe)
-                zones.append(lift(outlines(zone)[0], 0.15))
+        zones = [
+            lift(outline, 0.15)
+            for agent in (ego, sc.agent(pair.other))
+            for outline in outlines(zones_at(agent, [t], p))
+        ]
         rec.log(f"world/contacts/{name}", rr.LineStrips3D(zones, colors=MISSED, radii=0.1))
 
 

@@ -59,6 +59,7 @@ class ReadoutPanel(Panel):
         self._jumps: dict = {}
         self._other_method = "exact"
         self._other_worst = None
+        self._state = ("", "")
         self.alternative = LatestWins(
             self._compute_alternative,
             lambda err: app.notify("Error", f"{type(err).__name__}: {err}", "red"),
@@ -91,6 +92,7 @@ class ReadoutPanel(Panel):
         moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
         self._jumps = {f"{m.label} {m.t:.1f} s": m for m in moments}
         self.jump.options = tuple(self._jumps) or ("–",)
+        self._state = self._state_parts()
         warning = "".join(
             f'<br><span class="tv-warn">⚠ {html.escape(w)}</span>'
             for w in (s.contact_warning, s.noise_warning)
@@ -104,7 +106,8 @@ class ReadoutPanel(Panel):
     def refresh_time(self, full: bool = False) -> None:
         """What depends on the current time: state line, metrics, cursors, legends."""
         s, ev = self.s, self.s.evaluation
-        self.state.content = CSS + self._state_html()
+        head, tail = self._state
+        self.state.content = f"{CSS}{head}<b>t = {seconds(s.time)}</b>{tail}"
         self.metrics.content = self._metrics_html()
         if not full:
             self.int_plot.data = plots.int_plot(ev, s.time, s.colors, s.moments)["data"]
@@ -145,8 +148,9 @@ class ReadoutPanel(Panel):
 
     # --- text ------------------------------------------------------------------
 
-    def _state_html(self) -> str:
-        """Which scenario, ego, opponents, track (and optimization run), method, time."""
+    def _state_parts(self) -> tuple[str, str]:
+        """The state line around its time: which scenario, ego, opponents, track (and
+        optimization run), changed parameters; built once per evaluation."""
         s, ev = self.s, self.s.evaluation
         color = hex_color(track_color(s.shown))
         n = len(ev.pairs)
@@ -163,15 +167,17 @@ class ReadoutPanel(Panel):
         )
         changed = s.changed_params()
         params = (  # only what differs from the scenario's own parameters
-            "<br>changed: " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
-                                        for k, (_, v) in changed.items())
+            '<br><span class="tv-muted">changed: '
+            + html.escape(", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                                    for k, (_, v) in changed.items()))
+            + "</span>"
             if changed
             else ""
         )  # fmt: skip
         stale = s.stale_optimization() if s.shown == "optimized" else {}
         warning = (
             '<br><span class="tv-warn">⚠ optimized for other parameters ('
-            + ", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items())
+            + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
             + "): re-scored, not re-optimized</span>"
             if stale
             else ""
@@ -180,10 +186,8 @@ class ReadoutPanel(Panel):
             f'<div class="tv-state"><b>{id_html(s.scenario.name, 30)}</b> · {ego} vs '
             f"{opponents}<br>showing the "
             f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
-            f"track{run} ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · "
-            f"<b>t = {seconds(s.time)}</b>"
-            f'<span class="tv-muted">{html.escape(params).replace("&lt;br&gt;", "<br>")}</span>'
-            f"{warning}</div>"
+            f"track{run} ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · ",
+            f"{params}{warning}</div>",
         )
 
     def _metrics_html(self) -> str:
