@@ -10,6 +10,7 @@ Each panel lives in its own module under ``panels/`` with its own handlers.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import sys
 import tempfile
@@ -141,14 +142,20 @@ class DebuggerApp:
             for c in self.clients:
                 self.frame_action(c)
 
+    @contextlib.contextmanager
+    def muted(self):
+        """Set controls from the session without their callbacks running (nestable)."""
+        before, self.quiet = self.quiet, True
+        try:
+            yield
+        finally:
+            self.quiet = before
+
     def sync(self) -> None:
         """Set every control from the session without firing callbacks."""
-        self.quiet = True
-        try:
+        with self.muted():
             for panel in self.panels:
                 panel.sync()
-        finally:
-            self.quiet = False
 
     def refresh(self) -> None:
         """Push the session's evaluation to every panel and the scene."""
@@ -162,11 +169,8 @@ class DebuggerApp:
         """Re-evaluate after a change of parameters, opponents or shown track."""
         start = time.perf_counter()
         self.s.recompute()
-        self.quiet = True
-        try:
+        with self.muted():
             self.readout.sync()  # the slider spans the (possibly other) shown track
-        finally:
-            self.quiet = False
         self.refresh()
         self.last_update_s = time.perf_counter() - start
 

@@ -142,16 +142,20 @@ def test_a_typed_ttc_changes_max_int_on_screen_without_scrolling(browser, app, s
 def test_the_camera_opens_on_the_ego_and_the_worst_opponent(browser, app):
     page = open_page(browser, app)
     client = app.clients[0]
-    assert wait_until(lambda: client.camera.position[2] < 200)
-    time.sleep(1.0)
     _, box = canvas_pixels(page)
     panels = page.locator(".uplot >> visible=true").first.bounding_box()  # in the right-hand panel
-    for agent in (app.s.ego, app.s.evaluation.worst.other):
+
+    def in_view(agent: str) -> bool:
         x, y, _ = app.scene.positions[agent]
         sx, sy = screen_point(client, box, (x, y))
-        assert box["x"] < sx < box["x"] + box["width"], agent
-        assert box["y"] < sy < box["y"] + box["height"], agent
-        assert sx < panels["x"], agent  # not under the docked readout
+        inside = (
+            box["x"] < sx < box["x"] + box["width"] and box["y"] < sy < box["y"] + box["height"]
+        )
+        return inside and sx < panels["x"]  # not under the docked readout
+
+    # the framing is applied once the client reports its canvas: poll, with a deadline
+    for agent in (app.s.ego, app.s.evaluation.worst.other):
+        assert wait_until(lambda agent=agent: in_view(agent), timeout=15), agent
     page.close()
 
 

@@ -129,12 +129,9 @@ class ScenarioPanel(Panel):
             self._opp_ids[label] = [a.id]
         label = next((k for k, v in self._opp_ids.items() if v == s.opponents), ALL)
         if s.opponents is None or tuple(self.opp_dd.options) != tuple(self._opp_ids):
-            self.app.quiet, quiet = True, self.app.quiet
-            try:
+            with self.app.muted():
                 self.opp_dd.options = tuple(self._opp_ids)
                 self.opp_dd.value = label
-            finally:
-                self.app.quiet = quiet
 
     def _uploaded(self) -> list[str]:
         return [f.stem for f in Path(self.app.tmp.name).glob("scenario/*")]
@@ -174,11 +171,8 @@ class ScenarioPanel(Panel):
             raise
         self.s.set_scenario(sc)
         self.app.reload()
-        self.app.quiet = True
-        try:
+        with self.app.muted():
             self.scenario_dd.value = path.stem
-        finally:
-            self.app.quiet = False
         self.app.notify(
             "Scenario loaded",
             f"{event.target.value.name}: {len(sc.agents)} agents",
