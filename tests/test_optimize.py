@@ -11,8 +11,8 @@ import trajeval_viz.data
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
-from trajeval_viz.optimization.optimize import seed_profiles
 from trajeval_viz.optimization.profile import SpeedProfile
+from trajeval_viz.optimization.seeds import seed_profiles
 
 SCENARIO = trajeval_viz.data.DATA_DIR / "intersection_yield.json"
 

@@ -17,6 +17,7 @@ from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
 from .problem import Breakdown, PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
+from .seeds import seed_profiles, start_positions  # noqa: F401 (seed_profiles: re-exported)
 
 
 def budget_problem(particles: int, iterations: int, steps: int = 0) -> str | None:
@@ -221,30 +222,6 @@ def track_agent(problem: PlanningProblem, position: Array) -> Agent:
     )
 
 
-def _ramp(t: Array, start: float, duration: float, a: float, b: float) -> Array:
-    """Smooth (raised-cosine) change from a to b over [start, start + duration]."""
-    u = np.clip((t - start) / duration, 0.0, 1.0)
-    return a + (b - a) * 0.5 * (1 - np.cos(np.pi * u))
-
-
-def seed_profiles(problem: PlanningProblem) -> Array:
-    """Physically meaningful starting particles, as speed profiles fitted to the spline:
-    keep the speed; go first (speed up); brake to a stop (or a crawl) at several
-    times, wait, and go again."""
-    t, p = problem.t, problem.params
-    v0 = problem.profile.v0
-    cruise = min(max(v0, 1.0), p.v_max)
-    profiles = [np.full(t.size, v0), _ramp(t, 0.0, 4.0, v0, p.v_max)]
-    for brake_at in (0.0, 1.5, 3.0, 4.5):
-        for wait in (0.0, 2.0, 4.0, 6.0):
-            for floor in (0.0, 0.3):
-                down = _ramp(t, brake_at, 4.0, v0, floor)
-                go = brake_at + 4.0 + wait
-                profiles.append(np.where(t < go, down, _ramp(t, go, 4.0, floor, cruise)))
-    v = np.clip(np.array(profiles), 0.0, p.v_max)
-    return np.clip(problem.profile.fit(v), problem.lower, problem.upper)
-
-
 def optimize(
     scenario: Scenario,
     *,
@@ -255,6 +232,7 @@ def optimize(
     cognitive: float = 1.5,
     social: float = 1.5,
     callback: Callable[[Iteration], None] | None = None,
+    warm: Array | None = None,
     **params: Any,
 ) -> OptimizationResult:
     """Minimize Q over the ego's speed profile along its path.
@@ -262,6 +240,8 @@ def optimize(
     params: overrides of the scenario's parameters (as for ``evaluate``).
     callback: called with each :class:`Iteration`; raise
     :class:`~trajeval_viz.optimization.pso.Cancelled` in it to stop early.
+    warm: earlier plans (W, D) as free control points, the previous best first,
+    to start from instead of the cold seeds (:mod:`.warm`, :func:`.seeds.start_positions`).
     Refuses (ValueError) a swarm beyond ``MAX_PARTICLES``, ``MAX_ITERATIONS``
     or ``MAX_EVALUATIONS``.
     """
@@ -284,7 +264,7 @@ def optimize(
         problem.lower,
         problem.upper,
         settings,
-        seeds=seed_profiles(problem),
+        seeds=start_positions(problem, warm, particles),
         callback=callback,
     )
     track = track_agent(problem, result.best_position)

@@ -1,0 +1,124 @@
+"""Decision vs parameter: warm re-optimizations over a range of one parameter,
+and the values where the decision flips.
+
+The runs are chained in the order of the values, each warm-started from the
+archive the previous ones filled (:mod:`.warm`), so a sweep of 12 values
+costs about 12 warm runs, not 12 cold ones.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..decision import Decision, decision
+from ..safety.zone import Array
+from ..scenario.model import Scenario
+from .optimize import OptimizationResult
+from .warm import Archive, reoptimize
+
+SWEEP_POINTS = 12
+# the range swept for a parameter: (low, high, log spaced); others span
+# a tenth to ten times their current value, log spaced
+SWEEP_RANGES: dict[str, tuple[float, float, bool]] = {
+    "w1": (0.1, 100.0, True),
+    "w2": (0.1, 100.0, True),
+    "ttc_th": (0.5, 3.0, False),
+    "d_safe": (0.0, 2.0, False),
+}
+
+
+def sweep_values(name: str, current: float, points: int = SWEEP_POINTS) -> Array:
+    """The values (points,) a sweep of ``name`` visits; see ``SWEEP_RANGES``."""
+    if name in SWEEP_RANGES:
+        low, high, log = SWEEP_RANGES[name]
+    else:
+        if not current > 0:
+            raise ValueError(f"cannot sweep {name} around {current!r}: give it a positive value")
+        low, high, log = current / 10, current * 10, True
+    return np.geomspace(low, high, points) if log else np.linspace(low, high, points)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One warm run per value of ``name``: the decision and its figures, each (n,)."""
+
+    name: str
+    values: Array
+    results: tuple[OptimizationResult, ...]
+    decisions: tuple[Decision, ...]
+
+    @property
+    def t_global(self) -> Array:
+        return np.array([r.after.t_global for r in self.results])
+
+    @property
+    def max_int(self) -> Array:
+        """The optimized track's max Int (m² or -m), NaN without opponents."""
+        w = [r.after.worst for r in self.results]
+        return np.array([p.max_int if p is not None else np.nan for p in w])
+
+    @property
+    def stop_s(self) -> Array:
+        return np.array([d.stop_s for d in self.decisions])
+
+    @property
+    def flips(self) -> list[int]:
+        """Indices i where the decision at values[i] differs from values[i - 1]'s."""
+        keys = [d.key for d in self.decisions]
+        return [i for i in range(1, len(keys)) if keys[i] != keys[i - 1]]
+
+    def flip_text(self) -> str:
+        """'flips at w1 ≈ 4.3 (yields to 7 → goes first)', one clause a flip."""
+        if not self.flips:
+            low, high = self.values[0], self.values[-1]
+            return f"the decision does not change over {self.name} in [{low:.3g}, {high:.3g}]"
+        parts = []
+        for i in self.flips:
+            mid = _between(self.values[i - 1], self.values[i], self.name)
+            parts.append(
+                f"{self.name} ≈ {mid:.3g} ({_short(self.decisions[i - 1])} → "
+                f"{_short(self.decisions[i])})"
+            )
+        return "flips at " + "; ".join(parts)
+
+
+def _between(a: float, b: float, name: str) -> float:
+    log = SWEEP_RANGES.get(name, (0, 0, True))[2]
+    return float(np.sqrt(a * b)) if log and a > 0 and b > 0 else (a + b) / 2
+
+
+def _short(d: Decision) -> str:
+    return "no crossing" if d.first is None else "goes first" if d.first == "ego" else "yields"
+
+
+def sweep(
+    scenario: Scenario,
+    name: str,
+    values: Sequence[float],
+    archive: Archive | None = None,
+    *,
+    particles: int = 40,
+    cancelled: Callable[[], bool] | None = None,
+    **params: Any,
+) -> Sweep | None:
+    """Warm runs of ``scenario`` at ``name = value`` for every value (with the
+    other overrides ``params``), chained through ``archive`` (a copy is not
+    made: the sweep's plans warm later runs too). Returns None when
+    ``cancelled()`` turns true between two runs."""
+    archive = archive if archive is not None else Archive()
+    results = []
+    for value in values:
+        if cancelled is not None and cancelled():
+            return None
+        at = params | {name: value}
+        results.append(reoptimize(scenario, archive, particles=particles, **at))
+    return Sweep(
+        name,
+        np.asarray(values, float),
+        tuple(results),
+        tuple(decision(r.after) for r in results),
+    )

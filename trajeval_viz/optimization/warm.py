@@ -1,0 +1,98 @@
+"""Warm starts: re-optimize after a parameter change from what earlier runs found.
+
+A cold run (:func:`~.optimize.optimize`) starts from the physically meaningful
+seed profiles and random particles. After a parameter change the earlier
+runs' plans are usually near the new optimum, or in its basin, so a warm run
+starts from the best of the :class:`Archive` of earlier plans (each run's
+best-so-far after every iteration: the path its search took, from broad to
+converged), the previous best with its wait stretched or shortened, the seed
+profiles and comfortable speed changes, all ranked under the new parameters
+in one batch (:func:`.seeds.start_positions`); ``WARM_RANDOM`` random
+particles keep it exploring. It runs ``WARM_ITERATIONS`` iterations with less
+inertia (``WARM_INERTIA``): starting near good plans, the swarm needs to
+refine more than to roam. 20 iterations of 40 particles are a third of the
+cold budget (docs/optimization.md has the measured time and quality).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..safety.zone import Array
+from ..scenario.model import Scenario
+from .optimize import OptimizationResult, optimize
+from .problem import PlanningProblem
+from .pso import Iteration
+from .seeds import fitted
+
+WARM_ITERATIONS = 20
+WARM_INERTIA = (0.7, 0.4)
+ARCHIVE_SIZE = 600  # plans kept (a run adds up to iterations + 1)
+
+
+class Archive:
+    """Speed profiles v(t) (m/s) of earlier runs' plans, newest run first and
+    each run's final best first, on the planning grid they were found on;
+    refitted to any later problem's control points (a changed horizon or
+    step still warms)."""
+
+    def __init__(self, size: int = ARCHIVE_SIZE) -> None:
+        self.size = size
+        self._runs: list[tuple[Array, Array]] = []  # (t (T,), v (K, T))
+
+    def __len__(self) -> int:
+        return sum(len(v) for _, v in self._runs)
+
+    def add(self, result: OptimizationResult) -> None:
+        """Keep the run's best-so-far plan after every iteration, newest first."""
+        best = np.stack([it.best_position for it in reversed(result.history)])
+        _, first = np.unique(best, axis=0, return_index=True)
+        v, _ = result.problem.profile.speed(best[np.sort(first)])
+        self._runs.insert(0, (result.problem.t, np.maximum(v, 0.0)))
+        while len(self) > self.size and len(self._runs) > 1:
+            self._runs.pop()
+
+    def positions(self, problem: PlanningProblem) -> Array:
+        """The archived plans as ``problem``'s free control points (S, D)."""
+        if not self._runs:
+            return np.zeros((0, problem.profile.size))
+        v = np.concatenate([_resampled(t, v, problem.t) for t, v in self._runs])
+        return fitted(problem, v)
+
+
+def _resampled(t: Array, v: Array, grid: Array) -> Array:
+    """Speeds v (K, T) at times t on another grid (the last speed held beyond t)."""
+    if t.shape == grid.shape and np.allclose(t, grid):
+        return v
+    return np.stack([np.interp(grid, t, row) for row in v])
+
+
+def reoptimize(
+    scenario: Scenario,
+    archive: Archive,
+    *,
+    particles: int = 40,
+    iterations: int = WARM_ITERATIONS,
+    seed: int = 0,
+    callback: Callable[[Iteration], None] | None = None,
+    **params: Any,
+) -> OptimizationResult:
+    """A warm run (see the module's docstring) of ``scenario`` under the
+    parameter overrides ``params``, from the archive's plans; its result joins
+    the archive. With an empty archive it is a cold run's seeds with a warm
+    run's budget."""
+    sc = scenario.with_params(**params) if params else scenario
+    result = optimize(
+        sc,
+        particles=particles,
+        iterations=iterations,
+        seed=seed,
+        inertia=WARM_INERTIA,
+        callback=callback,
+        warm=archive.positions(PlanningProblem(sc)),
+    )
+    archive.add(result)
+    return result
