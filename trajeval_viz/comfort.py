@@ -99,3 +99,94 @@ def comfort_constraints(
         raise ValueError(f"tau_long and tau_lat must be >= 0, got {tau_long}, {tau_lat}")
     j_long, j_lat = np.asarray(j_long, np.float64), np.asarray(j_lat, np.float64)
     return np.abs(j_long).max(axis=-1) - tau_long, np.abs(j_lat).max(axis=-1) - tau_lat
+
+
+class GridJerks:
+    """:func:`jerks` on the first n steps of one fixed time grid ``t`` (T,), for
+    many calls: the difference coefficients are computed once per n, the inputs
+    are trusted (finite, of the grid's length) and the course is unwrapped only
+    where it jumps. The results equal ``jerks(t[:n], speed, course)`` bit for bit.
+    """
+
+    def __init__(self, t: ArrayLike):
+        self.t = np.asarray(t, dtype=np.float64)
+        _check_time(self.t)
+        h = np.diff(self.t)
+        self._h0, self._h1 = h[:-1], h[1:]
+        self._h01 = self._h0 + self._h1
+        self._gradient: dict[int, tuple] = {}
+
+    def _first(self, n: int) -> tuple:
+        """np.gradient's coefficients for t[:n] (edge_order 2), as it computes them."""
+        if n not in self._gradient:
+            dx = np.diff(self.t[:n])
+            if (dx == dx[0]).all():
+                d = dx[0]
+                coef = (None, 2.0 * d, (-1.5 / d, 2.0 / d, -0.5 / d), (0.5 / d, -2.0 / d, 1.5 / d))
+            else:
+                dx1, dx2 = dx[:-1], dx[1:]
+                inner = (
+                    -(dx2) / (dx1 * (dx1 + dx2)),
+                    (dx2 - dx1) / (dx1 * dx2),
+                    dx1 / (dx2 * (dx1 + dx2)),
+                )
+                d1, d2 = dx[0], dx[1]
+                head = (
+                    -(2.0 * d1 + d2) / (d1 * (d1 + d2)),
+                    (d1 + d2) / (d1 * d2),
+                    -d1 / (d2 * (d1 + d2)),
+                )
+                d1, d2 = dx[-2], dx[-1]
+                tail = (
+                    (d2) / (d1 * (d1 + d2)),
+                    -(d2 + d1) / (d1 * d2),
+                    (2.0 * d2 + d1) / (d2 * (d1 + d2)),
+                )
+                coef = (inner, None, head, tail)
+            self._gradient[n] = coef
+        return self._gradient[n]
+
+    def first(self, f: Array) -> Array:
+        """:func:`first_derivative` of f (..., n) on t[:n]."""
+        inner, uniform, head, tail = self._first(f.shape[-1])
+        out = np.empty_like(f)
+        if inner is None:
+            out[..., 1:-1] = (f[..., 2:] - f[..., :-2]) / uniform
+        else:
+            a, b, c = inner
+            out[..., 1:-1] = a * f[..., :-2] + b * f[..., 1:-1] + c * f[..., 2:]
+        a, b, c = head
+        out[..., 0] = a * f[..., 0] + b * f[..., 1] + c * f[..., 2]
+        a, b, c = tail
+        out[..., -1] = a * f[..., -3] + b * f[..., -2] + c * f[..., -1]
+        return out
+
+    def second(self, f: Array) -> Array:
+        """:func:`second_derivative` of f (..., n) on t[:n]."""
+        m = f.shape[-1] - 2
+        h0, h1, h01 = self._h0[:m], self._h1[:m], self._h01[:m]
+        dx = np.diff(f, axis=-1)
+        out = np.empty_like(f)
+        out[..., 1:-1] = 2.0 * (dx[..., 1:] / h1 - dx[..., :-1] / h0) / h01
+        out[..., 0] = out[..., 1]
+        out[..., -1] = out[..., -2]
+        return out
+
+    def __call__(
+        self, speed: Array, course: Array, stop_speed: float = STOP_SPEED
+    ) -> tuple[Array, Array]:
+        """j_long, j_lat (..., n) of speed and course (..., n), n <= T and >= 3."""
+        moving = speed >= stop_speed
+        n = course.shape[-1]
+        index = np.where(moving, np.arange(n), -1)
+        np.maximum.accumulate(index, axis=-1, out=index)
+        anywhere = moving.any(axis=-1)
+        first = np.where(anywhere, np.argmax(moving, axis=-1), 0)
+        index = np.where(index < 0, first[..., None], index)
+        held = np.take_along_axis(course, index, axis=-1)
+        psi = np.where(anywhere[..., None], held, 0.0)
+        if np.abs(np.diff(psi, axis=-1)).max(initial=0.0) >= np.pi:
+            psi = np.unwrap(psi, axis=-1)  # else unwrap adds only zeros
+        dv, ddv = self.first(speed), self.second(speed)
+        dpsi, ddpsi = self.first(psi), self.second(psi)
+        return ddv - speed * dpsi**2, 2.0 * dv * dpsi + speed * ddpsi

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..comfort import STOP_SPEED, comfort_constraints, jerks
+from ..comfort import STOP_SPEED, GridJerks, comfort_constraints
 from ..efficiency import travel_time
 from ..evaluation import CANDIDATE, align
 from ..objective import Objective, objective, psi
@@ -105,6 +105,7 @@ class PlanningProblem:
             p.horizon, p.dt, knot_dt, v0, np.clip(a0, p.a_min, p.a_max)
         )
         self.t = self.profile.t
+        self._jerks = GridJerks(self.t)
         self.lower = np.zeros(self.profile.size)
         self.upper = np.full(self.profile.size, p.v_max)
         self.length = p.length if p.length is not None else ego.length
@@ -206,7 +207,7 @@ class PlanningProblem:
         before_goal = tr.s < self.goal  # (P, n): the steps that count
 
         # comfort up to the goal (after it the ego has arrived)
-        j_long, j_lat = jerks(tr.t, tr.v, tr.heading)
+        j_long, j_lat = self._jerks(tr.v, tr.heading)
         mask = np.concatenate((before_goal[:, :1], before_goal[:, :-1]), axis=1)
         c_longi, c_lat = comfort_constraints(
             np.where(mask, j_long, 0.0),

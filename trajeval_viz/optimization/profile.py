@@ -13,6 +13,7 @@ acceleration.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -47,9 +48,10 @@ class SpeedProfile:
         """Number of free control points (the decision dimension)."""
         return self.basis.shape[1] - 2
 
+    @cached_property
     def _pinning(self) -> tuple[Array, Array]:
         """The affine map free -> all control points, c = P free + q: the first two
-        are set so that v(0) = v0 and a(0) = a0."""
+        are set so that v(0) = v0 and a(0) = a0 (computed once: the profile is frozen)."""
         b0, d0 = self.basis[0], self.d_basis[0]
         m = np.array([[b0[0], b0[1]], [d0[0], d0[1]]])
         inv = np.linalg.inv(m)
@@ -63,7 +65,7 @@ class SpeedProfile:
 
     def control_points(self, free: Array) -> Array:
         """All control points (..., K) from the free ones (..., K-2)."""
-        p, q = self._pinning()
+        p, q = self._pinning
         return np.asarray(free, dtype=np.float64) @ p.T + q
 
     def speed(self, free: Array) -> tuple[Array, Array]:
@@ -73,7 +75,7 @@ class SpeedProfile:
 
     def fit(self, v: Array) -> Array:
         """Free control points whose spline best matches speeds v (..., T) (least squares)."""
-        p, q = self._pinning()
+        p, q = self._pinning
         design = self.basis @ p
         target = np.asarray(v, dtype=np.float64) - self.basis @ q
         return np.linalg.lstsq(design, target.T, rcond=None)[0].T
