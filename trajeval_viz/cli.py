@@ -414,6 +414,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             f"{d['wall_time_s']:.2f} s" + (f"   wrote {args.out}" if args.out else "")
         )
         print(f"\n{res.describe()}")
+    if res.certificate and res.certificate.status == "failed":  # looks safe, is not: say so
+        print(f"trajeval-viz: warning: {res.certificate.sentence()}", file=sys.stderr)
     _warn_goal(res)
     return 0
 

@@ -15,6 +15,7 @@ from ..evaluation import Evaluation, evaluate
 from ..limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLE_STEPS, MAX_PARTICLES
 from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
+from .certify import Certificate, certify
 from .problem import Breakdown, PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
 from .seeds import seed_profiles, start_positions  # noqa: F401 (seed_profiles: re-exported)
@@ -54,6 +55,13 @@ class OptimizationResult:
     seed: int
     particles: int
     iterations: int
+    # with continuous=True: the check of the plan between the planning steps (certify.py)
+    certificate: Certificate | None = None
+
+    @property
+    def certified(self) -> bool | None:
+        """Whether the plan is certified contact-free at every instant (None: continuous off)."""
+        return self.certificate.certified if self.certificate else None
 
     @property
     def history(self) -> list[Iteration]:
@@ -155,6 +163,8 @@ class OptimizationResult:
             f"Jerks {within} the comfort limits: max |j_long| {jl:.2f} (tau {p.tau_long:g}), "
             f"max |j_lat| {jt:.2f} m/s³ (tau {p.tau_lat:g})."
         )
+        if self.certificate:
+            lines.append(self.certificate.sentence())
         return " ".join(lines)
 
     def best_track(self, iteration: int) -> Agent:
@@ -178,7 +188,11 @@ class OptimizationResult:
             "iterations": self.iterations,
             "iterations_run": self.iterations_run,
             "stop_reason": self.stop_reason,
-        }
+        } | (
+            {"certified": self.certified, "certificate": self.certificate.to_dict()}
+            if self.certificate
+            else {}
+        )
 
 
 def _closeness(max_int: float, other: str) -> str:
@@ -259,17 +273,23 @@ def optimize(
     if refused:  # checked after the settings, which check the types
         raise ValueError(refused)
     problem = PlanningProblem(sc)
+    seeds = start_positions(problem, warm, particles)
     result = pso(
         lambda x: problem.evaluate(x).q,
         problem.lower,
         problem.upper,
         settings,
-        seeds=start_positions(problem, warm, particles),
+        seeds=seeds,
         callback=callback,
     )
+    certificate, after = None, None
+    if sc.params.continuous:  # certify the plan between the planning steps (certify.py)
+        export = lambda x: sc.with_ego_track(track_agent(problem, x))  # noqa: E731
+        result, after, certificate = certify(problem, result, settings, seeds, export)
     track = track_agent(problem, result.best_position)
     optimized = sc.with_ego_track(track)
-    before, after = evaluate(sc), evaluate(optimized)
+    before = evaluate(sc)
+    after = after if after is not None else evaluate(optimized)
     return OptimizationResult(
         optimized,
         track,
@@ -281,4 +301,5 @@ def optimize(
         seed,
         particles,
         iterations,
+        certificate,
     )

@@ -1,0 +1,424 @@
+"""Certify the optimizer's plan between the planning steps (``optimize(..., continuous=True)``).
+
+The swarm minimises Q with Int sampled on the planning grid (every ``dt``). A
+fast opponent can cross the ego's zone between two grid steps that both show a
+gap, and the swarm then returns a plan that looks safe and is not. With
+``continuous=True`` the plan is checked, after the swarm, with the
+continuous-time machinery of :mod:`trajeval_viz.safety.continuous` (exact
+geometry between the samples, the model of ``docs/metrics.md``, "Between the
+samples": each agent's position, speed and heading linear in time between two
+grid steps, the zone ``safety_zone`` of the interpolated state):
+
+1. The swarm's best plan, exported as ``optimize()`` exports it (up to the first
+   grid step at or past the goal), is evaluated with ``continuous=True``; that
+   evaluation is the result's ``after``. If its continuous sup Int is < 0 (no
+   contact at any instant), or if its *sampled* max Int is already >= 0 (the
+   plan claims no safety: Q's weights accepted an overlap, there is nothing
+   to certify), the plan is returned unchanged (status ``"certified"``,
+   ``"overlapping"``).
+2. Otherwise a contact slipped between the planning steps. Every plan the swarm
+   evaluated (its whole history, ranked by Q) is checked for a contact at any
+   instant, in batches (:class:`ContactCheck`: a bounding-circle bound over
+   each step decides most candidate-opponent steps; the rest get the exact
+   samples and the certified Lipschitz bisection of ``continuous.py``), and the
+   plan with the lowest Q that has none replaces the swarm's best (``"replaced"``,
+   source ``"history"``).
+3. If the history has none, the swarm runs again (same settings and seeds) on
+   Q with the contacts penalised: a candidate whose zones touch between the
+   steps gets ``C_safe = max(C_safe, beta(0))``, the least the continuous C_safe
+   (``beta(sup Int)``, sup Int >= 0) can be, so its Q is a lower bound of its
+   continuous Q. Every candidate of that run is checked as it is evaluated; the
+   contact-free one with the lowest Q (of the paper's Q) is returned
+   (source ``"rerun"``). The re-run is not reported to ``callback`` (its
+   iterations would read as the first swarm's) and is skipped when the first
+   swarm was cancelled.
+4. If none of them is contact-free either, the swarm's best is returned and the
+   certificate says so (``certified=False``, status ``"failed"``).
+
+Guarantee: a plan is returned as certified only after ``evaluate(...,
+continuous=True)`` of its exported track found no contact (every pair's
+``sup_int < 0``), so when ``certified`` the returned plan's continuous
+``sup_int`` is < 0; and its sampled max Int then is too (the exact zones are
+apart at every instant, the samples included). What is certified is the model
+between the grid steps (linear states, not the path's arc) and the exact
+geometry (``exact.py``), as documented in ``docs/metrics.md``.
+
+The returned plan can have a higher Q than the swarm's best: ``Certificate.q``
+against ``swarm_q`` is the price of certification.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..evaluation import Evaluation, align, evaluate
+from ..safety.bounds import gap_lower_bound
+from ..safety.continuous import MAX_PIECES, TIME_TOL, Track, _Steps, exact_values
+from ..safety.exact import exact_interaction
+from ..safety.zone import Array
+from .problem import PlanningProblem
+from .pso import PSOResult, PSOSettings, pso
+
+STATUSES = ("certified", "replaced", "overlapping", "failed")
+CHUNK = 64  # plans of the history checked per batch (doubling)
+VERIFY = 3  # at most this many contact-free plans are verified with evaluate()
+CONTACT_PENALTY = 1e6  # added to Q in the re-run for a plan that touches (samples included)
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """What the check between the planning steps found (``optimize(..., continuous=True)``).
+
+    status: ``"certified"`` (the swarm's best has no contact at any instant),
+    ``"replaced"`` (it had one between the steps; the contact-free plan of lowest
+    Q found replaced it), ``"overlapping"`` (its sampled max Int is already >= 0:
+    no safety claimed), ``"failed"`` (it had a contact between the steps and no
+    contact-free plan was found: the swarm's best is returned, uncertified).
+    sup_int, sup_int_t, other: the returned plan's continuous supremum of the
+    exact Int (m² or -m, None without opponents), its time (s), with whom.
+    swarm_*: the same and the first contact (s) for the swarm's own best plan.
+    q, swarm_q: Q (as the swarm minimises it) of the returned plan and of the
+    swarm's best. source: where the returned plan comes from (``"swarm"``,
+    ``"history"``, ``"rerun"``). checked: plans checked between the steps;
+    rerun_evaluations: evaluations of the re-run swarm (0 if none);
+    wall_time_s: the time certification took, the continuous evaluation of
+    the returned plan included.
+    """
+
+    status: str
+    sup_int: float | None
+    sup_int_t: float | None
+    other: str | None
+    swarm_sup_int: float | None
+    swarm_first_contact_t: float | None
+    swarm_other: str | None
+    q: float
+    swarm_q: float
+    source: str
+    checked: int
+    rerun_evaluations: int
+    wall_time_s: float
+
+    @property
+    def certified(self) -> bool:
+        """The returned plan's zones are apart at every instant (sup Int < 0)."""
+        return self.status in ("certified", "replaced")
+
+    def sentence(self) -> str:
+        """The certificate in one or two plain sentences."""
+
+        def swarm() -> str:
+            return (
+                f"the swarm's best plan touches {self.swarm_other}'s zone at "
+                f"t = {self.swarm_first_contact_t:.2f} s between the planning steps "
+                f"(continuous sup Int {self.swarm_sup_int:.3g})"
+            )
+
+        if self.status == "certified":
+            if self.sup_int is None:
+                return "Certified between the planning steps: no opponent."
+            return (
+                "Certified between the planning steps: the zones stay apart at every "
+                f"instant (continuous sup Int {self.sup_int:.3g} with {self.other} at "
+                f"t = {self.sup_int_t:.2f} s)."
+            )
+        if self.status == "replaced":
+            where = "its history" if self.source == "history" else "a penalised re-run"
+            return (
+                f"Certified between the planning steps after a replacement: {swarm()}; the "
+                f"contact-free plan of lowest Q found ({where}, {self.checked} plans checked) "
+                f"is returned instead, Q {self.q:.4g} against {self.swarm_q:.4g}, "
+                f"continuous sup Int {self.sup_int:.3g}."
+            )
+        if self.status == "overlapping":
+            return (
+                "Not certified: the plan's zones overlap at the planning steps already "
+                f"(continuous sup Int {self.sup_int:.3g} with {self.other} at "
+                f"t = {self.sup_int_t:.2f} s); Q's weights accepted the overlap."
+            )
+        return (
+            f"NOT certified between the planning steps: {swarm()}, and none of the "
+            f"{self.checked} plans checked (the swarm's and a re-run with contacts "
+            "penalised) is contact-free; the swarm's best is returned."
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "status": self.status,
+            "certified": self.certified,
+            "sup_int": self.sup_int,
+            "sup_int_t": self.sup_int_t,
+            "other": self.other,
+            "swarm_sup_int": self.swarm_sup_int,
+            "swarm_first_contact_t": self.swarm_first_contact_t,
+            "swarm_other": self.swarm_other,
+            "q": self.q,
+            "swarm_q": self.swarm_q,
+            "source": self.source,
+            "checked": self.checked,
+            "rerun_evaluations": self.rerun_evaluations,
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+def _worst(ev: Evaluation) -> tuple[float | None, float | None, str | None, float | None]:
+    """The continuous sup Int over every pair, its time, the pair, and the first
+    contact of any pair (None where absent)."""
+    pairs = [p for p in ev.pairs if p.sup_int is not None]
+    if not pairs:
+        return None, None, None, None
+    w = max(pairs, key=lambda p: p.sup_int)
+    contacts = [p.first_contact_t for p in ev.pairs if p.first_contact_t is not None]
+    worst_contact = min(contacts) if contacts else None
+    return w.sup_int, w.sup_int_t, w.other, worst_contact
+
+
+def _sampled_max(ev: Evaluation) -> float | None:
+    return ev.worst.max_int if ev.worst is not None else None
+
+
+class ContactCheck:
+    """Whether candidate plans (K, D) touch any opponent at any instant of their
+    exported track (grid steps up to the first at or past the goal), under the
+    model between samples, in one batch.
+
+    Every opponent sample on the planning grid is a row; a row is joined to the
+    next grid step if the opponent exists there too (a model step), else it
+    stands alone. A candidate-row step is decided free when the distance from
+    the origin to the segment of relative centre positions exceeds both zones'
+    largest semi-axes over the step (circumscribed circles); the others get the
+    exact Int at both ends and, where needed, the certified bisection of
+    :mod:`trajeval_viz.safety.continuous`.
+    """
+
+    def __init__(self, problem: PlanningProblem):
+        self.problem = problem
+        p = problem.params
+        self.ttc, self.d_safe = p.ttc_th, p.d_safe
+        t = problem.t + problem.ego.t[0]
+        rows, base = [], 0
+        for o in problem.opponents:
+            steps, x, y, h, v = align(o, t)
+            n = steps.size
+            joined = np.append(np.diff(steps) == 1, False)  # the next grid step is there too
+            length = p.length if p.length is not None else o.length
+            width = p.width if p.width is not None else o.width
+            rows.append((steps, base + np.arange(n) + joined, x, y, h, v, np.full(n, length),
+                         np.full(n, width)))  # fmt: skip
+            base += n
+        cols = [np.concatenate(c) for c in zip(*rows, strict=True)] if rows else [np.zeros(0)] * 8
+        self.step, self.next = cols[0].astype(np.int64), cols[1].astype(np.int64)
+        self.x, self.y, self.h, self.v = cols[2:6]
+        self.size = np.stack(cols[6:8], axis=1)
+        self.reach = np.maximum(
+            self.size[:, 0] / 2 + self.ttc * self.v, self.size[:, 1] / 2 + self.d_safe
+        )
+        self.checked = 0
+
+    def ends(self, s: Array) -> np.ndarray:
+        """The exported track's length (grid steps) for progress s (K, T), as
+        :func:`~.optimize.track_agent` cuts it."""
+        reached = s >= self.problem.goal
+        end = np.where(reached.any(axis=1), np.argmax(reached, axis=1) + 1, s.shape[1])
+        return np.maximum(end, 3)
+
+    def free(self, positions: Array) -> np.ndarray:
+        """(K,) True where the candidate's zones stay apart from every opponent's
+        at every instant of its exported track."""
+        pb = self.problem
+        positions = np.atleast_2d(positions)
+        k_count = len(positions)
+        self.checked += k_count
+        ok = np.ones(k_count, bool)
+        if not self.step.size or not k_count:
+            return ok
+        tr = pb.track(positions)
+        end = self.ends(tr.s)
+        ego_len, ego_wid = pb.length, pb.width
+        ego_reach = np.maximum(ego_len / 2 + self.ttc * tr.v, ego_wid / 2 + self.d_safe)
+        c, r = np.nonzero(self.step[None, :] < end[:, None])  # rows within each track
+        lo = self.step[r]
+        r2 = np.where(self.step[self.next[r]] < end[c], self.next[r], r)  # the step's far end
+        hi = self.step[r2]
+        # bounding circles over the step: distance from the origin to the segment of
+        # relative centres, minus both zones' largest semi-axes over it
+        px, py = self.x[r] - tr.x[c, lo], self.y[r] - tr.y[c, lo]
+        qx, qy = self.x[r2] - tr.x[c, hi], self.y[r2] - tr.y[c, hi]
+        dx, dy = qx - px, qy - py
+        u = np.clip(-(px * dx + py * dy) / np.maximum(dx * dx + dy * dy, 1e-300), 0.0, 1.0)
+        dist = np.hypot(px + u * dx, py + u * dy)
+        reach = np.maximum(ego_reach[c, lo], ego_reach[c, hi])
+        reach += np.maximum(self.reach[r], self.reach[r2])
+        open_ = np.flatnonzero(dist - reach <= 0)
+        if not open_.size:
+            return ok
+        c, r, r2, lo, hi = c[open_], r[open_], r2[open_], lo[open_], hi[open_]
+        n = c.size
+
+        def flat(a: Array, b: Array) -> Array:
+            return np.stack((a, b), axis=1).ravel()
+
+        t = pb.t
+        ego = Track(
+            flat(t[lo], t[hi]),
+            flat(tr.x[c, lo], tr.x[c, hi]),
+            flat(tr.y[c, lo], tr.y[c, hi]),
+            flat(tr.heading[c, lo], tr.heading[c, hi]),
+            flat(tr.v[c, lo], tr.v[c, hi]),
+            np.full(2 * n, ego_len, dtype=float),
+            np.full(2 * n, ego_wid, dtype=float),
+        )
+        opp = Track(
+            ego.t,
+            flat(self.x[r], self.x[r2]),
+            flat(self.y[r], self.y[r2]),
+            flat(self.h[r], self.h[r2]),
+            flat(self.v[r], self.v[r2]),
+            flat(self.size[r, 0], self.size[r2, 0]),
+            flat(self.size[r, 1], self.size[r2, 1]),
+        )
+        value = exact_values(ego, opp, self.ttc, self.d_safe)
+        va, vb = value[0::2], value[1::2]
+        touch = np.zeros(k_count, bool)
+        touch[c[(va >= 0) | (vb >= 0)]] = True
+        st = _Steps(ego, opp, np.arange(0, 2 * n, 2), self.ttc, self.d_safe)
+        _touching(st, c, va, vb, touch)
+        ok &= ~touch
+        return ok
+
+
+def _lower_int(st: _Steps, idx: np.ndarray, f: Array) -> Array:
+    """Int at fraction f of steps idx where the zones overlap, else a value between
+    -D and 0: -(a separating-axis gap) where one of the three cheap axes separates
+    the zones (a lower bound on D is all the Lipschitz bound needs), else -D exact."""
+    e1, e2 = st.zones(idx, f)
+    out = -gap_lower_bound(e1, e2)
+    near = np.flatnonzero(out >= 0)
+    if near.size:
+        r = exact_interaction(e1[near], e2[near])
+        out[near] = np.where(r.overlap, r.area, -r.distance)
+    return out
+
+
+def _touching(st: _Steps, cand: np.ndarray, fa: Array, fb: Array, touch: np.ndarray) -> None:
+    """Set touch[k] for every candidate k with a step where the zones touch.
+
+    Steps of candidates already touching are dropped; a piece is free when the
+    Lipschitz bound on its gap is positive; a piece whose midpoint overlaps is a
+    contact; a piece ``TIME_TOL`` wide still undecided counts as a contact (a
+    graze within ``L * TIME_TOL / 2``; conservative, as in ``continuous.py``).
+    Unlike the first-contact search there, no contact is timed."""
+    idx = np.arange(cand.size)
+    a, b = np.zeros(idx.size), np.ones(idx.size)
+    while idx.size:
+        w = b - a
+        open_ = ~touch[cand[idx]] & ((-fa - fb - st.lip[idx] * w) / 2 <= 0) & (st.h[idx] > 0)
+        idx, a, b, fa, fb, w = (z[open_] for z in (idx, a, b, fa, fb, w))
+        graze = (w * st.h[idx] <= TIME_TOL) | (idx.size > MAX_PIECES)
+        touch[cand[idx[graze]]] = True
+        idx, a, b, fa, fb = (z[~graze] for z in (idx, a, b, fa, fb))
+        if not idx.size:
+            break
+        m = 0.5 * (a + b)
+        fm = _lower_int(st, idx, m)
+        touch[cand[idx[fm >= 0]]] = True
+        idx = np.concatenate((idx, idx))
+        a, b = np.concatenate((a, m)), np.concatenate((m, b))
+        fa, fb = np.concatenate((fa, fm)), np.concatenate((fm, fb))
+
+
+def certify(
+    problem: PlanningProblem,
+    result: PSOResult,
+    settings: PSOSettings,
+    seeds: Array,
+    export: Callable[[Array], Any],
+) -> tuple[PSOResult, Evaluation, Certificate]:
+    """Certify the swarm's ``result`` between the planning steps (see the module).
+
+    export(position) -> the scenario with that plan as the ego track. Returns the
+    swarm's result with the returned plan as its best (``best_position``,
+    ``best_value``; the history is the swarm's own), the continuous evaluation of
+    that plan (``after``) and the :class:`Certificate`.
+    """
+    start = time.perf_counter()
+    after = evaluate(export(result.best_position))
+    sup, sup_t, other, contact_t = _worst(after)
+    sampled = _sampled_max(after)
+    swarm = (sup, contact_t, other)
+
+    def done(status, res, ev, q, source, check, rerun) -> tuple[PSOResult, Evaluation, Certificate]:
+        s, st, o, _ = _worst(ev)
+        cert = Certificate(
+            status, s, st, o, *swarm, float(q), float(result.best_value), source,
+            check, rerun, time.perf_counter() - start,
+        )  # fmt: skip
+        return res, ev, cert
+
+    if sup is None or sup < 0:
+        return done("certified", result, after, result.best_value, "swarm", 1, 0)
+    if sampled is not None and sampled >= 0:
+        return done("overlapping", result, after, result.best_value, "swarm", 1, 0)
+
+    check = ContactCheck(problem)
+    check.checked = 1
+    # 2. the swarm's history, ranked by Q: its contact-free plan of lowest Q
+    positions = np.concatenate([it.positions for it in result.history])
+    values = np.concatenate([it.values for it in result.history])
+    order = np.argsort(values, kind="stable")
+    order = order[np.isfinite(values[order])]
+    positions, values = positions[order], values[order]
+    found: tuple[float, Array, str] | None = None
+    begin, size = 0, CHUNK
+    while begin < len(positions) and found is None:
+        free = np.flatnonzero(check.free(positions[begin : begin + size]))
+        if free.size:
+            found = (float(values[begin + free[0]]), positions[begin + free[0]], "history")
+        begin, size = begin + size, 2 * size
+
+    # 3. the swarm again, with contacts between the steps penalised, seeded with that
+    # plan (not reported to callback: its iterations would read as the first swarm's)
+    rerun_evaluations = 0
+    xs, qs = np.zeros((0, problem.lower.size)), np.zeros(0)
+    if result.stop_reason != "cancelled":  # the user stopped the swarm: no re-run
+        seen: list[tuple[Array, Array]] = []
+        # each particle's best penalised value so far, as pso() keeps it: a candidate
+        # whose Q is not below it cannot become a personal (or the global) best, so
+        # whether it touches changes nothing and it is not checked
+        own_best = np.full(settings.particles, np.inf)
+
+        def penalised(x: Array) -> Array:
+            b = problem.evaluate(x)
+            free = np.zeros(len(x), bool)
+            maybe = np.flatnonzero((b.max_int < 0) & (b.q < own_best))
+            free[maybe] = check.free(x[maybe])  # the others touch at a sample anyway
+            seen.append((x[free], b.q[free]))
+            f = b.q + np.where(free, 0.0, CONTACT_PENALTY)
+            np.minimum(own_best, f, out=own_best)
+            return f
+
+        start_at = seeds if found is None else np.concatenate((found[1][None], seeds))
+        rerun_evaluations = pso(
+            penalised, problem.lower, problem.upper, settings, seeds=start_at
+        ).evaluations
+        xs = np.concatenate([x for x, _ in seen])
+        qs = np.concatenate([q for _, q in seen])
+
+    # the contact-free plans of lowest Q, verified by evaluate(continuous=True)
+    sources = ["rerun"] * qs.size
+    if found is not None:
+        xs, qs = np.concatenate((found[1][None], xs)), np.concatenate(([found[0]], qs))
+        sources = ["history"] + sources
+    for k in np.argsort(qs, kind="stable")[:VERIFY]:
+        ev = evaluate(export(xs[k]))
+        if _worst(ev)[0] is None or _worst(ev)[0] < 0:
+            best = replace(result, best_position=xs[k].copy(), best_value=float(qs[k]))
+            return done("replaced", best, ev, qs[k], sources[k], check.checked, rerun_evaluations)
+    return done(
+        "failed", result, after, result.best_value, "swarm", check.checked, rerun_evaluations
+    )
