@@ -25,6 +25,7 @@ import trajeval_viz as tv
 from . import camera
 from .panels.compare import ComparePanel
 from .panels.files import FilesPanel
+from .panels.live import LivePanel
 from .panels.optimize import OptimizePanel
 from .panels.parameters import ParametersPanel
 from .panels.readout import ReadoutPanel
@@ -40,8 +41,19 @@ READOUT_WIDTH = 480  # px, right
 class DebuggerApp:
     """A running debugger: viser server, scene and panels around one :class:`Session`."""
 
-    def __init__(self, session: Session, host: str = "127.0.0.1", port: int = 8080):
+    def __init__(
+        self,
+        session: Session,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        auto_reoptimize: bool | None = None,
+    ):
+        """``auto_reoptimize``: the Params tab's switch at start (None: on when the
+        scenario has a reference path, see panels/live.py)."""
         self.s = session
+        self.auto_reoptimize = (
+            session.scenario.path is not None if auto_reoptimize is None else auto_reoptimize
+        )
         self.server = viser.ViserServer(host=host, port=port, label="trajeval-viz", verbose=False)
         self.server.gui.configure_theme(
             control_width="large", dark_mode=False, show_logo=False, show_share_button=False
@@ -50,6 +62,7 @@ class DebuggerApp:
         self.closed = threading.Event()
         self.last_update_s = 0.0  # server-side time of the last recompute + push
         self.quiet = False  # set while controls are synced from the session
+        self.framed = None  # the ground box (lo, hi) the cameras were last put on
         self.scene = SceneView(self.server)
         self.scene.on_select = lambda _agent: self.refresh_time()
         gui = self.server.gui
@@ -71,6 +84,8 @@ class DebuggerApp:
         with tabs.add_tab("Scenario", icon="map"):
             self.scenario = ScenarioPanel(self)
         with tabs.add_tab("Params", icon="adjustments"):
+            with gui.add_folder("Live re-optimization"):
+                self.live = LivePanel(self)
             self.params = ParametersPanel(self)
         with tabs.add_tab("Optimize", icon="route"):
             self.optimize = OptimizePanel(self)
@@ -81,6 +96,7 @@ class DebuggerApp:
             self.compare,
             self.scenario,
             self.params,
+            self.live,
             self.optimize,
             self.files,
         )
@@ -198,6 +214,17 @@ class DebuggerApp:
         opponent) around ``t`` (default: now)."""
         lo, hi = camera.action_box(self.s, t, other)
         camera.frame(client, lo, hi)
+        self.framed = (lo, hi)
+
+    def keep_in_view(self) -> None:
+        """Re-frame every client when the ego has left the box last framed (after
+        a new optimized track replaced the one the camera was put on)."""
+        x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
+        if x is None:
+            return
+        lo, hi = self.framed if self.framed is not None else (None, None)
+        if lo is None or not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
+            self.frame_all_clients()
 
     def frame_all_clients(self, t: float | None = None, other: str | None = None) -> None:
         for c in self.clients:

@@ -486,3 +486,96 @@ def compare_legend(names: list[str]) -> str:
     styles = track_styles(names)
     keys = [swatch(c, html.escape(n), dash=d is not None) for n, (c, d) in styles.items()]
     return " ".join(keys) + ' <span class="tv-muted">· dashed grey: ±τ</span>'
+
+
+# the decision-vs-parameter strip: arrival and standing time (s, left), max Int (right)
+SWEEP_ARRIVAL, SWEEP_STAND, SWEEP_INT = OPTIMIZED, (100, 116, 139), (220, 38, 38)
+FLIP = "#111827"
+
+
+def sweep_plot(sw, current: float | None) -> dict:
+    """A :class:`~trajeval_viz.optimization.sweep.Sweep` against its parameter:
+    T_global and the standing time (s, left axis), max Int (arcsinh, right
+    axis); the values where the decision flips as open dots on T_global; the
+    current value as a cursor. Log-spaced sweeps are drawn on log10 of the value
+    with the values as tick labels. ``sw`` None: an empty strip."""
+    if sw is None or len(sw.values) < 2:
+        x, ys, log = np.array([0.0, 1.0]), [np.full(2, np.nan)] * 4, False
+        name = "parameter"
+    else:
+        v = np.asarray(sw.values, float)
+        log = bool(np.all(v > 0) and np.allclose(np.diff(np.log(v)), np.log(v[1] / v[0])))
+        x = np.log10(v) if log else v
+        flips = np.full(v.size, np.nan)
+        flips[sw.flips] = sw.t_global[sw.flips]
+        ys = [sw.t_global, sw.stop_s, flips, sw.max_int]
+        name = sw.name
+    at = current if current is not None else float(x[-1])
+    at = float(np.log10(at)) if log and at > 0 else float(at)
+    at = float(np.clip(at, x[0], x[-1]))
+    t_axis = [ys[0], ys[1]]
+    data = with_cursor(x, ys, at)
+    seconds_lo, seconds_hi = _y_range(t_axis)
+    int_scale_, int_ticks = int_scale([ys[3]])
+    axis_x = uplot.Axis(label=f"{name}{' (log)' if log else ''}", labelSize=18, size=36)
+    if log:
+        ticks = np.arange(np.floor(x[0]), np.ceil(x[-1]) + 1)
+        axis_x = uplot.Axis(
+            label=f"{name} (log)",
+            labelSize=18,
+            size=36,
+            splits=tuple(float(t) for t in ticks),
+            values=tuple(f"{10**t:g}" for t in ticks),
+        )
+    plain = uplot.Series_Points(show=False)
+    series = (
+        uplot.Series(label=name),
+        uplot.Series(label="T_global", stroke=hex_color(SWEEP_ARRIVAL), width=2.5, points=plain),
+        uplot.Series(
+            label="standing", stroke=hex_color(SWEEP_STAND), width=2, dash=(5, 3), points=plain
+        ),
+        _dots("flip", FLIP),
+        uplot.Series(
+            label="max Int", stroke=hex_color(SWEEP_INT), width=1.5, scale="int", points=plain
+        ),
+        uplot.Series(label="current", stroke=CURSOR, width=1.5, points=plain),
+    )
+    return {
+        "data": data,
+        "series": series,
+        "scales": {
+            "x": _x_scale(x),
+            "y": uplot.Scale(auto=False, range=(min(seconds_lo, 0.0), seconds_hi)),
+            "int": int_scale_,
+        },
+        "axes": (
+            axis_x,
+            uplot.Axis(label="time (s)", labelSize=18, size=44),
+            uplot.Axis(
+                scale="int",
+                side=1,
+                label="max Int",
+                labelSize=18,
+                size=Y_AXIS,
+                grid=uplot.Axis_Grid(show=False),
+                **int_ticks,
+            ),
+        ),
+        "legend": HIDDEN,
+        "padding": PADDING,
+    }
+
+
+def sweep_legend(sw) -> str:
+    """The strip's legend, and where the decision flips (or that it does not)."""
+    keys = " ".join(
+        (
+            swatch(SWEEP_ARRIVAL, "T_global (s)"),
+            swatch(SWEEP_STAND, "standing (s)", dash=True),
+            swatch(SWEEP_INT, "max Int (right)"),
+            '<span class="tv-key">○ flip</span>',
+        )
+    )
+    if sw is None:
+        return keys
+    return f"{keys}<br><b>{html.escape(sw.flip_text().capitalize())}</b>"

@@ -15,8 +15,10 @@ import numpy as np
 from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
+from trajeval_viz.decision import Decision, decision
 from trajeval_viz.evaluation import CANDIDATE, align
 from trajeval_viz.moments import Moment, jerk_noise_warning, missed_contact_warning, named_moments
+from trajeval_viz.optimization.warm import Archive
 from trajeval_viz.palette import RGB, opponent_colors
 from trajeval_viz.scenario import Scenario, scenario_from_dict, scenario_to_dict
 
@@ -49,6 +51,9 @@ class Session:
     noise_warning: str | None = None  # of the evaluation's jerks
     contact_warning: str | None = None  # contacts between the samples (continuous=True)
     colors: dict[str, RGB] = field(default_factory=dict)  # per opponent, stable per scenario
+    decision: Decision | None = None  # of the evaluation
+    run_note: str = ""  # how the shown optimization came about ("auto · warm start", ...)
+    archive: Archive = field(default_factory=Archive)  # every run's plans, to warm the next
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
     _noise_key: tuple = field(default=(), repr=False)
 
@@ -95,12 +100,14 @@ class Session:
         with self.lock:
             self.ego, self.opponents = ego, None
             self.optimization, self.shown, self.time_index = None, ORIGINAL, 0
+            self.archive = Archive()
             self.recompute()
 
-    def set_optimization(self, opt: tv.OptimizationResult | None) -> None:
-        """A finished optimization run, shown at once (None: forget it)."""
+    def set_optimization(self, opt: tv.OptimizationResult | None, note: str = "") -> None:
+        """A finished optimization run, shown at once (None: forget it); ``note``
+        says how it came about."""
         with self.lock:
-            self.optimization = opt
+            self.optimization, self.run_note = opt, note
             self.shown = OPTIMIZED if opt is not None else ORIGINAL
             self.recompute()
 
@@ -143,6 +150,7 @@ class Session:
             if set(self.colors) != set(self.scenario.ids) - {self.ego}:
                 self.colors = opponent_colors(self.scenario, self.ego)
             self.evaluation = ev
+            self.decision = decision(ev)
             self.moments = named_moments(ev)
             self.contact_warning = missed_contact_warning(ev)
             p = ev.params  # the warning depends on the ego track, smoothing and tau only
@@ -257,6 +265,7 @@ class Session:
             self.opponents = data.get("opponents")
             self.changes = dict(changes)
             self.optimization, self.shown = None, ORIGINAL
+            self.archive = Archive()
             ev = self.recompute()
             self.time_index = int(np.argmin(np.abs(ev.t - float(data.get("time", 0.0)))))
 

@@ -34,7 +34,12 @@ SIZES = ((1400, 900), (1920, 1080))
 
 @pytest.fixture()
 def app():
-    a = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
+    a = DebuggerApp(
+        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
     yield a
     a.close()
 

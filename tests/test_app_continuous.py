@@ -14,7 +14,7 @@ def app(tmp_path):
     _, _, _, data = slipping_scenario()
     path = tmp_path / "slip.json"
     path.write_text(json.dumps(data))
-    a = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
+    a = DebuggerApp(Session.open(path), host="127.0.0.1", port=0, auto_reoptimize=False)
     yield a
     a.close()
 

@@ -23,7 +23,12 @@ DATA = trajeval_viz.data.DATA_DIR
 
 @pytest.fixture()
 def app():
-    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
+    a = DebuggerApp(
+        Session.open(DATA / "intersection_yield.json"),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
     yield a
     a.close()
 
@@ -214,7 +219,9 @@ def test_a_failed_run_is_shown_as_failed(app, monkeypatch):
 def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
     short = tv.load_scenario(DATA / "intersection_yield.json").with_params(horizon=3.0)
     save_native(short, tmp_path / "short.json")
-    a = DebuggerApp(Session.open(tmp_path / "short.json"), host="127.0.0.1", port=0)
+    a = DebuggerApp(
+        Session.open(tmp_path / "short.json"), host="127.0.0.1", port=0, auto_reoptimize=False
+    )
     try:
         run_optimizer(a, particles=4, iterations=2)
         assert "the optimized track does not reach the goal" in a.optimize.result.content
@@ -267,7 +274,12 @@ def test_planner_outputs_are_kept_apart_and_checked_against_the_scenario(app):
 
 
 def test_compare_lists_every_candidate():
-    a = DebuggerApp(Session.open(DATA / "left_turn_profiles.json"), host="127.0.0.1", port=0)
+    a = DebuggerApp(
+        Session.open(DATA / "left_turn_profiles.json"),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
     try:
         for name in ("original (balanced)", "conservative", "assertive"):
             assert name in a.compare.table.content
@@ -417,7 +429,7 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
 
 @needs_av2
 def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
-    a = DebuggerApp(Session.open(AV2_SCENARIO), host="127.0.0.1", port=0)
+    a = DebuggerApp(Session.open(AV2_SCENARIO), host="127.0.0.1", port=0, auto_reoptimize=False)
     try:
         a.readout.slider.value = 5.0
         ev, k = a.s.evaluation, a.s.time_index
@@ -443,7 +455,7 @@ def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
 def test_several_opponents_from_the_command_line_are_one_choice():
     s = Session.open(AV2_SCENARIO, against=["139509", "139417"])
     assert [p.other for p in s.evaluation.pairs] == ["139509", "139417"]
-    a = DebuggerApp(s, host="127.0.0.1", port=0)
+    a = DebuggerApp(s, host="127.0.0.1", port=0, auto_reoptimize=False)
     try:
         assert a.scenario.opp_dd.value == "2 chosen: 139509, 139417"
         a.scenario.opp_dd.value = next(o for o in a.scenario.opp_dd.options if o.startswith("1395"))
@@ -491,7 +503,12 @@ def hand_app(tmp_path):
     from c; c 7.6 m from a (exact method)."""
     from hand import side_by_side, write
 
-    a = DebuggerApp(Session.open(write(tmp_path, side_by_side())), host="127.0.0.1", port=0)
+    a = DebuggerApp(
+        Session.open(write(tmp_path, side_by_side())),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
     yield a
     a.close()
 

@@ -44,7 +44,9 @@ def test_open_and_upload(tmp_path, name):
     (tmp_path / name).write_bytes(content)
     opened = Session.open(tmp_path / name)
     assert opened.ego == "3" and opened.evaluation.worst is not None
-    app = DebuggerApp(Session.open("intersection_yield"), host="127.0.0.1", port=0)
+    app = DebuggerApp(
+        Session.open("intersection_yield"), host="127.0.0.1", port=0, auto_reoptimize=False
+    )
     try:
         seen = []
         app.notify = lambda title, body, color="blue", client=None: seen.append((title, body))
@@ -59,7 +61,7 @@ def test_open_and_upload(tmp_path, name):
 
 @needs_waymo
 def test_open_the_waymo_sample():
-    app = DebuggerApp(Session.open(WAYMO), host="127.0.0.1", port=0)
+    app = DebuggerApp(Session.open(WAYMO), host="127.0.0.1", port=0, auto_reoptimize=False)
     try:
         assert app.s.ego == "2406" and len(app.s.scenario.agents) == 83
     finally:

@@ -168,9 +168,9 @@ def test_sweep_flips_where_the_order_changes(bundled, cold):
 def test_sweep_stops_when_cancelled(bundled):
     calls = []
 
-    def cancelled():
+    def cancelled():  # asked before each run and after each iteration
         calls.append(1)
-        return len(calls) > 1
+        return len(calls) > 5
 
     assert sweep(bundled, "w1", [1.0, 2.0, 3.0], cancelled=cancelled) is None
-    assert len(calls) == 2
+    assert len(calls) == 6  # the first run stopped at its 5th check

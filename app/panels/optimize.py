@@ -80,14 +80,38 @@ class OptimizePanel(Panel):
     def refresh(self) -> None:
         """Say so when the parameters changed since the shown run."""
         stale = self.s.stale_optimization()
+        auto = self.app.live.auto.value
         self.stale.content = (
             '<div class="tv-warn">⚠ Stale: the parameters changed since this run ('
             + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
             + "). The optimized track is re-scored under the new ones, not re-optimized: "
-            "press Optimize again.</div>"
+            + (
+                "auto re-optimization is on it (Params tab).</div>"
+                if auto
+                else "press Optimize again.</div>"
+            )
             if stale and self.state != "running"
             else ""
         )
+
+    def settings(self) -> dict:
+        """The swarm settings of the controls, as ``optimize()`` keywords."""
+        return {
+            "particles": int(self.particles.value),
+            "iterations": int(self.iterations.value),
+            "seed": int(self.seed.value),
+            "inertia": (float(self.inertia0.value), float(self.inertia1.value)),
+            "cognitive": float(self.cognitive.value),
+            "social": float(self.social.value),
+        }
+
+    def show_run(self, res: tv.OptimizationResult, note: str) -> None:
+        """Show a run made elsewhere (auto re-optimization) as this tab's result."""
+        if self._thread is not None and self._thread.is_alive():
+            return  # a run of this tab is in progress: its own result follows
+        self._best = [it.best_value for it in res.history]
+        self.conv_plot.visible = True
+        self._show_result(res, note)
 
     def sync(self) -> None:
         """A new scenario or ego: the last run's results no longer apply."""
@@ -154,13 +178,8 @@ class OptimizePanel(Panel):
         try:
             res = tv.optimize(
                 replace(self.s.scenario, ego=self.s.ego),
-                particles=int(self.particles.value),
-                iterations=iterations,
-                seed=int(self.seed.value),
-                inertia=(float(self.inertia0.value), float(self.inertia1.value)),
-                cognitive=float(self.cognitive.value),
-                social=float(self.social.value),
                 callback=progress,
+                **self.settings(),
                 **self.s.changes,
             )
         except Exception as err:  # noqa: BLE001 - report, keep serving
@@ -168,13 +187,14 @@ class OptimizePanel(Panel):
             self._show("failed", html.escape(f"{type(err).__name__}: {err}"))
             self.progress.value = 100.0
             return
-        self.s.set_optimization(res)
+        self.s.archive.add(res)
+        self.s.set_optimization(res, "Optimize button")
         self.app.recompute()
         self.app.frame_all_clients()  # on the optimized ego, wherever it is now
         self.app.compare.update()
         self._show_result(res)
 
-    def _show_result(self, res: tv.OptimizationResult) -> None:
+    def _show_result(self, res: tv.OptimizationResult, note: str = "") -> None:
         d = res.to_dict()
         ran = len(res.history) - 1
         self.progress.value = 100.0 * ran / max(res.iterations, 1)
@@ -204,7 +224,8 @@ class OptimizePanel(Panel):
             )
         else:
             self.progress.value = 100.0
-            self._show("done", f"{html.escape(res.stopped())}. {facts}")
+            by = f"{html.escape(note)}: " if note else ""
+            self._show("done", f"{by}{html.escape(res.stopped())}. {facts}")
         self.result.content = (
             (f'<div class="tv-warn">⚠ {html.escape(warning)}</div>' if warning else "")
             + f'<div class="tv-explain">{html.escape(res.describe())}</div>'

@@ -13,6 +13,11 @@ class ParametersPanel(Panel):
     def __init__(self, app):
         super().__init__(app)
         gui = self.gui
+        with gui.add_folder("Weights and comfort"):
+            self.w1 = gui.add_number("w1 (time)", 1.0, min=0.0, max=1e6, step=0.1)
+            self.w2 = gui.add_number("w2 (safety)", 1.0, min=0.0, max=1e6, step=0.1)
+            self.tau_long = gui.add_number("τ_long (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
+            self.tau_lat = gui.add_number("τ_lat (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
         with gui.add_folder("Safety zone and geometry"):
             self.ttc = gui.add_slider("TTC threshold (s)", 0.0, 5.0, 0.1, 1.5)
             self.d_safe = gui.add_slider("d_safe (m)", 0.0, 3.0, 0.05, 0.5)
@@ -29,11 +34,6 @@ class ParametersPanel(Panel):
                 False,
                 hint="exact contact and sup Int between the time samples (docs/metrics.md)",
             )
-        with gui.add_folder("Weights and comfort"):
-            self.w1 = gui.add_number("w1 (time)", 1.0, min=0.0, max=1e6, step=0.1)
-            self.w2 = gui.add_number("w2 (safety)", 1.0, min=0.0, max=1e6, step=0.1)
-            self.tau_long = gui.add_number("τ_long (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
-            self.tau_lat = gui.add_number("τ_lat (m/s³)", 0.9, min=0.0, max=20.0, step=0.05)
         with gui.add_folder("Shaping β and ψ", expand_by_default=False):
             self.beta_m = gui.add_number("β M", 1.0, min=0.01, max=100.0, step=0.1)
             self.beta_p = gui.add_number("β p", 5.0, min=0.01, max=100.0, step=0.1)
@@ -108,6 +108,7 @@ class ParametersPanel(Panel):
         }
 
     def _on_change(self, _event) -> None:
-        self.s.changes = self.changes()
+        before, self.s.changes = self.s.params, self.changes()
         self.app.recompute()
         self.app.compare.worker.request()  # the Compare tab follows in the background
+        self.app.live.changed(set(self.s.changed_params(since=before)))

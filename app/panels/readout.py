@@ -160,8 +160,9 @@ class ReadoutPanel(Panel):
             opponents = ", ".join(id_html(o) for o in s.opponents)
         ego = "the ego" if s.ego == "ego" else f"ego <b>{id_html(s.ego)}</b>"
         opt = s.optimization
-        run = (  # which optimization run: seed, particles × iterations run
-            f" (seed {opt.seed}, {opt.particles}×{opt.iterations_run})"
+        run = (  # which optimization run: how it came about, seed, particles × iterations run
+            f" ({html.escape(s.run_note + ', ' if s.run_note else '')}seed {opt.seed}, "
+            f"{opt.particles}×{opt.iterations_run})"
             if opt is not None and s.shown == "optimized"
             else ""
         )
@@ -182,12 +183,18 @@ class ReadoutPanel(Panel):
             if stale
             else ""
         )
+        decided = (
+            '<br><span class="tv-decision"><b>Decision:</b> '
+            f"{html.escape(s.decision.sentence())}</span>"
+            if s.decision is not None and ev.pairs
+            else ""
+        )
         return (
             f'<div class="tv-state"><b>{id_html(s.scenario.name, 30)}</b> · {ego} vs '
             f"{opponents}<br>showing the "
             f'<span class="tv-badge" style="background:{color}">{html.escape(s.shown)}</span> '
             f"track{run} ({seconds(float(ev.t[0]))}–{seconds(float(ev.t[-1]))}) · ",
-            f"{params}{warning}</div>",
+            f"{decided}{params}{warning}</div>",
         )
 
     def _metrics_html(self) -> str:

@@ -22,4 +22,10 @@ CSS = """<style>
 .tv-explain{font-size:12.5px;line-height:1.4}
 .tv-warn{color:#92400e;background:#fef3c7;padding:2px 5px;border-radius:4px}
 .tv-status{font-size:13px;padding:3px 6px;border-radius:6px}
+.tv-decision{color:#4c1d95}
+.tv-live{font-size:12px;line-height:1.4;padding:2px 6px;border-radius:6px;background:#f3f4f6;
+  color:#374151}
+.tv-live-running{background:#dbeafe;color:#1e3a8a}
+.tv-live-done{background:#dcfce7;color:#14532d}
+.tv-live-failed{background:#fee2e2;color:#7f1d1d}
 </style>"""

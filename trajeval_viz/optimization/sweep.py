@@ -18,6 +18,7 @@ from ..decision import Decision, decision
 from ..safety.zone import Array
 from ..scenario.model import Scenario
 from .optimize import OptimizationResult
+from .pso import Cancelled, Iteration
 from .warm import Archive, reoptimize
 
 SWEEP_POINTS = 12
@@ -107,15 +108,23 @@ def sweep(
 ) -> Sweep | None:
     """Warm runs of ``scenario`` at ``name = value`` for every value (with the
     other overrides ``params``), chained through ``archive`` (a copy is not
-    made: the sweep's plans warm later runs too). Returns None when
-    ``cancelled()`` turns true between two runs."""
+    made: the sweep's plans warm later runs too). Returns None as soon as
+    ``cancelled()`` turns true (it is asked after every swarm iteration)."""
     archive = archive if archive is not None else Archive()
+
+    def check(_iteration: Iteration) -> None:
+        if cancelled is not None and cancelled():
+            raise Cancelled
+
     results = []
     for value in values:
         if cancelled is not None and cancelled():
             return None
         at = params | {name: value}
-        results.append(reoptimize(scenario, archive, particles=particles, **at))
+        result = reoptimize(scenario, archive, particles=particles, callback=check, **at)
+        if result.stop_reason == "cancelled":
+            return None
+        results.append(result)
     return Sweep(
         name,
         np.asarray(values, float),

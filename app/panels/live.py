@@ -1,0 +1,226 @@
+"""Live re-optimization (top of the Params tab): after every parameter change the
+optimized decision follows, and a strip shows the decision against the
+parameter being dragged.
+
+On a change, in the background: a warm run (optimization/warm.py) from every
+plan found so far, shown as soon as it is done; then a cold run with the
+Optimize tab's settings, shown if it is better (so the settled result is never
+worse than pressing Optimize); then a sweep of the dragged parameter (12 warm
+runs) for the strip. A newer change cancels all of it within one swarm
+iteration.
+"""
+
+from __future__ import annotations
+
+import html
+import sys
+import threading
+import time
+import traceback
+from dataclasses import replace
+
+import numpy as np
+
+import trajeval_viz as tv
+from trajeval_viz.optimization import Cancelled
+from trajeval_viz.optimization.sweep import Sweep, sweep, sweep_values
+from trajeval_viz.optimization.warm import reoptimize
+
+from .. import plots
+from ..fmt import num
+from . import Panel
+
+DEFAULT_SWEPT = "w1"
+STRIP_HEIGHT = 130  # px
+
+
+class Superseded(Exception):
+    """A newer change arrived: drop this round's remaining work."""
+
+
+class LivePanel(Panel):
+    def __init__(self, app):
+        super().__init__(app)
+        gui = self.gui
+        self.auto = gui.add_checkbox(
+            "Auto re-optimize",
+            app.auto_reoptimize,
+            hint="after every change: a warm re-optimization, then a cold run, then the sweep",
+        )
+        self.status = gui.add_html("")
+        self.title = gui.add_html("")
+        self.strip = gui.add_uplot(**plots.sweep_plot(None, None), height=STRIP_HEIGHT)
+        self.legend = gui.add_html("")
+        self.swept = DEFAULT_SWEPT
+        self.sweep: Sweep | None = None
+        self.timings: dict[str, float] = {}  # s from the change: warm, cold, sweep
+        self.idle = threading.Event()
+        self.idle.set()
+        self._generation = 0
+        self._due = threading.Event()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self.auto.on_update(app.guarded(self._on_auto))
+        self._say("idle", "")
+        self._draw()
+
+    # --- hooks ---------------------------------------------------------------
+
+    def start(self) -> None:
+        self._thread.start()
+        self.request()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._generation += 1
+        self._due.set()
+        self._thread.join(timeout=30)
+
+    def sync(self) -> None:
+        """A new scenario or ego: forget the strip, re-optimize from scratch."""
+        self._generation += 1
+        self.sweep = None
+        self._draw()
+
+    def changed(self, names: set[str]) -> None:
+        """Parameters ``names`` changed: sweep the one being dragged, re-optimize."""
+        sweepable = sorted(n for n in names if isinstance(getattr(self.s.params, n, None), float))
+        if sweepable:
+            self.swept = sweepable[0]
+        self.request()
+
+    def request(self) -> None:
+        """Start a new round (cancelling the running one) if auto is on."""
+        self._generation += 1
+        if self.auto.value:
+            self.idle.clear()
+            self._due.set()
+        else:
+            self._say("off", "")
+
+    def wait(self, timeout: float = 60.0) -> bool:
+        """Until the round in flight (warm, cold, sweep) is done (tests, benchmarks)."""
+        return self.idle.wait(timeout)
+
+    # --- the round -------------------------------------------------------------
+
+    def _on_auto(self, _event) -> None:
+        self.request()
+
+    def _loop(self) -> None:
+        while not self._stop.is_set():
+            self._due.wait()
+            if self._stop.is_set():
+                return
+            self._due.clear()
+            generation = self._generation
+            try:
+                self._round(generation)
+            except Superseded:
+                continue
+            except tv.ScenarioError as err:
+                self._say("failed", f"cannot re-optimize: {err}")
+            except Exception as err:  # noqa: BLE001 - report, keep serving
+                traceback.print_exc(file=sys.stderr)
+                self._say("failed", f"{type(err).__name__}: {err}")
+            if generation == self._generation:
+                self.idle.set()
+
+    def _round(self, generation: int) -> None:
+        s, opt_tab = self.s, self.app.optimize
+        start = time.perf_counter()
+        self.timings = {}
+
+        def current(_iteration=None) -> None:
+            if generation != self._generation or self._stop.is_set():
+                raise Cancelled
+
+        def live() -> bool:
+            return generation == self._generation and not self._stop.is_set()
+
+        with s.lock:
+            scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
+        self._say("running", "Warm re-optimization…")
+        warm = reoptimize(scenario, s.archive, callback=current, **changes)
+        if not live():
+            raise Superseded
+        self._publish(warm, "auto · warm start", generation)
+        self.timings["warm"] = time.perf_counter() - start
+        self._say(
+            "running", f"Warm start shown {self.timings['warm']:.2f} s after the change · cold run…"
+        )
+        settings = opt_tab.settings()
+        cold = tv.optimize(scenario, callback=current, **settings, **changes)
+        if not live():
+            raise Superseded
+        s.archive.add(cold)
+        better = cold.pso.best_value < warm.pso.best_value
+        if better:
+            self._publish(cold, "auto · cold run", generation)
+        self.timings["cold"] = time.perf_counter() - start
+        best = cold if better else warm
+        other = warm if better else cold
+        settled = (
+            f"Settled on the {'cold' if better else 'warm'} run: Q {num(best.pso.best_value)} "
+            f"({'warm' if better else 'cold'} {num(other.pso.best_value)}), "
+            f"{self.timings['cold']:.2f} s after the change"
+        )
+        self._say("running", f"{settled} · sweeping {self.swept}…")
+        current_value = float(getattr(s.params, self.swept))
+        values = sweep_values(self.swept, current_value)
+        result = sweep(
+            scenario, self.swept, values, s.archive, cancelled=lambda: not live(), **changes
+        )
+        if result is None or not live():
+            raise Superseded
+        self.sweep = result
+        self.timings["sweep"] = time.perf_counter() - start
+        self._draw()
+        swept_s = self.timings["sweep"] - self.timings["cold"]
+        self._say("done", f"{settled} · {self.swept} swept in {swept_s:.2f} s")
+
+    def _publish(self, result: tv.OptimizationResult, note: str, generation: int) -> None:
+        """Show ``result`` as the optimized track, unless a newer change came. The
+        first optimized track shown is framed at its worst moment; later ones keep
+        the time the user chose, and the camera unless the ego left its view."""
+        with self.s.lock:
+            if generation != self._generation:
+                raise Superseded
+            first = self.s.optimization is None
+            self.s.set_optimization(result, note)
+            worst = self.s.evaluation.worst
+            if first and worst is not None:
+                self.s.time_index = int(np.argmin(np.abs(self.s.t - worst.t_max_int)))
+        self.app.recompute()
+        if first:
+            self.app.frame_all_clients()
+        else:
+            self.app.keep_in_view()
+        self.app.optimize.show_run(result, note)
+        self.app.compare.worker.request()
+
+    # --- view ------------------------------------------------------------------
+
+    def _say(self, state: str, text: str) -> None:
+        words = {
+            "idle": "waiting for a change",
+            "off": "off: press Optimize (Optimize tab) to re-optimize",
+            "running": "",
+            "done": "",
+            "failed": "",
+        }
+        body = html.escape(text or words[state])
+        self.status.content = f'<div class="tv-live tv-live-{state}">{body}</div>'
+
+    def _draw(self) -> None:
+        sw = self.sweep
+        current = float(getattr(self.s.params, sw.name)) if sw is not None else None
+        plots.apply(self.strip, plots.sweep_plot(sw, current))
+        self.title.content = (
+            f'<div class="tv-plot-legend"><b>Decision vs {html.escape(sw.name)}</b>: one warm '
+            "run per value, the other parameters as set</div>"
+            if sw is not None
+            else '<div class="tv-plot-legend"><b>Decision vs parameter</b>: drawn after '
+            "the first re-optimization</div>"
+        )
+        self.legend.content = f'<div class="tv-plot-legend">{plots.sweep_legend(sw)}</div>'

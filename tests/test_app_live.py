@@ -1,0 +1,95 @@
+"""Live re-optimization in the debugger (app/panels/live.py), driven from Python:
+after a parameter change the optimized decision follows in the background."""
+
+import time
+
+import pytest
+import trajeval_viz.data
+from trajeval_viz_app import DebuggerApp, Session
+
+import trajeval_viz as tv
+
+DATA = trajeval_viz.data.DATA_DIR
+
+
+@pytest.fixture()
+def app():
+    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
+    yield a
+    a.close()
+
+
+def settle(app, timeout=120.0):
+    assert app.live.wait(timeout), "the live round did not finish"
+
+
+def test_on_by_default_with_a_path_and_the_first_round_shows_a_decision(app):
+    assert app.live.auto.value  # the bundled scenario has a reference path
+    settle(app)
+    s = app.s
+    assert s.optimization is not None and s.shown == "optimized"
+    assert s.run_note in ("auto · warm start", "auto · cold run")
+    assert "Decision:" in app.readout.state.content
+    assert "Yields to opponent" in app.readout.state.content
+    # the settled run is never worse than pressing Optimize with the tab's settings
+    cold = tv.optimize(s.scenario, **app.optimize.settings(), **s.changes)
+    assert s.optimization.pso.best_value <= cold.pso.best_value + 1e-9
+    # the strip: 12 values of w1, and what the decision does over them
+    sw = app.live.sweep
+    assert sw is not None and sw.name == "w1" and len(sw.values) == 12
+    assert len(app.live.strip.data[0]) == 12 + 2  # + the cursor's two samples
+    assert "Decision vs w1" in app.live.title.content
+    assert "Settled on the" in app.live.status.content
+    assert set(app.live.timings) == {"warm", "cold", "sweep"}
+
+
+def test_a_weight_change_moves_the_decision_and_the_strip_sweeps_the_dragged_parameter(app):
+    settle(app)
+    with app.muted():  # two controls at once, one change
+        app.params.w1.value = 100.0
+    app.params.ttc.value = 1.0
+    settle(app)
+    s = app.s
+    assert s.optimization.problem.params.w1 == 100.0
+    assert s.optimization.problem.params.ttc_th == 1.0
+    assert s.decision.first == "ego"
+    assert "Goes before opponent" in app.readout.state.content
+    assert app.live.sweep.name == "ttc_th"  # the parameter changed last
+    assert not s.stale_optimization()
+
+
+def test_a_newer_change_cancels_the_round_in_flight(app):
+    settle(app)
+    app.params.w1.value = 5.0
+    time.sleep(0.05)  # the round for w1 = 5 is running
+    app.params.w1.value = 0.3
+    settle(app)
+    assert app.s.optimization.problem.params.w1 == 0.3
+    assert app.live.sweep.name == "w1"
+    assert all(
+        r.after.params.w1 == v
+        for r, v in zip(app.live.sweep.results, app.live.sweep.values, strict=True)
+    )
+
+
+def test_switched_off_nothing_runs_and_the_stale_warning_says_press_optimize(app):
+    settle(app)
+    app.live.auto.value = False
+    shown = app.s.optimization
+    app.params.ttc.value = 2.5
+    time.sleep(0.3)
+    assert app.s.optimization is shown
+    assert "press Optimize again" in app.optimize.stale.content
+    assert "off" in app.live.status.content
+    app.live.auto.value = True  # on again: it catches up with the change
+    settle(app)
+    assert app.s.optimization.problem.params.ttc_th == 2.5
+
+
+def test_off_by_default_without_a_path(tmp_path):
+    a = DebuggerApp(Session.open(DATA / "straight_road.json"), host="127.0.0.1", port=0)
+    try:
+        assert a.s.scenario.path is None and not a.live.auto.value
+        assert a.s.optimization is None
+    finally:
+        a.close()
