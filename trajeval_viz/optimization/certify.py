@@ -57,7 +57,7 @@ from typing import Any
 import numpy as np
 
 from ..evaluation import Evaluation, align, evaluate
-from ..safety.bounds import gap_lower_bound
+from ..safety.bounds import gap_lower_bound, refined_upper_bound
 from ..safety.continuous import MAX_PIECES, TIME_TOL, Track, _Steps, exact_values
 from ..safety.exact import exact_interaction
 from ..safety.zone import Array
@@ -67,6 +67,7 @@ from .pso import PSOResult, PSOSettings, pso
 STATUSES = ("certified", "replaced", "overlapping", "failed")
 CHUNK = 64  # plans of the history checked per batch (doubling)
 VERIFY = 3  # at most this many contact-free plans are verified with evaluate()
+SPLIT = 4  # parts a piece is cut into per level of the contact search
 CONTACT_PENALTY = 1e6  # added to Q in the re-run for a plan that touches (samples included)
 
 
@@ -294,11 +295,16 @@ class ContactCheck:
 
 def _lower_int(st: _Steps, idx: np.ndarray, f: Array) -> Array:
     """Int at fraction f of steps idx where the zones overlap, else a value between
-    -D and 0: -(a separating-axis gap) where one of the three cheap axes separates
-    the zones (a lower bound on D is all the Lipschitz bound needs), else -D exact."""
+    -D and 0: ``-F``, F > 0 a separating-axis gap (three cheap axes, then a few
+    Newton steps on the best, :mod:`~trajeval_viz.safety.bounds`), where one
+    separates them (a lower bound on D is all the Lipschitz bound needs), else the
+    exact Int."""
     e1, e2 = st.zones(idx, f)
     out = -gap_lower_bound(e1, e2)
     near = np.flatnonzero(out >= 0)
+    if near.size:
+        out[near] = np.minimum(refined_upper_bound(e1[near], e2[near]), 0.0)
+        near = near[out[near] >= 0]
     if near.size:
         r = exact_interaction(e1[near], e2[near])
         out[near] = np.where(r.overlap, r.area, -r.distance)
@@ -309,9 +315,10 @@ def _touching(st: _Steps, cand: np.ndarray, fa: Array, fb: Array, touch: np.ndar
     """Set touch[k] for every candidate k with a step where the zones touch.
 
     Steps of candidates already touching are dropped; a piece is free when the
-    Lipschitz bound on its gap is positive; a piece whose midpoint overlaps is a
-    contact; a piece ``TIME_TOL`` wide still undecided counts as a contact (a
-    graze within ``L * TIME_TOL / 2``; conservative, as in ``continuous.py``).
+    Lipschitz bound on its gap is positive, else cut into ``SPLIT`` parts; an
+    inner point that overlaps is a contact; a piece ``TIME_TOL`` wide still
+    undecided counts as a contact (a graze within ``L * TIME_TOL / 2``;
+    conservative, as in ``continuous.py``).
     Unlike the first-contact search there, no contact is timed."""
     idx = np.arange(cand.size)
     a, b = np.zeros(idx.size), np.ones(idx.size)
@@ -324,12 +331,15 @@ def _touching(st: _Steps, cand: np.ndarray, fa: Array, fb: Array, touch: np.ndar
         idx, a, b, fa, fb = (z[~graze] for z in (idx, a, b, fa, fb))
         if not idx.size:
             break
-        m = 0.5 * (a + b)
-        fm = _lower_int(st, idx, m)
-        touch[cand[idx[fm >= 0]]] = True
-        idx = np.concatenate((idx, idx))
-        a, b = np.concatenate((a, m)), np.concatenate((m, b))
-        fa, fb = np.concatenate((fa, fm)), np.concatenate((fm, fb))
+        # SPLIT equal parts, their inner points evaluated in one batch
+        j = np.arange(1, SPLIT)[:, None] / SPLIT
+        m = a + j * (b - a)  # (SPLIT - 1, n)
+        fm = _lower_int(st, np.tile(idx, SPLIT - 1), m.ravel()).reshape(m.shape)
+        touch[cand[np.tile(idx, SPLIT - 1)[fm.ravel() >= 0]]] = True
+        ends, values = np.vstack((a, m, b)), np.vstack((fa, fm, fb))
+        idx = np.tile(idx, SPLIT)
+        a, b = ends[:-1].ravel(), ends[1:].ravel()
+        fa, fb = values[:-1].ravel(), values[1:].ravel()
 
 
 def certify(
