@@ -36,28 +36,28 @@ class ReferencePath:
         self._spline = CubicSpline(np.interp(chord, fine, arc), pts, bc_type="natural")
         self.points = pts
         self.length = float(self._spline.x[-1])
-        # the pieces' coefficients as one table (K-1, 4, 2), highest power first, for
-        # evaluate(): one gather per call instead of scipy's per-call set-up
+        # the pieces' coefficients as one table (4, 2, K-1): power (highest first),
+        # coordinate, piece, for _evaluate(): one gather per call, no scipy set-up
         self._breaks = np.ascontiguousarray(self._spline.x)
-        self._table = np.ascontiguousarray(np.moveaxis(self._spline.c, 0, 1))
+        self._table = np.ascontiguousarray(np.moveaxis(self._spline.c, 1, 2))
 
     def pose(self, s: ArrayLike) -> tuple[Array, Array, Array]:
         """x, y (m) and heading (rad, in (-pi, pi]) at arc lengths ``s`` (m, clipped
         to [0, length]); every output has the shape of s."""
         p, d = self._evaluate(self._clip(s))
-        return p[..., 0], p[..., 1], np.arctan2(d[..., 1], d[..., 0])
+        return p[0], p[1], np.arctan2(d[1], d[0])
 
     def _evaluate(self, s: Array) -> tuple[Array, Array]:
         """The spline and its first derivative at ``s`` (within [0, length]), each
-        ``(*s.shape, 2)``: the piece by a binary search of the breaks, then the
-        power sums in the order scipy's PPoly evaluates them, so the values are
-        those of ``self._spline(s)`` and ``self._spline(s, 1)`` to the last bit."""
-        piece = np.searchsorted(self._breaks, s, side="right") - 1
-        np.clip(piece, 0, self._breaks.size - 2, out=piece)
-        c = self._table[piece]  # (..., 4, 2)
-        h = (s - self._breaks[piece])[..., None]
+        ``(2, *s.shape)`` (x, y first): the piece by a binary search of the breaks,
+        then the power sums in the order scipy's PPoly evaluates them, so the values
+        are those of ``self._spline(s)`` and ``self._spline(s, 1)`` to the last bit."""
+        piece = np.clip(
+            np.searchsorted(self._breaks, s, side="right") - 1, 0, self._breaks.size - 2
+        )
+        c0, c1, c2, c3 = np.take(self._table, piece, axis=2)  # each (2, *s.shape)
+        h = s - self._breaks[piece]
         h2 = h * h
-        c0, c1, c2, c3 = c[..., 0, :], c[..., 1, :], c[..., 2, :], c[..., 3, :]
         p = c3 + c2 * h + c1 * h2 + c0 * (h2 * h)
         d = c2 + c1 * h * 2.0 + c0 * h2 * 3.0
         return p, d

@@ -27,7 +27,7 @@ from ..efficiency import travel_time
 from ..evaluation import CANDIDATE, align
 from ..objective import Objective, objective, psi
 from ..path import ReferencePath
-from ..safety.interaction import max_interaction, may_beat
+from ..safety.interaction import bounded_max, may_beat, pair_values
 from ..safety.shaping import beta
 from ..safety.zone import Array, Ellipse, safety_zone
 from ..scenario.errors import ScenarioError
@@ -115,6 +115,8 @@ class PlanningProblem:
         aligned = [self._aligned(o) for o in self.opponents]
         self._opp_step = np.concatenate([st for st, _ in aligned] + [np.zeros(0, np.int64)])
         self._opp = Ellipse.concatenate([z for _, z in aligned])
+        self._opp.trig()  # once per problem; indexing carries it to every pair batch
+        self._opp_reach = np.maximum(self._opp.rx, self._opp.ry)
 
     def _aligned(self, other: Agent) -> tuple[np.ndarray, Ellipse]:
         """Opponent zones on the planning grid (times relative to the ego's start)."""
@@ -148,44 +150,76 @@ class PlanningProblem:
 
         At one step all candidates' zones lie in one circle; its gap to an
         opponent zone's circumscribed circle bounds Int for every candidate at
-        once. The opponent steps nearest that circle are evaluated first; the
-        others only for the candidates whose maximum they could still exceed.
+        once. The opponent steps nearest that circle come first, as a dense
+        (candidates x steps) block: each candidate's pair of nearest circles
+        gives a first maximum. Then every other pair whose bound could still
+        beat it, near or far, goes through the separating-axis bounds of
+        :func:`~..safety.interaction.bounded_max` in one batch.
         """
         p = self.params
+        best = np.full(tr.x.shape[0], -np.inf)
         rows = np.flatnonzero(self._opp_step < tr.t.size)
+        if rows.size == 0:
+            return best
         k = self._opp_step[rows]
-        reach = np.maximum(self.length / 2 + p.ttc_th * tr.v, self.width / 2 + p.d_safe)
+        # the ego zones' semi-axes, as safety_zone computes them
+        rx = self.length / 2.0 + p.ttc_th * tr.v
+        ry = self.width / 2.0 + p.d_safe
+        reach = np.maximum(rx, ry)  # circumscribed radius (P, n)
         cx, cy = tr.x.mean(axis=0), tr.y.mean(axis=0)
         spread = np.max(np.hypot(tr.x - cx, tr.y - cy) + reach, axis=0)  # (n,)
-        o = self._opp[rows]
-        gap = np.hypot(o.cx - cx[k], o.cy - cy[k]) - np.maximum(o.rx, o.ry) - spread[k]
-        near = gap <= (max(np.min(gap), 0.0) if gap.size else 0.0)  # touching, or the nearest
-        best = self._pairs_max(tr, before_goal[:, k[near]], rows[near])
-        far = ~near
-        could = before_goal[:, k[far]] & may_beat(-gap[far], best[:, None])
-        return self._pairs_max(tr, could, rows[far], best)
+        o = self._opp
+        ocx, ocy, orad = o.cx[rows], o.cy[rows], self._opp_reach[rows]
+        gap = np.hypot(ocx - cx[k], ocy - cy[k]) - orad - spread[k]
+        near = gap <= max(np.min(gap), 0.0)  # touching, or the nearest
+        rn, kn = rows[near], k[near]
+        use = before_goal[:, kn]
+        circles = np.hypot(ocx[near] - tr.x[:, kn], ocy[near] - tr.y[:, kn])
+        circles -= reach[:, kn]
+        circles -= orad[near]  # bounds.circle_gap of every pair of the block
+        circles[~use] = np.inf
+        first = (circles == circles.min(axis=1, keepdims=True)) & use  # ties all count
+        pi, j = np.nonzero(first)
+        np.maximum.at(best, pi, self._pair_values(tr, rx, ry, pi, kn[j], rn[j]))
 
-    def _pairs_max(
-        self, tr: Track, use: np.ndarray, rows: np.ndarray, at_least: Array | None = None
-    ) -> Array:
-        """max_interaction over the (candidate, opponent row) pairs where ``use``
-        (P, R) is set, for the opponent rows ``rows`` (R,)."""
-        p = self.params
-        pi, j = np.nonzero(use)
-        row = rows[j]
-        cols = self._opp_step[row]
-        ego = safety_zone(
-            tr.x[pi, cols],
-            tr.y[pi, cols],
-            tr.heading[pi, cols],
-            tr.v[pi, cols],
-            self.length,
-            self.width,
-            p.ttc_th,
-            p.d_safe,
+        coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
+        pi, j = np.nonzero(use & ~first & may_beat(coarse, best[:, None]))
+        row, col = rn[j], kn[j]
+        far = ~near
+        if far.any():
+            fp, fj = np.nonzero(before_goal[:, k[far]] & may_beat(-gap[far], best[:, None]))
+            if fp.size:
+                frow, fcol = rows[far][fj], k[far][fj]
+                c = np.hypot(o.cx[frow] - tr.x[fp, fcol], o.cy[frow] - tr.y[fp, fcol])
+                c -= reach[fp, fcol]
+                c -= self._opp_reach[frow]
+                keep = may_beat(np.where(c > 0, -c, np.inf), best[fp])
+                pi = np.concatenate((pi, fp[keep]))
+                row = np.concatenate((row, frow[keep]))
+                col = np.concatenate((col, fcol[keep]))
+        if pi.size:
+            bounded_max(best, pi, self._ego_zones(tr, rx, ry, pi, col), o[row], p.samples, p.method)
+        return best
+
+    def _ego_zones(self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):
+        """The ego zones of candidates ``pi`` at grid steps ``cols``, flat (B,)."""
+        return Ellipse._derived(
+            (
+                tr.x[pi, cols],
+                tr.y[pi, cols],
+                rx[pi, cols],
+                np.full(pi.size, ry),
+                tr.heading[pi, cols],
+            )
         )
-        return max_interaction(
-            ego, self._opp[row], pi, len(use), p.samples, p.method, at_least=at_least
+
+    def _pair_values(
+        self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray, rows: np.ndarray
+    ) -> Array:
+        """Int of the pairs (candidate pi at step cols, opponent row rows), flat."""
+        p = self.params
+        return pair_values(
+            self._ego_zones(tr, rx, ry, pi, cols), self._opp[rows], p.samples, p.method
         )
 
     def _columns(self, v: Array, s: Array) -> int:

@@ -54,6 +54,24 @@ def interaction_upper_bound(e1: Ellipse, e2: Ellipse) -> Array:
     return bound
 
 
+def centre_line_gap(e1: Ellipse, e2: Ellipse) -> Array:
+    """The gap (m) between the ellipses' boundaries along their centre line,
+    ``|c2 - c1| - rho1(u) - rho2(u)`` with rho the radius in direction u. Not a
+    bound (it can exceed the distance, and the published D is neither above nor
+    below it), but cheap and close to the published D: an *estimate* that
+    orders which pairs to evaluate first."""
+    (c1, s1), (c2, s2) = e1.trig(), e2.trig()
+    dx, dy = e2.cx - e1.cx, e2.cy - e1.cy
+    norm = np.hypot(dx, dy)
+    safe = np.where(norm > 0, norm, 1.0)
+    ux, uy = dx / safe, dy / safe
+    a1, b1 = ux * c1 + uy * s1, uy * c1 - ux * s1
+    a2, b2 = ux * c2 + uy * s2, uy * c2 - ux * s2
+    rho1 = e1.rx * e1.ry / np.hypot(e1.ry * a1, e1.rx * b1)
+    rho2 = e2.rx * e2.ry / np.hypot(e2.ry * a2, e2.rx * b2)
+    return norm - rho1 - rho2
+
+
 def refined_upper_bound(e1: Ellipse, e2: Ellipse, steps: int = 3) -> Array:
     """A tighter upper bound on Int for flat batches (B,): from the best of the centre
     line and the four minor-axis directions, ``steps`` safeguarded Newton steps
@@ -103,8 +121,7 @@ def _strip_area(e1: Ellipse, e2: Ellipse, t: Array, h1: Array, h2: Array) -> Arr
 def _axes(e1: Ellipse, e2: Ellipse) -> tuple[Array, Array, Array]:
     """On the centre line and the minor axes of e1 and e2: the projection t of
     c2 - c1 and the support radii h1, h2, each (3, ...), in m."""
-    c1, s1 = np.cos(e1.theta), np.sin(e1.theta)
-    c2, s2 = np.cos(e2.theta), np.sin(e2.theta)
+    (c1, s1), (c2, s2) = e1.trig(), e2.trig()
     dx, dy = e2.cx - e1.cx, e2.cy - e1.cy
     # centre line u (+x if the centres coincide: any direction is then as good)
     norm = np.hypot(dx, dy)
@@ -148,13 +165,14 @@ class ProjectionGap:
     @staticmethod
     def of(e1: Ellipse, e2: Ellipse) -> ProjectionGap:
         col = lambda v: np.asarray(v, dtype=np.float64)[:, None]  # noqa: E731
+        (c1, s1), (c2, s2) = e1.trig(), e2.trig()
         return ProjectionGap(
             col(e2.cx - e1.cx),
             col(e2.cy - e1.cy),
-            col(np.cos(e1.theta)),
-            col(np.sin(e1.theta)),
-            col(np.cos(e2.theta)),
-            col(np.sin(e2.theta)),
+            col(c1),
+            col(s1),
+            col(c2),
+            col(s2),
             col(e1.rx**2),
             col(e1.ry**2),
             col(e2.rx**2),

@@ -16,12 +16,22 @@ from typing import Literal
 
 import numpy as np
 
-from .bounds import circle_gap, interaction_upper_bound, refined_upper_bound
+from .bounds import (
+    centre_line_gap,
+    circle_gap,
+    interaction_upper_bound,
+    refined_upper_bound,
+)
 from .exact import exact_interaction
-from .paper import radial_gap, sampled_interaction
+from .paper import sampled_interaction, sampled_values
 from .zone import Array, Ellipse
 
 Method = Literal["paper", "paper-literal", "exact"]
+# Newton-refine the axes of pairs no cheap axis separates only in batches this large:
+# the refinement costs a fixed ~0.5 ms (a dozen steps of numpy calls), and on the
+# optimizer's swarms (up to ~800 such pairs per call) it saved no measurable
+# evaluation time (the exact values of the pairs it separates are cheap)
+REFINE_MIN_PAIRS = 2048
 METHODS: tuple[str, ...] = ("paper", "paper-literal", "exact")
 
 
@@ -186,24 +196,57 @@ def max_interaction(
     circles = circle_gap(ego, opp)
     coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
     first = _group_top(-circles, group, groups) & may_beat(coarse, best[group])
-    _raise(best, group, np.flatnonzero(first), ego, opp, samples, method)
-
+    rows = np.flatnonzero(first)
+    np.maximum.at(best, group[rows], pair_values(ego[rows], opp[rows], samples, method))
     rows = np.flatnonzero(~first & may_beat(coarse, best[group]))
-    bound = interaction_upper_bound(ego[rows], opp[rows])
-    keep = may_beat(bound, best[group[rows]])
-    rows, bound = rows[keep], bound[keep]
-    near = bound >= 0  # not proven disjoint
-    if method != "exact" and near.any():
-        bound[near] = np.minimum(bound[near], refined_upper_bound(ego[rows[near]], opp[rows[near]]))
+    bounded_max(best, group[rows], ego[rows], opp[rows], samples, method)
+    return best
 
-    top = _group_top(bound, group[rows], groups)
+
+def bounded_max(
+    best: Array, group: np.ndarray, ego: Ellipse, opp: Ellipse, samples: int, method: Method
+) -> None:
+    """``best[group] = max(best[group], Int)`` over flat batches of pairs (in place),
+    evaluating only the pairs whose bound can beat their group's maximum: the
+    separating-axis bound, refined where it does not prove the pair disjoint;
+    then each group's pair of largest bound, then every pair whose bound still
+    beats its group's maximum. Pairs proven disjoint need only their gap."""
+    if group.size == 0:
+        return
+    bound = interaction_upper_bound(ego, opp)
+    rows = np.flatnonzero(may_beat(bound, best[group]))
+    bound = bound[rows]
+    near = bound >= 0  # not proven disjoint
+    if method != "exact" and np.count_nonzero(near) >= REFINE_MIN_PAIRS:
+        pick = rows[near]
+        bound[near] = np.minimum(bound[near], refined_upper_bound(ego[pick], opp[pick]))
+    top = _group_top(bound, group[rows], best.size)
+    # and each group's separated pair of the least centre-line gap: the bound -F is
+    # a poor guide to the published D (often several times F), the centre-line
+    # gap a good one, so the maximum it finds first rules out far more pairs
+    sep = bound < 0
+    if method != "exact" and sep.any():
+        est = np.full(rows.size, -np.inf)
+        pick = rows[sep]
+        est[sep] = -centre_line_gap(ego[pick], opp[pick])
+        top |= _group_top(est, group[rows], best.size) & sep
     for chosen in (top, ~top):
         r, b = rows[chosen], bound[chosen]
         keep = may_beat(b, best[group[r]])
         r, b = r[keep], b[keep]
-        _raise(best, group, r[b >= 0], ego, opp, samples, method)
-        _raise(best, group, r[b < 0], ego, opp, samples, method, separated=True)
-    return best
+        if r.size:
+            value = pair_values(ego[r], opp[r], samples, method, separated=b < 0)
+            np.maximum.at(best, group[r], value)
+
+
+def pair_values(
+    ego: Ellipse, opp: Ellipse, samples: int, method: Method, separated: np.ndarray | None = None
+) -> Array:
+    """Int of flat batches of pairs, ``interaction(ego, opp, samples, method).value``;
+    ``separated`` pairs (proven disjoint by a separating axis) need only the gap."""
+    if method == "exact":
+        return interaction(ego, opp, samples, method).value
+    return sampled_values(ego, opp, samples, method == "paper-literal", separated)
 
 
 def _group_top(values: Array, group: np.ndarray, groups: int) -> np.ndarray:
@@ -217,25 +260,3 @@ def may_beat(bound: Array, best: Array) -> np.ndarray:
     """Where a pair with ``Int <= bound`` could exceed ``best`` (with a margin for
     rounding, so that a pair whose bound equals the best is still evaluated)."""
     return bound > best - 1e-9 * np.abs(best) - 1e-12
-
-
-def _raise(
-    best: Array,
-    group: np.ndarray,
-    rows: np.ndarray,
-    ego: Ellipse,
-    opp: Ellipse,
-    samples: int,
-    method: Method,
-    separated: bool = False,
-) -> None:
-    """best[group] = max(best[group], Int) over the pairs ``rows``; ``separated``
-    pairs (proven disjoint) need only the gap."""
-    if rows.size == 0:
-        return
-    e, o = ego[rows], opp[rows]
-    if separated and method != "exact":  # no sample inside the other: Int = -D
-        value = -radial_gap(e, o, samples)[0]
-    else:
-        value = interaction(e, o, samples, method).value
-    np.maximum.at(best, group[rows], value)

@@ -23,6 +23,7 @@ All arrays are flat batches of B pairs; nothing here loops over pairs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -92,11 +93,66 @@ def sampled_interaction(ego: Ellipse, opp: Ellipse, samples: int, literal: bool)
     return SampledResult(overlap, area, distance, rows, polygon, polygon_size, n_v, n_o)
 
 
+def sampled_values(
+    ego: Ellipse,
+    opp: Ellipse,
+    samples: int,
+    literal: bool,
+    separated: np.ndarray | None = None,
+) -> Array:
+    """Int (area in m^2 where the samples find an overlap, else -D in m) of flat
+    batches (B,): the ``value`` of :func:`~.interaction.interaction` with
+    :func:`sampled_interaction`, without the polygons and gap end points.
+
+    separated: (B,) pairs already proven disjoint (by a separating axis: no
+    sample of either lies inside the other), which skip the inside tests, as
+    :func:`radial_gap` does; None tests every pair that
+    :func:`~.bounds.gap_lower_bound` does not separate. Each ellipse's frames
+    are computed once for both the inside tests and the gap.
+    """
+    basis = _sample_basis(samples)
+    batch = ego.shape[0]
+    value = np.empty(batch)
+    if batch == 0:
+        return value
+    frames = _Frames.of(ego, opp)
+    if separated is None:
+        near = np.flatnonzero(gap_lower_bound(ego, opp) <= 0)
+    else:
+        near = np.flatnonzero(~separated)
+    overlap = np.zeros(batch, dtype=bool)
+    if near.size:
+        m = frames.m[:, np.concatenate((near, near + batch))]
+        inside = _sample_levels(m, basis) <= 1.0 + 1e-12  # as in sampled_interaction
+        opp_in_ego, ego_in_opp = inside[: near.size], inside[near.size :]
+        hit = opp_in_ego.any(axis=1)
+        if not literal:
+            centre_in = m[0, :, 2] ** 2 + m[1, :, 2] ** 2 <= 1.0
+            hit |= ego_in_opp.any(axis=1) | centre_in[: near.size] | centre_in[near.size :]
+        h = np.flatnonzero(hit)
+        if h.size:
+            rows = near[h]
+            overlap[rows] = True
+            value[rows] = _inside_polygon(
+                ego[rows], opp[rows], ego_in_opp[h], opp_in_ego[h], basis, vertices=False
+            )[0]
+    gap = np.flatnonzero(~overlap)
+    if gap.size:
+        f = frames if gap.size == batch else frames.take(gap)
+        ends = f.project(_argmin_cost(f.m, f.rx**2, f.ry**2, basis), basis)
+        value[gap] = -np.hypot(*(ends[: gap.size] - ends[gap.size :]).T)
+    return value
+
+
+@lru_cache(maxsize=16)
 def _sample_basis(samples: int) -> Array:
     """Rows cos phi_n, sin phi_n and 1 for the N sample angles phi_n = 2*pi*n/N, (3, N):
-    a sample of an ellipse in any affine frame is ``M @ basis`` with M (2, 3)."""
+    a sample of an ellipse in any affine frame is ``M @ basis`` with M (2, 3).
+    Cached (read-only)."""
     phi = 2.0 * np.pi * np.arange(samples) / samples
-    return np.stack((np.cos(phi), np.sin(phi), np.ones(samples)))
+    basis = np.stack((np.cos(phi), np.sin(phi), np.ones(samples)))
+    basis.flags.writeable = False
+    return basis
 
 
 @dataclass(frozen=True)
@@ -121,7 +177,7 @@ class _Frames:
     @staticmethod
     def of(ego: Ellipse, opp: Ellipse) -> _Frames:
         both = lambda a, b: np.concatenate((a, b))  # noqa: E731
-        cv, sv, co, so = np.cos(ego.theta), np.sin(ego.theta), np.cos(opp.theta), np.sin(opp.theta)
+        (cv, sv), (co, so) = ego.trig(), opp.trig()
         c, s, rx, ry = both(cv, co), both(sv, so), both(ego.rx, opp.rx), both(ego.ry, opp.ry)
         src_c, src_s, src_rx, src_ry = (
             both(co, cv),
@@ -135,6 +191,19 @@ class _Frames:
         m[0] = np.stack((src_rx * ca / rx, -src_ry * sa / rx, (c * dx + s * dy) / rx), -1)
         m[1] = np.stack((src_rx * sa / ry, src_ry * ca / ry, (c * dy - s * dx) / ry), -1)
         return _Frames(m, both(ego.cx, opp.cx), both(ego.cy, opp.cy), rx, ry, c, s)
+
+    def take(self, rows: np.ndarray) -> _Frames:
+        """The frames of the pairs ``rows`` (of the B pairs): rows and B + rows."""
+        both = np.concatenate((rows, rows + self.m.shape[1] // 2))
+        return _Frames(
+            self.m[:, both],
+            self.cx[both],
+            self.cy[both],
+            self.rx[both],
+            self.ry[both],
+            self.c[both],
+            self.s[both],
+        )
 
     def project(self, k: np.ndarray, basis: Array) -> Array:
         """The radial projection onto each row's frame ellipse of its sample k (2B,):
@@ -164,6 +233,8 @@ def _blocks(rows: int, samples: int) -> list[slice]:
 def _sample_levels(m: Array, basis: Array) -> Array:
     """Implicit level ``|u|^2`` (<= 1 inside) of the samples mapped by m (2, R, 3)
     (see :class:`_Frames`), (R, N)."""
+    if m.shape[1] == 1:  # a lone row would take BLAS's matrix-vector path (other rounding)
+        return _sample_levels(np.concatenate((m, m), axis=1), basis)[:1]
     level = np.empty((m.shape[1], basis.shape[1]))
     blocks = _blocks(*level.shape)
     work = np.empty((blocks[0].stop if blocks else 0, basis.shape[1]))
@@ -178,15 +249,15 @@ def _sample_levels(m: Array, basis: Array) -> Array:
 
 
 def _inside_polygon(
-    v: Ellipse, o: Ellipse, v_in: np.ndarray, o_in: np.ndarray, basis: Array
-) -> tuple[Array, Array, np.ndarray]:
+    v: Ellipse, o: Ellipse, v_in: np.ndarray, o_in: np.ndarray, basis: Array, vertices: bool = True
+) -> tuple[Array, Array | None, np.ndarray]:
     """The paper's polygon: the inside samples sorted CCW by angle around their
     centroid (ascending atan2, from -pi), and its shoelace area.
 
     v_in, o_in: (H, N) which samples of v (of o) lie inside the other ellipse;
     basis: (3, N) rows cos phi, sin phi, 1. Returns the area (H,) in m^2, the
     vertices (H, K, 2) in m with K the largest count (the first ``count``
-    valid, the rest NaN) and the count (H,).
+    valid, the rest NaN; None unless ``vertices``) and the count (H,).
 
     An arc merge, not a sort of all samples: every inside sample lies on the
     boundary of the convex overlap, so consecutive inside samples of one
@@ -224,7 +295,7 @@ def _inside_polygon(
     start = _starts(count)
     return (
         _shoelace(ordered - g[sorted_row], sorted_row, start, count),
-        _padded(ordered, sorted_row, start, count),
+        _padded(ordered, sorted_row, start, count) if vertices else None,
         count,
     )
 
@@ -289,7 +360,7 @@ class _Inside:
     def of(e: Ellipse, inside: np.ndarray, basis: Array) -> _Inside:
         """The samples of ``e`` (H,) where ``inside`` (H, N)."""
         row, index = np.divmod(np.flatnonzero(inside), inside.shape[1])
-        c, s = np.cos(e.theta), np.sin(e.theta)
+        c, s = e.trig()
         cos_phi, sin_phi = basis[0, index], basis[1, index]
         z = np.empty(row.size, dtype=np.complex128)
         z.real = (e.rx * c)[row] * cos_phi - (e.ry * s)[row] * sin_phi + e.cx[row]
@@ -339,6 +410,8 @@ def _argmin_cost(m: Array, rx2: Array, ry2: Array, basis: Array) -> np.ndarray:
     m: (2, R, 3) the unit-frame maps (see :class:`_Frames`); rx2, ry2: (R,) in
     m^2; basis: (3, N). Returns (R,). Works in blocks of preallocated arrays.
     """
+    if m.shape[1] == 1:  # a lone row would take BLAS's matrix-vector path (other rounding)
+        return _argmin_cost(np.concatenate((m, m), axis=1), rx2.repeat(2), ry2.repeat(2), basis)[:1]
     g, n = m.shape[1], basis.shape[1]
     k = np.empty(g, dtype=np.int64)
     blocks = _blocks(g, n)

@@ -66,10 +66,24 @@ class Ellipse:
         return np.pi * self.rx * self.ry
 
     def __getitem__(self, index) -> Ellipse:
-        return self._derived(getattr(self, f)[index] for f in FIELDS)
+        d = self.__dict__
+        e = self._derived(d[f][index] for f in FIELDS)
+        trig = d.get("_trig")
+        if trig is not None:  # indexing commutes with cos and sin
+            e.__dict__["_trig"] = (trig[0][index], trig[1][index])
+        return e
 
     def ravel(self) -> Ellipse:
         return self._derived(np.ravel(getattr(self, f)) for f in FIELDS)
+
+    def trig(self) -> tuple[Array, Array]:
+        """cos(theta), sin(theta), computed once per batch and carried along by
+        indexing (the bounds, the sampled geometry and the gap all need them)."""
+        trig = self.__dict__.get("_trig")
+        if trig is None:
+            theta = np.asarray(self.theta)
+            trig = self.__dict__["_trig"] = (np.cos(theta), np.sin(theta))
+        return trig
 
     def broadcast_to(self, shape: tuple[int, ...]) -> Ellipse:
         if shape == self.shape:
@@ -89,8 +103,7 @@ class Ellipse:
         """An Ellipse of fields taken from a validated one by the same index or
         reshaping (still finite, positive and of one shape): no checks again."""
         e = object.__new__(Ellipse)
-        for name, value in zip(FIELDS, fields, strict=True):
-            object.__setattr__(e, name, value)
+        e.__dict__.update(zip(FIELDS, fields, strict=True))
         return e
 
     def boundary(self, samples: int) -> Array:
