@@ -185,10 +185,14 @@ class DebuggerApp:
         """Re-evaluate after a change of parameters, opponents or shown track."""
         start = time.perf_counter()
         self.s.recompute()
+        self.redraw()
+        self.last_update_s = time.perf_counter() - start
+
+    def redraw(self) -> None:
+        """Show a session just re-evaluated (e.g. by ``set_optimization``)."""
         with self.muted():
             self.readout.sync()  # the slider spans the (possibly other) shown track
         self.refresh()
-        self.last_update_s = time.perf_counter() - start
 
     def refresh_time(self) -> None:
         """Only what depends on the current time."""

@@ -40,7 +40,8 @@ def test_on_by_default_with_a_path_and_the_first_round_shows_a_decision(app):
     assert len(app.live.strip.data[0]) == 12 + 2  # + the cursor's two samples
     assert "Decision vs w1" in app.live.title.content
     assert "Settled on the" in app.live.status.content
-    assert set(app.live.timings) == {"warm", "cold", "sweep"}
+    assert set(app.live.timings) == {"first", "warm", "cold", "sweep"}
+    assert app.live.timings["first"] <= app.live.timings["warm"]
 
 
 def test_a_weight_change_moves_the_decision_and_the_strip_sweeps_the_dragged_parameter(app):

@@ -59,21 +59,20 @@ def test_archive_keeps_the_final_best_first_and_refits_other_grids(bundled, cold
     assert np.max(np.abs(v_new[:n] - v_old[:n])) < 0.3
 
 
-def test_archive_is_bounded():
-    class Fake:
-        def __init__(self, prob, n, rng):
-            self.problem = prob
-            self.history = [
-                type("It", (), {"best_position": rng.uniform(0, 8, prob.profile.size)})()
-                for _ in range(n)
-            ]
-
-    prob = PlanningProblem(tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO))
-    archive, rng = Archive(size=50), np.random.default_rng(0)
-    for _ in range(5):
-        archive.add(Fake(prob, 30, rng))
-    assert len(archive) <= 60  # the newest run is always kept whole
-    assert len(archive._runs) == 1 or len(archive) <= 50
+def test_archive_keeps_the_newest_runs_path_and_older_final_bests(bundled, cold):
+    prob = PlanningProblem(bundled)
+    archive = Archive(runs=3)
+    warm = []
+    for w1 in (2.0, 3.0, 4.0, 5.0):
+        warm.append(reoptimize(bundled, archive, w1=w1))
+    assert len(archive) == 3  # the oldest run dropped
+    x = archive.positions(prob)
+    newest = warm[-1]
+    distinct = np.unique(np.stack([it.best_position for it in newest.history]), axis=0)
+    assert len(x) == len(distinct) + 2
+    assert np.allclose(x[0], newest.pso.best_position, atol=1e-9)
+    assert np.allclose(x[-2], warm[-2].pso.best_position, atol=1e-9)
+    assert np.allclose(x[-1], warm[-3].pso.best_position, atol=1e-9)
 
 
 def test_warm_run_is_never_worse_than_the_previous_plan_rescored(bundled, cold):
@@ -84,7 +83,7 @@ def test_warm_run_is_never_worse_than_the_previous_plan_rescored(bundled, cold):
         rescored = PlanningProblem(bundled.with_params(**change)).evaluate(cold.pso.best_position)
         assert warm.pso.best_value <= rescored.q[0] + 1e-12
         assert warm.iterations == 20 and warm.evaluations <= 40 * 21
-        assert len(archive._runs) == 2  # it joined the archive
+        assert len(archive) == 2  # it joined the archive
 
 
 def test_warm_run_finds_the_go_first_decision_a_big_weight_on_time_asks_for(bundled, cold):

@@ -22,15 +22,18 @@ from dataclasses import replace
 import numpy as np
 
 import trajeval_viz as tv
-from trajeval_viz.optimization import Cancelled
+from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings
+from trajeval_viz.optimization.optimize import finish
+from trajeval_viz.optimization.pso import PSOResult
 from trajeval_viz.optimization.sweep import Sweep, sweep, sweep_values
-from trajeval_viz.optimization.warm import reoptimize
+from trajeval_viz.optimization.warm import WARM_INERTIA, WARM_ITERATIONS, reoptimize
 
 from .. import plots
 from ..fmt import num
 from . import Panel
 
 DEFAULT_SWEPT = "w1"
+STREAM_INTERVAL = 0.1  # s between two shown bests of a running warm run
 STRIP_HEIGHT = 130  # px
 
 
@@ -141,16 +144,18 @@ class LivePanel(Panel):
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
         self._say("running", "Warm re-optimization…")
-        warm = reoptimize(scenario, s.archive, callback=current, **changes)
+        stream = self._streamer(scenario, changes, start, generation, current)
+        warm = reoptimize(scenario, s.archive, callback=stream, **changes)
         if not live():
             raise Superseded
         self._publish(warm, "auto · warm start", generation)
         self.timings["warm"] = time.perf_counter() - start
         self._say(
-            "running", f"Warm start shown {self.timings['warm']:.2f} s after the change · cold run…"
+            "running",
+            f"Warm start shown {self.timings['first']:.2f} s after the change, finished after "
+            f"{self.timings['warm']:.2f} s · cold run…",
         )
-        settings = opt_tab.settings()
-        cold = tv.optimize(scenario, callback=current, **settings, **changes)
+        cold = tv.optimize(scenario, callback=current, **opt_tab.settings(), **changes)
         if not live():
             raise Superseded
         s.archive.add(cold)
@@ -158,16 +163,14 @@ class LivePanel(Panel):
         if better:
             self._publish(cold, "auto · cold run", generation)
         self.timings["cold"] = time.perf_counter() - start
-        best = cold if better else warm
-        other = warm if better else cold
+        best, other = (cold, warm) if better else (warm, cold)
         settled = (
             f"Settled on the {'cold' if better else 'warm'} run: Q {num(best.pso.best_value)} "
             f"({'warm' if better else 'cold'} {num(other.pso.best_value)}), "
             f"{self.timings['cold']:.2f} s after the change"
         )
         self._say("running", f"{settled} · sweeping {self.swept}…")
-        current_value = float(getattr(s.params, self.swept))
-        values = sweep_values(self.swept, current_value)
+        values = sweep_values(self.swept, float(getattr(s.params, self.swept)))
         result = sweep(
             scenario, self.swept, values, s.archive, cancelled=lambda: not live(), **changes
         )
@@ -179,7 +182,41 @@ class LivePanel(Panel):
         swept_s = self.timings["sweep"] - self.timings["cold"]
         self._say("done", f"{settled} · {self.swept} swept in {swept_s:.2f} s")
 
-    def _publish(self, result: tv.OptimizationResult, note: str, generation: int) -> None:
+    def _streamer(self, scenario, changes: dict, start: float, generation: int, current):
+        """The warm run's callback: cancels it when superseded, and shows its best
+        so far after its first iteration and whenever it improves, at most every
+        ``STREAM_INTERVAL`` s (or twice what showing one costs, if more)."""
+        problem = PlanningProblem(scenario.with_params(**changes))
+        before = tv.evaluate(problem.scenario)
+        settings = PSOSettings(iterations=WARM_ITERATIONS, inertia=WARM_INERTIA)
+        history: list = []
+        shown = {"q": np.inf, "at": 0.0, "cost": 0.0}
+
+        def stream(it) -> None:
+            current()
+            history.append(it)
+            now = time.perf_counter()
+            wait = max(STREAM_INTERVAL, 2 * shown["cost"])
+            if it.best_value >= shown["q"] or (it.index and now - shown["at"] < wait):
+                return
+            so_far = PSOResult(
+                it.best_position, it.best_value, it.evaluations, it.index, list(history)
+            )
+            self._publish(
+                finish(problem, so_far, settings, start, before),
+                f"auto · warm start, iteration {it.index}",
+                generation,
+                final=False,
+            )
+            done = time.perf_counter()
+            self.timings.setdefault("first", done - start)
+            shown.update(q=it.best_value, at=done, cost=done - now)
+
+        return stream
+
+    def _publish(
+        self, result: tv.OptimizationResult, note: str, generation: int, final: bool = True
+    ) -> None:
         """Show ``result`` as the optimized track, unless a newer change came. The
         first optimized track shown is framed at its worst moment; later ones keep
         the time the user chose, and the camera unless the ego left its view."""
@@ -191,13 +228,14 @@ class LivePanel(Panel):
             worst = self.s.evaluation.worst
             if first and worst is not None:
                 self.s.time_index = int(np.argmin(np.abs(self.s.t - worst.t_max_int)))
-        self.app.recompute()
+        self.app.redraw()
         if first:
             self.app.frame_all_clients()
         else:
             self.app.keep_in_view()
-        self.app.optimize.show_run(result, note)
-        self.app.compare.worker.request()
+        if final:  # a run's end (not a warm run's best so far)
+            self.app.optimize.show_run(result, note)
+            self.app.compare.worker.request()
 
     # --- view ------------------------------------------------------------------
 

@@ -286,20 +286,34 @@ def optimize(
     if sc.params.continuous:  # certify the plan between the planning steps (certify.py)
         export = lambda x: sc.with_ego_track(track_agent(problem, x))  # noqa: E731
         result, after, certificate = certify(problem, result, settings, seeds, export)
+    return finish(problem, result, settings, start, after=after, certificate=certificate)
+
+
+def finish(
+    problem: PlanningProblem,
+    result: PSOResult,
+    settings: PSOSettings,
+    started: float,
+    before: Evaluation | None = None,
+    after: Evaluation | None = None,
+    certificate: Certificate | None = None,
+) -> OptimizationResult:
+    """The :class:`OptimizationResult` of a swarm's ``result`` on ``problem``
+    (also of a swarm still running: its best so far), evaluated before and
+    after unless given; ``started``: its ``time.perf_counter()`` at the start."""
+    sc = problem.scenario
     track = track_agent(problem, result.best_position)
     optimized = sc.with_ego_track(track)
-    before = evaluate(sc)
-    after = after if after is not None else evaluate(optimized)
     return OptimizationResult(
         optimized,
         track,
-        before,
-        after,
+        before if before is not None else evaluate(sc),
+        after if after is not None else evaluate(optimized),
         result,
         problem,
-        time.perf_counter() - start,
-        seed,
-        particles,
-        iterations,
+        time.perf_counter() - started,
+        settings.seed,
+        settings.particles,
+        settings.iterations,
         certificate,
     )

@@ -30,37 +30,39 @@ from .seeds import fitted
 
 WARM_ITERATIONS = 20
 WARM_INERTIA = (0.7, 0.4)
-ARCHIVE_SIZE = 600  # plans kept (a run adds up to iterations + 1)
+ARCHIVE_RUNS = 48  # runs kept
 
 
 class Archive:
-    """Speed profiles v(t) (m/s) of earlier runs' plans, newest run first and
-    each run's final best first, on the planning grid they were found on;
-    refitted to any later problem's control points (a changed horizon or
-    step still warms)."""
+    """Speed profiles v(t) (m/s) of earlier runs' plans, on the planning grid
+    they were found on, refitted to any later problem's control points (a
+    changed horizon or step still warms). A warm start takes the newest run's
+    whole path (its best-so-far after every iteration) and every older run's
+    final best: ~20 + ``ARCHIVE_RUNS`` plans, one batch to rank."""
 
-    def __init__(self, size: int = ARCHIVE_SIZE) -> None:
-        self.size = size
-        self._runs: list[tuple[Array, Array]] = []  # (t (T,), v (K, T))
+    def __init__(self, runs: int = ARCHIVE_RUNS) -> None:
+        self.runs = runs
+        self._runs: list[tuple[Array, Array]] = []  # (t (T,), v (K, T)), newest first
 
     def __len__(self) -> int:
-        return sum(len(v) for _, v in self._runs)
+        return len(self._runs)
 
     def add(self, result: OptimizationResult) -> None:
-        """Keep the run's best-so-far plan after every iteration, newest first."""
+        """Keep the run's best-so-far plan after every iteration, its final best first."""
         best = np.stack([it.best_position for it in reversed(result.history)])
         _, first = np.unique(best, axis=0, return_index=True)
         v, _ = result.problem.profile.speed(best[np.sort(first)])
         self._runs.insert(0, (result.problem.t, np.maximum(v, 0.0)))
-        while len(self) > self.size and len(self._runs) > 1:
-            self._runs.pop()
+        del self._runs[self.runs :]
 
     def positions(self, problem: PlanningProblem) -> Array:
-        """The archived plans as ``problem``'s free control points (S, D)."""
+        """The newest run's plans, then the older runs' final bests, as
+        ``problem``'s free control points (S, D)."""
         if not self._runs:
             return np.zeros((0, problem.profile.size))
-        v = np.concatenate([_resampled(t, v, problem.t) for t, v in self._runs])
-        return fitted(problem, v)
+        (t, newest), older = self._runs[0], self._runs[1:]
+        v = [_resampled(t, newest, problem.t)] + [_resampled(t, v[:1], problem.t) for t, v in older]
+        return fitted(problem, np.concatenate(v))
 
 
 def _resampled(t: Array, v: Array, grid: Array) -> Array:
