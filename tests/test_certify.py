@@ -220,3 +220,15 @@ def test_fast_crossings_between_coarse_steps(xc, offset, vo, dt):
     there: whatever the swarm finds, the certificate's promise holds."""
     res = tv.optimize(crossing(xc, xc / 8.0 + offset, vo, dt=dt), continuous=True, **SWARM)
     check_guarantee(res)
+
+
+def test_a_plan_that_overlaps_at_the_steps_claims_nothing(bundled):
+    # w1 = 100: the swarm trades an overlap for time (test_optimize.py); certification
+    # has nothing to certify and says why, without a re-run
+    res = tv.optimize(bundled, w1=100.0, continuous=True)
+    cert = res.certificate
+    assert res.after.worst.max_int > 0
+    assert cert.status == "overlapping" and res.certified is False
+    assert cert.rerun_evaluations == 0 and cert.source == "swarm"
+    assert "Not certified: the plan's zones overlap at the planning steps" in res.describe()
+    check_guarantee(res)

@@ -82,7 +82,8 @@ class Certificate:
     contact-free plan was found: the swarm's best is returned, uncertified).
     sup_int, sup_int_t, other: the returned plan's continuous supremum of the
     exact Int (m² or -m, None without opponents), its time (s), with whom.
-    swarm_*: the same and the first contact (s) for the swarm's own best plan.
+    swarm_*: for the swarm's own best plan, its continuous sup Int, its first
+    contact (s, None if none) and the opponent of that contact (else of the sup).
     q, swarm_q: Q (as the swarm minimises it) of the returned plan and of the
     swarm's best. source: where the returned plan comes from (``"swarm"``,
     ``"history"``, ``"rerun"``). checked: plans checked between the steps;
@@ -115,9 +116,9 @@ class Certificate:
 
         def swarm() -> str:
             return (
-                f"the swarm's best plan touches {self.swarm_other}'s zone at "
-                f"t = {self.swarm_first_contact_t:.2f} s between the planning steps "
-                f"(continuous sup Int {self.swarm_sup_int:.3g})"
+                "the swarm's best plan, apart at the planning steps, touches "
+                f"{self.swarm_other}'s zone at t = {self.swarm_first_contact_t:.2f} s under "
+                f"the exact check between them (continuous sup Int {self.swarm_sup_int:.3g})"
             )
 
         if self.status == "certified":
@@ -168,15 +169,17 @@ class Certificate:
 
 
 def _worst(ev: Evaluation) -> tuple[float | None, float | None, str | None, float | None]:
-    """The continuous sup Int over every pair, its time, the pair, and the first
-    contact of any pair (None where absent)."""
+    """The continuous sup Int over every pair, its time, the pair (that of the
+    first contact, if any), and the first contact of any pair (None where absent)."""
     pairs = [p for p in ev.pairs if p.sup_int is not None]
     if not pairs:
         return None, None, None, None
     w = max(pairs, key=lambda p: p.sup_int)
-    contacts = [p.first_contact_t for p in ev.pairs if p.first_contact_t is not None]
-    worst_contact = min(contacts) if contacts else None
-    return w.sup_int, w.sup_int_t, w.other, worst_contact
+    contacts = [p for p in ev.pairs if p.first_contact_t is not None]
+    if not contacts:
+        return w.sup_int, w.sup_int_t, w.other, None
+    first = min(contacts, key=lambda p: p.first_contact_t)
+    return w.sup_int, w.sup_int_t, first.other, first.first_contact_t
 
 
 def _sampled_max(ev: Evaluation) -> float | None:
