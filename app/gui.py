@@ -209,6 +209,7 @@ class DebuggerApp:
         """Fit the plots to the window's height (the docked panels span it; the GUI
         is shared, so the last client to connect sets it) and frame the action."""
         self.readout.fit_height(int(client.camera.image_height or 0))
+        self.live.fit_height(int(client.camera.image_height or 0))
         self.frame_action(client)
 
     def frame_action(

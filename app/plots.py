@@ -196,11 +196,12 @@ def _int_ticks(lo: float, hi: float, count: int = 7) -> tuple[tuple[float, ...],
     return ticks, tuple(n.replace("-", "−") for n in names)
 
 
-def int_scale(ys) -> tuple[uplot.Scale, dict]:
-    """The arcsinh Int scale around ``ys`` (always spanning -1..1) and its tick axis."""
+def int_scale(ys, count: int = 7) -> tuple[uplot.Scale, dict]:
+    """The arcsinh Int scale around ``ys`` (always spanning -1..1) and its tick axis
+    (ticks at least 1/``count`` of the axis apart: fewer on a short plot)."""
     lo, hi = _y_range(ys, pad=0.0)
     lo, hi = min(lo, -1.0) * 1.15, max(hi, 1.0) * 1.15
-    ticks, names = _int_ticks(lo, hi)
+    ticks, names = _int_ticks(lo, hi, count)
     scale = uplot.Scale(auto=False, distr=4, asinh=ASINH, range=(lo, hi))
     return scale, {"splits": ticks, "values": names}
 
@@ -516,7 +517,7 @@ def sweep_plot(sw, current: float | None) -> dict:
     t_axis = [ys[0], ys[1]]
     data = with_cursor(x, ys, at)
     seconds_lo, seconds_hi = _y_range(t_axis)
-    int_scale_, int_ticks = int_scale([ys[3]])
+    int_scale_, int_ticks = int_scale([ys[3]], count=3)
     axis_x = uplot.Axis(label=f"{name}{' (log)' if log else ''}", labelSize=18, size=36)
     if log:
         ticks = np.arange(np.floor(x[0]), np.ceil(x[-1]) + 1)

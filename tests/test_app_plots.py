@@ -61,3 +61,42 @@ def test_the_legend_states_values_at_the_cursor_and_leaves_helpers_out():
     assert f"{ev.j_long[k]:+.4f}".replace("-", "−") in legend
     assert "now" not in legend and "τ" in legend
     assert "5.218 m²" in plots.int_legend(ev, t, {})
+
+
+def _fake_sweep(values, firsts, t_global, stop, max_int):
+    from types import SimpleNamespace
+
+    from trajeval_viz.decision import Decision
+    from trajeval_viz.optimization.sweep import Sweep
+
+    decisions = tuple(
+        Decision(0.0, s, t, "o", f, None, None)
+        for f, t, s in zip(firsts, t_global, stop, strict=True)
+    )
+    results = tuple(
+        SimpleNamespace(after=SimpleNamespace(t_global=t, worst=SimpleNamespace(max_int=m)))
+        for t, m in zip(t_global, max_int, strict=True)
+    )
+    return Sweep("w1", np.asarray(values, float), results, decisions)
+
+
+def test_the_sweep_strip_draws_log_values_with_their_names_and_marks_the_flips():
+    values = np.geomspace(0.1, 100, 4)
+    sw = _fake_sweep(values, ["o", "o", "ego", "ego"], [18.0, 17.5, 12.0, 11.0],
+                     [1.0, 0.5, 0.0, 0.0], [-0.5, -0.3, 0.2, 0.4])  # fmt: skip
+    props = plots.sweep_plot(sw, current=1.0)
+    x, t_global, stand, flips, max_int, cursor = props["data"]
+    k = int(np.searchsorted(np.log10(values), 0.0))  # the cursor at w1 = 1 (log10 0)
+    assert x[k] == x[k + 1] == 0.0
+    np.testing.assert_allclose(np.delete(x, [k, k + 1]), np.log10(values))
+    np.testing.assert_array_equal(np.delete(t_global, [k, k + 1]), sw.t_global)
+    marked = np.delete(flips, [k, k + 1])
+    assert np.isnan(marked[[0, 1, 3]]).all() and marked[2] == 12.0  # the flip at index 2
+    assert sw.flips == [2]
+    axis = props["axes"][0]
+    assert axis["splits"] == (-1.0, 0.0, 1.0, 2.0) and axis["values"] == ("0.1", "1", "10", "100")
+    assert props["series"][4]["scale"] == "int" and "int" in props["scales"]
+    assert "Flips at w1 ≈ 3.16 (yields → goes first)" in plots.sweep_legend(sw)
+    # before any sweep: an empty strip, still valid for uPlot (two x samples)
+    empty = plots.sweep_plot(None, None)
+    assert len(empty["data"][0]) == 4 and np.isnan(empty["data"][1]).all()

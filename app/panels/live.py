@@ -34,7 +34,8 @@ from . import Panel
 
 DEFAULT_SWEPT = "w1"
 STREAM_INTERVAL = 0.1  # s between two shown bests of a running warm run
-STRIP_HEIGHT = 130  # px
+STRIP_HEIGHT = 130  # px, for a 900 px tall window
+TALL = (1000, 50)  # from this window height (px), the strip grows by this (px)
 
 
 class Superseded(Exception):
@@ -84,6 +85,10 @@ class LivePanel(Panel):
         self._generation += 1
         self.sweep = None
         self._draw()
+
+    def fit_height(self, window_px: int) -> None:
+        """A taller strip in a taller window (as the readout's plots)."""
+        self.strip.height = STRIP_HEIGHT + (TALL[1] if window_px >= TALL[0] else 0)
 
     def changed(self, names: set[str]) -> None:
         """Parameters ``names`` changed: sweep the one being dragged, re-optimize."""
