@@ -41,7 +41,9 @@ def main() -> None:
 
 
 def ms(values) -> str:
-    return f"{1e3 * statistics.median(values):6.0f} ms (range {1e3 * min(values):.0f}–{1e3 * max(values):.0f})"
+    """'  123 ms (range 100–150)': the median and range of seconds, in ms."""
+    low, high = 1e3 * min(values), 1e3 * max(values)
+    return f"{1e3 * statistics.median(values):6.0f} ms (range {low:.0f}–{high:.0f})"
 
 
 def measure(path) -> None:
