@@ -65,6 +65,14 @@ def compare(name: str, sc: tv.Scenario, repeats: int, **params) -> None:
     )
     res = tv.optimize(sc, continuous=True, **params)
     c = res.certificate
+    on = sc.with_params(**params)
+    before = alternated_medians(
+        {
+            "plain": lambda: tv.evaluate(on),
+            "continuous": lambda: tv.evaluate(on, continuous=True),
+        },
+        repeats=repeats,
+    )
     ratio = times["certified"] / times["plain"]
     print(
         f"{name}: plain {times['plain']:.3f} s, continuous=True {times['certified']:.3f} s "
@@ -72,7 +80,9 @@ def compare(name: str, sc: tv.Scenario, repeats: int, **params) -> None:
         f" (source {c.source}, {c.checked} plans checked, re-run {c.rerun_evaluations}"
         f" evaluations); Q {c.q:.4f} against the swarm's {c.swarm_q:.4f}"
         f" ({100 * (c.q / c.swarm_q - 1):+.2f}%); sup Int {c.sup_int:.4g}"
-        + (f", the swarm's best {c.swarm_sup_int:.4g}" if c.status != "certified" else "")
+        + (f" (the swarm's best {c.swarm_sup_int:.4g})" if c.status != "certified" else "")
+        + f"; the original's continuous evaluation costs"
+        f" {1e3 * (before['continuous'] - before['plain']):.0f} ms more than its plain one"
     )
 
 

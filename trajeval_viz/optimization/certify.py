@@ -58,7 +58,7 @@ import numpy as np
 
 from ..evaluation import Evaluation, align, evaluate
 from ..safety.bounds import gap_lower_bound, refined_upper_bound
-from ..safety.continuous import MAX_PIECES, TIME_TOL, Track, _Steps, exact_values
+from ..safety.continuous import MAX_PIECES, TIME_TOL, Track, _Steps
 from ..safety.exact import exact_interaction
 from ..safety.zone import Array
 from .problem import PlanningProblem
@@ -195,9 +195,10 @@ class ContactCheck:
     next grid step if the opponent exists there too (a model step), else it
     stands alone. A candidate-row step is decided free when the distance from
     the origin to the segment of relative centre positions exceeds both zones'
-    largest semi-axes over the step (circumscribed circles); the others get the
-    exact Int at both ends and, where needed, the certified bisection of
-    :mod:`trajeval_viz.safety.continuous`.
+    largest semi-axes over the step (circumscribed circles); the others get a
+    lower bound on the gap at both ends (separating axes, else the exact Int) and,
+    where the Lipschitz bound of :mod:`trajeval_viz.safety.continuous` does not
+    prove them free, the search of :func:`_touching`.
     """
 
     def __init__(self, problem: PlanningProblem):
@@ -286,11 +287,11 @@ class ContactCheck:
             flat(self.size[r, 0], self.size[r2, 0]),
             flat(self.size[r, 1], self.size[r2, 1]),
         )
-        value = exact_values(ego, opp, self.ttc, self.d_safe)
-        va, vb = value[0::2], value[1::2]
+        st = _Steps(ego, opp, np.arange(0, 2 * n, 2), self.ttc, self.d_safe)
+        both = np.arange(n)
+        va, vb = _lower_int(st, both, np.zeros(n)), _lower_int(st, both, np.ones(n))
         touch = np.zeros(k_count, bool)
         touch[c[(va >= 0) | (vb >= 0)]] = True
-        st = _Steps(ego, opp, np.arange(0, 2 * n, 2), self.ttc, self.d_safe)
         _touching(st, c, va, vb, touch)
         ok &= ~touch
         return ok
