@@ -82,7 +82,7 @@ def test_warm_run_is_never_worse_than_the_previous_plan_rescored(bundled, cold):
         warm = reoptimize(bundled, archive, **change)
         rescored = PlanningProblem(bundled.with_params(**change)).evaluate(cold.pso.best_position)
         assert warm.pso.best_value <= rescored.q[0] + 1e-12
-        assert warm.iterations == 20 and warm.evaluations <= 40 * 21
+        assert warm.iterations == 30 and warm.evaluations <= 40 * 31
         assert len(archive) == 2  # it joined the archive
 
 

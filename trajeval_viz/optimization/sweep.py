@@ -22,6 +22,9 @@ from .pso import Cancelled, Iteration
 from .warm import Archive, reoptimize
 
 SWEEP_POINTS = 12
+# iterations of each warm run of a sweep: the chained runs start near each
+# other's plans, and the strip needs the decision, not the last 1% of Q
+SWEEP_ITERATIONS = 15
 # the range swept for a parameter: (low, high, log spaced); others span
 # a tenth to ten times their current value, log spaced
 SWEEP_RANGES: dict[str, tuple[float, float, bool]] = {
@@ -103,6 +106,7 @@ def sweep(
     archive: Archive | None = None,
     *,
     particles: int = 40,
+    iterations: int = SWEEP_ITERATIONS,
     cancelled: Callable[[], bool] | None = None,
     **params: Any,
 ) -> Sweep | None:
@@ -121,7 +125,9 @@ def sweep(
         if cancelled is not None and cancelled():
             return None
         at = params | {name: value}
-        result = reoptimize(scenario, archive, particles=particles, callback=check, **at)
+        result = reoptimize(
+            scenario, archive, particles=particles, iterations=iterations, callback=check, **at
+        )
         if result.stop_reason == "cancelled":
             return None
         results.append(result)

@@ -10,8 +10,9 @@ profiles and comfortable speed changes, all ranked under the new parameters
 in one batch (:func:`.seeds.start_positions`); ``WARM_RANDOM`` random
 particles keep it exploring. It runs ``WARM_ITERATIONS`` iterations with less
 inertia (``WARM_INERTIA``): starting near good plans, the swarm needs to
-refine more than to roam. 20 iterations of 40 particles are a third of the
-cold budget (docs/optimization.md has the measured time and quality).
+refine more than to roam. 30 iterations of 40 particles are half the cold
+budget: 20 left the warm Q up to 6% above the cold run's on the bundled
+scenario, 30 up to 2.3% (benchmarks/warm.py; docs/optimization.md).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from .problem import PlanningProblem
 from .pso import Iteration
 from .seeds import fitted
 
-WARM_ITERATIONS = 20
+WARM_ITERATIONS = 30
 WARM_INERTIA = (0.7, 0.4)
 ARCHIVE_RUNS = 48  # runs kept
 
