@@ -187,6 +187,6 @@ class GridJerks:
         psi = np.where(anywhere[..., None], held, 0.0)
         if np.abs(np.diff(psi, axis=-1)).max(initial=0.0) >= np.pi:
             psi = np.unwrap(psi, axis=-1)  # else unwrap adds only zeros
-        dv, ddv = self.first(speed), self.second(speed)
-        dpsi, ddpsi = self.first(psi), self.second(psi)
+        both = np.stack((speed, psi))  # one pass of each stencil for both
+        (dv, dpsi), (ddv, ddpsi) = self.first(both), self.second(both)
         return ddv - speed * dpsi**2, 2.0 * dv * dpsi + speed * ddpsi

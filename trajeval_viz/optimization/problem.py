@@ -27,6 +27,7 @@ from ..efficiency import travel_time
 from ..evaluation import CANDIDATE, align
 from ..objective import Objective, objective, psi
 from ..path import ReferencePath
+from ..safety.bounds import centre_line_gap
 from ..safety.interaction import bounded_max, may_beat, pair_values
 from ..safety.shaping import beta
 from ..safety.zone import Array, Ellipse, safety_zone
@@ -178,7 +179,15 @@ class PlanningProblem:
         circles -= reach[:, kn]
         circles -= orad[near]  # bounds.circle_gap of every pair of the block
         circles[~use] = np.inf
-        first = (circles == circles.min(axis=1, keepdims=True)) & use  # ties all count
+        # each candidate's pair of nearest circles, and of least centre-line gap (an
+        # estimate of the published D; ties all count)
+        block = Ellipse._derived(
+            (tr.x[:, kn], tr.y[:, kn], rx[:, kn], np.full(circles.shape, ry), tr.heading[:, kn])
+        )
+        est = centre_line_gap(block, o[rn])
+        est[~use] = np.inf
+        first = (circles == circles.min(axis=1, keepdims=True)) & use
+        first |= (est == est.min(axis=1, keepdims=True)) & use
         pi, j = np.nonzero(first)
         np.maximum.at(best, pi, self._pair_values(tr, rx, ry, pi, kn[j], rn[j]))
 
@@ -198,7 +207,8 @@ class PlanningProblem:
                 row = np.concatenate((row, frow[keep]))
                 col = np.concatenate((col, fcol[keep]))
         if pi.size:
-            bounded_max(best, pi, self._ego_zones(tr, rx, ry, pi, col), o[row], p.samples, p.method)
+            ego = self._ego_zones(tr, rx, ry, pi, col)
+            bounded_max(best, pi, ego, o[row], p.samples, p.method, first=False)
         return best
 
     def _ego_zones(self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):

@@ -63,8 +63,9 @@ def centre_line_gap(e1: Ellipse, e2: Ellipse) -> Array:
     (c1, s1), (c2, s2) = e1.trig(), e2.trig()
     dx, dy = e2.cx - e1.cx, e2.cy - e1.cy
     norm = np.hypot(dx, dy)
-    safe = np.where(norm > 0, norm, 1.0)
-    ux, uy = dx / safe, dy / safe
+    apart = norm > 0
+    safe = np.where(apart, norm, 1.0)
+    ux, uy = np.where(apart, dx / safe, 1.0), dy / safe  # +x if the centres coincide
     a1, b1 = ux * c1 + uy * s1, uy * c1 - ux * s1
     a2, b2 = ux * c2 + uy * s2, uy * c2 - ux * s2
     rho1 = e1.rx * e1.ry / np.hypot(e1.ry * a1, e1.rx * b1)

@@ -204,13 +204,21 @@ def max_interaction(
 
 
 def bounded_max(
-    best: Array, group: np.ndarray, ego: Ellipse, opp: Ellipse, samples: int, method: Method
+    best: Array,
+    group: np.ndarray,
+    ego: Ellipse,
+    opp: Ellipse,
+    samples: int,
+    method: Method,
+    first: bool = True,
 ) -> None:
     """``best[group] = max(best[group], Int)`` over flat batches of pairs (in place),
     evaluating only the pairs whose bound can beat their group's maximum: the
     separating-axis bound, refined where it does not prove the pair disjoint;
     then each group's pair of largest bound, then every pair whose bound still
-    beats its group's maximum. Pairs proven disjoint need only their gap."""
+    beats its group's maximum. Pairs proven disjoint need only their gap.
+    ``first=False`` skips the first of these stages (for a caller whose ``best``
+    already holds such pairs' values: one batch fewer)."""
     if group.size == 0:
         return
     bound = interaction_upper_bound(ego, opp)
@@ -220,6 +228,13 @@ def bounded_max(
     if method != "exact" and np.count_nonzero(near) >= REFINE_MIN_PAIRS:
         pick = rows[near]
         bound[near] = np.minimum(bound[near], refined_upper_bound(ego[pick], opp[pick]))
+    if not first:
+        keep = may_beat(bound, best[group[rows]])
+        r, b = rows[keep], bound[keep]
+        if r.size:
+            value = pair_values(ego[r], opp[r], samples, method, separated=b < 0)
+            np.maximum.at(best, group[r], value)
+        return
     top = _group_top(bound, group[rows], best.size)
     # and each group's separated pair of the least centre-line gap: the bound -F is
     # a poor guide to the published D (often several times F), the centre-line
