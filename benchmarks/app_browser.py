@@ -1,7 +1,9 @@
 """Debugger latency as a person sees it, in headless Chromium: from a parameter
 change to the updated "max Int" readout in the page. Two paths: the value set
 on the server (push only) and typed into the page's number box (round trip).
-Medians of 10 changes. Needs Debian's chromium.
+Then, with auto re-optimization on: from a w1 typed into the page to the
+readout showing a track optimized for it (the warm run's first best), and to
+the settled one. Medians of 10 changes. Needs Debian's chromium.
 
     CI=1 python benchmarks/app_browser.py
 """
@@ -35,16 +37,62 @@ def wait_change(page, before: str) -> float:
     return time.perf_counter() - start
 
 
-def main() -> None:
+OPTIMIZED_FOR = """w1 => {
+    const state = document.querySelector('.tv-state');
+    const text = state ? state.innerText : '';
+    return text.includes('auto · ') && text.includes('w1 ' + w1) && !text.includes('re-scored');
+}"""  # the state line: a track optimized for this w1 (not the old one re-scored)
+
+
+def open_params(browser, app):
+    page = browser.new_page(viewport={"width": VIEW[0], "height": VIEW[1]})
+    page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
+    page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
+    page.get_by_role("tab", name="Params").click()
+    page.locator("label", has_text="TTC threshold").first.wait_for(timeout=10_000)
+    return page
+
+
+def live(browser) -> None:
     app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
+    try:
+        page = open_params(browser, app)
+        assert app.live.wait(120)
+        shown, settled = [], []
+        for i in range(10):
+            w1 = ("5", "0.5", "50", "2", "20")[i % 5]
+            box = number_box(page, "w1 (time)")
+            box.fill(w1)
+            start = time.perf_counter()
+            box.press("Enter")
+            page.wait_for_function(OPTIMIZED_FOR, arg=w1, polling="raf", timeout=30_000)
+            shown.append(time.perf_counter() - start)
+            while "cold" not in app.live.timings:
+                time.sleep(0.005)
+            settled.append(time.perf_counter() - start)
+            app.live.wait(120)
+        print(
+            f"typed w1 -> optimized track in the page: {1e3 * statistics.median(shown):6.0f} ms"
+            "   (target <= 150 ms server-side)"
+        )
+        print(
+            f"typed w1 -> settled (warm, then cold):   {1e3 * statistics.median(settled):6.0f} ms"
+        )
+    finally:
+        app.close()
+
+
+def main() -> None:
+    app = DebuggerApp(
+        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-            page = browser.new_page(viewport={"width": VIEW[0], "height": VIEW[1]})
-            page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
-            page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
-            page.get_by_role("tab", name="Params").click()
-            page.locator("label", has_text="TTC threshold").first.wait_for(timeout=10_000)
+            page = open_params(browser, app)
             time.sleep(2)
             push, typed = [], []
             for i in range(10):
@@ -58,6 +106,7 @@ def main() -> None:
                 start = time.perf_counter()
                 box.press("Enter")
                 typed.append(time.perf_counter() - start + wait_change(page, before))
+            live(browser)
             browser.close()
         print(f"server-side change -> page readout: {1e3 * statistics.median(push):6.0f} ms")
         print(

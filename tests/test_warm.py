@@ -173,3 +173,16 @@ def test_sweep_stops_when_cancelled(bundled):
 
     assert sweep(bundled, "w1", [1.0, 2.0, 3.0], cancelled=cancelled) is None
     assert len(calls) == 6  # the first run stopped at its 5th check
+
+
+def test_a_prebuilt_problem_is_reused_and_checked(bundled, cold):
+    problem = PlanningProblem(bundled.with_params(w1=5.0))
+    archive = Archive()
+    archive.add(cold)
+    reused = reoptimize(bundled, archive, problem=problem, w1=5.0)
+    assert reused.problem is problem
+    fresh = Archive()
+    fresh.add(cold)
+    assert reoptimize(bundled, fresh, w1=5.0).pso.best_value == reused.pso.best_value
+    with pytest.raises(ValueError, match="other parameters"):
+        tv.optimize(bundled, iterations=1, problem=problem, w1=6.0)

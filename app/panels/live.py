@@ -149,8 +149,9 @@ class LivePanel(Panel):
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
         self._say("running", "Warm re-optimization…")
-        stream = self._streamer(scenario, changes, start, generation, current)
-        warm = reoptimize(scenario, s.archive, callback=stream, **changes)
+        problem = PlanningProblem(scenario.with_params(**changes))
+        stream = self._streamer(problem, start, generation, current)
+        warm = reoptimize(scenario, s.archive, callback=stream, problem=problem, **changes)
         if not live():
             raise Superseded
         self._publish(warm, "auto · warm start", generation)
@@ -187,11 +188,10 @@ class LivePanel(Panel):
         swept_s = self.timings["sweep"] - self.timings["cold"]
         self._say("done", f"{settled} · {self.swept} swept in {swept_s:.2f} s")
 
-    def _streamer(self, scenario, changes: dict, start: float, generation: int, current):
+    def _streamer(self, problem: PlanningProblem, start: float, generation: int, current):
         """The warm run's callback: cancels it when superseded, and shows its best
         so far after its first iteration and whenever it improves, at most every
         ``STREAM_INTERVAL`` s (or twice what showing one costs, if more)."""
-        problem = PlanningProblem(scenario.with_params(**changes))
         before = tv.evaluate(problem.scenario)
         settings = PSOSettings(iterations=WARM_ITERATIONS, inertia=WARM_INERTIA)
         history: list = []

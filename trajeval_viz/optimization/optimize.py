@@ -247,6 +247,7 @@ def optimize(
     social: float = 1.5,
     callback: Callable[[Iteration], None] | None = None,
     warm: Array | None = None,
+    problem: PlanningProblem | None = None,
     **params: Any,
 ) -> OptimizationResult:
     """Minimize Q over the ego's speed profile along its path.
@@ -256,6 +257,8 @@ def optimize(
     :class:`~trajeval_viz.optimization.pso.Cancelled` in it to stop early.
     warm: earlier plans (W, D) as free control points, the previous best first,
     to start from instead of the cold seeds (:mod:`.warm`, :func:`.seeds.start_positions`).
+    problem: the :class:`PlanningProblem` of ``scenario`` under ``params``, if
+    already built (a ValueError if it is another scenario's or parameters').
     Refuses (ValueError) a swarm beyond ``MAX_PARTICLES``, ``MAX_ITERATIONS``
     or ``MAX_EVALUATIONS``.
     """
@@ -272,7 +275,10 @@ def optimize(
     refused = budget_problem(particles, iterations, sc.params.planning_steps)
     if refused:  # checked after the settings, which check the types
         raise ValueError(refused)
-    problem = PlanningProblem(sc)
+    if problem is None:
+        problem = PlanningProblem(sc)
+    elif problem.params != sc.params or problem.scenario.agents is not sc.agents:
+        raise ValueError("problem: built for another scenario or other parameters")
     seeds = start_positions(problem, warm, particles)
     result = pso(
         lambda x: problem.evaluate(x).q,

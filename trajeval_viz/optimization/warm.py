@@ -81,13 +81,15 @@ def reoptimize(
     iterations: int = WARM_ITERATIONS,
     seed: int = 0,
     callback: Callable[[Iteration], None] | None = None,
+    problem: PlanningProblem | None = None,
     **params: Any,
 ) -> OptimizationResult:
     """A warm run (see the module's docstring) of ``scenario`` under the
     parameter overrides ``params``, from the archive's plans; its result joins
     the archive. With an empty archive it is a cold run's seeds with a warm
-    run's budget."""
+    run's budget. ``problem``: as for :func:`~.optimize.optimize`."""
     sc = scenario.with_params(**params) if params else scenario
+    problem = problem if problem is not None else PlanningProblem(sc)
     result = optimize(
         sc,
         particles=particles,
@@ -95,7 +97,8 @@ def reoptimize(
         seed=seed,
         inertia=WARM_INERTIA,
         callback=callback,
-        warm=archive.positions(PlanningProblem(sc)),
+        warm=archive.positions(problem),
+        problem=problem,
     )
     archive.add(result)
     return result
