@@ -415,3 +415,23 @@ def test_a_swarm_that_keeps_improving_runs_its_budget():
     than tol at least once every 25 iterations is never stopped by patience."""
     r = pso(lambda x: np.sum(x, axis=1), -np.ones(2), np.ones(2), PSOSettings(6, 20, patience=25))
     assert r.stop_reason == "budget" and r.iterations == 20
+
+
+def test_seed_values_are_not_evaluated_again_and_the_run_is_the_same():
+    prob = PlanningProblem(tv.load_scenario(SCENARIO))
+    seeds = seed_profiles(prob)[:10]
+    calls = []
+
+    def fn(x):
+        calls.append(len(x))
+        return prob.evaluate(x).q
+
+    plain = pso(fn, prob.lower, prob.upper, PSOSettings(iterations=3), seeds)
+    assert calls[0] == 40
+    calls.clear()
+    given = pso(
+        fn, prob.lower, prob.upper, PSOSettings(iterations=3), seeds, seed_values=fn(seeds)
+    )
+    assert calls[:2] == [10, 30]  # the caller's 10, then only the 30 others
+    assert given.best_value == plain.best_value and given.evaluations == plain.evaluations
+    np.testing.assert_array_equal(given.best_position, plain.best_position)

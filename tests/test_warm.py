@@ -26,16 +26,18 @@ def cold(bundled):
 
 def test_cold_start_is_the_seed_profiles(bundled):
     prob = PlanningProblem(bundled)
-    assert np.array_equal(start_positions(prob, None, 40), seed_profiles(prob))
+    seeds, values = start_positions(prob, None, 40)
+    assert np.array_equal(seeds, seed_profiles(prob)) and values is None
 
 
 def test_warm_start_ranks_the_pool_and_keeps_random_particles(bundled, cold):
     prob = PlanningProblem(bundled.with_params(w1=5.0))
     archive = Archive()
     archive.add(cold)
-    start = start_positions(prob, archive.positions(prob), 40)
+    start, values = start_positions(prob, archive.positions(prob), 40)
     assert start.shape == (40 - WARM_RANDOM, prob.profile.size)
     q = prob.evaluate(start).q
+    np.testing.assert_allclose(values, q, rtol=1e-12)  # their Q, given to the swarm
     assert np.all(np.diff(q) >= 0)  # best first
     # nothing in the pool beats the worst kept one... except what was cut
     pool_best = prob.evaluate(archive.positions(prob)).q.min()

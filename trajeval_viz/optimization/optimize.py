@@ -279,7 +279,7 @@ def optimize(
         problem = PlanningProblem(sc)
     elif problem.params != sc.params or problem.scenario.agents is not sc.agents:
         raise ValueError("problem: built for another scenario or other parameters")
-    seeds = start_positions(problem, warm, particles)
+    seeds, seed_values = start_positions(problem, warm, particles)
     result = pso(
         lambda x: problem.evaluate(x).q,
         problem.lower,
@@ -287,6 +287,7 @@ def optimize(
         settings,
         seeds=seeds,
         callback=callback,
+        seed_values=seed_values,
     )
     certificate, after = None, None
     if sc.params.continuous:  # certify the plan between the planning steps (certify.py)

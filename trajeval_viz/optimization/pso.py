@@ -85,10 +85,13 @@ def pso(
     settings: PSOSettings,
     seeds: Array | None = None,
     callback: Callable[[Iteration], None] | None = None,
+    seed_values: Array | None = None,
 ) -> PSOResult:
     """Minimise ``fn`` (a batch function (P, D) -> (P,)) over the box [lower, upper].
 
-    ``seeds`` (S, D) replace the first S random particles. Positions that leave
+    ``seeds`` (S, D) replace the first S random particles; ``seed_values`` (S,),
+    if given, are their values of ``fn`` (already computed: not evaluated
+    again, but counted as evaluations). Positions that leave
     the box are clipped to it and their velocity component is zeroed.
     ``callback`` gets every :class:`Iteration`; raising :class:`Cancelled` in it
     stops the run early. ``PSOResult.stop_reason`` says why it stopped: the
@@ -104,7 +107,11 @@ def pso(
         x[:k] = np.clip(seeds[:k], lower, upper)
     vmax = settings.velocity_clamp * width
     vel = (rng.random(x.shape) * 2 - 1) * vmax * 0.5
-    f = np.asarray(fn(x), float)
+    known = 0 if seeds is None or seed_values is None else min(len(seeds), n, len(seed_values))
+    f = np.empty(n)
+    f[:known] = np.asarray(seed_values, float)[:known] if known else 0.0
+    if known < n:
+        f[known:] = np.asarray(fn(x[known:]), float)
     evaluations = n
     pbest, pbest_f = x.copy(), f.copy()
     g = int(np.argmin(f))

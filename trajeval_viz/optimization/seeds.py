@@ -68,18 +68,22 @@ def stretched(problem: PlanningProblem, best: Array) -> Array:
     return fitted(problem, np.array(out))
 
 
-def start_positions(problem: PlanningProblem, warm: Array | None, particles: int) -> Array:
-    """The swarm's seeds (S, D). Cold (``warm`` None): :func:`seed_profiles`.
-    Warm (``warm`` (W, D), the previous best first): the best
-    ``particles - WARM_RANDOM`` of the warm plans, the previous best stretched,
-    the seed profiles and the speed changes, ranked by Q in one batch."""
+def start_positions(
+    problem: PlanningProblem, warm: Array | None, particles: int
+) -> tuple[Array, Array | None]:
+    """The swarm's seeds (S, D) and their Q (S,) if it was computed. Cold
+    (``warm`` None): :func:`seed_profiles`, Q not computed. Warm (``warm``
+    (W, D), the previous best first): the best ``particles - WARM_RANDOM`` of
+    the warm plans, the previous best stretched, the seed profiles and the
+    speed changes, ranked by Q in one batch."""
     seeds = seed_profiles(problem)
     if warm is None:
-        return seeds
+        return seeds, None
     warm = np.asarray(warm, float).reshape(-1, problem.profile.size)
     pool = [warm, seeds, speed_changes(problem)]
     if len(warm):
         pool.append(stretched(problem, warm[0]))
     pool = np.concatenate(pool)
     q = problem.evaluate(pool).q
-    return pool[np.argsort(q, kind="stable")[: max(particles - WARM_RANDOM, 1)]]
+    best = np.argsort(q, kind="stable")[: max(particles - WARM_RANDOM, 1)]
+    return pool[best], q[best]
