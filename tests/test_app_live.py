@@ -94,3 +94,14 @@ def test_off_by_default_without_a_path(tmp_path):
         assert a.s.optimization is None
     finally:
         a.close()
+
+
+def test_the_strip_keeps_its_parameter_when_one_it_cannot_sweep_changes(app):
+    settle(app)
+    app.params.tau_long.value = 1.2
+    settle(app)
+    assert app.live.sweep.name == "tau_long"
+    app.params.samples.value = 32  # an integer of the geometry: nothing to sweep
+    settle(app)
+    assert app.live.sweep.name == "tau_long"
+    assert app.s.optimization.problem.params.samples == 32

@@ -144,9 +144,10 @@ def test_sweep_values_and_ranges():
     assert np.allclose(np.diff(np.log(w)), np.log(1000) / 11)
     ttc = sweep_values("ttc_th", 1.5, points=6)
     assert np.allclose(ttc, np.linspace(0.5, 3.0, 6))
-    assert np.allclose(sweep_values("tau_long", 0.9, 3), [0.09, 0.9, 9.0])
+    assert np.allclose(sweep_values("tau_long", 0.9, 3), [0.3, 0.3 * 10**0.5, 3.0])
+    assert np.allclose(sweep_values("v_max", 8.0, 3), [0.8, 8.0, 80.0])  # around its value
     with pytest.raises(ValueError, match="positive"):
-        sweep_values("tau_long", 0.0)
+        sweep_values("v_max", 0.0)
 
 
 def test_sweep_flips_where_the_order_changes(bundled, cold):

@@ -25,7 +25,7 @@ import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings
 from trajeval_viz.optimization.optimize import finish
 from trajeval_viz.optimization.pso import PSOResult
-from trajeval_viz.optimization.sweep import Sweep, sweep, sweep_values
+from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep, sweep, sweep_values
 from trajeval_viz.optimization.warm import WARM_INERTIA, WARM_ITERATIONS, reoptimize
 
 from .. import plots
@@ -92,8 +92,8 @@ class LivePanel(Panel):
 
     def changed(self, names: set[str]) -> None:
         """Parameters ``names`` changed: sweep the one being dragged, re-optimize."""
-        sweepable = sorted(n for n in names if isinstance(getattr(self.s.params, n, None), float))
-        if sweepable:
+        sweepable = sorted(n for n in names if n in SWEEP_RANGES)
+        if sweepable:  # else (samples, method, shaping...) the strip keeps its parameter
             self.swept = sweepable[0]
         self.request()
 

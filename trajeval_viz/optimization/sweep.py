@@ -32,6 +32,8 @@ SWEEP_RANGES: dict[str, tuple[float, float, bool]] = {
     "w2": (0.1, 100.0, True),
     "ttc_th": (0.5, 3.0, False),
     "d_safe": (0.0, 2.0, False),
+    "tau_long": (0.3, 3.0, True),
+    "tau_lat": (0.3, 3.0, True),
 }
 
 
