@@ -134,7 +134,7 @@ class Certificate:
             return (
                 f"Certified between the planning steps after a replacement: {swarm()}; the "
                 f"contact-free plan of lowest Q found ({where}, {self.checked} plans checked) "
-                f"is returned instead, Q {self.q:.4g} against {self.swarm_q:.4g}, "
+                f"is returned instead, its Q in the swarm {self.q:.4g} against {self.swarm_q:.4g}, "
                 f"continuous sup Int {self.sup_int:.3g}."
             )
         if self.status == "overlapping":
