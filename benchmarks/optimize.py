@@ -1,5 +1,9 @@
 """Optimizer speed and quality on the default scenario, all measured in this run.
 
+0. The cold default run (``tv.optimize(scenario)``: 40 particles x 60
+   iterations, seed 0), repeated: median wall time on the bundled scenario
+   (target <= 0.25 s) and on Argoverse 2 (target <= 0.6 s; when ../shared is
+   present), with one ``evaluate()`` of the 40-particle swarms of that run.
 1. The default budget (40 particles x 60 iterations) over 20 seeds: median wall
    time (target <= 1 s) and how many seeds find a feasible safe solution
    (max Int < 0, C_longi <= 0, C_lat <= 0; target >= 19 of 20).
@@ -10,7 +14,7 @@
    PSO's evaluation budget and, with --long-de, 2,000 generations without a
    convergence tolerance: best Q and time.
 
-    python benchmarks/optimize.py [--seeds 20] [--no-de] [--long-de]
+    python benchmarks/optimize.py [--seeds 20] [--cold 9] [--no-de] [--long-de]
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import time
 
 import numpy as np
 import trajeval_viz.data
-from common import median_time
+from common import AV2, median_time
 from scipy.optimize import differential_evolution
 
 import trajeval_viz as tv
@@ -34,6 +38,31 @@ def feasible(res) -> bool:
     return a["max_int"] < 0 and a["c_longi"] <= 0 and a["c_lat"] <= 0
 
 
+def cold_run(label: str, scenario, target: float, repeats: int) -> None:
+    """The cold default ``tv.optimize(scenario)``, ``repeats`` times: median and range
+    of the wall time against ``target``, and one evaluate() of its swarms."""
+    walls = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        res = tv.optimize(scenario)
+        walls.append(time.perf_counter() - start)
+    med = statistics.median(walls)
+    prob = PlanningProblem(scenario)
+    swarms = [it.positions for it in res.history]
+
+    def replay():
+        for x in swarms:
+            prob.evaluate(x)
+
+    per = median_time(replay, repeats=5) / len(swarms)
+    print(
+        f"cold default run on the {label} (40 x 60, seed 0, {repeats} runs): median wall "
+        f"{med:.3f} s (range {min(walls):.3f}-{max(walls):.3f}; target <= {target:g} s: "
+        f"{'met' if med <= target else 'NOT met'}); one evaluate() of its "
+        f"{len(swarms)} swarms {per * 1e3:.2f} ms"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
@@ -42,8 +71,17 @@ def main() -> None:
     parser.add_argument(
         "--long-de", action="store_true", help="also run DE for 2,000 generations (minutes)"
     )
+    parser.add_argument("--cold", type=int, default=9, help="repeats of the cold default run")
     args = parser.parse_args()
     sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
+
+    targets = [("bundled scenario", sc, 0.25)]
+    if AV2.exists():
+        targets.append(("Argoverse 2", tv.load_scenario(AV2), 0.6))
+    else:
+        print(f"(Argoverse 2 not found at {AV2}: its cold run is skipped)")
+    for label, scenario, target in targets:
+        cold_run(label, scenario, target, args.cold)
 
     runs = [tv.optimize(sc, seed=s) for s in range(args.seeds)]
     walls = [r.wall_time_s for r in runs]

@@ -158,3 +158,16 @@ def test_the_path_table_is_scipy_spline_to_the_last_bit():
         s = np.concatenate((rng.uniform(0, path.length, 5000), path._breaks))
         p, d = path._evaluate(s)
         assert np.array_equal(p.T, path._spline(s)) and np.array_equal(d.T, path._spline(s, 1))
+
+
+def test_the_fit_in_chunks_equals_one_least_squares_call(bundled):
+    """SpeedProfile.fit solves at most 16 profiles per lstsq call (more run on
+    threads that stall on a busy machine); every column equals one call's."""
+    prof = PlanningProblem(bundled).profile
+    p, q = prof._pinning
+    design = prof.basis @ p
+    rng = np.random.default_rng(6)
+    for n in (1, 3, 16, 17, 19, 34, 35, 50, 64):
+        v = rng.uniform(0, 10, (n, prof.t.size))
+        one = np.linalg.lstsq(design, (v - prof.basis @ q).T, rcond=None)[0].T
+        assert np.array_equal(prof.fit(v), one), n

@@ -20,6 +20,8 @@ from scipy.interpolate import BSpline
 
 from ..safety.zone import Array
 
+_FIT_COLUMNS = 16  # profiles fitted per least-squares call (see SpeedProfile.fit)
+
 
 @dataclass(frozen=True)
 class SpeedProfile:
@@ -78,7 +80,16 @@ class SpeedProfile:
         p, q = self._pinning
         design = self.basis @ p
         target = np.asarray(v, dtype=np.float64) - self.basis @ q
-        return np.linalg.lstsq(design, target.T, rcond=None)[0].T
+        if target.ndim != 2 or len(target) <= _FIT_COLUMNS:
+            return np.linalg.lstsq(design, target.T, rcond=None)[0].T
+        # at most _FIT_COLUMNS right-hand sides per call: with more, OpenBLAS runs
+        # lstsq on threads that, on a busy machine, took 55-160 ms for the 34 seed
+        # profiles (0.4 ms in chunks). BLAS computes the columns in blocks of 4 and a
+        # column's rounding depends only on whether it lies in a full block or in
+        # the remainder, so chunks of a multiple of 4, the remainder in the last,
+        # give every column bit for bit as one call does (tested)
+        chunks = [target[i : i + _FIT_COLUMNS] for i in range(0, len(target), _FIT_COLUMNS)]
+        return np.concatenate([np.linalg.lstsq(design, c.T, rcond=None)[0].T for c in chunks])
 
 
 def progress(t: Array, v: Array) -> Array:
