@@ -171,3 +171,15 @@ def test_the_fit_in_chunks_equals_one_least_squares_call(bundled):
         v = rng.uniform(0, 10, (n, prof.t.size))
         one = np.linalg.lstsq(design, (v - prof.basis @ q).T, rcond=None)[0].T
         assert np.array_equal(prof.fit(v), one), n
+
+
+def test_the_sparse_unwrap_is_numpys():
+    from trajeval_viz.comfort import _unwrap
+
+    rng = np.random.default_rng(7)
+    for trial in range(200):
+        p = np.cumsum(rng.normal(size=(rng.integers(1, 6), rng.integers(2, 40))), axis=1)
+        p = np.angle(np.exp(3j * p)) if trial % 2 else p
+        if trial % 5 == 0:
+            p[0, 1:] = p[0, 0] + np.pi * np.sign(rng.normal(size=p.shape[1] - 1))
+        assert np.array_equal(_unwrap(p), np.unwrap(p, axis=-1)), trial

@@ -101,6 +101,29 @@ def comfort_constraints(
     return np.abs(j_long).max(axis=-1) - tau_long, np.abs(j_lat).max(axis=-1) - tau_lat
 
 
+def _unwrap(p: Array) -> Array:
+    """``np.unwrap(p, axis=-1)`` to the last bit, computing the corrections only where
+    a step jumps by pi or more (unwrap's are exactly 0 elsewhere) and only on the
+    rows that have one. (A row without jumps keeps a -0.0 that unwrap makes +0.0.)"""
+    d = np.diff(p, axis=-1)
+    jump = np.abs(d) >= np.pi
+    if not jump.any():
+        return p
+    flat, jumps = p.reshape(-1, p.shape[-1]), jump.reshape(-1, d.shape[-1])
+    rows = np.flatnonzero(jumps.any(axis=1))
+    r, c = np.nonzero(jumps[rows])
+    dd = d.reshape(jumps.shape)[rows][r, c]
+    period = 2 * np.pi
+    low, high = -period / 2, period / 2
+    ddmod = np.mod(dd - low, period) + low  # as np.unwrap computes them
+    np.copyto(ddmod, high, where=(ddmod == low) & (dd > 0))
+    correct = np.zeros((rows.size, d.shape[-1]))
+    correct[r, c] = ddmod - dd
+    out = flat.copy()
+    out[rows, 1:] = flat[rows, 1:] + correct.cumsum(axis=-1)
+    return out.reshape(p.shape)
+
+
 class GridJerks:
     """:func:`jerks` on the first n steps of one fixed time grid ``t`` (T,), for
     many calls: the difference coefficients are computed once per n, the inputs
@@ -184,9 +207,7 @@ class GridJerks:
         first = np.where(anywhere, np.argmax(moving, axis=-1), 0)
         index = np.where(index < 0, first[..., None], index)
         held = np.take_along_axis(course, index, axis=-1)
-        psi = np.where(anywhere[..., None], held, 0.0)
-        if np.abs(np.diff(psi, axis=-1)).max(initial=0.0) >= np.pi:
-            psi = np.unwrap(psi, axis=-1)  # else unwrap adds only zeros
+        psi = _unwrap(np.where(anywhere[..., None], held, 0.0))
         both = np.stack((speed, psi))  # one pass of each stencil for both
         (dv, dpsi), (ddv, ddpsi) = self.first(both), self.second(both)
         return ddv - speed * dpsi**2, 2.0 * dv * dpsi + speed * ddpsi
