@@ -232,3 +232,28 @@ def test_a_plan_that_overlaps_at_the_steps_claims_nothing(bundled):
     assert cert.rerun_evaluations == 0 and cert.source == "swarm"
     assert "Not certified: the plan's zones overlap at the planning steps" in res.describe()
     check_guarantee(res)
+
+
+def test_the_history_supplies_the_plan_when_there_is_no_re_run(bundled):
+    # a cancelled swarm is not run again: the contact-free plan of lowest Q among
+    # those it evaluated is returned, and it is certified like any other
+    from dataclasses import replace
+
+    from trajeval_viz.optimization.certify import certify
+    from trajeval_viz.optimization.pso import PSOSettings
+
+    plain = tv.optimize(bundled, dt=1.0)  # uncertified
+    sc, problem = bundled.with_params(dt=1.0, continuous=True), plain.problem
+    export = lambda x: sc.with_ego_track(track_agent(problem, x))  # noqa: E731
+    cancelled = replace(plain.pso, stop_reason="cancelled", cancelled=True)
+    res, after, cert = certify(problem, cancelled, PSOSettings(), np.zeros((0, 0)), export)
+    assert cert.status == "replaced" and cert.source == "history"
+    assert cert.rerun_evaluations == 0 and cert.swarm_sup_int > 0
+    positions = np.concatenate([it.positions for it in plain.history])
+    values = np.concatenate([it.values for it in plain.history])
+    k = np.flatnonzero((positions == res.best_position).all(axis=1))
+    assert k.size and values[k[0]] == cert.q
+    # every plan of lower Q touches between the steps
+    lower = positions[values < cert.q]
+    assert not ContactCheck(problem).free(lower).any()
+    assert sup_int(after) < 0 and np.max(dense_int(export(res.best_position))) < 0
