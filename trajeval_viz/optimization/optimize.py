@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
@@ -43,11 +43,12 @@ def budget_problem(particles: int, iterations: int, steps: int = 0) -> str | Non
 
 @dataclass
 class OptimizationResult:
-    """The optimized ego track with the metrics before and after, and the swarm's history."""
+    """The optimized ego track with the metrics before and after, and the swarm's
+    history. ``before`` (the scenario's own ego track) is evaluated when first
+    asked for, unless given: a sweep of many runs never needs it."""
 
     scenario: Scenario  # with the optimized ego track
     track: Agent
-    before: Evaluation
     after: Evaluation
     pso: PSOResult
     problem: PlanningProblem
@@ -57,6 +58,14 @@ class OptimizationResult:
     iterations: int
     # with continuous=True: the check of the plan between the planning steps (certify.py)
     certificate: Certificate | None = None
+    given_before: Evaluation | None = field(default=None, repr=False)
+
+    @cached_property
+    def before(self) -> Evaluation:
+        """The metrics of the scenario's own ego track, under the run's parameters."""
+        return (
+            self.given_before if self.given_before is not None else evaluate(self.problem.scenario)
+        )
 
     @property
     def certified(self) -> bool | None:
@@ -306,15 +315,15 @@ def finish(
     certificate: Certificate | None = None,
 ) -> OptimizationResult:
     """The :class:`OptimizationResult` of a swarm's ``result`` on ``problem``
-    (also of a swarm still running: its best so far), evaluated before and
-    after unless given; ``started``: its ``time.perf_counter()`` at the start."""
+    (also of a swarm still running: its best so far), evaluated after unless
+    given (before: when asked for, unless given); ``started``: its
+    ``time.perf_counter()`` at the start."""
     sc = problem.scenario
     track = track_agent(problem, result.best_position)
     optimized = sc.with_ego_track(track)
     return OptimizationResult(
         optimized,
         track,
-        before if before is not None else evaluate(sc),
         after if after is not None else evaluate(optimized),
         result,
         problem,
@@ -323,4 +332,5 @@ def finish(
         settings.particles,
         settings.iterations,
         certificate,
+        before,
     )
