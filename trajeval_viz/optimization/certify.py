@@ -67,6 +67,7 @@ from .pso import PSOResult, PSOSettings, pso
 STATUSES = ("certified", "replaced", "overlapping", "failed")
 CHUNK = 64  # plans of the history checked per batch (doubling)
 VERIFY = 3  # at most this many contact-free plans are verified with evaluate()
+MAX_PAIRS = 200_000  # candidate x opponent-sample pairs per batch of the contact check
 SPLIT = 4  # parts a piece is cut into per level of the contact search
 CONTACT_PENALTY = 1e6  # added to Q in the re-run for a plan that touches (samples included)
 
@@ -235,13 +236,19 @@ class ContactCheck:
     def free(self, positions: Array) -> np.ndarray:
         """(K,) True where the candidate's zones stay apart from every opponent's
         at every instant of its exported track."""
-        pb = self.problem
         positions = np.atleast_2d(positions)
+        self.checked += len(positions)
+        if not self.step.size or not len(positions):
+            return np.ones(len(positions), bool)
+        per = max(1, MAX_PAIRS // self.step.size)  # candidates per batch (memory)
+        return np.concatenate(
+            [self._free(positions[i : i + per]) for i in range(0, len(positions), per)]
+        )
+
+    def _free(self, positions: Array) -> np.ndarray:
+        pb = self.problem
         k_count = len(positions)
-        self.checked += k_count
         ok = np.ones(k_count, bool)
-        if not self.step.size or not k_count:
-            return ok
         tr = pb.track(positions)
         end = self.ends(tr.s)
         ego_len, ego_wid = pb.length, pb.width
