@@ -180,14 +180,24 @@ class PlanningProblem:
         circles -= orad[near]  # bounds.circle_gap of every pair of the block
         circles[~use] = np.inf
         # each candidate's pair of nearest circles, and of least centre-line gap (an
-        # estimate of the published D; ties all count)
-        block = Ellipse._derived(
-            (tr.x[:, kn], tr.y[:, kn], rx[:, kn], np.full(circles.shape, ry), tr.heading[:, kn])
-        )
-        est = centre_line_gap(block, o[rn])
-        est[~use] = np.inf
-        first = (circles == circles.min(axis=1, keepdims=True)) & use
-        first |= (est == est.min(axis=1, keepdims=True)) & use
+        # estimate of the published D; ties all count). The centre-line gap is at
+        # least the circle gap, so only pairs whose circles are nearer than the
+        # nearest-circle pair's centre-line gap can have the least: only those get
+        # it. (Which pairs come first decides how many the bounds rule out later,
+        # never the result.)
+        nearest = circles.min(axis=1, keepdims=True)
+        first = (circles == nearest) & use
+        some = np.flatnonzero(np.isfinite(nearest[:, 0]))
+        if some.size:
+            j0 = np.argmin(circles[some], axis=1)
+            bar = np.full(len(best), -np.inf)
+            bar[some] = self._centre_line_gap(tr, rx, ry, some, kn[j0], rn[j0])
+            pi, j = np.nonzero(use & (circles <= bar[:, None]))
+            est = self._centre_line_gap(tr, rx, ry, pi, kn[j], rn[j])
+            least = np.full(len(best), np.inf)
+            np.minimum.at(least, pi, est)
+            pick = est == least[pi]
+            first[pi[pick], j[pick]] = True
         pi, j = np.nonzero(first)
         np.maximum.at(best, pi, self._pair_values(tr, rx, ry, pi, kn[j], rn[j]))
 
@@ -210,6 +220,12 @@ class PlanningProblem:
             ego = self._ego_zones(tr, rx, ry, pi, col)
             bounded_max(best, pi, ego, o[row], p.samples, p.method, first=False)
         return best
+
+    def _centre_line_gap(
+        self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray, rows: np.ndarray
+    ) -> Array:
+        """bounds.centre_line_gap of the pairs (candidate pi at step cols, opponent row rows)."""
+        return centre_line_gap(self._ego_zones(tr, rx, ry, pi, cols), self._opp[rows])
 
     def _ego_zones(self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):
         """The ego zones of candidates ``pi`` at grid steps ``cols``, flat (B,)."""
