@@ -19,21 +19,30 @@ grid steps, the zone ``safety_zone`` of the interpolated state):
 2. Otherwise a contact slipped between the planning steps. Every plan the swarm
    evaluated (its whole history, ranked by Q) is checked for a contact at any
    instant, in batches (:class:`ContactCheck`: a bounding-circle bound over
-   each step decides most candidate-opponent steps; the rest get the exact
-   samples and the certified Lipschitz bisection of ``continuous.py``), and the
-   plan with the lowest Q that has none replaces the swarm's best (``"replaced"``,
-   source ``"history"``).
-3. If the history has none, the swarm runs again (same settings and seeds) on
-   Q with the contacts penalised: a candidate whose zones touch between the
-   steps gets ``C_safe = max(C_safe, beta(0))``, the least the continuous C_safe
-   (``beta(sup Int)``, sup Int >= 0) can be, so its Q is a lower bound of its
-   continuous Q. Every candidate of that run is checked as it is evaluated; the
-   contact-free one with the lowest Q (of the paper's Q) is returned
-   (source ``"rerun"``). The re-run is not reported to ``callback`` (its
-   iterations would read as the first swarm's) and is skipped when the first
-   swarm was cancelled.
-4. If none of them is contact-free either, the swarm's best is returned and the
-   certificate says so (``certified=False``, status ``"failed"``).
+   each candidate-opponent step decides most; the rest get a lower bound on the
+   gap at the ends and, where the Lipschitz bound of ``continuous.py`` does not
+   prove the step free, a search cutting it into ``SPLIT`` parts per level
+   until every part is proved free or a point overlaps), until the
+   contact-free plan of lowest Q is found.
+3. The swarm runs again (same settings, the same seeds with that plan first),
+   with every candidate that touches at any instant, samples included, given
+   ``Q + CONTACT_PENALTY`` (1e6): a contact-free plan beats every touching one,
+   so the re-run searches among contact-free plans (death-penalty constraint
+   handling; a penalty of ``beta(0)``, the least the continuous C_safe of a
+   touching plan can be, was tried first: the swarm kept touching plans, and
+   the history's contact-free plans cost up to 20x the swarm's Q on fast
+   crossings). A candidate is checked only if its Q is below its particle's
+   best so far (otherwise it cannot become a personal or the global best, so
+   whether it touches changes nothing). The re-run is not reported to
+   ``callback`` (its iterations would read as the first swarm's), so it cannot
+   be cancelled; it is skipped when the first swarm was cancelled.
+4. Of the contact-free plans found (the history's and the re-run's), the one of
+   lowest Q (the swarm's own objective, without the penalty) is verified with
+   ``evaluate(..., continuous=True)`` (the next ones, up to ``VERIFY``, should
+   that find a graze the batch check did not) and returned (status
+   ``"replaced"``, source ``"history"`` or ``"rerun"``). If there is none, the
+   swarm's best is returned and the certificate says so (``certified=False``,
+   status ``"failed"``).
 
 Guarantee: a plan is returned as certified only after ``evaluate(...,
 continuous=True)`` of its exported track found no contact (every pair's
@@ -144,10 +153,15 @@ class Certificate:
                 f"(continuous sup Int {self.sup_int:.3g} with {self.other} at "
                 f"t = {self.sup_int_t:.2f} s); Q's weights accepted the overlap."
             )
+        which = (
+            "the swarm's and a re-run with contacts penalised"
+            if self.rerun_evaluations
+            else "the swarm's; no re-run after a cancel"
+        )
         return (
             f"NOT certified between the planning steps: {swarm()}, and none of the "
-            f"{self.checked} plans checked (the swarm's and a re-run with contacts "
-            "penalised) is contact-free; the swarm's best is returned."
+            f"{self.checked} plans checked ({which}) is contact-free; the swarm's best "
+            "is returned."
         )
 
     def to_dict(self) -> dict[str, Any]:
