@@ -429,9 +429,7 @@ def test_seed_values_are_not_evaluated_again_and_the_run_is_the_same():
     plain = pso(fn, prob.lower, prob.upper, PSOSettings(iterations=3), seeds)
     assert calls[0] == 40
     calls.clear()
-    given = pso(
-        fn, prob.lower, prob.upper, PSOSettings(iterations=3), seeds, seed_values=fn(seeds)
-    )
+    given = pso(fn, prob.lower, prob.upper, PSOSettings(iterations=3), seeds, seed_values=fn(seeds))
     assert calls[:2] == [10, 30]  # the caller's 10, then only the 30 others
     assert given.best_value == plain.best_value and given.evaluations == plain.evaluations
     np.testing.assert_array_equal(given.best_position, plain.best_position)
