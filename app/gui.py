@@ -36,6 +36,7 @@ from .session import Session
 
 CONTROLS_WIDTH = 360  # px, left
 READOUT_WIDTH = 480  # px, right
+UI_YIELD_LIMIT = 0.1  # s that background work waits at most for a running handler
 
 
 class DebuggerApp:
@@ -63,6 +64,7 @@ class DebuggerApp:
         self.last_update_s = 0.0  # server-side time of the last recompute + push
         self.quiet = False  # set while controls are synced from the session
         self.framed = None  # the ground box (lo, hi) the cameras were last put on
+        self.handling = 0  # control handlers running now
         self.scene = SceneView(self.server)
         self.scene.on_select = lambda _agent: self.refresh_time()
         gui = self.server.gui
@@ -135,6 +137,7 @@ class DebuggerApp:
         def run(event=None):
             if self.quiet:
                 return
+            self.handling += 1  # background work pauses meanwhile (see yield_to_ui)
             try:
                 fn(event)
             except tv.ScenarioError as err:
@@ -144,8 +147,18 @@ class DebuggerApp:
                 self.notify(
                     "Error", f"{type(err).__name__}: {err}", "red", getattr(event, "client", None)
                 )
+            finally:
+                self.handling -= 1
 
         return run
+
+    def yield_to_ui(self, limit: float = UI_YIELD_LIMIT) -> None:
+        """Called by background work between its steps: wait (at most ``limit``
+        s) while a control's handler runs, so that the handler does not share
+        the interpreter lock with the work (a time move would take twice as long)."""
+        end = time.perf_counter() + limit
+        while self.handling > 0 and time.perf_counter() < end:
+            time.sleep(0.0005)
 
     # --- refresh -------------------------------------------------------------
 

@@ -140,10 +140,12 @@ class LivePanel(Panel):
         self.timings = {}
 
         def current(_iteration=None) -> None:
+            self.app.yield_to_ui()
             if generation != self._generation or self._stop.is_set():
                 raise Cancelled
 
         def live() -> bool:
+            self.app.yield_to_ui()
             return generation == self._generation and not self._stop.is_set()
 
         with s.lock:
