@@ -20,6 +20,8 @@ def test_python_blocks_run(monkeypatch):
     for block in blocks:
         exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
     assert namespace["r"].overlap and namespace["ev"].worst.other == "opponent"
+    assert namespace["decision"](namespace["fast"].after).first == "ego"
+    assert "(goes first → yields)" in namespace["sw"].flip_text()  # as the comments say
 
 
 def test_every_command_in_the_readme_exists():
