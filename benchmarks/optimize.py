@@ -8,7 +8,8 @@
    time (target <= 1 s) and how many seeds find a feasible safe solution
    (max Int < 0, C_longi <= 0, C_lat <= 0; target >= 19 of 20).
 2. The vectorized swarm against a per-particle loop of the same PSO (same
-   seed, same result): speedup (target >= 20x).
+   seed, same result): speedup (no target since issue 16: it measures numpy's
+   fixed cost per call against the cost per particle, not speed).
 3. scipy's differential evolution on the same objective (vectorized), with its
    default budget (until converged, at most 1000 generations), with the
    PSO's evaluation budget and, with --long-de, 2,000 generations without a
