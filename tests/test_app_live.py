@@ -105,3 +105,17 @@ def test_the_strip_keeps_its_parameter_when_one_it_cannot_sweep_changes(app):
     settle(app)
     assert app.live.sweep.name == "tau_long"
     assert app.s.optimization.problem.params.samples == 32
+
+
+def test_another_scenario_starts_a_new_round_and_forgets_the_strip(app):
+    settle(app)
+    app.scenario.scenario_dd.value = "left_turn_profiles"
+    assert app.live.sweep is None or app.live.sweep.results[0].after.scenario.name == (
+        "left_turn_profiles"
+    )
+    settle(app)
+    s = app.s
+    assert s.scenario.name == "left_turn_profiles"
+    assert s.optimization is not None
+    assert s.optimization.scenario.name == "left_turn_profiles"
+    assert app.live.sweep.results[0].after.scenario.name == "left_turn_profiles"

@@ -71,8 +71,7 @@ class LivePanel(Panel):
     # --- hooks ---------------------------------------------------------------
 
     def start(self) -> None:
-        self._thread.start()
-        self.request()
+        self._thread.start()  # the first round was requested by the first sync
 
     def stop(self) -> None:
         self._stop.set()
@@ -82,9 +81,9 @@ class LivePanel(Panel):
 
     def sync(self) -> None:
         """A new scenario or ego: forget the strip, re-optimize from scratch."""
-        self._generation += 1
         self.sweep = None
         self._draw()
+        self.request()
 
     def fit_height(self, window_px: int) -> None:
         """A taller strip in a taller window (as the readout's plots)."""
