@@ -489,19 +489,38 @@ def compare_legend(names: list[str]) -> str:
     return " ".join(keys) + ' <span class="tv-muted">· dashed grey: ±τ</span>'
 
 
-# the decision-vs-parameter strip: arrival and standing time (s, left), max Int (right)
-SWEEP_ARRIVAL, SWEEP_STAND, SWEEP_INT = OPTIMIZED, (100, 116, 139), (220, 38, 38)
-FLIP = "#111827"
+# the decision-vs-parameter strip: arrival and standing time (s, left), max Int (right);
+# greys and black, apart from T_global in the optimized track's purple (it is that
+# track's arrival) and the overlap marks in the overlap red
+SWEEP_ARRIVAL, SWEEP_STAND, SWEEP_INT = OPTIMIZED, (100, 116, 139), (55, 65, 81)
+FLIP, OVERLAP_MARK = "#111827", "#dc2626"
+# the names of the swept parameters, as their controls call them
+PARAM_LABELS = {
+    "w1": "w1 (time)",
+    "w2": "w2 (safety)",
+    "ttc_th": "TTC threshold (s)",
+    "d_safe": "d_safe (m)",
+    "tau_long": "τ_long (m/s³)",
+    "tau_lat": "τ_lat (m/s³)",
+}
 
 
-def sweep_plot(sw, current: float | None) -> dict:
+def _second_ticks(lo: float, hi: float) -> tuple[float, ...]:
+    """About four round ticks (s) within [lo, hi]."""
+    step = max(float(np.ceil(((hi - lo) / 4) / 2) * 2), 1.0)  # an even number of seconds
+    return tuple(float(v) for v in np.arange(np.ceil(lo / step) * step, hi + 1e-9, step))
+
+
+def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) -> dict:
     """A :class:`~trajeval_viz.optimization.sweep.Sweep` against its parameter:
     T_global and the standing time (s, left axis), max Int (arcsinh, right
-    axis); the values where the decision flips as open dots on T_global; the
-    current value as a cursor. Log-spaced sweeps are drawn on log10 of the value
-    with the values as tick labels. ``sw`` None: an empty strip."""
+    axis); open dots where the decision has flipped (the first value with the
+    new decision), red dots where the zones overlap (max Int > 0); the current
+    value as a cursor. Log-spaced sweeps are drawn on log10 of the value with
+    the values as tick labels; ``labels`` name the parameters. ``sw`` None: an
+    empty strip."""
     if sw is None or len(sw.values) < 2:
-        x, ys, log = np.array([0.0, 1.0]), [np.full(2, np.nan)] * 4, False
+        x, ys, log = np.array([0.0, 1.0]), [np.full(2, np.nan)] * 5, False
         name = "parameter"
     else:
         v = np.asarray(sw.values, float)
@@ -509,25 +528,24 @@ def sweep_plot(sw, current: float | None) -> dict:
         x = np.log10(v) if log else v
         flips = np.full(v.size, np.nan)
         flips[sw.flips] = sw.t_global[sw.flips]
-        ys = [sw.t_global, sw.stop_s, flips, sw.max_int]
-        name = sw.name
+        overlaps = np.where(sw.max_int > 0, sw.max_int, np.nan)
+        ys = [sw.t_global, sw.stop_s, flips, sw.max_int, overlaps]
+        name = (labels or {}).get(sw.name, sw.name)
     at = current if current is not None else float(x[-1])
     at = float(np.log10(at)) if log and at > 0 else float(at)
     at = float(np.clip(at, x[0], x[-1]))
-    t_axis = [ys[0], ys[1]]
     data = with_cursor(x, ys, at)
-    seconds_lo, seconds_hi = _y_range(t_axis)
+    seconds_hi = float(np.nanmax(np.r_[ys[0], ys[1], 1.0]))
+    seconds = (0.0, seconds_hi * 1.15)
     int_scale_, int_ticks = int_scale([ys[3]], count=3)
-    axis_x = uplot.Axis(label=f"{name}{' (log)' if log else ''}", labelSize=18, size=36)
+    axis_x = {"label": name, "labelSize": 18, "size": 36}
     if log:
         ticks = np.arange(np.floor(x[0]), np.ceil(x[-1]) + 1)
-        axis_x = uplot.Axis(
-            label=f"{name} (log)",
-            labelSize=18,
-            size=36,
-            splits=tuple(float(t) for t in ticks),
-            values=tuple(f"{10**t:g}" for t in ticks),
-        )
+        axis_x |= {
+            "label": f"{name}, log scale",
+            "splits": tuple(float(t) for t in ticks),
+            "values": tuple(f"{10**t:g}" for t in ticks),
+        }
     plain = uplot.Series_Points(show=False)
     series = (
         uplot.Series(label=name),
@@ -539,19 +557,33 @@ def sweep_plot(sw, current: float | None) -> dict:
         uplot.Series(
             label="max Int", stroke=hex_color(SWEEP_INT), width=1.5, scale="int", points=plain
         ),
+        uplot.Series(
+            label="overlap",
+            stroke=OVERLAP_MARK,
+            width=0,
+            scale="int",
+            points=uplot.Series_Points(show=True, size=7, fill=OVERLAP_MARK, stroke=OVERLAP_MARK),
+        ),
         uplot.Series(label="current", stroke=CURSOR, width=1.5, points=plain),
     )
+    s_ticks = _second_ticks(*seconds)
     return {
         "data": data,
         "series": series,
         "scales": {
             "x": _x_scale(x),
-            "y": uplot.Scale(auto=False, range=(min(seconds_lo, 0.0), seconds_hi)),
+            "y": uplot.Scale(auto=False, range=seconds),
             "int": int_scale_,
         },
         "axes": (
-            axis_x,
-            uplot.Axis(label="time (s)", labelSize=18, size=44),
+            uplot.Axis(**axis_x),
+            uplot.Axis(
+                label="time (s)",
+                labelSize=18,
+                size=44,
+                splits=s_ticks,
+                values=tuple(f"{t:g}" for t in s_ticks),
+            ),
             uplot.Axis(
                 scale="int",
                 side=1,
@@ -575,6 +607,7 @@ def sweep_legend(sw) -> str:
             swatch(SWEEP_STAND, "standing (s)", dash=True),
             swatch(SWEEP_INT, "max Int (right)"),
             '<span class="tv-key">○ flip</span>',
+            f'<span class="tv-key" style="color:{OVERLAP_MARK}">● zones overlap</span>',
         )
     )
     if sw is None:

@@ -293,7 +293,7 @@ def test_typed_weights_move_the_optimized_decision_and_the_strip_shows_the_flip(
         assert app.live.wait(120)
         legend = page.locator(".tv-plot-legend", has_text="Decision vs ttc_th").first
         assert wait_until(lambda: legend.is_visible(), 30)
-        flips = page.locator(".tv-plot-legend", has_text="Flips at ttc_th ≈").first
+        flips = page.locator(".tv-plot-legend", has_text="Flips between ttc_th").first
         assert wait_until(lambda: flips.is_visible(), 30)
         assert "goes first → yields" in flips.inner_text()
         strip = page.locator(".uplot >> visible=true").first.bounding_box()

@@ -19,8 +19,23 @@ def app():
     a.close()
 
 
-def settle(app, timeout=120.0):
-    assert app.live.wait(timeout), "the live round did not finish"
+def settle(app, until=lambda: True, timeout=120.0):
+    """Until the live round is done and ``until()`` holds (the round a change
+    starts may begin a moment after the change: poll, do not trust one wait)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if app.live.wait(max(end - time.monotonic(), 0.01)) and until():
+            return
+        time.sleep(0.05)
+    raise AssertionError("the live round did not finish")
+
+
+def optimized_for(app, **params):
+    """Whether the shown optimization was made with these parameters."""
+    return lambda: (
+        app.s.optimization is not None
+        and all(getattr(app.s.optimization.problem.params, k) == v for k, v in params.items())
+    )
 
 
 def test_on_by_default_with_a_path_and_the_first_round_shows_a_decision(app):
@@ -28,7 +43,8 @@ def test_on_by_default_with_a_path_and_the_first_round_shows_a_decision(app):
     settle(app)
     s = app.s
     assert s.optimization is not None and s.shown == "optimized"
-    assert s.run_note in ("auto · warm start", "auto · cold run")
+    assert s.run_note in ("auto · cold run, seed 0", "auto · warm start")
+    assert f"({s.run_note})" in app.readout.state.content
     assert "Decision:" in app.readout.state.content
     assert "Yields to opponent" in app.readout.state.content
     # the settled run is never worse than pressing Optimize with the tab's settings
@@ -49,7 +65,7 @@ def test_a_weight_change_moves_the_decision_and_the_strip_sweeps_the_dragged_par
     with app.muted():  # two controls at once, one change
         app.params.w1.value = 100.0
     app.params.ttc.value = 1.0
-    settle(app)
+    settle(app, optimized_for(app, w1=100.0, ttc_th=1.0))
     s = app.s
     assert s.optimization.problem.params.w1 == 100.0
     assert s.optimization.problem.params.ttc_th == 1.0
@@ -64,7 +80,7 @@ def test_a_newer_change_cancels_the_round_in_flight(app):
     app.params.w1.value = 5.0
     time.sleep(0.05)  # the round for w1 = 5 is running
     app.params.w1.value = 0.3
-    settle(app)
+    settle(app, optimized_for(app, w1=0.3))
     assert app.s.optimization.problem.params.w1 == 0.3
     assert app.live.sweep.name == "w1"
     assert all(
@@ -83,7 +99,7 @@ def test_switched_off_nothing_runs_and_the_stale_warning_says_press_optimize(app
     assert "press Optimize again" in app.optimize.stale.content
     assert "off" in app.live.status.content
     app.live.auto.value = True  # on again: it catches up with the change
-    settle(app)
+    settle(app, optimized_for(app, ttc_th=2.5))
     assert app.s.optimization.problem.params.ttc_th == 2.5
 
 
@@ -99,10 +115,10 @@ def test_off_by_default_without_a_path(tmp_path):
 def test_the_strip_keeps_its_parameter_when_one_it_cannot_sweep_changes(app):
     settle(app)
     app.params.tau_long.value = 1.2
-    settle(app)
+    settle(app, optimized_for(app, tau_long=1.2))
     assert app.live.sweep.name == "tau_long"
     app.params.samples.value = 32  # an integer of the geometry: nothing to sweep
-    settle(app)
+    settle(app, optimized_for(app, samples=32))
     assert app.live.sweep.name == "tau_long"
     assert app.s.optimization.problem.params.samples == 32
 
@@ -110,10 +126,13 @@ def test_the_strip_keeps_its_parameter_when_one_it_cannot_sweep_changes(app):
 def test_another_scenario_starts_a_new_round_and_forgets_the_strip(app):
     settle(app)
     app.scenario.scenario_dd.value = "left_turn_profiles"
-    assert app.live.sweep is None or app.live.sweep.results[0].after.scenario.name == (
-        "left_turn_profiles"
+    settle(
+        app,
+        lambda: (
+            app.s.optimization is not None
+            and app.s.optimization.scenario.name == "left_turn_profiles"
+        ),
     )
-    settle(app)
     s = app.s
     assert s.scenario.name == "left_turn_profiles"
     assert s.optimization is not None

@@ -85,7 +85,7 @@ def test_the_sweep_strip_draws_log_values_with_their_names_and_marks_the_flips()
     sw = _fake_sweep(values, ["o", "o", "ego", "ego"], [18.0, 17.5, 12.0, 11.0],
                      [1.0, 0.5, 0.0, 0.0], [-0.5, -0.3, 0.2, 0.4])  # fmt: skip
     props = plots.sweep_plot(sw, current=1.0)
-    x, t_global, stand, flips, max_int, cursor = props["data"]
+    x, t_global, stand, flips, max_int, overlaps, cursor = props["data"]
     k = int(np.searchsorted(np.log10(values), 0.0))  # the cursor at w1 = 1 (log10 0)
     assert x[k] == x[k + 1] == 0.0
     np.testing.assert_allclose(np.delete(x, [k, k + 1]), np.log10(values))
@@ -95,8 +95,12 @@ def test_the_sweep_strip_draws_log_values_with_their_names_and_marks_the_flips()
     assert sw.flips == [2]
     axis = props["axes"][0]
     assert axis["splits"] == (-1.0, 0.0, 1.0, 2.0) and axis["values"] == ("0.1", "1", "10", "100")
+    named = plots.sweep_plot(sw, 1.0, plots.PARAM_LABELS)["axes"][0]
+    assert named["label"] == "w1 (time), log scale"
     assert props["series"][4]["scale"] == "int" and "int" in props["scales"]
-    assert "Flips at w1 ≈ 3.16 (yields → goes first)" in plots.sweep_legend(sw)
+    assert "Flips between w1 1 and 10 (yields → goes first)" in plots.sweep_legend(sw)
+    marked = np.delete(overlaps, [k, k + 1])  # red where the zones overlap (max Int > 0)
+    assert np.isnan(marked[:2]).all() and list(marked[2:]) == [0.2, 0.4]
     # before any sweep: an empty strip, still valid for uPlot (two x samples)
     empty = plots.sweep_plot(None, None)
     assert len(empty["data"][0]) == 4 and np.isnan(empty["data"][1]).all()

@@ -122,8 +122,13 @@ def test_decision_says_who_passes_the_crossing_first_and_how_long_the_ego_waits(
     assert late.first == "o" and late.other == "o"
     assert late.t_ego == pytest.approx(7.0) and late.t_other == pytest.approx(4.0)
     assert late.stop_s == pytest.approx(3.0, abs=0.25) and late.wait_s >= late.stop_s
-    assert "Yields to o" in late.sentence() and "stands" in late.sentence()
-    assert early.stop_s == 0 and early.wait_s == 0 and "never waits" in early.sentence()
+    assert "Yields to o" in late.sentence()
+    assert f"(standing {late.stop_s:.1f} s)" in late.sentence()
+    assert f"below 1 m/s for {late.wait_s:.1f} s" in late.sentence()
+    assert early.stop_s == 0 and early.wait_s == 0 and "never below 1 m/s" in early.sentence()
+    # both at the crossing at t = 4 s: their zones overlap, and the sentence says so
+    assert early.overlaps and f"the zones overlap by {early.max_int:.3g} m²" in early.sentence()
+    assert ("overlap" in late.sentence()) == late.overlaps
     # the other 10 m later to the crossing: the ego is first
     first = decision(tv.evaluate(_crossing(0.0, other_y=-30.0)))
     assert first.first == "ego" and first.sentence().startswith("Goes before o")
@@ -159,7 +164,9 @@ def test_sweep_flips_where_the_order_changes(bundled, cold):
     assert firsts[0] == "ego" and firsts[-1] == "opponent"
     expected = [i for i in range(1, 4) if firsts[i] != firsts[i - 1]]
     assert sw.flips == expected and sw.flips
-    assert "flips at ttc_th ≈" in sw.flip_text() and "goes first → yields" in sw.flip_text()
+    i = sw.flips[0]
+    between = f"flips between ttc_th {sw.values[i - 1]:.3g} and {sw.values[i]:.3g}"
+    assert sw.flip_text().startswith(between) and "(goes first → yields)" in sw.flip_text()
     assert sw.t_global.shape == sw.max_int.shape == sw.stop_s.shape == (4,)
     assert np.all(np.isfinite(sw.max_int))
     # each run is one value's: its params carry it

@@ -25,7 +25,9 @@ class Decision:
     """wait_s: seconds below ``WAIT_SPEED``; stop_s: seconds below ``STOP_SPEED``;
     arrival_s: T_global (s); other: the opponent judged (the worst pair's);
     first: ``"ego"``, ``other`` or None when their paths never cross;
-    t_ego, t_other: scenario times (s) each passes the crossing (None likewise)."""
+    t_ego, t_other: scenario times (s) each passes the crossing (None likewise);
+    max_int: the worst pair's max Int (m² if > 0: the zones overlap; None
+    without opponents)."""
 
     wait_s: float
     stop_s: float
@@ -34,6 +36,7 @@ class Decision:
     first: str | None
     t_ego: float | None
     t_other: float | None
+    max_int: float | None = None
 
     @property
     def key(self) -> str | None:
@@ -41,18 +44,29 @@ class Decision:
         (how long the ego waits varies smoothly; a flip is a different order)."""
         return self.first
 
+    @property
+    def overlaps(self) -> bool:
+        """Whether the zones overlap at some step (max Int > 0)."""
+        return self.max_int is not None and self.max_int > 0
+
     def sentence(self) -> str:
-        """'Yields to 7: waits 3.1 s (stands 1.2 s), arrives after 17.6 s.'"""
+        """'Yields to 7: below 1 m/s for 3.1 s (standing 1.2 s), arrives after 17.60 s.'
+        and, when they do, '; the zones overlap by 0.19 m²'."""
         if self.first is None:
             lead = "No crossing path" + (f" with {self.other}" if self.other else "")
         elif self.first == "ego":
             lead = f"Goes before {self.other}"
         else:
             lead = f"Yields to {self.other}"
-        wait = f"waits {self.wait_s:.1f} s" if self.wait_s > 0 else "never waits"
+        wait = (
+            f"below {WAIT_SPEED:g} m/s for {self.wait_s:.1f} s"
+            if self.wait_s > 0
+            else f"never below {WAIT_SPEED:g} m/s"
+        )
         if self.stop_s > 0:
-            wait += f" (stands {self.stop_s:.1f} s)"
-        return f"{lead}: {wait}, arrives after {self.arrival_s:.2f} s."
+            wait += f" (standing {self.stop_s:.1f} s)"
+        overlap = f"; the zones overlap by {self.max_int:.3g} m²" if self.overlaps else ""
+        return f"{lead}: {wait}, arrives after {self.arrival_s:.2f} s{overlap}."
 
 
 def decision(ev: Evaluation) -> Decision:
@@ -66,10 +80,10 @@ def decision(ev: Evaluation) -> Decision:
     ego, other = ev.scenario.agent(ev.ego), ev.scenario.agent(worst.other)
     crossing = _crossing(ego, other)
     if crossing is None:
-        return Decision(wait, stop, ev.t_global, other.id, None, None, None)
+        return Decision(wait, stop, ev.t_global, other.id, None, None, None, worst.max_int)
     t_ego, t_other = crossing
     first = "ego" if t_ego < t_other else other.id
-    return Decision(wait, stop, ev.t_global, other.id, first, t_ego, t_other)
+    return Decision(wait, stop, ev.t_global, other.id, first, t_ego, t_other, worst.max_int)
 
 
 def _crossing(ego, other) -> tuple[float, float] | None:

@@ -33,6 +33,11 @@ from ..fmt import num
 from . import Panel
 
 DEFAULT_SWEPT = "w1"
+WARM_NOTE = "auto · warm start"
+WARM_ABOUT = (
+    "a warm run from the plans of the runs before it, not this tab's settings: "
+    "the seed alone does not reproduce it"
+)
 STREAM_INTERVAL = 0.1  # s between two shown bests of a running warm run
 STRIP_HEIGHT = 130  # px, for a 900 px tall window
 TALL = (1000, 50)  # from this window height (px), the strip grows by this (px)
@@ -57,6 +62,7 @@ class LivePanel(Panel):
         self.legend = gui.add_html("")
         self.swept = DEFAULT_SWEPT
         self.sweep: Sweep | None = None
+        self._swept_with: dict = {}  # the parameter overrides the sweep was made with
         self.timings: dict[str, float] = {}  # s from the change: warm, cold, sweep
         self.idle = threading.Event()
         self.idle.set()
@@ -95,6 +101,8 @@ class LivePanel(Panel):
         if sweepable:  # else (samples, method, shaping...) the strip keeps its parameter
             self.swept = sweepable[0]
         self.request()
+        if self.auto.value:
+            self._draw(stale=True)  # the cursor at the new value, the strip marked stale
 
     def request(self) -> None:
         """Start a new round (cancelling the running one) if auto is on."""
@@ -155,35 +163,40 @@ class LivePanel(Panel):
         warm = reoptimize(scenario, s.archive, callback=stream, problem=problem, **changes)
         if not live():
             raise Superseded
-        self._publish(warm, "auto · warm start", generation)
         self.timings["warm"] = time.perf_counter() - start
+        self._publish(warm, f"{WARM_NOTE}, settling…", generation)
         self._say(
             "running",
             f"Warm start shown {self.timings['first']:.2f} s after the change, finished after "
             f"{self.timings['warm']:.2f} s · cold run…",
         )
-        cold = tv.optimize(scenario, callback=current, **opt_tab.settings(), **changes)
+        settings = opt_tab.settings()
+        cold = tv.optimize(scenario, callback=current, **settings, **changes)
         if not live():
             raise Superseded
         s.archive.add(cold)
-        better = cold.pso.best_value < warm.pso.best_value
-        if better:
-            self._publish(cold, "auto · cold run", generation)
         self.timings["cold"] = time.perf_counter() - start
+        better = cold.after.q < warm.after.q  # as the readout scores them
         best, other = (cold, warm) if better else (warm, cold)
+        both = (
+            f"cold run ({settings['particles']}×{settings['iterations']}, seed "
+            f"{settings['seed']}) Q {num(cold.after.q)}, warm Q {num(warm.after.q)}"
+        )
+        note = f"auto · cold run, seed {settings['seed']}" if better else WARM_NOTE
+        self._publish(best, note, generation, redraw=better, about=both)
         settled = (
-            f"Settled on the {'cold' if better else 'warm'} run: Q {num(best.pso.best_value)} "
-            f"({'warm' if better else 'cold'} {num(other.pso.best_value)}), "
-            f"{self.timings['cold']:.2f} s after the change"
+            f"Settled on the {'cold' if better else 'warm'} run {self.timings['cold']:.2f} s "
+            f"after the change: {both}"
         )
         self._say("running", f"{settled} · sweeping {self.swept}…")
+        self._draw(stale=True)
         values = sweep_values(self.swept, float(getattr(s.params, self.swept)))
         result = sweep(
             scenario, self.swept, values, s.archive, cancelled=lambda: not live(), **changes
         )
         if result is None or not live():
             raise Superseded
-        self.sweep = result
+        self.sweep, self._swept_with = result, changes
         self.timings["sweep"] = time.perf_counter() - start
         self._draw()
         swept_s = self.timings["sweep"] - self.timings["cold"]
@@ -210,7 +223,7 @@ class LivePanel(Panel):
             )
             self._publish(
                 finish(problem, so_far, settings, start, before),
-                f"auto · warm start, iteration {it.index}",
+                f"{WARM_NOTE}, iteration {it.index}, settling…",
                 generation,
                 final=False,
             )
@@ -221,26 +234,40 @@ class LivePanel(Panel):
         return stream
 
     def _publish(
-        self, result: tv.OptimizationResult, note: str, generation: int, final: bool = True
+        self,
+        result: tv.OptimizationResult,
+        note: str,
+        generation: int,
+        final: bool = True,
+        redraw: bool = True,
+        about: str = "",
     ) -> None:
-        """Show ``result`` as the optimized track, unless a newer change came. The
-        first optimized track shown is framed at its worst moment; later ones keep
-        the time the user chose, and the camera unless the ego left its view."""
+        """Show ``result`` as the optimized track, unless a newer change came
+        (``redraw`` False: it is shown already, only its note changes; ``about``:
+        more words for the Optimize tab). The time
+        jumps to its worst moment (and the camera follows) when it is the first
+        optimized track or its decision flipped; otherwise the time stays the
+        user's, and the camera too unless the ego left its view."""
         with self.s.lock:
             if generation != self._generation:
                 raise Superseded
-            first = self.s.optimization is None
-            self.s.set_optimization(result, note)
+            before = self.s.decision if self.s.optimization is not None else None
+            if not redraw:
+                self.s.run_note = note
+            else:
+                self.s.set_optimization(result, note)
+            jump = before is None or before.key != self.s.decision.key
             worst = self.s.evaluation.worst
-            if first and worst is not None:
+            if redraw and jump and worst is not None:
                 self.s.time_index = int(np.argmin(np.abs(self.s.t - worst.t_max_int)))
         self.app.redraw()
-        if first:
+        if redraw and jump:
             self.app.frame_all_clients()
-        else:
+        elif redraw:
             self.app.keep_in_view()
         if final:  # a run's end (not a warm run's best so far)
-            self.app.optimize.show_run(result, note)
+            words = [about] + ([WARM_ABOUT] if note.startswith(WARM_NOTE) else [])
+            self.app.optimize.show_run(result, f"{note} ({'; '.join(w for w in words if w)})")
             self.app.compare.worker.request()
 
     # --- view ------------------------------------------------------------------
@@ -256,15 +283,28 @@ class LivePanel(Panel):
         body = html.escape(text or words[state])
         self.status.content = f'<div class="tv-live tv-live-{state}">{body}</div>'
 
-    def _draw(self) -> None:
+    def _draw(self, stale: bool = False) -> None:
+        """The strip; ``stale``: a newer sweep is on its way (the one shown was made
+        with other parameters, or for another one)."""
         sw = self.sweep
+        if sw is not None and sw.name != self.swept:
+            sw = self.sweep = None  # another parameter is being swept
         current = float(getattr(self.s.params, sw.name)) if sw is not None else None
-        plots.apply(self.strip, plots.sweep_plot(sw, current))
-        self.title.content = (
-            f'<div class="tv-plot-legend"><b>Decision vs {html.escape(sw.name)}</b>: one warm '
-            "run per value, the other parameters as set</div>"
-            if sw is not None
-            else '<div class="tv-plot-legend"><b>Decision vs parameter</b>: drawn after '
-            "the first re-optimization</div>"
-        )
+        plots.apply(self.strip, plots.sweep_plot(sw, current, plots.PARAM_LABELS))
+        name = html.escape(plots.PARAM_LABELS.get(self.swept, self.swept))
+        if sw is None:
+            title = (
+                f"<b>Decision vs {name}</b>: sweeping…"
+                if stale
+                else ("<b>Decision vs parameter</b>: drawn after the first re-optimization")
+            )
+        else:
+            old = {k: v for k, v in self._swept_with.items() if k != sw.name}
+            now = {k: v for k, v in self.s.changes.items() if k != sw.name}
+            title = f"<b>Decision vs {name}</b>: one warm run per value"
+            if old != now or stale:
+                title += (
+                    ' <span class="tv-warn">made with the previous parameters; updating…</span>'
+                )
+        self.title.content = f'<div class="tv-plot-legend">{title}</div>'
         self.legend.content = f'<div class="tv-plot-legend">{plots.sweep_legend(sw)}</div>'

@@ -22,8 +22,8 @@ from .style import CSS
 
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
-INT_HEIGHT, JERK_HEIGHT = 165, 118  # px, for a 900 px tall window
-TALL = (1000, 90, 60)  # from this window height (px), the plots grow by these (px)
+INT_HEIGHT, JERK_HEIGHT = 164, 112  # px, for a 900 px tall window
+TALL = (1000, 110, 70)  # from this window height (px), the plots grow by these (px)
 MOMENT_ORDER = (
     "first_overlap",
     "first_contact",
@@ -160,12 +160,13 @@ class ReadoutPanel(Panel):
             opponents = ", ".join(id_html(o) for o in s.opponents)
         ego = "the ego" if s.ego == "ego" else f"ego <b>{id_html(s.ego)}</b>"
         opt = s.optimization
-        run = (  # which optimization run: how it came about, seed, particles × iterations run
-            f" ({html.escape(s.run_note + ', ' if s.run_note else '')}seed {opt.seed}, "
-            f"{opt.particles}×{opt.iterations_run})"
-            if opt is not None and s.shown == "optimized"
-            else ""
-        )
+        run = ""  # which optimization run: the auto run's note, or seed, particles × iterations
+        if opt is not None and s.shown == "optimized":
+            run = (
+                f" ({html.escape(s.run_note)})"
+                if s.run_note.startswith("auto")
+                else f" (seed {opt.seed}, {opt.particles}×{opt.iterations_run})"
+            )
         changed = s.changed_params()
         params = (  # only what differs from the scenario's own parameters
             '<br><span class="tv-muted">changed: '

@@ -78,23 +78,16 @@ class Sweep:
         return [i for i in range(1, len(keys)) if keys[i] != keys[i - 1]]
 
     def flip_text(self) -> str:
-        """'flips at w1 ≈ 4.3 (yields to 7 → goes first)', one clause a flip."""
+        """'flips between w1 4.33 and 8.11 (yields → goes first)', one clause a flip."""
         if not self.flips:
             low, high = self.values[0], self.values[-1]
             return f"the decision does not change over {self.name} in [{low:.3g}, {high:.3g}]"
-        parts = []
-        for i in self.flips:
-            mid = _between(self.values[i - 1], self.values[i], self.name)
-            parts.append(
-                f"{self.name} ≈ {mid:.3g} ({_short(self.decisions[i - 1])} → "
-                f"{_short(self.decisions[i])})"
-            )
-        return "flips at " + "; ".join(parts)
-
-
-def _between(a: float, b: float, name: str) -> float:
-    log = SWEEP_RANGES.get(name, (0, 0, True))[2]
-    return float(np.sqrt(a * b)) if log and a > 0 and b > 0 else (a + b) / 2
+        parts = [
+            f"between {self.name} {self.values[i - 1]:.3g} and {self.values[i]:.3g} "
+            f"({_short(self.decisions[i - 1])} → {_short(self.decisions[i])})"
+            for i in self.flips
+        ]
+        return "flips " + "; ".join(parts)
 
 
 def _short(d: Decision) -> str:
