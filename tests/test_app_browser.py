@@ -291,7 +291,7 @@ def test_typed_weights_move_the_optimized_decision_and_the_strip_shows_the_flip(
         assert "w1 100" in state.inner_text() and "ttc_th 1" in state.inner_text()
         assert "re-scored" not in state.inner_text()  # optimized for these parameters
         assert app.live.wait(120)
-        legend = page.locator(".tv-plot-legend", has_text="Decision vs ttc_th").first
+        legend = page.locator(".tv-plot-legend", has_text="Decision vs TTC threshold (s)").first
         assert wait_until(lambda: legend.is_visible(), 30)
         flips = page.locator(".tv-plot-legend", has_text="Flips between ttc_th").first
         assert wait_until(lambda: flips.is_visible(), 30)
