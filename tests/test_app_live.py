@@ -138,3 +138,26 @@ def test_another_scenario_starts_a_new_round_and_forgets_the_strip(app):
     assert s.optimization is not None
     assert s.optimization.scenario.name == "left_turn_profiles"
     assert app.live.sweep.results[0].after.scenario.name == "left_turn_profiles"
+
+
+def test_a_scenario_that_cannot_be_planned_says_so_and_still_shows_each_change(tmp_path):
+    import json
+
+    from hand import agent
+
+    t = [0.1 * k for k in range(31)]
+    standing = agent("ego", t, [0.0] * 31, [0.0] * 31)  # no path, and no track to plan along
+    other = agent("o", t, [-15 + 3 * v for v in t], [4.0] * 31)
+    path = tmp_path / "standing.json"
+    path.write_text(json.dumps({"name": "standing", "ego": "ego", "agents": [standing, other]}))
+    a = DebuggerApp(Session.open(path), host="127.0.0.1", port=0, auto_reoptimize=True)
+    try:
+        settle(a)
+        assert "cannot re-optimize" in a.live.status.content and a.s.optimization is None
+        before = a.readout.metrics.content
+        a.params.ttc.value = 3.0
+        settle(a)
+        assert a.s.evaluation.params.ttc_th == 3.0
+        assert a.readout.metrics.content != before  # the change reached the readout
+    finally:
+        a.close()

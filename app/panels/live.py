@@ -38,7 +38,7 @@ WARM_ABOUT = (
     "a warm run from the plans of the runs before it, not this tab's settings: "
     "the seed alone does not reproduce it"
 )
-STREAM_INTERVAL = 0.1  # s between two shown bests of a running warm run
+STREAM_INTERVAL = 0.3  # s between two shown bests of a running warm run
 STRIP_HEIGHT = 130  # px, for a 900 px tall window
 TALL = (1000, 50)  # from this window height (px), the strip grows by this (px)
 
@@ -135,9 +135,11 @@ class LivePanel(Panel):
                 continue
             except tv.ScenarioError as err:
                 self._say("failed", f"cannot re-optimize: {err}")
+                self.app.redraw()  # the change itself, re-scored (no round redrew it)
             except Exception as err:  # noqa: BLE001 - report, keep serving
                 traceback.print_exc(file=sys.stderr)
                 self._say("failed", f"{type(err).__name__}: {err}")
+                self.app.redraw()
             if generation == self._generation:
                 self.idle.set()
 

@@ -109,6 +109,9 @@ class ParametersPanel(Panel):
 
     def _on_change(self, _event) -> None:
         before, self.s.changes = self.s.params, self.changes()
-        self.app.recompute()
+        if self.app.live.auto.value:  # the round's first best redraws everything (~60 ms)
+            self.s.recompute()
+        else:
+            self.app.recompute()
         self.app.compare.worker.request()  # the Compare tab follows in the background
         self.app.live.changed(set(self.s.changed_params(since=before)))
