@@ -33,7 +33,8 @@ def close_toasts(page) -> None:
 
 
 def app_picture(out: Path, size=(1400, 900)) -> None:
-    """The debugger at the worst moment of the bundled scenario, after an optimization."""
+    """The debugger on the bundled scenario once its first live round is done (the
+    optimized track at its worst moment, the Params tab with the decision strip)."""
     app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
     try:
         with sync_playwright() as p:
@@ -41,6 +42,8 @@ def app_picture(out: Path, size=(1400, 900)) -> None:
             page = browser.new_page(viewport={"width": size[0], "height": size[1]})
             page.goto(app.url, wait_until="domcontentloaded")
             page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
+            app.live.wait(120)
+            page.get_by_role("tab", name="Params").click()
             time.sleep(3)
             close_toasts(page)
             time.sleep(1)
