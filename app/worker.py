@@ -1,5 +1,6 @@
 """Background work where only the latest request matters (the Compare tab, the
-other method's max Int): requests made while it runs collapse into one rerun."""
+other method's max Int, the live re-optimization's rounds): requests made while
+it runs collapse into one rerun."""
 
 from __future__ import annotations
 

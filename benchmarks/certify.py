@@ -20,39 +20,18 @@
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
+import sys
 import time
+from pathlib import Path
 
-import numpy as np
 import trajeval_viz.data
 from common import AV2, alternated_medians
 
 import trajeval_viz as tv
-from trajeval_viz.scenario import scenario_from_dict
 
-
-def crossing(xc, tc, vo, dt=1.0, ttc=0.2, span=(-6.0, 6.0)) -> tv.Scenario:
-    """Ego along +x at 8 m/s on a straight 120 m path; an opponent crossing x = xc
-    northwards at vo m/s, at y = 0 at time tc (as in tests/test_certify.py)."""
-    te = np.arange(0, 10 + 1e-9, 0.1)
-    to = np.round(np.arange(max(0.0, tc + span[0]), tc + span[1] + 1e-9, 0.1), 10)
-
-    def agent(agent_id, t, x, y, heading, speed):
-        return {"id": agent_id, "length": 4.5, "width": 1.8, "t": list(t), "x": list(x),
-                "y": list(y), "heading": list(heading), "speed": list(speed)}  # fmt: skip
-
-    data = {
-        "name": "crossing",
-        "ego": "ego",
-        "agents": [
-            agent("ego", te, 8 * te, 0 * te, 0 * te, 8 + 0 * te),
-            agent("opp", to, xc + 0 * to, vo * (to - tc), math.pi / 2 + 0 * to, vo + 0 * to),
-        ],
-        "path": {"x": [0.0, 60.0, 120.0], "y": [0.0, 0.0, 0.0]},
-        "params": {"ttc_th": ttc, "d_safe": 0.5, "dt": dt, "horizon": 14.0, "v_max": 12.0},
-    }
-    return scenario_from_dict(data, "crossing")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_certify import crossing  # noqa: E402 (the tests' crossing, one definition)
 
 
 def compare(name: str, sc: tv.Scenario, repeats: int, **params) -> None:

@@ -13,10 +13,8 @@ iteration.
 from __future__ import annotations
 
 import html
-import sys
 import threading
 import time
-import traceback
 from dataclasses import replace
 
 import numpy as np
@@ -30,6 +28,7 @@ from trajeval_viz.optimization.warm import WARM_INERTIA, WARM_ITERATIONS, reopti
 
 from .. import plots
 from ..fmt import num
+from ..worker import LatestWins
 from . import Panel
 
 DEFAULT_SWEPT = "w1"
@@ -64,12 +63,9 @@ class LivePanel(Panel):
         self.sweep: Sweep | None = None
         self._swept_with: dict = {}  # the parameter overrides the sweep was made with
         self.timings: dict[str, float] = {}  # s from the change: warm, cold, sweep
-        self.idle = threading.Event()
-        self.idle.set()
-        self._generation = 0
-        self._due = threading.Event()
+        self._generation = 0  # of the latest request: an older round stops (Superseded)
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._loop, daemon=True)
+        self.worker = LatestWins(self._run, self._failed)
         self.auto.on_update(app.guarded(self._on_auto))
         self._say("idle", "")
         self._draw()
@@ -77,13 +73,12 @@ class LivePanel(Panel):
     # --- hooks ---------------------------------------------------------------
 
     def start(self) -> None:
-        self._thread.start()  # the first round was requested by the first sync
+        self.worker.start()  # the first round was requested by the first sync
 
     def stop(self) -> None:
         self._stop.set()
         self._generation += 1
-        self._due.set()
-        self._thread.join(timeout=30)
+        self.worker.stop()
 
     def sync(self) -> None:
         """A new scenario or ego: forget the strip, re-optimize from scratch."""
@@ -108,40 +103,37 @@ class LivePanel(Panel):
         """Start a new round (cancelling the running one) if auto is on."""
         self._generation += 1
         if self.auto.value:
-            self.idle.clear()
-            self._due.set()
+            self.worker.request()
         else:
             self._say("off", "")
 
+    @property
+    def idle(self) -> threading.Event:
+        """Set while no round is due or running."""
+        return self.worker.idle
+
     def wait(self, timeout: float = 60.0) -> bool:
         """Until the round in flight (warm, cold, sweep) is done (tests, benchmarks)."""
-        return self.idle.wait(timeout)
+        return self.worker.wait(timeout)
 
     # --- the round -------------------------------------------------------------
 
     def _on_auto(self, _event) -> None:
         self.request()
 
-    def _loop(self) -> None:
-        while not self._stop.is_set():
-            self._due.wait()
-            if self._stop.is_set():
-                return
-            self._due.clear()
-            generation = self._generation
-            try:
-                self._round(generation)
-            except Superseded:
-                continue
-            except tv.ScenarioError as err:
-                self._say("failed", f"cannot re-optimize: {err}")
-                self.app.redraw()  # the change itself, re-scored (no round redrew it)
-            except Exception as err:  # noqa: BLE001 - report, keep serving
-                traceback.print_exc(file=sys.stderr)
-                self._say("failed", f"{type(err).__name__}: {err}")
-                self.app.redraw()
-            if generation == self._generation:
-                self.idle.set()
+    def _run(self) -> None:
+        """One round for the latest request (the worker reruns it for a newer one)."""
+        try:
+            self._round(self._generation)
+        except Superseded:
+            pass
+        except tv.ScenarioError as err:
+            self._say("failed", f"cannot re-optimize: {err}")
+            self.app.redraw()  # the change itself, re-scored (no round redrew it)
+
+    def _failed(self, err: Exception) -> None:
+        self._say("failed", f"{type(err).__name__}: {err}")
+        self.app.redraw()
 
     def _round(self, generation: int) -> None:
         s, opt_tab = self.s, self.app.optimize
