@@ -62,7 +62,9 @@ class DebuggerApp:
         self.tmp = tempfile.TemporaryDirectory(prefix="trajeval-viz-")
         self.closed = threading.Event()
         self.last_update_s = 0.0  # server-side time of the last recompute + push
-        self.quiet = False  # set while controls are synced from the session
+        # set while this thread syncs controls from the session (per thread: a
+        # background redraw must not swallow a user's change arriving meanwhile)
+        self._syncing = threading.local()
         self.framed = None  # the ground box (lo, hi) the cameras were last put on
         self.handling = 0  # control handlers running now
         self.scene = SceneView(self.server)
@@ -135,7 +137,7 @@ class DebuggerApp:
 
         @functools.wraps(fn)
         def run(event=None):
-            if self.quiet:
+            if getattr(self._syncing, "on", False):
                 return
             self.handling += 1  # background work pauses meanwhile (see yield_to_ui)
             try:
@@ -173,12 +175,14 @@ class DebuggerApp:
 
     @contextlib.contextmanager
     def muted(self):
-        """Set controls from the session without their callbacks running (nestable)."""
-        before, self.quiet = self.quiet, True
+        """Set controls from the session without their callbacks running (nestable;
+        on this thread only)."""
+        before = getattr(self._syncing, "on", False)
+        self._syncing.on = True
         try:
             yield
         finally:
-            self.quiet = before
+            self._syncing.on = before
 
     def sync(self) -> None:
         """Set every control from the session without firing callbacks."""

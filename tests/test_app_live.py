@@ -161,3 +161,26 @@ def test_a_scenario_that_cannot_be_planned_says_so_and_still_shows_each_change(t
         assert a.readout.metrics.content != before  # the change reached the readout
     finally:
         a.close()
+
+
+def test_a_change_during_a_background_redraw_is_not_lost(app):
+    """Muting the controls' callbacks while the session is synced to them holds
+    only for the syncing thread: a user's change on another thread goes through."""
+    import threading
+
+    settle(app)
+    inside, done = threading.Event(), threading.Event()
+
+    def background():
+        with app.muted():  # as a live round's redraw does
+            inside.set()
+            done.wait(5)
+
+    thread = threading.Thread(target=background)
+    thread.start()
+    inside.wait(5)
+    app.params.ttc.value = 2.0  # the user's change, meanwhile
+    done.set()
+    thread.join()
+    assert app.s.params.ttc_th == 2.0
+    settle(app, optimized_for(app, ttc_th=2.0))
