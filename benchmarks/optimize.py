@@ -31,7 +31,7 @@ from scipy.optimize import differential_evolution
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import PlanningProblem, PSOSettings, pso
-from trajeval_viz.optimization.optimize import seed_profiles
+from trajeval_viz.optimization.seeds import seed_profiles
 
 
 def feasible(res) -> bool:

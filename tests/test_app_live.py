@@ -78,7 +78,11 @@ def test_a_weight_change_moves_the_decision_and_the_strip_sweeps_the_dragged_par
 def test_a_newer_change_cancels_the_round_in_flight(app):
     settle(app)
     app.params.w1.value = 5.0
-    time.sleep(0.05)  # the round for w1 = 5 is running
+    # the round for w1 = 5 is running: its warm best is shown, its cold run and sweep follow
+    end = time.monotonic() + 60
+    while not optimized_for(app, w1=5.0)() and time.monotonic() < end:
+        time.sleep(0.005)
+    assert optimized_for(app, w1=5.0)() and not app.live.idle.is_set()
     app.params.w1.value = 0.3
     settle(app, optimized_for(app, w1=0.3))
     assert app.s.optimization.problem.params.w1 == 0.3
@@ -94,7 +98,7 @@ def test_switched_off_nothing_runs_and_the_stale_warning_says_press_optimize(app
     app.live.auto.value = False
     shown = app.s.optimization
     app.params.ttc.value = 2.5
-    time.sleep(0.3)
+    assert app.live.idle.is_set()  # nothing was queued: no round can run
     assert app.s.optimization is shown
     assert "press Optimize again" in app.optimize.stale.content
     assert "off" in app.live.status.content

@@ -21,9 +21,9 @@ from trajeval_viz.comfort import STOP_SPEED, comfort_constraints, jerks
 from trajeval_viz.efficiency import travel_time
 from trajeval_viz.objective import objective, psi
 from trajeval_viz.optimization import PlanningProblem, PSOSettings, pso
-from trajeval_viz.optimization.optimize import seed_profiles
 from trajeval_viz.optimization.problem import COMFORT_MARGIN
 from trajeval_viz.optimization.profile import progress
+from trajeval_viz.optimization.seeds import seed_profiles
 from trajeval_viz.path import ReferencePath
 from trajeval_viz.safety.interaction import interaction
 from trajeval_viz.safety.shaping import beta

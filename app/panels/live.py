@@ -37,6 +37,10 @@ WARM_ABOUT = (
     "a warm run from the plans of the runs before it, not this tab's settings: "
     "the seed alone does not reproduce it"
 )
+STATE_WORDS = {  # the status line's words when a state has no text of its own
+    "idle": "waiting for a change",
+    "off": "off: press Optimize (Optimize tab) to re-optimize",
+}
 STREAM_INTERVAL = 0.3  # s between two shown bests of a running warm run
 STRIP_HEIGHT = 130  # px, for a 900 px tall window
 TALL = (1000, 50)  # from this window height (px), the strip grows by this (px)
@@ -140,14 +144,13 @@ class LivePanel(Panel):
         start = time.perf_counter()
         self.timings = {}
 
-        def current(_iteration=None) -> None:
-            self.app.yield_to_ui()
-            if generation != self._generation or self._stop.is_set():
-                raise Cancelled
-
         def live() -> bool:
             self.app.yield_to_ui()
             return generation == self._generation and not self._stop.is_set()
+
+        def current(_iteration=None) -> None:  # a swarm's callback: stop when superseded
+            if not live():
+                raise Cancelled
 
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
@@ -199,8 +202,8 @@ class LivePanel(Panel):
     def _streamer(self, problem: PlanningProblem, start: float, generation: int, current):
         """The warm run's callback: cancels it when superseded, and shows its best
         so far after its first iteration and whenever it improves, at most every
-        ``STREAM_INTERVAL`` s (or twice what showing one costs, if more)."""
-        before = tv.evaluate(problem.scenario)
+        ``STREAM_INTERVAL`` s (or twice what showing one costs, if more). Its
+        results' ``before`` is evaluated only if asked for (the readout never is)."""
         settings = PSOSettings(iterations=WARM_ITERATIONS, inertia=WARM_INERTIA)
         history: list = []
         shown = {"q": np.inf, "at": 0.0, "cost": 0.0}
@@ -216,7 +219,7 @@ class LivePanel(Panel):
                 it.best_position, it.best_value, it.evaluations, it.index, list(history)
             )
             self._publish(
-                finish(problem, so_far, settings, start, before),
+                finish(problem, so_far, settings, start),
                 f"{WARM_NOTE}, iteration {it.index}, settling…",
                 generation,
                 final=False,
@@ -267,14 +270,8 @@ class LivePanel(Panel):
     # --- view ------------------------------------------------------------------
 
     def _say(self, state: str, text: str) -> None:
-        words = {
-            "idle": "waiting for a change",
-            "off": "off: press Optimize (Optimize tab) to re-optimize",
-            "running": "",
-            "done": "",
-            "failed": "",
-        }
-        body = html.escape(text or words[state])
+        """The status line in ``state``'s colour (idle, off, running, done, failed)."""
+        body = html.escape(text or STATE_WORDS.get(state, ""))
         self.status.content = f'<div class="tv-live tv-live-{state}">{body}</div>'
 
     def _draw(self, stale: bool = False) -> None:

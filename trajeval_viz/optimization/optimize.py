@@ -18,7 +18,7 @@ from ..scenario.model import Agent, Scenario
 from .certify import Certificate, certify
 from .problem import Breakdown, PlanningProblem
 from .pso import Iteration, PSOResult, PSOSettings, pso
-from .seeds import seed_profiles, start_positions  # noqa: F401 (seed_profiles: re-exported)
+from .seeds import start_positions
 
 
 def budget_problem(particles: int, iterations: int, steps: int = 0) -> str | None:
