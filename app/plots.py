@@ -14,6 +14,7 @@ import numpy as np
 from viser import uplot
 
 import trajeval_viz as tv
+from trajeval_viz.drawing import log10_floored
 from trajeval_viz.moments import Moment
 from trajeval_viz.optimization import Breakdown
 from trajeval_viz.palette import (
@@ -29,7 +30,6 @@ from trajeval_viz.palette import (
     THRESHOLD,
     hex_color,
 )
-from trajeval_viz.recording import log10_floored
 
 from .fmt import interaction, num, short_id
 

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
+from trajeval_viz.drawing import boxes, chevrons, outlines
 from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
 from trajeval_viz.evaluation import align, zones_at
 from trajeval_viz.palette import (
@@ -26,7 +27,6 @@ from trajeval_viz.palette import (
     RGB,
     tint,
 )
-from trajeval_viz.recording import boxes, outlines
 
 from .fmt import short_id
 from .session import OPTIMIZED as SHOWN_OPTIMIZED
@@ -403,15 +403,12 @@ class SceneView:
         """Heading chevrons, id labels (ego, worst opponent, selected agent), the ring
         around the worst opponent and the ego's footprint at its first overlap."""
         sc, ev = s.shown_scenario(), s.evaluation
-        chevrons = []
-        for agent, (x, y, h) in positions.items():
-            a = sc.agent(agent)
-            c, sn = np.cos(h), np.sin(h)
-            tip = np.array([x + c * a.length / 2, y + sn * a.length / 2])
-            back = np.array([x + c * a.length / 6, y + sn * a.length / 6])
-            side = np.array([-sn, c]) * a.width / 3
-            chevrons.append(np.stack((back + side, tip, back - side)))
-        self._set("labels/headings", chevrons, Z_MARK)
+        marks = []
+        if positions:
+            pose = np.array(list(positions.values()))
+            size = np.array([(sc.agent(a).length, sc.agent(a).width) for a in positions])
+            marks = list(chevrons(pose[:, 0], pose[:, 1], pose[:, 2], size[:, 0], size[:, 1]))
+        self._set("labels/headings", marks, Z_MARK)
         worst = ev.worst.other if ev.worst is not None else None
         for name, agent, prefix in (
             ("ego", s.ego, "" if s.ego == "ego" else "ego: "),

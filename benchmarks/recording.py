@@ -18,8 +18,9 @@ from pathlib import Path
 import rerun as rr
 from common import AV2, median_time, require_av2
 
+from trajeval_viz.drawing import outlines
 from trajeval_viz.evaluation import evaluate
-from trajeval_viz.recording import entity, lift, outlines, record
+from trajeval_viz.recording import entity, lift, record
 from trajeval_viz.scenario import load_scenario
 
 

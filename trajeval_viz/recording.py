@@ -34,6 +34,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from .drawing import boxes, log10_floored, outlines
 from .evaluation import Evaluation, zones_at
 from .palette import (
     BEST_Q,
@@ -47,16 +48,9 @@ from .palette import (
     THRESHOLD,
     opponent_colors,
 )
-from .safety.zone import Array, Ellipse, safety_zone
+from .safety.zone import Array, safety_zone
 
-OUTLINE_SAMPLES = 48
 GAP_ON_DARK = (210, 210, 210)  # gap segments: rerun's viewer is dark (the app's GAP is not)
-TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are logged at log10 = -3
-
-
-def log10_floored(values) -> np.ndarray:
-    """log10 of Q or its terms for a log-scaled plot, floored at TERM_FLOOR."""
-    return np.log10(np.maximum(np.asarray(values, float), TERM_FLOOR))
 
 
 def entity(name: str) -> str:
@@ -116,25 +110,6 @@ def blueprint(ev: Evaluation | None = None, optimizer: bool = False) -> rrb.Blue
             column_shares=[3, 2],
         ),
         collapse_panels=True,
-    )
-
-
-def outlines(zones: Ellipse, samples: int = OUTLINE_SAMPLES) -> Array:
-    """Closed outlines (N, samples + 1, 2) of a flat batch of ellipses."""
-    pts = zones.boundary(samples)
-    return np.concatenate((pts, pts[:, :1]), axis=1)
-
-
-def boxes(x: Array, y: Array, heading: Array, length: float, width: float) -> Array:
-    """Closed footprint rectangles (N, 5, 2)."""
-    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1], [1, 1]]) * [length / 2, width / 2]
-    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
-    return np.stack(
-        (
-            x[:, None] + c * corners[:, 0] - s * corners[:, 1],
-            y[:, None] + s * corners[:, 0] + c * corners[:, 1],
-        ),
-        axis=-1,
     )
 
 
