@@ -28,6 +28,7 @@ _EXPORTS = {
     "ScenarioError": ".scenario",
     "beta": ".safety",
     "c_safe": ".safety",
+    "drac": ".safety.surrogate",
     "comfort_constraints": ".comfort",
     "evaluate": ".evaluation",
     "interaction": ".safety",
@@ -38,6 +39,7 @@ _EXPORTS = {
     "psi": ".objective",
     "safety_zone": ".safety",
     "travel_time": ".efficiency",
+    "ttc": ".safety.surrogate",
 }
 
 __all__ = sorted([*_EXPORTS, "__version__"])

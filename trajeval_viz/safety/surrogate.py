@@ -1,0 +1,143 @@
+"""Surrogate safety measures of two oriented boxes: 2-D TTC and DRAC (closed form).
+
+Model: each vehicle is an oriented box (length along its heading, width across)
+moving at the constant velocity ``speed * (cos heading, sin heading)``, heading
+fixed. The boxes touch at time t iff the relative position ``d + w t``
+(``d = c2 - c1``, ``w = v2 - v1``) lies in their Minkowski difference, an
+octagon whose face normals are the four box axes; so the set of contact times is
+the intersection of four slabs ``|n . (d + w t)| <= r_n`` (separating axes), one
+closed interval per axis, and the contact interval is their intersection. No
+time stepping. docs/metrics.md gives the definitions and edge cases.
+
+Every function takes broadcastable arrays ``(x1, y1, heading1, speed1, length1,
+width1, x2, y2, heading2, speed2, length2, width2)`` in m, rad, m/s and returns
+an array of their broadcast shape (NaN where an input is NaN).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+Array = np.ndarray
+ArrayLike = float | np.ndarray
+
+
+CHUNK = 1 << 14  # pairs per block: the temporaries of a block stay in the CPU cache
+
+
+def contact_interval(
+    x1: ArrayLike,
+    y1: ArrayLike,
+    heading1: ArrayLike,
+    speed1: ArrayLike,
+    length1: ArrayLike,
+    width1: ArrayLike,
+    x2: ArrayLike,
+    y2: ArrayLike,
+    heading2: ArrayLike,
+    speed2: ArrayLike,
+    length2: ArrayLike,
+    width2: ArrayLike,
+) -> tuple[Array, Array]:
+    """The closed interval ``[t_in, t_out]`` (s, over all real times, past ones
+    included) during which the two boxes overlap or touch; ``t_in > t_out`` when
+    they never do (then they are +inf and -inf)."""
+    args = np.broadcast_arrays(
+        *(
+            np.asarray(v, dtype=np.float64)
+            for v in (x1, y1, heading1, speed1, length1, width1)
+            + (x2, y2, heading2, speed2, length2, width2)
+        )
+    )
+    shape = args[0].shape
+    flat = [a.reshape(-1) for a in args]
+    t_in, t_out = np.empty(flat[0].size), np.empty(flat[0].size)
+    for i in range(0, flat[0].size, CHUNK):
+        sl = slice(i, i + CHUNK)
+        t_in[sl], t_out[sl] = _contact_block(*(a[sl] for a in flat))
+    return t_in.reshape(shape), t_out.reshape(shape)
+
+
+def _contact_block(x1, y1, h1, v1, len1, wid1, x2, y2, h2, v2, len2, wid2) -> tuple[Array, Array]:
+    """:func:`contact_interval` of flat float arrays of one size."""
+    c1, s1 = np.cos(h1), np.sin(h1)
+    c2, s2 = np.cos(h2), np.sin(h2)
+    dx, dy = x2 - x1, y2 - y1
+    wx, wy = v2 * c2 - v1 * c1, v2 * s2 - v1 * s1  # relative velocity
+    # |cos| and |sin| of the relative heading: the boxes' extents on each other's axes
+    cr = np.abs(c1 * c2 + s1 * s2)
+    sr = np.abs(c1 * s2 - s1 * c2)
+    l1, w1, l2, w2 = 0.5 * len1, 0.5 * wid1, 0.5 * len2, 0.5 * wid2
+    axes = (  # (n_x, n_y, half extent of the Minkowski difference on n)
+        (c1, s1, l1 + l2 * cr + w2 * sr),
+        (-s1, c1, w1 + l2 * sr + w2 * cr),
+        (c2, s2, l2 + l1 * cr + w1 * sr),
+        (-s2, c2, w2 + l1 * sr + w1 * cr),
+    )
+    t_in = np.full(x1.size, -np.inf)
+    t_out = np.full(x1.size, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for nx, ny, r in axes:
+            a = nx * dx + ny * dy  # signed distance of the centres on n
+            b = nx * wx + ny * wy  # its rate of change
+            # |a + b t| <= r; with b == 0 the quotients are +-inf: always in the slab
+            # (-inf, inf) or never ([-inf, -inf] or [inf, inf]), and 0/0 on its edge,
+            # where the boxes touch for ever
+            lo, hi = (-r - a) / b, (r - a) / b
+            np.copyto(lo, -np.inf, where=np.isnan(lo))
+            np.copyto(hi, np.inf, where=np.isnan(hi))
+            np.maximum(t_in, np.minimum(lo, hi), out=t_in)
+            np.minimum(t_out, np.maximum(lo, hi), out=t_out)
+    never = t_in > t_out
+    t_in[never], t_out[never] = np.inf, -np.inf
+    nan = np.isnan(dx + dy + wx + wy + l1 + w1 + l2 + w2 + cr)
+    t_in[nan], t_out[nan] = np.nan, np.nan
+    return t_in, t_out
+
+
+def ttc(
+    x1: ArrayLike,
+    y1: ArrayLike,
+    heading1: ArrayLike,
+    speed1: ArrayLike,
+    length1: ArrayLike,
+    width1: ArrayLike,
+    x2: ArrayLike,
+    y2: ArrayLike,
+    heading2: ArrayLike,
+    speed2: ArrayLike,
+    length2: ArrayLike,
+    width2: ArrayLike,
+) -> Array:
+    """2-D time to collision (s): the first time t >= 0 the two boxes touch at
+    constant velocity; 0 when they overlap now, inf when they never touch."""
+    t_in, t_out = contact_interval(
+        x1, y1, heading1, speed1, length1, width1, x2, y2, heading2, speed2, length2, width2
+    )
+    return np.where(t_out >= 0, np.maximum(t_in, 0.0), np.where(np.isnan(t_out), np.nan, np.inf))
+
+
+def drac(
+    x1: ArrayLike,
+    y1: ArrayLike,
+    heading1: ArrayLike,
+    speed1: ArrayLike,
+    length1: ArrayLike,
+    width1: ArrayLike,
+    x2: ArrayLike,
+    y2: ArrayLike,
+    heading2: ArrayLike,
+    speed2: ArrayLike,
+    length2: ArrayLike,
+    width2: ArrayLike,
+) -> Array:
+    """Deceleration rate to avoid the crash (m/s^2): ``|dv|^2 / (2 d)``, with dv the
+    relative velocity and ``d = |dv| * TTC`` the distance the relative motion
+    covers until contact; 0 when the boxes never touch, inf when they overlap now."""
+    args = (x1, y1, heading1, speed1, length1, width1, x2, y2, heading2, speed2, length2, width2)
+    t = ttc(*args)
+    dvx = np.multiply(speed2, np.cos(heading2)) - np.multiply(speed1, np.cos(heading1))
+    dvy = np.multiply(speed2, np.sin(heading2)) - np.multiply(speed1, np.sin(heading1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.hypot(dvx, dvy) / (2.0 * t)  # |dv|^2 / (2 |dv| t)
+    return np.where(t == 0, np.inf, np.where(np.isinf(t), 0.0, out))
