@@ -6,8 +6,9 @@ import html
 
 import numpy as np
 
+from trajeval_viz.ids import ID_CHARS, short_id
+
 SIG = 4  # significant digits of every metric
-ID_CHARS = 14  # longer agent ids are shortened (in full on hover)
 
 
 def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> str:
@@ -37,13 +38,6 @@ def interaction(v: float | None) -> str:
     return num(v, "m²") if v > 0 else num(v, "m")
 
 
-def short_id(agent: str, limit: int = ID_CHARS) -> str:
-    """An id that fits a table cell: the first and last characters of a long one."""
-    if len(agent) <= limit:
-        return agent
-    return f"{agent[: limit // 2 - 1]}…{agent[-(limit // 2 - 1) :]}"
-
-
 def id_html(agent: str, limit: int = ID_CHARS) -> str:
-    """The short id as HTML, in full on hover."""
+    """The short id (core's :func:`~trajeval_viz.ids.short_id`) as HTML, in full on hover."""
     return f'<span title="{html.escape(agent)}">{html.escape(short_id(agent, limit))}</span>'

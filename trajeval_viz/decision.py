@@ -1,5 +1,27 @@
 """The decision an ego track takes, in facts a planner engineer names: how long
-it waits and stands, when it arrives, and who passes the crossing first.
+it waits and stands, when it arrives, and how it deals with the opponent that
+matters most (the worst pair's): follows it, leads it, yields to it or goes
+before it at the crossing of their paths.
+
+Follow or cross. At the worst step (the time of the worst pair's max Int,
+the moment the sentence's overlap or gap refers to) each agent's position is
+projected onto the other's path: the polyline of its whole track, extended
+straight beyond both ends along its heading there (so a leader beyond the
+end of the follower's recorded track still counts). The pair drive one path,
+one behind the other, when for one of the two projections
+
+- the lateral offset from the path is at most half their widths summed (their
+  footprints overlap sideways: neither can pass the other without changing
+  lane), and
+- the projected agent's heading is within ``FOLLOW_ANGLE`` of the path's
+  direction there (same direction; opposite lanes and crossings fail it).
+
+Then the one further along the path leads; the headway is the bumper-to-bumper
+gap along the path (centre stations apart minus half their lengths summed),
+and the time gap is the headway over the follower's speed (none while the
+follower stands). Otherwise the paths cross where they come closest (each ego
+point's nearest opponent point, by a k-d tree) if they come within half their
+widths plus ``CROSS_MARGIN``; whoever passes that point first goes before.
 
 Computed from an :class:`~trajeval_viz.evaluation.Evaluation`, so the same
 words describe a recorded track, an optimized one and every point of a
@@ -9,25 +31,46 @@ the decision flips.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from .comfort import STOP_SPEED
-from .evaluation import Evaluation
+from .evaluation import Evaluation, align
+from .ids import short_id
+from .scenario.model import Agent
 
 WAIT_SPEED = 1.0  # m/s; slower than this the ego is waiting (crawling or standing)
 CROSS_MARGIN = 1.0  # m beyond half the two widths within which the paths cross
+FOLLOW_ANGLE = np.radians(30.0)  # rad: heading vs the path's direction, same-direction pair
+_EXTEND = 1e4  # m: a path's straight extension beyond each end of its track
+
+
+@dataclass(frozen=True)
+class Following:
+    """A lead–follow pair at scenario time ``t`` (s): ``leader`` is ``"ego"`` or
+    the other's id; headway_m: bumper-to-bumper gap along the path (m);
+    time_gap_s: headway over the follower's speed (s), None while it stands."""
+
+    leader: str
+    t: float
+    headway_m: float
+    time_gap_s: float | None
 
 
 @dataclass(frozen=True)
 class Decision:
     """wait_s: seconds below ``WAIT_SPEED``; stop_s: seconds below ``STOP_SPEED``;
     arrival_s: T_global (s); other: the opponent judged (the worst pair's);
-    first: ``"ego"``, ``other`` or None when their paths never cross;
-    t_ego, t_other: scenario times (s) each passes the crossing (None likewise);
-    max_int: the worst pair's max Int (m² if > 0: the zones overlap; None
-    without opponents)."""
+    first: ``"ego"`` or ``other``, whoever passes the crossing first (for a
+    lead–follow pair: the leader), None when their paths never cross;
+    t_ego, t_other: scenario times (s) each passes the crossing (None for a
+    lead–follow pair and without a crossing); max_int: the worst pair's max
+    Int (m² if > 0: the zones overlap; None without opponents); following:
+    the lead–follow facts when the pair drive one path (see the module);
+    stands: the ego is below ``STOP_SPEED`` at every step (it never moves, so
+    it never arrives)."""
 
     wait_s: float
     stop_s: float
@@ -37,36 +80,69 @@ class Decision:
     t_ego: float | None
     t_other: float | None
     max_int: float | None = None
+    following: Following | None = None
+    stands: bool = False
+
+    @property
+    def relation(self) -> str | None:
+        """``"follows"``, ``"leads"``, ``"yields"``, ``"goes before"``, or None
+        when the paths never cross."""
+        if self.first is None:
+            return None
+        if self.following is not None:
+            return "leads" if self.first == "ego" else "follows"
+        return "goes before" if self.first == "ego" else "yields"
 
     @property
     def key(self) -> str | None:
-        """What changes when the decision flips: who passes the crossing first
-        (how long the ego waits varies smoothly; a flip is a different order)."""
-        return self.first
+        """What changes when the decision flips: the relation to the opponent and
+        which opponent, e.g. ``"yields 7"`` (how long the ego waits varies
+        smoothly; a flip is another order)."""
+        return None if self.relation is None else f"{self.relation} {self.other}"
 
     @property
     def overlaps(self) -> bool:
         """Whether the zones overlap at some step (max Int > 0)."""
         return self.max_int is not None and self.max_int > 0
 
-    def sentence(self) -> str:
-        """'Yields to 7: below 1 m/s for 3.1 s (standing 1.2 s), arrives after 17.60 s.'
-        and, when they do, '; the zones overlap by 0.19 m²'."""
+    def sentence(self, name: Callable[[str], str] = short_id) -> str:
+        """'Yields to 7: below 1 m/s for 3.1 s (standing 1.2 s), arrives after 17.60 s.',
+        'Follows 202 (time gap 0.65 s, headway 10.46 m at t = 2.00 s): ...' and, when
+        they do, '; the zones overlap by 0.19 m²'. A standing ego 'stands the whole
+        9.00 s and does not reach its goal'. ``name`` writes an agent id (default:
+        :func:`~trajeval_viz.ids.short_id`)."""
+        other = name(self.other) if self.other is not None else None
+        f = self.following
         if self.first is None:
-            lead = "No crossing path" + (f" with {self.other}" if self.other else "")
+            lead = "No crossing path" + (f" with {other}" if other else "")
+        elif f is not None:
+            gap = (
+                f"time gap {f.time_gap_s:.2f} s, headway {f.headway_m:.2f} m"
+                if f.time_gap_s is not None
+                else f"standing, headway {f.headway_m:.2f} m"
+            )
+            at = f"{gap} at t = {f.t:.2f} s"
+            if f.leader == "ego":
+                lead = f"Leads {other} ({other} follows: {at})"
+            else:
+                lead = f"Follows {other} ({at})"
         elif self.first == "ego":
-            lead = f"Goes before {self.other}"
+            lead = f"Goes before {other}"
         else:
-            lead = f"Yields to {self.other}"
-        wait = (
-            f"below {WAIT_SPEED:g} m/s for {self.wait_s:.1f} s"
-            if self.wait_s > 0
-            else f"never below {WAIT_SPEED:g} m/s"
-        )
-        if self.stop_s > 0:
-            wait += f" (standing {self.stop_s:.1f} s)"
+            lead = f"Yields to {other}"
+        if self.stands:
+            motion = f"stands the whole {self.arrival_s:.2f} s and does not reach its goal"
+        else:
+            motion = (
+                f"below {WAIT_SPEED:g} m/s for {self.wait_s:.1f} s"
+                if self.wait_s > 0
+                else f"never below {WAIT_SPEED:g} m/s"
+            )
+            if self.stop_s > 0:
+                motion += f" (standing {self.stop_s:.1f} s)"
+            motion += f", arrives after {self.arrival_s:.2f} s"
         overlap = f"; the zones overlap by {self.max_int:.3g} m²" if self.overlaps else ""
-        return f"{lead}: {wait}, arrives after {self.arrival_s:.2f} s{overlap}."
+        return f"{lead}: {motion}{overlap}."
 
 
 def decision(ev: Evaluation) -> Decision:
@@ -74,19 +150,89 @@ def decision(ev: Evaluation) -> Decision:
     t, v = ev.t, ev.speed
     dt = np.diff(t, append=t[-1])
     wait, stop = float(np.sum(dt[v < WAIT_SPEED])), float(np.sum(dt[v < STOP_SPEED]))
+    stands = bool(np.all(v < STOP_SPEED))
     worst = ev.worst
+    facts = dict(wait_s=wait, stop_s=stop, arrival_s=ev.t_global, stands=stands)
     if worst is None:
-        return Decision(wait, stop, ev.t_global, None, None, None, None)
+        return Decision(other=None, first=None, t_ego=None, t_other=None, **facts)
     ego, other = ev.scenario.agent(ev.ego), ev.scenario.agent(worst.other)
+    facts |= dict(other=other.id, max_int=worst.max_int)
+    following = _following(ego, other, worst.t_max_int)
+    if following is not None:
+        return Decision(
+            first=following.leader, t_ego=None, t_other=None, following=following, **facts
+        )
     crossing = _crossing(ego, other)
     if crossing is None:
-        return Decision(wait, stop, ev.t_global, other.id, None, None, None, worst.max_int)
+        return Decision(first=None, t_ego=None, t_other=None, **facts)
     t_ego, t_other = crossing
     first = "ego" if t_ego < t_other else other.id
-    return Decision(wait, stop, ev.t_global, other.id, first, t_ego, t_other, worst.max_int)
+    return Decision(first=first, t_ego=t_ego, t_other=t_other, **facts)
 
 
-def _crossing(ego, other) -> tuple[float, float] | None:
+def _following(ego: Agent, other: Agent, t: float) -> Following | None:
+    """The lead–follow facts of the pair at time ``t`` (s), or None when they do not
+    drive one path one behind the other then (the test of the module's docstring)."""
+    at = np.array([t])
+    states = []
+    for agent in (ego, other):
+        steps, x, y, heading, speed = align(agent, at)
+        if steps.size == 0:
+            return None
+        states.append((float(x[0]), float(y[0]), float(heading[0]), float(speed[0])))
+    (ex, ey, eh, ev), (ox, oy, oh, ov) = states
+    half_widths = (ego.width + other.width) / 2
+    views = ((ego, (ox, oy), oh, (ex, ey)), (other, (ex, ey), eh, (ox, oy)))
+    for path, point, heading, own in views:  # the other on the ego's path, then vice versa
+        station, lateral, direction = _on_path(path, *point)
+        turn = np.angle(np.exp(1j * (heading - direction)))
+        if abs(lateral) > half_widths or abs(turn) > FOLLOW_ANGLE:
+            continue
+        ahead = station - _on_path(path, *own)[0]  # > 0: the projected agent is further along
+        other_leads = ahead > 0 if path is ego else ahead < 0
+        headway = abs(ahead) - (ego.length + other.length) / 2
+        follower_speed = ev if other_leads else ov
+        return Following(
+            other.id if other_leads else "ego",
+            float(t),
+            float(headway),
+            float(headway / follower_speed) if follower_speed >= STOP_SPEED else None,
+        )
+    return None
+
+
+def _on_path(agent: Agent, x: float, y: float) -> tuple[float, float, float]:
+    """The point (x, y) seen from ``agent``'s path: station (m, from the track's first
+    point), signed lateral offset (m, left positive) and the path's direction
+    (rad) at the nearest point. The path is the track's polyline (repeated
+    points dropped), extended straight by ``_EXTEND`` beyond both ends along the
+    heading there; a track that never moves is the line along its heading."""
+    pts = np.stack((agent.x, agent.y), -1)
+    moved = np.concatenate(([True], np.hypot(*np.diff(pts, axis=0).T) > 1e-6))
+    pts = pts[moved]
+    h0, h1 = agent.heading[0], agent.heading[-1]
+    pts = np.vstack(
+        (
+            pts[0] - _EXTEND * np.array([np.cos(h0), np.sin(h0)]),
+            pts,
+            pts[-1] + _EXTEND * np.array([np.cos(h1), np.sin(h1)]),
+        )
+    )
+    seg = np.diff(pts, axis=0)
+    length = np.hypot(seg[:, 0], seg[:, 1])
+    keep = length > 0
+    seg, length, start = seg[keep], length[keep], pts[:-1][keep]
+    u = seg / length[:, None]
+    rel = np.array([x, y]) - start
+    along = np.clip(np.sum(rel * u, axis=1), 0.0, length)
+    dist = np.hypot(*(rel - along[:, None] * u).T)
+    i = int(np.argmin(dist))
+    station = float(np.sum(length[:i]) + along[i] - _EXTEND)
+    lateral = float(u[i, 0] * rel[i, 1] - u[i, 1] * rel[i, 0])
+    return station, lateral, float(np.arctan2(u[i, 1], u[i, 0]))
+
+
+def _crossing(ego: Agent, other: Agent) -> tuple[float, float] | None:
     """The times (s) the two agents pass the closest point of their paths, or
     None when the paths stay more than half their widths plus ``CROSS_MARGIN``
     apart. Each ego point's nearest opponent point, by a k-d tree."""

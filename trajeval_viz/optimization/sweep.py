@@ -78,7 +78,8 @@ class Sweep:
         return [i for i in range(1, len(keys)) if keys[i] != keys[i - 1]]
 
     def flip_text(self) -> str:
-        """'flips between w1 4.33 and 8.11 (yields → goes first)', one clause a flip."""
+        """'flips between w1 4.33 and 8.11 (yields → goes first)', one clause a flip
+        (the words: no crossing, goes first, yields, follows, leads)."""
         if not self.flips:
             low, high = self.values[0], self.values[-1]
             return f"the decision does not change over {self.name} in [{low:.3g}, {high:.3g}]"
@@ -90,8 +91,11 @@ class Sweep:
         return "flips " + "; ".join(parts)
 
 
+_SHORT = {None: "no crossing", "goes before": "goes first"}  # else the relation's own word
+
+
 def _short(d: Decision) -> str:
-    return "no crossing" if d.first is None else "goes first" if d.first == "ego" else "yields"
+    return _SHORT.get(d.relation, d.relation)
 
 
 def sweep(
