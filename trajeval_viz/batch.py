@@ -25,7 +25,9 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
@@ -129,7 +131,7 @@ def evaluate_file(
     from .scenario import load_scenario
 
     changes = changes or {}
-    params_text = json.dumps(changes, sort_keys=True)
+    params_text = changes_text(changes)
     method = changes.get("method", "")
     try:
         sc = load_scenario(path, **({"ego": "focal"} if ego == "focal" else {}))
@@ -151,6 +153,27 @@ def evaluate_file(
     except Exception as err:  # noqa: BLE001 - a bad file is a row, the batch goes on
         text = str(err) if isinstance(err, ScenarioError) else f"{type(err).__name__}: {err}"
         return [_error_row(path, text, method, params_text)]
+
+
+def changes_text(changes: dict[str, Any] | None) -> str:
+    """The ``params`` column: a run's parameter changes as sorted JSON."""
+    return json.dumps(changes or {}, sort_keys=True)
+
+
+def _as_set(text: str) -> str:
+    """A ``params`` column as the ``--set`` options that made it."""
+    try:
+        changes = json.loads(text)
+    except (TypeError, json.JSONDecodeError):
+        return repr(text)
+    if not isinstance(changes, dict) or not changes:
+        return "no --set"
+    flat = [
+        (f"{k}.{sub}", v) if isinstance(value, dict) else (k, value)
+        for k, value in sorted(changes.items())
+        for sub, v in (value.items() if isinstance(value, dict) else [(None, value)])
+    ]
+    return " ".join(f"--set {k}={'none' if v is None else v}" for k, v in flat)
 
 
 def _ego_columns(ev, scenario: str, params: str) -> dict[str, Any]:
@@ -213,6 +236,19 @@ def scenario_status(rows: Iterable[dict[str, Any]]) -> tuple[set[str], set[str]]
     return done, seen - done
 
 
+def check_same_changes(out: Path, made: dict[str, int], changes: dict[str, Any] | None) -> None:
+    """Refuse to resume ``out`` when its rows were made with other parameter changes
+    (``made``: the count of rows per ``params`` column) than this run's."""
+    mine = changes_text(changes)
+    other = {text: n for text, n in made.items() if text != mine}
+    if other:
+        rows = ", ".join(f"{n} rows with {_as_set(text)}" for text, n in sorted(other.items()))
+        raise BatchError(
+            f"{out} holds {rows}, this run has {_as_set(mine)}: resume with the same "
+            "--set/--method, or write to another --out"
+        )
+
+
 # --- output ----------------------------------------------------------------------
 
 
@@ -223,7 +259,9 @@ class CsvSink:
     def __init__(self, path: Path):
         self.path = path
         self.fh = None
-        self.done, self.failed = scenario_status(self._existing())
+        rows = self._existing()
+        self.done, self.failed = scenario_status(rows)
+        self.made = Counter(r.get("params") or "{}" for r in rows)
 
     def _existing(self) -> list[dict[str, str]]:
         if not self.path.exists():
@@ -304,6 +342,7 @@ class ParquetSink:
                 )
         rows = [r for f in self._files() for r in self._status_rows(f)]
         self.done, self.failed = scenario_status(rows)
+        self.made = Counter(r.get("params") or "{}" for r in rows)
         self._count = len(list(self.parts.glob("*.parquet")))
 
     def _files(self) -> list[Path]:
@@ -311,7 +350,7 @@ class ParquetSink:
         return ([self.path] if self.path.exists() else []) + sorted(self.parts.glob("*.parquet"))
 
     def _status_rows(self, f: Path) -> list[dict[str, Any]]:
-        return self.pq.read_table(f, columns=["scenario", "error"]).to_pylist()
+        return self.pq.read_table(f, columns=["scenario", "error", "params"]).to_pylist()
 
     def forget(self, scenarios: set[str]) -> None:
         """Drop the rows of ``scenarios`` (failed ones about to be tried again) from
@@ -411,6 +450,7 @@ def run_batch(
         names = ", ".join(str(i) for i in inputs)
         raise ScenarioError(names, "", f"no scenario files ({', '.join(SUFFIXES)}) found")
     sink = open_sink(out)
+    check_same_changes(out, sink.made, changes)
     todo = [f for f in files if str(f) not in sink.done]
     retry = sink.failed & {str(f) for f in todo}
     counts = {
@@ -432,9 +472,7 @@ def run_batch(
         if client is None:
             from dask.distributed import Client
 
-            cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-            )
+            cluster = _local_cluster(LocalCluster, workers)
             client = Client(cluster)
         window = max(4 * max(workers, 1), 8)  # bounded number of tasks in flight
         pending = iter(todo)
@@ -445,20 +483,29 @@ def run_batch(
             ]
         )
         finished = 0
-        for fut in running:
-            rows = fut.result()
-            fut.release()
-            sink.write(rows)
-            finished += 1
-            counts["rows"] += len(rows)
-            counts["errors"] += sum(1 for r in rows if r.get("error"))
-            counts["failed"] += all(r.get("error") for r in rows)
-            counts["nothing"] += all(is_nothing(r) for r in rows)
-            counts["pair_steps"] += sum(r.get("_steps") or 0 for r in rows)
-            if progress:
-                progress(finished, len(todo), counts["rows"])
-            for f in _take(pending, 1):
-                running.add(client.submit(evaluate_file, str(f), ego, changes, pure=False))
+        with _interrupt_flag() as interrupted:
+            while not running.is_empty():
+                if interrupted.is_set():
+                    raise KeyboardInterrupt  # here, outside any call into Dask
+                batch = running.next_batch(block=False)
+                if not batch:  # wait as as_completed does: woken by the next result
+                    with running.thread_condition:
+                        running.thread_condition.wait(timeout=0.1)
+                    continue
+                for fut in batch:
+                    rows = fut.result()
+                    fut.release()
+                    sink.write(rows)
+                    finished += 1
+                    counts["rows"] += len(rows)
+                    counts["errors"] += sum(1 for r in rows if r.get("error"))
+                    counts["failed"] += all(r.get("error") for r in rows)
+                    counts["nothing"] += all(is_nothing(r) for r in rows)
+                    counts["pair_steps"] += sum(r.get("_steps") or 0 for r in rows)
+                    if progress:
+                        progress(finished, len(todo), counts["rows"])
+                    for f in _take(pending, 1):
+                        running.add(client.submit(evaluate_file, str(f), ego, changes, pure=False))
     finally:
         if client is not None:
             client.close()
@@ -466,6 +513,43 @@ def run_batch(
         if cluster is not None:
             cluster.close()
     return counts
+
+
+@contextmanager
+def _interrupt_flag() -> Iterator[threading.Event]:
+    """While the block runs, SIGINT (Ctrl-C) sets the event instead of raising
+    KeyboardInterrupt wherever the main thread is (inside Dask's own waits, that
+    leaves an error logged by its event loop); the block raises it itself."""
+    import signal
+
+    flag = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    before = signal.signal(signal.SIGINT, lambda *_: flag.set())
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def _local_cluster(local_cluster, workers: int):
+    """A cluster of ``workers`` processes that ignore SIGINT: Ctrl-C reaches the
+    whole process group, and only this process answers it (it stops the run; the
+    workers would each print a traceback)."""
+    import signal
+
+    if threading.current_thread() is not threading.main_thread():
+        return local_cluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the processes
+    try:
+        return local_cluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+    finally:
+        signal.signal(signal.SIGINT, before)
 
 
 def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):

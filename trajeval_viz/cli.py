@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from .optimization import OptimizationResult
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 
 
 class CliError(Exception):
@@ -262,6 +263,10 @@ def overrides(args: argparse.Namespace) -> dict[str, Any]:
 
     changes: dict[str, Any] = parse_assignments(args.assignments)
     if args.method:
+        if changes.get("method", args.method) != args.method:
+            raise CliError(
+                f"--method {args.method} and --set method={changes['method']} disagree; give one"
+            )
         changes["method"] = args.method
     return changes
 
@@ -437,7 +442,24 @@ def _check_output(path: str, flag: str, force: bool, resumable: bool = False) ->
         raise CliError(f"{flag} {out}: the folder {out.parent} does not exist")
     if out.exists() and not (force or resumable):
         raise CliError(f"{out} exists; pass --force to overwrite it")
+    _check_writable(out, flag)
     return out
+
+
+def _check_writable(out: Path, flag: str) -> None:
+    """Create and remove a file beside ``out`` (the only test that also holds for
+    root and read-only file systems), and for an existing ``out``, open it to append."""
+    import os
+    import tempfile
+
+    try:
+        fd, probe = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".probe")
+        os.close(fd)
+        os.unlink(probe)
+        if out.exists():
+            out.open("ab").close()
+    except OSError as err:
+        raise CliError(f"{flag} {out}: cannot write there ({err.strerror})") from None
 
 
 def _check_seed(seed: int) -> None:
@@ -680,3 +702,14 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except BrokenPipeError:
         return 0
+    except KeyboardInterrupt:
+        start = "\n" if args.command == "batch" else ""  # after the progress bar's line
+        print(f"{start}trajeval-viz: interrupted{_interrupted(args)}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _interrupted(args: argparse.Namespace) -> str:
+    """What an interrupted command leaves behind (a batch resumes from its --out)."""
+    if args.command == "batch":
+        return f"; the finished scenarios are in {args.out}: run the same command to resume"
+    return ""

@@ -423,6 +423,14 @@ def _continuous(
 def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
     """Ego speed and course (held while standing, unwrapped), Savitzky-Golay
     filtered when ``p.smoothing == "savgol"``."""
+    if p.savgol_window > agent.t.size and p.savgol_window != Params.savgol_window:
+        raise ScenarioError(
+            file,
+            "params.savgol_window",
+            f"{p.savgol_window} samples is longer than the ego's track {agent.id} "
+            f"({agent.t.size} samples); choose an odd window of at most "
+            f"{agent.t.size if agent.t.size % 2 else agent.t.size - 1}",
+        )
     course = hold_course(agent.speed, agent.heading)
     if p.smoothing == "none":
         return agent.speed, course
@@ -433,6 +441,7 @@ def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
             f"track {agent.id}.t",
             "savgol smoothing needs uniform time steps; set smoothing=none",
         )
+    # the default window shrinks to fit a track shorter than it
     window = min(p.savgol_window, agent.t.size if agent.t.size % 2 else agent.t.size - 1)
     if window <= p.savgol_order:
         return agent.speed, course

@@ -27,3 +27,20 @@ MAX_EVALUATIONS = 500_000  # particles x (iterations + 1)
 MAX_PLANNING_STEPS = 10_000
 MAX_PARTICLE_STEPS = 350_000
 PATIENCE = 25  # iterations without improvement after which the swarm stops
+
+# Physical magnitudes a parameter (or a footprint read from a file) may take, in SI
+# units: (largest value, unit, what lies beyond it). A zone grows by speed x ttc_th
+# plus d_safe; beyond these bounds it is larger than any road scene, and at 1e200
+# its arithmetic overflows.
+MAX_EXTENT = 100.0  # m: an agent's length or width (road vehicles are below 30 m)
+PARAM_BOUNDS: dict[str, tuple[float, str, str]] = {
+    "ttc_th": (60.0, "s", "a minute ahead covers any encounter"),
+    "d_safe": (100.0, "m", "a margin wider than a road scene"),
+    "length": (MAX_EXTENT, "m", "longer than any road vehicle"),
+    "width": (MAX_EXTENT, "m", "wider than any road vehicle"),
+    "v_max": (100.0, "m/s", "360 km/h"),
+    "a_min": (50.0, "m/s^2", "5 g"),
+    "a_max": (50.0, "m/s^2", "5 g"),
+    "tau_long": (1000.0, "m/s^3", "above any jerk a vehicle survives"),
+    "tau_lat": (1000.0, "m/s^3", "above any jerk a vehicle survives"),
+}

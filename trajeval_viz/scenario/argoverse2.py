@@ -98,7 +98,10 @@ def load_av2(
 
 def load_av2_map(path: str | Path) -> MapData:
     """Lane segments (centreline, left/right boundaries) and drivable areas."""
+    from .load import check_regular
+
     file = str(path)
+    check_regular(Path(path), file, "map")
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
         lanes = tuple(

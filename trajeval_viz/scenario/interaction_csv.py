@@ -151,10 +151,13 @@ def load_lanelet2(path: str | Path) -> MapData:
     lat/lon are projected to local metres about the origin (0, 0), as the
     INTERACTION dataset's tools do (equirectangular, exact to mm at its extents).
     """
+    from .load import check_regular
+
     file = str(path)
+    check_regular(Path(path), file, "map")
     try:
         root = ET.parse(path).getroot()
-    except (ET.ParseError, OSError) as err:
+    except ET.ParseError as err:
         raise ScenarioError(file, "", f"malformed OSM map: {err}") from None
     nodes = {}
     for n in root.iter("node"):

@@ -49,8 +49,7 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     if not p.exists():
         hint = f" (bundled scenarios: {', '.join(BUNDLED)})" if _bare(path) else ""
         raise ScenarioError(file, "", "no such file" + hint)
-    if p.is_dir():
-        raise ScenarioError(file, "", "is a directory, not a scenario file")
+    check_regular(p, file)
     fmt = detect(p)
     if fmt is None:
         raise ScenarioError(file, "", f"unknown format {p.suffix!r} (known: {KNOWN})")
@@ -63,6 +62,25 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
         )
     if fmt == "native" and p.name.startswith("log_map_archive_"):
         raise ScenarioError(file, "", "this is an Argoverse 2 map; open the scenario parquet")
+    try:
+        return _load(p, file, fmt, **options)
+    except OSError as err:  # unreadable (permissions, I/O): the file it names, one line
+        raise ScenarioError(err.filename or file, "", f"cannot read it ({err.strerror})") from None
+
+
+def check_regular(p: Path, file: str, what: str = "scenario file") -> None:
+    """Refuse a directory, and what is not a regular file (reading a FIFO or a
+    device would block)."""
+    if p.is_dir():
+        raise ScenarioError(file, "", f"is a directory, not a {what}")
+    if not p.is_file():
+        raise ScenarioError(
+            file, "", f"not a regular file (a pipe, device or socket), not a {what}"
+        )
+
+
+def _load(p: Path, file: str, fmt: str, **options: Any) -> Scenario:
+    """The reader of ``fmt`` on ``p``, with the options of :func:`load_scenario`."""
     ego = options.pop("ego", None)
     map_path = options.pop("map_path", None)
     choice = options.pop("scenario", None)

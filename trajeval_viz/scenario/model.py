@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..comfort import STOP_SPEED
+from ..limits import MAX_EXTENT
 from ..safety.zone import Array
 from .errors import ScenarioError
 from .params import Params
@@ -171,6 +172,12 @@ def make_agent(
     for name, v in (("length", length), ("width", width)):
         if not (np.isfinite(v) and v > 0):
             raise ScenarioError(file, f"{where}.{name}", f"must be > 0, got {v}")
+        if v > MAX_EXTENT:
+            raise ScenarioError(
+                file,
+                f"{where}.{name}",
+                f"must be at most {MAX_EXTENT:g} m (larger than any road vehicle), got {v:g}",
+            )
     if "speed" in values and (values["speed"] < 0).any():
         i = int(np.argmax(values["speed"] < 0))
         raise ScenarioError(

@@ -236,4 +236,9 @@ def save_native(sc: Scenario, path: str | Path, overwrite: bool = False) -> None
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists; refusing to overwrite it")
-    path.write_text(json.dumps(scenario_to_dict(sc), indent=1) + "\n", encoding="utf-8")
+    tmp = path.with_name(path.name + ".part")  # never a half-written file at ``path``
+    try:
+        tmp.write_text(json.dumps(scenario_to_dict(sc), indent=1) + "\n", encoding="utf-8")
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)

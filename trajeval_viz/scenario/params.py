@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..limits import MAX_PLANNING_STEPS, MAX_SAMPLES
+from ..limits import MAX_PLANNING_STEPS, MAX_SAMPLES, PARAM_BOUNDS
 from ..safety.interaction import METHODS
 from .errors import ScenarioError
 
@@ -82,6 +82,11 @@ class Params:
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise bad(name, f"must be > 0, got {v}")
+        for name, (most, unit, why) in PARAM_BOUNDS.items():
+            v = getattr(self, name)
+            if v is not None and abs(v) > most:
+                limit = f"at least {-most:g}" if v < 0 else f"at most {most:g}"
+                raise bad(name, f"must be {limit} {unit} ({why}), got {v:g}")
         if self.horizon < 2 * self.dt - 1e-9:
             raise bad(
                 "horizon",
@@ -91,7 +96,7 @@ class Params:
         if self.planning_steps > MAX_PLANNING_STEPS:
             raise bad(
                 "horizon",
-                f"horizon / dt = {self.planning_steps:,} planning steps, above the bound of "
+                f"horizon / dt = {_count(self.planning_steps)} planning steps, above the bound of "
                 f"{MAX_PLANNING_STEPS:,} (time and memory grow with them)",
             )
         if not self.a_min < 0 < self.a_max:
@@ -195,6 +200,11 @@ def params_from_dict(data: Any, file: str, prefix: str = "params") -> Params:
         return Params(**kwargs)
     except ScenarioError as err:  # re-issued with the file it came from
         raise ScenarioError(file, err.field, err.problem) from None
+
+
+def _count(n: float) -> str:
+    """A count with thousands separators, or in powers of ten when it is huge."""
+    return f"{n:,.0f}" if n < 1e9 else f"{n:.3g}"
 
 
 def _boolean(value: Any, file: str, where: str) -> bool:
