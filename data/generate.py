@@ -118,29 +118,37 @@ def left_turn_path() -> ReferencePath:
     return ReferencePath(pts[::20])  # a point every metre
 
 
+V_EGO, V_OPP = 4.0, 8.0  # m/s: the intersection's logged ego and opponent speeds
+
+
+def _intersection_ego(path: ReferencePath) -> tuple[np.ndarray, dict, float]:
+    """The logged ego's times, its track (the left turn at ``V_EGO``), and the
+    opponent's start x: at ``V_OPP`` it reaches the conflict point (where the ego
+    path crosses the eastbound lane centre) 2.5 s after the ego."""
+    t_end = path.length / V_EGO
+    t = np.arange(0.0, t_end + 1e-9, DT)
+    if t[-1] < t_end - 1e-9:
+        t = np.r_[t, t_end]
+    ego = _along(path, t, np.full(t.size, V_EGO), "ego")
+    s = np.linspace(0, path.length, 5000)
+    x, y, _ = path.pose(s)
+    k = int(np.argmin(np.abs(y + LANE / 2)))
+    t_conflict = s[k] / V_EGO
+    return t, ego, float(x[k] - V_OPP * (t_conflict + 2.5))
+
+
 def intersection_yield() -> dict:
     """The paper's safety case: the ego turns left at an unsignalized intersection
     across the path of a human-driven opponent coming straight from the west."""
     path = left_turn_path()
-    v_ego, v_opp = 4.0, 8.0
-    t_end = path.length / v_ego
-    t = np.arange(0.0, t_end + 1e-9, DT)
-    if t[-1] < t_end - 1e-9:
-        t = np.r_[t, t_end]
-    ego = _along(path, t, np.full(t.size, v_ego), "ego")
-    # the conflict point: where the ego path crosses the eastbound lane centre
-    s = np.linspace(0, path.length, 5000)
-    x, y, _ = path.pose(s)
-    k = int(np.argmin(np.abs(y + LANE / 2)))
-    t_conflict = s[k] / v_ego
-    x0 = x[k] - v_opp * (t_conflict + 2.5)  # the opponent is there 2.5 s after the ego
+    t, ego, x0 = _intersection_ego(path)
     opp = _track(
         "opponent",
         t,
-        x0 + v_opp * t,
+        x0 + V_OPP * t,
         np.full(t.size, -LANE / 2),
         np.zeros(t.size),
-        np.full(t.size, v_opp),
+        np.full(t.size, V_OPP),
         "car",
     )
     return {
@@ -149,6 +157,45 @@ def intersection_yield() -> dict:
         "westbound and turns left across the eastbound lane, where a human-driven "
         "opponent arrives straight from the west at 8 m/s. Driven at constant "
         "4 m/s their safety zones overlap; the optimizer should make the ego yield.",
+        "ego": "ego",
+        "params": {
+            "ttc_th": 1.5,
+            "d_safe": 0.5,
+            "horizon": 30.0,
+            "v_max": 8.0,
+            "a_min": -3.0,
+            "a_max": 2.0,
+        },
+        "path": _xy(path.points),
+        "agents": [ego, opp],
+        "map": _cross_map(),
+    }
+
+
+T_BRAKE, BRAKE_S = 1.0, 5.0  # s: the braking opponent's raised-cosine stop from V_OPP
+
+
+def intersection_braking() -> dict:
+    """The intersection_yield junction, but the opponent brakes and stops well
+    before it (a driver giving way): a planner that predicts it at constant
+    velocity first yields, then goes once it sees it slow down."""
+    path = left_turn_path()
+    _, ego, x0 = _intersection_ego(path)
+    t = np.arange(0.0, 20.0 + 1e-9, DT)
+    u = np.clip((t - T_BRAKE) / BRAKE_S, 0.0, 1.0)  # peak deceleration pi V_OPP / (2 BRAKE_S)
+    v = V_OPP * 0.5 * (1 + np.cos(np.pi * u))
+    x = x0 + np.r_[0.0, np.cumsum(0.5 * (v[1:] + v[:-1]) * DT)]
+    zeros = np.zeros(t.size)
+    opp = _track("opponent", t, x, zeros - LANE / 2, zeros, v, "car")
+    short = -LANE - (x[-1] + CAR[0] / 2)  # m between its front and the junction
+    return {
+        "name": "intersection_braking",
+        "description": "Synthetic. The intersection_yield junction, but the opponent, "
+        f"arriving from the west at 8 m/s, brakes from t = {T_BRAKE:g} s over "
+        f"{BRAKE_S:g} s and stops {short:.0f} m before the junction, where it stands "
+        "(it gives way). Predicted at constant velocity it first looks like it will "
+        "cross; the closed loop (trajeval-viz replay) should yield first, then go once "
+        "it sees it slow down.",
         "ego": "ego",
         "params": {
             "ttc_th": 1.5,
@@ -243,6 +290,7 @@ def straight_road() -> dict:
 
 SCENARIOS = {
     "intersection_yield.json": intersection_yield,
+    "intersection_braking.json": intersection_braking,
     "left_turn_profiles.json": left_turn_profiles,
     "straight_road.json": straight_road,
 }

@@ -64,6 +64,20 @@ class Breakdown:
 
 
 @dataclass(frozen=True)
+class Start:
+    """Where a plan begins when not at the ego track's first sample (a closed
+    loop's executed state, :mod:`trajeval_viz.closed_loop`): the reference
+    ``path``, the arc length ``s`` (m) along it, speed ``v`` (m/s) and
+    acceleration ``a`` (m/s²). The plan's clock starts at the ego track's first
+    time."""
+
+    path: ReferencePath
+    s: float
+    v: float
+    a: float
+
+
+@dataclass(frozen=True)
 class Track:
     """One candidate on the planning grid: t, s, v, a, x, y, heading (T,)."""
 
@@ -76,32 +90,51 @@ class Track:
     heading: Array
 
 
-class PlanningProblem:
-    """Everything fixed while the swarm searches: grid, path, opponents, parameters."""
+def reference_path(scenario: Scenario) -> ReferencePath:
+    """The path the ego plans along: the scenario's, else the ego's own track
+    (a ScenarioError naming ``path`` when neither can serve)."""
+    ego = scenario.agent(scenario.ego)
+    points = scenario.path if scenario.path is not None else np.stack((ego.x, ego.y), -1)
+    try:
+        return ReferencePath(points)
+    except ValueError as err:
+        why = (
+            str(err)
+            if scenario.path is not None
+            else (
+                f"none given, and the ego's own track cannot serve as one: {err} "
+                "(a standing ego needs a path to plan along)"
+            )
+        )
+        raise ScenarioError(scenario.source, "path", why) from None
 
-    def __init__(self, scenario: Scenario, params: Params | None = None, knot_dt: float = KNOT_DT):
+
+class PlanningProblem:
+    """Everything fixed while the swarm searches: grid, path, opponents, parameters.
+
+    The plan starts at the ego track's first sample (projected on the path), or
+    at ``start`` when given; its clock starts at the ego track's first time."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        params: Params | None = None,
+        knot_dt: float = KNOT_DT,
+        start: Start | None = None,
+    ):
         self.scenario = scenario
         self.params = p = params or scenario.params
         ego = scenario.agent(scenario.ego)
         self.ego = ego
-        points = scenario.path if scenario.path is not None else np.stack((ego.x, ego.y), -1)
-        try:
-            self.path = ReferencePath(points)
-        except ValueError as err:
-            why = (
-                str(err)
-                if scenario.path is not None
-                else (
-                    f"none given, and the ego's own track cannot serve as one: {err} "
-                    "(a standing ego needs a path to plan along)"
-                )
-            )
-            raise ScenarioError(scenario.source, "path", why) from None
-        s0 = float(self.path.project([[ego.x[0], ego.y[0]]])[0])
+        if start is None:
+            self.path = reference_path(scenario)
+            s0 = float(self.path.project([[ego.x[0], ego.y[0]]])[0])
+            v0 = float(ego.speed[0])
+            a0 = float(np.gradient(ego.speed, ego.t)[0]) if ego.t.size > 1 else 0.0
+        else:
+            self.path, s0, v0, a0 = start.path, start.s, start.v, start.a
         self.goal = self.path.length - s0
         self.s0 = s0
-        v0 = float(ego.speed[0])
-        a0 = float(np.gradient(ego.speed, ego.t)[0]) if ego.t.size > 1 else 0.0
         self.profile = SpeedProfile.build(
             p.horizon, p.dt, knot_dt, v0, np.clip(a0, p.a_min, p.a_max)
         )

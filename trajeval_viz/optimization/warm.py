@@ -56,6 +56,13 @@ class Archive:
         self._runs.insert(0, (result.problem.t, np.maximum(v, 0.0)))
         del self._runs[self.runs :]
 
+    def advance(self, seconds: float) -> None:
+        """The clock moves on by ``seconds`` (a closed loop's next tick): the
+        problems to come start that much later, so every kept plan is shifted
+        back by as much (its speed at its time t is the next problem's at
+        t - seconds; beyond its end the last speed is held)."""
+        self._runs = [(t - seconds, v) for t, v in self._runs]
+
     def positions(self, problem: PlanningProblem) -> Array:
         """The newest run's plans, then the older runs' final bests, as
         ``problem``'s free control points (S, D)."""

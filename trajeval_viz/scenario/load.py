@@ -12,7 +12,8 @@ from .model import Scenario
 from .names import FORMATS, KNOWN, detect  # noqa: F401 - FORMATS re-exported
 from .native import load_native
 
-BUNDLED = ("intersection_yield", "left_turn_profiles", "straight_road")  # in data/
+# in data/
+BUNDLED = ("intersection_yield", "intersection_braking", "left_turn_profiles", "straight_road")
 MAX_FILE_BYTES = MAX_FILE_MIB * 2**20
 
 

@@ -1,0 +1,427 @@
+"""``replay()``: the planning loop run over a logged scenario, tick by tick.
+
+Non-reactive, as nuPlan's and Waymax's default closed loops: the opponents
+replay their logs whatever the ego does. From the ego's first time t_0, at
+every tick t_k = t_0 + k * tick until the ego reaches its goal or the loop's
+horizon t_0 + ``params.horizon`` ends:
+
+1. Observe: every opponent's latest logged sample at or before t_k
+   (:func:`.predict.last_seen`), nothing later; the ego's state is the one it
+   executed (arc length along its reference path, speed, acceleration).
+2. Predict every opponent seen over the rest of the loop's horizon
+   (:mod:`.predict`: ``"cv"``, ``"ctrv"``, or the ``"log"`` oracle).
+3. Plan: the paper's Q minimized by the swarm along the remaining reference
+   path from the executed state against the predictions (continuous off:
+   the grid's Q), warm-started (:mod:`~trajeval_viz.optimization.warm`) from
+   the earlier ticks' plans shifted by the ticks since; the first tick is a
+   cold default run.
+4. Execute the plan's first ``tick`` seconds with perfect tracking: the ego
+   is exactly where the plan says, at the planned speed and acceleration (no
+   controller, no noise).
+
+The executed track is then evaluated against the opponents' logged tracks
+(every method and ``continuous=True`` as for ``evaluate``), and compared
+with the open-loop optimum (``optimize`` with full knowledge of the log) and
+with the logged ego track.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from ..decision import Decision, decision
+from ..evaluation import CANDIDATE, Evaluation, evaluate
+from ..optimization.optimize import OptimizationResult, optimize
+from ..optimization.problem import PlanningProblem, Start
+from ..optimization.warm import Archive, reoptimize
+from ..scenario.errors import ScenarioError
+from ..scenario.model import Agent, Scenario
+from .predict import PREDICTION_NAMES, PREDICTIONS, PredictionError, predict, prediction_error
+
+TICK_PARTICLES = 20  # swarm of a warm tick (the first tick runs optimize()'s defaults)
+TICK_ITERATIONS = 20  # its iteration budget
+TICK_ARCHIVE = 4  # earlier ticks' runs a tick warms from
+MIN_PATH = 1.0  # m; a shorter path ahead of the ego leaves nothing to plan
+BRAKING = 0.5  # m/s; an observed speed change this large between ticks is named
+
+
+@dataclass(frozen=True)
+class Tick:
+    """One planning step: at time ``t`` (s) the plan (the ego's planned track
+    from t, cut at its goal), the predictions it was made against ({opponent
+    id: predicted track}), its decision against them, each prediction's error
+    against the log over the horizon, and the tick's wall time (s)."""
+
+    index: int
+    t: float
+    plan: Agent
+    predictions: dict[str, Agent]
+    decision: Decision
+    errors: dict[str, PredictionError]
+    wall_time_s: float
+    optimization: OptimizationResult = field(repr=False)
+
+    @property
+    def arrival(self) -> float | None:
+        """Scenario time (s) the plan reaches the goal, None if not within the horizon."""
+        return self.t + self.decision.arrival_s if self.optimization.reached_goal else None
+
+    def to_dict(self) -> dict[str, Any]:
+        d = self.decision
+        return {
+            "t": self.t,
+            "first": d.first,
+            "other": d.other,
+            "max_int": d.max_int,
+            "arrival": self.arrival,
+            "wait_s": d.wait_s,
+            "decision": d.sentence(),
+            "errors": {k: e.to_dict() for k, e in self.errors.items()},
+            "wall_time_s": self.wall_time_s,
+        }
+
+
+@dataclass
+class Replay:
+    """The closed loop's result (see the module's docstring). ``scenario``: the
+    logged scenario under the run's parameters; ``executed``: the track the ego
+    drove; ``reached_goal``: whether it reached the end of its path."""
+
+    scenario: Scenario
+    prediction: str
+    tick: float
+    seed: int
+    ticks: list[Tick]
+    executed: Agent
+    reached_goal: bool
+    shortfall: float  # m of the path still ahead at the end (0 at the goal)
+    wall_time_s: float
+
+    @cached_property
+    def evaluation(self) -> Evaluation:
+        """The executed track against the opponents' logged tracks, under the
+        run's parameters (its method, ``continuous`` as given)."""
+        return evaluate(self.scenario.with_ego_track(self.executed))
+
+    @cached_property
+    def oracle(self) -> OptimizationResult:
+        """The open-loop optimum: ``optimize`` with full knowledge of the log
+        (cold default run, same seed; computed when first asked for)."""
+        return optimize(self.scenario, seed=self.seed)
+
+    @cached_property
+    def logged(self) -> Evaluation:
+        """The logged ego track's evaluation."""
+        return evaluate(self.scenario)
+
+    def flips(self) -> list[int]:
+        """Indices of the ticks where the loop changed its mind (see :func:`stances`)."""
+        return [k for k, _, _ in stances(self.ticks)[1:]]
+
+    def comparison(self) -> dict[str, dict[str, Any]]:
+        """Arrival (scenario time, s; None if it never reaches the goal), max
+        Int against the logged opponents, contact (the zones touch at a sample,
+        or between the samples with ``continuous=True``) and the decision of the
+        closed loop, the open-loop optimum and the log."""
+        o = self.oracle
+        rows = {
+            "closed_loop": (self.evaluation, self.reached_goal),
+            "oracle": (o.after, o.reached_goal),
+            "log": (self.logged, True),
+        }
+        return {name: _outcome(ev, reached) for name, (ev, reached) in rows.items()}
+
+    def describe(self) -> str:
+        """What the loop did, in one sentence of facts: how often it planned,
+        its first decision, every change of mind (and what it saw), its
+        arrival against the oracle's, contact."""
+        parts = [
+            f"planned {len(self.ticks)} times, every {self.tick:g} s, predicting "
+            f"{PREDICTION_NAMES[self.prediction]}"
+        ]
+        changes = stances(self.ticks)
+        if not changes:
+            parts.append("no plan crossed a predicted opponent's path")
+        for n, (k, stance, since) in enumerate(changes):
+            what = f"{_STANCE_WORDS[stance[0]]} {stance[1]}"
+            if n == 0:
+                parts.append(f"{what} from t = {self.ticks[k].t:.1f} s")
+                continue
+            seen = _seen(changes[n - 1][1][1], self.ticks[since], self.ticks[k])
+            parts.append(
+                f"changed its mind at t = {self.ticks[k].t:.1f} s: {what}"
+                + (f" ({seen})" if seen else "")
+            )
+        ev = self.evaluation
+        if self.reached_goal:
+            arrive = f"arrived at t = {self.executed.t[-1]:.1f} s"
+            o = self.oracle
+            if o.reached_goal:
+                dt = self.executed.t[-1] - o.track.t[-1]
+                arrive += (
+                    ", as the oracle did"
+                    if abs(dt) < 0.05
+                    else f", {abs(dt):.1f} s {'later' if dt > 0 else 'earlier'} than the oracle"
+                )
+            else:
+                arrive += ", which the oracle does not within the horizon"
+        else:
+            arrive = f"did not reach the goal within the horizon ({self.shortfall:.1f} m short)"
+        parts.append(arrive)
+        parts.append(_contact_words(ev))
+        return "; ".join(parts) + "."
+
+    def to_dict(self) -> dict[str, Any]:
+        """The documented JSON of ``trajeval-viz replay --format json``."""
+        return {
+            "scenario": self.scenario.name,
+            "ego": self.scenario.ego,
+            "prediction": self.prediction,
+            "tick": self.tick,
+            "seed": self.seed,
+            "reached_goal": self.reached_goal,
+            "shortfall": self.shortfall,
+            "wall_time_s": self.wall_time_s,
+            "flips": [self.ticks[k].t for k in self.flips()],
+            "comparison": self.comparison(),
+            "ticks": [tk.to_dict() for tk in self.ticks],
+            "describe": self.describe(),
+        }
+
+
+_STANCE_WORDS = {
+    "yield": "yielded to",
+    "go": "went before",
+    "clear": "stopped yielding to",
+}
+
+
+def stances(ticks: list[Tick]) -> list[tuple[int, tuple[str, str], int]]:
+    """The loop's stance and every change of it: (tick index, (stance, opponent),
+    index of the tick the previous stance began at; the first: its own).
+
+    A stance is ``("yield", X)`` (the plan lets X pass its crossing first),
+    ``("go", X)`` (it passes before X), or ``("clear", X)``: the plan crosses no
+    predicted path, though the stance before it yielded to X and predicted X to
+    pass the crossing after this tick (X is now predicted not to cross: seen
+    stopping). A plan that crosses no predicted path otherwise (the crossing
+    behind it, no one near) keeps the stance it had: the loop did not change its
+    mind. The first entry is the first stance; every later one is a flip."""
+    out: list[tuple[int, tuple[str, str], int]] = []
+    for tk in ticks:
+        d = tk.decision
+        if d.first is not None and d.other is not None:
+            stance = ("go" if d.first == "ego" else "yield", d.other)
+        elif out and out[-1][1][0] == "yield" and _still_ahead(ticks[out[-1][0] : tk.index], tk):
+            stance = ("clear", out[-1][1][1])
+        else:
+            continue
+        if not out or stance != out[-1][1]:
+            out.append((tk.index, stance, out[-1][0] if out else tk.index))
+    return out
+
+
+def _still_ahead(yielding: list[Tick], now: Tick) -> bool:
+    """Whether the last of the ``yielding`` ticks whose plan crosses a predicted
+    path expected that opponent to pass the crossing after ``now.t``."""
+    crossing = [tk for tk in yielding if tk.decision.t_other is not None]
+    return bool(crossing) and crossing[-1].decision.t_other > now.t
+
+
+def _seen(other: str, since: Tick, now: Tick) -> str:
+    """'opponent seen braking: 8.0 m/s at t = 0.0 s, 0.9 m/s now' when the
+    opponent's observed speed changed by ``BRAKING`` m/s or more between the
+    two ticks, else ''."""
+    if other not in since.predictions or other not in now.predictions:
+        return ""
+    v0, v1 = since.predictions[other].speed[0], now.predictions[other].speed[0]
+    if abs(v1 - v0) < BRAKING:
+        return ""
+    how = "braking" if v1 < v0 else "speeding up"
+    return f"{other} seen {how}: {v0:.1f} m/s at t = {since.t:.1f} s, {v1:.1f} m/s now"
+
+
+def _contact(ev: Evaluation) -> bool:
+    return any(
+        (p.max_int is not None and p.max_int >= 0) or p.first_contact_t is not None
+        for p in ev.pairs
+    )
+
+
+def _contact_words(ev: Evaluation) -> str:
+    worst = ev.worst
+    if worst is None:
+        return "no logged opponent near"
+    if _contact(ev):
+        return (
+            f"contact with {worst.other}'s logged zone (max Int {worst.max_int:.2f} m² "
+            f"at t = {worst.t_max_int:.1f} s)"
+        )
+    return f"no contact (zones at least {-worst.max_int:.2f} m from the logged opponents')"
+
+
+def _outcome(ev: Evaluation, reached: bool) -> dict[str, Any]:
+    d = decision(ev)
+    worst = ev.worst
+    return {
+        "arrival": float(ev.t[-1]) if reached else None,
+        "max_int": worst.max_int if worst else None,
+        "contact": _contact(ev),
+        "first": d.first,
+        "decision": d.sentence(),
+    }
+
+
+def check_tick(tick: float, dt: float, horizon: float) -> str | None:
+    """Why ``tick`` (s) is refused for a planning step ``dt`` and ``horizon``, or None."""
+    if isinstance(tick, bool) or not isinstance(tick, int | float) or not math.isfinite(tick):
+        return f"tick must be a number of seconds, got {tick!r}"
+    if not dt - 1e-9 <= tick <= horizon + 1e-9:
+        return f"tick must be in [dt, horizon] = [{dt:g}, {horizon:g}] s, got {tick:g}"
+    if abs(tick / dt - round(tick / dt)) > 1e-6:
+        return f"tick must be a whole number of planning steps dt = {dt:g} s, got {tick:g}"
+    return None
+
+
+def replay(
+    scenario: Scenario,
+    tick: float = 0.5,
+    prediction: str = "cv",
+    seed: int = 0,
+    *,
+    callback: Callable[[Tick], None] | None = None,
+    **params: Any,
+) -> Replay:
+    """Run the closed loop (see the module's docstring) on ``scenario`` under
+    the parameter overrides ``params`` (as for ``evaluate``).
+
+    tick: seconds between plans, a whole number of planning steps ``dt``;
+    prediction: ``"cv"``, ``"ctrv"`` or ``"log"`` (the oracle); seed: the
+    swarm's (tick k uses seed + k). callback: called with every :class:`Tick`
+    as it is planned (an exception raised in it stops the loop and propagates).
+    ValueError for a bad tick, model or seed; ScenarioError when the ego has no
+    path to plan along.
+    """
+    start_clock = time.perf_counter()
+    if prediction not in PREDICTIONS:
+        raise ValueError(f"prediction must be one of {', '.join(PREDICTIONS)}, got {prediction!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    sc = scenario.with_params(**params) if params else scenario
+    p = sc.params
+    refused = check_tick(tick, p.dt, p.horizon)
+    if refused:
+        raise ValueError(refused)
+    steps = int(round(tick / p.dt))  # planning steps executed per tick
+    plan_params = dataclasses.replace(p, continuous=False)
+    ego = sc.agent(sc.ego)
+    logged = {a.id: a for a in sc.agents if a.id != ego.id and a.type != CANDIDATE}
+    archive = Archive(TICK_ARCHIVE)
+    ticks: list[Tick] = []
+    pieces: list[tuple[np.ndarray, ...]] = []
+    state: Start | None = None  # the executed state; None: the logged start
+    reached, shortfall = False, 0.0
+    for k in range(int(p.horizon / tick + 1e-9) + 1):
+        clock = time.perf_counter()
+        horizon = p.horizon - k * steps * p.dt
+        if horizon < 2 * p.dt - 1e-9:
+            break
+        t_k = float(ego.t[0] + k * steps * p.dt)
+        times = t_k + np.arange(0.0, horizon + 1e-9, p.dt)  # the problem's grid (SpeedProfile)
+        predictions = {}
+        for o in logged.values():
+            pred = predict(o, t_k, times, prediction)
+            if pred is not None:
+                predictions[o.id] = pred
+        me = ego if state is None else _standing(ego, t_k, state)
+        sc_k = dataclasses.replace(
+            sc, agents=(me, *predictions.values()), params=plan_params.updated(horizon=horizon)
+        )
+        problem = PlanningProblem(sc_k, start=state)
+        if state is None and problem.goal < MIN_PATH:
+            raise ScenarioError(
+                sc.source,
+                "path",
+                f"the ego {ego.id} has {max(problem.goal, 0.0):.2f} m of path ahead (its track "
+                f"barely moves): nothing to plan; choose a moving ego or give a path",
+            )
+        if not ticks:  # the first plan: a cold default run
+            result = optimize(sc_k, seed=seed, problem=problem)
+            archive.add(result)
+        else:
+            result = reoptimize(
+                sc_k,
+                archive,
+                particles=TICK_PARTICLES,
+                iterations=TICK_ITERATIONS,
+                seed=seed + k,
+                problem=problem,
+            )
+        track = problem.track(result.pso.best_position[None])
+        s, v, a = track.s[0], track.v[0], track.a[0]
+        hit = np.flatnonzero(s >= problem.goal)
+        if hit.size and hit[0] <= steps:
+            end, reached = int(hit[0]) + 1, True
+        elif horizon - steps * p.dt < 2 * p.dt - 1e-9:
+            end = s.size  # no later tick can plan: the rest of this plan is driven
+            shortfall = float(problem.goal - s[-1])
+        else:
+            end = steps
+        pieces.append(
+            (
+                times[:end],
+                track.x[0, :end],
+                track.y[0, :end],
+                track.heading[0, :end],
+                v[:end],
+            )
+        )
+        ticks.append(
+            Tick(
+                k,
+                t_k,
+                result.track,
+                predictions,
+                decision(result.after),
+                {i: prediction_error(pr, logged[i]) for i, pr in predictions.items()},
+                time.perf_counter() - clock,
+                result,
+            )
+        )
+        if callback:
+            callback(ticks[-1])
+        if end != steps:
+            break
+        acc = float(a[steps]) if v[steps] > 0 else max(float(a[steps]), 0.0)
+        state = Start(problem.path, problem.s0 + float(s[steps]), float(v[steps]), acc)
+        archive.advance(steps * p.dt)
+    t, x, y, h, v = (np.concatenate(c) for c in zip(*pieces, strict=True))
+    executed = Agent(ego.id, ego.type, ego.length, ego.width, t, x, y, np.unwrap(h), v)
+    return Replay(
+        sc,
+        prediction,
+        float(tick),
+        seed,
+        ticks,
+        executed,
+        reached,
+        shortfall,
+        time.perf_counter() - start_clock,
+    )
+
+
+def _standing(ego: Agent, t: float, state: Start) -> Agent:
+    """The ego as the planner knows it at ``t``: one sample, its executed
+    state (the plan starts from ``state``; this names the time and footprint)."""
+    x, y, h = state.path.pose(np.array([state.s]))
+    return Agent(
+        ego.id, ego.type, ego.length, ego.width, np.array([t]), x, y, h, np.array([state.v])
+    )
