@@ -211,7 +211,7 @@ def evaluate(
     c_safe_from: ``"sampled"`` (default) or ``"continuous"`` (C_safe from the
     continuous sup Int; needs ``continuous=True``), see :class:`Evaluation`.
     """
-    p = scenario.params.updated(scenario.source, **params) if params else scenario.params
+    p = scenario.params.updated(**params) if params else scenario.params  # named, not the file's
     if c_safe_from not in C_SAFE_FROM:
         raise ValueError(
             f"c_safe_from must be one of {', '.join(C_SAFE_FROM)}; got {c_safe_from!r}"

@@ -12,6 +12,7 @@ _EXPORTS = {
     "Agent": ".model",
     "Lane": ".model",
     "MapData": ".model",
+    "ParamError": ".params",
     "Params": ".params",
     "Scenario": ".model",
     "ScenarioError": ".errors",

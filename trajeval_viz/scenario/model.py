@@ -83,7 +83,10 @@ class Scenario:
         return [a.id for a in self.agents]
 
     def with_params(self, **changes) -> Scenario:
-        return replace(self, params=self.params.updated(self.source, **changes))
+        """A copy with the parameter ``changes``; a refused value raises a
+        :class:`~.params.ParamError` naming the parameter, not the file (the
+        changes do not come from it)."""
+        return replace(self, params=self.params.updated(**changes))
 
     def with_ego_track(self, agent: Agent) -> Scenario:
         """A copy whose ego agent is replaced (same id)."""

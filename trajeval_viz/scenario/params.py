@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -12,6 +13,18 @@ from ..safety.interaction import METHODS
 from .errors import ScenarioError
 
 SMOOTHING = ("none", "savgol")
+
+
+class ParamError(ScenarioError):
+    """A parameter value refused. ``parameter``: its dotted name (``"ttc_th"``,
+    ``"beta.M"``); ``problem``: what is wrong (``"must be >= 0, got -3.0"``);
+    ``file``: where the value was read from, or ``""`` for a value given
+    directly (a keyword of the API, a control of the app): then ``str(err)``
+    names the parameter and no file, ``"params.ttc_th: must be >= 0, got -3.0"``."""
+
+    def __init__(self, file: str | None, parameter: str, message: str, prefix: str = "params"):
+        super().__init__(file or "", f"{prefix}.{parameter}", message)
+        self.parameter = parameter
 
 
 @dataclass(frozen=True)
@@ -63,11 +76,14 @@ class Params:
     continuous: bool = False
 
     def __post_init__(self) -> None:
-        self.validate("params")
+        self.validate()
 
-    def validate(self, file: str) -> None:
-        def bad(name: str, why: str) -> ScenarioError:
-            return ScenarioError(file, f"params.{name}", why)
+    def validate(self, file: str | None = None) -> None:
+        """Raise :class:`ParamError` (naming ``file`` if the values came from one)
+        for the first value out of its range."""
+
+        def bad(name: str, why: str) -> ParamError:
+            return ParamError(file, name, why)
 
         if not isinstance(self.continuous, bool):
             raise bad("continuous", f"must be true or false, got {self.continuous!r}")
@@ -132,8 +148,11 @@ class Params:
             out.pop("continuous")
         return out
 
-    def updated(self, file: str = "params", **changes: Any) -> Params:
-        """A copy with ``changes`` applied; nested beta/psi take partial dicts."""
+    def updated(self, file: str | None = None, **changes: Any) -> Params:
+        """A copy with ``changes`` applied; nested beta/psi take partial dicts.
+        file: where the changes were read from (``"--set"``, a session file),
+        named in a :class:`ParamError`; None (default) for values given
+        directly, e.g. typed by the user: the error then names only the parameter."""
         return params_from_dict({**self.to_dict(), **_merge_nested(self, changes)}, file)
 
 
@@ -155,51 +174,48 @@ def _merge_nested(base: Params, changes: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def params_from_dict(data: Any, file: str, prefix: str = "params") -> Params:
-    """Params from a JSON-like dict; unknown keys and wrong types are errors."""
+def params_from_dict(data: Any, file: str | None, prefix: str = "params") -> Params:
+    """Params from a JSON-like dict; unknown keys and wrong types are errors
+    (:class:`ParamError`, naming ``file``, or no file when None: see
+    :meth:`Params.updated`)."""
     if not isinstance(data, dict):
-        raise ScenarioError(file, prefix, f"expected an object, got {type(data).__name__}")
+        raise ScenarioError(file or "", prefix, f"expected an object, got {type(data).__name__}")
     names = {f.name for f in dataclasses.fields(Params)}
     kwargs: dict[str, Any] = {}
+
+    def bad(name: str, why: str) -> ParamError:
+        return ParamError(file, name, why, prefix)
+
     for key, value in data.items():
-        where = f"{prefix}.{key}"
         if key not in names:
-            raise ScenarioError(
-                file, where, f"unknown parameter (known: {', '.join(sorted(names))})"
-            )
+            raise bad(key, f"unknown parameter (known: {', '.join(sorted(names))})")
         if key in _NESTED:
             if not isinstance(value, dict):
-                raise ScenarioError(file, where, f"expected an object, got {type(value).__name__}")
+                raise bad(key, f"expected an object, got {type(value).__name__}")
             for sub, v in value.items():
                 if sub not in _NESTED[key]:
-                    raise ScenarioError(
-                        file,
-                        f"{where}.{sub}",
-                        f"unknown parameter (known: {', '.join(_NESTED[key])})",
+                    raise bad(
+                        f"{key}.{sub}", f"unknown parameter (known: {', '.join(_NESTED[key])})"
                     )
-                _check_number(v, file, f"{where}.{sub}")
+                _check_number(v, bad, f"{key}.{sub}")
             defaults = dataclasses.asdict(getattr(Params(), key))
             kwargs[key] = ShapeParams(**{**defaults, **{k: float(v) for k, v in value.items()}})
         elif key in _TYPES:
             want = _TYPES[key]
             if isinstance(value, bool) or not isinstance(value, want):
-                raise ScenarioError(
-                    file,
-                    where,
-                    f"expected {want[0].__name__}, got {type(value).__name__} {value!r}",
-                )
+                raise bad(key, f"expected {want[0].__name__}, got {type(value).__name__} {value!r}")
             kwargs[key] = value
         elif key == "continuous":
-            kwargs[key] = _boolean(value, file, where)
+            kwargs[key] = _boolean(value, bad, key)
         elif value is None and key in ("length", "width"):
             kwargs[key] = None
         else:
-            _check_number(value, file, where)
+            _check_number(value, bad, key)
             kwargs[key] = float(value)
     try:
         return Params(**kwargs)
-    except ScenarioError as err:  # re-issued with the file it came from
-        raise ScenarioError(file, err.field, err.problem) from None
+    except ParamError as err:  # re-issued with the file it came from
+        raise bad(err.parameter, err.problem) from None
 
 
 def _count(n: float) -> str:
@@ -207,22 +223,20 @@ def _count(n: float) -> str:
     return f"{n:,.0f}" if n < 1e9 else f"{n:.3g}"
 
 
-def _boolean(value: Any, file: str, where: str) -> bool:
+def _boolean(value: Any, bad: Callable[[str, str], ParamError], name: str) -> bool:
     """A JSON boolean, or ``true``/``false`` as ``--set`` gives it (any case)."""
     if isinstance(value, bool):
         return value
     if isinstance(value, str) and value.lower() in ("true", "false"):
         return value.lower() == "true"
-    raise ScenarioError(
-        file, where, f"expected true or false, got {type(value).__name__} {value!r}"
-    )
+    raise bad(name, f"expected true or false, got {type(value).__name__} {value!r}")
 
 
-def _check_number(value: Any, file: str, where: str) -> None:
+def _check_number(value: Any, bad: Callable[[str, str], ParamError], name: str) -> None:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ScenarioError(file, where, f"expected a number, got {type(value).__name__} {value!r}")
+        raise bad(name, f"expected a number, got {type(value).__name__} {value!r}")
     if not math.isfinite(value):
-        raise ScenarioError(file, where, f"must be finite, got {value}")
+        raise bad(name, f"must be finite, got {value}")
 
 
 def parse_assignments(items: list[str], file: str = "--set") -> dict[str, Any]:
