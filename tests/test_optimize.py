@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trajeval_viz.data
+from shared_data import SHARED
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
@@ -15,6 +16,7 @@ from trajeval_viz.optimization.profile import SpeedProfile
 from trajeval_viz.optimization.seeds import seed_profiles
 
 SCENARIO = trajeval_viz.data.DATA_DIR / "intersection_yield.json"
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +52,7 @@ def test_ego_yields_and_stays_safe_and_comfortable(result):
         "after",
         "stop_duration",
         "reached_goal",
+        "improved",
         "evaluations",
         "wall_time_s",
         "seed",
@@ -361,14 +364,55 @@ def test_bad_swarm_settings_are_clear_errors(scenario, settings, message):
             tv.optimize(scenario, **swarm)
 
 
-def test_a_standing_ego_without_a_path_is_a_clear_error(scenario):
-    ego = scenario.agent(scenario.ego)
+@pytest.mark.parametrize("moved, said", [(0.0, "0 mm"), (0.003, "3 mm"), (4.4, "4.4 m")])
+def test_an_ego_that_moves_less_than_its_length_is_refused(scenario, moved, said, capsys):
+    """A track shorter than the ego itself (a standing car's jitter, BEL_Putte's 3 mm)
+    is no path to plan along: one line, whatever the format."""
+    ego = scenario.agent(scenario.ego)  # 4.5 m long
+    u = np.linspace(0.0, 1.0, ego.t.size)
     still = replace(
-        ego, x=np.full_like(ego.x, ego.x[0]), y=np.full_like(ego.y, ego.y[0]), speed=0 * ego.speed
+        ego, x=ego.x[0] + moved * u, y=np.full_like(ego.y, ego.y[0]), speed=0 * ego.speed
     )
     sc = replace(scenario.with_ego_track(still), path=None)
-    with pytest.raises(tv.ScenarioError, match="path: none given, and the ego's own track"):
+    with pytest.raises(tv.ScenarioError) as err:
         tv.optimize(sc, particles=4, iterations=1)
+    assert f"track ego: the ego moves {said}; nothing to optimize" in str(err.value)
+    assert "shorter than its length, 4.5 m" in str(err.value)
+    moving = replace(
+        sc,
+        agents=tuple(replace(a, x=ego.x[0] + 4.6 * u) if a.id == "ego" else a for a in sc.agents),
+    )
+    tv.optimize(moving, particles=4, iterations=1)  # longer than itself: a path
+
+
+@pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
+def test_the_waymo_sample_sdc_stands_and_is_refused(capsys):
+    from trajeval_viz.cli import main
+
+    assert main(["optimize", str(WAYMO)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert "track 2406: the ego moves 6.81 mm; nothing to optimize" in err
+
+
+def test_a_plan_worse_than_the_original_is_not_called_an_optimization(scenario, result, capsys):
+    from trajeval_viz.cli import _warn_goal
+
+    assert result.improved and result.describe().startswith("The optimized ego")
+    assert result.worse_warning() is None
+    # the same plan against an original of lower Q (no time weight): worse, and said so
+    better = tv.evaluate(scenario, w1=0.0, w2=0.0)
+    worse = replace(result, given_before=better)
+    assert worse.after.q > better.q and not worse.improved
+    assert worse.to_dict()["improved"] is False
+    text = worse.describe()
+    assert "optimized" not in text
+    assert text.startswith(
+        f"No better plan found: the swarm's best (Q {worse.after.q:.4g}) is worse than the "
+        f"original track (Q {better.q:.4g}). That plan "
+    )
+    _warn_goal(worse)
+    assert capsys.readouterr().err.startswith("trajeval-viz: warning: no better plan found")
 
 
 def test_patience_stop_is_stated_with_the_iterations_run(capsys):

@@ -426,9 +426,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
 
 def _warn_goal(res: OptimizationResult) -> None:
-    warning = res.goal_warning()
-    if warning:
-        print(f"trajeval-viz: warning: {warning}", file=sys.stderr)
+    """The run's warnings on stderr: a plan worse than the original, a goal not reached."""
+    for warning in (res.worse_warning(), res.goal_warning()):
+        if warning:
+            print(f"trajeval-viz: warning: {warning}", file=sys.stderr)
 
 
 def _check_output(path: str, flag: str, force: bool, resumable: bool = False) -> Path:

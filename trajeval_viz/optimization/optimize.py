@@ -127,6 +127,21 @@ class OptimizationResult:
     def reached_goal(self) -> bool:
         return self.shortfall == 0.0
 
+    @property
+    def improved(self) -> bool:
+        """Whether the plan's Q is at most the original track's: only then is it
+        an optimization (a swarm on a planning grid can do worse than a recording)."""
+        return self.after.q <= self.before.q
+
+    def worse_warning(self) -> str | None:
+        """A sentence when the plan is worse than the original track (higher Q)."""
+        if self.improved:
+            return None
+        return (
+            f"no better plan found: the swarm's best has Q {self.after.q:.4g}, the original "
+            f"track {self.before.q:.4g}; the plan is not an optimization of it"
+        )
+
     def goal_warning(self) -> str | None:
         """A sentence for the user when the goal is not reached within the horizon."""
         if self.reached_goal:
@@ -159,7 +174,13 @@ class OptimizationResult:
             if self.reached_goal
             else f"does not reach the goal within the horizon ({self.shortfall:.1f} m short)"
         )
-        lines = [f"The optimized ego {motion} and {timing}."]
+        if self.improved:
+            lines = [f"The optimized ego {motion} and {timing}."]
+        else:
+            lines = [
+                f"No better plan found: the swarm's best (Q {a.q:.4g}) is worse than the "
+                f"original track (Q {b.q:.4g}). That plan {motion} and {timing}."
+            ]
         if a.worst is not None and b.worst is not None:
             lines.append(
                 f"At worst its zone {_closeness(a.worst.max_int, a.worst.other)} "
@@ -190,6 +211,7 @@ class OptimizationResult:
             "after": summary(self.after),
             "stop_duration": self.stop_duration,
             "reached_goal": self.reached_goal,
+            "improved": self.improved,
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,
             "seed": self.seed,

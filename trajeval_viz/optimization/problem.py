@@ -90,10 +90,26 @@ class Track:
     heading: Array
 
 
+def _metres(d: float) -> str:
+    """A distance in m, or in mm below 1 m."""
+    return f"{d:.3g} m" if d >= 1 else f"{d * 1000:.3g} mm"
+
+
 def reference_path(scenario: Scenario) -> ReferencePath:
     """The path the ego plans along: the scenario's, else the ego's own track
-    (a ScenarioError naming ``path`` when neither can serve)."""
+    (a ScenarioError naming ``path`` when neither can serve, and naming the
+    ego's track when it is shorter than the ego itself: a standing ego)."""
     ego = scenario.agent(scenario.ego)
+    if scenario.path is None:
+        moved = float(np.hypot(np.diff(ego.x), np.diff(ego.y)).sum())
+        if moved < ego.length:  # its own track, shorter than itself, is no path
+            raise ScenarioError(
+                scenario.source,
+                f"track {ego.id}",
+                f"the ego moves {_metres(moved)}; nothing to optimize (its track is "
+                f"shorter than its length, {ego.length:.3g} m, and the scenario gives "
+                "no reference path to plan along)",
+            )
     points = scenario.path if scenario.path is not None else np.stack((ego.x, ego.y), -1)
     try:
         return ReferencePath(points)
