@@ -70,7 +70,9 @@ class Decision:
     Int (m² if > 0: the zones overlap; None without opponents); following:
     the lead–follow facts when the pair drive one path (see the module);
     stands: the ego is below ``STOP_SPEED`` at every step (it never moves, so
-    it never arrives)."""
+    it never arrives); method: the Int method of max_int; exact_max_int: the
+    exact max Int of the pair where it and max_int disagree
+    (:attr:`~trajeval_viz.evaluation.PairResult.methods_disagree`), else None."""
 
     wait_s: float
     stop_s: float
@@ -82,6 +84,8 @@ class Decision:
     max_int: float | None = None
     following: Following | None = None
     stands: bool = False
+    method: str = "paper"
+    exact_max_int: float | None = None
 
     @property
     def relation(self) -> str | None:
@@ -141,8 +145,22 @@ class Decision:
             if self.stop_s > 0:
                 motion += f" (standing {self.stop_s:.1f} s)"
             motion += f", arrives after {self.arrival_s:.2f} s"
-        overlap = f"; the zones overlap by {self.max_int:.3g} m²" if self.overlaps else ""
-        return f"{lead}: {motion}{overlap}."
+        return f"{lead}: {motion}{self._overlap()}."
+
+    def _overlap(self) -> str:
+        """'; the zones overlap by 0.19 m²' when they do; where the method and the
+        exact values disagree, the exact figure with the method's beside it, named."""
+        x = self.exact_max_int
+        if x is None:
+            return f"; the zones overlap by {self.max_int:.3g} m²" if self.overlaps else ""
+        sampled = (
+            f"the {self.method} method's sampled A: {self.max_int:.3g} m²"
+            if self.overlaps
+            else f"the {self.method} method's sampled D: {-self.max_int:.3g} m apart"
+        )
+        if x > 0:
+            return f"; the zones overlap by {x:.3g} m² exactly ({sampled})"
+        return f"; exactly the zones stay {-x:.3g} m apart ({sampled})" if self.overlaps else ""
 
 
 def decision(ev: Evaluation) -> Decision:
@@ -152,11 +170,14 @@ def decision(ev: Evaluation) -> Decision:
     wait, stop = float(np.sum(dt[v < WAIT_SPEED])), float(np.sum(dt[v < STOP_SPEED]))
     stands = bool(np.all(v < STOP_SPEED))
     worst = ev.worst
-    facts = dict(wait_s=wait, stop_s=stop, arrival_s=ev.t_global, stands=stands)
+    facts = dict(
+        wait_s=wait, stop_s=stop, arrival_s=ev.t_global, stands=stands, method=ev.params.method
+    )
     if worst is None:
         return Decision(other=None, first=None, t_ego=None, t_other=None, **facts)
     ego, other = ev.scenario.agent(ev.ego), ev.scenario.agent(worst.other)
-    facts |= dict(other=other.id, max_int=worst.max_int)
+    exact = worst.exact_max[0] if worst.methods_disagree else None
+    facts |= dict(other=other.id, max_int=worst.max_int, exact_max_int=exact)
     following = _following(ego, other, worst.t_max_int)
     if following is not None:
         return Decision(

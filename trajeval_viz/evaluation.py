@@ -4,6 +4,7 @@ comfort, T_global, C_safe and Q, all pairs in one batch."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,9 @@ from .scenario.model import Agent, Scenario
 from .scenario.params import Params
 
 CANDIDATE = "candidate"  # agent type of an alternative ego track (compare, never an opponent)
+# a sampled (paper) Int and the exact one "disagree" beyond this ratio of their
+# magnitudes, or when one says overlap and the other a gap
+DISAGREE_RATIO = 2.0
 _MAX_GAP_STEPS = 2.5  # interpolate across a missing sample, not across a longer gap
 
 
@@ -68,6 +72,65 @@ class PairResult:
     @property
     def span(self) -> tuple[float, float] | None:
         return (float(self.t[0]), float(self.t[-1])) if self.t.size else None
+
+    @cached_property
+    def exact(self) -> Interaction:
+        """The exact Int of the pair's zones at each of its steps, whatever the
+        method: ``exact.value`` (m² or -m), ``exact.overlap``, and ``exact.n_v``,
+        ``exact.n_o`` (steps, 2), the closest points of the ego's and the other's
+        zone (m; NaN where they overlap), to draw beside the method's own
+        ``interaction.n_v``, ``n_o``. The method's own result when it is exact."""
+        if self.interaction is not None and self.interaction.method == "exact":
+            return self.interaction
+        return interaction(self.ego_zone, self.other_zone, method="exact")
+
+    @property
+    def exact_max(self) -> tuple[float, float] | None:
+        """The exact max Int over the pair's steps and its time (s); None when
+        the two never coexist."""
+        if not self.t.size:
+            return None
+        k = int(np.argmax(self.exact.value))
+        return float(self.exact.value[k]), float(self.t[k])
+
+    @property
+    def methods_disagree(self) -> bool:
+        """Whether the method's max Int and the exact one disagree (by more than
+        ``DISAGREE_RATIO`` or in sign: one an overlap, the other a gap); False
+        for the exact method itself and for pairs that never coexist."""
+        if self.max_int is None or self.interaction.method == "exact":
+            return False
+        k, ke = int(np.argmax(self.int)), int(np.argmax(self.exact.value))
+        if bool(self.overlap[k]) != bool(self.exact.overlap[ke]):
+            return True
+        a, b = abs(self.max_int), abs(float(self.exact.value[ke]))
+        return max(a, b) > DISAGREE_RATIO * min(a, b)
+
+    def closeness(self) -> str:
+        """The pair's closest moment in words. 'their zones overlap by 5.22 m²' or
+        'the zones stay 0.33 m apart at the closest'; where the method and the
+        exact values disagree (:attr:`methods_disagree`), both, each named:
+        'the paper method's sampled D puts the zones 16.37 m apart at the
+        closest (t = 0.00 s), the exact gap is 0.7812 m (t = 0.00 s)'."""
+        if not self.methods_disagree:
+            return _closeness(self.max_int, bool(self.overlap[int(np.argmax(self.int))]))
+        k = int(np.argmax(self.int))
+        value, t_exact = self.exact_max
+        ke = int(np.argmax(self.exact.value))
+        sampled = (
+            f"sampled A puts their overlap at {self.max_int:.4g} m²"
+            if self.overlap[k]
+            else f"sampled D puts the zones {-self.max_int:.4g} m apart at the closest"
+        )
+        exact = (
+            f"the exact overlap is {value:.4g} m²"
+            if self.exact.overlap[ke]
+            else f"the exact gap is {-value:.4g} m"
+        )
+        return (
+            f"the {self.interaction.method} method's {sampled} (t = {self.t_max_int:.2f} s), "
+            f"{exact} (t = {t_exact:.2f} s)"
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -134,15 +197,16 @@ class Evaluation:
         top = max(terms, key=terms.__getitem__)
         lines = [f"{_TERM_NAMES[top]} dominates Q ({terms[top] / max(self.q, 1e-300):.0%})."]
         worst = self.worst
-        if worst is not None:
-            what = (
-                f"their zones overlap by {worst.max_int:.4g} m²"
-                if worst.max_int > 0
-                else f"the zones stay {-worst.max_int:.4g} m apart at the closest"
+        if worst is not None and worst.methods_disagree:  # both values, each named
+            lines.append(
+                f"The worst interaction is with {worst.other}: {worst.closeness()}; the sampled "
+                "values approximate the exact ones (docs/metrics.md), and C_safe uses the "
+                f"{self.params.method} method's."
             )
+        elif worst is not None:
             lines.append(
                 f"The worst interaction is with {worst.other} at t = {worst.t_max_int:.2f} s: "
-                + what
+                + worst.closeness()
                 + (f", overlapping for {worst.overlap_s:.2f} s." if worst.overlap_s else ".")
             )
         for name, c, j in (
@@ -188,6 +252,12 @@ _TERM_NAMES = {
     "comfort_long": "Longitudinal comfort ψ(C_longi)",
     "comfort_lat": "Lateral comfort ψ(C_lat)",
 }
+
+
+def _closeness(max_int: float, overlap: bool) -> str:
+    if overlap:
+        return f"their zones overlap by {max_int:.4g} m²"
+    return f"the zones stay {-max_int:.4g} m apart at the closest"
 
 
 def _floats(a: Array) -> list[float]:

@@ -1,0 +1,93 @@
+"""Where the paper's sampled Int and the exact one disagree, the explain line and
+the decision name both; the exact closest points are there to draw."""
+
+import numpy as np
+import pytest
+from shared_data import SHARED
+
+import trajeval_viz as tv
+from trajeval_viz.decision import decision
+from trajeval_viz.evaluation import DISAGREE_RATIO
+from trajeval_viz.scenario.model import Agent
+
+URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
+
+
+@pytest.mark.shared_data(URBAN, "CommonRoad reference files")
+def test_zam_urban_explain_names_the_paper_d_and_the_exact_gap():
+    ev = tv.evaluate(tv.load_scenario(URBAN))
+    w = ev.worst
+    assert w.other == "99" and ev.params.method == "paper"
+    # at t = 0 (the initial states): the published D 16.37 m, the exact gap 0.78 m
+    assert w.t[0] == 0.0 and w.int[0] == pytest.approx(-16.37, abs=0.01)
+    assert w.exact.value[0] == pytest.approx(-0.78, abs=0.01)
+    assert w.methods_disagree
+    text = ev.explain()
+    paper, (exact, t_exact) = w.max_int, w.exact_max
+    assert f"the paper method's sampled D puts the zones {-paper:.4g} m apart" in text
+    assert f"the exact gap is {-exact:.4g} m (t = {t_exact:.2f} s)" in text
+    # the biased value is never stated as the truth
+    assert f"the zones stay {-paper:.4g} m apart" not in text
+    assert "C_safe uses the paper method's" in text
+
+
+def test_exact_closest_points_are_the_exact_gap_and_lie_on_both_zones():
+    ev = tv.evaluate(tv.load_scenario("intersection_yield"), ttc_th=0.5)
+    w = ev.worst
+    ex = w.exact
+    apart = ~ex.overlap
+    assert apart.sum() > 10 and np.isnan(ex.n_v[~apart]).all()
+    d = np.hypot(*(ex.n_o[apart] - ex.n_v[apart]).T)
+    np.testing.assert_allclose(d, -ex.value[apart], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(w.ego_zone[np.flatnonzero(apart)].level(ex.n_v[apart]), 1, atol=1e-9)
+    np.testing.assert_allclose(
+        w.other_zone[np.flatnonzero(apart)].level(ex.n_o[apart]), 1, atol=1e-9
+    )
+    # against brute force: the nearest of 4,000 boundary points of each zone
+    i = int(np.flatnonzero(apart)[0])
+    a, b = w.ego_zone[i : i + 1].boundary(4000)[0], w.other_zone[i : i + 1].boundary(4000)[0]
+    brute = np.min(np.hypot(*(a[:, None, :] - b[None, :, :]).transpose(2, 0, 1)))
+    assert -ex.value[i] == pytest.approx(brute, abs=1e-3) and -ex.value[i] <= brute
+    # the method's own points stay where they were (the paper's N_v, N_o)
+    assert w.interaction.method == "paper" and w.exact is not w.interaction
+    exact_ev = tv.evaluate(tv.load_scenario("intersection_yield"), method="exact", ttc_th=0.5)
+    assert exact_ev.worst.exact is exact_ev.worst.interaction
+
+
+def _nested(method):
+    """A slow narrow ego whose zone lies inside a fast car's long zone beside it."""
+    t = np.array([0.0, 0.1, 0.2, 0.3])
+    ego = Agent("ego", "car", 4.0, 1.0, t, 1.0 * t, 0 * t, 0 * t, np.ones(4))
+    opp = Agent("o", "car", 4.0, 2.0, t, 5 + 20 * t, 0 * t, 0 * t, np.full(4, 20.0))
+    return tv.evaluate(tv.Scenario("n", "ego", (ego, opp), tv.Params(method=method), source="h"))
+
+
+def test_a_sign_disagreement_is_said_in_the_explain_line_and_the_decision():
+    ev = _nested("paper-literal")  # its one-way test misses the nested zones
+    w = ev.worst
+    exact, _ = w.exact_max
+    assert w.max_int < 0 < exact and w.methods_disagree
+    text = ev.explain()
+    assert f"the paper-literal method's sampled D puts the zones {-w.max_int:.4g} m apart" in text
+    assert f"the exact overlap is {exact:.4g} m²" in text
+    d = decision(ev)
+    assert d.exact_max_int == exact
+    assert (
+        f"; the zones overlap by {exact:.3g} m² exactly "
+        f"(the paper-literal method's sampled D: {-w.max_int:.3g} m apart)."
+    ) in d.sentence()
+    # the corrected test sees the overlap; exact and corrected agree within 2x: one value
+    agreeing = _nested("paper")
+    assert agreeing.worst.max_int > 0 and not agreeing.worst.methods_disagree
+    assert decision(agreeing).exact_max_int is None
+    assert "exact" not in agreeing.explain() and "exact" not in decision(agreeing).sentence()
+
+
+def test_the_disagreement_rule():
+    ev = tv.evaluate(tv.load_scenario("intersection_yield"))
+    w = ev.worst
+    ratio = max(w.max_int, w.exact_max[0]) / min(w.max_int, w.exact_max[0])
+    assert 1 < ratio < DISAGREE_RATIO and not w.methods_disagree  # 5.22 vs 5.42 m²
+    assert not tv.evaluate(
+        tv.load_scenario("intersection_yield"), method="exact"
+    ).worst.methods_disagree
