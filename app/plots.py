@@ -14,7 +14,7 @@ import numpy as np
 from viser import uplot
 
 import trajeval_viz as tv
-from trajeval_viz.drawing import log10_floored
+from trajeval_viz.drawing import ASINH, int_ticks, log10_floored
 from trajeval_viz.moments import Moment
 from trajeval_viz.optimization import Breakdown
 from trajeval_viz.palette import (
@@ -37,8 +37,6 @@ CURSOR = "#111827"
 MOMENT = "#111827"
 MISSED = "#ec4899"  # pink, as the scene's marks of first contacts
 MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
-ASINH = 1.0  # Int axis: linear within +-1 (m or m^2), logarithmic beyond
-INT_TICKS = (-200, -100, -50, -20, -10, -5, -2, -1, 0, 1, 2, 5, 10, 20, 50, 100, 200)
 Y_AXIS = 58  # px kept for the y tick labels (never clipped)
 PADDING = (12, 16, 0, 4)  # px around the plot (top room for the top tick label)
 HIDDEN = uplot.Legend(show=False)
@@ -177,31 +175,12 @@ def int_series(
     return labels, cols, ys
 
 
-def _int_ticks(lo: float, hi: float, count: int = 7) -> tuple[tuple[float, ...], tuple[str, ...]]:
-    """Unit-labelled ticks of the arcsinh Int axis in [lo, hi]: 0, and on each side the
-    1-2-5 values from the outermost inwards, each at least 1/count of the axis from
-    the ticks kept (so labels never overlap, and the largest magnitudes are named)."""
-    pos = lambda v: float(np.arcsinh(v / ASINH))  # noqa: E731
-    gap = (pos(hi) - pos(lo)) / count
-    kept = [0.0] if lo <= 0 <= hi else []
-    for side in (1, -1):
-        last = None
-        for v in sorted((c for c in INT_TICKS if c * side > 0 and lo <= c <= hi), key=abs)[::-1]:
-            far = abs(pos(v)) >= gap and (last is None or abs(pos(v) - pos(last)) >= gap)
-            if far:
-                kept.append(float(v))
-                last = v
-    ticks = tuple(sorted(kept))
-    names = tuple("0" if v == 0 else (f"{v:g} m²" if v > 0 else f"{v:g} m") for v in ticks)
-    return ticks, tuple(n.replace("-", "−") for n in names)
-
-
 def int_scale(ys, count: int = 7) -> tuple[uplot.Scale, dict]:
     """The arcsinh Int scale around ``ys`` (always spanning -1..1) and its tick axis
     (ticks at least 1/``count`` of the axis apart: fewer on a short plot)."""
     lo, hi = _y_range(ys, pad=0.0)
     lo, hi = min(lo, -1.0) * 1.15, max(hi, 1.0) * 1.15
-    ticks, names = _int_ticks(lo, hi, count)
+    ticks, names = int_ticks(lo, hi, count)
     scale = uplot.Scale(auto=False, distr=4, asinh=ASINH, range=(lo, hi))
     return scale, {"splits": ticks, "values": names}
 

@@ -114,9 +114,7 @@ class Session:
     def changed_params(self, since: tv.Params | None = None) -> dict[str, tuple[Any, Any]]:
         """The parameters now in effect that differ from ``since`` (default: the
         scenario's own), as {dotted name: (then, now)}."""
-        then = _flat((since or self.scenario.params).to_dict())
-        now = _flat(self.params.to_dict())
-        return {k: (then.get(k), v) for k, v in now.items() if then.get(k) != v}
+        return self.params.changes_from(since or self.scenario.params)
 
     def stale_optimization(self) -> dict[str, tuple[Any, Any]]:
         """What changed since the shown optimization ran ({} if none or nothing)."""
@@ -268,14 +266,3 @@ class Session:
             self.archive = Archive()
             ev = self.recompute()
             self.time_index = int(np.argmin(np.abs(ev.t - float(data.get("time", 0.0)))))
-
-
-def _flat(d: dict, prefix: str = "") -> dict[str, Any]:
-    """{"beta": {"M": 1}} -> {"beta.M": 1}."""
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out

@@ -47,10 +47,10 @@ def test_an_opponent_track_with_a_gap_is_drawn_as_separate_runs():
 
 
 def test_int_axis_ticks_are_labelled_with_their_units():
-    ticks, names = plots._int_ticks(-69.0, 7.8)  # the bundled scenario at TTC 3
+    ticks, names = plots.int_ticks(-69.0, 7.8)  # the bundled scenario at TTC 3
     assert ticks == (-50, -10, -2, 0, 5)  # thinned: no two labels closer than 1/7 of the axis
     assert names == ("−50 m", "−10 m", "−2 m", "0", "5 m²")
-    assert plots._int_ticks(-1.15, 1.15)[0] == (-1, 0, 1)  # a small range keeps ±1
+    assert plots.int_ticks(-1.15, 1.15)[0] == (-1, 0, 1)  # a small range keeps ±1
 
 
 def test_the_legend_states_values_at_the_cursor_and_leaves_helpers_out():

@@ -203,6 +203,43 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.set_defaults(run=_cmd_app)
 
+    ex = sub.add_parser(
+        "export",
+        help="write a playback: MP4 video, GIF, or a self-contained HTML replay",
+        description="The scene as the debugger draws it, the Int(t) strip and the decision, "
+        "one frame every 1/FPS s of playback (docs/export.md).",
+    )
+    _scenario_args(ex)
+    ex.add_argument(
+        "--out", required=True, metavar="FILE", help="FILE.mp4, FILE.gif or FILE.html (required)"
+    )
+    ex.add_argument("--against", nargs="+", metavar="ID", help="opponents (default: all others)")
+    ex.add_argument(
+        "--from", dest="t_from", type=float, metavar="T", help="start (s; default: the track's)"
+    )
+    ex.add_argument(
+        "--to", dest="t_to", type=float, metavar="T", help="end (s; default: the track's)"
+    )
+    ex.add_argument(
+        "--fps",
+        type=float,
+        default=10.0,
+        help="frames per second of playback, up to 60 (default 10)",
+    )
+    ex.add_argument(
+        "--size", metavar="WxH", help="frame size, even numbers (default 1280x720; a GIF 640x360)"
+    )
+    ex.add_argument(
+        "--track",
+        default="original",
+        metavar="original|optimized|closed-loop",
+        help="the ego track shown: as recorded, the swarm's best (--seed), or closed-loop "
+        "(default original)",
+    )
+    ex.add_argument("--seed", type=int, default=0, help="optimizer seed, >= 0 (default 0)")
+    ex.add_argument("--force", action="store_true", help="overwrite --out (default: refuse)")
+    ex.set_defaults(run=_cmd_export)
+
     bt = sub.add_parser(
         "batch",
         help="evaluate many scenario files on Dask",
@@ -271,8 +308,9 @@ def overrides(args: argparse.Namespace) -> dict[str, Any]:
     return changes
 
 
-def load_with_overrides(args: argparse.Namespace):
-    """The scenario of ``args`` with its --set/--method overrides applied."""
+def load_with_overrides(args: argparse.Namespace, keep: list | None = None):
+    """The scenario of ``args`` with its --set/--method overrides applied (its own
+    parameters appended to ``keep`` when given)."""
     from .scenario import load_scenario
 
     changes = overrides(args)
@@ -281,6 +319,8 @@ def load_with_overrides(args: argparse.Namespace):
     if getattr(args, "choice", None) is not None:
         options["scenario"] = args.choice
     sc = load_scenario(path, **options)
+    if keep is not None:
+        keep.append(sc.params)
     if not changes:
         return sc
     return replace(sc, params=sc.params.updated("--set", **changes))
@@ -485,6 +525,40 @@ def _cmd_record(args: argparse.Namespace) -> int:
     else:
         record(_evaluate_noting(sc), out, overwrite=args.force)
     print(f"wrote {out}  (open it with: rerun {out})")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from . import export as ex
+
+    try:  # every check before the scenario is read
+        suffix = ex.check_format(args.out)
+        ex.check_fps(args.fps, suffix)
+        size = ex.parse_size(args.size) if args.size else None
+        ex.check_output(args.out, args.force)
+        _check_seed(args.seed)
+        if args.track not in ex.TRACKS:
+            raise ex.ExportError(f"--track {args.track}: not one of {', '.join(ex.TRACKS)}")
+        own: list = []
+        sc = load_with_overrides(args, keep=own)
+        for i, other in enumerate(args.against or ()):
+            sc.agent(other, f"--against[{i}]")
+        ex.clip_times(sc.agent(sc.ego).t, args.t_from, args.t_to, args.fps)
+        swarm = lambda s: _run_swarm(s, seed=args.seed)  # noqa: E731
+        clip = ex.track_clip(sc, args.track, args.against, swarm, base_params=own[0])
+        with still_working(f"writing {args.out}"):
+            out = ex.write(
+                clip,
+                args.out,
+                t_from=args.t_from,
+                t_to=args.t_to,
+                fps=args.fps,
+                size=size,
+                overwrite=args.force,
+            )
+    except ex.ExportError as err:
+        raise CliError(str(err)) from None
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
     return 0
 
 

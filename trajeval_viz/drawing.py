@@ -1,6 +1,7 @@
 """Geometry that every view draws, whatever draws it (the viser scene, the rerun
 recordings, the exported videos and replays): zone outlines, footprints,
-heading chevrons, and the floored log scale of Q's terms.
+heading chevrons, the ticks of the arcsinh Int axis, and the floored log scale
+of Q's terms.
 
 Plain numpy: no drawing library is imported here.
 """
@@ -12,6 +13,8 @@ import numpy as np
 from .safety.zone import Array, Ellipse
 
 OUTLINE_SAMPLES = 48
+ASINH = 1.0  # Int axis: linear within +-1 (m or m^2), logarithmic beyond
+INT_TICKS = (-200, -100, -50, -20, -10, -5, -2, -1, 0, 1, 2, 5, 10, 20, 50, 100, 200)
 TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are drawn at log10 = -3
 
 
@@ -48,3 +51,22 @@ def chevrons(x: Array, y: Array, heading: Array, length: Array, width: Array) ->
     back = np.stack((x + c * length / 6, y + s * length / 6), -1)
     side = np.stack((-s, c), -1) * (np.asarray(width) / 3)[..., None]
     return np.stack((back + side, tip, back - side), axis=-2)
+
+
+def int_ticks(lo: float, hi: float, count: int = 7) -> tuple[tuple[float, ...], tuple[str, ...]]:
+    """Unit-labelled ticks of the arcsinh Int axis in [lo, hi]: 0, and on each side the
+    1-2-5 values from the outermost inwards, each at least 1/count of the axis from
+    the ticks kept (so labels never overlap, and the largest magnitudes are named)."""
+    pos = lambda v: float(np.arcsinh(v / ASINH))  # noqa: E731
+    gap = (pos(hi) - pos(lo)) / count
+    kept = [0.0] if lo <= 0 <= hi else []
+    for side in (1, -1):
+        last = None
+        for v in sorted((c for c in INT_TICKS if c * side > 0 and lo <= c <= hi), key=abs)[::-1]:
+            far = abs(pos(v)) >= gap and (last is None or abs(pos(v) - pos(last)) >= gap)
+            if far:
+                kept.append(float(v))
+                last = v
+    ticks = tuple(sorted(kept))
+    names = tuple("0" if v == 0 else (f"{v:g} m²" if v > 0 else f"{v:g} m") for v in ticks)
+    return ticks, tuple(n.replace("-", "−") for n in names)

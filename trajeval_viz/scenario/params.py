@@ -148,6 +148,12 @@ class Params:
             out.pop("continuous")
         return out
 
+    def changes_from(self, base: Params) -> dict[str, tuple[Any, Any]]:
+        """The parameters that differ from ``base``, as {dotted name: (base's, ours)}
+        (nested ones as ``beta.M``)."""
+        then, now = _flat(base.to_dict()), _flat(self.to_dict())
+        return {k: (then.get(k), v) for k, v in now.items() if then.get(k) != v}
+
     def updated(self, file: str | None = None, **changes: Any) -> Params:
         """A copy with ``changes`` applied; nested beta/psi take partial dicts.
         file: where the changes were read from (``"--set"``, a session file),
@@ -164,6 +170,17 @@ _TYPES: dict[str, tuple[type, ...]] = {
     "method": (str,),
     "smoothing": (str,),
 }
+
+
+def _flat(d: dict, prefix: str = "") -> dict[str, Any]:
+    """{"beta": {"M": 1}} -> {"beta.M": 1}."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
 
 
 def _merge_nested(base: Params, changes: dict[str, Any]) -> dict[str, Any]:
