@@ -477,3 +477,26 @@ def test_seed_values_are_not_evaluated_again_and_the_run_is_the_same():
     assert calls[:2] == [10, 30]  # the caller's 10, then only the 30 others
     assert given.best_value == plain.best_value and given.evaluations == plain.evaluations
     np.testing.assert_array_equal(given.best_position, plain.best_position)
+
+
+def test_the_plans_facts_say_when_no_plan_keeps_the_zones_apart():
+    """d_safe 2 and TTC 3 on the bundled scenario: the best plan still overlaps
+    (7.31 m²) and its jerks exceed the thresholds; the safety term dominates Q."""
+    sc = tv.load_scenario("intersection_yield")
+    stuck = tv.optimize(sc, particles=20, iterations=15, d_safe=2.0, ttc_th=3.0)
+    assert stuck.best_overlap == stuck.after.worst.max_int
+    assert stuck.best_overlap == pytest.approx(7.31, abs=0.01)
+    assert stuck.comfort_exceeded and not stuck.feasible
+    assert stuck.after.dominant_term == "safety" and stuck.after.term_shares["safety"] > 0.99
+    assert not stuck.penalties_dominate and stuck.penalty_share < 0.01
+    fine = tv.optimize(sc, particles=20, iterations=15)
+    assert fine.best_overlap is None and not fine.comfort_exceeded and fine.feasible
+    assert fine.after.worst.max_int < 0 and fine.penalty_share == 0.0
+    # comfort thresholds no plan can meet: the penalties make most of Q
+    harsh = tv.optimize(sc, particles=20, iterations=15, tau_long=0.05, tau_lat=0.05)
+    a = harsh.after
+    share = (float(a.objective.longi_penalty) + float(a.objective.lat_penalty)) / a.q
+    assert harsh.penalty_share == pytest.approx(share) and share > 0.5
+    assert harsh.penalties_dominate and harsh.comfort_exceeded and not harsh.feasible
+    assert harsh.best_overlap is None  # the zones stay apart: only comfort fails
+    assert sum(a.term_shares.values()) == pytest.approx(1.0)

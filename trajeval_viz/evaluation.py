@@ -188,14 +188,26 @@ class Evaluation:
         scored = [p for p in self.pairs if p.max_int is not None]
         return max(scored, key=lambda p: p.max_int) if scored else None
 
+    @property
+    def term_shares(self) -> dict[str, float]:
+        """Each of Q's four terms (``Objective.components`` keys: time, safety,
+        comfort_long, comfort_lat) as a share of Q, 0..1."""
+        terms = {k: float(v) for k, v in self.objective.components().items()}
+        return {k: v / max(self.q, 1e-300) for k, v in terms.items()}
+
+    @property
+    def dominant_term(self) -> str:
+        """The key of Q's largest term (see :attr:`term_shares`)."""
+        shares = self.term_shares
+        return max(shares, key=shares.__getitem__)
+
     def explain(self) -> str:
         """Why Q is what it is, in plain sentences: the term that dominates it, the
         worst interaction (with whom, when, how close or how deep, for how long) and
         any comfort threshold the jerks exceed (by how much, when). Values with 4
         significant digits, times to 0.01 s, as the debugger shows them."""
-        terms = {k: float(v) for k, v in self.objective.components().items()}
-        top = max(terms, key=terms.__getitem__)
-        lines = [f"{_TERM_NAMES[top]} dominates Q ({terms[top] / max(self.q, 1e-300):.0%})."]
+        top = self.dominant_term
+        lines = [f"{_TERM_NAMES[top]} dominates Q ({self.term_shares[top]:.0%})."]
         worst = self.worst
         if worst is not None and worst.methods_disagree:  # both values, each named
             lines.append(

@@ -142,6 +142,40 @@ class OptimizationResult:
             f"track {self.before.q:.4g}; the plan is not an optimization of it"
         )
 
+    # --- what the plan achieves: the facts a status line states ------------------
+
+    @property
+    def best_overlap(self) -> float | None:
+        """The plan's largest zone overlap (m²: the max Int of its worst pair, under
+        the run's method) when its zones overlap an opponent's at some step; None
+        when they stay apart (or there are no opponents)."""
+        worst = self.after.worst
+        return worst.max_int if worst is not None and worst.max_int > 0 else None
+
+    @property
+    def comfort_exceeded(self) -> bool:
+        """Whether the plan's jerks exceed a comfort threshold (C_longi or C_lat > 0)."""
+        return self.after.c_longi > 0 or self.after.c_lat > 0
+
+    @property
+    def feasible(self) -> bool:
+        """Whether the plan meets every constraint of the paper: zones apart from
+        every opponent's at every step and jerks within the comfort thresholds.
+        False: the swarm found no such plan under these parameters."""
+        return self.best_overlap is None and not self.comfort_exceeded
+
+    @property
+    def penalty_share(self) -> float:
+        """The share (0..1) of the plan's Q made by the comfort penalties
+        psi(C_longi) + psi(C_lat)."""
+        shares = self.after.term_shares
+        return shares["comfort_long"] + shares["comfort_lat"]
+
+    @property
+    def penalties_dominate(self) -> bool:
+        """Whether the comfort penalties make more than half of the plan's Q."""
+        return self.penalty_share > 0.5
+
     def goal_warning(self) -> str | None:
         """A sentence for the user when the goal is not reached within the horizon."""
         if self.reached_goal:
