@@ -18,9 +18,9 @@ needs_commonroad = pytest.mark.shared_data(
 REFERENCE = {
     "DEU_Gar-1_1_T-1.xml": ("2018b", "200", ["200", "201", "202", "203"], 21, 0.1, 5),
     "ZAM_Tjunction-1_97_T-1.xml": ("2020a", "1", ["1", "2", "4", "5", "7"], 148, 0.1, 12),
-    "ZAM_Tutorial-1_2_T-1.xml": ("2020a", "42", ["42", "44"], 41, 0.1, 3),
+    "ZAM_Tutorial-1_2_T-1.xml": ("2020a", "42", ["42", "43", "44"], 41, 0.1, 3),
     "ZAM_Urban-7_1_S-2.xml": ("2020a", "100", ["99", "100"], 31, 0.25, 3),
-    "test_reading_obstacles.xml": ("2020a", "1", ["1", "2"], 1, 0.1, 0),
+    "test_reading_obstacles.xml": ("2020a", "1", ["1", "2", "3"], 1, 0.1, 0),
 }
 
 
@@ -36,7 +36,7 @@ def test_reference_files(name):
     if n > 1:
         np.testing.assert_allclose(np.diff(e.t), dt)
     assert (len(sc.map.lanes) if sc.map else 0) == lanelets
-    assert all(a.type in ("car", "unknown") for a in sc.agents)
+    assert all(a.type in ("car", "unknown", "parkedVehicle") for a in sc.agents)
 
 
 @needs_commonroad

@@ -9,7 +9,7 @@ import numpy as np
 
 from .errors import ScenarioError
 from .footprints import footprint
-from .model import Lane, MapData, Scenario, check_scenario, make_agent
+from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
 from .params import Params
 
 COLUMNS = (
@@ -24,6 +24,7 @@ COLUMNS = (
     "focal_track_id",
 )
 RATE_HZ = 10.0
+STATIC_TYPES = ("static", "background", "construction")  # objects that stand by their type
 
 
 def load_av2(
@@ -79,6 +80,8 @@ def load_av2(
         )
     focal = str(cols["focal_track_id"][0]) if track.size else ""
     ego_id = focal if ego == "focal" else (ego or "AV")
+    steps = np.unique(cols["timestep"]) / RATE_HZ
+    agents = hold_still(agents, steps, str(ego_id), STATIC_TYPES)
     if map_path is None:
         beside = sorted(Path(path).parent.glob("log_map_archive_*.json"))
         map_path = beside[0] if beside else None

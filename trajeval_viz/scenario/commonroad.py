@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ScenarioError
-from .model import Lane, MapData, Scenario, check_scenario, make_agent
+from .model import Agent, Lane, MapData, Scenario, check_scenario, make_agent
 from .params import Params
 
 MATCH_POSITION = 0.5  # m: the planning problem's initial state is that of an obstacle
@@ -25,7 +25,8 @@ MATCH_SPEED = 0.5  # m/s
 
 
 def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
-    """Read a CommonRoad ``.xml``: dynamic obstacles as agents, lanelets as the map.
+    """Read a CommonRoad ``.xml``: dynamic obstacles as agents, static obstacles as
+    agents standing still for the whole scenario (type kept), lanelets as the map.
 
     The ego defaults to the dynamic obstacle whose initial state matches the
     planning problem's (same time step, position within 0.5 m, speed within
@@ -62,10 +63,12 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
     agents = [_agent(file, o, dt) for o in obstacles]
     agents.sort(key=lambda a: _id_key(a[0].id))
     ego_id = str(ego) if ego is not None else _default_ego(file, root, agents)
+    span = _span([a for a, _ in agents], dt)
+    statics = [_static_agent(file, o, span) for o in _static_obstacles(root)]
     sc = Scenario(
         name=root.get("benchmarkID") or Path(path).stem,
         ego=ego_id,
-        agents=tuple(a for a, _ in agents),
+        agents=tuple(sorted([a for a, _ in agents] + statics, key=lambda a: _id_key(a.id))),
         params=Params(),
         map=_lanelets(file, root),
         description=(
@@ -75,6 +78,68 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         format="commonroad",
     )
     return check_scenario(sc)
+
+
+def _static_obstacles(root: ET.Element) -> list[ET.Element]:
+    """``<staticObstacle>`` (2020a) and ``<obstacle>`` with role static (2018b)."""
+    return root.findall("staticObstacle") + [
+        o for o in root.findall("obstacle") if (o.findtext("role") or "").strip() == "static"
+    ]
+
+
+def _span(agents: list[Agent], dt: float) -> np.ndarray:
+    """The scenario's time steps (s): every step of ``dt`` from the first time of any
+    dynamic obstacle to the last."""
+    first = round(min(a.t[0] for a in agents) / dt)
+    last = round(max(a.t[-1] for a in agents) / dt)
+    return np.arange(first, last + 1) * dt
+
+
+def _static_agent(file: str, obstacle: ET.Element, span: np.ndarray) -> Agent:
+    """A static obstacle as an agent standing at its initial state for the whole
+    scenario (the times ``span``), its type kept."""
+    oid = obstacle.get("id")
+    if oid is None:
+        raise ScenarioError(file, f"{obstacle.tag}.id", "missing")
+    where = f"{obstacle.tag} {oid}"
+    length, width = _shape(file, where, obstacle)
+    initial = obstacle.find("initialState")
+    if initial is None:
+        raise ScenarioError(file, f"{where}.initialState", "missing")
+    x, y = _position(file, f"{where}.initialState", initial)
+    h = _value(file, f"{where}.initialState.orientation", initial.find("orientation")) or 0.0
+    n = span.size
+    return make_agent(
+        file,
+        where,
+        oid,
+        span,
+        np.full(n, x),
+        np.full(n, y),
+        length,
+        width,
+        heading=np.full(n, h),
+        speed=np.zeros(n),
+        agent_type=(obstacle.findtext("type") or "unknown").strip(),
+    )
+
+
+def _shape(file: str, where: str, obstacle: ET.Element) -> tuple[float, float]:
+    """Length and width (m) of an obstacle's rectangle, or a circle's diameter twice."""
+    shape = obstacle.find("shape")
+    rect = shape.find("rectangle") if shape is not None else None
+    circle = shape.find("circle") if shape is not None else None
+    if rect is not None:
+        length = _float(file, f"{where}.shape.rectangle.length", rect.findtext("length"))
+        width = _float(file, f"{where}.shape.rectangle.width", rect.findtext("width"))
+        return length, width
+    if circle is not None:
+        diameter = 2 * _float(file, f"{where}.shape.circle.radius", circle.findtext("radius"))
+        return diameter, diameter
+    inner = [c.tag for c in shape] if shape is not None else []
+    raise ScenarioError(
+        file, f"{where}.shape", f"expected a rectangle or a circle, got {inner or 'none'}"
+    )
 
 
 def _id_key(agent_id: str) -> tuple[int, int | str]:
@@ -125,19 +190,7 @@ def _agent(file: str, obstacle: ET.Element, dt: float):
         raise ScenarioError(file, f"{obstacle.tag}.id", "missing")
     where = f"{obstacle.tag} {oid}"
     kind = (obstacle.findtext("type") or "unknown").strip()
-    shape = obstacle.find("shape")
-    rect = shape.find("rectangle") if shape is not None else None
-    circle = shape.find("circle") if shape is not None else None
-    if rect is not None:
-        length = _float(file, f"{where}.shape.rectangle.length", rect.findtext("length"))
-        width = _float(file, f"{where}.shape.rectangle.width", rect.findtext("width"))
-    elif circle is not None:
-        length = width = 2 * _float(file, f"{where}.shape.circle.radius", circle.findtext("radius"))
-    else:
-        inner = [c.tag for c in shape] if shape is not None else []
-        raise ScenarioError(
-            file, f"{where}.shape", f"expected a rectangle or a circle, got {inner or 'none'}"
-        )
+    length, width = _shape(file, where, obstacle)
     initial = obstacle.find("initialState")
     if initial is None:
         raise ScenarioError(file, f"{where}.initialState", "missing")

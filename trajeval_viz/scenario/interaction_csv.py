@@ -12,7 +12,7 @@ import numpy as np
 
 from .errors import ScenarioError
 from .footprints import footprint
-from .model import Lane, MapData, Scenario, check_scenario, make_agent
+from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
 from .params import Params
 
 VEHICLE_COLUMNS = (
@@ -83,10 +83,12 @@ def load_interaction(
     if map_path is None:
         beside = sorted(Path(path).parent.glob("*.osm"))
         map_path = beside[0] if len(beside) == 1 else None
+    ego_id = str(ego) if ego is not None else agents[0].id
+    steps = np.unique(np.concatenate([a.t for a in agents]))
     sc = Scenario(
         name=Path(path).stem,
-        ego=str(ego) if ego is not None else agents[0].id,
-        agents=tuple(agents),
+        ego=ego_id,
+        agents=hold_still(agents, steps, ego_id),
         params=Params(smoothing="savgol"),
         map=load_lanelet2(map_path) if map_path is not None else None,
         source=file,

@@ -206,6 +206,43 @@ def make_agent(
     )
 
 
+STILL_RADIUS = 0.5  # m: a track whose every position lies this close to its median never moves
+
+
+def never_moves(agent: Agent) -> bool:
+    """Whether every position of ``agent`` lies within ``STILL_RADIUS`` of their median."""
+    x, y = np.median(agent.x), np.median(agent.y)
+    return bool(np.hypot(agent.x - x, agent.y - y).max() <= STILL_RADIUS)
+
+
+def standing(agent: Agent, t: Array) -> Agent:
+    """``agent`` standing still at the times ``t`` (s, the whole scenario), at the
+    median of its positions and headings, speed 0; id, type and footprint kept."""
+    n = t.size
+    return replace(
+        agent,
+        t=np.asarray(t, dtype=np.float64),
+        x=np.full(n, float(np.median(agent.x))),
+        y=np.full(n, float(np.median(agent.y))),
+        heading=np.full(n, float(np.median(agent.heading))),
+        speed=np.zeros(n),
+    )
+
+
+def hold_still(
+    agents: Sequence[Agent], t: Array, ego: str | None, static_types: Sequence[str] = ()
+) -> tuple[Agent, ...]:
+    """Recorded agents with the static ones standing still for the whole scenario
+    (the times ``t``, s): those of a ``static_types`` type and those that never move
+    (:func:`never_moves`), seen for part of it or all. The ego keeps its track."""
+    return tuple(
+        standing(a, t)
+        if a.id != ego and (a.type in static_types or never_moves(a))
+        else a
+        for a in agents
+    )
+
+
 def check_scenario(sc: Scenario) -> Scenario:
     """Checks across agents: unique ids, a known ego."""
     seen: set[str] = set()

@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import ScenarioError
 from .footprints import footprint
-from .model import Lane, MapData, Scenario, check_scenario, make_agent
+from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
 from .params import Params
 
 # Not bytes or bytearray: bytes(10**12) would allocate whatever size a file asks
@@ -170,10 +170,11 @@ def load_scenarionet(path: str | Path, ego: str | None = None) -> Scenario:
     if ego is None and sdc is None:
         raise ScenarioError(file, "metadata.sdc_id", "missing; choose the ego with --ego")
     sid = str(data.get("id", meta.get("scenario_id", Path(path).stem)))
+    ego_id = str(ego if ego is not None else sdc)
     sc = Scenario(
         name=sid,
-        ego=str(ego if ego is not None else sdc),
-        agents=tuple(agents),
+        ego=ego_id,
+        agents=hold_still(agents, t, ego_id),
         params=Params(smoothing="savgol"),
         map=_map(file, data.get("map_features") or {}),
         description=(

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ScenarioError
 from .footprints import footprint
-from .model import Lane, MapData, Scenario, check_scenario, make_agent
+from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
 from .names import is_tfrecord  # noqa: F401 - the name test, here too
 from .params import Params
 
@@ -217,10 +217,11 @@ def load_waymo(
             "choose one with --ego",
         )
     sid = msg.scenario_id or f"record {index}"
+    ego_id = str(ego) if ego is not None else sdc
     sc = Scenario(
         name=sid,
-        ego=str(ego) if ego is not None else sdc,
-        agents=tuple(agents),
+        ego=ego_id,
+        agents=hold_still(agents, t, ego_id),
         params=Params(smoothing="savgol"),
         map=_map(msg.map_features),
         description=(
