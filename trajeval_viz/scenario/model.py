@@ -236,9 +236,7 @@ def hold_still(
     (the times ``t``, s): those of a ``static_types`` type and those that never move
     (:func:`never_moves`), seen for part of it or all. The ego keeps its track."""
     return tuple(
-        standing(a, t)
-        if a.id != ego and (a.type in static_types or never_moves(a))
-        else a
+        standing(a, t) if a.id != ego and (a.type in static_types or never_moves(a)) else a
         for a in agents
     )
 
