@@ -172,7 +172,7 @@ def intersection_yield() -> dict:
     }
 
 
-T_BRAKE, BRAKE_S = 1.0, 5.0  # s: the braking opponent's raised-cosine stop from V_OPP
+T_BRAKE, BRAKE_S = 0.0, 5.0  # s: the braking opponent's raised-cosine stop from V_OPP
 
 
 def intersection_braking() -> dict:

@@ -7,14 +7,17 @@ import dataclasses
 import numpy as np
 import pytest
 import trajeval_viz.data
+from shared_data import AV2_SCENARIO, SHARED, needs_av2
 
 import trajeval_viz as tv
 from trajeval_viz.closed_loop import predict, prediction_error
+from trajeval_viz.closed_loop.loop import check_tick, stances
 from trajeval_viz.closed_loop.predict import HISTORY_S, last_seen, turn_rate
-from trajeval_viz.closed_loop.replay import check_tick
 from trajeval_viz.scenario.model import Agent
 
 DATA = trajeval_viz.data.DATA_DIR
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
+needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
 
 
 def _agent(t, x, y, heading, speed, agent_id="o"):
@@ -198,3 +201,148 @@ def test_the_evaluation_is_against_the_logged_opponents(yield_replay, bundled):
     assert ev.scenario.agent("ego") is yield_replay.executed
     cont = tv.evaluate(ev.scenario, continuous=True)
     assert cont.worst.first_contact_t is None
+
+
+@pytest.fixture(scope="module")
+def braking_replay():
+    return tv.replay(tv.load_scenario(DATA / "intersection_braking.json"))
+
+
+def test_an_opponent_seen_braking_makes_the_loop_go(braking_replay, yield_replay):
+    """The opponent brakes and stops before the junction: the early ticks yield to
+    it (cv predicts it crossing), the later ones go; the ego arrives well before
+    it does when the opponent keeps its speed (intersection_yield), without contact."""
+    r = braking_replay
+    assert r.ticks[0].decision.first == "opponent"
+    changes = stances(r.ticks)
+    assert changes[0][1] == ("yield", "opponent")
+    assert len(changes) == 2 and changes[1][1][0] in ("go", "clear")
+    flip = changes[1][0]
+    assert all(tk.decision.first == "opponent" for tk in r.ticks[:flip])
+    assert all(tk.decision.first != "opponent" for tk in r.ticks[flip:])
+    assert r.reached_goal
+    assert r.executed.t[-1] <= yield_replay.executed.t[-1] - 2.5
+    assert r.comparison()["closed_loop"]["contact"] is False
+    text = r.describe()
+    assert f"changed its mind at t = {r.ticks[flip].t:.1f} s" in text
+    assert "opponent seen braking: 8.0 m/s at t = 0.0 s" in text
+
+
+def test_the_oracle_prediction_is_said_to_be_one(bundled):
+    r = _plans_until(bundled, 1.0, prediction="log")
+    assert all(e.ade == 0.0 for tk in r for e in tk.errors.values())
+    from trajeval_viz.closed_loop.predict import PREDICTION_NAMES
+
+    assert "oracle" in PREDICTION_NAMES["log"]
+
+
+def test_the_replay_recording_has_a_tick_timeline(yield_replay, tmp_path):
+    from test_recording import read, scalars, verify, view_kinds
+
+    from trajeval_viz.recording import record
+
+    r = yield_replay
+    path = record(r.evaluation, tmp_path / "replay.rrd", replay=r)
+    verify(path)
+    reader, rows, chunks, _ = read(path)
+    n = len(r.ticks)
+    for entity in (
+        "/world/closed_loop/plan",
+        "/world/closed_loop/predictions/opponent",
+        "/closed_loop/decision",
+    ):
+        assert rows[entity] == n, entity
+        names = {f.name for ch in chunks[entity] for f in ch.to_record_batch().schema}
+        assert {"tick", "time"} <= names
+    arrivals = [tk.arrival for tk in r.ticks if tk.arrival is not None]
+    np.testing.assert_allclose(scalars(chunks, "/closed_loop/series/arrival"), arrivals)
+    assert rows["/world/agents/ego/box"] == r.executed.t.size  # the executed track's entities
+    kinds = view_kinds(reader)
+    assert "TextLog" in kinds and kinds.count("TimeSeries") == 3
+    text = chunks["/closed_loop/decision"][0].to_record_batch().column("TextLog:text").to_pylist()
+    assert text[0][0] == f"t = 0.0 s, predicting cv: {r.ticks[0].decision.sentence()}"
+    summary = chunks["/summary"][0].to_record_batch().column("TextDocument:text").to_pylist()
+    assert r.describe() in summary[0][0]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--tick", "abc"], "--tick abc: not a number of seconds"),
+        (["--tick", "0.25"], "--tick must be a whole number of planning steps dt = 0.1 s"),
+        (["--tick", "0"], "--tick must be in [dt, horizon] = [0.1, 30] s, got 0"),
+        (["--tick", "inf"], "--tick must be a number of seconds, got inf"),
+        (["--predict", "kalman"], "--predict kalman: must be one of cv, ctrv, log"),
+        (["--seed", "-1"], "--seed must be >= 0, got -1"),
+        (["--record", "{tmp}/r.txt"], "--record {tmp}/r.txt: a rerun recording must end in .rrd"),
+        (["--record", "{tmp}/no/r.rrd"], "--record {tmp}/no/r.rrd: the folder {tmp}/no"),
+        (["--ego", "nobody"], "unknown agent id 'nobody'"),
+    ],
+)
+def test_bad_replay_command_lines_are_one_line_errors(tmp_path, capsys, argv, message):
+    from trajeval_viz.cli import main
+
+    code = main(["replay", *(a.format(tmp=tmp_path) for a in argv)])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and message.format(tmp=tmp_path) in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_replay_command_json_and_table(tmp_path, capsys):
+    import json
+
+    from trajeval_viz.cli import main
+
+    argv = ["replay", "straight_road", "--tick", "2", "--format", "json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"prediction", "tick", "ticks", "comparison", "flips", "describe"} <= set(out)
+    assert out["prediction"] == "cv" and out["tick"] == 2.0
+    assert set(out["comparison"]) == {"closed_loop", "oracle", "log"}
+    assert {"t", "first", "arrival", "decision", "errors", "wall_time_s"} <= set(out["ticks"][0])
+    rrd = tmp_path / "s.rrd"
+    assert main(["replay", "straight_road", "--tick", "4", "--record", str(rrd)]) == 0
+    table = capsys.readouterr().out
+    assert "closed loop" in table and "oracle" in table and f"wrote {rrd}" in table
+    assert rrd.exists() and not (tmp_path / "s.rrd.part").exists()
+    assert main(["replay", "straight_road", "--tick", "4", "--record", str(rrd)]) == 2  # exists
+
+
+def test_progress_after_two_seconds():
+    import io
+
+    from trajeval_viz.cli import TickProgress
+
+    stream = io.StringIO()
+    progress = TickProgress(30.0, after=0.0, every=0.0, stream=stream)
+    progress(types_tick(3, 1.5))
+    assert stream.getvalue().startswith("replay: tick 4 at t = 1.5 s (the loop ends at the goal")
+    quiet = io.StringIO()
+    TickProgress(30.0, stream=quiet)(types_tick(0, 0.0))  # before 2 s: nothing
+    assert quiet.getvalue() == ""
+
+
+def types_tick(index, t):
+    import types
+
+    return types.SimpleNamespace(index=index, t=t)
+
+
+@needs_waymo
+def test_a_standing_ego_is_refused_in_one_line(capsys):
+    from trajeval_viz.cli import main
+
+    assert main(["replay", str(WAYMO)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nothing to optimize" in err
+
+
+@needs_av2
+def test_argoverse_2_replays():
+    sc = tv.load_scenario(AV2_SCENARIO)
+    r = tv.replay(sc, tick=2.0)
+    assert len(r.ticks) >= 2 and len(r.ticks[0].predictions) > 5
+    assert np.all(np.diff(r.executed.t) > 0)
+    assert r.reached_goal == (r.shortfall == 0.0)
+    assert r.describe().startswith(f"planned {len(r.ticks)} times, every 2 s")

@@ -47,6 +47,7 @@ from .palette import (
     TERM_COLORS,
     THRESHOLD,
     opponent_colors,
+    tint,
 )
 from .safety.zone import Array, safety_zone
 
@@ -64,13 +65,16 @@ def _range(values: Array, pad: float = 0.1) -> list[float]:
     return [lo - pad * span, hi + pad * span]
 
 
-def blueprint(ev: Evaluation | None = None, optimizer: bool = False) -> rrb.Blueprint:
+def blueprint(
+    ev: Evaluation | None = None, optimizer: bool = False, closed_loop: bool = False
+) -> rrb.Blueprint:
     """A top view of the scene (x east, y north) beside Int(t), jerks and the summary.
 
     The scene is a 3D view looking straight down, so that y points up as on a map
     (rerun's 2D views put y down). With ``ev`` the camera frames the scene and the
     plots' value ranges fit the data; ``optimizer`` adds the PSO progress plot
-    (timeline ``pso_iteration``).
+    (timeline ``pso_iteration``), ``closed_loop`` a replay's decisions and
+    planned arrival per tick (timelines ``tick`` and ``time``).
     """
     eye, int_axis, jerk_axis = None, None, None
     if ev is not None:
@@ -103,6 +107,19 @@ def blueprint(ev: Evaluation | None = None, optimizer: bool = False) -> rrb.Blue
                         )
                     ]
                     if optimizer
+                    else []
+                ),
+                *(
+                    [
+                        rrb.TimeSeriesView(
+                            name="Closed loop: planned arrival (s), predicted max Int per tick",
+                            origin="/closed_loop/series",
+                        ),
+                        rrb.TextLogView(
+                            name="Closed loop: decision per tick", origin="/closed_loop/decision"
+                        ),
+                    ]
+                    if closed_loop
                     else []
                 ),
                 rrb.TextDocumentView(name="Summary", origin="/summary"),
@@ -417,8 +434,79 @@ def _log_optimization(rec, opt) -> None:
     )
 
 
-def record(ev: Evaluation, path: str | Path, *, optimization=None, overwrite: bool = False) -> Path:
-    """Write ``ev`` (the optimized run's evaluation if ``optimization`` is given) to ``path``.
+def _log_replay(rec, replay) -> None:
+    """A closed-loop replay (closed_loop/loop.py): per tick, on the timelines
+    ``tick`` (its index) and ``time`` (its time, so the plan in force shows at
+    every moment), the plan, each opponent's prediction, the decision, the
+    planned arrival and the predicted max Int."""
+    colors = opponent_colors(replay.scenario, replay.scenario.ego)
+    oracle = " (the logged futures: an oracle)" if replay.prediction == "log" else ""
+    for tk in replay.ticks:
+        rec.set_time("tick", sequence=tk.index)
+        rec.set_time("time", duration=tk.t)
+        rec.log(
+            "world/closed_loop/plan",
+            rr.LineStrips3D(
+                [lift(np.stack((tk.plan.x, tk.plan.y), -1), 0.06)],
+                colors=tint(EGO, 0.45),
+                radii=0.1,
+            ),
+        )
+        for other in colors:
+            pred = tk.predictions.get(other)
+            strips = [lift(np.stack((pred.x, pred.y), -1), 0.06)] if pred is not None else []
+            rec.log(
+                f"world/closed_loop/predictions/{entity(other)}",
+                rr.LineStrips3D(strips, colors=tint(colors[other], 0.45), radii=0.1),
+            )
+        rec.log(
+            "closed_loop/decision",
+            rr.TextLog(
+                f"t = {tk.t:.1f} s, predicting {replay.prediction}{oracle}: "
+                f"{tk.decision.sentence()}"
+            ),
+        )
+        if tk.arrival is not None:
+            rec.log("closed_loop/series/arrival", rr.Scalars(tk.arrival))
+        if tk.decision.max_int is not None:
+            rec.log("closed_loop/series/max_int", rr.Scalars(tk.decision.max_int))
+    rec.reset_time()
+    for path, label, color in (
+        ("closed_loop/series/arrival", "planned arrival (s)", EGO),
+        ("closed_loop/series/max_int", "predicted max Int", OVERLAP),
+    ):
+        rec.log(path, rr.SeriesLines(names=label, colors=[color]), static=True)
+
+
+def _replay_markdown(replay) -> str:
+    """The summary's closed-loop section: what the loop did and the comparison."""
+
+    def num(v: float | None, fmt: str) -> str:
+        return "-" if v is None else format(v, fmt)
+
+    rows = "\n".join(
+        f"| {name} | {num(r['arrival'], '.2f')} | {num(r['max_int'], '.4g')} | "
+        f"{'yes' if r['contact'] else 'no'} | {r['decision']} |"
+        for name, r in replay.comparison().items()
+    )
+    return (
+        f"## Closed loop\n\n{replay.describe()}\n\n| track | arrival (s) | max Int | "
+        f"contact | decision |\n|---|---|---|---|---|\n{rows}\n\nAgainst the logged "
+        "opponents; oracle: optimize() knowing the whole log. Perfect tracking, "
+        "non-reactive opponents, observation without noise (docs/closed-loop.md).\n\n"
+    )
+
+
+def record(
+    ev: Evaluation,
+    path: str | Path,
+    *,
+    optimization=None,
+    replay=None,
+    overwrite: bool = False,
+) -> Path:
+    """Write ``ev`` (the optimized run's evaluation if ``optimization`` is given,
+    the executed track's if ``replay``, a closed-loop :class:`Replay`) to ``path``.
 
     Refuses to replace an existing file unless ``overwrite`` (FileExistsError).
     """
@@ -427,7 +515,12 @@ def record(ev: Evaluation, path: str | Path, *, optimization=None, overwrite: bo
         raise FileExistsError(f"{path} exists; refusing to overwrite it")
     rec = rr.RecordingStream("trajeval-viz", recording_id=str(uuid.uuid4()))
     tmp = path.with_name(path.name + ".part")
-    rec.save(tmp, default_blueprint=blueprint(ev, optimizer=optimization is not None))
+    rec.save(
+        tmp,
+        default_blueprint=blueprint(
+            ev, optimizer=optimization is not None, closed_loop=replay is not None
+        ),
+    )
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     _log_map(rec, ev)
     _log_agents_and_pairs(rec, ev)
@@ -448,6 +541,9 @@ def record(ev: Evaluation, path: str | Path, *, optimization=None, overwrite: bo
             + f"\n\nstop {d['stop_duration']:.1f} s, {d['evaluations']} evaluations, "
             f"{d['wall_time_s']:.2f} s, seed {d['seed']}\n\n"
         )
+    if replay is not None:
+        _log_replay(rec, replay)
+        extra += _replay_markdown(replay)
     rec.log(
         "summary",
         rr.TextDocument(summary_markdown(ev, extra), media_type=rr.MediaType.MARKDOWN),

@@ -47,8 +47,8 @@ from ..scenario.model import Agent, Scenario
 from .predict import PREDICTION_NAMES, PREDICTIONS, PredictionError, predict, prediction_error
 
 TICK_PARTICLES = 20  # swarm of a warm tick (the first tick runs optimize()'s defaults)
-TICK_ITERATIONS = 20  # its iteration budget
-TICK_ARCHIVE = 4  # earlier ticks' runs a tick warms from
+TICK_ITERATIONS = 10  # its iteration budget
+TICK_ARCHIVE = 2  # earlier ticks' runs a tick warms from
 MIN_PATH = 1.0  # m; a shorter path ahead of the ego leaves nothing to plan
 BRAKING = 0.5  # m/s; an observed speed change this large between ticks is named
 
@@ -205,27 +205,42 @@ _STANCE_WORDS = {
 
 
 def stances(ticks: list[Tick]) -> list[tuple[int, tuple[str, str], int]]:
-    """The loop's stance and every change of it: (tick index, (stance, opponent),
-    index of the tick the previous stance began at; the first: its own).
+    """The loop's first stance and every change of mind: (tick index, (stance,
+    opponent), index of the tick the opponent's previous stance began at; the
+    first entry: its own).
 
-    A stance is ``("yield", X)`` (the plan lets X pass its crossing first),
+    A tick's stance is toward the opponent its decision judges (the worst
+    pair's): ``("yield", X)`` (the plan lets X pass its crossing first),
     ``("go", X)`` (it passes before X), or ``("clear", X)``: the plan crosses no
     predicted path, though the stance before it yielded to X and predicted X to
     pass the crossing after this tick (X is now predicted not to cross: seen
     stopping). A plan that crosses no predicted path otherwise (the crossing
-    behind it, no one near) keeps the stance it had: the loop did not change its
-    mind. The first entry is the first stance; every later one is a flip."""
+    behind it, no one near) keeps the stance it had. A change of mind is a
+    stance toward X other than the last one toward X; turning to judge another
+    opponent is none."""
     out: list[tuple[int, tuple[str, str], int]] = []
+    last: dict[str, tuple[int, str]] = {}  # opponent -> (tick its stance began, stance)
+    current: tuple[int, tuple[str, str]] | None = None  # the latest stance, any opponent
     for tk in ticks:
         d = tk.decision
         if d.first is not None and d.other is not None:
             stance = ("go" if d.first == "ego" else "yield", d.other)
-        elif out and out[-1][1][0] == "yield" and _still_ahead(ticks[out[-1][0] : tk.index], tk):
-            stance = ("clear", out[-1][1][1])
+        elif (
+            current and current[1][0] == "yield" and _still_ahead(ticks[current[0] : tk.index], tk)
+        ):
+            stance = ("clear", current[1][1])
         else:
             continue
-        if not out or stance != out[-1][1]:
-            out.append((tk.index, stance, out[-1][0] if out else tk.index))
+        other = stance[1]
+        before = last.get(other)
+        if before is None or before[1] != stance[0]:
+            if not out:
+                out.append((tk.index, stance, tk.index))
+            elif before is not None:
+                out.append((tk.index, stance, before[0]))
+            last[other] = (tk.index, stance[0])
+        if current is None or current[1] != stance:
+            current = (tk.index, stance)
     return out
 
 
