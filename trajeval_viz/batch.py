@@ -39,6 +39,7 @@ COLUMNS = (
     "scenario",
     "ego",
     "other",
+    "other_type",
     "max_int",
     "t_max_int",
     "min_gap",
@@ -54,7 +55,7 @@ COLUMNS = (
     "params",
     "error",
 )
-NUMERIC = COLUMNS[3:14]  # max_int ... q
+NUMERIC = COLUMNS[COLUMNS.index("max_int") : COLUMNS.index("q") + 1]
 SUFFIXES = (".json", ".csv", ".parquet", ".xml", ".tfrecord", ".pkl")  # and Waymo shards
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
 DASK_MISSING = (
@@ -119,13 +120,17 @@ def _is_results(f: Path) -> bool:
 
 
 def evaluate_file(
-    path: str, ego: str = "AV", changes: dict[str, Any] | None = None
+    path: str,
+    ego: str = "AV",
+    changes: dict[str, Any] | None = None,
+    types: tuple[str, ...] | None = None,
 ) -> list[dict[str, Any]]:
     """All rows of one scenario file (runs on a worker; never raises for bad input).
 
     ego: ``"AV"`` the scenario's own ego (AV for Argoverse 2, the file's ``ego``
     for native JSON, the first track for INTERACTION), ``"focal"`` the Argoverse
     2 focal track, ``"all"`` every non-candidate agent in turn, or an agent id.
+    types: only opponents of these agent types (default: every type).
     """
     from .evaluation import CANDIDATE, evaluate
     from .scenario import load_scenario
@@ -136,6 +141,7 @@ def evaluate_file(
     try:
         sc = load_scenario(path, **({"ego": "focal"} if ego == "focal" else {}))
         sc = sc.with_params(**changes) if changes else sc
+        sc = sc.of_types(types) if types else sc
         method = sc.params.method
         if ego == "all":
             egos = [a.id for a in sc.agents if a.type != CANDIDATE and a.t.size >= 3]
@@ -194,7 +200,12 @@ def _ego_columns(ev, scenario: str, params: str) -> dict[str, Any]:
 def nothing_row(ev, scenario: str, params: str = "{}") -> dict[str, Any]:
     """The row of an ego with no opponent: its comfort, T_global and Q; ``other``
     empty and no error (a distinct, successful status)."""
-    return {**dict.fromkeys(COLUMNS), **_ego_columns(ev, scenario, params), "other": ""}
+    return {
+        **dict.fromkeys(COLUMNS),
+        **_ego_columns(ev, scenario, params),
+        "other": "",
+        "other_type": "",
+    }
 
 
 def is_nothing(row: dict[str, Any]) -> bool:
@@ -210,6 +221,7 @@ def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
         {
             **common,
             "other": pr["other"],
+            "other_type": pr["type"],
             "_steps": len(pr["t"]),
             **{k: pr[k] for k in ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")},
         }
@@ -425,6 +437,7 @@ def run_batch(
     *,
     ego: str = "AV",
     changes: dict[str, Any] | None = None,
+    types: tuple[str, ...] | None = None,
     workers: int = 2,
     scheduler: str | None = None,
     progress: Callable[[int, int, int], None] | None = None,
@@ -478,7 +491,7 @@ def run_batch(
         pending = iter(todo)
         running = as_completed(
             [
-                client.submit(evaluate_file, str(f), ego, changes, pure=False)
+                client.submit(evaluate_file, str(f), ego, changes, types, pure=False)
                 for f in _take(pending, window)
             ]
         )
@@ -505,7 +518,9 @@ def run_batch(
                     if progress:
                         progress(finished, len(todo), counts["rows"])
                     for f in _take(pending, 1):
-                        running.add(client.submit(evaluate_file, str(f), ego, changes, pure=False))
+                        running.add(
+                            client.submit(evaluate_file, str(f), ego, changes, types, pure=False)
+                        )
     finally:
         if client is not None:
             client.close()

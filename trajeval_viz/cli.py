@@ -57,7 +57,27 @@ def _scenario_args(p: argparse.ArgumentParser) -> None:
         help="which scenario of a Waymo tfrecord that holds several: its scenario id or "
         "record index (default: the first)",
     )
+    _types_arg(p)
     _override_args(p)
+
+
+def _types_arg(p: argparse.ArgumentParser) -> None:
+    from .scenario.footprints import KNOWN_TYPES
+
+    p.add_argument(
+        "--types",
+        type=_type_list,
+        metavar="TYPE,...",
+        help="evaluate only opponents of these agent types, comma-separated, as the file "
+        f"names them (case-insensitive; known: {', '.join(KNOWN_TYPES)}); default: every type",
+    )
+
+
+def _type_list(text: str) -> tuple[str, ...]:
+    types = tuple(t.strip() for t in text.split(",") if t.strip())
+    if not types:
+        raise argparse.ArgumentTypeError("expected TYPE[,TYPE...], e.g. vehicle,cyclist")
+    return types
 
 
 def _override_args(p: argparse.ArgumentParser) -> None:
@@ -301,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="AV: each scenario's own ego (default); focal: the AV2 focal track; "
         "all: every agent in turn; or an agent id",
     )
+    _types_arg(bt)
     _override_args(bt)
     bt.add_argument(
         "--workers",
@@ -359,6 +380,8 @@ def load_with_overrides(args: argparse.Namespace, keep: list | None = None):
     if getattr(args, "choice", None) is not None:
         options["scenario"] = args.choice
     sc = load_scenario(path, **options)
+    if getattr(args, "types", None):
+        sc = sc.of_types(args.types)
     if keep is not None:
         keep.append(sc.params)
     if not changes:
@@ -793,6 +816,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
             args.out,
             ego=args.ego,
             changes=changes,
+            types=args.types,
             workers=args.workers,
             scheduler=args.scheduler,
             progress=text_progress,
@@ -864,8 +888,9 @@ def format_table(ev) -> str:
         f"ttc_th {p.ttc_th} s  d_safe {p.d_safe} m",
         "",
     ]
+    kind = max([4] + [len(pr.other_type) for pr in ev.pairs])  # the type column's width
     header = (
-        f"{'other':>16} {'max Int':>11} {'at t (s)':>9} {'min gap (m)':>12} "
+        f"{'other':>16} {'type':<{kind}} {'max Int':>11} {'at t (s)':>9} {'min gap (m)':>12} "
         f"{'overlap (s)':>12} {'C_safe':>11}"
     )
     cont = p.continuous  # continuous=true: the exact Int between samples, and missed contacts
@@ -874,7 +899,8 @@ def format_table(ev) -> str:
     lines += [header, "-" * len(header)]
     for pr in sorted(ev.pairs, key=lambda r: -1e300 if r.max_int is None else -r.max_int):
         row = (
-            f"{pr.other:>16} {_num(pr.max_int):>11} {_num(pr.t_max_int, 1):>9} "
+            f"{pr.other:>16} {pr.other_type:<{kind}} {_num(pr.max_int):>11} "
+            f"{_num(pr.t_max_int, 1):>9} "
             f"{_num(pr.min_gap):>12} {pr.overlap_s:>12.1f} {_num(pr.c_safe):>11}"
         )
         if cont:

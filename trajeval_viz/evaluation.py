@@ -17,10 +17,9 @@ from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
 from .safety.zone import Array, Ellipse, safety_zone
 from .scenario.errors import ScenarioError
-from .scenario.model import Agent, Scenario
+from .scenario.model import CANDIDATE, Agent, Scenario
 from .scenario.params import Params
 
-CANDIDATE = "candidate"  # agent type of an alternative ego track (compare, never an opponent)
 # a sampled (paper) Int and the exact one "disagree" beyond this ratio of their
 # magnitudes, or when one says overlap and the other a gap
 DISAGREE_RATIO = 2.0
@@ -47,6 +46,7 @@ class PairResult:
     steps: np.ndarray = field(repr=False)  # indices into the ego's time steps
     # with ``continuous=True``: the exact Int between the samples (docs/metrics.md)
     continuous: ContinuousResult | None = field(default=None, repr=False)
+    other_type: str = ""  # the other agent's type, as its file names it
 
     @property
     def sup_int(self) -> float | None:
@@ -135,6 +135,7 @@ class PairResult:
     def to_dict(self) -> dict[str, Any]:
         return {
             "other": self.other,
+            "type": self.other_type,
             "span": list(self.span) if self.span else None,
             "t": _floats(self.t),
             "int": _floats(self.int),
@@ -424,6 +425,7 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                     None,
                     steps,
                     facts[len(out)] if p.continuous else None,
+                    other.type,
                 )
             )
             continue
@@ -446,6 +448,7 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                 interaction=result[sl],
                 steps=steps,
                 continuous=facts[len(out)] if p.continuous else None,
+                other_type=other.type,
             )
         )
     return tuple(out)

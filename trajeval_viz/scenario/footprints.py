@@ -20,6 +20,22 @@ FOOTPRINTS: dict[str, tuple[float, float]] = {
     "unknown": (1.0, 1.0),
 }
 DEFAULT_FOOTPRINT = (1.0, 1.0)
+# The agent types the readers give, as the files name them: the above, CommonRoad's
+# obstacle types and Waymo's object types (ScenarioNet's, lower-cased, are among them)
+KNOWN_TYPES = tuple(FOOTPRINTS) + (
+    "parkedVehicle",
+    "priorityVehicle",
+    "motorcycle",
+    "taxi",
+    "train",
+    "constructionZone",
+    "roadBoundary",
+    "building",
+    "pillar",
+    "median",
+    "other",
+    "unset",
+)
 
 
 def footprint(agent_type: str) -> tuple[float, float]:

@@ -13,6 +13,8 @@ from ..safety.zone import Array
 from .errors import ScenarioError
 from .params import Params
 
+CANDIDATE = "candidate"  # agent type of an alternative ego track (compare, never an opponent)
+
 
 @dataclass(frozen=True)
 class Agent:
@@ -81,6 +83,30 @@ class Scenario:
     @property
     def ids(self) -> list[str]:
         return [a.id for a in self.agents]
+
+    def of_types(self, types: Sequence[str], role: str = "--types") -> Scenario:
+        """A copy whose opponents are the agents of ``types`` (case-insensitive); the
+        ego and the candidate tracks stay. A type that is neither a known one
+        (``footprints.KNOWN_TYPES``) nor in the scenario is an error (a typo)."""
+        from .footprints import KNOWN_TYPES
+
+        wanted = {t.lower() for t in types}
+        here = {a.type.lower() for a in self.agents}
+        for i, kind in enumerate(types):
+            if kind.lower() not in here | {k.lower() for k in KNOWN_TYPES}:
+                found = ", ".join(sorted({a.type for a in self.agents}))
+                raise ScenarioError(
+                    self.source,
+                    role,
+                    f"unknown agent type {kind!r} (here: {found}; known: {', '.join(KNOWN_TYPES)})",
+                    i,
+                )
+        keep = tuple(
+            a
+            for a in self.agents
+            if a.id == self.ego or a.type == CANDIDATE or a.type.lower() in wanted
+        )
+        return replace(self, agents=keep)
 
     def with_params(self, **changes) -> Scenario:
         """A copy with the parameter ``changes``; a refused value raises a
