@@ -13,7 +13,15 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
-from trajeval_viz.drawing import boxes, chevrons, outlines
+from trajeval_viz.drawing import (
+    UNIT_BOX,
+    boxes,
+    chevrons,
+    heading_wxyz,
+    linear_rgb,
+    outlines,
+    segments,
+)
 from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
 from trajeval_viz.evaluation import align, zones_at
 from trajeval_viz.palette import (
@@ -40,32 +48,6 @@ NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy sc
 GHOST_TINT = 0.55  # the track not shown, and future zones: lighter
 
 
-def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
-    """Polylines (K_i, 2) -> line segments (N, 2, 3) at height z."""
-    parts = [np.stack((s[:-1], s[1:]), axis=1) for s in strips if len(s) > 1]
-    if not parts:
-        return np.zeros((1, 2, 3))
-    seg = np.concatenate(parts)
-    return np.concatenate((seg, np.full(seg.shape[:2] + (1,), z)), axis=-1)
-
-
-UNIT_BOX = (
-    np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]),
-    np.array(
-        [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
-         [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
-    ),
-)  # fmt: skip
-
-
-def linear_rgb(srgb: np.ndarray) -> np.ndarray:
-    """sRGB colours (..., 3) 0-255 as the linear values viser's per-instance colours
-    expect (it hands them to three.js as linear, which washes sRGB values out)."""
-    c = np.asarray(srgb, float) / 255.0
-    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    return np.round(255 * lin).astype(np.uint8)
-
-
 LABEL_PRIORITY = (  # the first keeps its place when two labels collide
     "labels/worst",
     "labels/selected",
@@ -89,12 +71,6 @@ def _text_box(label, mpp: float) -> tuple[float, float, float, float]:
 
 def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
-
-
-def _wxyz(heading) -> np.ndarray:
-    """Quaternions (..., 4) of rotations by ``heading`` (rad) about the vertical."""
-    h = np.asarray(heading, dtype=np.float64) / 2
-    return np.stack((np.cos(h), np.zeros_like(h), np.zeros_like(h), np.sin(h)), axis=-1)
 
 
 def track_color(shown: str) -> RGB:
@@ -283,7 +259,7 @@ class SceneView:
         xyh = np.where(present[:, None], now, 0.0)
         agents = self.handles["agents"]
         agents.batched_positions = np.stack((xyh[:, 0], xyh[:, 1], np.full(len(xyh), 0.7)), -1)
-        agents.batched_wxyzs = _wxyz(xyh[:, 2])
+        agents.batched_wxyzs = heading_wxyz(xyh[:, 2])
         agents.batched_scales = self.sizes * present[:, None]  # an absent agent: no size
         ego_color = track_color(s.shown)
         if ego_color != self._ego_color:  # the ego's box in the shown track's colour
@@ -397,7 +373,7 @@ class SceneView:
         ghost.color = track_color(other_name)
         ghost.visible = bool(steps.size) and self.visible["trajectories"]
         if steps.size:
-            ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), _wxyz(float(h[0]))
+            ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), heading_wxyz(float(h[0]))
 
     def _marks(self, s: Session, positions: dict[str, tuple[float, float, float]]) -> None:
         """Heading chevrons, id labels (ego, worst opponent, selected agent), the ring

@@ -84,7 +84,7 @@ def test_overlap_is_red_where_the_zones_overlap(bundled, tmp_path):
 
 def test_frame_renderer_draws_the_palette_and_the_title(bundled):
     ev = bundled.evaluation
-    title, subtitle = describe(ev, "original")
+    title, subtitle = describe(ev, "original track")
     assert "intersection_yield" in title and "ego ego" in title
     assert tv.decision.decision(ev).sentence() in subtitle
     r = FrameRenderer(ev, clip_times(ev.t, 6.0, 7.0, 10), (640, 360), title=title)
@@ -129,6 +129,10 @@ def test_cancel_leaves_nothing(bundled, tmp_path):
         (["--out", "/proc/a.mp4"], "cannot write in /proc"),
         (["--out", "{d}/a.mp4", "--track", "best"], "--track best: not one of"),
         (["--out", "{d}/a.gif", "--fps", "55"], "a GIF plays at most 50"),
+        (
+            ["--out", "{d}/a.mp4", "--track", "closed-loop", "--set", "dt=0.3"],
+            "--track closed-loop:",
+        ),
     ],
 )
 def test_bad_input_exits_2_with_one_line_and_no_file(tmp_path, capsys, extra, message):
@@ -164,7 +168,7 @@ def test_cli_names_the_changed_parameters(tmp_path):
     assert (stream["width"], stream["height"]) == (640, 360) and len(frames) == 3
     sc = tv.load_scenario(BUNDLED)
     ev = tv.evaluate(sc, ttc_th=2.0)
-    assert "ttc_th 1.5 → 2" in describe(ev, "original", sc.params)[1]
+    assert "ttc_th 1.5 → 2" in describe(ev, "original track", sc.params)[1]
 
 
 def test_optimized_track_has_the_recorded_one_as_ghost():
@@ -172,6 +176,18 @@ def test_optimized_track_has_the_recorded_one_as_ghost():
     clip = track_clip(sc, "optimized", optimize=lambda s: tv.optimize(s, iterations=3, seed=1))
     assert "optimized track" in clip.title and clip.ghost.id == sc.ego
     assert clip.evaluation.scenario.agent(sc.ego) is not sc.agent(sc.ego)
+
+
+def test_closed_loop_track_is_the_executed_one(tmp_path):
+    sc = tv.load_scenario(BUNDLED)
+    run = tv.replay(sc, tick=2.0)  # a plan every 2 s: a short loop
+    clip = track_clip(sc, "closed-loop", closed_loop=lambda s: run)
+    assert "closed-loop track (cv prediction, a plan every 2 s)" in clip.title
+    ego = clip.evaluation.scenario.agent(sc.ego)
+    np.testing.assert_array_equal(ego.x, run.executed.x)
+    assert clip.ghost is sc.agent(sc.ego)
+    out = write(clip, tmp_path / "c.mp4", t_to=1.0, size=(640, 360))
+    assert len(decode(out)[0]) == 11
 
 
 READERS = {
@@ -183,23 +199,28 @@ READERS = {
 }
 
 
+def _one_second_of_each_format(path, tmp_path) -> None:
+    """MP4, GIF and HTML of the first second of ``path``'s ego track."""
+    sc = tv.load_scenario(path)
+    t0 = float(sc.agent(sc.ego).t[0])
+    for suffix in (".mp4", ".gif", ".html"):
+        out = tmp_path / f"a{suffix}"
+        argv = ["export", str(path), "--out", str(out), "--to", f"{t0 + 1:.3f}"]
+        assert main(argv + ["--size", "640x360"]) == 0, suffix
+    frames, _ = decode(tmp_path / "a.mp4")
+    assert len(frames) == 11 and frames[0].shape == (360, 640, 3)
+    with Image.open(tmp_path / "a.gif") as g:
+        assert g.n_frames == 11
+    assert "__VISER_EMBED_DATA__" in (tmp_path / "a.html").read_text()
+
+
 @pytest.mark.parametrize("name", ["straight_road.csv", "scenario_straight_road.parquet"])
 def test_every_bundled_format(tmp_path, name):
-    out = tmp_path / "a.mp4"
-    assert main(["export", str(DATA_DIR / "examples" / name), "--out", str(out), "--to", "1"]) == 0
-    frames, _ = decode(out)
-    assert len(frames) == 11
+    _one_second_of_each_format(DATA_DIR / "examples" / name, tmp_path)
 
 
 @pytest.mark.parametrize(
     "name", [pytest.param(k, marks=pytest.mark.shared_data(v, k)) for k, v in READERS.items()]
 )
 def test_every_reference_format(tmp_path, name):
-    path = READERS[name]
-    sc = tv.load_scenario(path)
-    t0 = float(sc.agent(sc.ego).t[0])
-    out = tmp_path / "a.mp4"
-    argv = ["export", str(path), "--out", str(out), "--to", f"{t0 + 1:.3f}", "--size", "640x360"]
-    assert main(argv) == 0
-    frames, _ = decode(out)
-    assert len(frames) == 11 and frames[0].shape == (360, 640, 3)
+    _one_second_of_each_format(READERS[name], tmp_path)

@@ -704,7 +704,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
         sc = load_with_overrides(args, keep=own)
         for i, other in enumerate(args.against or ()):
             sc.agent(other, f"--against[{i}]")
-        ex.clip_times(sc.agent(sc.ego).t, args.t_from, args.t_to, args.fps)
+        if args.track == "original":  # the others' tracks are known only once computed
+            ex.clip_times(sc.agent(sc.ego).t, args.t_from, args.t_to, args.fps)
         swarm = lambda s: _run_swarm(s, seed=args.seed)  # noqa: E731
         clip = ex.track_clip(sc, args.track, args.against, swarm, base_params=own[0])
         with still_working(f"writing {args.out}"):

@@ -70,3 +70,37 @@ def int_ticks(lo: float, hi: float, count: int = 7) -> tuple[tuple[float, ...], 
     ticks = tuple(sorted(kept))
     names = tuple("0" if v == 0 else (f"{v:g} m²" if v > 0 else f"{v:g} m") for v in ticks)
     return ticks, tuple(n.replace("-", "−") for n in names)
+
+
+UNIT_BOX = (
+    np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]),
+    np.array(
+        [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+         [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+    ),
+)  # fmt: skip
+"""A unit cube's vertices (8, 3) and triangles (12, 3): an agent's box, scaled."""
+
+
+def heading_wxyz(heading) -> np.ndarray:
+    """Quaternions (..., 4) of rotations by ``heading`` (rad) about the vertical."""
+    h = np.asarray(heading, dtype=np.float64) / 2
+    return np.stack((np.cos(h), np.zeros_like(h), np.zeros_like(h), np.sin(h)), axis=-1)
+
+
+def linear_rgb(srgb: np.ndarray) -> np.ndarray:
+    """sRGB colours (..., 3) 0-255 as the linear values viser's per-instance colours
+    expect (it hands them to three.js as linear, which washes sRGB values out)."""
+    c = np.asarray(srgb, float) / 255.0
+    lin = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return np.round(255 * lin).astype(np.uint8)
+
+
+def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
+    """Polylines (K_i, 2) -> line segments (N, 2, 3) at height z (one degenerate
+    segment at the origin when there is none: viser needs at least one)."""
+    parts = [np.stack((s[:-1], s[1:]), axis=1) for s in strips if len(s) > 1]
+    if not parts:
+        return np.zeros((1, 2, 3))
+    seg = np.concatenate(parts)
+    return np.concatenate((seg, np.full(seg.shape[:2] + (1,), z)), axis=-1)

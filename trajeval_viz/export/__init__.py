@@ -27,7 +27,7 @@ import numpy as np
 
 from ..palette import EGO, OPTIMIZED, RGB
 
-FORMATS = (".mp4", ".gif")
+FORMATS = (".mp4", ".gif", ".html")
 TRACKS = ("original", "optimized", "closed-loop")
 MAX_FPS = 60.0
 MIN_SIZE = (320, 180)  # px: below it the labels and the strip cannot be read
@@ -61,8 +61,9 @@ class Clip:
     box: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def describe(ev, track: str, base_params=None) -> tuple[str, str]:
-    """The title band of a clip of ``ev``: 'scenario · ego ID · TRACK track', and
+def describe(ev, shown: str, base_params=None) -> tuple[str, str]:
+    """The title band of a clip of ``ev``: 'scenario · ego ID · SHOWN' (SHOWN: which
+    track, e.g. 'original track'), and
     two lines: the parameters changed from ``base_params`` (default: the
     scenario's), and the decision sentence."""
     from ..decision import decision
@@ -76,7 +77,7 @@ def describe(ev, track: str, base_params=None) -> tuple[str, str]:
     )
     p = ev.params
     used = f"method {p.method}, TTC {p.ttc_th:g} s, d_safe {p.d_safe:g} m"
-    title = f"{ev.scenario.name} · ego {ev.ego} · {track} track"
+    title = f"{ev.scenario.name} · ego {ev.ego} · {shown}"
     return title, f"{changed} ({used})\n{decision(ev).sentence()}"
 
 
@@ -256,11 +257,14 @@ def track_clip(
     others: list[str] | None = None,
     optimize: Callable | None = None,
     base_params=None,
+    closed_loop: Callable | None = None,
 ) -> Clip:
     """The clip of ``sc``'s ego driving ``track``, against ``others`` (default: every
-    agent): ``original`` (as recorded) or ``optimized`` (``optimize(sc)``'s result,
-    default :func:`trajeval_viz.optimize` with its default settings; the recorded
-    track drawn as the ghost). The title names the parameters that differ from
+    agent): ``original`` (as recorded), ``optimized`` (``optimize(sc)``'s result,
+    default :func:`trajeval_viz.optimize` with its default settings) or
+    ``closed-loop`` (the track ``closed_loop(sc)`` executed, default
+    :func:`trajeval_viz.replay` with its defaults). The recorded track is the ghost
+    of the other two. The title names the parameters that differ from
     ``base_params`` (default: ``sc``'s)."""
     from ..evaluation import evaluate
 
@@ -268,13 +272,20 @@ def track_clip(
         raise ExportError(f"--track {track}: not one of {', '.join(TRACKS)}")
     if track == "original":
         ev = evaluate(sc, others=others)
-        return Clip(ev, *describe(ev, track, base_params))
+        return Clip(ev, *describe(ev, "original track", base_params))
     if track == "optimized":
         if optimize is None:
             from ..optimization import optimize
-        ev = evaluate(optimize(sc).scenario, others=others)
-        title, subtitle = describe(ev, track, base_params)
-        return Clip(ev, title, subtitle, OPTIMIZED, ghost=sc.agent(sc.ego), ghost_color=EGO)
-    raise ExportError(
-        "--track closed-loop: not available in this version (trajeval_viz.replay is missing)"
-    )
+        shown, name = optimize(sc).scenario, "optimized track"
+    else:
+        if closed_loop is None:
+            from ..closed_loop import replay as closed_loop
+        try:
+            run = closed_loop(sc)
+        except ValueError as err:
+            raise ExportError(f"--track closed-loop: {err}") from None
+        shown = sc.with_ego_track(run.executed)
+        name = f"closed-loop track ({run.prediction} prediction, a plan every {run.tick:g} s)"
+    ev = evaluate(shown, others=others)
+    title, subtitle = describe(ev, name, base_params)
+    return Clip(ev, title, subtitle, OPTIMIZED, ghost=sc.agent(sc.ego), ghost_color=EGO)

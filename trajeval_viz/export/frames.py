@@ -135,7 +135,74 @@ def _flat(strip: np.ndarray) -> list[float]:
     return np.asarray(strip, float).ravel().tolist()
 
 
-class FrameRenderer:
+class ClipData:
+    """What a clip shows at each of its frame times ``times`` (s), whatever draws it:
+    the nearest evaluation step of each frame, every agent's pose at each step,
+    the colours, the worst opponent, where any zone overlaps the ego's, and the
+    strip's Int(t) series (the most critical opponents within the clip)."""
+
+    def __init__(
+        self,
+        ev: Evaluation,
+        times: np.ndarray,
+        *,
+        ghost: Agent | None = None,
+        ghost_color: RGB = EGO,
+        ego_color: RGB = EGO,
+    ):
+        self.ev, self.times = ev, np.asarray(times, float)
+        self.ego_color, self.ghost, self.ghost_color = ego_color, ghost, ghost_color
+        self.colors = opponent_colors(ev.scenario, ev.ego)
+        self.worst = ev.worst.other if ev.worst is not None else None
+        self.others = [self.worst] if self.worst else []  # framed beside the ego
+        steps = np.clip(np.searchsorted(ev.t, self.times - 1e-9), 0, ev.t.size - 1)
+        before = np.maximum(steps - 1, 0)
+        nearer = np.abs(ev.t[before] - self.times) < np.abs(ev.t[steps] - self.times)
+        self.steps = np.where(nearer, before, steps)  # each frame's nearest step
+        self.agents = list(ev.scenario.agents)
+        pose = np.full((len(self.agents), ev.t.size, 3), np.nan)
+        for j, a in enumerate(self.agents):
+            steps, x, y, h, _ = align(a, ev.t)
+            pose[j, steps] = np.stack((x, y, h), -1)
+        self.pose = pose  # (agents, steps, 3): x, y (m), heading (rad); NaN where absent
+        self.size = np.array([(a.length, a.width) for a in self.agents])
+        self.agent_colors = [self._color(a) for a in self.agents]
+        self.overlap_any = np.zeros(ev.t.size, bool)
+        for p in ev.pairs:
+            self.overlap_any[p.steps[p.overlap]] = True
+        self.series = self._strip_series()
+
+    def _color(self, a: Agent) -> RGB:
+        if a.id == self.ev.ego:
+            return self.ego_color
+        if a.type == CANDIDATE_TYPE:
+            return CANDIDATE
+        return self.colors.get(a.id, OPPONENTS[0])
+
+    def _strip_series(self) -> list[tuple[str, RGB, np.ndarray, np.ndarray]]:
+        """(id, colour, t, Int) of the most critical opponents within the clip."""
+        t0, t1 = self.times[0], self.times[-1]
+        ranked = sorted(
+            (p for p in self.ev.pairs if p.max_int is not None), key=lambda p: -p.max_int
+        )
+        out = []
+        for p in ranked[:MAX_SERIES]:
+            inside = (p.t >= t0 - 1e-9) & (p.t <= t1 + 1e-9)
+            if inside.any():
+                out.append((p.other, self.colors.get(p.other, OPPONENTS[0]), p.t, p.int))
+        return out
+
+    def int_range(self) -> tuple[float, float]:
+        """The strip's Int axis (lo, hi): the series within the clip, at least -1..1,
+        with room."""
+        t0, t1 = float(self.times[0]) - 1e-9, float(self.times[-1]) + 1e-9
+        values = [v[(t >= t0) & (t <= t1)] for _, _, t, v in self.series]
+        lo = min([-1.0] + [float(np.nanmin(v)) for v in values if v.size]) * 1.15
+        hi = max([1.0] + [float(np.nanmax(v)) for v in values if v.size]) * 1.15
+        return lo, hi
+
+
+class FrameRenderer(ClipData):
     """Frames (H, W, 3) uint8 of ``ev`` for the clip times ``times`` (s).
 
     ``title`` and ``subtitle``: the title band's two lines; ``ghost``: the ego track
@@ -157,15 +224,11 @@ class FrameRenderer:
         ego_color: RGB = EGO,
         box: tuple[np.ndarray, np.ndarray] | None = None,
     ):
-        self.ev, self.times = ev, np.asarray(times, float)
+        super().__init__(ev, times, ghost=ghost, ghost_color=ghost_color, ego_color=ego_color)
         self.layout = lay = Layout(*size)
-        self.ego_color, self.ghost, self.ghost_color = ego_color, ghost, ghost_color
-        sc = ev.scenario
-        self.colors = opponent_colors(sc, ev.ego)
-        self.worst = ev.worst.other if ev.worst is not None else None
         x0, y0, x1, y1 = lay.scene
         if box is None:
-            box = action_box(ev, self.times, [self.worst] if self.worst else [])
+            box = action_box(ev, self.times, self.others)
         self.view = View(*box, (x1 - x0) * SUPER, (y1 - y0) * SUPER)
         u = lay.unit
         self.fonts = {
@@ -173,13 +236,8 @@ class FrameRenderer:
             "text": font(round(TEXT_PX * u)),
             "small": font(round(SMALL_PX * u)),
         }
-        self.steps = np.clip(np.searchsorted(ev.t, self.times - 1e-9), 0, ev.t.size - 1)
-        nearer = np.abs(ev.t[np.maximum(self.steps - 1, 0)] - self.times) < np.abs(
-            ev.t[self.steps] - self.times
-        )
-        self.steps = np.where(nearer, self.steps - 1, self.steps)  # the nearest step
-        self._poses()
-        self._zones()
+        self.ego_outline = self.view.px(outlines(ev.ego_zone))  # every step's, in one batch
+        self.pair_outline = [self.view.px(outlines(p.other_zone)) for p in ev.pairs]
         self.scene_bg = self._scene_background()  # at SUPER times the size
         self.base = self._frame_background(title, subtitle)  # all that never moves, at size
         self.base.paste(self.scene_bg.reduce(SUPER), lay.scene[:2])
@@ -187,35 +245,7 @@ class FrameRenderer:
         self.time_box = (int(lay.width * 0.75), 0, lay.width, int(36 * u))
         self.dirty: list[tuple[int, int, int, int]] = []  # what the last frame drew on
 
-    # --- what is computed once -------------------------------------------
-
-    def _poses(self) -> None:
-        """Each agent's pose (x, y, heading) at each evaluation step, NaN where absent."""
-        ev, sc = self.ev, self.ev.scenario
-        self.agents = [a for a in sc.agents]
-        pose = np.full((len(self.agents), ev.t.size, 3), np.nan)
-        for j, a in enumerate(self.agents):
-            steps, x, y, h, _ = align(a, ev.t)
-            pose[j, steps] = np.stack((x, y, h), -1)
-        self.pose = pose
-        self.size = np.array([(a.length, a.width) for a in self.agents])
-        self.agent_colors = [self._color(a) for a in self.agents]
-
-    def _color(self, a: Agent) -> RGB:
-        if a.id == self.ev.ego:
-            return self.ego_color
-        if a.type == CANDIDATE_TYPE:
-            return CANDIDATE
-        return self.colors.get(a.id, OPPONENTS[0])
-
-    def _zones(self) -> None:
-        """Outlines (pixels) of every zone at every step, computed in one batch each."""
-        ev, view = self.ev, self.view
-        self.ego_outline = view.px(outlines(ev.ego_zone))
-        self.pair_outline = [view.px(outlines(p.other_zone)) for p in ev.pairs]
-        self.overlap_any = np.zeros(ev.t.size, bool)
-        for p in ev.pairs:
-            self.overlap_any[p.steps[p.overlap]] = True
+    # --- what is drawn once ----------------------------------------------
 
     def _scene_background(self) -> Image.Image:
         view, sc = self.view, self.ev.scenario
@@ -264,30 +294,14 @@ class FrameRenderer:
 
     # --- the Int(t) strip ------------------------------------------------------
 
-    def _strip_series(self) -> list[tuple[str, RGB, np.ndarray, np.ndarray]]:
-        """(id, colour, t, Int) of the most critical opponents within the clip."""
-        t0, t1 = self.times[0], self.times[-1]
-        ranked = sorted(
-            (p for p in self.ev.pairs if p.max_int is not None), key=lambda p: -p.max_int
-        )
-        out = []
-        for p in ranked[:MAX_SERIES]:
-            inside = (p.t >= t0 - 1e-9) & (p.t <= t1 + 1e-9)
-            if inside.any():
-                out.append((p.other, self.colors.get(p.other, OPPONENTS[0]), p.t, p.int))
-        return out
-
     def _strip_background(self, d: ImageDraw.ImageDraw) -> None:
         lay, u = self.layout, self.layout.unit
         x0, y0, x1, y1 = lay.strip
         d.line([0, y0, lay.width, y0], fill=GRID_MAJOR, width=1)
         self.plot = (x0 + int(80 * u), y0 + int(30 * u), x1 - int(20 * u), y1 - int(26 * u))
         px0, py0, px1, py1 = self.plot
-        series = self._strip_series()
-        t0, t1 = float(self.times[0]) - 1e-9, float(self.times[-1]) + 1e-9
-        values = [v[(t >= t0) & (t <= t1)] for _, _, t, v in series]  # within the clip
-        lo = min([-1.0] + [float(np.nanmin(v)) for v in values]) * 1.15
-        hi = max([1.0] + [float(np.nanmax(v)) for v in values]) * 1.15
+        series = self.series
+        lo, hi = self.int_range()
         self.y_range = (float(np.arcsinh(lo / ASINH)), float(np.arcsinh(hi / ASINH)))
         ticks, names = int_ticks(lo, hi, count=max(int((py1 - py0) / (22 * u)), 2))
         for v, name in zip(ticks, names, strict=True):
@@ -309,7 +323,6 @@ class FrameRenderer:
                 if keep.size > 1:
                     pts = np.stack((self._x(t[keep]), self._y(v[keep])), -1)
                     d.line(_flat(pts), fill=color, width=width)
-        self.series = series
         self._write(
             d, (px0, y0 + int(6 * u)), "Int(t): overlap A (m²) up, gap −D (m) down", "small", MUTED
         )
