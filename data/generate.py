@@ -137,11 +137,17 @@ def _intersection_ego(path: ReferencePath) -> tuple[np.ndarray, dict, float]:
     return t, ego, float(x[k] - V_OPP * (t_conflict + 2.5))
 
 
+YIELD_HORIZON = 30.0  # s: intersection_yield's planning horizon
+
+
 def intersection_yield() -> dict:
     """The paper's safety case: the ego turns left at an unsignalized intersection
     across the path of a human-driven opponent coming straight from the west."""
     path = left_turn_path()
-    t, ego, x0 = _intersection_ego(path)
+    _, ego, x0 = _intersection_ego(path)
+    # the opponent drives on for the whole planning horizon: a plan is judged
+    # only while some opponent has data (optimization/problem.py, data_horizon)
+    t = np.arange(0.0, YIELD_HORIZON + 1e-9, DT)
     opp = _track(
         "opponent",
         t,
@@ -161,7 +167,7 @@ def intersection_yield() -> dict:
         "params": {
             "ttc_th": 1.5,
             "d_safe": 0.5,
-            "horizon": 30.0,
+            "horizon": YIELD_HORIZON,
             "v_max": 8.0,
             "a_min": -3.0,
             "a_max": 2.0,

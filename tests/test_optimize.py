@@ -54,6 +54,8 @@ def test_ego_yields_and_stays_safe_and_comfortable(result):
         "reached_goal",
         "improved",
         "evaluations",
+        "horizon",
+        "horizon_clipped",
         "wall_time_s",
         "seed",
         "particles",

@@ -360,7 +360,9 @@ def replay(
         sc_k = dataclasses.replace(
             sc, agents=(me, *predictions.values()), params=plan_params.updated(horizon=horizon)
         )
-        problem = PlanningProblem(sc_k, start=state)
+        # the loop's own horizon: its opponents are predictions made for this grid
+        # (the log's, under "log", may end sooner: the loop stops planning there)
+        problem = PlanningProblem(sc_k, start=state, clip=False)
         if state is None and problem.goal < MIN_PATH:
             raise ScenarioError(
                 sc.source,

@@ -176,16 +176,34 @@ class OptimizationResult:
         """Whether the comfort penalties make more than half of the plan's Q."""
         return self.penalty_share > 0.5
 
+    def horizon_note(self) -> str | None:
+        """A sentence when the plan's horizon was cut to the opponents' data
+        (:func:`~.problem.data_horizon`), else None."""
+        pb = self.problem
+        if not pb.clipped:
+            return None
+        return (
+            f"The plan ends at t = {pb.ego.t[0] + pb.horizon:.2f} s, where the opponents' data "
+            f"end: params.horizon {pb.params.horizon:g} s was cut to {pb.horizon:g} s (beyond "
+            "it nothing would judge the plan's safety)."
+        )
+
     def goal_warning(self) -> str | None:
         """A sentence for the user when the goal is not reached within the horizon."""
         if self.reached_goal:
             return None
-        p = self.problem.params
+        pb = self.problem
+        advice = (
+            f"The horizon was cut from params.horizon {pb.params.horizon:g} s to the opponents' "
+            "data, so a longer one cannot be judged."
+            if pb.clipped
+            else "Raise params.horizon."
+        )
         return (
-            f"the optimized track does not reach the goal within the {p.horizon:g} s horizon: "
-            f"{self.shortfall:.1f} m of the {self.problem.goal:.1f} m path remain. The swarm "
+            f"the optimized track does not reach the goal within the {pb.horizon:g} s horizon: "
+            f"{self.shortfall:.1f} m of the {pb.goal:.1f} m path remain. The swarm "
             f"counted T_global = horizon + remaining / v_max; 'after' shows the track's own "
-            f"{self.after.t_global:g} s. Raise params.horizon."
+            f"{self.after.t_global:g} s. {advice}"
         )
 
     def describe(self) -> str:
@@ -229,6 +247,8 @@ class OptimizationResult:
         )
         if self.certificate:
             lines.append(self.certificate.sentence())
+        if self.problem.clipped:
+            lines.append(self.horizon_note())
         return " ".join(lines)
 
     def best_track(self, iteration: int) -> Agent:
@@ -245,6 +265,8 @@ class OptimizationResult:
             "after": summary(self.after),
             "stop_duration": self.stop_duration,
             "reached_goal": self.reached_goal,
+            "horizon": self.problem.horizon,
+            "horizon_clipped": self.problem.clipped,
             "improved": self.improved,
             "evaluations": self.evaluations,
             "wall_time_s": self.wall_time_s,

@@ -125,11 +125,33 @@ def reference_path(scenario: Scenario) -> ReferencePath:
         raise ScenarioError(scenario.source, "path", why) from None
 
 
+def data_horizon(scenario: Scenario, params: Params) -> float:
+    """The planning horizon (s) a plan may have: ``params.horizon``, cut to the
+    last grid step at which any opponent it is judged against (one with data on
+    the grid) still has data, and at least ``2 dt`` (three steps, for the jerk).
+    A plan beyond that time would be judged against nobody: its safety there
+    would be unknown, not good. Without such opponents: ``params.horizon``."""
+    ego = scenario.agent(scenario.ego)
+    grid = np.arange(0.0, params.horizon + 1e-9, params.dt)
+    last = -1
+    for other in scenario.agents:
+        if other.id != ego.id and other.type != CANDIDATE:
+            steps = align(other, grid + ego.t[0])[0]
+            last = max(last, int(steps[-1]) if steps.size else -1)
+    if last < 0 or last == grid.size - 1:
+        return params.horizon
+    return float(max(grid[last], 2 * params.dt))
+
+
 class PlanningProblem:
     """Everything fixed while the swarm searches: grid, path, opponents, parameters.
 
     The plan starts at the ego track's first sample (projected on the path), or
-    at ``start`` when given; its clock starts at the ego track's first time."""
+    at ``start`` when given; its clock starts at the ego track's first time. It
+    spans ``horizon`` (s): ``params.horizon``, cut by :func:`data_horizon` to
+    the opponents' data (``clipped`` says whether it was); ``clip=False`` keeps
+    ``params.horizon`` (a caller whose opponents are predictions it makes for
+    the whole grid)."""
 
     def __init__(
         self,
@@ -137,9 +159,12 @@ class PlanningProblem:
         params: Params | None = None,
         knot_dt: float = KNOT_DT,
         start: Start | None = None,
+        clip: bool = True,
     ):
         self.scenario = scenario
         self.params = p = params or scenario.params
+        self.horizon = data_horizon(scenario, p) if clip else p.horizon
+        self.clipped = self.horizon < p.horizon
         ego = scenario.agent(scenario.ego)
         self.ego = ego
         if start is None:
@@ -152,7 +177,7 @@ class PlanningProblem:
         self.goal = self.path.length - s0
         self.s0 = s0
         self.profile = SpeedProfile.build(
-            p.horizon, p.dt, knot_dt, v0, np.clip(a0, p.a_min, p.a_max)
+            self.horizon, p.dt, knot_dt, v0, np.clip(a0, p.a_min, p.a_max)
         )
         self.t = self.profile.t
         self._jerks = GridJerks(self.t)
