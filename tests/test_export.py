@@ -4,6 +4,9 @@ that what is red in the frame is where the zones overlap."""
 
 from __future__ import annotations
 
+import csv
+from pathlib import Path
+
 import av
 import numpy as np
 import pytest
@@ -224,3 +227,41 @@ def test_every_bundled_format(tmp_path, name):
 )
 def test_every_reference_format(tmp_path, name):
     _one_second_of_each_format(READERS[name], tmp_path)
+
+
+def _results(tmp_path) -> Path:
+    """A batch results file of two bundled scenarios (three pairs)."""
+
+    from trajeval_viz.batch import COLUMNS, evaluate_file
+
+    rows = [r for name in ("intersection_yield", "straight_road") for r in
+            evaluate_file(str(DATA_DIR / f"{name}.json"))]  # fmt: skip
+    path = tmp_path / "results.csv"
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    return path
+
+
+@pytest.mark.parametrize("cluster", [False, True])
+def test_top_export_writes_one_clip_per_listed_interaction(tmp_path, capsys, cluster):
+    results, clips = _results(tmp_path), tmp_path / "clips"
+    clips.mkdir()
+    argv = ["top", str(results), "-n", "2", "--export", str(clips), "--window", "0.5"]
+    if cluster:
+        from dask.distributed import LocalCluster
+
+        with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as c:
+            assert main(argv + ["--scheduler", c.scheduler_address]) == 0
+    else:
+        assert main(argv) == 0
+    names = sorted(p.name for p in clips.iterdir())
+    assert names == [
+        "01_straight_road_ego-ego_vs-overtaker_t9.0s.mp4",
+        "02_straight_road_ego-ego_vs-leader_t12.0s.mp4",
+    ]
+    frames, _ = decode(clips / names[0])
+    assert len(frames) == 11  # 8.5 .. 9.5 s at 10 fps
+    assert main(argv) == 2  # the clips exist: refused without --force
+    assert "pass --force" in capsys.readouterr().err

@@ -351,6 +351,21 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"column to rank by, largest first: {', '.join(NUMERIC)} (default max_int)",
     )
     tp.add_argument("-n", type=int, default=20, help="how many (default 20)")
+    tp.add_argument(
+        "--export",
+        metavar="DIR",
+        help="also write one MP4 per listed interaction into this folder, centred on its "
+        "worst moment (names: rank, scenario, ego, opponent, time; default: none)",
+    )
+    tp.add_argument(
+        "--window", type=float, default=3.0, help="s before and after the worst moment (default 3)"
+    )
+    tp.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="write the clips on this Dask cluster (its workers must see DIR; default: here)",
+    )
+    tp.add_argument("--force", action="store_true", help="overwrite clips in DIR (default: refuse)")
     tp.set_defaults(run=_cmd_top)
     return parser
 
@@ -859,7 +874,32 @@ def _cmd_top(args: argparse.Namespace) -> int:
         )
     if not rows:
         print("(no rows)")
-    return 0
+    return _export_top(args, rows) if args.export else 0
+
+
+def _export_top(args: argparse.Namespace, rows: list[dict[str, Any]]) -> int:
+    """top --export: the clips, here or on --scheduler's workers; 1 if any failed."""
+    from .batch import BatchError, connect
+    from .export import ExportError
+    from .export.bulk import export_rows
+
+    try:
+        client = connect(args.scheduler) if args.scheduler else None
+    except BatchError as err:
+        raise CliError(str(err)) from None
+    try:
+        with still_working(f"writing {len(rows)} clips into {args.export}"):
+            done = export_rows(
+                rows, args.export, window=args.window, client=client, overwrite=args.force
+            )
+    except ExportError as err:
+        raise CliError(str(err)) from None
+    finally:
+        if client is not None:
+            client.close()
+    for path, why in done:
+        print(f"{'wrote' if why is None else 'FAILED'} {path}" + (f": {why}" if why else ""))
+    return 1 if any(why for _, why in done) else 0
 
 
 def write_csv_rows(ev, stream) -> None:
