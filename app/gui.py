@@ -23,6 +23,7 @@ import viser
 import trajeval_viz as tv
 
 from . import camera
+from .panels.closed_loop import ClosedLoopPanel
 from .panels.compare import ComparePanel
 from .panels.files import FilesPanel
 from .panels.live import LivePanel
@@ -93,6 +94,8 @@ class DebuggerApp:
             self.params = ParametersPanel(self)
         with tabs.add_tab("Optimize", icon="route"):
             self.optimize = OptimizePanel(self)
+        with tabs.add_tab("Closed loop", icon="repeat"):
+            self.closed_loop = ClosedLoopPanel(self)
         with tabs.add_tab("Files", icon="file"):
             self.files = FilesPanel(self)
         self.panels = (
@@ -102,6 +105,7 @@ class DebuggerApp:
             self.params,
             self.live,
             self.optimize,
+            self.closed_loop,
             self.files,
         )
         self.reload(frame=False)
@@ -216,6 +220,7 @@ class DebuggerApp:
         self.scene.update(self.s)
         self.readout.refresh_time()
         self.compare.move_cursor()
+        self.closed_loop.refresh_time()
         if self.readout.following:
             x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
             if x is not None:
@@ -227,6 +232,7 @@ class DebuggerApp:
         is shared, so the last client to connect sets it) and frame the action."""
         self.readout.fit_height(int(client.camera.image_height or 0))
         self.live.fit_height(int(client.camera.image_height or 0))
+        self.closed_loop.fit_height(int(client.camera.image_height or 0))
         self.frame_action(client)
 
     def frame_action(

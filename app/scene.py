@@ -37,15 +37,18 @@ from trajeval_viz.palette import (
 )
 
 from .fmt import short_id
+from .replays import is_closed_loop, tick_at, tick_strips
 from .session import OPTIMIZED as SHOWN_OPTIMIZED
 from .session import ORIGINAL, Session
 
 FIRST_OVERLAP: RGB = (236, 72, 153)  # pink: the ego's footprint at its first overlap
 WORST_RING: RGB = (17, 24, 39)  # the ring around the worst opponent
 Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.06, 0.1, 0.14, 1.5
-LAYERS = ("map", "trajectories", "zones", "ghosts", "polygons", "gaps", "labels")
+LAYERS = ("map", "trajectories", "closed_loop", "zones", "ghosts", "polygons", "gaps", "labels")
 NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy scene has dozens)
 GHOST_TINT = 0.55  # the track not shown, and future zones: lighter
+PREDICTION_ERROR: RGB = (55, 65, 81)  # the closed loop's predicted-to-real segments
+Z_PLAN = 0.08
 
 
 LABEL_PRIORITY = (  # the first keeps its place when two labels collide
@@ -74,7 +77,10 @@ def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
 
 
 def track_color(shown: str) -> RGB:
-    """The colour of an ego track: original blue, optimized purple, a candidate grey."""
+    """The colour of an ego track: original and closed loops blue (the ego drives
+    them), optimized purple, a candidate grey."""
+    if is_closed_loop(shown):
+        return EGO
     return {ORIGINAL: EGO, SHOWN_OPTIMIZED: OPTIMIZED}.get(shown, CANDIDATE)
 
 
@@ -102,6 +108,7 @@ class SceneView:
         self._pose_key: object = None
         self._ego_color: RGB | None = None
         self._pose_cache: dict[str, np.ndarray] = {}
+        self._tick_key: object = None  # the closed-loop tick drawn
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
 
@@ -112,7 +119,7 @@ class SceneView:
         for h in self.handles.values():
             h.remove()
         self.handles.clear()
-        self.selected, self._pose_key, self._ego_color = None, None, EGO
+        self.selected, self._pose_key, self._ego_color, self._tick_key = None, None, EGO, None
         sc = s.scenario
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
         lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
@@ -175,6 +182,11 @@ class SceneView:
         for name in ("shown", "other"):
             self._lines(f"trajectories/{name}", [], 0.03, EGO, 3.0)
         self._lines("trajectories/swarm", [], 0.05, OPTIMIZED, 2.0)
+        self._lines("closed_loop/plan", [], Z_PLAN, EGO, 4.5)
+        for k, color in enumerate(OPPONENTS):
+            self._lines(f"closed_loop/prediction/{k}", [], Z_PLAN, color, 2.0)
+            self._lines(f"closed_loop/real/{k}", [], Z_PLAN / 2, tint(color, GHOST_TINT), 1.5)
+        self._lines("closed_loop/error", [], Z_PLAN, PREDICTION_ERROR, 1.5)
         self._lines("zones/ego", [], Z_ZONE, EGO, 2.5)
         for k, color in enumerate(OPPONENTS):
             self._lines(f"zones/others/{k}", [], Z_ZONE, color, 2.0)
@@ -240,7 +252,13 @@ class SceneView:
         """Every agent's (x, y, heading) on the evaluation's time steps, (T, 3), NaN
         where absent; computed once per shown track, so a time move only indexes."""
         ev = s.evaluation
-        key = (s.shown, id(s.scenario), id(s.optimization), ev.t.tobytes())
+        key = (
+            s.shown,
+            id(s.scenario),
+            id(s.optimization),
+            id(s.replays.get(s.shown)),
+            ev.t.tobytes(),
+        )
         if self._pose_key != key:
             self._pose_key, self._pose_cache = key, {}
             for a in s.shown_scenario().agents:
@@ -275,6 +293,7 @@ class SceneView:
         self.positions = positions
         self._zones(s, k)
         self._tracks(s, t)
+        self._closed_loop(s, t)
         self._marks(s, positions)
         ghosts = []
         if self.visible["ghosts"]:
@@ -356,7 +375,7 @@ class SceneView:
         self.handles["trajectories/shown"].colors = np.array(track_color(s.shown), np.uint8)
         self._set("trajectories/shown", [np.stack((shown.x, shown.y), -1)], 0.03)
         other_name = None
-        if s.optimization is not None:
+        if s.optimization is not None or s.shown in s.replays:  # a closed loop: vs the log
             other_name = ORIGINAL if s.shown != ORIGINAL else SHOWN_OPTIMIZED
         ghost = self.handles["ghost_ego"]
         line = self.handles["trajectories/other"]
@@ -374,6 +393,29 @@ class SceneView:
         ghost.visible = bool(steps.size) and self.visible["trajectories"]
         if steps.size:
             ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), heading_wxyz(float(h[0]))
+
+    def _closed_loop(self, s: Session, t: float) -> None:
+        """The closed loop's tick in force at ``t`` when one is shown: its plan
+        dashed in the ego's colour, each opponent's prediction dashed in its
+        colour and its real future faint, both with footprints every second, and
+        the prediction error between them (see ``replays.tick_strips``)."""
+        replay = s.replays.get(s.shown) if self.visible["closed_loop"] else None
+        tick = tick_at(replay, t) if replay is not None else None
+        key = (id(replay), tick.index if tick else None, id(s.colors))
+        if key == self._tick_key:
+            return
+        self._tick_key = key
+        plan, others, errors = tick_strips(s.scenario, tick) if tick else ([], {}, [])
+        drawn: dict[str, list] = {}
+        for other, (predicted, real) in others.items():
+            k = OPPONENTS.index(s.colors.get(other, OPPONENTS[0]))
+            drawn.setdefault(f"prediction/{k}", []).extend(predicted)
+            drawn.setdefault(f"real/{k}", []).extend(real)
+        self._set("closed_loop/plan", plan, Z_PLAN)
+        for k in range(len(OPPONENTS)):
+            self._set(f"closed_loop/prediction/{k}", drawn.get(f"prediction/{k}", []), Z_PLAN)
+            self._set(f"closed_loop/real/{k}", drawn.get(f"real/{k}", []), Z_PLAN / 2)
+        self._set("closed_loop/error", errors, Z_PLAN)
 
     def _marks(self, s: Session, positions: dict[str, tuple[float, float, float]]) -> None:
         """Heading chevrons, id labels (ego, worst opponent, selected agent), the ring

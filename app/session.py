@@ -54,6 +54,7 @@ class Session:
     decision: Decision | None = None  # of the evaluation
     run_note: str = ""  # how the shown optimization came about ("auto · warm start", ...)
     archive: Archive = field(default_factory=Archive)  # every run's plans, to warm the next
+    replays: dict[str, tv.Replay] = field(default_factory=dict)  # closed loops, by track name
     lock: threading.RLock = field(default_factory=threading.RLock, repr=False)
     _noise_key: tuple = field(default=(), repr=False)
 
@@ -100,7 +101,7 @@ class Session:
         with self.lock:
             self.ego, self.opponents = ego, None
             self.optimization, self.shown, self.time_index = None, ORIGINAL, 0
-            self.archive = Archive()
+            self.archive, self.replays = Archive(), {}
             self.recompute()
 
     def set_optimization(self, opt: tv.OptimizationResult | None, note: str = "") -> None:
@@ -110,6 +111,16 @@ class Session:
             self.optimization, self.run_note = opt, note
             self.shown = OPTIMIZED if opt is not None else ORIGINAL
             self.recompute()
+
+    def add_replay(self, name: str, replay: tv.Replay) -> None:
+        """A finished closed-loop replay, shown at once as the track ``name``
+        (replacing one of that name); the time stays where it was."""
+        with self.lock:
+            at = self.time
+            self.replays[name] = replay
+            self.shown = name
+            ev = self.recompute()
+            self.time_index = int(np.argmin(np.abs(ev.t - at)))
 
     def changed_params(self, since: tv.Params | None = None) -> dict[str, tuple[Any, Any]]:
         """The parameters now in effect that differ from ``since`` (default: the
@@ -121,21 +132,34 @@ class Session:
         opt = self.optimization
         return {} if opt is None else self.changed_params(opt.problem.params)
 
+    def stale_replay(self, name: str) -> dict[str, tuple[Any, Any]]:
+        """What changed since the closed loop ``name`` was replayed ({} if nothing)."""
+        return self.changed_params(self.replays[name].scenario.params)
+
     def track_names(self) -> list[str]:
-        """The tracks the ego can be shown driving: original, optimized, candidates."""
+        """The tracks the ego can be shown driving: original, optimized, closed
+        loops, candidates."""
         names = [ORIGINAL] + ([OPTIMIZED] if self.optimization is not None else [])
-        return names + [
-            a.id for a in self.scenario.agents if a.type == CANDIDATE and a.id != self.ego
-        ]
+        return (
+            names
+            + list(self.replays)
+            + [a.id for a in self.scenario.agents if a.type == CANDIDATE and a.id != self.ego]
+        )
 
     def shown_scenario(self) -> Scenario:
         """The scenario with the shown track as the ego's."""
         if self.shown == OPTIMIZED and self.optimization is not None:
             return self.optimization.scenario
+        if self.shown in self.replays:
+            return self.replay_scenario(self.shown)
         if self.shown != ORIGINAL:
             cand = self.scenario.agent(self.shown)
             return self.scenario.with_ego_track(replace(cand, id=self.ego))
         return self.scenario
+
+    def replay_scenario(self, name: str) -> Scenario:
+        """The scenario with the closed loop ``name``'s executed track as the ego's."""
+        return replace(self.scenario, ego=self.ego).with_ego_track(self.replays[name].executed)
 
     def recompute(self) -> tv.Evaluation:
         """Evaluate the shown track with the current choices (its own time grid)."""
@@ -187,6 +211,14 @@ class Session:
                 if self.shown == OPTIMIZED
                 else tv.evaluate(
                     self.optimization.scenario, ego=self.ego, others=opponents, **self.changes
+                )
+            )
+        for name in self.replays:
+            out[name] = (
+                self.evaluation
+                if self.shown == name
+                else tv.evaluate(
+                    self.replay_scenario(name), ego=self.ego, others=opponents, **self.changes
                 )
             )
         for a in base.agents:
@@ -263,6 +295,6 @@ class Session:
             self.opponents = data.get("opponents")
             self.changes = dict(changes)
             self.optimization, self.shown = None, ORIGINAL
-            self.archive = Archive()
+            self.archive, self.replays = Archive(), {}
             ev = self.recompute()
             self.time_index = int(np.argmin(np.abs(ev.t - float(data.get("time", 0.0)))))

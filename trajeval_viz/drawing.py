@@ -104,3 +104,24 @@ def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
         return np.zeros((1, 2, 3))
     seg = np.concatenate(parts)
     return np.concatenate((seg, np.full(seg.shape[:2] + (1,), z)), axis=-1)
+
+
+def dashes(xy: Array, on: float, off: float) -> list[Array]:
+    """A polyline (K, 2) (m) cut into dashes: the pieces (each (k, 2), k >= 2)
+    covering arc lengths [j (on + off), j (on + off) + on] for j = 0, 1, ...
+    (``on`` and ``off`` in m, > 0), each following the line's bends."""
+    xy = np.asarray(xy, float)
+    if len(xy) < 2:
+        return []
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    period = on + off
+    starts = np.arange(0.0, s[-1], period)
+    ends = np.minimum(starts + on, s[-1])
+    out = []
+    for a, b in zip(starts, ends, strict=True):
+        if b - a <= 0:
+            continue
+        inside = np.flatnonzero((s > a) & (s < b))
+        at = np.concatenate(([a], s[inside], [b]))
+        out.append(np.stack((np.interp(at, s, xy[:, 0]), np.interp(at, s, xy[:, 1])), -1))
+    return out

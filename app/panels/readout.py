@@ -18,6 +18,7 @@ from ..fmt import id_html, interaction, num, seconds
 from ..scene import track_color
 from ..worker import LatestWins
 from . import Panel
+from .closed_loop import replay_note
 from .style import CSS
 
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
@@ -184,6 +185,8 @@ class ReadoutPanel(Panel):
             if stale
             else ""
         )
+        if s.shown in s.replays:  # a closed loop: its run, assumptions, staleness
+            run, warning = replay_note(s)
         decided = (
             '<br><span class="tv-decision"><b>Decision:</b> '
             f"{html.escape(s.decision.sentence())}</span>"

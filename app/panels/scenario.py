@@ -13,7 +13,7 @@ from trajeval_viz.palette import EGO, GAP, OPPONENTS, OPTIMIZED, OVERLAP, hex_co
 
 from .. import plots
 from ..fmt import interaction, short_id
-from ..scene import FIRST_OVERLAP, GHOST_TINT, LAYERS, WORST_RING
+from ..scene import FIRST_OVERLAP, GHOST_TINT, LAYERS, PREDICTION_ERROR, WORST_RING
 from ..session import bundled_scenarios
 from . import Panel
 
@@ -24,6 +24,7 @@ ALL = "all opponents"
 LAYER_LABELS = {
     "map": "Map",
     "trajectories": "Tracks",
+    "closed_loop": "Closed loop: the tick's plan, predictions",
     "zones": "Safety zones",
     "ghosts": "Zones ahead (ego, worst; 0.5 s apart)",
     "polygons": "Overlap polygons",
@@ -51,6 +52,15 @@ def scene_legend() -> str:
         '<span class="tv-key">∧ heading · click: id</span>',
     ]
     cells = "".join(f"<div>{k}</div>" for k in keys)
+    opponent = OPPONENTS[0]
+    cells += (  # the closed loop's tick in force, on one line across
+        '<div style="grid-column:1/3">closed-loop tick: '
+        + plots.swatch(EGO, "plan", dash=True)
+        + plots.swatch(opponent, "prediction", dash=True)
+        + plots.swatch(tint(opponent, GHOST_TINT), "real")
+        + plots.swatch(PREDICTION_ERROR, "error")
+        + "□ 1 s</div>"
+    )
     return f'<div class="tv-legend tv-grid">{cells}</div>'
 
 

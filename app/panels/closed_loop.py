@@ -1,0 +1,279 @@
+"""The Closed loop tab (left): replay the scenario with a planner that replans
+every tick against its predictions of the opponents (``trajeval_viz.replay``),
+in the background with its progress and a cancel; then the executed track is a
+shown track, the scene draws the tick in force (its plan, the predictions and
+the real future), and two plots show the decision and the prediction error
+over the ticks, with the flips named and a button to jump to each."""
+
+from __future__ import annotations
+
+import html
+import threading
+import time
+from dataclasses import replace
+
+import trajeval_viz as tv
+
+from .. import replay_plots
+from ..fmt import seconds
+from ..replays import ASSUMED, PREDICTIONS, assumptions, flips, tick_at, track_name
+from ..worker import LatestWins
+from . import Panel
+from .optimize import STATES
+
+STRIP_HEIGHT, ERROR_HEIGHT = 118, 90  # px, for a 900 px tall window
+TALL = (1000, 50, 40)  # from this window height (px), the plots grow by these (px)
+ASSUMED_WORDS = f"assumes {ASSUMED}"
+MAX_JUMPS = 6  # flip buttons (the strip marks every flip)
+IDLE_TEXT = (
+    "Replay the ego's drive with a planner that replans every tick against its predictions "
+    f"of the opponents (press Replay); it {ASSUMED_WORDS}."
+)
+
+
+class Superseded(Exception):
+    """A newer Replay press or Cancel: stop this replay."""
+
+
+def replay_note(s) -> tuple[str, str]:
+    """For the Readout's state line when a closed loop is shown: which run (seed,
+    ticks, assumptions) and a warning when the parameters changed since."""
+    rp = s.replays[s.shown]
+    run = f' (seed {rp.seed}; <span class="tv-muted">{html.escape(assumptions(rp))}</span>)'
+
+    stale = s.stale_replay(s.shown)
+    warning = (
+        '<br><span class="tv-warn">⚠ replayed under other parameters ('
+        + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+        + "): re-scored, not replayed</span>"
+        if stale
+        else ""
+    )
+    return run, warning
+
+
+class ClosedLoopPanel(Panel):
+    def __init__(self, app):
+        super().__init__(app)
+        gui = self.gui
+        self._models = {words: model for model, (_, words) in PREDICTIONS.items()}
+        self.model = gui.add_dropdown(
+            "Prediction",
+            tuple(self._models),
+            hint="how the planner predicts each opponent at a tick; the oracle knows the log",
+        )
+        self.tick = gui.add_number(
+            "Tick (s)", 0.5, min=0.01, max=60.0, step=0.1, hint="seconds between two plans"
+        )
+        self.run_btn = gui.add_button("Replay", icon="player-play", color="blue")
+        self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
+        self.status = gui.add_html("")
+        self.progress = gui.add_progress_bar(0.0, visible=False, animated=False)
+        self.now = gui.add_html("")
+        self.strip = gui.add_uplot(
+            **replay_plots.decision_strip(None, 0.0, {}), height=STRIP_HEIGHT
+        )
+        self.strip_legend = gui.add_html("")
+        self.jump = gui.add_button_group("Jump to flip", ("–",))
+        self.errors = gui.add_uplot(**replay_plots.error_plot(None, 0.0, {}), height=ERROR_HEIGHT)
+        self.error_legend = gui.add_html("")
+        self.state = "idle"
+        self.replay: tv.Replay | None = None  # the one the plots show (the shown track's)
+        self._jumps: dict[str, tv.Tick] = {}
+        self._generation = 0
+        self._cancelled = -1  # the generation Cancel stopped
+        self._request: tuple[int, str, float] = (0, "cv", 0.5)
+        self._stop = threading.Event()
+        self.worker = LatestWins(self._run, self._failed)
+        g = app.guarded
+        self.run_btn.on_click(g(self.on_run))
+        self.cancel_btn.on_click(g(self.on_cancel))
+        self.jump.on_click(g(self._on_jump))
+        self._show("idle", IDLE_TEXT)
+
+    # --- hooks ---------------------------------------------------------------
+
+    def start(self) -> None:
+        self.worker.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._generation += 1
+        self.worker.stop()
+
+    def sync(self) -> None:
+        """A new scenario or ego: a replay running for the old one is dropped."""
+        if self.state == "running" and not self.s.replays:
+            self.on_cancel(None)
+
+    def refresh(self) -> None:
+        """A new evaluation: the shown closed loop's plots, flips and state."""
+        s = self.s
+        self.replay = s.replays.get(s.shown)
+        rp = self.replay
+        self.strip_legend.content = (
+            f'<div class="tv-plot-legend">{replay_plots.strip_legend(rp, s.colors)}</div>'
+        )
+        named = flips(rp) if rp is not None else []
+        wordy = len(named) <= 2  # room for the words on the buttons
+        self._jumps = {
+            f"{tk.t:.1f} s → {words.split(' → ')[-1]}" if wordy else f"{tk.t:.1f} s": tk
+            for tk, words in named[:MAX_JUMPS]
+        }
+        self.jump.options = tuple(self._jumps) or ("–",)
+        self.jump.visible = rp is not None
+        if self.state != "running":
+            self._show_shown()
+        self.refresh_time(full=True)
+
+    def refresh_time(self, full: bool = False) -> None:
+        """What depends on the time: the tick in force, the plots' cursors."""
+        s, rp = self.s, self.replay
+        strip = replay_plots.decision_strip(rp, s.time, s.colors)
+        errors = replay_plots.error_plot(rp, s.time, s.colors)
+        if full:
+            replay_plots.plots.apply(self.strip, strip)
+            replay_plots.plots.apply(self.errors, errors)
+        else:
+            self.strip.data, self.errors.data = strip["data"], errors["data"]
+        self.error_legend.content = (
+            f'<div class="tv-plot-legend">{replay_plots.error_legend(rp, s.time, s.colors)}</div>'
+        )
+        if rp is None:
+            self.now.content = ""
+            return
+        tk = tick_at(rp, s.time)
+        arrival = f", its plan arrives at {seconds(tk.arrival)}" if tk.arrival is not None else ""
+        self.now.content = (
+            f'<div class="tv-explain"><b>Tick in force:</b> t = {tk.t:.1f} s ({tk.index + 1} of '
+            f"{len(rp.ticks)}){arrival}<br>"
+            f'<span class="tv-decision"><b>Decided</b> (times from the tick): '
+            f"{html.escape(tk.decision.sentence())}</span></div>"
+        )
+
+    def fit_height(self, window_px: int) -> None:
+        grow = window_px >= TALL[0]
+        self.strip.height = STRIP_HEIGHT + (TALL[1] if grow else 0)
+        self.errors.height = ERROR_HEIGHT + (TALL[2] if grow else 0)
+
+    # --- state ---------------------------------------------------------------
+
+    def _show(self, state: str, text: str) -> None:
+        """Put the tab in ``state`` (idle, running, done, cancelled, failed)."""
+        self.state = state
+        bg, fg, bar = STATES[state]
+        self.status.content = (
+            f'<div class="tv-status" style="background:{bg};color:{fg}">'
+            f"<b>{state.capitalize()}</b>: {text}</div>"
+        )
+        self.progress.animated = state == "running"
+        self.progress.color = bar
+        self.progress.visible = state in ("running", "cancelled")
+        self.run_btn.disabled = state == "running"
+        self.cancel_btn.visible = state == "running"
+
+    def _show_shown(self) -> None:
+        """The state when no replay runs: what is shown (the core's summary of
+        it), and whether it is stale."""
+        s, rp = self.s, self.replay
+        if rp is None:
+            if self.state == "done":
+                names = ", ".join(s.replays) or "none"
+                self._show("idle", f"no closed loop is shown (replayed: {html.escape(names)}).")
+            return
+        model, tick = self._controls()
+        facts = f"seed {rp.seed}, {rp.wall_time_s:.1f} s: {html.escape(rp.describe())}"
+        stale = s.stale_replay(s.shown)
+        if stale:
+            facts += (
+                '<br><span class="tv-warn">⚠ Stale: the parameters changed since this replay ('
+                + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+                + "): its executed track is re-scored, not replayed; press Replay.</span>"
+            )
+        elif (model, tick) != (rp.prediction, rp.tick):
+            facts += (
+                f'<br><span class="tv-warn">The controls ask for '
+                f"{html.escape(track_name(model, tick))}: press Replay.</span>"
+            )
+        self._show("done", facts)
+
+    def _controls(self) -> tuple[str, float]:
+        return self._models[self.model.value], float(self.tick.value)
+
+    # --- running -------------------------------------------------------------
+
+    def on_run(self, _event) -> None:
+        self._generation += 1
+        model, tick = self._controls()
+        self._request = (self._generation, model, tick)
+        self.progress.value = 0.0
+        self._show("running", f"{html.escape(track_name(model, tick))}: starting…")
+        self.worker.request()
+
+    def on_cancel(self, _event) -> None:
+        self._cancelled = self._generation
+        self._generation += 1
+
+    def _failed(self, err: Exception) -> None:
+        self._show("failed", html.escape(f"{type(err).__name__}: {err}"))
+
+    def _run(self) -> None:
+        generation, model, tick = self._request
+        s = self.s
+        with s.lock:
+            scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
+        name = track_name(model, tick)
+        start = time.perf_counter()
+        most = int(s.params.horizon / tick + 1e-9) + 1 if tick > 0 else 1  # ticks at most
+        done = [0]
+
+        def progress(tk: tv.Tick) -> None:
+            self.app.yield_to_ui()
+            if generation != self._generation or self._stop.is_set():
+                raise Superseded
+            done[0] = tk.index + 1
+            self.progress.value = min(100.0 * done[0] / most, 100.0)
+            self._show(
+                "running",
+                f"{html.escape(name)}: tick {done[0]} of at most {most} planned "
+                f"(t = {tk.t:.1f} s: {html.escape(tk.decision.sentence())}) · "
+                f"{time.perf_counter() - start:.1f} s elapsed",
+            )
+
+        try:
+            rp = tv.replay(scenario, tick, model, callback=progress, **changes)
+        except Superseded:
+            if generation == self._cancelled and not self._stop.is_set():
+                self._show(
+                    "cancelled",
+                    f"{html.escape(name)} stopped after {done[0]} ticks "
+                    f"({time.perf_counter() - start:.1f} s): nothing shown (a closed loop "
+                    "is the whole drive)",
+                )
+            return
+        except (tv.ScenarioError, ValueError) as err:
+            self._show("failed", f"cannot replay: {html.escape(str(err))}")
+            return
+        with s.lock:
+            if generation != self._generation or s.ego != scenario.ego:
+                return
+            s.add_replay(name, rp)
+        self.progress.value = 100.0
+        self.state = "done"
+        self.app.redraw()
+        named = flips(rp)
+        if named:  # the action: the first change of mind, ego and the opponent it concerns
+            tk = named[0][0]
+            self.app.readout.go_to(tk.t)
+            self.app.frame_all_clients(tk.t, tk.decision.other)
+        else:
+            self.app.frame_all_clients()
+        self.app.compare.worker.request()
+
+    def _on_jump(self, _event) -> None:
+        """To a flip: its tick's time, the camera on the ego and the opponent."""
+        tk = self._jumps.get(self.jump.value)
+        if tk is not None:
+            self.app.readout.go_to(tk.t)
+            if not self.app.readout.following:
+                self.app.frame_all_clients(tk.t, tk.decision.other)

@@ -1,0 +1,249 @@
+"""uPlot specs of the closed-loop mode: the decision over the ticks and the
+prediction error over the ticks, with their HTML legends (as app/plots.py's)."""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+from viser import uplot
+
+import trajeval_viz as tv
+from trajeval_viz.palette import CANDIDATE, EGO, OPPONENTS, RGB, hex_color
+
+from . import plots
+from .fmt import num, short_id
+from .replays import tick_at
+
+ARRIVAL, MAX_INT = EGO, (55, 65, 81)  # the plan's arrival in the plan's colour; max Int grey
+BAND = 0.93  # where the who-goes-first dots sit on the strip's hidden 0..1 scale
+ERROR_SERIES = 4  # opponents in the prediction-error plot
+
+
+def _first(d) -> str | None:
+    """Who passes the crossing first at a tick: 'ego', the opponent's id, None."""
+    return d.first if d.relation is not None else None
+
+
+def _x(replay: tv.Replay) -> tuple[np.ndarray, uplot.Scale]:
+    """The ticks' times (s) and an x scale spanning the executed track."""
+    x = np.array([tk.t for tk in replay.ticks])
+    end = max(float(replay.executed.t[-1]), float(x[-1]) + 1e-3)
+    pad = 0.01 * (end - x[0])
+    return x, uplot.Scale(time=False, auto=False, range=(float(x[0]) - pad, end + pad))
+
+
+def _with_now(x, lines, dots, t_now, lo, hi) -> tuple[np.ndarray, ...]:
+    """Insert (t_now, t_now) into x: lines interpolated there, dots absent; then
+    the cursor series from ``lo`` to ``hi`` there."""
+    k = int(np.searchsorted(x, t_now))
+    xs = np.insert(x, k, [t_now, t_now])
+    out = [np.insert(y, k, [plots.value_at(x, y, t_now, k)] * 2) for y in lines]
+    out += [np.insert(y, k, [np.nan, np.nan]) for y in dots]
+    cursor = np.full(xs.size, np.nan)
+    cursor[k], cursor[k + 1] = lo, hi
+    return (xs, *out, cursor)
+
+
+def _points(label: str, color: str, size: float, fill: str, scale: str = "band"):
+    return uplot.Series(
+        label=label,
+        stroke=color,
+        width=0,
+        scale=scale,
+        points=uplot.Series_Points(show=True, size=size, fill=fill, width=2, stroke=color),
+    )
+
+
+def first_colors(replay: tv.Replay, colors: dict[str, RGB]) -> dict[str, RGB]:
+    """The band's categories in order: 'ego' (blue), then each opponent that passes
+    first at some tick (its colour)."""
+    out: dict[str, RGB] = {"ego": EGO}
+    for tk in replay.ticks:
+        f = _first(tk.decision)
+        if f is not None and f not in out:
+            out[f] = colors.get(f, OPPONENTS[0])
+    return out
+
+
+def decision_strip(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -> dict:
+    """The decision at every tick: the plan's arrival (scenario time, s, left),
+    the predicted max Int (arcsinh, right; red dots where the predicted zones
+    overlap), who passes first (a dot per tick along the top, in the ego's or
+    the opponent's colour, hollow grey without a predicted crossing), rings at
+    the flips; the current time as a cursor. None: an empty strip."""
+    if replay is None or len(replay.ticks) < 2:
+        x, scale_x = np.array([0.0, 1.0]), plots._x_scale(np.array([0.0, 1.0]))
+        arrival = max_int = np.full(2, np.nan)
+        firsts: dict[str, RGB] = {}
+        bands, none, rings, overlap = [], np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)
+    else:
+        x, scale_x = _x(replay)
+        ds = [tk.decision for tk in replay.ticks]
+        arrival = np.array([np.nan if tk.arrival is None else tk.arrival for tk in replay.ticks])
+        max_int = np.array([np.nan if d.max_int is None else d.max_int for d in ds])
+        overlap = np.where(max_int > 0, max_int, np.nan)
+        firsts = first_colors(replay, colors)
+        who = [_first(d) for d in ds]
+        bands = [np.where([w == f for w in who], BAND, np.nan) for f in firsts]
+        none = np.where([w is None for w in who], BAND, np.nan)
+        rings = np.full(x.size, np.nan)
+        rings[replay.flips()] = BAND
+    known = arrival[np.isfinite(arrival)]
+    lo_t, hi_t = (float(known.min()), float(known.max())) if known.size else (0.0, 1.0)
+    span = max(hi_t - lo_t, 2.0)
+    seconds = (lo_t - 0.1 * span, hi_t + 0.35 * span)  # headroom: the band above the line
+    data = _with_now(x, [arrival, max_int], [overlap, *bands, none, rings], t_now, -1e9, 1e9)
+    int_scale, int_ticks = plots.int_scale([max_int], count=3)
+    s_ticks = plots._second_ticks(*seconds)
+    plain = uplot.Series_Points(show=False)
+    series = (
+        uplot.Series(label="tick t (s)"),
+        uplot.Series(label="arrival", stroke=hex_color(ARRIVAL), width=2, points=plain),
+        uplot.Series(
+            label="max Int", stroke=hex_color(MAX_INT), width=1.5, scale="int", points=plain
+        ),
+        _points("overlap", plots.OVERLAP_MARK, 6, plots.OVERLAP_MARK, scale="int"),
+        *(_points(f, hex_color(c), 7, hex_color(c)) for f, c in firsts.items()),
+        _points("no crossing", hex_color(CANDIDATE), 7, "#ffffff"),
+        _points("flip", plots.FLIP, 14, "rgba(0,0,0,0)"),
+        uplot.Series(label="now", stroke=plots.CURSOR, width=1.5, points=plain),
+    )
+    return {
+        "data": data,
+        "series": series,
+        "scales": {
+            "x": scale_x,
+            "y": uplot.Scale(auto=False, range=seconds),
+            "int": int_scale,
+            "band": uplot.Scale(auto=False, range=(0.0, 1.0)),
+        },
+        "axes": (
+            uplot.Axis(label="tick t (s)", labelSize=18, size=36),
+            uplot.Axis(
+                label="arrival t (s)",
+                labelSize=18,
+                size=44,
+                splits=s_ticks,
+                values=tuple(f"{v + 0.0:g}" for v in s_ticks),
+            ),
+            uplot.Axis(
+                scale="int",
+                side=1,
+                label="max Int",
+                labelSize=18,
+                size=plots.Y_AXIS,
+                grid=uplot.Axis_Grid(show=False),
+                **int_ticks,
+            ),
+        ),
+        "legend": plots.HIDDEN,
+        "padding": plots.PADDING,
+    }
+
+
+def strip_legend(replay: tv.Replay | None, colors: dict[str, RGB]) -> str:
+    """The strip's keys: the arrival and max Int lines, who passes first, flips."""
+    firsts = first_colors(replay, colors) if replay is not None else {"ego": EGO}
+    dots = "".join(
+        f'<span class="tv-key" style="color:{hex_color(c)}">● '
+        f"{'ego' if f == 'ego' else html.escape(short_id(f))}</span>"
+        for f, c in firsts.items()
+    )
+    return " ".join(
+        (
+            plots.swatch(ARRIVAL, "planned arrival"),
+            plots.swatch(MAX_INT, "predicted max Int (right)"),
+            f'<span class="tv-key" style="color:{plots.OVERLAP_MARK}">● overlap</span>',
+            f'<span class="tv-key">top row, who goes first: {dots}'
+            '<span style="color:#6b7280">○ no crossing</span></span>',
+            '<span class="tv-key">◯ flip</span>',
+        )
+    )
+
+
+def error_opponents(replay: tv.Replay, colors: dict[str, RGB]) -> list[str]:
+    """The opponents the error plot shows: those a tick's decision judged (first
+    seen first), then the nearest to the ego (the colours' order), at most
+    ``ERROR_SERIES``, each with an error at some tick."""
+    judged = [tk.decision.other for tk in replay.ticks if tk.decision.other is not None]
+    has = {o for tk in replay.ticks for o, e in tk.errors.items() if e.ade is not None}
+    ranked = list(dict.fromkeys(judged + list(colors)))
+    return [o for o in ranked if o in has][:ERROR_SERIES]
+
+
+def _errors(replay: tv.Replay, other: str) -> tuple[np.ndarray, np.ndarray]:
+    """ADE and FDE (m) of ``other``'s prediction at every tick, NaN where none."""
+    values = [tk.errors.get(other) for tk in replay.ticks]
+    ade = np.array([np.nan if e is None or e.ade is None else e.ade for e in values])
+    fde = np.array([np.nan if e is None or e.fde is None else e.fde for e in values])
+    return ade, fde
+
+
+def error_plot(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -> dict:
+    """ADE (solid) and FDE (dashed) over the horizon of each shown opponent's
+    prediction (m) at every tick, in the opponent's colour."""
+    if replay is None or len(replay.ticks) < 2:
+        x, ys, series = np.array([0.0, 1.0]), [np.full(2, np.nan)], [plots._line("–", CANDIDATE)]
+        scale_x = plots._x_scale(x)
+    else:
+        x, scale_x = _x(replay)
+        ys, series = [], []
+        for other in error_opponents(replay, colors):
+            color = colors.get(other, OPPONENTS[0])
+            ade, fde = _errors(replay, other)
+            ys += [ade, fde]
+            series += [
+                plots._line(f"ADE {other}", color),
+                plots._line(f"FDE {other}", color, 1.5, (5, 3)),
+            ]
+        if not ys:
+            ys, series = [np.full(x.size, np.nan)], [plots._line("–", CANDIDATE)]
+    peak = float(np.nanmax(np.r_[np.concatenate(ys), 1.0]))
+    top = peak * 1.15
+    data = _with_now(x, ys, [], t_now, 0.0, top)
+    mark = float(f"{peak:.1g}")  # one round tick below the peak
+    ticks = (0.0, mark / 2, mark) if mark <= peak else (0.0, mark / 4, mark / 2)
+    return {
+        "data": data,
+        "series": (
+            uplot.Series(label="tick t (s)"),
+            *series,
+            plots._line("now", plots.CURSOR, 1.5),
+        ),
+        "scales": {"x": scale_x, "y": uplot.Scale(auto=False, range=(0.0, top))},
+        "axes": plots._axes(
+            "tick t (s)", "error (m)", splits=ticks, values=tuple(f"{v:g}" for v in ticks)
+        ),
+        "legend": plots.HIDDEN,
+        "padding": plots.PADDING,
+    }
+
+
+def error_legend(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -> str:
+    """Each shown opponent's ADE and FDE at the tick in force."""
+    if replay is None:
+        return '<span class="tv-muted">ADE / FDE of every prediction over the horizon</span>'
+    tick = tick_at(replay, t_now)
+    parts = []
+    for other in error_opponents(replay, colors):
+        e = tick.errors.get(other)
+        now = (
+            f"{num(e.ade, 'm')} / {num(e.fde, 'm')}"
+            if e is not None and e.ade is not None
+            else "not predicted"
+        )
+        parts.append(
+            plots.swatch(
+                colors.get(other, OPPONENTS[0]),
+                f"{html.escape(short_id(other))} <b>{now}</b>",
+                title=other,
+            )
+        )
+    if not parts:
+        return '<span class="tv-muted">no opponent predicted over the ticks</span>'
+    oracle = " (0 by construction: the oracle)" if replay.prediction == "log" else ""
+    return (
+        " ".join(parts)
+        + f' <span class="tv-muted">ADE / FDE (dashed) at the tick of {tick.t:.1f} s{oracle}</span>'
+    )

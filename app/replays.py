@@ -1,0 +1,111 @@
+"""How the debugger names and reads closed-loop replays (``trajeval_viz.replay``):
+the shown track's name, the prediction models' labels, the tick in force at a
+time, the flips in words, and what the scene draws of a tick. No metric math:
+every number is the replay's."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import trajeval_viz as tv
+from trajeval_viz.decision import Decision
+from trajeval_viz.drawing import boxes, dashes
+from trajeval_viz.evaluation import align
+
+from .fmt import short_id
+
+PREFIX = "closed loop ("  # every closed-loop track name starts so
+PREDICTIONS = {  # model: (short label, the dropdown's words)
+    "cv": ("cv", "cv: constant velocity"),
+    "ctrv": ("ctrv", "ctrv: constant turn rate and speed"),
+    "log": ("oracle: the real future", "oracle: the real future (log)"),
+}
+ASSUMED = "perfect tracking, non-reactive opponents, noise-free observation"
+MARK_EVERY = 1.0  # s between the footprints drawn along a tick's plan and predictions
+DASH = (2.0, 1.5)  # m on, m off: the dashes of a plan and of a prediction
+MOVES = 1.0  # m; a prediction and real future both within this of their start are not drawn
+
+
+def track_name(prediction: str, tick: float) -> str:
+    """The shown-track name of a replay: 'closed loop (cv, 0.5 s ticks)'."""
+    return f"{PREFIX}{PREDICTIONS[prediction][0]}, {tick:g} s ticks)"
+
+
+def is_closed_loop(name: str) -> bool:
+    return name.startswith(PREFIX)
+
+
+def assumptions(replay: tv.Replay) -> str:
+    """What the replay assumes, 'oracle' first when it predicted with the log."""
+    oracle = "an oracle (the planner knew the real future), " if replay.prediction == "log" else ""
+    return "assumes " + oracle + ASSUMED
+
+
+def tick_at(replay: tv.Replay, t: float) -> tv.Tick:
+    """The tick in force at time ``t`` (s): the latest planned at or before t
+    (the first before it starts; the last after the loop ends)."""
+    times = np.array([tk.t for tk in replay.ticks])
+    k = int(np.searchsorted(times, t + 1e-9, side="right")) - 1
+    return replay.ticks[max(k, 0)]
+
+
+def stance(d: Decision) -> str:
+    """A tick's decision in a few words: 'yields to 7', 'goes before 7', 'no
+    crossing predicted'."""
+    if d.relation is None or d.other is None:
+        return "no crossing predicted"
+    to = " to" if d.relation == "yields" else ""
+    return f"{d.relation}{to} {short_id(d.other)}"
+
+
+def flips(replay: tv.Replay) -> list[tuple[tv.Tick, str]]:
+    """The ticks where the loop changed its mind (``Replay.flips``), each with
+    its words: 'yields to 7 → goes before 7' (before: the latest earlier tick's
+    decision about the same opponent, else the tick before)."""
+    out = []
+    for k in replay.flips():
+        now = replay.ticks[k].decision
+        earlier = [tk.decision for tk in replay.ticks[:k]]
+        same = [d for d in earlier if d.other == now.other and d.relation is not None]
+        before = same[-1] if same else earlier[-1]
+        out.append((replay.ticks[k], f"{stance(before)} → {stance(now)}"))
+    return out
+
+
+def moving(x: np.ndarray, y: np.ndarray) -> bool:
+    """Whether the positions (m, (N,) each) go ``MOVES`` or farther from the first."""
+    return bool(x.size) and float(np.hypot(x - x[0], y - y[0]).max()) >= MOVES
+
+
+def tick_strips(
+    scenario: tv.Scenario, tick: tv.Tick
+) -> tuple[list[np.ndarray], dict[str, tuple[list, list]], list[np.ndarray]]:
+    """What the scene draws of ``tick``: the plan (dashes, and the ego's
+    footprint every ``MARK_EVERY`` s), per opponent (id: (its prediction's
+    dashes and footprints, its logged future over the same times and its
+    footprints there)), and the prediction error at each of those times (a
+    segment from the predicted to the logged centre). Opponents whose
+    prediction and real future both stand are left out."""
+    plan = tick.plan
+    every = max(int(round(MARK_EVERY / np.median(np.diff(plan.t)))), 1) if plan.t.size > 1 else 1
+    marks = np.arange(0, plan.t.size, every)
+    ego = dashes(np.stack((plan.x, plan.y), -1), *DASH)
+    ego += list(boxes(plan.x[marks], plan.y[marks], plan.heading[marks], plan.length, plan.width))
+    others: dict[str, tuple[list, list]] = {}
+    errors: list[np.ndarray] = []
+    for other, pred in tick.predictions.items():
+        steps, x, y, h, _ = align(scenario.agent(other), pred.t)
+        if not (moving(pred.x, pred.y) or moving(x, y)):
+            continue
+        at = np.arange(0, pred.t.size, every)
+        drawn = dashes(np.stack((pred.x, pred.y), -1), *DASH)
+        drawn += list(boxes(pred.x[at], pred.y[at], pred.heading[at], pred.length, pred.width))
+        both = np.flatnonzero(np.isin(steps, at))  # marked times the log has
+        faint = [np.stack((x, y), -1)] if steps.size > 1 else []
+        faint += list(boxes(x[both], y[both], h[both], pred.length, pred.width))
+        p = steps[both]
+        errors += list(
+            np.stack((np.stack((pred.x[p], pred.y[p]), -1), np.stack((x, y), -1)[both]), 1)
+        )
+        others[other] = (drawn, faint)
+    return ego, others, errors

@@ -1,0 +1,151 @@
+"""The debugger's Closed loop tab (app/panels/closed_loop.py), driven from Python:
+a replay in the background becomes a shown track, the scene draws the tick in
+force, the strip and the error plot follow the time, a parameter change makes
+the replay stale, a cancel stops it, and a refused ego is said."""
+
+import time
+
+import numpy as np
+import pytest
+import trajeval_viz.data
+from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.replays import tick_at, track_name
+
+from trajeval_viz.palette import OPPONENTS
+
+DATA = trajeval_viz.data.DATA_DIR
+
+
+def open_app(path):
+    return DebuggerApp(Session.open(path), host="127.0.0.1", port=0, auto_reoptimize=False)
+
+
+def replayed(app, timeout=240.0) -> None:
+    """Press Replay and wait for the tab to leave 'running'."""
+    app.closed_loop.run_btn.value = True  # a click: runs its callback
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if app.closed_loop.worker.wait(1.0) and app.closed_loop.state != "running":
+            return
+    raise AssertionError("the replay did not finish")
+
+
+@pytest.fixture(scope="module")
+def braking():
+    app = open_app(DATA / "intersection_braking.json")
+    replayed(app)
+    yield app
+    app.close()
+
+
+def test_the_executed_track_is_shown_with_its_run_and_assumptions(braking):
+    app, s = braking, braking.s
+    name = track_name("cv", 0.5)
+    assert app.closed_loop.state == "done" and s.shown == name
+    rp = s.replays[name]
+    assert name in app.readout.track.options and app.readout.track.value == name
+    ego = s.evaluation  # the executed track evaluated against the logged opponents
+    np.testing.assert_allclose(ego.t, rp.executed.t)
+    assert ego.worst.max_int == pytest.approx(rp.evaluation.worst.max_int)
+    state = app.readout.state.content
+    assert name in state and "perfect tracking" in state and "non-reactive" in state
+    assert rp.describe().split(";")[0] in app.closed_loop.status.content
+
+
+def test_the_flip_is_named_and_jumping_moves_time_and_camera(braking):
+    app, rp = braking, braking.closed_loop.replay
+    (k,) = rp.flips()  # the braking opponent: yield first, then go
+    flip = rp.ticks[k]
+    (label,) = app.closed_loop.jump.options
+    assert label == f"{flip.t:.1f} s → goes before opponent"
+    app.readout.go_to(0.0)
+    app.closed_loop.jump.value = label
+    app.closed_loop._on_jump(None)
+    assert app.s.time == pytest.approx(flip.t)
+    assert tick_at(rp, app.s.time) is flip
+    assert f"t = {flip.t:.1f} s ({k + 1} of {len(rp.ticks)})" in app.closed_loop.now.content
+    assert flip.decision.sentence() in app.closed_loop.now.content
+
+
+def test_the_scene_draws_the_tick_in_force(braking):
+    app, rp = braking, braking.closed_loop.replay
+    handles = app.scene.handles
+    app.readout.go_to(rp.ticks[0].t)
+    plan = np.array(handles["closed_loop/plan"].points)
+    assert handles["closed_loop/plan"].visible
+    first = rp.ticks[0].plan
+    assert np.hypot(plan[:, :, 0] - first.x[0], plan[:, :, 1] - first.y[0]).min() < 1e-4
+    slot = OPPONENTS.index(app.s.colors["opponent"])
+    pred = handles[f"closed_loop/prediction/{slot}"]
+    real = handles[f"closed_loop/real/{slot}"]
+    assert pred.visible and real.visible and handles["closed_loop/error"].visible
+    p = rp.ticks[0].predictions["opponent"]  # its cv prediction reaches its end point
+    assert np.hypot(*(np.array(pred.points)[:, :, :2] - [p.x[-1], p.y[-1]]).T).min() < 3.0
+    before = np.array(pred.points)
+    app.readout.go_to(rp.ticks[rp.flips()[0]].t)  # another tick: another prediction
+    assert np.array(pred.points).shape != before.shape or np.abs(pred.points - before).max() > 1
+    app.readout.go_to(rp.ticks[-1].t)  # the opponent has stopped: nothing to draw of it
+    assert not pred.visible and handles["closed_loop/plan"].visible
+    app.scenario.layers["closed_loop"].value = False  # the layer's checkbox hides it all
+    assert not any(h.visible for name, h in handles.items() if name.startswith("closed_loop/"))
+    app.scenario.layers["closed_loop"].value = True
+    assert handles["closed_loop/plan"].visible
+
+
+def test_the_strip_and_error_plot_cover_every_tick(braking):
+    app, rp = braking, braking.closed_loop.replay
+    n = len(rp.ticks)
+    strip, errors = app.closed_loop.strip, app.closed_loop.errors
+    assert len(strip.data[0]) == n + 2  # the ticks and the cursor's two samples
+    assert len(errors.data[0]) == n + 2
+    arrival = np.asarray(strip.data[1], float)
+    known = [tk.arrival for tk in rp.ticks if tk.arrival is not None]
+    assert np.nanmax(arrival) == pytest.approx(max(known))
+    labels = [s["label"] for s in errors.series]
+    assert "ADE opponent" in labels and "FDE opponent" in labels
+    ade = rp.ticks[0].errors["opponent"].ade
+    assert np.asarray(errors.data[labels.index("ADE opponent")], float)[0] == pytest.approx(ade)
+    assert "top row, who goes first" in app.closed_loop.strip_legend.content
+
+
+def test_a_parameter_change_makes_the_replay_stale(braking):
+    app = braking
+    app.params.w1.value = 5.0
+    try:
+        assert "Stale" in app.closed_loop.status.content and "w1" in app.closed_loop.status.content
+        assert "re-scored, not replayed" in app.readout.state.content
+        app.closed_loop.model.value = "ctrv: constant turn rate and speed"
+    finally:
+        app.params.w1.value = 1.0
+    assert "Stale" not in app.closed_loop.status.content
+    app.closed_loop.refresh()
+    assert "closed loop (ctrv, 0.5 s ticks): press Replay" in app.closed_loop.status.content
+    app.closed_loop.model.value = "cv: constant velocity"
+
+
+def test_cancel_stops_a_replay_and_shows_nothing_new():
+    app = open_app(DATA / "intersection_yield.json")
+    try:
+        panel = app.closed_loop
+        panel.on_run(None)
+        end = time.monotonic() + 60
+        while "tick 1 of" not in panel.status.content and time.monotonic() < end:
+            time.sleep(0.05)
+        panel.on_cancel(None)
+        assert panel.worker.wait(60)
+        assert panel.state == "cancelled" and "nothing shown" in panel.status.content
+        assert app.s.shown == "original" and not app.s.replays
+    finally:
+        app.close()
+
+
+def test_a_refused_tick_and_a_standing_ego_are_said():
+    app = open_app(DATA / "intersection_yield.json")
+    try:
+        app.closed_loop.tick.value = 0.25  # not a whole number of dt = 0.1 s steps
+        replayed(app, 30)
+        assert app.closed_loop.state == "failed"
+        assert "tick must be a whole number" in app.closed_loop.status.content
+        assert app.s.shown == "original"
+    finally:
+        app.close()
