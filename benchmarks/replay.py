@@ -4,8 +4,10 @@ Bundled scenario, 0.5 s ticks, cv: a whole replay (the loop, without the
 oracle it is compared with, which costs one more cold run when first asked
 for) against the cold default optimization (40 particles x 60 iterations),
 measured alternately; target: replay <= 8 cold runs (medians). Argoverse 2
-(the reference scenario, its ego AV): the median wall time per tick; target
-<= 150 ms. Also the replays' arrival against the oracle's.
+(the reference scenario, its ego AV): the median time of a warm tick (every
+tick but the first, a cold run); target <= 150 ms. Wall and CPU time of this
+process are both printed: on the shared 2-core machine the wall time grows
+with the load (printed first), the CPU time much less.
 
     python benchmarks/replay.py [--rounds 3]
 """
@@ -13,6 +15,7 @@ measured alternately; target: replay <= 8 cold runs (medians). Argoverse 2
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -23,40 +26,54 @@ import trajeval_viz as tv
 
 
 def timed(fn):
-    start = time.perf_counter()
+    """fn's result, wall time and CPU time of this process (s)."""
+    wall, cpu = time.perf_counter(), time.process_time()
     out = fn()
-    return out, time.perf_counter() - start
+    return out, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def per_tick(scenario) -> tuple[tv.Replay, list[float], list[float]]:
+    """A replay and the wall and CPU time (s) of each of its ticks."""
+    stamps = [(time.perf_counter(), time.process_time())]
+    r = tv.replay(
+        scenario, callback=lambda tick: stamps.append((time.perf_counter(), time.process_time()))
+    )
+    wall = [b[0] - a[0] for a, b in zip(stamps, stamps[1:], strict=False)]
+    cpu = [b[1] - a[1] for a, b in zip(stamps, stamps[1:], strict=False)]
+    return r, wall, cpu
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3, help="alternate measurements (3)")
     args = parser.parse_args()
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
     tv.optimize(sc)  # warm the imports and caches
-    cold_t, replay_t = [], []
+    cold, whole = [], []
     for _ in range(args.rounds):
-        _, c = timed(lambda: tv.optimize(sc))
-        r, w = timed(lambda: tv.replay(sc))
-        cold_t.append(c)
-        replay_t.append(w)
-    cm, rm = statistics.median(cold_t), statistics.median(replay_t)
-    print(
-        f"bundled: replay {rm:.2f} s ({len(r.ticks)} ticks, {1e3 * rm / len(r.ticks):.0f} ms "
-        f"each), cold optimize {cm:.3f} s (medians of {args.rounds}); replay / cold = "
-        f"{rm / cm:.2f} (target <= 8)"
-    )
+        cold.append(timed(lambda: tv.optimize(sc))[1:])
+        r, *t = timed(lambda: tv.replay(sc))
+        whole.append(t)
+    for k, what in ((0, "wall"), (1, "CPU")):
+        cm = statistics.median(c[k] for c in cold)
+        rm = statistics.median(w[k] for w in whole)
+        print(
+            f"bundled, {what}: replay {rm:.2f} s ({len(r.ticks)} ticks), cold optimize "
+            f"{cm:.3f} s (medians of {args.rounds}); replay / cold = {rm / cm:.2f} (target <= 8)"
+        )
     print(f"  {r.describe()}")
     av2 = tv.load_scenario(require_av2())
-    per_tick = []
+    wall, cpu = [], []
     for _ in range(args.rounds):
-        ra = tv.replay(av2)
-        per_tick += [tk.wall_time_s for tk in ra.ticks]
-    first = [tk.wall_time_s for tk in ra.ticks[:1]]
+        ra, w, c = per_tick(av2)
+        wall += w[1:]  # the first tick is a cold run: reported apart
+        cpu += c[1:]
     print(
         f"Argoverse 2: {len(ra.ticks)} ticks, {len(ra.ticks[0].predictions)} opponents seen at "
-        f"the first; median per tick {1e3 * statistics.median(per_tick):.0f} ms (target <= 150), "
-        f"the first (cold) {1e3 * first[0]:.0f} ms"
+        f"the first; per warm tick (median) {1e3 * statistics.median(wall):.0f} ms wall, "
+        f"{1e3 * statistics.median(cpu):.0f} ms CPU (target <= 150); the first (cold) "
+        f"{1e3 * w[0]:.0f} ms wall, {1e3 * c[0]:.0f} ms CPU"
     )
     print(f"  {ra.describe()}")
 

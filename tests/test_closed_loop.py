@@ -215,9 +215,10 @@ def test_an_opponent_seen_braking_makes_the_loop_go(braking_replay, yield_replay
     r = braking_replay
     assert r.ticks[0].decision.first == "opponent"
     changes = stances(r.ticks)
-    assert changes[0][1] == ("yield", "opponent")
-    assert len(changes) == 2 and changes[1][1][0] in ("go", "clear")
-    flip = changes[1][0]
+    assert (changes[0].kind, changes[0].other, changes[0].before) == ("yield", "opponent", None)
+    assert len(changes) == 2 and changes[1].kind in ("go", "clear")
+    assert (changes[1].before, changes[1].since) == ("yield", 0)
+    flip = changes[1].index
     assert all(tk.decision.first == "opponent" for tk in r.ticks[:flip])
     assert all(tk.decision.first != "opponent" for tk in r.ticks[flip:])
     assert r.reached_goal
@@ -225,7 +226,7 @@ def test_an_opponent_seen_braking_makes_the_loop_go(braking_replay, yield_replay
     assert r.comparison()["closed_loop"]["contact"] is False
     text = r.describe()
     assert f"changed its mind at t = {r.ticks[flip].t:.1f} s" in text
-    assert "opponent seen braking: 8.0 m/s at t = 0.0 s" in text
+    assert "(yielded to it from t = 0.0 s; opponent seen braking: 8.0 -> " in text
 
 
 def test_the_oracle_prediction_is_said_to_be_one(bundled):
@@ -297,7 +298,7 @@ def test_replay_command_json_and_table(tmp_path, capsys):
     argv = ["replay", "straight_road", "--tick", "2", "--format", "json"]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
-    assert {"prediction", "tick", "ticks", "comparison", "flips", "describe"} <= set(out)
+    assert {"prediction", "tick", "ticks", "comparison", "flips", "stances", "describe"} <= set(out)
     assert out["prediction"] == "cv" and out["tick"] == 2.0
     assert set(out["comparison"]) == {"closed_loop", "oracle", "log"}
     assert {"t", "first", "arrival", "decision", "errors", "wall_time_s"} <= set(out["ticks"][0])

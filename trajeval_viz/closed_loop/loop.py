@@ -46,10 +46,15 @@ from ..scenario.errors import ScenarioError
 from ..scenario.model import Agent, Scenario
 from .predict import PREDICTION_NAMES, PREDICTIONS, PredictionError, predict, prediction_error
 
-TICK_PARTICLES = 20  # swarm of a warm tick (the first tick runs optimize()'s defaults)
-TICK_ITERATIONS = 10  # its iteration budget
-TICK_ARCHIVE = 2  # earlier ticks' runs a tick warms from
+# a warm tick's swarm (the first tick runs optimize()'s defaults): about 130 ms of CPU a
+# tick on Argoverse 2 (benchmarks/replay.py); 20 particles x 10 iterations took the same
+# decisions on the bundled intersections (the braking one's go a tick earlier) for
+# 1.3-1.5x the CPU
+TICK_PARTICLES = 12
+TICK_ITERATIONS = 8
+TICK_ARCHIVE = 1  # earlier ticks' runs a tick warms from: the previous tick's
 MIN_PATH = 1.0  # m; a shorter path ahead of the ego leaves nothing to plan
+GOAL_TOLERANCE = 0.5  # m; a logged track ending this near the path's end arrives
 BRAKING = 0.5  # m/s; an observed speed change this large between ticks is named
 
 
@@ -124,7 +129,7 @@ class Replay:
 
     def flips(self) -> list[int]:
         """Indices of the ticks where the loop changed its mind (see :func:`stances`)."""
-        return [k for k, _, _ in stances(self.ticks)[1:]]
+        return [st.index for st in stances(self.ticks)[1:]]
 
     def comparison(self) -> dict[str, dict[str, Any]]:
         """Arrival (scenario time, s; None if it never reaches the goal), max
@@ -135,9 +140,16 @@ class Replay:
         rows = {
             "closed_loop": (self.evaluation, self.reached_goal),
             "oracle": (o.after, o.reached_goal),
-            "log": (self.logged, True),
+            "log": (self.logged, self._log_arrives()),
         }
         return {name: _outcome(ev, reached) for name, (ev, reached) in rows.items()}
+
+    def _log_arrives(self) -> bool:
+        """Whether the logged ego track ends at the end of the reference path
+        (within ``GOAL_TOLERANCE``)."""
+        ego = self.scenario.agent(self.scenario.ego)
+        path = self.ticks[0].optimization.problem.path
+        return bool(path.length - path.project([[ego.x[-1], ego.y[-1]]])[0] <= GOAL_TOLERANCE)
 
     def describe(self) -> str:
         """What the loop did, in one sentence of facts: how often it planned,
@@ -150,16 +162,14 @@ class Replay:
         changes = stances(self.ticks)
         if not changes:
             parts.append("no plan crossed a predicted opponent's path")
-        for n, (k, stance, since) in enumerate(changes):
-            what = f"{_STANCE_WORDS[stance[0]]} {stance[1]}"
+        for n, st in enumerate(changes):
             if n == 0:
-                parts.append(f"{what} from t = {self.ticks[k].t:.1f} s")
+                parts.append(f"{st.words()} from t = {self.ticks[st.index].t:.1f} s")
                 continue
-            seen = _seen(changes[n - 1][1][1], self.ticks[since], self.ticks[k])
-            parts.append(
-                f"changed its mind at t = {self.ticks[k].t:.1f} s: {what}"
-                + (f" ({seen})" if seen else "")
-            )
+            since, now = self.ticks[st.since], self.ticks[st.index]
+            why = [f"{_STANCE_WORDS[st.before]} it from t = {since.t:.1f} s"]
+            why += [_seen(st.other, since, now)] if _seen(st.other, since, now) else []
+            parts.append(f"changed its mind at t = {now.t:.1f} s: {st.words()} ({'; '.join(why)})")
         ev = self.evaluation
         if self.reached_goal:
             arrive = f"arrived at t = {self.executed.t[-1]:.1f} s"
@@ -191,6 +201,16 @@ class Replay:
             "shortfall": self.shortfall,
             "wall_time_s": self.wall_time_s,
             "flips": [self.ticks[k].t for k in self.flips()],
+            "stances": [
+                {
+                    "t": self.ticks[st.index].t,
+                    "kind": st.kind,
+                    "other": st.other,
+                    "before": st.before,
+                    "since": self.ticks[st.since].t,
+                }
+                for st in stances(self.ticks)
+            ],
             "comparison": self.comparison(),
             "ticks": [tk.to_dict() for tk in self.ticks],
             "describe": self.describe(),
@@ -204,43 +224,53 @@ _STANCE_WORDS = {
 }
 
 
-def stances(ticks: list[Tick]) -> list[tuple[int, tuple[str, str], int]]:
-    """The loop's first stance and every change of mind: (tick index, (stance,
-    opponent), index of the tick the opponent's previous stance began at; the
-    first entry: its own).
+@dataclass(frozen=True)
+class Stance:
+    """The loop's stance toward opponent ``other`` from tick ``index`` on:
+    ``kind`` ``"yield"`` (the plan lets it pass its crossing first), ``"go"``
+    (it passes before it) or ``"clear"`` (after yielding to it, the plan crosses
+    no predicted path while it was predicted to cross later: it is now predicted
+    not to cross). ``before``: the stance toward ``other`` it replaces, from tick
+    ``since`` (None, and ``since`` = ``index``, for the loop's first stance)."""
+
+    index: int
+    kind: str
+    other: str
+    since: int
+    before: str | None
+
+    def words(self) -> str:
+        return f"{_STANCE_WORDS[self.kind]} {self.other}"
+
+
+def stances(ticks: list[Tick]) -> list[Stance]:
+    """The loop's first stance and every change of mind after it.
 
     A tick's stance is toward the opponent its decision judges (the worst
-    pair's): ``("yield", X)`` (the plan lets X pass its crossing first),
-    ``("go", X)`` (it passes before X), or ``("clear", X)``: the plan crosses no
-    predicted path, though the stance before it yielded to X and predicted X to
-    pass the crossing after this tick (X is now predicted not to cross: seen
-    stopping). A plan that crosses no predicted path otherwise (the crossing
-    behind it, no one near) keeps the stance it had. A change of mind is a
-    stance toward X other than the last one toward X; turning to judge another
-    opponent is none."""
-    out: list[tuple[int, tuple[str, str], int]] = []
-    last: dict[str, tuple[int, str]] = {}  # opponent -> (tick its stance began, stance)
-    current: tuple[int, tuple[str, str]] | None = None  # the latest stance, any opponent
+    pair's), see :class:`Stance`. A plan that crosses no predicted path but is
+    no "clear" (the crossing behind it, no one near) keeps the stance it had. A
+    change of mind is a stance toward X other than the last one toward X;
+    turning to judge another opponent is none."""
+    out: list[Stance] = []
+    last: dict[str, tuple[int, str]] = {}  # opponent -> (tick its stance began, kind)
+    current: tuple[int, str, str] | None = None  # the latest (tick, kind, opponent)
     for tk in ticks:
         d = tk.decision
         if d.first is not None and d.other is not None:
-            stance = ("go" if d.first == "ego" else "yield", d.other)
-        elif (
-            current and current[1][0] == "yield" and _still_ahead(ticks[current[0] : tk.index], tk)
-        ):
-            stance = ("clear", current[1][1])
+            kind, other = ("go" if d.first == "ego" else "yield"), d.other
+        elif current and current[1] == "yield" and _still_ahead(ticks[current[0] : tk.index], tk):
+            kind, other = "clear", current[2]
         else:
             continue
-        other = stance[1]
         before = last.get(other)
-        if before is None or before[1] != stance[0]:
+        if before is None or before[1] != kind:
             if not out:
-                out.append((tk.index, stance, tk.index))
+                out.append(Stance(tk.index, kind, other, tk.index, None))
             elif before is not None:
-                out.append((tk.index, stance, before[0]))
-            last[other] = (tk.index, stance[0])
-        if current is None or current[1] != stance:
-            current = (tk.index, stance)
+                out.append(Stance(tk.index, kind, other, before[0], before[1]))
+            last[other] = (tk.index, kind)
+        if current is None or current[1:] != (kind, other):
+            current = (tk.index, kind, other)
     return out
 
 
@@ -252,16 +282,14 @@ def _still_ahead(yielding: list[Tick], now: Tick) -> bool:
 
 
 def _seen(other: str, since: Tick, now: Tick) -> str:
-    """'opponent seen braking: 8.0 m/s at t = 0.0 s, 0.9 m/s now' when the
-    opponent's observed speed changed by ``BRAKING`` m/s or more between the
-    two ticks, else ''."""
+    """'opponent seen braking: 8.0 -> 0.9 m/s' when the opponent's observed
+    speed changed by ``BRAKING`` m/s or more between the two ticks, else ''."""
     if other not in since.predictions or other not in now.predictions:
         return ""
     v0, v1 = since.predictions[other].speed[0], now.predictions[other].speed[0]
     if abs(v1 - v0) < BRAKING:
         return ""
-    how = "braking" if v1 < v0 else "speeding up"
-    return f"{other} seen {how}: {v0:.1f} m/s at t = {since.t:.1f} s, {v1:.1f} m/s now"
+    return f"{other} seen {'braking' if v1 < v0 else 'speeding up'}: {v0:.1f} -> {v1:.1f} m/s"
 
 
 def _contact(ev: Evaluation) -> bool:
