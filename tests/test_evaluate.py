@@ -101,10 +101,22 @@ def test_summaries_and_json_equal_cli(tmp_path):
         check=True,
     )
     cli = json.loads(out.stdout)
-    assert set(cli) == {"scenario", "ego", "params", "pairs", "comfort", "t_global", "c_safe", "q"}
-    assert set(cli["comfort"]) == {"j_long_max", "j_lat_max", "c_longi", "c_lat"}
-    assert {"other", "t", "int", "max_int", "t_max_int", "overlap"} <= set(cli["pairs"][0])
-    assert cli == json.loads(json.dumps(ev.to_dict()))
+    assert set(cli) == {
+        "scenario",
+        "ego",
+        "params",
+        "pairs",
+        "comfort",
+        "t_global",
+        "c_safe",
+        "q",
+    } | {"jerk_noise_warning"}
+    assert set(cli["comfort"]) == {"j_long_max", "j_lat_max", "c_longi", "c_lat"} | {
+        "course_from",
+        "smoothing",
+    }
+    assert {"other", "type", "t", "int", "max_int", "t_max_int", "overlap"} <= set(cli["pairs"][0])
+    assert cli == json.loads(json.dumps(ev.to_dict() | {"jerk_noise_warning": None}))
 
 
 def test_explain_says_why_q_is_what_it_is():

@@ -442,14 +442,28 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for i, other in enumerate(args.against or ()):
         sc.agent(other, f"--against[{i}]")
     ev = _evaluate_noting(sc, args.against)
+    noise = _warn_noise(ev)
     if args.format == "json":
-        json.dump(ev.to_dict(), sys.stdout, indent=1)
+        json.dump(ev.to_dict() | {"jerk_noise_warning": noise}, sys.stdout, indent=1)
         print()
     elif args.format == "csv":
         write_csv_rows(ev, sys.stdout)
     else:
         print(format_table(ev))
     return 0
+
+
+def _warn_noise(ev) -> str | None:
+    """The jerk-noise warning of ``ev`` (moments.jerk_noise_warning) on stderr; returned."""
+    from .moments import jerk_noise_warning
+
+    noise = jerk_noise_warning(ev)
+    if noise:
+        print(
+            f"trajeval-viz: warning: the ego's recorded jerks look like noise: {noise}",
+            file=sys.stderr,
+        )
+    return noise
 
 
 class SwarmProgress:
@@ -509,10 +523,11 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     sc = load_with_overrides(args)
     _check_swarm(args.particles, args.iterations, sc.params.planning_steps)
     res = _run_swarm(sc, particles=args.particles, iterations=args.iterations, seed=args.seed)
+    noise = _warn_noise(res.before)  # the recorded track's jerks, not the plan's
     if args.out:
         save_native(res.scenario, args.out, overwrite=args.force)
     if args.format == "json":
-        json.dump(res.to_dict(), sys.stdout, indent=1)
+        json.dump(res.to_dict() | {"jerk_noise_warning": noise}, sys.stdout, indent=1)
         print()
     else:
         d = res.to_dict()
@@ -695,11 +710,14 @@ def _cmd_record(args: argparse.Namespace) -> int:
     sc = load_with_overrides(args)
     if args.optimize:
         res = _run_swarm(sc, seed=args.seed)
+        _warn_noise(res.before)
         record(res.after, out, optimization=res, overwrite=args.force)
         print(f"optimizer {res.stopped()}")
         _warn_goal(res)
     else:
-        record(_evaluate_noting(sc), out, overwrite=args.force)
+        ev = _evaluate_noting(sc)
+        _warn_noise(ev)
+        record(ev, out, overwrite=args.force)
     print(f"wrote {out}  (open it with: rerun {out})")
     return 0
 

@@ -178,6 +178,7 @@ class Evaluation:
     c_safe: float
     objective: Objective
     c_safe_from: str = "sampled"
+    course_from: str = "heading"  # the jerks' course: "heading" field or "positions"
 
     @property
     def q(self) -> float:
@@ -252,6 +253,8 @@ class Evaluation:
                 "j_lat_max": float(np.abs(self.j_lat).max()),
                 "c_longi": self.c_longi,
                 "c_lat": self.c_lat,
+                "course_from": self.course_from,
+                "smoothing": self.params.smoothing,
             },
             "t_global": self.t_global,
             "c_safe": self.c_safe,
@@ -348,6 +351,7 @@ def evaluate(
         c_safe,
         obj,
         c_safe_from,
+        comfort_course(ego_agent)[1],
     )
 
 
@@ -505,9 +509,33 @@ def _continuous(
     )
 
 
+COARSE_HEADING = 2.0  # how much rougher than the positions' course a heading field may be
+
+
+def comfort_course(agent: Agent) -> tuple[Array, str]:
+    """The course (rad, held while standing, unwrapped) the ego's jerks come from,
+    and its source: the heading field (``"heading"``), or the course from the
+    positions (``"positions"``) where the heading field is coarser than they are:
+    the RMS of its second differences (what j_lat amplifies) more than
+    ``COARSE_HEADING`` times that of the positions' course. A quantized
+    orientation is: DEU_Gar-1_1_T-1 steps 0, 0.039, 0.029 rad while its
+    positions turn smoothly (3.7 times rougher)."""
+    heading = hold_course(agent.speed, agent.heading)
+    if agent.t.size < 3:
+        return heading, "heading"
+    course = hold_course(agent.speed, agent.course)
+
+    def rough(c: Array) -> float:
+        return float(np.sqrt(np.mean(np.diff(c, 2) ** 2)))
+
+    if rough(heading) > COARSE_HEADING * rough(course):
+        return course, "positions"
+    return heading, "heading"
+
+
 def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
-    """Ego speed and course (held while standing, unwrapped), Savitzky-Golay
-    filtered when ``p.smoothing == "savgol"``."""
+    """Ego speed and course (:func:`comfort_course`), Savitzky-Golay filtered when
+    ``p.smoothing == "savgol"``."""
     if p.savgol_window > agent.t.size and p.savgol_window != Params.savgol_window:
         raise ScenarioError(
             file,
@@ -516,7 +544,7 @@ def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
             f"({agent.t.size} samples); choose an odd window of at most "
             f"{agent.t.size if agent.t.size % 2 else agent.t.size - 1}",
         )
-    course = hold_course(agent.speed, agent.heading)
+    course, _ = comfort_course(agent)
     if p.smoothing == "none":
         return agent.speed, course
     steps = np.diff(agent.t)

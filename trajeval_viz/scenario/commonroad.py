@@ -69,7 +69,7 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         name=root.get("benchmarkID") or Path(path).stem,
         ego=ego_id,
         agents=tuple(sorted([a for a, _ in agents] + statics, key=lambda a: _id_key(a.id))),
-        params=Params(),
+        params=Params(smoothing="savgol"),  # recorded (or quantized) states
         map=_lanelets(file, root),
         description=(
             f"CommonRoad {version} scenario {root.get('benchmarkID', '')}, time step {dt:g} s"

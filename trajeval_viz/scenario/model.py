@@ -127,7 +127,8 @@ def derived_heading(t: Array, x: Array, y: Array, fallback: Array | None = None)
     """
     if t.size < 2:
         return np.zeros_like(t) if fallback is None else np.asarray(fallback, float)
-    vx, vy = np.gradient(x, t), np.gradient(y, t)
+    edge = 2 if t.size > 2 else 1  # second order at the ends too: the jerks differentiate it
+    vx, vy = np.gradient(x, t, edge_order=edge), np.gradient(y, t, edge_order=edge)
     moving = np.hypot(vx, vy) >= STOP_SPEED
     if not moving.any():
         return np.zeros_like(t) if fallback is None else np.asarray(fallback, float)
