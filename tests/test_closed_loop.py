@@ -347,3 +347,16 @@ def test_argoverse_2_replays():
     assert np.all(np.diff(r.executed.t) > 0)
     assert r.reached_goal == (r.shortfall == 0.0)
     assert r.describe().startswith(f"planned {len(r.ticks)} times, every 2 s")
+
+
+def test_following_and_any_method_with_continuous_evaluation():
+    sc = tv.load_scenario(DATA / "straight_road.json")
+    r = tv.replay(sc, tick=2.0, continuous=True, method="exact")
+    ev = r.evaluation  # the executed track against the logged opponents, as asked
+    assert ev.params.continuous and ev.params.method == "exact"
+    assert all(p.continuous is not None for p in ev.pairs)
+    assert all(not tk.optimization.problem.params.continuous for tk in r.ticks)  # grid plans
+    # one road, the others ahead in the ego's lane: following, never yielding or going first
+    first = stances(r.ticks)[0]
+    assert {st.kind for st in stances(r.ticks)} == {"follow"}
+    assert f"followed {first.other} from t = {r.ticks[first.index].t:.1f} s" in r.describe()

@@ -160,8 +160,10 @@ class Replay:
             f"{PREDICTION_NAMES[self.prediction]}"
         ]
         changes = stances(self.ticks)
-        if not changes:
-            parts.append("no plan crossed a predicted opponent's path")
+        if not any(tk.predictions for tk in self.ticks):
+            parts.append("saw no opponent")
+        elif not changes:
+            parts.append("no plan crossed or shared a predicted opponent's path")
         for n, st in enumerate(changes):
             if n == 0:
                 parts.append(f"{st.words()} from t = {self.ticks[st.index].t:.1f} s")
@@ -221,13 +223,16 @@ _STANCE_WORDS = {
     "yield": "yielded to",
     "go": "went before",
     "clear": "stopped yielding to",
+    "follow": "followed",
+    "lead": "led",
 }
 
 
 @dataclass(frozen=True)
 class Stance:
     """The loop's stance toward opponent ``other`` from tick ``index`` on:
-    ``kind`` ``"yield"`` (the plan lets it pass its crossing first), ``"go"``
+    ``kind`` ``"follow"`` or ``"lead"`` (the two drive one path, the ego behind
+    or ahead), ``"yield"`` (the plan lets it pass its crossing first), ``"go"``
     (it passes before it) or ``"clear"`` (after yielding to it, the plan crosses
     no predicted path while it was predicted to cross later: it is now predicted
     not to cross). ``before``: the stance toward ``other`` it replaces, from tick
@@ -256,7 +261,9 @@ def stances(ticks: list[Tick]) -> list[Stance]:
     current: tuple[int, str, str] | None = None  # the latest (tick, kind, opponent)
     for tk in ticks:
         d = tk.decision
-        if d.first is not None and d.other is not None:
+        if d.following is not None and d.other is not None:
+            kind, other = ("lead" if d.following.leader == "ego" else "follow"), d.other
+        elif d.first is not None and d.other is not None:
             kind, other = ("go" if d.first == "ego" else "yield"), d.other
         elif current and current[1] == "yield" and _still_ahead(ticks[current[0] : tk.index], tk):
             kind, other = "clear", current[2]
@@ -301,8 +308,10 @@ def _contact(ev: Evaluation) -> bool:
 
 def _contact_words(ev: Evaluation) -> str:
     worst = ev.worst
+    if not ev.pairs:
+        return "no opponents"
     if worst is None:
-        return "no logged opponent near"
+        return "no logged opponent present while it drove"
     if _contact(ev):
         return (
             f"contact with {worst.other}'s logged zone (max Int {worst.max_int:.2f} m² "
