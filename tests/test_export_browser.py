@@ -1,6 +1,6 @@
-"""The HTML replay opened from file:// in a real headless Chromium, with no server
-running: it loads nothing from anywhere else, draws the scene, and its time
-control moves it."""
+"""In a real headless Chromium: the HTML replay opened from file:// with no server
+running (it loads nothing from anywhere else, draws the scene, and its time
+control moves it), and the Files tab's video and replay buttons."""
 
 from __future__ import annotations
 
@@ -9,7 +9,13 @@ import io
 import numpy as np
 import pytest
 from PIL import Image
-from test_app_browser import browser, pytestmark  # noqa: F401 - the shared fixture and skip
+from test_app_browser import (  # noqa: F401 - the shared fixtures and skip
+    app,
+    browser,
+    open_page,
+    pytestmark,
+    wait_until,
+)
 from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
@@ -60,4 +66,36 @@ def test_replay_opens_from_file_without_a_server(browser, replay_file):  # noqa:
     assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(6.6, abs=0.01)
     assert blue(shots["0"]) > 200 and blue(shots["6.6"]) > 200  # the ego's track and box
     assert red(shots["6.6"]).sum() > 300 and red(shots["0"]).sum() < 30
+    page.close()
+
+
+def test_files_tab_saves_the_video_and_the_replay(browser, app, monkeypatch):  # noqa: F811
+    page = open_page(browser, app)
+    sent: dict[str, bytes] = {}
+    client = app.clients[0]
+    monkeypatch.setattr(client, "send_file_download", lambda name, data: sent.update({name: data}))
+    page.get_by_role("tab", name="Files").click()
+    page.get_by_role("button", name="Save video (MP4)").click()
+    page.get_by_role("button", name="Cancel export").wait_for(timeout=10_000)  # while it runs
+    assert page.locator(".mantine-Progress-root").first.is_visible()
+    assert wait_until(lambda: sent, timeout=120)
+    ((name, data),) = sent.items()
+    assert name == "intersection_yield-original.mp4"
+    path = app.tmp.name + "/check.mp4"
+    with open(path, "wb") as f:
+        f.write(data)
+    from test_export import decode
+
+    frames, info = decode(path)
+    assert len(frames) == 133 and info["codec"] == "h264"
+    page.get_by_text("Saved intersection_yield-original.mp4").wait_for(timeout=10_000)
+    sent.clear()
+    page.get_by_role("button", name="Save video (MP4)").click()
+    page.get_by_role("button", name="Cancel export").click()
+    page.get_by_text("Export cancelled; nothing saved.").wait_for(timeout=30_000)
+    assert not sent
+    page.get_by_role("button", name="Save HTML replay").click()
+    assert wait_until(lambda: sent, timeout=120)
+    ((name, data),) = sent.items()
+    assert name == "intersection_yield-original.html" and b"__VISER_EMBED_DATA__" in data
     page.close()
