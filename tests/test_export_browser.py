@@ -46,7 +46,8 @@ def test_replay_opens_from_file_without_a_server(browser, replay_file):  # noqa:
     text = replay_file.read_text()
     assert text.startswith("<!doctype html>") and "__VISER_EMBED_DATA__" in text
     assert replay_file.stat().st_size < 5e6
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page = browser.new_page(viewport={"width": 960, "height": 600})  # software WebGL: small
+    page.set_default_timeout(90_000)
     urls: list[str] = []
     page.on("request", lambda r: urls.append(r.url))
     page.goto(replay_file.as_uri())
@@ -64,8 +65,8 @@ def test_replay_opens_from_file_without_a_server(browser, replay_file):  # noqa:
         shot = Image.open(io.BytesIO(page.screenshot())).convert("RGB")
         shots[t] = np.asarray(shot).astype(int)
     assert float(slider.get_attribute("aria-valuenow")) == pytest.approx(6.6, abs=0.01)
-    assert blue(shots["0"]) > 200 and blue(shots["6.6"]) > 200  # the ego's track and box
-    assert red(shots["6.6"]).sum() > 300 and red(shots["0"]).sum() < 30
+    assert blue(shots["0"]) > 100 and blue(shots["6.6"]) > 100  # the ego's track and box
+    assert red(shots["6.6"]).sum() > 150 and red(shots["0"]).sum() < 30
     page.close()
 
 
