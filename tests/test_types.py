@@ -90,3 +90,29 @@ def test_batch_rows_carry_the_type_and_the_filter(road, tmp_path, capsys):
     run(capsys, "batch", road, "--out", out, "--types", "parkedVehicle", "--workers", "1")
     rows = list(csv.DictReader(out.open()))
     assert [(r["other"], r["other_type"]) for r in rows] == [("77", "parkedVehicle")]
+
+
+def test_the_header_names_the_file_beside_a_benchmark_id_that_differs(road, tmp_path, capsys):
+    out = run(capsys, "evaluate", road)
+    assert out.startswith("scenario straight_following_overtaking (road.xml)  ego 3 ")
+    assert run(capsys, "evaluate", "intersection_yield").startswith(
+        "scenario intersection_yield  ego"
+    )
+
+
+def test_the_legend_explains_int_min_gap_and_huge_c_safe(road, capsys):
+    import numpy as np
+
+    import trajeval_viz as tv
+
+    out = run(capsys, "evaluate", road)
+    ev = tv.evaluate(tv.load_scenario(road))
+    worst = ev.worst
+    assert worst.max_int > 0
+    assert "Int: the zones' overlap in m^2 when > 0, minus their gap in m when < 0" in out
+    assert "min gap: the gap at the closest, 0 once the zones overlap" in out
+    assert "exponential by design:" in out
+    # the numbers it quotes are the shaping's: beta(1) = exp(5) and beta(10) = exp(50)
+    assert f"1 m^2 gives {np.exp(5):.0f}, 10 m^2 {np.exp(50):.3e}, saturating at 1.0e+304" in out
+    assert f"= 1 exp(5 x {worst.max_int:.4g} / 1): {worst.other}'s overlap of" in out
+    assert worst.c_safe == pytest.approx(np.exp(5 * worst.max_int), rel=1e-12)

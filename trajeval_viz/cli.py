@@ -541,7 +541,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             ("v_min (m/s)", "v_min"),
         ]
         print(
-            f"scenario {sc.name}  ego {sc.ego}  seed {args.seed}  {args.particles} particles x "
+            f"scenario {sc.label}  ego {sc.ego}  seed {args.seed}  {args.particles} particles x "
             f"{res.iterations_run} iterations\nswarm {res.stopped()}"
         )
         print(f"\n{'':>16} {'before':>12} {'after':>12}")
@@ -943,7 +943,7 @@ def format_table(ev) -> str:
     """The human-readable report: one row per pair, then the ego's criteria."""
     p = ev.params
     lines = [
-        f"scenario {ev.scenario.name}  ego {ev.ego}  method {p.method} (N={p.samples})  "
+        f"scenario {ev.scenario.label}  ego {ev.ego}  method {p.method} (N={p.samples})  "
         f"ttc_th {p.ttc_th} s  d_safe {p.d_safe} m",
         "",
     ]
@@ -981,9 +981,43 @@ def format_table(ev) -> str:
         f"{_num(float(o.safety_term))} + psi(C_longi) {_num(float(o.longi_penalty))} + "
         f"psi(C_lat) {_num(float(o.lat_penalty))}",
         "",
+        *legend(ev),
+        "",
         f"why: {ev.explain()}",
     ]
     return "\n".join(lines)
+
+
+def legend(ev) -> list[str]:
+    """The key to the table: Int's sign and units, min gap, and why C_safe can be huge."""
+    from .safety.shaping import _MAX_EXPONENT, beta
+
+    b = ev.params.beta
+    pad = " " * 14
+
+    def shaped(area: float) -> str:
+        return _num(float(beta(area, b.M, b.p, b.alpha)), 0)
+
+    lines = [
+        "key           Int: the zones' overlap in m^2 when > 0, minus their gap in m when < 0",
+        f"{pad}min gap: the gap at the closest, 0 once the zones overlap",
+        f"{pad}C_safe = beta(max Int): M exp(p Int / M) for an overlap (M {b.M:g}, p {b.p:g}), "
+        "exponential by design:",
+        f"{pad}1 m^2 gives {shaped(1.0)}, 10 m^2 {shaped(10.0)}, saturating at "
+        f"{b.M * math.exp(_MAX_EXPONENT):.1e}; below M for a gap",
+    ]
+    worst = ev.worst
+    if worst is not None and worst.max_int > 0:
+        a = worst.max_int
+        how = (
+            f"{b.M:g} exp({b.p:g} x {a:.4g} / {b.M:g})"
+            if b.p * a / b.M <= _MAX_EXPONENT
+            else "saturated"
+        )
+        lines.append(
+            f"{pad}here {_num(worst.c_safe)} = {how}: {worst.other}'s overlap of {a:.4g} m^2"
+        )
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:

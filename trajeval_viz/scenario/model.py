@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -79,6 +80,16 @@ class Scenario:
                 return a
         known = ", ".join(a.id for a in self.agents[:20])
         raise ScenarioError(self.source, role, f"unknown agent id {agent_id!r} (known: {known})")
+
+    @property
+    def label(self) -> str:
+        """The name, with the file's name beside it when they differ (a CommonRoad
+        benchmark id that does not match its file: ``ZAM_Tutorial-1_1_T-1
+        (ZAM_Tutorial-1_2_T-1.xml)``)."""
+        file = Path(self.source)
+        if self.source == "<memory>" or file.stem == self.name:
+            return self.name
+        return f"{self.name} ({file.name})"
 
     @property
     def ids(self) -> list[str]:
