@@ -98,8 +98,21 @@ def test_evaluation_recording(tmp_path):
     np.testing.assert_allclose(
         np.sort(scalars(chunks, "/int/opponent")), np.sort(pair.int), rtol=1e-12
     )
-    kinds = view_kinds(reader)
-    assert kinds.count("3D") == 1 and kinds.count("TimeSeries") == 2 and "TextDocument" in kinds
+    # the TTC of every step where it is finite, as ssm/<id>/ttc (inf: never touching)
+    finite = np.isfinite(pair.ttc)
+    assert finite.any() and rows["/ssm/opponent/ttc"] == finite.sum()
+    np.testing.assert_allclose(
+        np.sort(scalars(chunks, "/ssm/opponent/ttc")), np.sort(pair.ttc[finite]), rtol=1e-12
+    )
+    kinds = view_kinds(reader)  # scene, Int(t), TTC(t), jerk, summary
+    assert kinds.count("3D") == 1 and kinds.count("TimeSeries") == 3 and "TextDocument" in kinds
+
+
+def test_a_recording_without_the_measures_has_no_ttc(tmp_path):
+    ev = tv.evaluate(tv.load_scenario(SCENARIO), measures=False)
+    reader, rows, chunks, _ = read(record(ev, tmp_path / "run.rrd"))
+    assert not any(e.startswith("/ssm") for e in chunks)
+    assert view_kinds(reader).count("TimeSeries") == 2
 
 
 def test_optimization_recording_has_the_iteration_timeline(tmp_path):
@@ -109,7 +122,7 @@ def test_optimization_recording_has_the_iteration_timeline(tmp_path):
     verify(path)
     reader, rows, chunks, timelines = read(path)
     assert {"time", "pso_iteration"} <= timelines
-    assert view_kinds(reader).count("TimeSeries") == 3
+    assert view_kinds(reader).count("TimeSeries") == 4  # Int, TTC, jerk, optimizer
     assert rows["/pso/best_q"] == len(res.history)
     assert rows["/world/pso/best_track"] == len(res.history)
     # the best particle's terms, per iteration, as log10 floored at 1e-3: 10^v gives the

@@ -32,19 +32,17 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
+from .measures import SUMMARY_KEYS, measure, worst_first
 from .scenario.errors import ScenarioError
 from .scenario.names import is_tfrecord
 
+PAIR_COLUMNS = ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe", *SUMMARY_KEYS)
 COLUMNS = (
     "scenario",
     "ego",
     "other",
     "other_type",
-    "max_int",
-    "t_max_int",
-    "min_gap",
-    "overlap_s",
-    "c_safe",
+    *PAIR_COLUMNS,
     "j_long_max",
     "j_lat_max",
     "c_longi",
@@ -223,7 +221,7 @@ def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
             "other": pr["other"],
             "other_type": pr["type"],
             "_steps": len(pr["t"]),
-            **{k: pr[k] for k in ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")},
+            **{k: pr.get(k) for k in PAIR_COLUMNS},  # the measures are absent when off
         }
         for pr in d["pairs"]
     ]
@@ -666,18 +664,28 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
 
 
 def top(path: str | Path, by: str = "max_int", n: int = 20) -> list[dict[str, Any]]:
-    """The ``n`` rows with the largest ``by`` (error rows and empty values left out)."""
+    """The ``n`` rows with the worst ``by``, worst first: the smallest of a measure
+    whose higher values are better (min_ttc, pet, headways), else the largest
+    (error rows and empty values left out)."""
     if by not in NUMERIC:
         raise ScenarioError("--by", by, f"must be one of {', '.join(NUMERIC)}")
     rows = [r for r in read_results(path) if not r.get("error") and r.get(by) is not None]
-    return sorted(rows, key=lambda r: -r[by])[:n]
+    order = worst_first(by)
+    return sorted(rows, key=lambda r: order(r[by]))[:n]
 
 
-def app_command(row: dict[str, Any]) -> str:
-    """The command line that opens this interaction in the debugger at its worst time."""
+def time_of(by: str) -> str:
+    """The column that tells when a row's ``by`` value is reached (t_max_int when none)."""
+    m = measure(by)
+    return m.at if m is not None and m.at else "t_max_int"
+
+
+def app_command(row: dict[str, Any], by: str = "max_int") -> str:
+    """The command line that opens this interaction in the debugger at the time of
+    its ``by`` value (its worst Int by default)."""
     import shlex
 
-    t, other = row.get("t_max_int"), row.get("other")
+    t, other = row.get(time_of(by)), row.get("other")
     return (
         f"trajeval-viz app {shlex.quote(str(row['scenario']))} --ego {shlex.quote(str(row['ego']))}"
         + (f" --against {shlex.quote(str(other))}" if other else "")

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 from . import __version__
 from .batch import NUMERIC
 from .limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLES, PATIENCE
+from .measures import LOW_IS_WORSE, MEASURES
 from .scenario.errors import ScenarioError
 
 if TYPE_CHECKING:
@@ -339,16 +340,17 @@ def build_parser() -> argparse.ArgumentParser:
     tp = sub.add_parser(
         "top",
         help="list the most critical interactions of a batch result",
-        description="The N rows of a batch results file with the largest --by value "
+        description="The N rows of a batch results file with the worst --by value "
         "(error rows left out), each with the 'trajeval-viz app' command that opens the "
-        "debugger at that interaction's worst time.",
+        "debugger at the time of that value.",
     )
     tp.add_argument("results", metavar="RESULTS", help="results.csv or results.parquet of batch")
     tp.add_argument(
         "--by",
         default="max_int",
         metavar="COLUMN",
-        help=f"column to rank by, largest first: {', '.join(NUMERIC)} (default max_int)",
+        help=f"column to rank by, worst first (smallest first for {', '.join(LOW_IS_WORSE)}, "
+        f"else largest): {', '.join(NUMERIC)} (default max_int)",
     )
     tp.add_argument("-n", type=int, default=20, help="how many (default 20)")
     tp.add_argument(
@@ -878,17 +880,17 @@ def max_workers() -> int:
 
 
 def _cmd_top(args: argparse.Namespace) -> int:
-    from .batch import app_command, top
+    from .batch import app_command, time_of, top
 
     if args.n < 1:
         raise CliError("-n must be >= 1")
     rows = top(args.results, by=args.by, n=args.n)
     print(f"{'#':>3} {args.by:>11} {'t (s)':>7} {'ego':>10} {'other':>10}  scenario / open with")
     for i, r in enumerate(rows, 1):
-        t = r.get("t_max_int")
+        t = r.get(time_of(args.by))
         print(
             f"{i:>3} {_num(r[args.by]):>11} {_num(t, 1):>7} {str(r['ego']):>10} "
-            f"{str(r['other']):>10}  {r['scenario']}\n{'':>45}{app_command(r)}"
+            f"{str(r['other']):>10}  {r['scenario']}\n{'':>45}{app_command(r, args.by)}"
         )
     if not rows:
         print("(no rows)")
@@ -934,6 +936,8 @@ def write_csv_rows(ev, stream) -> None:
 def _num(v: float | None, digits: int = 3) -> str:
     if v is None:
         return "-"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
     if abs(v) >= 1e6:
         return f"{v:.3e}"
     return f"{v:.{digits}f}"
@@ -955,6 +959,9 @@ def format_table(ev) -> str:
     cont = p.continuous  # continuous=true: the exact Int between samples, and missed contacts
     if cont:
         header += f" {'sup Int':>11} {'contact (s)':>11} {'missed':>6}"
+    shown = [m for m in MEASURES if p.measures]  # the surrogate safety measures' columns
+    heads = [f"{m.label} ({m.unit})" for m in shown]
+    header += "".join(f" {h:>{max(len(h), 9)}}" for h in heads)
     lines += [header, "-" * len(header)]
     for pr in sorted(ev.pairs, key=lambda r: -1e300 if r.max_int is None else -r.max_int):
         row = (
@@ -965,6 +972,10 @@ def format_table(ev) -> str:
         if cont:
             missed = "MISSED" if pr.missed_contact else "-"
             row += f" {_num(pr.sup_int):>11} {_num(pr.first_contact_t):>11} {missed:>6}"
+        row += "".join(
+            f" {_num(pr.summary.get(m.key)):>{max(len(h), 9)}}"
+            for m, h in zip(shown, heads, strict=True)
+        )
         lines.append(row)
     if not ev.pairs:
         lines.append(f"{'(no opponents)':>16}")

@@ -11,8 +11,10 @@ import numpy as np
 
 from .comfort import comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
+from .measures import SERIES, PairSteps, pair_values, series_values, summaries
 from .objective import Objective, objective
 from .safety.continuous import ContinuousResult, Track, continuous_pairs
+from .safety.headway import path_arc
 from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
 from .safety.zone import Array, Ellipse, safety_zone
@@ -47,6 +49,21 @@ class PairResult:
     # with ``continuous=True``: the exact Int between the samples (docs/metrics.md)
     continuous: ContinuousResult | None = field(default=None, repr=False)
     other_type: str = ""  # the other agent's type, as its file names it
+    # the surrogate safety measures (:data:`~.measures.MEASURES`; empty with measures=False):
+    # per-step series on ``t`` (e.g. ``ttc``) and pair summaries (e.g. ``min_ttc``)
+    series: dict[str, Array] = field(default_factory=dict, repr=False)
+    summary: dict[str, float | None] = field(default_factory=dict, repr=False)
+
+    def __getattr__(self, name: str) -> Any:
+        """A measure of the table by name: ``pr.ttc`` (series), ``pr.min_ttc`` (summary);
+        None when the measures are off."""
+        from .measures import SERIES, SUMMARY_KEYS
+
+        if name in SERIES:
+            return self.__dict__.get("series", {}).get(name)
+        if name in SUMMARY_KEYS:
+            return self.__dict__.get("summary", {}).get(name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def sup_int(self) -> float | None:
@@ -145,6 +162,8 @@ class PairResult:
             "min_gap": self.min_gap,
             "overlap_s": self.overlap_s,
             "c_safe": self.c_safe,
+            **{k: _floats(v) for k, v in self.series.items()},
+            **self.summary,
         } | ({"continuous": self.continuous.to_dict()} if self.continuous else {})
 
 
@@ -405,6 +424,12 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
         result = interaction(ego_batch, opp, p.samples, p.method)
         if p.continuous:
             facts = _continuous(ego, others, aligned, steps_all, result, p)
+    measured = _measures(ego, others, aligned, steps_all, p) if p.measures else None
+    summary = (
+        summaries(measured[0], t[steps_all], [a[0].size for a in aligned], measured[1])
+        if measured
+        else [{}] * len(others)
+    )
     dt = float(np.median(np.diff(t)))
     out, start = [], 0
     for other, (steps, *_), zone in zip(others, aligned, zones, strict=True):
@@ -430,11 +455,14 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                     steps,
                     facts[len(out)] if p.continuous else None,
                     other.type,
+                    dict.fromkeys(SERIES, empty) if measured else {},
+                    summary[len(out)],
                 )
             )
             continue
         values = result.value[sl]
         k = int(np.argmax(values))
+        series = {name: v[sl] for name, v in measured[0].items()} if measured else {}
         max_int = float(values[k])
         out.append(
             PairResult(
@@ -453,9 +481,61 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                 steps=steps,
                 continuous=facts[len(out)] if p.continuous else None,
                 other_type=other.type,
+                series=series,
+                summary=summary[len(out)],
             )
         )
     return tuple(out)
+
+
+def _dims(agent: Agent, p: Params) -> tuple[float, float]:
+    """An agent's footprint (m), with the override of ``p``."""
+    return (
+        p.length if p.length is not None else agent.length,
+        p.width if p.width is not None else agent.width,
+    )
+
+
+def _track(agent: Agent, p: Params) -> Track:
+    length, width = _dims(agent, p)
+    return Track(
+        agent.t, agent.x, agent.y, agent.heading, agent.speed, np.float64(length), np.float64(width)
+    )
+
+
+def _measures(
+    ego: Agent, others: list[Agent], aligned: list[tuple], steps_all: np.ndarray, p: Params
+) -> tuple[dict[str, Array], dict[str, list]]:
+    """The table's measures of every pair: the per-step series over all pair steps
+    at once (:func:`~.measures.series_values`) and the whole-pair values."""
+    el, ew = _dims(ego, p)
+    n = steps_all.size
+    counts = [a[0].size for a in aligned]
+    sizes = np.repeat(
+        np.array([_dims(o, p) for o in others], dtype=float).reshape(-1, 2), counts, 0
+    )
+    steps = PairSteps(
+        ego=(
+            ego.x[steps_all],
+            ego.y[steps_all],
+            ego.heading[steps_all],
+            ego.speed[steps_all],
+            np.full(n, el, dtype=float),
+            np.full(n, ew, dtype=float),
+        ),
+        other=(
+            *(
+                np.concatenate([a[j] for a in aligned]) if aligned else np.zeros(0)
+                for j in (1, 2, 3, 4)
+            ),
+            sizes[:, 0],
+            sizes[:, 1],
+        ),
+        s_ego=path_arc(ego.x, ego.y)[steps_all],
+        path=(ego.x, ego.y),
+    )
+    series = series_values(steps) if n else {}
+    return series, pair_values(_track(ego, p), [_track(o, p) for o in others])
 
 
 def _continuous(
@@ -470,13 +550,7 @@ def _continuous(
     batch: the model steps between consecutive ego time steps both agents exist."""
     pair = np.concatenate([np.full(a[0].size, i) for i, a in enumerate(aligned)])
 
-    def dims(agent: Agent) -> tuple[float, float]:
-        return (
-            p.length if p.length is not None else agent.length,
-            p.width if p.width is not None else agent.width,
-        )
-
-    el, ew = dims(ego)
+    el, ew = _dims(ego, p)
     ego_track = Track(
         ego.t[steps_all],
         ego.x[steps_all],
@@ -486,7 +560,7 @@ def _continuous(
         np.full(steps_all.size, el, dtype=float),
         np.full(steps_all.size, ew, dtype=float),
     )
-    sizes = [dims(o) for o, a in zip(others, aligned, strict=True) for _ in range(a[0].size)]
+    sizes = [_dims(o, p) for o, a in zip(others, aligned, strict=True) for _ in range(a[0].size)]
     size = np.array(sizes, dtype=float).reshape(-1, 2)
     opp_track = Track(
         ego.t[steps_all],

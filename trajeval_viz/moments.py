@@ -13,6 +13,7 @@ import numpy as np
 
 from .comfort import jerks
 from .evaluation import Evaluation, _smoothed
+from .measures import MEASURES, worst_first
 
 NOISE_RATE = 2.0  # sign changes per second of a jerk beyond which it is called noise
 
@@ -32,8 +33,9 @@ class Moment:
 def named_moments(ev: Evaluation) -> list[Moment]:
     """The evaluation's moments in time order: the first overlap of any pair, the
     worst Int, the first contact between the samples (``continuous=True``), the
-    closest gap (smallest D over separated steps) and the peaks of |j_long| and
-    |j_lat|."""
+    closest gap (smallest D over separated steps), the worst value over the
+    pairs of each measure of the table that names a moment (min TTC, min PET) and
+    the peaks of |j_long| and |j_lat|."""
     out = []
     first = [(p.t[np.argmax(p.overlap)], p) for p in ev.pairs if p.overlap.any()]
     if first:
@@ -61,6 +63,14 @@ def named_moments(ev: Evaluation) -> list[Moment]:
     if gaps:
         d, i, p = min(gaps, key=lambda v: v[0])
         out.append(Moment("closest_gap", "closest gap", float(p.t[i]), p.other, f"{d:.3g} m"))
+    for m in MEASURES:
+        if m.moment is None:
+            continue
+        reached = [p for p in ev.pairs if p.summary.get(m.at) is not None]
+        if reached:
+            p = min(reached, key=lambda p: worst_first(m.key)(p.summary[m.key]))
+            value = p.summary[m.key]
+            out.append(Moment(m.key, m.moment, p.summary[m.at], p.other, f"{value:.3g} {m.unit}"))
     for key, name, j in (("peak_j_long", "j_long", ev.j_long), ("peak_j_lat", "j_lat", ev.j_lat)):
         k = int(np.argmax(np.abs(j)))
         if abs(j[k]) < 1e-6:  # no jerk at all: nothing to point at

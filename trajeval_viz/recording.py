@@ -36,6 +36,7 @@ import rerun.blueprint as rrb
 
 from .drawing import boxes, log10_floored, outlines
 from .evaluation import Evaluation, zones_at
+from .measures import MEASURES, worst_first
 from .palette import (
     BEST_Q,
     EGO,
@@ -98,6 +99,17 @@ def blueprint(
             ),
             rrb.Vertical(
                 rrb.TimeSeriesView(name="Int(t)", origin="/int", axis_y=int_axis),
+                *(
+                    [
+                        rrb.TimeSeriesView(
+                            name="TTC (s), finite values",
+                            origin="/ssm",
+                            contents=[f"/ssm/{entity(p.other)}/ttc" for p in ev.pairs],
+                        )
+                    ]
+                    if ev is not None and ev.params.measures
+                    else []
+                ),
                 rrb.TimeSeriesView(name="Jerk", origin="/jerk", axis_y=jerk_axis),
                 *(
                     [
@@ -308,6 +320,29 @@ def _log_series(rec, ev: Evaluation) -> None:
         )
 
 
+def _log_measures(rec, ev: Evaluation) -> None:
+    """The per-step series of the measures' table as ``ssm/<id>/<series>`` scalars
+    (finite values only: inf, never touching, is no point on a plot)."""
+    colors = opponent_colors(ev.scenario, ev.ego)
+    for pair in ev.pairs:
+        name = entity(pair.other)
+        for series, values in pair.series.items():
+            keep = np.isfinite(values)
+            if not keep.any():
+                continue
+            rr.send_columns(
+                f"ssm/{name}/{series}",
+                indexes=_time(pair.t[keep]),
+                columns=rr.Scalars.columns(scalars=values[keep]),
+                recording=rec,
+            )
+            rec.log(
+                f"ssm/{name}/{series}",
+                rr.SeriesLines(names=f"{series} vs {pair.other}", colors=[colors[pair.other]]),
+                static=True,
+            )
+
+
 MISSED = (236, 72, 153)  # pink: a contact between the samples that the samples missed
 
 
@@ -345,6 +380,7 @@ def summary_markdown(ev: Evaluation, extra: str = "") -> str:
             if worst
             else "-",
         ),
+        *_measure_rows(ev),
         ("T_global", f"{ev.t_global:.3f} s"),
         ("C_longi / C_lat", f"{ev.c_longi:+.4f} / {ev.c_lat:+.4f} m/s³"),
         ("Q", f"{ev.q:.6g}"),
@@ -359,6 +395,20 @@ def summary_markdown(ev: Evaluation, extra: str = "") -> str:
         f"# {ev.scenario.name}: ego {ev.ego}\n\n| criterion | value |\n|---|---|\n{table}\n\n"
         f"{extra}## Parameters\n\n```json\n{json.dumps(ev.params.to_dict(), indent=1)}\n```\n"
     )
+
+
+def _measure_rows(ev: Evaluation) -> list[tuple[str, str]]:
+    """The summary's rows of the measures' table: each one's worst pair."""
+    rows = []
+    for m in MEASURES:
+        pairs = [p for p in ev.pairs if p.summary.get(m.key) is not None]
+        if not pairs:
+            continue
+        p = min(pairs, key=lambda p: worst_first(m.key)(p.summary[m.key]))
+        at = p.summary.get(m.at) if m.at else None
+        where = f" (vs {p.other} at t = {at:.2f} s)" if at is not None else ""
+        rows.append((m.label, f"{p.summary[m.key]:.4g} {m.unit}{where}"))
+    return rows
 
 
 def _log_optimization(rec, opt) -> None:
@@ -525,6 +575,7 @@ def record(
     _log_map(rec, ev)
     _log_agents_and_pairs(rec, ev)
     _log_series(rec, ev)
+    _log_measures(rec, ev)
     _log_missed_contacts(rec, ev)
     extra = ""
     if optimization is not None:

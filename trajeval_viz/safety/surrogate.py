@@ -42,28 +42,56 @@ def contact_interval(
     """The closed interval ``[t_in, t_out]`` (s, over all real times, past ones
     included) during which the two boxes overlap or touch; ``t_in > t_out`` when
     they never do (then they are +inf and -inf)."""
-    args = np.broadcast_arrays(
-        *(
-            np.asarray(v, dtype=np.float64)
-            for v in (x1, y1, heading1, speed1, length1, width1)
-            + (x2, y2, heading2, speed2, length2, width2)
-        )
+    args = (x1, y1, heading1, speed1, length1, width1, x2, y2, heading2, speed2, length2, width2)
+    return _chunked(_states_block, args)
+
+
+def relative_contact(
+    dx: ArrayLike,
+    dy: ArrayLike,
+    wx: ArrayLike,
+    wy: ArrayLike,
+    heading1: ArrayLike,
+    length1: ArrayLike,
+    width1: ArrayLike,
+    heading2: ArrayLike,
+    length2: ArrayLike,
+    width2: ArrayLike,
+) -> tuple[Array, Array]:
+    """:func:`contact_interval` from the position (dx, dy) (m) and velocity (wx, wy)
+    (m/s) of box 2's centre relative to box 1's, whatever the boxes' headings."""
+    return _chunked(
+        _contact_block, (dx, dy, wx, wy, heading1, length1, width1, heading2, length2, width2)
     )
-    shape = args[0].shape
-    flat = [a.reshape(-1) for a in args]
+
+
+def _chunked(block, args: tuple) -> tuple[Array, Array]:
+    """``block`` applied to the broadcast ``args`` in flat blocks of ``CHUNK``."""
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in args))
+    shape = arrays[0].shape
+    flat = [a.reshape(-1) for a in arrays]
     t_in, t_out = np.empty(flat[0].size), np.empty(flat[0].size)
     for i in range(0, flat[0].size, CHUNK):
         sl = slice(i, i + CHUNK)
-        t_in[sl], t_out[sl] = _contact_block(*(a[sl] for a in flat))
+        t_in[sl], t_out[sl] = block(*(a[sl] for a in flat))
     return t_in.reshape(shape), t_out.reshape(shape)
 
 
-def _contact_block(x1, y1, h1, v1, len1, wid1, x2, y2, h2, v2, len2, wid2) -> tuple[Array, Array]:
+def _states_block(x1, y1, h1, v1, len1, wid1, x2, y2, h2, v2, len2, wid2) -> tuple[Array, Array]:
     """:func:`contact_interval` of flat float arrays of one size."""
-    c1, s1 = np.cos(h1), np.sin(h1)
-    c2, s2 = np.cos(h2), np.sin(h2)
-    dx, dy = x2 - x1, y2 - y1
-    wx, wy = v2 * c2 - v1 * c1, v2 * s2 - v1 * s1  # relative velocity
+    c1, s1, c2, s2 = np.cos(h1), np.sin(h1), np.cos(h2), np.sin(h2)
+    wx, wy = v2 * c2 - v1 * c1, v2 * s2 - v1 * s1
+    return _contact_block(
+        x2 - x1, y2 - y1, wx, wy, h1, len1, wid1, h2, len2, wid2, (c1, s1, c2, s2)
+    )
+
+
+def _contact_block(
+    dx, dy, wx, wy, h1, len1, wid1, h2, len2, wid2, trig: tuple | None = None
+) -> tuple[Array, Array]:
+    """:func:`relative_contact` of flat float arrays of one size (``trig``: the
+    headings' cos and sin when known)."""
+    c1, s1, c2, s2 = trig or (np.cos(h1), np.sin(h1), np.cos(h2), np.sin(h2))
     # |cos| and |sin| of the relative heading: the boxes' extents on each other's axes
     cr = np.abs(c1 * c2 + s1 * s2)
     sr = np.abs(c1 * s2 - s1 * c2)
@@ -74,9 +102,9 @@ def _contact_block(x1, y1, h1, v1, len1, wid1, x2, y2, h2, v2, len2, wid2) -> tu
         (c2, s2, l2 + l1 * cr + w1 * sr),
         (-s2, c2, w2 + l1 * sr + w1 * cr),
     )
-    t_in = np.full(x1.size, -np.inf)
-    t_out = np.full(x1.size, np.inf)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    t_in = np.full(dx.size, -np.inf)
+    t_out = np.full(dx.size, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for nx, ny, r in axes:
             a = nx * dx + ny * dy  # signed distance of the centres on n
             b = nx * wx + ny * wy  # its rate of change
@@ -130,12 +158,15 @@ def drac(
     speed2: ArrayLike,
     length2: ArrayLike,
     width2: ArrayLike,
+    *,
+    precomputed: ArrayLike | None = None,
 ) -> Array:
     """Deceleration rate to avoid the crash (m/s^2): ``|dv|^2 / (2 d)``, with dv the
     relative velocity and ``d = |dv| * TTC`` the distance the relative motion
-    covers until contact; 0 when the boxes never touch, inf when they overlap now."""
+    covers until contact; 0 when the boxes never touch, inf when they overlap now.
+    precomputed: the pairs' :func:`ttc`, when already computed."""
     args = (x1, y1, heading1, speed1, length1, width1, x2, y2, heading2, speed2, length2, width2)
-    t = ttc(*args)
+    t = ttc(*args) if precomputed is None else np.asarray(precomputed)
     dvx = np.multiply(speed2, np.cos(heading2)) - np.multiply(speed1, np.cos(heading1))
     dvy = np.multiply(speed2, np.sin(heading2)) - np.multiply(speed1, np.sin(heading1))
     with np.errstate(divide="ignore", invalid="ignore"):

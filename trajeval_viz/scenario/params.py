@@ -51,6 +51,9 @@ class Params:
     (samples, odd), savgol_order. continuous: also compute, per pair, the exact
     Int between the samples (sup Int, first contact, missed contacts; see
     docs/metrics.md, "Between the samples"); ``--set continuous=true``.
+    measures: compute the surrogate safety measures of every pair (TTC, DRAC,
+    PET, headway; :mod:`trajeval_viz.measures`); ``--set measures=false`` skips
+    them (batch scans that need only Int).
     """
 
     ttc_th: float = 1.5
@@ -74,6 +77,7 @@ class Params:
     savgol_window: int = 15
     savgol_order: int = 3
     continuous: bool = False
+    measures: bool = True
 
     def __post_init__(self) -> None:
         self.validate()
@@ -85,8 +89,9 @@ class Params:
         def bad(name: str, why: str) -> ParamError:
             return ParamError(file, name, why)
 
-        if not isinstance(self.continuous, bool):
-            raise bad("continuous", f"must be true or false, got {self.continuous!r}")
+        for name in ("continuous", "measures"):
+            if not isinstance(getattr(self, name), bool):
+                raise bad(name, f"must be true or false, got {getattr(self, name)!r}")
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not math.isfinite(v):
@@ -146,6 +151,8 @@ class Params:
         out["psi"].pop("alpha")
         if not self.continuous:  # off: the documented JSON stays as it was
             out.pop("continuous")
+        if self.measures:  # on, the default: likewise
+            out.pop("measures")
         return out
 
     def changes_from(self, base: Params) -> dict[str, tuple[Any, Any]]:
@@ -222,7 +229,7 @@ def params_from_dict(data: Any, file: str | None, prefix: str = "params") -> Par
             if isinstance(value, bool) or not isinstance(value, want):
                 raise bad(key, f"expected {want[0].__name__}, got {type(value).__name__} {value!r}")
             kwargs[key] = value
-        elif key == "continuous":
+        elif key in ("continuous", "measures"):
             kwargs[key] = _boolean(value, bad, key)
         elif value is None and key in ("length", "width"):
             kwargs[key] = None

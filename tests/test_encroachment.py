@@ -1,0 +1,102 @@
+"""PET against a dense-sampling reference: a fine grid of positions, a fine grid of
+times, and an exact point-in-box test of the linearly interpolated tracks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from trajeval_viz.safety.continuous import Track
+from trajeval_viz.safety.encroachment import pet
+
+
+def track(x0, y0, heading, speed, t_end=10.0, dt=0.1, turn=0.0, length=4.0, width=2.0):
+    """A sampled track: constant speed, heading changing at ``turn`` rad/s."""
+    t = np.arange(0.0, t_end + 1e-9, dt)
+    h = heading + turn * t
+    # positions integrated exactly for a constant turn rate (a straight line when 0)
+    if turn:
+        x = x0 + speed / turn * (np.sin(h) - math.sin(heading))
+        y = y0 - speed / turn * (np.cos(h) - math.cos(heading))
+    else:
+        x, y = x0 + speed * math.cos(heading) * t, y0 + speed * math.sin(heading) * t
+    return Track(t, x, y, h, np.full(t.size, speed), np.float64(length), np.float64(width))
+
+
+def dense_pet(a: Track, b: Track, spacing: float = 0.1, dt: float = 0.004) -> float:
+    """PET by brute force: occupancy of every grid position at every fine time."""
+
+    def sampled(tr):
+        t = np.arange(tr.t[0], tr.t[-1] + 1e-12, dt)
+        h = np.interp(t, tr.t, np.unwrap(tr.heading))
+        return t, np.interp(t, tr.t, tr.x), np.interp(t, tr.t, tr.y), h
+
+    sa, sb = sampled(a), sampled(b)
+    r = 0.5 * math.hypot(4.0, 2.0) + 0.1
+    lo = np.maximum([sa[1].min(), sa[2].min()], [sb[1].min(), sb[2].min()]) - r
+    hi = np.minimum([sa[1].max(), sa[2].max()], [sb[1].max(), sb[2].max()]) + r
+    if np.any(lo > hi):
+        return math.inf
+    gx, gy = np.meshgrid(*(np.arange(lo[k], hi[k], spacing) for k in (0, 1)))
+    px, py = gx.ravel(), gy.ravel()
+
+    def occupancy(tr, s):
+        t, x, y, h = s
+        arrive = np.full(px.size, np.inf)
+        depart = np.full(px.size, -np.inf)
+        for k in range(t.size):
+            dx, dy = px - x[k], py - y[k]
+            along = dx * math.cos(h[k]) + dy * math.sin(h[k])
+            across = -dx * math.sin(h[k]) + dy * math.cos(h[k])
+            inside = (np.abs(along) <= tr.length / 2) & (np.abs(across) <= tr.width / 2)
+            arrive[inside] = np.minimum(arrive[inside], t[k])
+            depart[inside] = t[k]
+        return arrive, depart
+
+    a1, d1 = occupancy(a, sa)
+    a2, d2 = occupancy(b, sb)
+    both = np.isfinite(a1) & np.isfinite(a2)
+    if not both.any():
+        return math.inf
+    value = np.where(a1 <= a2, a2 - d1, a1 - d2)[both]
+    return float(value.min())
+
+
+CASES = {
+    # ego eastbound through the origin; the other northbound, 1-2 s behind
+    "crossing, ego first": (track(-30, 0, 0, 10), track(0, -40, math.pi / 2, 8)),
+    "crossing, other first": (track(-40, 0, 0, 8), track(0, -25, math.pi / 2, 10)),
+    "following on one path": (track(-20, 0, 0, 10, t_end=5), track(-45, 0, 0, 10, t_end=5)),
+    "collision": (track(-30, 0, 0, 10), track(0, -30, math.pi / 2, 10)),
+    "turning across": (track(-30, -3, 0, 8, turn=0.1), track(5, -30, math.pi / 2, 9)),
+    "oblique": (track(-20, -3, 0.3, 9, t_end=5), track(10, -15, 2.0, 7, t_end=5)),
+}
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_pet_matches_the_dense_reference(name):
+    a, b = CASES[name]
+    got, ref = pet(a, b), dense_pet(a, b)
+    # the reference resolves positions to 0.1 m and times to 4 ms, and its grid misses
+    # the extreme position by up to a spacing: at ~10 m/s it reads up to 0.02 s high
+    assert ref - 0.025 <= got.value <= ref + 0.005, (got, ref)
+    assert pet(b, a).value == pytest.approx(got.value, abs=1e-9)  # symmetric
+
+
+def test_pet_signs_and_who_came_first():
+    ego_first = pet(*CASES["crossing, ego first"])
+    assert ego_first.value > 0 and ego_first.first == 1
+    other_first = pet(*CASES["crossing, other first"])
+    assert other_first.value > 0 and other_first.first == 2
+    assert pet(*CASES["collision"]).value < 0
+    # following 25 m behind at the same speed: the gap (25 m less one 4 m length) / 10 m/s
+    assert pet(*CASES["following on one path"]).value == pytest.approx(2.1, abs=1e-6)
+
+
+def test_pet_is_inf_when_the_footprints_never_share_a_position():
+    lanes = pet(track(-30, 0, 0, 10), track(-30, 3.5, 0, 12))
+    assert lanes.value == math.inf and lanes.t is None
+    short = track(0, 0, 0, 0, t_end=0.0)  # one sample: no motion to speak of
+    assert pet(short, track(0, 0, 0, 1)).value == math.inf

@@ -1,0 +1,150 @@
+"""The table of surrogate safety measures on every evaluated pair: the API, the
+JSON, the CLI, the batch columns, ``top --by``, the moments and the switch."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from trajeval_viz.data import DEFAULT_SCENARIO
+
+import trajeval_viz as tv
+from trajeval_viz.batch import COLUMNS, NUMERIC, pair_rows, top
+from trajeval_viz.cli import main
+from trajeval_viz.measures import MEASURES, SERIES, SUMMARY_KEYS
+from trajeval_viz.moments import named_moments
+from trajeval_viz.safety.continuous import Track
+from trajeval_viz.safety.encroachment import pet
+
+
+@pytest.fixture(scope="module")
+def ev():
+    return tv.evaluate(tv.load_scenario(DEFAULT_SCENARIO))
+
+
+def test_every_pair_carries_the_ttc_of_each_ego_step(ev):
+    sc = ev.scenario
+    ego = sc.agent(ev.ego)
+    for pr in ev.pairs:
+        other = sc.agent(pr.other)
+        assert pr.ttc.shape == pr.t.shape
+        # the per-step TTC is tv.ttc of the two states at that step, recomputed here
+        x, y, h, v = (
+            np.interp(pr.t, other.t, a) for a in (other.x, other.y, other.heading, other.speed)
+        )
+        s = pr.steps
+        want = tv.ttc(
+            ego.x[s], ego.y[s], ego.heading[s], ego.speed[s], ego.length, ego.width,
+            x, y, h, v, other.length, other.width,
+        )  # fmt: skip
+        np.testing.assert_array_equal(pr.ttc, want)
+        k = int(np.argmin(pr.ttc))
+        assert pr.min_ttc == pr.ttc[k] and pr.t_min_ttc == pr.t[k]
+        assert pr.drac_max == pytest.approx(float(np.max(pr.drac)))
+
+
+def test_the_summaries_and_series_follow_the_table(ev):
+    d = ev.to_dict()
+    for pr, pd in zip(ev.pairs, d["pairs"], strict=True):
+        for m in MEASURES:
+            assert pd[m.key] == getattr(pr, m.key)
+            if m.series:
+                assert len(pd[m.series]) == len(pd["t"])
+    assert set(SUMMARY_KEYS) <= set(d["pairs"][0])
+    assert d["pairs"][0]["max_int"] == ev.pairs[0].max_int  # the existing keys are kept
+    rows = pair_rows(ev, "s")
+    assert all(k in COLUMNS and k in NUMERIC for k in SUMMARY_KEYS)
+    assert rows[0]["min_ttc"] == ev.pairs[0].min_ttc
+
+
+def test_the_pet_of_a_pair_is_that_of_the_two_whole_tracks(ev):
+    sc = ev.scenario
+    pr = ev.pairs[0]
+
+    def track(a):
+        return Track(a.t, a.x, a.y, a.heading, a.speed, np.float64(a.length), np.float64(a.width))
+
+    want = pet(track(sc.agent(ev.ego)), track(sc.agent(pr.other)))
+    assert pr.pet == want.value and pr.t_pet == want.t
+    assert 0 < pr.pet < math.inf  # the bundled scenario: the ego crosses ahead of the opponent
+
+
+def test_measures_off_leaves_the_json_as_it_was(ev):
+    off = tv.evaluate(tv.load_scenario(DEFAULT_SCENARIO), measures=False)
+    d = off.to_dict()
+    assert not (set(SUMMARY_KEYS) | set(SERIES)) & set(d["pairs"][0])
+    assert "measures" not in ev.to_dict()["params"] and d["params"]["measures"] is False
+    assert off.pairs[0].ttc is None and off.pairs[0].min_ttc is None
+    assert off.q == ev.q and off.pairs[0].max_int == ev.pairs[0].max_int
+    row = pair_rows(off, "s")[0]
+    assert row["min_ttc"] is None and row["max_int"] == ev.pairs[0].max_int
+
+
+def test_cli_json_table_and_switch(capsys):
+    assert main(["evaluate", "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["pairs"][0]["min_ttc"] > 0 and len(d["pairs"][0]["ttc"]) == len(d["pairs"][0]["t"])
+    assert main(["evaluate"]) == 0
+    table = capsys.readouterr().out
+    for m in MEASURES:
+        assert f"{m.label} ({m.unit})" in table
+    assert main(["evaluate", "--set", "measures=false"]) == 0
+    assert "min TTC" not in capsys.readouterr().out
+    assert main(["evaluate", "--set", "measures=maybe"]) == 2
+    assert "measures" in capsys.readouterr().err
+
+
+def test_top_ranks_a_measure_worst_first(tmp_path, capsys):
+    results = tmp_path / "r.csv"
+    lines = [",".join(COLUMNS)]
+    for name, ttc, t in (("a", 4.0, 1.0), ("b", 0.5, 2.0), ("c", "inf", ""), ("d", 2.0, 3.0)):
+        row = dict.fromkeys(COLUMNS, "")
+        row.update(scenario=f"{name}.json", ego="e", other=name, min_ttc=ttc, t_min_ttc=t)
+        row.update(method="paper", params="{}", max_int=-1.0, t_max_int=9.0)
+        lines.append(",".join(str(row[c]) for c in COLUMNS))
+    results.write_text("\n".join(lines) + "\n")
+    ranked = [r["other"] for r in top(results, by="min_ttc", n=4)]
+    assert ranked == ["b", "d", "a", "c"]  # smallest TTC first, inf last
+    assert main(["top", str(results), "--by", "min_ttc", "-n", "1"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[2].strip().endswith("--against b --time 2.00")  # at the time of the min TTC
+    assert main(["top", str(results), "--by", "pet"]) == 0
+
+
+def test_the_min_ttc_and_min_pet_are_named_moments(ev):
+    moments = {m.key: m for m in named_moments(ev)}
+    worst = min(ev.pairs, key=lambda p: p.min_ttc)
+    assert moments["min_ttc"].t == worst.t_min_ttc and moments["min_ttc"].label == "min TTC"
+    assert moments["pet"].t == ev.pairs[0].t_pet and moments["pet"].label == "min PET"
+
+
+def test_headway_to_a_vehicle_ahead_on_the_egos_path():
+    # the ego at 10 m/s behind a leader at 8 m/s, 30 m ahead centre to centre, both 4 m long
+    t = np.arange(0.0, 5.01, 0.1)
+    data = {
+        "name": "follow",
+        "ego": "ego",
+        "agents": [
+            {"id": "ego", "length": 4.0, "width": 2.0, "t": t.tolist(), "x": (10 * t).tolist(),
+             "y": [0.0] * t.size, "heading": [0.0] * t.size, "speed": [10.0] * t.size},
+            {"id": "lead", "length": 4.0, "width": 2.0, "t": t.tolist(),
+             "x": (30 + 8 * t).tolist(), "y": [0.5] * t.size, "heading": [0.0] * t.size,
+             "speed": [8.0] * t.size},
+            {"id": "side", "length": 4.0, "width": 2.0, "t": t.tolist(),
+             "x": (20 + 8 * t).tolist(), "y": [3.5] * t.size, "heading": [0.0] * t.size,
+             "speed": [8.0] * t.size},
+        ],
+    }  # fmt: skip
+    from trajeval_viz.scenario.native import scenario_from_dict
+
+    ev = tv.evaluate(scenario_from_dict(data, "follow.json"))
+    lead, side = ev.pair("lead"), ev.pair("side")
+    gap = 30 + 8 * t - 10 * t - 4  # bumper to bumper
+    np.testing.assert_allclose(lead.headway, gap, atol=1e-9)
+    np.testing.assert_allclose(lead.time_headway, gap / 10, atol=1e-9)
+    assert lead.min_headway == pytest.approx(gap[-1]) and lead.t_min_headway == pytest.approx(5.0)
+    assert lead.min_ttc == pytest.approx(gap[-1] / 2)  # closing at 2 m/s, least at the end
+    assert np.isinf(side.headway).all() and side.min_headway == math.inf  # the next lane
+    assert side.t_min_headway is None and side.pet == math.inf

@@ -1,0 +1,353 @@
+"""Post-encroachment time (PET) of two sampled tracks, SSAM's "same position" definition.
+
+For a position P that both footprints cover during their tracks, let each agent
+occupy it from its arrival a(P) to its departure d(P); then
+``PET(P) = a_later(P) - d_earlier(P)`` (the agent arriving first is the earlier
+one), and ``PET = min over P``: negative when both occupied one position at
+once, inf when the footprints never share a position.
+
+Model: the tracks are linearly interpolated between samples (position, and
+heading on the shorter arc, as in :mod:`.continuous`); on each step the box is
+held at its mid-step heading while it translates, so its contact times with a
+fixed box or point are closed form (:func:`.surrogate.relative_contact`).
+A step across a gap longer than ``MAX_GAP_STEPS`` usual steps is no motion.
+
+When the boxes never overlap at one time, PET is the least ``|t2 - t1|`` over
+the times t1, t2 at which the two footprints (agent 1 at t1, agent 2 at t2)
+touch: every position's two occupancy intervals lie on one side of each other,
+and their gap is the least such difference over the position. It is found
+exactly for every sampled pose of one agent against every step of the other
+(both ways round), then again on ``REFINE`` poses between the samples around
+the best pair, so the error shrinks as the step over ``REFINE``. When they do
+overlap at one time, PET(P) is evaluated at the corners and centres of each box
+at its samples, with exact occupancy intervals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .continuous import Track
+from .surrogate import relative_contact
+
+MAX_GAP_STEPS = 2.5
+REFINE = 32  # poses per sample step in the refinement around the best pair
+CHUNK = 4  # poses or steps per run in the search for candidate pairs
+_CORNERS = np.array([(1, 1), (-1, 1), (-1, -1), (1, -1), (0, 0)], dtype=float)
+
+
+@dataclass(frozen=True)
+class Pet:
+    """PET (s, signed), the later agent's arrival at the position where it is
+    reached (s; None when inf), and which agent passed there first (1 or 2)."""
+
+    value: float
+    t: float | None
+    first: int | None
+
+
+NEVER = Pet(float("inf"), None, None)
+
+
+@dataclass(frozen=True)
+class _Steps:
+    """The interpolated motion of a track step by step (flat, (k,)): start time (s),
+    duration (s), start centre (m), velocity (m/s), mid-step heading (rad)."""
+
+    t: np.ndarray
+    dt: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    heading: np.ndarray
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def _steps(tr: Track) -> _Steps:
+    dt = np.diff(tr.t)
+    ok = dt <= MAX_GAP_STEPS * np.median(dt) if dt.size else dt.astype(bool)
+    vx, vy = np.diff(tr.x) / dt, np.diff(tr.y) / dt
+    mid = tr.heading[:-1] + 0.5 * _wrap(np.diff(tr.heading))
+    k = np.flatnonzero(ok)
+    return _Steps(tr.t[k], dt[k], tr.x[k], tr.y[k], vx[k], vy[k], mid[k])
+
+
+def _size(tr: Track) -> tuple[float, float]:
+    return float(np.max(tr.length)), float(np.max(tr.width))
+
+
+def _radius(tr: Track) -> float:
+    length, width = _size(tr)
+    return 0.5 * float(np.hypot(length, width))
+
+
+def _unwrapped(tr: Track) -> np.ndarray:
+    """The heading (rad) unwrapped along the track: the shorter arc between samples."""
+    return tr.heading[0] + np.concatenate([[0.0], np.cumsum(_wrap(np.diff(tr.heading)))])
+
+
+@dataclass(frozen=True)
+class _Boxes:
+    """Boxes at rest, flat: time (s), centre (m), heading (rad), half length and
+    half width (m), and the pair (index into the opponents) each belongs to."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    half_l: np.ndarray
+    half_w: np.ndarray
+    pair: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Moves:
+    """Boxes in motion over one step each, flat: :class:`_Steps` with half sizes and
+    the pair each belongs to."""
+
+    st: _Steps
+    half_l: np.ndarray
+    half_w: np.ndarray
+    pair: np.ndarray
+
+
+def _ego_side(tr: Track) -> tuple[_Boxes, _Moves]:
+    """The ego's poses at its samples and its steps, once for every pair (pair -1)."""
+    length, width = _size(tr)
+    st = _steps(tr)
+    k = st.t.size
+    boxes = _Boxes(
+        tr.t, tr.x, tr.y, tr.heading, np.full(tr.t.size, length / 2),
+        np.full(tr.t.size, width / 2), np.full(tr.t.size, -1),
+    )  # fmt: skip
+    return boxes, _Moves(st, np.full(k, length / 2), np.full(k, width / 2), np.full(k, -1))
+
+
+def _pair_contacts(
+    poses: _Boxes, moves: _Moves, i: np.ndarray, j: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Over the candidates (pose i, move j) of each pair (0..n-1, the non-ego side's
+    pair): the least ``|t2 - t1|`` at which the moving box touches the pose, with its
+    pose time t1 and contact time t2 (inf, nan, nan where none touches)."""
+    best = np.full(n, np.inf)
+    t1_best, t2_best = np.full(n, np.nan), np.full(n, np.nan)
+    if i.size == 0:
+        return best, t1_best, t2_best
+    st = moves.st
+    s_in, s_out = relative_contact(
+        st.x[j] - poses.x[i], st.y[j] - poses.y[i], st.vx[j], st.vy[j], poses.heading[i],
+        2 * poses.half_l[i], 2 * poses.half_w[i], st.heading[j], 2 * moves.half_l[j],
+        2 * moves.half_w[j],
+    )  # fmt: skip
+    lo = st.t[j] + np.maximum(s_in, 0.0)
+    hi = st.t[j] + np.minimum(s_out, st.dt[j])
+    touch = lo <= hi
+    i, j, lo, hi = i[touch], j[touch], lo[touch], hi[touch]
+    t1 = poses.t[i]
+    t2 = np.clip(t1, lo, hi)  # the moving box's contact time nearest the pose's
+    gap = np.abs(t2 - t1)
+    pair = np.maximum(poses.pair[i], moves.pair[j])  # the ego's side is -1
+    order = np.lexsort((gap, pair))
+    first = order[np.r_[True, pair[order][1:] != pair[order][:-1]]] if order.size else order
+    best[pair[first]], t1_best[pair[first]], t2_best[pair[first]] = gap[first], t1[first], t2[first]
+    return best, t1_best, t2_best
+
+
+def _chunk_boxes(x0, y0, x1, y1, r) -> tuple[np.ndarray, ...]:
+    """Axis-aligned bounds (m) of consecutive runs of ``CHUNK`` items, each item the
+    segment (x0, y0)-(x1, y1) grown by its radius r."""
+    n = x0.size
+    pad = (-n) % CHUNK
+
+    def runs(v, fill, how):
+        return how(np.concatenate([v, np.full(pad, fill)]).reshape(-1, CHUNK), axis=1)
+
+    lo_x = runs(np.minimum(x0, x1) - r, np.inf, np.min)
+    lo_y = runs(np.minimum(y0, y1) - r, np.inf, np.min)
+    hi_x = runs(np.maximum(x0, x1) + r, -np.inf, np.max)
+    hi_y = runs(np.maximum(y0, y1) + r, -np.inf, np.max)
+    return lo_x, lo_y, hi_x, hi_y
+
+
+def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
+    """(pose, move) index pairs whose boxes may touch: runs of ``CHUNK`` poses and
+    moves whose grown bounds meet, then each pose and move whose boxes (the moving
+    one swept over its step) are not separated on the pose's two axes."""
+    st = moves.st
+    ex, ey = st.x + st.vx * st.dt, st.y + st.vy * st.dt
+    r_pose = np.hypot(poses.half_l, poses.half_w)
+    r_move = np.hypot(moves.half_l, moves.half_w)
+    a = _chunk_boxes(poses.x, poses.y, poses.x, poses.y, r_pose)
+    b = _chunk_boxes(st.x, st.y, ex, ey, r_move)
+    ca, cb = np.nonzero(
+        (a[0][:, None] <= b[2][None, :])
+        & (b[0][None, :] <= a[2][:, None])
+        & (a[1][:, None] <= b[3][None, :])
+        & (b[1][None, :] <= a[3][:, None])
+    )
+    k = np.arange(CHUNK)
+    i = (ca[:, None, None] * CHUNK + k[None, :, None]) + 0 * k[None, None, :]
+    j = (cb[:, None, None] * CHUNK + k[None, None, :]) + 0 * k[None, :, None]
+    i, j = i.ravel(), j.ravel()
+    ok = (i < poses.t.size) & (j < st.t.size)
+    i, j = i[ok], j[ok]
+    # separating axes of the pose: the moving box swept over its step (its support
+    # plus half the step's) must reach the pose's box on both of the pose's axes
+    hx, hy = 0.5 * st.vx[j] * st.dt[j], 0.5 * st.vy[j] * st.dt[j]
+    dx, dy = st.x[j] + hx - poses.x[i], st.y[j] + hy - poses.y[i]
+    c, s = np.cos(poses.heading[i]), np.sin(poses.heading[i])
+    cm, sm = np.cos(st.heading[j]), np.sin(st.heading[j])
+    cr, sr = np.abs(c * cm + s * sm), np.abs(c * sm - s * cm)
+    hl, hw = moves.half_l[j], moves.half_w[j]
+    near = np.abs(dx * c + dy * s) <= poses.half_l[i] + hl * cr + hw * sr + np.abs(hx * c + hy * s)
+    near &= np.abs(dy * c - dx * s) <= poses.half_w[i] + hl * sr + hw * cr + np.abs(hy * c - hx * s)
+    return i[near], j[near]
+
+
+def _others_side(others: list[Track], keep: np.ndarray) -> tuple[_Boxes, _Moves]:
+    """The poses and steps of the opponents ``keep`` (indices), all in one flat batch."""
+    tracks = [others[k] for k in keep]
+    sizes = np.array([_size(o) for o in tracks]).reshape(-1, 2)
+    counts = np.array([o.t.size for o in tracks], dtype=int)
+    pair = np.repeat(keep, counts)
+    half_l, half_w = np.repeat(sizes[:, 0] / 2, counts), np.repeat(sizes[:, 1] / 2, counts)
+    cat = [np.concatenate([getattr(o, f) for o in tracks]) for f in ("t", "x", "y", "heading")]
+    t, x, y, h = cat
+    poses = _Boxes(t, x, y, h, half_l, half_w, pair)
+    dt = np.diff(t)
+    same = pair[1:] == pair[:-1]
+    usual = np.median(dt[same]) if same.any() else 1.0
+    k = np.flatnonzero(same & (dt > 0) & (dt <= MAX_GAP_STEPS * usual))
+    st = _Steps(
+        t[k], dt[k], x[k], y[k], (x[k + 1] - x[k]) / dt[k], (y[k + 1] - y[k]) / dt[k],
+        h[k] + 0.5 * _wrap(h[k + 1] - h[k]),
+    )  # fmt: skip
+    return poses, _Moves(st, half_l[k], half_w[k], pair[k])
+
+
+def _fine_poses(tr: Track, t: float, pair: int) -> _Boxes:
+    """``2 REFINE + 1`` interpolated poses of a track within one usual step of ``t``."""
+    step = float(np.median(np.diff(tr.t)))
+    ts = np.clip(np.linspace(t - step, t + step, 2 * REFINE + 1), tr.t[0], tr.t[-1])
+    length, width = _size(tr)
+    n = ts.size
+    return _Boxes(
+        ts, np.interp(ts, tr.t, tr.x), np.interp(ts, tr.t, tr.y),
+        np.interp(ts, tr.t, _unwrapped(tr)), np.full(n, length / 2), np.full(n, width / 2),
+        np.full(n, pair),
+    )  # fmt: skip
+
+
+def _near_moves(moves: _Moves, pair: int, t: float) -> np.ndarray:
+    """Indices of the moves of ``pair`` (-1: the ego's) starting within two usual
+    steps of ``t``."""
+    k = np.flatnonzero(moves.pair == pair)
+    if k.size == 0:
+        return k
+    usual = float(np.median(moves.st.dt[k]))
+    return k[np.abs(moves.st.t[k] + 0.5 * moves.st.dt[k] - t) <= 2 * usual]
+
+
+def _overlapping(tr1: Track, tr2: Track) -> Pet:
+    """PET when the boxes overlap at one time: the least PET(P) over the corners
+    and centres of both boxes at every sample (positions neither covers drop out)."""
+    points = []
+    for tr in (tr1, tr2):
+        length, width = _size(tr)
+        c, s = np.cos(tr.heading)[:, None], np.sin(tr.heading)[:, None]
+        u, v = 0.5 * length * _CORNERS[:, 0], 0.5 * width * _CORNERS[:, 1]
+        points.append((tr.x[:, None] + c * u - s * v, tr.y[:, None] + s * u + c * v))
+    px = np.concatenate([p[0].ravel() for p in points])
+    py = np.concatenate([p[1].ravel() for p in points])
+    a1, d1 = _occupancy(px, py, tr1, _steps(tr1))
+    a2, d2 = _occupancy(px, py, tr2, _steps(tr2))
+    both = np.isfinite(a1) & np.isfinite(a2)
+    if not both.any():
+        return NEVER
+    a1, d1, a2, d2 = a1[both], d1[both], a2[both], d2[both]
+    one_first = a1 <= a2
+    value = np.where(one_first, a2 - d1, a1 - d2)
+    k = int(np.argmin(value))
+    later = a2[k] if one_first[k] else a1[k]
+    return Pet(float(value[k]), float(later), 1 if one_first[k] else 2)
+
+
+def _occupancy(px: np.ndarray, py: np.ndarray, tr: Track, st: _Steps) -> tuple[np.ndarray, ...]:
+    """Arrival and departure times (s) of ``tr``'s box at each point (inf, -inf: never)."""
+    length, width = _size(tr)
+    s_in, s_out = relative_contact(
+        st.x - px[:, None], st.y - py[:, None], st.vx, st.vy, 0.0, 0.0, 0.0,
+        st.heading, length, width,
+    )  # fmt: skip
+    lo = st.t + np.maximum(s_in, 0.0)
+    hi = st.t + np.minimum(s_out, st.dt)
+    touch = lo <= hi
+    arrive = np.where(touch, lo, np.inf).min(axis=1)
+    depart = np.where(touch, hi, -np.inf).max(axis=1)
+    return arrive, depart
+
+
+def pet_many(ego: Track, others: list[Track], near: np.ndarray | None = None) -> list[Pet]:
+    """The PET of ``ego`` (agent 1) against each of ``others`` (agent 2), all pairs in
+    one batch; ``near``: the opponents that may come within reach of the ego at
+    all (a boolean per opponent; default all)."""
+    n = len(others)
+    out = [NEVER] * n
+    keep = np.flatnonzero(near if near is not None else np.ones(n, bool))
+    keep = np.array([k for k in keep if others[k].t.size > 1], dtype=int)
+    if keep.size == 0 or ego.t.size < 2:
+        return out
+    ego_poses, ego_moves = _ego_side(ego)
+    opp_poses, opp_moves = _others_side(others, keep)
+    # ego poses against the opponents' steps, and the opponents' poses against the ego's
+    g1 = _pair_contacts(ego_poses, opp_moves, *_candidates(ego_poses, opp_moves), n)
+    g2 = _pair_contacts(opp_poses, ego_moves, *_candidates(opp_poses, ego_moves), n)
+    first = g2[0] < g1[0]
+    gap = np.where(first, g2[0], g1[0])
+    t1 = np.where(first, g2[2], g1[1])  # the ego's time
+    t2 = np.where(first, g2[1], g1[2])  # the opponent's
+    refine = [int(k) for k in keep if 0 < gap[k] < np.inf]
+    if refine:  # again with poses between the samples, around each pair's best times
+        fine_ego = [_fine_poses(ego, t1[k], k) for k in refine]
+        fine_opp = [_fine_poses(others[k], t2[k], k) for k in refine]
+        i1, j1, i2, j2 = [], [], [], []
+        base1 = base2 = 0
+        for k, fe, fo in zip(refine, fine_ego, fine_opp, strict=True):
+            m = _near_moves(opp_moves, k, t2[k])
+            i1.append(np.repeat(np.arange(fe.t.size) + base1, m.size))
+            j1.append(np.tile(m, fe.t.size))
+            m = _near_moves(ego_moves, -1, t1[k])
+            i2.append(np.repeat(np.arange(fo.t.size) + base2, m.size))
+            j2.append(np.tile(m, fo.t.size))
+            base1, base2 = base1 + fe.t.size, base2 + fo.t.size
+        cat = _concat_boxes
+        r1 = _pair_contacts(cat(fine_ego), opp_moves, np.concatenate(i1), np.concatenate(j1), n)
+        r2 = _pair_contacts(cat(fine_opp), ego_moves, np.concatenate(i2), np.concatenate(j2), n)
+        for r, ego_pose in ((r1, True), (r2, False)):
+            better = r[0] < gap
+            gap = np.where(better, r[0], gap)
+            t1 = np.where(better, r[1] if ego_pose else r[2], t1)
+            t2 = np.where(better, r[2] if ego_pose else r[1], t2)
+    for k in keep:
+        if gap[k] == 0.0:  # the boxes overlap at one time
+            out[k] = _overlapping(ego, others[k])
+        elif np.isfinite(gap[k]):
+            out[k] = Pet(float(gap[k]), float(max(t1[k], t2[k])), 1 if t1[k] < t2[k] else 2)
+    return out
+
+
+def _concat_boxes(parts: list[_Boxes]) -> _Boxes:
+    return _Boxes(
+        *(np.concatenate([getattr(b, f) for b in parts]) for f in _Boxes.__dataclass_fields__)
+    )
+
+
+def pet(tr1: Track, tr2: Track) -> Pet:
+    """The post-encroachment time of two tracks (see the module's docstring)."""
+    return pet_many(tr1, [tr2])[0]
