@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from shared_data import SHARED
 from trajeval_viz.data import DEFAULT_SCENARIO
 
 import trajeval_viz as tv
@@ -148,3 +149,21 @@ def test_headway_to_a_vehicle_ahead_on_the_egos_path():
     assert lead.min_ttc == pytest.approx(gap[-1] / 2)  # closing at 2 m/s, least at the end
     assert np.isinf(side.headway).all() and side.min_headway == math.inf  # the next lane
     assert side.t_min_headway is None and side.pet == math.inf
+
+
+GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
+
+
+@pytest.mark.shared_data(GAR, f"CommonRoad reference file {GAR}")
+def test_the_crime_figures_of_deu_gar_ego_200_against_202():
+    """CommonRoad-CriMe's published values at t = 0: headway 22.16 m (along the lane)
+    and TTC 3.7 s (its lane-based constant-acceleration TTC). Both vehicles keep
+    their speed here (16 and 10 m/s), so the lane-based TTC is the headway over the
+    closing speed; the 2-D TTC of the boxes and the headway along the ego's own
+    path differ from them only by the lane's curvature (docs/metrics.md)."""
+    ev = tv.evaluate(tv.load_scenario(GAR), ego="200")
+    pr = ev.pair("202")
+    assert pr.t[0] == 0.0
+    assert pr.headway[0] == pytest.approx(22.16, abs=0.2)  # ours 22.31 m
+    assert pr.ttc[0] == pytest.approx(3.7, abs=0.05)  # ours 3.712 s
+    assert pr.time_headway[0] == pytest.approx(pr.headway[0] / 16.0)
