@@ -203,7 +203,7 @@ def error_plot(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -
     top = peak * 1.15
     data = _with_now(x, ys, [], t_now, 0.0, top)
     mark = float(f"{peak:.1g}")  # one round tick below the peak
-    ticks = (0.0, mark / 2, mark) if mark <= peak else (0.0, mark / 4, mark / 2)
+    ticks = (0.0, mark) if mark <= peak else (0.0, mark / 2)
     return {
         "data": data,
         "series": (
@@ -212,8 +212,15 @@ def error_plot(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -
             plots._line("now", plots.CURSOR, 1.5),
         ),
         "scales": {"x": scale_x, "y": uplot.Scale(auto=False, range=(0.0, top))},
-        "axes": plots._axes(
-            "tick t (s)", "error (m)", splits=ticks, values=tuple(f"{v:g}" for v in ticks)
+        "axes": (
+            uplot.Axis(size=24),
+            uplot.Axis(
+                label="ADE, FDE (m)",
+                labelSize=18,
+                size=plots.Y_AXIS,
+                splits=ticks,
+                values=tuple(f"{v:g}" for v in ticks),
+            ),
         ),
         "legend": plots.HIDDEN,
         "padding": plots.PADDING,
@@ -245,5 +252,5 @@ def error_legend(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB])
     oracle = " (0 by construction: the oracle)" if replay.prediction == "log" else ""
     return (
         " ".join(parts)
-        + f' <span class="tv-muted">ADE / FDE (dashed) at the tick of {tick.t:.1f} s{oracle}</span>'
+        + f' <span class="tv-muted">ADE / FDE (dashed) at {tick.t:.1f} s{oracle}</span>'
     )

@@ -83,9 +83,11 @@ def tick_strips(
     """What the scene draws of ``tick``: the plan (dashes, and the ego's
     footprint every ``MARK_EVERY`` s), per opponent (id: (its prediction's
     dashes and footprints, its logged future over the same times and its
-    footprints there)), and the prediction error at each of those times (a
-    segment from the predicted to the logged centre). Opponents whose
-    prediction and real future both stand are left out."""
+    footprints there), and the prediction error at each of those times (a
+    segment from the predicted to the logged centre). Footprints and errors
+    only for the opponent the tick's decision judges (the others' lines would
+    bury it); opponents whose prediction and real future both stand are left
+    out."""
     plan = tick.plan
     every = max(int(round(MARK_EVERY / np.median(np.diff(plan.t)))), 1) if plan.t.size > 1 else 1
     marks = np.arange(0, plan.t.size, every)
@@ -97,7 +99,7 @@ def tick_strips(
         steps, x, y, h, _ = align(scenario.agent(other), pred.t)
         if not (moving(pred.x, pred.y) or moving(x, y)):
             continue
-        at = np.arange(0, pred.t.size, every)
+        at = np.arange(0, pred.t.size, every) if other == tick.decision.other else np.zeros(0, int)
         drawn = dashes(np.stack((pred.x, pred.y), -1), *DASH)
         drawn += list(boxes(pred.x[at], pred.y[at], pred.heading[at], pred.length, pred.width))
         both = np.flatnonzero(np.isin(steps, at))  # marked times the log has

@@ -182,7 +182,7 @@ class SceneView:
         for name in ("shown", "other"):
             self._lines(f"trajectories/{name}", [], 0.03, EGO, 3.0)
         self._lines("trajectories/swarm", [], 0.05, OPTIMIZED, 2.0)
-        self._lines("closed_loop/plan", [], Z_PLAN, EGO, 4.5)
+        self._lines("closed_loop/plan", [], Z_PLAN, EGO, 3.5)
         for k, color in enumerate(OPPONENTS):
             self._lines(f"closed_loop/prediction/{k}", [], Z_PLAN, color, 2.0)
             self._lines(f"closed_loop/real/{k}", [], Z_PLAN / 2, tint(color, GHOST_TINT), 1.5)

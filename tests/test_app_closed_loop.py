@@ -3,17 +3,21 @@ a replay in the background becomes a shown track, the scene draws the tick in
 force, the strip and the error plot follow the time, a parameter change makes
 the replay stale, a cancel stops it, and a refused ego is said."""
 
+import html
 import time
 
 import numpy as np
 import pytest
 import trajeval_viz.data
+from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.fmt import seconds
 from trajeval_viz_app.replays import tick_at, track_name
 
 from trajeval_viz.palette import OPPONENTS
 
 DATA = trajeval_viz.data.DATA_DIR
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 def open_app(path):
@@ -49,7 +53,13 @@ def test_the_executed_track_is_shown_with_its_run_and_assumptions(braking):
     assert ego.worst.max_int == pytest.approx(rp.evaluation.worst.max_int)
     state = app.readout.state.content
     assert name in state and "perfect tracking" in state and "non-reactive" in state
-    assert rp.describe().split(";")[0] in app.closed_loop.status.content
+    assert f"{len(rp.ticks)} ticks" in app.closed_loop.status.content
+    summary = app.closed_loop.summary.content  # the core's words and the comparison
+    assert html.escape(rp.describe()) in summary
+    c = rp.comparison()
+    for row in ("closed_loop", "oracle", "log"):
+        arrival = c[row]["arrival"]
+        assert (seconds(arrival) if arrival is not None else "not reached") in summary
 
 
 def test_the_flip_is_named_and_jumping_moves_time_and_camera(braking):
@@ -147,5 +157,39 @@ def test_a_refused_tick_and_a_standing_ego_are_said():
         assert app.closed_loop.state == "failed"
         assert "tick must be a whole number" in app.closed_loop.status.content
         assert app.s.shown == "original"
+    finally:
+        app.close()
+
+
+@needs_av2
+def test_argoverse_2_replays_against_its_many_opponents():
+    app = open_app(AV2_SCENARIO)
+    try:
+        replayed(app)
+        s, panel = app.s, app.closed_loop
+        assert panel.state == "done" and s.shown == track_name("cv", 0.5)
+        rp = panel.replay
+        assert len(s.evaluation.pairs) > 10  # the executed track against every logged opponent
+        shown = [sr["label"] for sr in panel.errors.series if sr["label"].startswith("ADE ")]
+        assert 1 <= len(shown) <= 4 and len(rp.flips()) == len(panel._jumps)
+        tick = tick_at(rp, s.time)
+        judged = tick.decision.other
+        if judged is not None and judged in tick.predictions:  # its footprints are drawn
+            slot = OPPONENTS.index(s.colors[judged])
+            assert app.scene.handles[f"closed_loop/prediction/{slot}"].visible
+    finally:
+        app.close()
+
+
+@pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
+def test_the_waymo_sdc_that_barely_moves_is_refused_in_one_sentence():
+    app = open_app(WAYMO)
+    try:
+        replayed(app, 60)
+        panel = app.closed_loop
+        assert panel.state == "failed" and "cannot replay" in panel.status.content
+        assert "nothing to" in panel.status.content  # the core's refusal, not a traceback
+        assert "Traceback" not in panel.status.content and app.s.shown == "original"
+        assert panel.now.content == "" and not app.scene.handles["closed_loop/plan"].visible
     finally:
         app.close()

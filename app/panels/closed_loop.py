@@ -15,7 +15,7 @@ from dataclasses import replace
 import trajeval_viz as tv
 
 from .. import replay_plots
-from ..fmt import seconds
+from ..fmt import interaction, seconds, short_id
 from ..replays import ASSUMED, PREDICTIONS, assumptions, flips, tick_at, track_name
 from ..worker import LatestWins
 from . import Panel
@@ -52,6 +52,28 @@ def replay_note(s) -> tuple[str, str]:
     return run, warning
 
 
+COMPARED = (("closed_loop", "closed loop"), ("oracle", "oracle (open loop)"), ("log", "log"))
+
+
+def summary_html(rp: tv.Replay) -> str:
+    """The core's summary of the replay and its comparison with the open-loop
+    optimum (the oracle: full knowledge of the log) and the logged track."""
+    rows = "".join(
+        f"<tr><td class='k'>{label}</td>"
+        f"<td class='v'>{seconds(c['arrival']) if c['arrival'] is not None else 'not reached'}</td>"
+        f"<td class='v'>{interaction(c['max_int'])}</td>"
+        f"<td class='v'>{'yes' if c['contact'] else 'no'}</td>"
+        f"<td class='v'>{html.escape(short_id(c['first'])) if c['first'] else '–'}</td></tr>"
+        for (key, label), c in ((k, rp.comparison()[k[0]]) for k in COMPARED)
+    )
+    return (
+        f'<div class="tv-explain">{html.escape(rp.describe())}</div>'
+        "<table class='tv-metrics'><tr><td class='k'></td><td class='k'>arrival</td>"
+        "<td class='k'>max Int</td><td class='k'>contact</td><td class='k'>goes first</td></tr>"
+        f"{rows}</table>"
+    )
+
+
 class ClosedLoopPanel(Panel):
     def __init__(self, app):
         super().__init__(app)
@@ -69,6 +91,8 @@ class ClosedLoopPanel(Panel):
         self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
         self.status = gui.add_html("")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=False)
+        with gui.add_folder("Summary: the loop vs the oracle and the log", expand_by_default=False):
+            self.summary = gui.add_html("")
         self.now = gui.add_html("")
         self.strip = gui.add_uplot(
             **replay_plots.decision_strip(None, 0.0, {}), height=STRIP_HEIGHT
@@ -114,8 +138,9 @@ class ClosedLoopPanel(Panel):
         self.strip_legend.content = (
             f'<div class="tv-plot-legend">{replay_plots.strip_legend(rp, s.colors)}</div>'
         )
+        self.summary.content = summary_html(rp) if rp is not None else ""
         named = flips(rp) if rp is not None else []
-        wordy = len(named) <= 2  # room for the words on the buttons
+        wordy = len(named) == 1  # room for the words on the button
         self._jumps = {
             f"{tk.t:.1f} s → {words.split(' → ')[-1]}" if wordy else f"{tk.t:.1f} s": tk
             for tk, words in named[:MAX_JUMPS]
@@ -182,7 +207,12 @@ class ClosedLoopPanel(Panel):
                 self._show("idle", f"no closed loop is shown (replayed: {html.escape(names)}).")
             return
         model, tick = self._controls()
-        facts = f"seed {rp.seed}, {rp.wall_time_s:.1f} s: {html.escape(rp.describe())}"
+        n = len(rp.flips())
+        facts = (
+            f"seed {rp.seed}, {len(rp.ticks)} ticks in {rp.wall_time_s:.1f} s, "
+            f"{n} flip{'s' if n != 1 else ''}; "
+            + ("reached its goal" if rp.reached_goal else f"{rp.shortfall:.1f} m short of its goal")
+        )
         stale = s.stale_replay(s.shown)
         if stale:
             facts += (
@@ -242,6 +272,8 @@ class ClosedLoopPanel(Panel):
 
         try:
             rp = tv.replay(scenario, tick, model, callback=progress, **changes)
+            self._show("running", f"{html.escape(name)}: comparing with the oracle and the log…")
+            rp.comparison()  # the oracle's optimization, here rather than in a handler
         except Superseded:
             if generation == self._cancelled and not self._stop.is_set():
                 self._show(
