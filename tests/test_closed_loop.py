@@ -360,3 +360,16 @@ def test_following_and_any_method_with_continuous_evaluation():
     first = stances(r.ticks)[0]
     assert {st.kind for st in stances(r.ticks)} == {"follow"}
     assert f"followed {first.other} from t = {r.ticks[first.index].t:.1f} s" in r.describe()
+
+
+def test_a_goal_reached_within_a_tick_ends_the_loop(bundled):
+    """The path ends 3.6 m on: the first plan reaches it at t = 0.9 s, inside the
+    first 1 s tick (at its last step but one), so that is the only tick."""
+    ego = bundled.agent("ego")
+    short = dataclasses.replace(bundled, path=np.stack((ego.x, ego.y), -1)[:10])
+    r = tv.replay(short, tick=1.0)
+    assert len(r.ticks) == 1 and r.reached_goal and r.shortfall == 0.0
+    assert r.executed.t[-1] == pytest.approx(r.ticks[0].plan.t[-1])
+    assert r.describe().startswith("planned once, every 1 s")
+    with pytest.raises(tv.ScenarioError, match="0.80 m from the end of its path"):
+        tv.replay(dataclasses.replace(bundled, path=np.stack((ego.x, ego.y), -1)[:3]))

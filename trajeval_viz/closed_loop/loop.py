@@ -156,7 +156,7 @@ class Replay:
         its first decision, every change of mind (and what it saw), its
         arrival against the oracle's, contact."""
         parts = [
-            f"planned {len(self.ticks)} times, every {self.tick:g} s, predicting "
+            f"planned {_times(len(self.ticks))}, every {self.tick:g} s, predicting "
             f"{PREDICTION_NAMES[self.prediction]}"
         ]
         changes = stances(self.ticks)
@@ -288,6 +288,10 @@ def _still_ahead(yielding: list[Tick], now: Tick) -> bool:
     return bool(crossing) and crossing[-1].decision.t_other > now.t
 
 
+def _times(n: int) -> str:
+    return "once" if n == 1 else f"{n} times"
+
+
 def _seen(other: str, since: Tick, now: Tick) -> str:
     """'opponent seen braking: 8.0 -> 0.9 m/s' when the opponent's observed
     speed changed by ``BRAKING`` m/s or more between the two ticks, else ''."""
@@ -404,8 +408,8 @@ def replay(
             raise ScenarioError(
                 sc.source,
                 "path",
-                f"the ego {ego.id} has {max(problem.goal, 0.0):.2f} m of path ahead (its track "
-                f"barely moves): nothing to plan; choose a moving ego or give a path",
+                f"the ego {ego.id} starts {max(problem.goal, 0.0):.2f} m from the end of its "
+                f"path (under {MIN_PATH:g} m): nothing to plan",
             )
         if not ticks:  # the first plan: a cold default run
             result = optimize(sc_k, seed=seed, problem=problem)
@@ -422,10 +426,11 @@ def replay(
         track = problem.track(result.pso.best_position[None])
         s, v, a = track.s[0], track.v[0], track.a[0]
         hit = np.flatnonzero(s >= problem.goal)
+        last = horizon - steps * p.dt < 2 * p.dt - 1e-9  # no later tick can plan
         if hit.size and hit[0] <= steps:
-            end, reached = int(hit[0]) + 1, True
-        elif horizon - steps * p.dt < 2 * p.dt - 1e-9:
-            end = s.size  # no later tick can plan: the rest of this plan is driven
+            end, reached, last = int(hit[0]) + 1, True, True  # driven up to the goal
+        elif last:
+            end = s.size  # the rest of this plan is driven
             shortfall = float(problem.goal - s[-1])
         else:
             end = steps
@@ -452,7 +457,7 @@ def replay(
         )
         if callback:
             callback(ticks[-1])
-        if end != steps:
+        if last:
             break
         acc = float(a[steps]) if v[steps] > 0 else max(float(a[steps]), 0.0)
         state = Start(problem.path, problem.s0 + float(s[steps]), float(v[steps]), acc)
