@@ -88,7 +88,7 @@ def test_batch_rows_carry_the_type_and_the_filter(road, tmp_path, capsys):
     pytest.importorskip("dask.distributed")
     out = tmp_path / "r.csv"
     run(capsys, "batch", road, "--out", out, "--types", "parkedVehicle", "--workers", "1")
-    rows = list(csv.DictReader(out.open()))
+    rows = list(csv.DictReader(io.StringIO(out.read_text())))
     assert [(r["other"], r["other_type"]) for r in rows] == [("77", "parkedVehicle")]
 
 
