@@ -207,7 +207,8 @@ def build_parser() -> argparse.ArgumentParser:
     rc = sub.add_parser(
         "record",
         help="save the evaluation (and optimization) as a rerun .rrd",
-        description="Write a rerun recording with a ready layout; open it with 'rerun FILE.rrd'.",
+        description="Write a rerun recording with a ready layout; open it with 'rerun FILE.rrd' "
+        "(on a machine without a display: 'rerun --web-viewer FILE.rrd', then the printed URL).",
     )
     _scenario_args(rc)
     rc.add_argument(
@@ -720,7 +721,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
         ev = _evaluate_noting(sc)
         _warn_noise(ev)
         record(ev, out, overwrite=args.force)
-    print(f"wrote {out}  (open it with: rerun {out})")
+    print(f"wrote {out}  (open it with: rerun {out}; headless: rerun --web-viewer {out})")
     return 0
 
 
