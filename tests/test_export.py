@@ -74,8 +74,7 @@ def test_overlap_is_red_where_the_zones_overlap(bundled, tmp_path):
     i = int(np.flatnonzero(worst.t == worst.t_max_int)[0])
     poly = worst.interaction.polygon(i)
     assert worst.overlap[i] and len(poly) >= 3
-    inside = renderer.view.px(poly.mean(axis=0)[None])[0] / 2 + (x0, y0)  # scene at 2x
-    u, v = np.round(inside).astype(int)
+    u, v = np.round(renderer.to_frame(len(frames) - 1, poly.mean(axis=0))).astype(int)
     last = frames[-1]
     assert red(last[v - 2 : v + 3, u - 2 : u + 3]).all(), last[v, u]  # the polygon, filled
     assert red(last[y0:y1, x0:x1]).sum() > 500

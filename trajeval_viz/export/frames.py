@@ -35,6 +35,7 @@ SUPER = 2  # the scene is drawn at SUPER times the size, then reduced
 MIN_EXTENT = 30.0  # m: the view is never closer than this across
 NEAR = 30.0  # m: an opponent farther from the ego is not framed
 MARGIN = 1.15  # the framed box fills 1/MARGIN of the scene area
+MAX_CANVAS = 40e6  # px of the background canvas (at SUPER times the size) a camera may pan
 BASE_HEIGHT = 720  # px: the sizes below are for this frame height and scale with it
 TITLE_PX, TEXT_PX, SMALL_PX = 21, 17, 14  # font sizes at BASE_HEIGHT
 
@@ -88,14 +89,11 @@ class Layout:
 
 
 class View:
-    """World (m, x east, y north) to scene pixels (x right, y down) for a ground box
-    ``lo``-``hi`` (m, (2,) each) fitted, aspect kept, into a w x h pixel area."""
+    """World (m, x east, y north) to the pixels (x right, y down) of a w x h canvas
+    centred on ``centre`` (m) at ``scale`` px per m."""
 
-    def __init__(self, lo: np.ndarray, hi: np.ndarray, w: int, h: int):
-        centre = (np.asarray(lo, float) + np.asarray(hi, float)) / 2
-        half = np.maximum((np.asarray(hi, float) - np.asarray(lo, float)) / 2, MIN_EXTENT / 2)
-        self.scale = min(w / (2 * half[0] * MARGIN), h / (2 * half[1] * MARGIN))  # px per m
-        self.centre, self.w, self.h = centre, w, h
+    def __init__(self, centre: np.ndarray, scale: float, w: int, h: int):
+        self.centre, self.scale, self.w, self.h = np.asarray(centre, float), scale, w, h
 
     def px(self, xy: np.ndarray) -> np.ndarray:
         """Points (..., 2) in m -> pixels (..., 2)."""
@@ -105,9 +103,51 @@ class View:
         return np.stack((u, v), -1)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """The ground box (lo, hi) in m that the area shows."""
+        """The ground box (lo, hi) in m that the canvas shows."""
         half = np.array([self.w, self.h]) / (2 * self.scale)
         return self.centre - half, self.centre + half
+
+
+def fit_scale(half: np.ndarray, w: int, h: int) -> float:
+    """px per m at which a box of half-sizes ``half`` (m, at least MIN_EXTENT / 2)
+    fills 1/MARGIN of a w x h pixel area."""
+    half = np.maximum(np.asarray(half, float), MIN_EXTENT / 2)
+    return float(min(w / (2 * half[0] * MARGIN), h / (2 * half[1] * MARGIN)))
+
+
+def _fixed(box, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A camera that stays on the ground box ``box`` = (lo, hi) for n frames."""
+    lo, hi = (np.asarray(v, float) for v in box)
+    return np.tile((lo + hi) / 2, (n, 1)), (hi - lo) / 2
+
+
+def _zone_boxes(z) -> tuple[np.ndarray, np.ndarray]:
+    """Each ellipse's axis-aligned box (lo, hi), (N, 2) each, in m."""
+    c, s = np.abs(np.cos(z.theta)), np.abs(np.sin(z.theta))
+    half = np.stack((np.hypot(z.rx * c, z.ry * s), np.hypot(z.rx * s, z.ry * c)), -1)
+    centre = np.stack((np.asarray(z.cx), np.asarray(z.cy)), -1)
+    return centre - half, centre + half
+
+
+def camera_path(data: ClipData, smooth: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """A camera that follows the action: per frame, the centre (n, 2) of the box
+    around the ego, its safety zone and the worst opponent while within NEAR of the
+    ego, averaged over ``smooth`` s (no jitter); and one half-size (2,) in m that
+    holds every frame's box (a steady zoom)."""
+    ev, k = data.ev, data.steps
+    lo, hi = _zone_boxes(ev.ego_zone)
+    ego = data.pose[data.agents.index(ev.scenario.agent(ev.ego)), k, :2]
+    lo, hi = np.minimum(lo[k], ego), np.maximum(hi[k], ego)
+    if data.worst is not None:
+        other = data.pose[[a.id for a in data.agents].index(data.worst), k, :2]
+        near = np.hypot(*(other - ego).T) <= NEAR  # False where absent (NaN)
+        lo[near], hi[near] = np.minimum(lo[near], other[near]), np.maximum(hi[near], other[near])
+    centre, half = (lo + hi) / 2, (hi - lo) / 2
+    n = max(int(round(smooth / max(_dt(data.times), 1e-9))), 1)
+    kernel = np.ones(2 * n + 1) / (2 * n + 1)
+    padded = np.pad(centre, ((n, n), (0, 0)), mode="edge")
+    centre = np.stack([np.convolve(padded[:, j], kernel, "valid") for j in range(2)], -1)
+    return centre, half.max(axis=0) + np.abs(centre - (lo + hi) / 2).max(axis=0)
 
 
 def action_box(ev: Evaluation, times: np.ndarray, others: list[str]) -> tuple[np.ndarray, ...]:
@@ -227,9 +267,21 @@ class FrameRenderer(ClipData):
         super().__init__(ev, times, ghost=ghost, ghost_color=ghost_color, ego_color=ego_color)
         self.layout = lay = Layout(*size)
         x0, y0, x1, y1 = lay.scene
-        if box is None:
-            box = action_box(ev, self.times, self.others)
-        self.view = View(*box, (x1 - x0) * SUPER, (y1 - y0) * SUPER)
+        w, h = (x1 - x0) * SUPER, (y1 - y0) * SUPER  # the scene area, at SUPER times the size
+        centres, half = camera_path(self) if box is None else _fixed(box, len(self.times))
+        scale = fit_scale(half, w, h)
+        room = np.array([w, h]) / (2 * scale)  # m from a frame's centre to its edges
+        lo, hi = centres.min(axis=0) - room, centres.max(axis=0) + room
+        if np.prod((hi - lo) * scale) > MAX_CANVAS:  # a long drive: one fixed view of it all
+            centres, half = _fixed(action_box(ev, self.times, self.others), len(self.times))
+            scale = fit_scale(half, w, h)
+            room = np.array([w, h]) / (2 * scale)
+            lo, hi = centres.min(axis=0) - room, centres.max(axis=0) + room
+        W, H = (2 * np.ceil((hi - lo) * scale / 2)).astype(int)  # the canvas every frame crops
+        self.view = View((lo + hi) / 2, scale, int(W), int(H))
+        corner = np.round(self.view.px(centres) / SUPER - np.array([w, h]) / (2 * SUPER))
+        self.corners = (corner * SUPER).astype(int)  # each frame's window in the canvas
+        self.window = (w, h)
         u = lay.unit
         self.fonts = {
             "title": font(round(TITLE_PX * u), bold=True),
@@ -238,12 +290,10 @@ class FrameRenderer(ClipData):
         }
         self.ego_outline = self.view.px(outlines(ev.ego_zone))  # every step's, in one batch
         self.pair_outline = [self.view.px(outlines(p.other_zone)) for p in ev.pairs]
-        self.scene_bg = self._scene_background()  # at SUPER times the size
-        self.base = self._frame_background(title, subtitle)  # all that never moves, at size
-        self.base.paste(self.scene_bg.reduce(SUPER), lay.scene[:2])
+        self.scene_bg = self._scene_background()  # the whole canvas, at SUPER times the size
+        self.scene_1x = self.scene_bg.reduce(SUPER)
+        self.base = self._frame_background(title, subtitle)  # title band and strip, at size
         self.frame = self.base.copy()  # redrawn in place, frame after frame
-        self.time_box = (int(lay.width * 0.75), 0, lay.width, int(36 * u))
-        self.dirty: list[tuple[int, int, int, int]] = []  # what the last frame drew on
 
     # --- what is drawn once ----------------------------------------------
 
@@ -346,41 +396,47 @@ class FrameRenderer(ClipData):
     def image(self, i: int) -> Image.Image:
         """Frame ``i`` as a Pillow RGB image, redrawn in place by the next call.
 
-        Only what changed is redrawn: the rectangles the previous frame drew on are
-        restored from the background, and the moving shapes are drawn at SUPER times
-        the size on a crop of the background that just holds them, then reduced."""
+        The frame's window of the background canvas is pasted, the title band and
+        the strip are restored, and the moving shapes are drawn at SUPER times the
+        size on a crop of the canvas that just holds them, then reduced."""
         k, t = int(self.steps[i]), float(self.times[i])
-        frame, base = self.frame, self.base
-        for rect in self.dirty:
-            if rect[2] > rect[0] and rect[3] > rect[1]:
-                frame.paste(base.crop(rect), rect[:2])
+        frame, lay = self.frame, self.layout
+        sx, sy, _, _ = lay.scene
+        cx, cy = self.corners[i]
+        w, h = self.window
+        frame.paste(self.scene_1x.crop((cx // SUPER, cy // SUPER, (cx + w) // SUPER,
+                                        (cy + h) // SUPER)), (sx, sy))  # fmt: skip
+        for rect in (lay.title, lay.strip):
+            frame.paste(self.base.crop(rect), rect[:2])
         shapes, labels = self._shapes(k, t)
-        sx, sy, _, _ = self.layout.scene
-        self.dirty = [self.layout.strip, self.time_box]
-        box = self._extent(shapes)
+        box = self._extent(shapes, (cx, cy, cx + w, cy + h))
         if box is not None:
             region = self.scene_bg.crop(box)
             _paint(ImageDraw.Draw(region), shapes, box[:2])
-            at = (sx + box[0] // SUPER, sy + box[1] // SUPER)
-            frame.paste(region.reduce(SUPER), at)
-            self.dirty.append((*at, sx + box[2] // SUPER, sy + box[3] // SUPER))
+            frame.paste(region.reduce(SUPER), (sx + (box[0] - cx) // SUPER,
+                                                sy + (box[1] - cy) // SUPER))  # fmt: skip
         d = ImageDraw.Draw(frame)
         for text, (u, v), anchor, color in labels:
-            self.dirty.append(self._label(d, (sx + u / SUPER, sy + v / SUPER), text, anchor, color))
+            self._label(d, (sx + (u - cx) / SUPER, sy + (v - cy) / SUPER), text, anchor, color)
         self._cursor(d, k, t)
         return frame
 
-    def _extent(self, shapes: list) -> tuple[int, int, int, int] | None:
-        """The rectangle (x0, y0, x1, y1) of the SUPER-size scene that holds ``shapes``
-        (with room for line widths), on the SUPER grid; None if nothing is in view."""
+    def to_frame(self, i: int, xy: np.ndarray) -> np.ndarray:
+        """Ground points (..., 2) in m -> their pixels (..., 2) in frame ``i``."""
+        sx, sy, _, _ = self.layout.scene
+        return (self.view.px(xy) - self.corners[i]) / SUPER + (sx, sy)
+
+    def _extent(self, shapes: list, window) -> tuple[int, int, int, int] | None:
+        """The rectangle (x0, y0, x1, y1) of the canvas that holds ``shapes`` (with room
+        for line widths) within ``window``, on the SUPER grid; None if none is in it."""
         if not shapes:
             return None
         pts = np.concatenate([np.asarray(pts, float).reshape(-1, 2) for _, pts, _ in shapes])
         pad = 8 * SUPER * self.layout.unit
         lo = np.floor((pts.min(axis=0) - pad) / SUPER) * SUPER
         hi = np.ceil((pts.max(axis=0) + pad) / SUPER) * SUPER
-        lo = np.maximum(lo, 0).astype(int)
-        hi = np.minimum(hi, [self.view.w, self.view.h]).astype(int)
+        lo = np.maximum(lo, window[:2]).astype(int)
+        hi = np.minimum(hi, window[2:]).astype(int)
         if np.any(hi <= lo):
             return None
         return int(lo[0]), int(lo[1]), int(hi[0]), int(hi[1])
@@ -470,19 +526,10 @@ class FrameRenderer(ClipData):
         reach = (abs(np.sin(h)) * a.length + abs(np.cos(h)) * a.width) / 2
         return p + np.array([0.0, reach * self.view.scale + 6 * SUPER])
 
-    def _label(self, d, xy, text: str, anchor: str, color: RGB) -> tuple[int, int, int, int]:
-        """Text with a white halo, so it reads over lines; returns the rectangle it covers."""
+    def _label(self, d, xy, text: str, anchor: str, color: RGB) -> None:
+        """Text with a white halo, so it reads over lines."""
         s = max(int(round(2 * self.layout.unit)), 1)
         self._write(d, xy, text, "text", color, anchor, stroke_width=s, stroke_fill=WHITE)
-        f = self.fonts["text"]
-        x0, y0, x1, y1 = d.textbbox(xy, printable(text, f), font=f, anchor=anchor, stroke_width=s)
-        lay = self.layout
-        return (
-            max(int(x0), 0),
-            max(int(y0), 0),
-            min(int(x1) + 1, lay.width),
-            min(int(y1) + 1, lay.height),
-        )
 
     def _write(self, d, xy, text: str, key: str, fill: RGB, anchor: str = "la", **kw) -> None:
         f = self.fonts[key]
