@@ -360,6 +360,14 @@ def test_following_and_any_method_with_continuous_evaluation():
     first = stances(r.ticks)[0]
     assert {st.kind for st in stances(r.ticks)} == {"follow"}
     assert f"followed {first.other} from t = {r.ticks[first.index].t:.1f} s" in r.describe()
+    worst = ev.worst  # the contact words match the numbers, between the samples included
+    between = [p for p in ev.pairs if p.first_contact_t is not None]
+    if worst.max_int >= 0:
+        assert f"contact: its zone overlaps {worst.other}'s logged one by" in r.describe()
+    elif between:
+        assert "contact between the samples with" in r.describe()
+    else:
+        assert "none between them either" in r.describe()
 
 
 def test_a_goal_reached_within_a_tick_ends_the_loop(bundled):

@@ -316,12 +316,21 @@ def _contact_words(ev: Evaluation) -> str:
         return "no opponents"
     if worst is None:
         return "no logged opponent present while it drove"
-    if _contact(ev):
+    if worst.max_int >= 0:
         return (
-            f"contact with {worst.other}'s logged zone (max Int {worst.max_int:.2f} m² "
-            f"at t = {worst.t_max_int:.1f} s)"
+            f"contact: its zone overlaps {worst.other}'s logged one by {worst.max_int:.2f} m² "
+            f"at t = {worst.t_max_int:.1f} s"
         )
-    return f"no contact (zones at least {-worst.max_int:.2f} m from the logged opponents')"
+    apart = f"zones at least {-worst.max_int:.2f} m from the logged opponents' at the samples"
+    touched = [p for p in ev.pairs if p.first_contact_t is not None]
+    if touched:
+        first = min(touched, key=lambda p: p.first_contact_t)
+        return (
+            f"contact between the samples with {first.other}'s logged zone at "
+            f"t = {first.first_contact_t:.2f} s ({apart})"
+        )
+    between = ", none between them either" if ev.params.continuous else ""
+    return f"no contact ({apart}{between})"
 
 
 def _outcome(ev: Evaluation, reached: bool) -> dict[str, Any]:
