@@ -26,6 +26,15 @@ def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> 
     return f"{text} {unit}" if unit else text
 
 
+def as_typed(v) -> str:
+    """A value as the user would type it: every digit a number has and no more
+    ("0.05", "3", "1e+22"); anything else as text."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return str(v)
+    text = repr(float(v))
+    return text[:-2] if text.endswith(".0") else text
+
+
 def seconds(t: float) -> str:
     """A time on the scenario's 0.01 s grid: '13.25 s'."""
     return f"{t:.2f} s"

@@ -50,12 +50,10 @@ class DebuggerApp:
         port: int = 8080,
         auto_reoptimize: bool | None = None,
     ):
-        """``auto_reoptimize``: the Params tab's switch at start (None: on when the
-        scenario has a reference path, see panels/live.py)."""
+        """``auto_reoptimize``: the Params tab's switch for every scenario opened (None:
+        on when the scenario has a reference path, see :meth:`auto_for`)."""
         self.s = session
-        self.auto_reoptimize = (
-            session.scenario.path is not None if auto_reoptimize is None else auto_reoptimize
-        )
+        self._auto = auto_reoptimize
         self.server = viser.ViserServer(host=host, port=port, label="trajeval-viz", verbose=False)
         self.server.gui.configure_theme(
             control_width="large", dark_mode=False, show_logo=False, show_share_button=False
@@ -112,6 +110,13 @@ class DebuggerApp:
         self.server.on_client_connect(self._on_connect)
         for panel in self.panels:
             panel.start()
+
+    def auto_for(self, scenario: tv.Scenario) -> bool:
+        """Whether auto re-optimization starts on for a scenario just opened (from the
+        command line, the list, an upload or a session: one rule): on when it has a
+        reference path of its own (a planning scenario), off for a recorded drive
+        (its recorded track is shown until Optimize or the switch)."""
+        return scenario.path is not None if self._auto is None else self._auto
 
     def close(self) -> None:
         """Stop playback, any optimization, and the server."""

@@ -63,12 +63,12 @@ def open_page(browser, app, size=(1400, 900)):
 
 
 def number_box(page, label: str):
-    """The number input of the control whose label contains ``label``."""
-    uuid = page.locator("label", has_text=label).first.get_attribute("for")
-    root = page.locator(f'[id="{uuid}"]')
-    if root.evaluate("e => e.tagName") == "INPUT":
-        return root
-    return root.locator("xpath=..").locator("input.mantine-NumberInput-input").first
+    """The input of the control whose label contains ``label``: a text or number
+    field, or a slider's number box (the first input on the label's row)."""
+    row = page.locator("label", has_text=label).first.locator(
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]"
+    )
+    return row.locator("input.mantine-Input-input").first
 
 
 def set_number(page, label: str, value: str) -> None:

@@ -62,8 +62,7 @@ def test_on_by_default_with_a_path_and_the_first_round_shows_a_decision(app):
 
 def test_a_weight_change_moves_the_decision_and_the_strip_sweeps_the_dragged_parameter(app):
     settle(app)
-    with app.muted():  # two controls at once, one change
-        app.params.w1.value = 100.0
+    app.params.w1.value = "100"  # its round is cancelled by the next change
     app.params.ttc.value = 1.0
     settle(app, optimized_for(app, w1=100.0, ttc_th=1.0))
     s = app.s

@@ -27,7 +27,7 @@ from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep, sweep, sweep_va
 from trajeval_viz.optimization.warm import WARM_INERTIA, WARM_ITERATIONS, reoptimize
 
 from .. import plots
-from ..fmt import num
+from ..fmt import interaction, num, seconds, short_id
 from ..worker import LatestWins
 from . import Panel
 
@@ -46,6 +46,24 @@ STRIP_HEIGHT = 130  # px, for a 900 px tall window
 TALL = (1000, 50)  # from this window height (px), the strip grows by this (px)
 
 
+def unsafe_words(ev: tv.Evaluation) -> str:
+    """What makes the best plan found unsafe or uncomfortable ("" if nothing): its
+    zones overlap an opponent's, or the comfort penalties outweigh the rest of Q."""
+    worst, o = ev.worst, ev.objective
+    if worst is not None and worst.max_int > 0:
+        return (
+            f"No plan keeps the zones apart: best overlap {interaction(worst.max_int)} "
+            f"(with {short_id(worst.other)} at {seconds(worst.t_max_int)})"
+        )
+    penalties = float(o.longi_penalty + o.lat_penalty)
+    if penalties > float(o.time_term + o.safety_term):
+        return (
+            f"No plan keeps the jerks within τ: the comfort penalties are {num(penalties)} "
+            f"of Q {num(ev.q)}"
+        )
+    return ""
+
+
 class Superseded(Exception):
     """A newer change arrived: drop this round's remaining work."""
 
@@ -56,7 +74,7 @@ class LivePanel(Panel):
         gui = self.gui
         self.auto = gui.add_checkbox(
             "Auto re-optimize",
-            app.auto_reoptimize,
+            app.auto_for(app.s.scenario),
             hint="after every change: a warm re-optimization, then a cold run, then the sweep",
         )
         self.status = gui.add_html("")
@@ -64,6 +82,8 @@ class LivePanel(Panel):
         self.strip = gui.add_uplot(**plots.sweep_plot(None, None), height=STRIP_HEIGHT)
         self.legend = gui.add_html("")
         self.swept = DEFAULT_SWEPT
+        self._scenario = app.s.scenario  # the scenario the switch was last set for
+        self._jumped_to = -1  # the time index a shown plan's worst moment last set
         self.sweep: Sweep | None = None
         self._swept_with: dict = {}  # the parameter overrides the sweep was made with
         self.timings: dict[str, float] = {}  # s from the change: warm, cold, sweep
@@ -85,7 +105,12 @@ class LivePanel(Panel):
         self.worker.stop()
 
     def sync(self) -> None:
-        """A new scenario or ego: forget the strip, re-optimize from scratch."""
+        """A new scenario or ego: forget the strip, re-optimize from scratch (a new
+        scenario sets the switch by the app's one rule, ``auto_for``)."""
+        self._jumped_to = -1
+        if self.s.scenario is not self._scenario:
+            self._scenario = self.s.scenario
+            self.auto.value = self.app.auto_for(self._scenario)
         self.sweep = None
         self._draw()
         self.request()
@@ -185,7 +210,10 @@ class LivePanel(Panel):
             f"Settled on the {'cold' if better else 'warm'} run {self.timings['cold']:.2f} s "
             f"after the change: {both}"
         )
-        self._say("running", f"{settled} · sweeping {self.swept}…")
+        unsafe = unsafe_words(best.after)
+        if unsafe:
+            settled = f"{unsafe} · {settled[0].lower()}{settled[1:]}"
+        self._say("unsafe" if unsafe else "running", f"{settled} · sweeping {self.swept}…")
         self._draw(stale=True)
         values = sweep_values(self.swept, float(getattr(s.params, self.swept)))
         result = sweep(
@@ -197,7 +225,9 @@ class LivePanel(Panel):
         self.timings["sweep"] = time.perf_counter() - start
         self._draw()
         swept_s = self.timings["sweep"] - self.timings["cold"]
-        self._say("done", f"{settled} · {self.swept} swept in {swept_s:.2f} s")
+        self._say(
+            "unsafe" if unsafe else "done", f"{settled} · {self.swept} swept in {swept_s:.2f} s"
+        )
 
     def _streamer(self, problem: PlanningProblem, start: float, generation: int, current):
         """The warm run's callback: cancels it when superseded, and shows its best
@@ -243,8 +273,9 @@ class LivePanel(Panel):
         (``redraw`` False: it is shown already, only its note changes; ``about``:
         more words for the Optimize tab). The time
         jumps to its worst moment (and the camera follows) when it is the first
-        optimized track or its decision flipped; otherwise the time stays the
-        user's, and the camera too unless the ego left its view."""
+        optimized track or its decision flipped, and follows the worst moment of
+        each better plan while the user has not moved it since; otherwise the
+        time stays the user's, and the camera too unless the ego left its view."""
         with self.s.lock:
             if generation != self._generation:
                 raise Superseded
@@ -254,9 +285,12 @@ class LivePanel(Panel):
             else:
                 self.s.set_optimization(result, note)
             jump = before is None or before.key != self.s.decision.key
+            # the time follows the worst moment too while it stays where a jump put it
+            follow = jump or self.s.time_index == self._jumped_to
             worst = self.s.evaluation.worst
-            if redraw and jump and worst is not None:
+            if redraw and follow and worst is not None:
                 self.s.time_index = int(np.argmin(np.abs(self.s.t - worst.t_max_int)))
+                self._jumped_to = self.s.time_index
         self.app.redraw()
         if redraw and jump:
             self.app.frame_all_clients()
@@ -270,7 +304,8 @@ class LivePanel(Panel):
     # --- view ------------------------------------------------------------------
 
     def _say(self, state: str, text: str) -> None:
-        """The status line in ``state``'s colour (idle, off, running, done, failed)."""
+        """The status line in ``state``'s colour (idle, off, running, done, unsafe:
+        settled on a plan that is not safe, failed)."""
         body = html.escape(text or STATE_WORDS.get(state, ""))
         self.status.content = f'<div class="tv-live tv-live-{state}">{body}</div>'
 

@@ -188,6 +188,22 @@ class OptimizePanel(Panel):
             self.progress.value = 100.0
             return
         self.s.archive.add(res)
+        shown = self.s.optimization
+        if (
+            res.pso.cancelled
+            and shown is not None
+            and shown.problem.params == res.problem.params
+            and shown.after.q <= res.after.q
+        ):  # a cancelled run does not replace a better plan made for the same parameters
+            self._show_result(res)
+            self.iter_slider.visible = False  # it scrubs the shown run, not this one
+            self._show(
+                "cancelled",
+                f"stopped at iteration {len(res.history) - 1} of {res.iterations}: its best Q "
+                f"{num(res.after.q)} is worse than the shown plan's Q {num(shown.after.q)}, "
+                "which stays shown.",
+            )
+            return
         self.s.set_optimization(res, "Optimize button")
         self.app.recompute()
         self.app.frame_all_clients()  # on the optimized ego, wherever it is now

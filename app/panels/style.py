@@ -27,5 +27,6 @@ CSS = """<style>
   color:#374151}
 .tv-live-running{background:#dbeafe;color:#1e3a8a}
 .tv-live-done{background:#dcfce7;color:#14532d}
+.tv-live-unsafe{background:#ffedd5;color:#7c2d12;font-weight:500}
 .tv-live-failed{background:#fee2e2;color:#7f1d1d}
 </style>"""

@@ -1,0 +1,128 @@
+"""The debugger in a real headless Chromium: a refused value leaves the session
+working, typed numbers are taken as typed, and the live status never calls an
+unsafe plan settled."""
+
+import re
+
+import pytest
+import trajeval_viz.data
+from test_app_browser import browser as browser  # noqa: F401 - the module's Chromium
+from test_app_browser import number_box, open_page, pytestmark, readout, wait_until  # noqa: F401
+from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.fmt import interaction
+
+
+def make_app(auto: bool) -> DebuggerApp:
+    return DebuggerApp(
+        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=auto,
+    )
+
+
+@pytest.fixture()
+def app():
+    a = make_app(False)
+    yield a
+    a.close()
+
+
+def type_into(page, label: str, text: str) -> None:
+    box = number_box(page, label)
+    box.click()
+    box.fill(text)
+
+
+def toasts(page) -> list[str]:
+    return page.locator(".mantine-Notification-root").all_inner_texts()
+
+
+def refused(page) -> list[str]:
+    return [t for t in toasts(page) if "Value refused" in t]
+
+
+def test_a_refused_ttc_leaves_the_session_working(browser, app):
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    type_into(page, "TTC threshold", "-3")
+    assert wait_until(lambda: refused(page))
+    assert "TTC threshold: must be >= 0" in refused(page)[0]
+    assert wait_until(lambda: number_box(page, "TTC threshold").input_value() == "1.5")
+    before = readout(page, "max Int")
+    type_into(page, "TTC threshold", "2")
+    assert wait_until(lambda: app.s.evaluation.params.ttc_th == 2.0)
+    assert wait_until(lambda: readout(page, "max Int") != before)
+    assert readout(page, "max Int").startswith(interaction(app.s.evaluation.worst.max_int))
+    type_into(page, "d_safe", "1")
+    assert wait_until(lambda: app.s.evaluation.params.d_safe == 1.0)
+    page.wait_for_timeout(500)
+    assert len(refused(page)) == 1  # one message, not one per later change
+    page.close()
+
+
+@pytest.mark.parametrize(
+    ("label", "text", "key", "value"),
+    [
+        ("w2 (safety)", "0.05", "w2", 0.05),
+        ("w2 (safety)", "0.01", "w2", 0.01),
+        ("w1 (time)", "0.25", "w1", 0.25),
+        ("w1 (time)", "1e12", "w1", 1e12),
+    ],
+)
+def test_typed_weights_are_taken_as_typed(browser, app, label, text, key, value):
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    type_into(page, label, text)
+    assert wait_until(lambda: getattr(app.s.evaluation.params, key) == value)
+    page.wait_for_timeout(300)
+    assert number_box(page, label).input_value() == text  # the field still says what was typed
+    assert not refused(page)
+    changed = page.locator(".tv-state").inner_text()
+    assert re.search(rf"\b{key} {re.escape(f'{value:g}')}", changed)
+    page.close()
+
+
+def test_scientific_notation_beyond_a_slider_is_refused_not_rewritten(browser, app):
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    box = number_box(page, "d_safe")
+    box.select_text()
+    box.press_sequentially("1e9", delay=80)  # the slider's box drops the "e": 1, then 19
+    assert wait_until(lambda: refused(page))
+    assert "d_safe: 19 is outside this slider's 0–3 (kept 1)" in refused(page)[0]
+    assert app.s.params.d_safe == 1.0  # the "1" typed on the way was a value of its own
+    assert wait_until(lambda: box.input_value() == "1")
+    page.close()
+
+
+def test_the_live_status_never_calls_an_overlapping_plan_settled(browser):
+    app = make_app(True)
+    try:
+        page = open_page(browser, app)
+        page.get_by_role("tab", name="Params").click()
+        status = page.locator(".tv-live").first
+        assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+        type_into(page, "d_safe", "2")
+        type_into(page, "TTC threshold", "3")
+        assert wait_until(
+            lambda: (
+                app.s.optimization is not None
+                and app.s.optimization.problem.params.ttc_th == 3.0
+                and "swept" in status.inner_text()
+            ),
+            180,
+        )
+        worst = app.s.evaluation.worst
+        assert worst.max_int > 0  # no plan keeps the zones apart under these parameters
+        text = status.inner_text()
+        assert text.startswith(
+            f"No plan keeps the zones apart: best overlap {interaction(worst.max_int)}"
+        )
+        assert "tv-live-unsafe" in status.get_attribute("class")
+        assert "tv-live-done" not in status.get_attribute("class")  # not success green
+        colour = status.evaluate("e => getComputedStyle(e).backgroundColor")
+        assert colour != "rgb(220, 252, 231)"  # the green of "done"
+        page.close()
+    finally:
+        app.close()

@@ -1,0 +1,122 @@
+"""The Params tab driven from Python (no browser): a refused value leaves the session
+working, and typed numbers are taken at full precision, never rounded."""
+
+import time
+
+import pytest
+import trajeval_viz.data
+from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app.fmt import as_typed
+from trajeval_viz_app.panels import parameters
+
+DATA = trajeval_viz.data.DATA_DIR
+
+
+@pytest.fixture()
+def app(monkeypatch):
+    monkeypatch.setattr(parameters, "REJECT_AFTER", 0.05)
+    a = DebuggerApp(
+        Session.open(DATA / "intersection_yield.json"),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
+    yield a
+    a.close()
+
+
+@pytest.fixture()
+def seen(app, monkeypatch):
+    out = []
+    monkeypatch.setattr(
+        app, "notify", lambda title, body, color="blue", client=None: out.append((title, body))
+    )
+    return out
+
+
+def wait_for(fn, timeout=5.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if fn():
+            return True
+        time.sleep(0.02)
+    return False
+
+
+def test_a_refused_value_does_not_freeze_the_session(app, seen):
+    q = app.s.evaluation.q
+    app.params.ttc.value = -3.0
+    assert seen == [("Value refused", "TTC threshold: must be >= 0, got -3.0 (kept 1.5)")]
+    assert app.params.ttc.value == 1.5  # the field back to the last accepted value
+    assert app.s.params.ttc_th == 1.5 and app.s.evaluation.q == q
+    app.params.ttc.value = 2.0  # the next valid value is accepted
+    assert app.s.params.ttc_th == 2.0 and app.s.evaluation.params.ttc_th == 2.0
+    app.params.d_safe.value = 1.0
+    app.params.w1.value = "3"
+    assert app.s.evaluation.params.d_safe == 1.0 and app.s.evaluation.params.w1 == 3.0
+    assert len(seen) == 1  # one message, not one per later change
+    assert "ttc_th 2" in app.readout.state.content
+
+
+def test_a_text_field_refuses_a_bad_value_once_it_stays(app, seen):
+    app.params.w2.value = "-1"
+    assert app.s.params.w2 == 1.0
+    assert wait_for(lambda: seen)
+    assert seen == [("Value refused", "w2: must be >= 0, got -1.0 (kept 1)")]
+    assert app.params.w2.value == "1"
+    app.params.beta_m.value = "abc"
+    assert wait_for(lambda: len(seen) == 2)
+    assert seen[-1] == ("Value refused", "β M: not a number: 'abc' (kept 1)")
+    assert app.params.beta_m.value == "1"
+
+
+def test_a_half_typed_value_is_not_refused_when_typing_goes_on(app, seen):
+    app.params.beta_p.value = "0"  # on the way to 0.5: not acceptable (> 0), held
+    app.params.beta_p.value = "0."
+    app.params.beta_p.value = "0.5"
+    assert app.s.params.beta.p == 0.5
+    app.params.w1.value = "1e"  # on the way to 1e12
+    app.params.w1.value = "1e12"
+    time.sleep(0.2)
+    assert seen == []
+    assert app.s.params.w1 == 1e12 and app.params.w1.value == "1e12"
+
+
+@pytest.mark.parametrize(
+    ("control", "text", "key", "value"),
+    [
+        ("w2", "0.01", "w2", 0.01),
+        ("w2", "0.05", "w2", 0.05),
+        ("w1", "0.25", "w1", 0.25),
+        ("w1", "1e12", "w1", 1e12),
+        ("tau_long", "1.2345678", "tau_long", 1.2345678),
+        ("beta_m", "2.5e-3", "beta.M", 2.5e-3),
+        ("length", "4.123", "length", 4.123),
+    ],
+)
+def test_typed_numbers_are_taken_at_full_precision(app, seen, control, text, key, value):
+    getattr(app.params, control).value = text
+    p = app.s.evaluation.params
+    head, _, sub = key.partition(".")
+    got = getattr(getattr(p, head), sub) if sub else getattr(p, head)
+    assert got == value and seen == []
+    assert getattr(app.params, control).value == text  # never rewritten
+
+
+def test_a_slider_refuses_what_is_beyond_it(app, seen):
+    app.params.d_safe.value = 19.0  # "1e9" typed in the slider's box: the box drops the "e"
+    assert app.s.params.d_safe == 0.5 and app.params.d_safe.value == 0.5
+    assert seen == [("Value refused", "d_safe: 19 is outside this slider's 0–3 (kept 0.5)")]
+
+
+def test_a_session_value_beyond_a_slider_widens_it(app):
+    app.s.changes = {"ttc_th": 8.0}
+    app.s.recompute()
+    app.sync()
+    assert app.params.ttc.max >= 8.0 and app.params.ttc.value == 8.0
+
+
+def test_values_are_shown_as_typed():
+    assert [as_typed(v) for v in (1.0, 0.05, 1e12, 1e22, 2.5e-3, 7)] == [
+        "1", "0.05", "1000000000000", "1e+22", "0.0025", "7",
+    ]  # fmt: skip
