@@ -84,6 +84,7 @@ class LivePanel(Panel):
         self.swept = DEFAULT_SWEPT
         self._scenario = app.s.scenario  # the scenario the switch was last set for
         self._jumped_to = -1  # the time index a shown plan's worst moment last set
+        self._round_of: tuple = (None, None)  # the scenario and ego of the round in flight
         self.sweep: Sweep | None = None
         self._swept_with: dict = {}  # the parameter overrides the sweep was made with
         self.timings: dict[str, float] = {}  # s from the change: warm, cold, sweep
@@ -179,6 +180,7 @@ class LivePanel(Panel):
 
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
+            self._round_of = (s.scenario, s.ego)
         self._say("running", "Warm re-optimization…")
         problem = PlanningProblem(scenario.with_params(**changes))
         stream = self._streamer(problem, start, generation, current)
@@ -276,8 +278,13 @@ class LivePanel(Panel):
         optimized track or its decision flipped, and follows the worst moment of
         each better plan while the user has not moved it since; otherwise the
         time stays the user's, and the camera too unless the ego left its view."""
-        with self.s.lock:
-            if generation != self._generation:
+        with self.s.lock:  # (another scenario may be open before its round is requested)
+            scenario, ego = self._round_of
+            if (
+                generation != self._generation
+                or scenario is not self.s.scenario
+                or ego != self.s.ego
+            ):
                 raise Superseded
             before = self.s.decision if self.s.optimization is not None else None
             if not redraw:
