@@ -43,6 +43,8 @@ def refused(page) -> list[str]:
 
 
 def test_a_refused_ttc_leaves_the_session_working(browser, app):
+    sent, notify = [], app.notify
+    app.notify = lambda title, body, *a, **k: (sent.append(title), notify(title, body, *a, **k))
     page = open_page(browser, app)
     page.get_by_role("tab", name="Params").click()
     type_into(page, "TTC threshold", "-3")
@@ -57,7 +59,7 @@ def test_a_refused_ttc_leaves_the_session_working(browser, app):
     type_into(page, "d_safe", "1")
     assert wait_until(lambda: app.s.evaluation.params.d_safe == 1.0)
     page.wait_for_timeout(500)
-    assert len(refused(page)) == 1  # one message, not one per later change
+    assert sent == ["Value refused"]  # one message, not one per later change
     page.close()
 
 
