@@ -215,7 +215,7 @@ def error_plot(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -
         "axes": (
             uplot.Axis(size=24),
             uplot.Axis(
-                label="ADE, FDE (m)",
+                label="error (m)",
                 labelSize=18,
                 size=plots.Y_AXIS,
                 splits=ticks,
