@@ -62,7 +62,7 @@ def test_every_command_line_in_the_readme_parses_to_its_command(capsys):
         assert args.command == argv[0]
         for option in (a for a in argv if a.startswith("--")):
             name = option.split("=")[0].lstrip("-").replace("-", "_")
-            dest = {"set": "assignments"}.get(name, name)
+            dest = {"set": "assignments", "from": "t_from", "to": "t_to"}.get(name, name)
             assert getattr(args, dest, None) not in (None, False, []), (argv, option)
     assert "pip install -e . && trajeval-viz app" in README
     assert "pip install -e '.[test]' && python -m pytest" in README
