@@ -119,8 +119,11 @@ class Replay:
     @cached_property
     def oracle(self) -> OptimizationResult:
         """The open-loop optimum: ``optimize`` with full knowledge of the log
-        (cold default run, same seed; computed when first asked for)."""
-        return optimize(self.scenario, seed=self.seed)
+        (cold default run, same seed; computed when first asked for), over the
+        loop's horizon as the loop plans, not cut to the opponents' data
+        (beyond it, like the loop's plans, it is judged against nobody)."""
+        problem = PlanningProblem(self.scenario, clip=False)
+        return optimize(self.scenario, seed=self.seed, problem=problem)
 
     @cached_property
     def logged(self) -> Evaluation:
