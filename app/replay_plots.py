@@ -33,6 +33,13 @@ def _x(replay: tv.Replay) -> tuple[np.ndarray, uplot.Scale]:
     return x, uplot.Scale(time=False, auto=False, range=(float(x[0]) - pad, end + pad))
 
 
+def round_ticks(lo: float, hi: float, most: int = 4) -> tuple[float, ...]:
+    """About ``most`` round ticks (s) within [lo, hi], 0.5 s apart or more."""
+    span = hi - lo
+    step = next((v for v in (0.5, 1, 2, 5, 10, 20, 50, 100) if span / v <= most), 200.0)
+    return tuple(float(v) for v in np.arange(np.ceil(lo / step) * step, hi + 1e-9, step))
+
+
 def _with_now(x, lines, dots, t_now, lo, hi) -> tuple[np.ndarray, ...]:
     """Insert (t_now, t_now) into x: lines interpolated there, dots absent; then
     the cursor series from ``lo`` to ``hi`` there."""
@@ -95,7 +102,7 @@ def decision_strip(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB
     seconds = (lo_t - 0.1 * span, hi_t + 0.35 * span)  # headroom: the band above the line
     data = _with_now(x, [arrival, max_int], [overlap, *bands, none, rings], t_now, -1e9, 1e9)
     int_scale, int_ticks = plots.int_scale([max_int], count=3)
-    s_ticks = plots._second_ticks(*seconds)
+    s_ticks = round_ticks(*seconds)
     plain = uplot.Series_Points(show=False)
     series = (
         uplot.Series(label="tick t (s)"),
@@ -157,7 +164,9 @@ def strip_legend(replay: tv.Replay | None, colors: dict[str, RGB]) -> str:
             f'<span class="tv-key" style="color:{plots.OVERLAP_MARK}">● overlap</span>',
             f'<span class="tv-key">top row, who goes first: {dots}'
             '<span style="color:#6b7280">○ no crossing</span></span>',
-            '<span class="tv-key">◯ flip</span>',
+            '<span class="tv-key">◯ flip</span>'
+            if replay is None or replay.flips()
+            else '<span class="tv-key"><b>no flip</b>: the loop never changed its mind</span>',
         )
     )
 

@@ -193,3 +193,22 @@ def test_the_waymo_sdc_that_barely_moves_is_refused_in_one_sentence():
         assert panel.now.content == "" and not app.scene.handles["closed_loop/plan"].visible
     finally:
         app.close()
+
+
+def test_the_oracle_is_named_so_and_a_replay_without_flip_goes_to_its_worst_moment():
+    app = open_app(DATA / "intersection_yield.json")
+    try:
+        app.closed_loop.model.value = "oracle: the real future (log)"
+        replayed(app)
+        s, panel = app.s, app.closed_loop
+        assert s.shown == "closed loop (oracle: the real future, 0.5 s ticks)"
+        assert "an oracle (the planner knew the real future)" in app.readout.state.content
+        assert "0 by construction: the oracle" in panel.error_legend.content
+        labels = [sr["label"] for sr in panel.errors.series]
+        ade = np.asarray(panel.errors.data[labels.index("ADE opponent")], float)
+        assert np.nanmax(np.abs(ade)) < 1e-9  # the logged future predicts itself
+        assert not panel.replay.flips() and not panel.jump.visible
+        assert "no flip" in panel.strip_legend.content
+        assert s.time == pytest.approx(s.evaluation.worst.t_max_int)
+    finally:
+        app.close()

@@ -146,7 +146,7 @@ class ClosedLoopPanel(Panel):
             for tk, words in named[:MAX_JUMPS]
         }
         self.jump.options = tuple(self._jumps) or ("–",)
-        self.jump.visible = rp is not None
+        self.jump.visible = bool(self._jumps)
         if self.state != "running":
             self._show_shown()
         self.refresh_time(full=True)
@@ -298,8 +298,8 @@ class ClosedLoopPanel(Panel):
             tk = named[0][0]
             self.app.readout.go_to(tk.t)
             self.app.frame_all_clients(tk.t, tk.decision.other)
-        else:
-            self.app.frame_all_clients()
+        else:  # no change of mind: the executed track's worst moment
+            self.app.readout.focus_worst()
         self.app.compare.worker.request()
 
     def _on_jump(self, _event) -> None:
