@@ -264,3 +264,18 @@ def test_top_export_writes_one_clip_per_listed_interaction(tmp_path, capsys, clu
     assert len(frames) == 11  # 8.5 .. 9.5 s at 10 fps
     assert main(argv) == 2  # the clips exist: refused without --force
     assert "pass --force" in capsys.readouterr().err
+
+
+def test_strip_draws_ttc_beside_int(bundled):
+    ev = bundled.evaluation
+    r = FrameRenderer(ev, clip_times(ev.t, 0.0, 13.2, 10))
+    assert r.plot_ttc is not None and r.plot[2] < r.plot_ttc[0]
+    other, _, t, ttc = r.ttc_series[0]
+    assert other == ev.worst.other and np.array_equal(ttc, ev.worst.ttc)
+    finite = np.isfinite(ttc)
+    assert finite.any() and (~finite).any()  # a collision course before the overlap only
+    k = int(np.flatnonzero(finite)[0])
+    x, y = float(r._x(t[k], r.plot_ttc)), float(r._y_ttc(ttc[k]))
+    img = r.render(0)
+    patch = img[int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].astype(int)
+    assert (np.abs(patch - r.colors[other]).sum(axis=-1) < 60).any()  # the curve is there

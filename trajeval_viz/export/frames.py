@@ -1,5 +1,6 @@
 """One video frame of an evaluation: the top view of the scene as the debugger draws
-it, the Int(t) strip under it and a title, as an RGB array (H, W, 3) uint8.
+it, the strip under it (Int(t), and TTC(t) when the pairs have it) and a title,
+as an RGB array (H, W, 3) uint8.
 
 Drawn with Pillow. What never moves (grid, map, every track, the strip's curves and
 axes, the title) is drawn once per clip; a frame copies it and draws what moves:
@@ -30,6 +31,7 @@ GRID_MAJOR: RGB = (215, 215, 215)
 POLYGON_FILL: RGB = tint(OVERLAP, 0.55)
 GHOST_TINT = 0.55  # the track not shown: lighter, as in the debugger
 NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only
+TTC_MAX = 10.0  # s: the top of the strip's TTC axis at most
 MAX_SERIES = 5  # opponents drawn on the strip: the most critical ones
 SUPER = 2  # the scene is drawn at SUPER times the size, then reduced
 MIN_EXTENT = 30.0  # m: the view is never closer than this across
@@ -42,7 +44,9 @@ TITLE_PX, TEXT_PX, SMALL_PX = 21, 17, 14  # font sizes at BASE_HEIGHT
 
 FONT_FILES = ("DejaVuSans.ttf", "LiberationSans-Regular.ttf")  # found by Pillow in system fonts
 BOLD_FILES = ("DejaVuSans-Bold.ttf", "LiberationSans-Bold.ttf")
-ASCII = str.maketrans({"²": "^2", "−": "-", "…": "...", "·": "|"})  # for Pillow's own font
+ASCII = str.maketrans(
+    {"²": "^2", "−": "-", "…": "...", "·": "|", "∞": "inf"}
+)  # for Pillow's own font
 
 
 @functools.cache
@@ -211,6 +215,12 @@ class ClipData:
         for p in ev.pairs:
             self.overlap_any[p.steps[p.overlap]] = True
         self.series = self._strip_series()
+        pairs = {p.other: p for p in ev.pairs}
+        self.ttc_series = [  # TTC(t) (s, inf: no contact ahead) of the same opponents
+            (other, color, t, pairs[other].ttc)
+            for other, color, t, _ in self.series
+            if getattr(pairs[other], "ttc", None) is not None
+        ]
 
     def _color(self, a: Agent) -> RGB:
         if a.id == self.ev.ego:
@@ -349,6 +359,13 @@ class FrameRenderer(ClipData):
         x0, y0, x1, y1 = lay.strip
         d.line([0, y0, lay.width, y0], fill=GRID_MAJOR, width=1)
         self.plot = (x0 + int(80 * u), y0 + int(30 * u), x1 - int(20 * u), y1 - int(26 * u))
+        self.plot_ttc = None
+        if self.ttc_series:  # Int(t) on the left, TTC(t) on the right
+            px0, py0, px1, py1 = self.plot
+            split = px0 + int(0.64 * (px1 - px0))
+            self.plot = (px0, py0, split, py1)
+            self.plot_ttc = (split + int(70 * u), py0, px1, py1)
+            self._ttc_background(d)
         px0, py0, px1, py1 = self.plot
         series = self.series
         lo, hi = self.int_range()
@@ -359,11 +376,7 @@ class FrameRenderer(ClipData):
             d.line([px0, y, px1, y], fill=GRID if v else MAP, width=1)
             self._write(d, (px0 - int(6 * u), y), name, "small", MUTED, "rm")
         t0, t1 = float(self.times[0]), float(self.times[-1])
-        step = _nice_step((t1 - t0) / 8) if t1 > t0 else 1.0
-        for t in np.arange(np.ceil(t0 / step) * step, t1 + 1e-9, step):
-            x = self._x(t)
-            d.line([x, py1, x, py1 + int(4 * u)], fill=MUTED, width=1)
-            self._write(d, (x, py1 + int(6 * u)), f"{t:g} s", "small", MUTED, "mt")
+        self._time_axis(d, self.plot)
         d.rectangle([px0, py0, px1, py1], outline=MAP, width=1)
         width = max(int(round(2 * u)), 1)
         for _, color, t, v in series:
@@ -377,8 +390,57 @@ class FrameRenderer(ClipData):
             d, (px0, y0 + int(6 * u)), "Int(t): overlap A (m²) up, gap −D (m) down", "small", MUTED
         )
 
-    def _x(self, t):
-        px0, _, px1, _ = self.plot
+    def _time_axis(self, d: ImageDraw.ImageDraw, plot) -> None:
+        """Round time ticks (s) under ``plot``, at most one per 90 px."""
+        u = self.layout.unit
+        px0, _, px1, py1 = plot
+        t0, t1 = float(self.times[0]), float(self.times[-1])
+        step = _nice_step((t1 - t0) / max((px1 - px0) / (90 * u), 1)) if t1 > t0 else 1.0
+        for t in np.arange(np.ceil(t0 / step) * step, t1 + 1e-9, step):
+            x = self._x(t, plot)
+            d.line([x, py1, x, py1 + int(4 * u)], fill=MUTED, width=1)
+            self._write(d, (x, py1 + int(6 * u)), f"{t:g} s", "small", MUTED, "mt")
+
+    def _ttc_background(self, d: ImageDraw.ImageDraw) -> None:
+        """TTC(t) of the strip's opponents (their boxes at constant velocity, see
+        docs/metrics.md): 0 to the largest finite value within the clip (at most
+        TTC_MAX s), a gap where it is infinite (no contact ahead), the zones' TTC
+        threshold dashed for reference."""
+        u, plot = self.layout.unit, self.plot_ttc
+        px0, py0, px1, py1 = plot
+        t0, t1 = float(self.times[0]) - 1e-9, float(self.times[-1]) + 1e-9
+        finite = [v[(t >= t0) & (t <= t1) & np.isfinite(v)] for _, _, t, v in self.ttc_series]
+        top = max([1.0] + [float(v.max()) for v in finite if v.size])
+        self.ttc_top = min(1.15 * top, TTC_MAX)
+        step = _nice_step(self.ttc_top / 3)
+        for v in np.arange(0.0, self.ttc_top + 1e-9, step):
+            y = self._y_ttc(v)
+            d.line([px0, y, px1, y], fill=GRID, width=1)
+            self._write(d, (px0 - int(6 * u), y), f"{v:g} s", "small", MUTED, "rm")
+        th = float(self.ev.params.ttc_th)
+        if th <= self.ttc_top:
+            y = float(self._y_ttc(th))
+            for x in np.arange(px0, px1, 8 * u):
+                d.line([x, y, min(x + 4 * u, px1), y], fill=MUTED, width=1)
+        self._time_axis(d, plot)
+        d.rectangle([px0, py0, px1, py1], outline=MAP, width=1)
+        width = max(int(round(2 * u)), 1)
+        for _, color, t, v in self.ttc_series:
+            shown = (t >= t0) & (t <= t1) & (v <= self.ttc_top)  # beyond the axis: a gap
+            gaps = np.flatnonzero(np.diff(np.flatnonzero(shown)) > 1) + 1
+            for run in np.split(np.flatnonzero(shown), gaps):
+                if run.size > 1:
+                    pts = np.stack((self._x(t[run], plot), self._y_ttc(v[run])), -1)
+                    d.line(_flat(pts), fill=color, width=width)
+        title = "TTC(t) of the boxes; dashed: TTC_th"
+        self._write(d, (px0, self.layout.strip[1] + int(6 * u)), title, "small", MUTED)
+
+    def _y_ttc(self, v):
+        _, py0, _, py1 = self.plot_ttc
+        return py1 - np.asarray(v, float) / self.ttc_top * (py1 - py0)
+
+    def _x(self, t, plot=None):
+        px0, _, px1, _ = plot or self.plot
         t0, t1 = float(self.times[0]), float(self.times[-1])
         return px0 + (np.asarray(t, float) - t0) / max(t1 - t0, 1e-9) * (px1 - px0)
 
@@ -416,8 +478,10 @@ class FrameRenderer(ClipData):
             frame.paste(region.reduce(SUPER), (sx + (box[0] - cx) // SUPER,
                                                 sy + (box[1] - cy) // SUPER))  # fmt: skip
         d = ImageDraw.Draw(frame)
+        placed: list[tuple[float, ...]] = []
         for text, (u, v), anchor, color in labels:
-            self._label(d, (sx + (u - cx) / SUPER, sy + (v - cy) / SUPER), text, anchor, color)
+            self._label(d, (sx + (u - cx) / SUPER, sy + (v - cy) / SUPER), text, anchor, color,
+                        placed)  # fmt: skip
         self._cursor(d, k, t)
         return frame
 
@@ -526,10 +590,21 @@ class FrameRenderer(ClipData):
         reach = (abs(np.sin(h)) * a.length + abs(np.cos(h)) * a.width) / 2
         return p + np.array([0.0, reach * self.view.scale + 6 * SUPER])
 
-    def _label(self, d, xy, text: str, anchor: str, color: RGB) -> None:
-        """Text with a white halo, so it reads over lines."""
+    def _label(self, d, xy, text: str, anchor: str, color: RGB, placed: list) -> None:
+        """Text with a white halo, so it reads over lines; moved down, below the
+        labels ``placed`` before it, while it would cover one of them."""
         s = max(int(round(2 * self.layout.unit)), 1)
-        self._write(d, xy, text, "text", color, anchor, stroke_width=s, stroke_fill=WHITE)
+        f = self.fonts["text"]
+        x, y = xy
+        for _ in range(4):
+            box = d.textbbox((x, y), printable(text, f), font=f, anchor=anchor, stroke_width=s)
+            hit = [b for b in placed if box[0] < b[2] and b[0] < box[2] and box[1] < b[3]
+                   and b[1] < box[3]]  # fmt: skip
+            if not hit:
+                break
+            y += max(b[3] for b in hit) - box[1] + 1
+        placed.append(box)
+        self._write(d, (x, y), text, "text", color, anchor, stroke_width=s, stroke_fill=WHITE)
 
     def _write(self, d, xy, text: str, key: str, fill: RGB, anchor: str = "la", **kw) -> None:
         f = self.fonts[key]
@@ -548,14 +623,24 @@ class FrameRenderer(ClipData):
         """The strip's time cursor and the values at it; the time in the title band."""
         lay, u = self.layout, self.layout.unit
         px0, py0, px1, py1 = self.plot
-        x = float(self._x(t))
-        d.line([x, py0, x, py1], fill=INK, width=max(int(round(1.5 * u)), 1))
+        for plot in (self.plot, self.plot_ttc):
+            if plot is not None:
+                x = float(self._x(t, plot))
+                d.line([x, plot[1], x, plot[3]], fill=INK, width=max(int(round(1.5 * u)), 1))
         parts = []
-        for other, color, ts, v in self.series[:3]:
+        for other, color, ts, v in self.series[: 2 if self.plot_ttc else 3]:
             hit = np.flatnonzero(np.abs(ts - self.ev.t[k]) < 1e-9)
             if hit.size:
                 value = float(v[hit[0]])
                 parts.append((f"{_short(other)} {_int_text(value)}", color))
+        if self.plot_ttc is not None:
+            other, color, ts, v = self.ttc_series[0]
+            hit = np.flatnonzero(np.abs(ts - self.ev.t[k]) < 1e-9)
+            if hit.size:
+                value = float(v[hit[0]])
+                text = f"{value:.2f} s" if np.isfinite(value) else "∞"
+                at = (self.plot_ttc[2], lay.strip[1] + int(6 * u))
+                self._write(d, at, text, "small", color, "ra")
         right, small = px1, self.fonts["small"]
         for text, color in reversed(parts):
             self._write(d, (right, lay.strip[1] + int(6 * u)), text, "small", color, "ra")
