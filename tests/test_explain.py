@@ -1,6 +1,8 @@
 """Where the paper's sampled Int and the exact one disagree, the explain line and
 the decision name both; the exact closest points are there to draw."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from shared_data import SHARED
@@ -15,12 +17,19 @@ URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
 
 @pytest.mark.shared_data(URBAN, "CommonRoad reference files")
 def test_zam_urban_explain_names_the_paper_d_and_the_exact_gap():
-    ev = tv.evaluate(tv.load_scenario(URBAN))
-    w = ev.worst
-    assert w.other == "99" and ev.params.method == "paper"
+    sc = tv.load_scenario(URBAN)
+    full = tv.evaluate(sc).pair("99")
     # at t = 0 (the initial states): the published D 16.37 m, the exact gap 0.78 m
-    assert w.t[0] == 0.0 and w.int[0] == pytest.approx(-16.37, abs=0.01)
-    assert w.exact.value[0] == pytest.approx(-0.78, abs=0.01)
+    assert full.t[0] == 0.0 and full.int[0] == pytest.approx(-16.37, abs=0.01)
+    assert full.exact.value[0] == pytest.approx(-0.78, abs=0.01)
+    # obstacle 99 at its initial state alone (as the issue saw it, before its
+    # occupancy set was read): that moment is the worst, and the methods disagree
+    a = sc.agent("99")
+    first = replace(a, t=a.t[:1], x=a.x[:1], y=a.y[:1], heading=a.heading[:1],
+                    speed=a.speed[:1], sizes=a.sizes[:1])  # fmt: skip
+    ev = tv.evaluate(replace(sc, agents=(first, sc.agent("100"))))
+    w = ev.worst
+    assert w.other == "99" and ev.params.method == "paper" and w.t.size == 1
     assert w.methods_disagree
     text = ev.explain()
     paper, (exact, t_exact) = w.max_int, w.exact_max

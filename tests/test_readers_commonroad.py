@@ -20,7 +20,8 @@ REFERENCE = {
     "ZAM_Tjunction-1_97_T-1.xml": ("2020a", "1", ["1", "2", "4", "5", "7"], 148, 0.1, 12),
     "ZAM_Tutorial-1_2_T-1.xml": ("2020a", "42", ["42", "43", "44"], 41, 0.1, 3),
     "ZAM_Urban-7_1_S-2.xml": ("2020a", "100", ["99", "100"], 31, 0.25, 3),
-    "test_reading_obstacles.xml": ("2020a", "1", ["1", "2", "3"], 1, 0.1, 0),
+    # obstacle 1 moves in an occupancy set: its initial state and 3 shapes after it
+    "test_reading_obstacles.xml": ("2020a", "1", ["1", "2", "3"], 4, 0.1, 0),
 }
 
 
@@ -55,7 +56,7 @@ def test_reference_values_and_evaluation():
     assert [p.other for p in ev.pairs] == ["201", "202", "203"] and np.isfinite(ev.q)
     # the planning problem's initial state is obstacle 100's (not the lowest id, 99)
     urban = load_scenario(COMMONROAD / "ZAM_Urban-7_1_S-2.xml")
-    assert urban.ego == "100" and urban.agent("99").t.size == 1
+    assert urban.ego == "100" and urban.agent("99").t.size == 31  # its occupancy set, per step
     lane = load_scenario(COMMONROAD / "ZAM_Tjunction-1_97_T-1.xml").map.lanes[0]
     np.testing.assert_allclose(lane.centerline, 0.5 * (lane.left + lane.right))
 

@@ -339,7 +339,8 @@ def evaluate(
             f"track {ego_agent.id}",
             f"the ego needs at least 3 time steps to evaluate jerk, has {t.size}",
         )
-    ego_zone = _zones(ego_agent, ego_agent.x, ego_agent.y, ego_agent.heading, ego_agent.speed, p)
+    a = ego_agent
+    ego_zone = _zones(a, a.t, a.x, a.y, a.heading, a.speed, p)
     pairs = _pairs(ego_agent, ego_zone, other_agents, p)
 
     speed, course = _smoothed(ego_agent, p, scenario.source)
@@ -374,9 +375,27 @@ def evaluate(
     )
 
 
-def _zones(agent: Agent, x: Array, y: Array, heading: Array, speed: Array, p: Params) -> Ellipse:
-    length = p.length if p.length is not None else agent.length
-    width = p.width if p.width is not None else agent.width
+def footprint(agent: Agent, t: Array, p: Params) -> tuple[Array, Array]:
+    """The agent's length and width (m), each (T,), at the times ``t`` (s) where it
+    exists: the override of ``p`` where set, else its per-sample ``sizes``
+    interpolated (a footprint that changes along the track), else its own."""
+    t = np.asarray(t, dtype=np.float64)
+    if agent.sizes is None:
+        length, width = np.full(t.shape, agent.length), np.full(t.shape, agent.width)
+    else:
+        length = np.interp(t, agent.t, agent.sizes[:, 0])
+        width = np.interp(t, agent.t, agent.sizes[:, 1])
+    return (
+        np.full(t.shape, p.length) if p.length is not None else length,
+        np.full(t.shape, p.width) if p.width is not None else width,
+    )
+
+
+def _zones(
+    agent: Agent, t: Array, x: Array, y: Array, heading: Array, speed: Array, p: Params
+) -> Ellipse:
+    """The agent's zones (eq. 1) in the states (x, y, heading, speed) at the times t."""
+    length, width = footprint(agent, t, p)
     return safety_zone(x, y, heading, speed, length, width, p.ttc_th, p.d_safe)
 
 
@@ -384,8 +403,9 @@ def zones_at(agent: Agent, t: Array, p: Params) -> Ellipse:
     """The agent's safety zones (eq. 1, with the footprint override of ``p``) at the
     times ``t`` (s) where it exists, its state interpolated as :func:`align` does;
     a flat batch, empty where the agent is absent."""
-    _, x, y, heading, speed = align(agent, np.asarray(t, dtype=np.float64))
-    return _zones(agent, x, y, heading, speed, p)
+    t = np.asarray(t, dtype=np.float64)
+    steps, x, y, heading, speed = align(agent, t)
+    return _zones(agent, t[steps], x, y, heading, speed, p)
 
 
 def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Array]:
@@ -415,7 +435,9 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
     """Int(t) of every pair, computed in one batched ``interaction`` call."""
     t = ego.t
     aligned = [align(o, t) for o in others]
-    zones = [_zones(o, x, y, h, v, p) for o, (_, x, y, h, v) in zip(others, aligned, strict=True)]
+    zones = [
+        _zones(o, t[st], x, y, h, v, p) for o, (st, x, y, h, v) in zip(others, aligned, strict=True)
+    ]
     steps_all = np.concatenate([a[0] for a in aligned]) if aligned else np.zeros(0, int)
     facts = [ContinuousResult(None, None, None, False)] * len(others)  # pairs never coexisting
     if steps_all.size:
@@ -550,23 +572,22 @@ def _continuous(
     batch: the model steps between consecutive ego time steps both agents exist."""
     pair = np.concatenate([np.full(a[0].size, i) for i, a in enumerate(aligned)])
 
-    el, ew = _dims(ego, p)
+    el, ew = footprint(ego, ego.t[steps_all], p)
     ego_track = Track(
         ego.t[steps_all],
         ego.x[steps_all],
         ego.y[steps_all],
         ego.heading[steps_all],
         ego.speed[steps_all],
-        np.full(steps_all.size, el, dtype=float),
-        np.full(steps_all.size, ew, dtype=float),
+        el,
+        ew,
     )
-    sizes = [_dims(o, p) for o, a in zip(others, aligned, strict=True) for _ in range(a[0].size)]
-    size = np.array(sizes, dtype=float).reshape(-1, 2)
+    sizes = [footprint(o, ego.t[a[0]], p) for o, a in zip(others, aligned, strict=True)]
     opp_track = Track(
         ego.t[steps_all],
         *(np.concatenate([a[j] for a in aligned]) for j in range(1, 5)),
-        size[:, 0],
-        size[:, 1],
+        np.concatenate([length for length, _ in sizes]),
+        np.concatenate([width for _, width in sizes]),
     )
     link = (np.diff(steps_all) == 1) & (pair[1:] == pair[:-1])
     value = result.value

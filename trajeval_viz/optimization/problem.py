@@ -24,7 +24,7 @@ import numpy as np
 
 from ..comfort import STOP_SPEED, GridJerks, comfort_constraints
 from ..efficiency import travel_time
-from ..evaluation import CANDIDATE, align
+from ..evaluation import CANDIDATE, align, footprint
 from ..objective import Objective, objective, psi
 from ..path import ReferencePath
 from ..safety.bounds import centre_line_gap
@@ -196,11 +196,10 @@ class PlanningProblem:
     def _aligned(self, other: Agent) -> tuple[np.ndarray, Ellipse]:
         """Opponent zones on the planning grid (times relative to the ego's start)."""
         p = self.params
-        steps, x, y, h, v = align(other, self.t + self.ego.t[0])
-        zones = safety_zone(
-            x, y, h, v, p.length or other.length, p.width or other.width, p.ttc_th, p.d_safe
-        )
-        return steps, zones
+        times = self.t + self.ego.t[0]
+        steps, x, y, h, v = align(other, times)
+        length, width = footprint(other, times[steps], p)
+        return steps, safety_zone(x, y, h, v, length, width, p.ttc_th, p.d_safe)
 
     def track(self, free: Array) -> Track:
         """The candidate's states on the whole grid; free (..., D)."""

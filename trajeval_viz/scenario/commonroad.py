@@ -11,17 +11,23 @@ walking.
 
 from __future__ import annotations
 
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ScenarioError
-from .model import Agent, Lane, MapData, Scenario, check_scenario, make_agent
+from .model import Agent, Lane, MapData, Scenario, check_scenario, derived_speed, make_agent
 from .params import Params
 
 MATCH_POSITION = 0.5  # m: the planning problem's initial state is that of an obstacle
 MATCH_SPEED = 0.5  # m/s
+# An occupancy shape is "too irregular for a box" when it covers less than this
+# share of its box (the minimum-area rectangle around it): a circle, read as its
+# 2r square everywhere, covers pi/4 = 78.5% and passes
+BOX_COVER = 0.75
+COVER_ROWS = 64  # scanlines measuring the union of several shapes (their cover)
 
 
 def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
@@ -60,7 +66,8 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         raise ScenarioError(
             file, "dynamicObstacle", "no dynamic obstacles (nothing moves, so nothing to evaluate)"
         )
-    agents = [_agent(file, o, dt) for o in obstacles]
+    notes: list[tuple[str, bool]] = []  # occupancy sets read, and whether too irregular
+    agents = [_agent(file, o, dt, notes) for o in obstacles]
     agents.sort(key=lambda a: _id_key(a[0].id))
     ego_id = str(ego) if ego is not None else _default_ego(file, root, agents)
     span = _span([a for a, _ in agents], dt)
@@ -73,10 +80,14 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         map=_lanelets(file, root),
         description=(
             f"CommonRoad {version} scenario {root.get('benchmarkID', '')}, time step {dt:g} s"
-        ).replace("  ", " "),
+        ).replace("  ", " ")
+        + "".join(f". {note}" for note, _ in notes),
         source=file,
         format="commonroad",
     )
+    for note, irregular in notes:
+        if irregular:
+            print(f"trajeval-viz: warning: {file}: {note}", file=sys.stderr)
     return check_scenario(sc)
 
 
@@ -183,8 +194,10 @@ def _position(file: str, where: str, state: ET.Element) -> tuple[float, float]:
     )
 
 
-def _agent(file: str, obstacle: ET.Element, dt: float):
-    """The agent of one dynamic obstacle, and its initial (step, x, y, speed)."""
+def _agent(file: str, obstacle: ET.Element, dt: float, notes: list[tuple[str, bool]]):
+    """The agent of one dynamic obstacle, and its initial (step, x, y, speed). An
+    obstacle given by an occupancy set (and no trajectory) is read per step
+    (:func:`_occupancy_agent`); a note on its irregular shapes joins ``notes``."""
     oid = obstacle.get("id")
     if oid is None:
         raise ScenarioError(file, f"{obstacle.tag}.id", "missing")
@@ -194,6 +207,9 @@ def _agent(file: str, obstacle: ET.Element, dt: float):
     initial = obstacle.find("initialState")
     if initial is None:
         raise ScenarioError(file, f"{where}.initialState", "missing")
+    occupancies = obstacle.findall("occupancySet/occupancy")
+    if occupancies and not obstacle.findall("trajectory/state"):
+        return _occupancy_agent(file, where, obstacle, initial, occupancies, dt, notes)
     states = [initial] + obstacle.findall("trajectory/state")
     n = len(states)
     step, x, y = np.empty(n), np.empty(n), np.empty(n)
@@ -227,6 +243,232 @@ def _agent(file: str, obstacle: ET.Element, dt: float):
         agent_type=kind,
     )
     return agent, (step[0], x[0], y[0], speed[0] if has_speed else None)
+
+
+def _occupancy_agent(
+    file: str,
+    where: str,
+    obstacle: ET.Element,
+    initial: ET.Element,
+    occupancies: list[ET.Element],
+    dt: float,
+    notes: list[tuple[str, bool]],
+):
+    """An obstacle given by its occupancy set: the initial state (exact, with the
+    obstacle's own shape), then one sample per occupancy after it, whose shape's
+    box (:func:`_box`) gives the centre, the heading (of its two axes, the one
+    nearer the previous sample's heading) and the size. Speeds come from the
+    centres (the initial state's velocity where given). ``notes`` gets a
+    sentence saying so, flagged when shapes cover less than ``BOX_COVER`` of
+    their box."""
+    oid = obstacle.get("id")
+    length, width = _shape(file, where, obstacle)
+    at0 = f"{where}.initialState"
+    t0 = _value(file, f"{at0}.time", initial.find("time"))
+    if t0 is None:
+        raise ScenarioError(file, f"{at0}.time", "missing")
+    x0, y0 = _position(file, at0, initial)
+    h0 = _value(file, f"{at0}.orientation", initial.find("orientation"))
+    v0 = _value(file, f"{at0}.velocity", initial.find("velocity"))
+    rows = [(t0, x0, y0, h0 or 0.0, length, width, 1.0, -1)]
+    timed = []
+    for k, occ in enumerate(occupancies):
+        at = f"{where}.occupancySet.occupancy[{k}]"
+        time = _value(file, f"{at}.time", occ.find("time"))
+        if time is None:
+            raise ScenarioError(file, f"{at}.time", "missing")
+        if time > t0:  # the initial state is the obstacle's known state at its time
+            timed.append((time, k, occ))
+    for time, k, occ in sorted(timed, key=lambda e: (e[0], e[1])):
+        at = f"{where}.occupancySet.occupancy[{k}]"
+        cx, cy, axis, extents, cover = _box(file, f"{at}.shape", occ.find("shape"))
+        prev = rows[-1][3]
+        if axis is None:  # a circle: no axis of its own
+            axis = prev
+        turn = np.angle(np.exp(1j * (axis - prev)))  # the nearer of the box's two axes
+        if abs(turn) > np.pi / 4 and extents[2]:
+            axis, extents = axis + np.pi / 2, (extents[1], extents[0], True)
+            turn = np.angle(np.exp(1j * (axis - prev)))
+        rows.append((time, cx, cy, prev + turn if extents[2] else axis, *extents[:2], cover, k))
+    t, x, y, heading, lengths, widths, cover, index = (np.array(c) for c in zip(*rows, strict=True))
+    speed = derived_speed(t * dt, x, y)
+    if v0 is not None:
+        speed[0] = abs(v0)
+    dropped = len(occupancies) - len(timed)
+    kept = f" ({dropped} at or before the initial state's time: that state kept)" if dropped else ""
+    note = (
+        f"{where}: an occupancy set of {len(occupancies)} shapes{kept}, read per time step as "
+        f"boxes (centre, heading and size: {lengths[1:].min():.3g}–{lengths[1:].max():.3g} m by "
+        f"{widths[1:].min():.3g}–{widths[1:].max():.3g} m; its own shape "
+        f"{length:g} × {width:g} m at the initial state)"
+        if t.size > 1
+        else f"{where}: an occupancy set with no shape after the initial state"
+    )
+    loose = np.flatnonzero(cover < BOX_COVER)
+    if loose.size:
+        worst = loose[np.argmin(cover[loose])]
+        steps = ", ".join(f"{t[i]:g}" for i in loose)
+        note += (
+            f"; {loose.size} of the shapes are too irregular for a box (covering less than "
+            f"{BOX_COVER:.0%} of it, read as the box all the same): time steps {steps}, the "
+            f"least covering {cover[worst]:.0%} (occupancy[{index[worst]}])"
+        )
+    notes.append((note, bool(loose.size)))
+    agent = make_agent(
+        file,
+        where,
+        oid,
+        t * dt,
+        x,
+        y,
+        length,
+        width,
+        heading=heading,
+        speed=speed,
+        agent_type=(obstacle.findtext("type") or "unknown").strip(),
+        sizes=np.stack((lengths, widths), -1),
+    )
+    return agent, (t[0], x0, y0, v0)
+
+
+def _box(
+    file: str, where: str, shape: ET.Element | None
+) -> tuple[float, float, float | None, tuple[float, float, bool], float]:
+    """The box of an occupancy's shape: centre (m), axis (rad; None for a circle),
+    (length along the axis, width, whether the axis may be swapped for the
+    other one), and the share of the box the shape covers. A rectangle is its
+    own box (its orientation kept), a circle its 2r square (covering pi/4), a
+    polygon or several shapes (a ``shapeGroup``, or more than one under
+    ``shape``) their minimum-area rectangle; a single polygon's cover is
+    exact (shoelace), several shapes' the area of their union by scanlines
+    (:func:`_union_area`)."""
+    parts = [c for c in shape] if shape is not None else []
+    if len(parts) == 1 and parts[0].tag == "shapeGroup":
+        parts = list(parts[0])
+    if not parts:
+        raise ScenarioError(file, where, "expected a rectangle, circle, polygon or shapeGroup")
+    outlines = []  # each part as a polygon (K, 2)
+    for i, part in enumerate(parts):
+        at = f"{where}.{part.tag}" if len(parts) == 1 else f"{where}.{part.tag}[{i}]"
+        if part.tag == "rectangle":
+            ln = _float(file, f"{at}.length", part.findtext("length"))
+            wd = _float(file, f"{at}.width", part.findtext("width"))
+            h = _float(file, f"{at}.orientation", part.findtext("orientation") or "0")
+            c = _centre(file, at, part)
+            if len(parts) == 1:
+                return float(c[0]), float(c[1]), h, (ln, wd, False), 1.0
+            u, v = np.array([np.cos(h), np.sin(h)]), np.array([-np.sin(h), np.cos(h)])
+            corners = [(-1, -1), (1, -1), (1, 1), (-1, 1)]
+            outlines.append(np.array([c + a * ln / 2 * u + b * wd / 2 * v for a, b in corners]))
+        elif part.tag == "circle":
+            r = _float(file, f"{at}.radius", part.findtext("radius"))
+            c = _centre(file, at, part)
+            if len(parts) == 1:
+                return float(c[0]), float(c[1]), None, (2 * r, 2 * r, False), np.pi / 4
+            a = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+            outlines.append(c + r * np.stack((np.cos(a), np.sin(a)), -1))
+        elif part.tag == "polygon":
+            poly = _points(file, at, part)
+            if len(poly) < 3:
+                raise ScenarioError(file, at, f"a polygon needs 3 points, got {len(poly)}")
+            outlines.append(poly)
+        else:
+            raise ScenarioError(
+                file, at, f"expected a rectangle, circle, polygon or shapeGroup, got {part.tag}"
+            )
+    cx, cy, axis, ln, wd = min_area_box(np.concatenate(outlines))
+    if not (ln > 1e-9 and wd > 1e-9):
+        raise ScenarioError(file, where, f"a shape of no area (its box is {ln:g} x {wd:g} m)")
+    if len(outlines) == 1:
+        px, py = outlines[0][:, 0], outlines[0][:, 1]
+        cover = 0.5 * abs(float(np.dot(px, np.roll(py, -1)) - np.dot(py, np.roll(px, -1))))
+        cover /= ln * wd
+    else:
+        cover = _union_area(outlines, wd) / (ln * wd)
+    return cx, cy, axis, (ln, wd, True), min(cover, 1.0)
+
+
+def _union_area(outlines: list[np.ndarray], span: float, rows: int = COVER_ROWS) -> float:
+    """The area (m²) of the union of polygons, by scanlines: on each of ``rows``
+    lines of constant y across their extent, the x intervals inside each
+    polygon (even-odd rule) are merged and measured; midpoint rule in y."""
+    y_lo = min(float(o[:, 1].min()) for o in outlines)
+    y_hi = max(float(o[:, 1].max()) for o in outlines)
+    h = (y_hi - y_lo) / rows
+    y = y_lo + h * (np.arange(rows) + 0.5)[:, None]
+    starts, ends = [], []
+    for o in outlines:
+        a, b = o, np.roll(o, -1, axis=0)
+        crosses = (a[:, 1] > y) != (b[:, 1] > y)  # (rows, K)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        m = max(int(crosses.sum(axis=1).max()), 1)  # an even count per row
+        x = np.where(crosses, x, np.inf)
+        x = np.sort(np.partition(x, m - 1, axis=1)[:, :m] if m < x.shape[1] else x, axis=1)
+        x = np.where(np.isfinite(x), x, np.nan)
+        starts.append(x[:, 0::2])
+        ends.append(x[:, 1::2])
+    events = np.concatenate(starts + ends, axis=1)
+    step = np.concatenate(
+        [np.ones(s.shape) for s in starts] + [-np.ones(e.shape) for e in ends], axis=1
+    )
+    step[np.isnan(events)] = 0
+    order = np.argsort(np.where(np.isnan(events), np.inf, events), axis=1)
+    events, step = np.take_along_axis(events, order, 1), np.take_along_axis(step, order, 1)
+    inside = np.cumsum(step, axis=1)[:, :-1] > 0  # covered between an event and the next
+    widths = np.nan_to_num(np.diff(events, axis=1))
+    return float(np.sum(np.where(inside, widths, 0.0)) * h)
+
+
+def _centre(file: str, where: str, part: ET.Element) -> np.ndarray:
+    centre = part.find("center")
+    if centre is None:
+        return np.zeros(2)
+    return np.array(
+        [
+            _float(file, f"{where}.center.x", centre.findtext("x")),
+            _float(file, f"{where}.center.y", centre.findtext("y")),
+        ]
+    )
+
+
+def min_area_box(points: np.ndarray) -> tuple[float, float, float, float, float]:
+    """The minimum-area rectangle around points (K, 2): centre x, y (m), the
+    direction (rad) of its side along one hull edge, that side's length and the
+    other's (m). One of its sides lies on an edge of the convex hull (Freeman &
+    Shapira 1975), so every hull edge's direction is tried, in one batch."""
+    hull = _hull(points)
+    edges = np.diff(np.vstack((hull, hull[:1])), axis=0)
+    angle = np.arctan2(edges[:, 1], edges[:, 0])
+    c, s = np.cos(angle), np.sin(angle)
+    u = hull[:, :1] * c + hull[:, 1:] * s  # (K, E): coordinates along each direction
+    v = -hull[:, :1] * s + hull[:, 1:] * c
+    du, dv = u.max(0) - u.min(0), v.max(0) - v.min(0)
+    k = int(np.argmin(du * dv))
+    mu, mv = (u.max(0)[k] + u.min(0)[k]) / 2, (v.max(0)[k] + v.min(0)[k]) / 2
+    cx, cy = mu * c[k] - mv * s[k], mu * s[k] + mv * c[k]
+    return float(cx), float(cy), float(angle[k]), float(du[k]), float(dv[k])
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """The convex hull (H, 2) of points, counter-clockwise (Andrew's monotone chain,
+    on Python floats: a few hundred points per shape)."""
+    pts = sorted(set(map(tuple, points.tolist())))
+    if len(pts) < 3:
+        return np.array(pts)
+
+    def half(seq: list[tuple[float, float]]) -> list[tuple[float, float]]:
+        out: list[tuple[float, float]] = []
+        for px, py in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (py - ay) - (by - ay) * (px - ax) > 0:  # a left turn at b
+                    break
+                out.pop()
+            out.append((px, py))
+        return out[:-1]
+
+    return np.array(half(pts) + half(pts[::-1]))
 
 
 def _default_ego(file: str, root: ET.Element, agents) -> str:

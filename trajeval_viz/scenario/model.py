@@ -20,7 +20,11 @@ CANDIDATE = "candidate"  # agent type of an alternative ego track (compare, neve
 @dataclass(frozen=True)
 class Agent:
     """One traffic participant. t (s, strictly increasing), x, y (m), heading
-    (rad), speed (m/s >= 0): arrays of one length. length, width in m."""
+    (rad), speed (m/s >= 0): arrays of one length. length, width in m.
+    sizes: (T, 2) length and width (m) at each sample where the footprint
+    changes along the track (a CommonRoad occupancy set's boxes), else None;
+    the safety zones use them (``evaluation.footprint``), while length, width
+    stay the vehicle's own (drawn, and used where one size is needed)."""
 
     id: str
     type: str
@@ -31,6 +35,7 @@ class Agent:
     y: Array
     heading: Array
     speed: Array
+    sizes: Array | None = None
 
     @property
     def span(self) -> tuple[float, float]:
@@ -169,11 +174,13 @@ def make_agent(
     speed: Sequence[float] | Array | None = None,
     agent_type: str = "car",
     rows: Array | None = None,
+    sizes: Array | None = None,
 ) -> Agent:
     """Validate one track and build the :class:`Agent` (heading, speed derived if absent).
 
     where: how the message names the agent, e.g. ``agents[1]`` or ``track 7``.
     rows: for tabular sources, the source line of each sample (named in errors).
+    sizes: (T, 2) per-sample length and width (m), see :class:`Agent`.
     """
 
     def locate(i: int) -> str:
@@ -224,6 +231,17 @@ def make_agent(
         raise ScenarioError(
             file, f"{where}.speed", f"must be >= 0, got {values['speed'][i]}", locate(i)
         )
+    if sizes is not None:
+        sizes = np.asarray(sizes, dtype=np.float64)
+        if sizes.shape != (n, 2):
+            raise ScenarioError(
+                file, f"{where}.sizes", f"expected {n} (length, width) pairs, got {sizes.shape}"
+            )
+        bad = np.flatnonzero(~(np.isfinite(sizes) & (sizes > 0)).all(axis=1))
+        if bad.size:
+            raise ScenarioError(
+                file, f"{where}.sizes", f"must be > 0, got {sizes[bad[0]]}", locate(bad[0])
+            )
     t_, x_, y_ = values["t"], values["x"], values["y"]
     head = values.get("heading")
     if head is None:
@@ -241,6 +259,7 @@ def make_agent(
         y_,
         np.unwrap(head),
         spd,
+        sizes,
     )
 
 
