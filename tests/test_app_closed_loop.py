@@ -118,6 +118,10 @@ def test_the_strip_and_error_plot_cover_every_tick(braking):
     assert "top row, who goes first" in app.closed_loop.strip_legend.content
 
 
+def test_saved_files_are_named_after_the_closed_loop_without_spaces(braking):
+    assert braking.files._name().startswith("intersection_braking-closed_loop_cv_0.5_s_ticks-t")
+
+
 def test_a_parameter_change_makes_the_replay_stale(braking):
     app = braking
     app.params.w1.value = 5.0

@@ -5,6 +5,7 @@ MP4 video or an HTML replay (in the background, with progress and a cancel)."""
 from __future__ import annotations
 
 import io
+import re
 import threading
 import time
 from pathlib import Path
@@ -22,6 +23,13 @@ from . import Panel
 from .scenario import UPLOAD_LIMIT
 
 PICTURE = (1080, 1620)  # px (height, width) of a saved view
+
+
+def file_part(text: str) -> str:
+    """``text`` fit for a file name: runs of other characters than letters,
+    digits, '_', '.', '-' become '_' ('closed loop (cv, 0.5 s ticks)' ->
+    'closed_loop_cv_0.5_s_ticks')."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
 
 
 class FilesPanel(Panel):
@@ -51,7 +59,7 @@ class FilesPanel(Panel):
         self.load_session.on_upload(g(self._on_load_session))
 
     def _name(self) -> str:
-        return f"{self.s.scenario.name}-{self.s.shown}-t{self.s.time:.2f}"
+        return f"{self.s.scenario.name}-{file_part(self.s.shown)}-t{self.s.time:.2f}"
 
     def on_save_png(self, event) -> None:
         """The 3D view as this client sees it (same camera), rendered at PICTURE size."""
@@ -107,7 +115,7 @@ class FilesPanel(Panel):
             return
         client = event.client
         clip = self.clip(client.camera if client is not None else None)
-        name = f"{self.s.scenario.name}-{self.s.shown}{suffix}"
+        name = f"{self.s.scenario.name}-{file_part(self.s.shown)}{suffix}"
         out = Path(self.app.tmp.name) / f"export-{time.time_ns()}{suffix}"
         self._cancel.clear()
         self._busy(True, f"Writing {name}…")
