@@ -436,6 +436,8 @@ def _evaluate_noting(sc, others: list[str] | None = None):
 
     p = sc.params
     n = len(others) if others else sum(a.type != CANDIDATE for a in sc.agents) - 1
+    if p.smoothing == "savgol":  # its import (0.7 s, seconds on a loaded machine) is not work
+        import scipy.signal  # noqa: F401
     with still_working(f"evaluating {sc.ego} against {n} agents ({p.method}, N = {p.samples})"):
         return evaluate(sc, others=others)
 
