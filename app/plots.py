@@ -57,10 +57,10 @@ def _y_range(ys, pad: float = 0.08) -> tuple[float, float]:
 
 
 def _axes(x_label: str, y_label: str, **y) -> tuple[uplot.Axis, uplot.Axis]:
-    return (
-        uplot.Axis(label=x_label, labelSize=18, size=36),
-        uplot.Axis(label=y_label, labelSize=18, size=Y_AXIS, **y),
-    )
+    """The time axis (ticks only when ``x_label`` is empty: a plot stacked above
+    another that names it) and the value axis."""
+    x = uplot.Axis(label=x_label, labelSize=18, size=36) if x_label else uplot.Axis(size=26)
+    return x, uplot.Axis(label=y_label, labelSize=18, size=Y_AXIS, **y)
 
 
 def spec(
@@ -201,7 +201,7 @@ def int_plot(
         _dots("missed contact", MISSED),
         _line("now", CURSOR, 1.5),
     )
-    return spec(data, series, "Int: A (m²) ↑, −D (m) ↓", y_scale=scale, **ticks)
+    return spec(data, series, "Int (m², −m)", "", y_scale=scale, **ticks)
 
 
 def swatch(color: RGB | str, text: str, dash: bool = False, title: str = "") -> str:
@@ -247,6 +247,92 @@ def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
         else ""
     )
     return " ".join(parts + [dot("moments"), missed, tail])
+
+
+# --- TTC(t) -----------------------------------------------------------------
+
+TTC_CAP = 10.0  # s: the TTC plot's top; longer (and inf: never touching) is not drawn
+
+
+def ttc_series(
+    ev: tv.Evaluation, colors: dict[str, RGB]
+) -> tuple[list[str], list[RGB], list[np.ndarray]]:
+    """The 2-D TTC of the opponents with the least min TTC, on the ego's time steps:
+    ids, colours and values (NaN where absent, beyond TTC_CAP or inf; one series per
+    contiguous run of a track with gaps)."""
+    ranked = sorted(
+        (p for p in ev.pairs if p.min_ttc is not None and p.min_ttc <= TTC_CAP),
+        key=lambda p: p.min_ttc,
+    )
+    labels, cols, ys = [], [], []
+    for p in ranked[:MAX_SERIES]:
+        runs = np.split(np.arange(p.steps.size), np.flatnonzero(np.diff(p.steps) > 1) + 1)
+        for run in runs:
+            y = np.full(ev.t.size, np.nan)
+            y[p.steps[run]] = np.where(p.ttc[run] <= TTC_CAP, p.ttc[run], np.nan)
+            labels.append(p.other)
+            cols.append(colors.get(p.other, OPPONENTS[0]))
+            ys.append(y)
+    return labels, cols, ys
+
+
+def ttc_plot(
+    ev: tv.Evaluation, t_now: float, colors: dict[str, RGB], moments: list[Moment] = ()
+) -> dict:
+    """TTC(t) (s, 0 .. TTC_CAP) of the closest-to-contact opponents, with TTC_th dashed
+    (a zone reaches TTC_th of travel ahead: docs/metrics.md) and the min-TTC moment."""
+    labels, cols, ys = ttc_series(ev, colors)
+    dots = _moment_dots(ev.t, ys, moments, ("min_ttc",))
+    th = np.full(ev.t.size, ev.params.ttc_th)
+    data = with_cursor(ev.t, ys + [th, dots], t_now)
+    cursor = data[-1]
+    cursor[np.isfinite(cursor)] = (0.0, TTC_CAP)  # the cursor spans the whole axis
+    series = (
+        uplot.Series(label="t (s)"),
+        *(_line(lab, c) for lab, c in zip(labels, cols, strict=True)),
+        _line("TTC_th", THRESHOLD, 1, dash=(4, 4)),
+        _dots("min TTC"),
+        _line("now", CURSOR, 1.5),
+    )
+    scale = uplot.Scale(auto=False, range=(0.0, TTC_CAP * 1.08))
+    ticks = (0.0, TTC_CAP / 2, TTC_CAP)  # TTC_th: the dashed line, named in the legend
+    return spec(
+        data,
+        series,
+        "TTC (s)",
+        "",
+        y_scale=scale,
+        splits=ticks,
+        values=tuple(f"{v:g}" for v in ticks),
+    )
+
+
+def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
+    """The TTC legend: each drawn opponent's TTC at the current step (never: inf,
+    the boxes do not meet at constant velocity), TTC_th, and the least min TTC and
+    PET over the pairs (the Jump to buttons say when); or why nothing is drawn."""
+    if not ev.params.measures:
+        return '<span class="tv-muted">TTC, PET: off (measures=false)</span>'
+    labels, cols, _ = ttc_series(ev, colors)
+    k = int(np.argmin(np.abs(ev.t - t_now)))
+    parts = ["TTC"]
+    for lab, c in dict(zip(labels, cols, strict=True)).items():
+        p = ev.pair(lab)
+        hit = np.flatnonzero(p.steps == k)
+        v = float(p.ttc[hit[0]]) if hit.size else None
+        text = "absent" if v is None else num(v, "s") if np.isfinite(v) else "never"
+        parts.append(swatch(c, f"{html.escape(short_id(lab))} <b>{text}</b>", title=lab))
+    if not labels:
+        parts.append(f'<span class="tv-muted">none below {TTC_CAP:g} s</span>')
+    parts.append(swatch(THRESHOLD, f"TTC_th {ev.params.ttc_th:g} s", dash=True))
+    least = {}
+    for key, name in (("min_ttc", "min TTC"), ("pet", "min PET")):
+        values = [getattr(p, key) for p in ev.pairs if getattr(p, key) is not None]
+        if values:
+            v = min(values)
+            least[name] = num(v, "s") if np.isfinite(v) else "never"
+    tail = " · ".join(f"{name} <b>{v}</b>" for name, v in least.items())
+    return " ".join(parts) + (f' <span class="tv-muted">·</span> {tail}' if tail else "")
 
 
 # --- jerks ------------------------------------------------------------------

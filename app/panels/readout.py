@@ -1,5 +1,5 @@
 """The Readout tab (right): which track is shown, the time, the metrics, the
-explanation with its named moments, and the Int(t) and jerk plots."""
+explanation with its named moments, and the Int(t), TTC(t) and jerk plots."""
 
 from __future__ import annotations
 
@@ -23,8 +23,8 @@ from .style import CSS
 
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
-INT_HEIGHT, JERK_HEIGHT = 164, 112  # px, for a 900 px tall window
-TALL = (1000, 110, 70)  # from this window height (px), the plots grow by these (px)
+INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT = 108, 66, 88  # px, for a 900 px tall window
+TALL = (1000, 74, 36, 42)  # from this window height (px), the plots grow by these (px)
 MOMENT_ORDER = (
     "first_overlap",
     "first_contact",
@@ -32,6 +32,8 @@ MOMENT_ORDER = (
     "closest_gap",
     "peak_j_long",
     "peak_j_lat",
+    "min_ttc",
+    "pet",
 )
 
 
@@ -51,6 +53,9 @@ class ReadoutPanel(Panel):
         self.jump = gui.add_button_group("Jump to", ("–",))
         self.int_plot = gui.add_uplot(
             **plots.int_plot(ev, 0.0, self.s.colors), height=INT_HEIGHT, title=None
+        )
+        self.ttc_plot = gui.add_uplot(  # stacked under Int(t): one time axis, one legend
+            **plots.ttc_plot(ev, 0.0, self.s.colors), height=TTC_HEIGHT, title=None
         )
         self.int_legend = gui.add_html("")
         self.jerk_plot = gui.add_uplot(**plots.jerk_plot(ev, 0.0), height=JERK_HEIGHT)
@@ -88,6 +93,7 @@ class ReadoutPanel(Panel):
         self._other_worst = None
         self.alternative.request()
         plots.apply(self.int_plot, plots.int_plot(ev, s.time, s.colors, s.moments))
+        plots.apply(self.ttc_plot, plots.ttc_plot(ev, s.time, s.colors, s.moments))
         plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time, s.moments))
         order = {k: i for i, k in enumerate(MOMENT_ORDER)}  # fixed slots, not time order
         moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
@@ -112,9 +118,11 @@ class ReadoutPanel(Panel):
         self.metrics.content = self._metrics_html()
         if not full:
             self.int_plot.data = plots.int_plot(ev, s.time, s.colors, s.moments)["data"]
+            self.ttc_plot.data = plots.ttc_plot(ev, s.time, s.colors, s.moments)["data"]
             self.jerk_plot.data = plots.jerk_plot(ev, s.time, s.moments)["data"]
         self.int_legend.content = (
-            f'<div class="tv-plot-legend">{plots.int_legend(ev, s.time, s.colors)}</div>'
+            f'<div class="tv-plot-legend">Int {plots.int_legend(ev, s.time, s.colors)}<br>'
+            f"{plots.ttc_legend(ev, s.time, s.colors)}</div>"
         )
         self.jerk_legend.content = (
             f'<div class="tv-plot-legend">{plots.jerk_legend(ev, s.time)}</div>'
@@ -134,7 +142,8 @@ class ReadoutPanel(Panel):
         """Taller plots in a taller window (everything still fits without scrolling)."""
         grow = window_px >= TALL[0]
         self.int_plot.height = INT_HEIGHT + (TALL[1] if grow else 0)
-        self.jerk_plot.height = JERK_HEIGHT + (TALL[2] if grow else 0)
+        self.ttc_plot.height = TTC_HEIGHT + (TALL[2] if grow else 0)
+        self.jerk_plot.height = JERK_HEIGHT + (TALL[3] if grow else 0)
 
     def _compute_alternative(self) -> None:
         """The other method's max Int, shown beside ours when they differ; computed in

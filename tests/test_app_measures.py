@@ -1,0 +1,108 @@
+"""The surrogate measures in the debugger: the TTC(t) plot under Int(t) (same time
+cursor), its legend, and the min-TTC and min-PET moments to jump to; from Python
+and in a real headless Chromium at 1400x900 and 1920x1080."""
+
+import shutil
+
+import numpy as np
+import pytest
+import trajeval_viz.data
+from test_app_browser import ARGS, CHROMIUM, SIZES, open_page, wait_until
+from trajeval_viz_app import DebuggerApp, Session, plots
+from trajeval_viz_app.fmt import num
+
+
+@pytest.fixture()
+def app():
+    a = DebuggerApp(
+        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
+    yield a
+    a.close()
+
+
+def test_the_ttc_plot_draws_the_pairs_ttc_with_the_int_plots_cursor(app):
+    s, ev = app.s, app.s.evaluation
+    pair = ev.pair("opponent")
+    ttc = plots.ttc_plot(ev, s.time, s.colors, s.moments)
+    cur = plots.int_plot(ev, s.time, s.colors, s.moments)
+    np.testing.assert_array_equal(ttc["data"][0], cur["data"][0])  # one time axis
+    k = int(np.searchsorted(ev.t, s.time))
+    line = np.delete(ttc["data"][1], [k, k + 1])
+    want = np.where(pair.ttc <= plots.TTC_CAP, pair.ttc, np.nan)  # inf: never, not drawn
+    np.testing.assert_array_equal(line, want)
+    cursor = ttc["data"][-1]  # the cursor: at the time, over the whole axis
+    assert ttc["data"][0][k] == ttc["data"][0][k + 1] == s.time
+    assert (cursor[k], cursor[k + 1]) == (0.0, plots.TTC_CAP)
+    assert np.isnan(np.delete(cursor, [k, k + 1])).all()
+
+
+def test_the_min_ttc_and_min_pet_moments_are_jumped_to(app):
+    pair = app.s.evaluation.pair("opponent")
+    for prefix, t in (("min TTC", pair.t_min_ttc), ("min PET", pair.t_pet)):
+        label = next(k for k in app.readout.jump.options if k.startswith(prefix))
+        app.readout.jump.value = label
+        app.readout._on_jump(None)
+        assert app.s.time == pytest.approx(t, abs=0.051)  # snapped to the 0.1 s steps
+
+
+def test_the_legend_says_the_ttc_now_and_the_least_values(app):
+    ev = app.s.evaluation
+    pair = ev.pair("opponent")
+    app.readout.go_to(pair.t_min_ttc)
+    legend = app.readout.int_legend.content
+    assert f"opponent <b>{num(pair.min_ttc, 's')}</b>" in legend
+    assert f"min TTC <b>{num(pair.min_ttc, 's')}</b>" in legend
+    assert f"min PET <b>{num(pair.pet, 's')}</b>" in legend
+    app.readout.go_to(float(ev.t[-1]))  # past the crossing: the boxes never meet
+    assert np.isinf(pair.ttc[-1]) and "opponent <b>never</b>" in app.readout.int_legend.content
+
+
+needs_chromium = pytest.mark.skipif(
+    shutil.which("chromium") is None, reason="needs Debian's chromium (apt-get install chromium)"
+)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+@needs_chromium
+@pytest.mark.parametrize("size", SIZES)
+def test_ttc_plot_and_jumps_in_the_browser_without_scrolling(browser, app, size):
+    page = open_page(browser, app, size)
+    pair = app.s.evaluation.pair("opponent")
+    legend = page.locator(".tv-plot-legend", has_text="min TTC").first
+    assert wait_until(lambda: legend.is_visible(), 20)
+    shown = page.locator(".uplot >> visible=true")
+    assert wait_until(lambda: shown.count() == 3, 20)  # Int(t), TTC(t) under it, jerk
+    int_box, ttc_box, jerk_box = (p.bounding_box() for p in shown.all())
+    assert int_box["y"] + int_box["height"] <= ttc_box["y"] < jerk_box["y"]
+    assert abs(ttc_box["x"] - int_box["x"]) < 1 and abs(ttc_box["width"] - int_box["width"]) < 1
+    page.get_by_role("button", name="min PET").first.click()
+    assert wait_until(lambda: abs(app.s.time - pair.t_pet) < 0.051)
+    page.get_by_role("button", name="min TTC").first.click()
+    assert wait_until(lambda: abs(app.s.time - pair.t_min_ttc) < 1e-9)
+    text = f"opponent {num(pair.min_ttc, 's')}"
+    assert wait_until(lambda: text in legend.inner_text())
+    for p in page.locator(".uplot >> visible=true").all():  # every plot in view
+        b = p.bounding_box()
+        assert b["y"] >= 0 and b["y"] + b["height"] <= size[1]
+    b = legend.bounding_box()
+    assert b["y"] + b["height"] <= size[1]
+    assert page.evaluate("() => [window.scrollX, window.scrollY]") == [0, 0]
+    scrolled = page.evaluate(
+        "() => [...document.querySelectorAll('.mantine-ScrollArea-viewport')]"
+        ".filter(e => e.scrollHeight > e.clientHeight + 2).length"
+    )
+    assert scrolled == 0  # no side panel needs scrolling
+    page.close()
