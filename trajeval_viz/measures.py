@@ -93,25 +93,9 @@ def _time_headway(s: PairSteps, done: dict[str, Array]) -> Array:
 
 
 def _pet(ego: Track, others: list[Track]) -> list[tuple[float, float | None]]:
-    """PET of the ego against each track; those never within reach of the ego's path
-    (spatial hash of all their samples at once) are inf without further work."""
-    import numpy as np
-
     from .safety.encroachment import pet_many
-    from .safety.headway import near_polyline
 
-    if not others:
-        return []
-    radius = 0.5 * np.hypot(np.max(ego.length), np.max(ego.width))
-    other_r = 0.5 * max(np.hypot(np.max(o.length), np.max(o.width)) for o in others)
-    x, y = np.concatenate([o.x for o in others]), np.concatenate([o.y for o in others])
-    starts = np.cumsum([0] + [o.x.size for o in others[:-1]])
-    inside = np.ones(x.size, bool)
-    inside[starts] = False  # steps within one track
-    step = float(np.hypot(np.diff(x), np.diff(y))[inside[1:]].max(initial=0.0))
-    near = near_polyline(ego.x, ego.y, x, y, radius + other_r + 0.5 * step)
-    hit = np.add.reduceat(near.astype(int), starts) > 0
-    return [(p.value, p.t) for p in pet_many(ego, others, hit)]
+    return [(p.value, p.t) for p in pet_many(ego, others)]
 
 
 MEASURES: tuple[Measure, ...] = (

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .continuous import Track
+from .headway import near_polyline
 from .surrogate import relative_contact
 
 MAX_GAP_STEPS = 2.5
@@ -79,7 +80,8 @@ def _steps(tr: Track) -> _Steps:
 
 
 def _size(tr: Track) -> tuple[float, float]:
-    return float(np.max(tr.length)), float(np.max(tr.width))
+    """The footprint (m): the largest length and width of the track."""
+    return float(np.asarray(tr.length).max()), float(np.asarray(tr.width).max())
 
 
 def _radius(tr: Track) -> float:
@@ -293,18 +295,25 @@ def _occupancy(px: np.ndarray, py: np.ndarray, tr: Track, st: _Steps) -> tuple[n
     return arrive, depart
 
 
-def pet_many(ego: Track, others: list[Track], near: np.ndarray | None = None) -> list[Pet]:
+def pet_many(ego: Track, others: list[Track]) -> list[Pet]:
     """The PET of ``ego`` (agent 1) against each of ``others`` (agent 2), all pairs in
-    one batch; ``near``: the opponents that may come within reach of the ego at
-    all (a boolean per opponent; default all)."""
+    one batch. Only the opponents' poses and steps that come within reach of the
+    ego's path (its sample polyline: the ego's box is centred on it) take part
+    (:func:`.headway.near_polyline`, one spatial hash for all)."""
     n = len(others)
     out = [NEVER] * n
-    keep = np.flatnonzero(near if near is not None else np.ones(n, bool))
-    keep = np.array([k for k in keep if others[k].t.size > 1], dtype=int)
+    keep = np.array([k for k in range(n) if others[k].t.size > 1], dtype=int)
     if keep.size == 0 or ego.t.size < 2:
         return out
     ego_poses, ego_moves = _ego_side(ego)
     opp_poses, opp_moves = _others_side(others, keep)
+    reach = _radius(ego) + float(np.hypot(opp_poses.half_l, opp_poses.half_w).max())
+    st = opp_moves.st
+    half_step = 0.5 * np.hypot(st.vx, st.vy) * st.dt
+    opp_poses = _take(opp_poses, near_polyline(ego.x, ego.y, opp_poses.x, opp_poses.y, reach))
+    mid_x, mid_y = st.x + 0.5 * st.vx * st.dt, st.y + 0.5 * st.vy * st.dt
+    grown = reach + float(half_step.max(initial=0.0))
+    opp_moves = _take(opp_moves, near_polyline(ego.x, ego.y, mid_x, mid_y, grown))
     # ego poses against the opponents' steps, and the opponents' poses against the ego's
     g1 = _pair_contacts(ego_poses, opp_moves, *_candidates(ego_poses, opp_moves), n)
     g2 = _pair_contacts(opp_poses, ego_moves, *_candidates(opp_poses, ego_moves), n)
@@ -340,6 +349,17 @@ def pet_many(ego: Track, others: list[Track], near: np.ndarray | None = None) ->
         elif np.isfinite(gap[k]):
             out[k] = Pet(float(gap[k]), float(max(t1[k], t2[k])), 1 if t1[k] < t2[k] else 2)
     return out
+
+
+def _take(items, keep: np.ndarray):
+    """The ``keep`` (boolean) items of a :class:`_Boxes` or :class:`_Moves`."""
+    if isinstance(items, _Moves):
+        st = items.st
+        return _Moves(
+            _Steps(*(getattr(st, f)[keep] for f in _Steps.__dataclass_fields__)),
+            items.half_l[keep], items.half_w[keep], items.pair[keep],
+        )  # fmt: skip
+    return _Boxes(*(getattr(items, f)[keep] for f in _Boxes.__dataclass_fields__))
 
 
 def _concat_boxes(parts: list[_Boxes]) -> _Boxes:

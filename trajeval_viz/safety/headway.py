@@ -47,20 +47,20 @@ def headway(
         py = np.append(py, py[-1] + EXTEND * uy / n)
     arc = path_arc(px, py)
     reach = 0.5 * (ego_width + float(np.max(width, initial=0.0)))
-    near = near_polyline(px, py, x, y, reach)
-    k = np.flatnonzero(near)
-    if k.size == 0:
+    q, j = near_segments(px, py, x, y, reach)
+    if q.size == 0:
         return out
-    qx, qy = np.asarray(x, float)[k, None], np.asarray(y, float)[k, None]
-    ax, ay, dx, dy = px[:-1], py[:-1], np.diff(px), np.diff(py)
+    ax, ay, dx, dy = px[j], py[j], px[j + 1] - px[j], py[j + 1] - py[j]
     seg2 = np.maximum(dx * dx + dy * dy, 1e-300)
+    qx, qy = np.asarray(x, float)[q], np.asarray(y, float)[q]
     u = np.clip(((qx - ax) * dx + (qy - ay) * dy) / seg2, 0.0, 1.0)
     ex, ey = qx - (ax + u * dx), qy - (ay + u * dy)
     d2 = ex * ex + ey * ey
-    j = np.argmin(d2, axis=1)
-    rows = np.arange(k.size)
-    s = arc[j] + u[rows, j] * np.sqrt(seg2[j])
-    lateral = np.sqrt(d2[rows, j])
+    order = np.lexsort((d2, q))  # each point's nearest segment first
+    best = order[np.r_[True, q[order][1:] != q[order][:-1]]]
+    k, j = q[best], j[best]
+    s = arc[j] + u[best] * np.sqrt(seg2[best])
+    lateral = np.sqrt(d2[best])
     length, width = np.broadcast_to(length, np.shape(x))[k], np.broadcast_to(width, np.shape(x))[k]
     se = np.asarray(s_ego, float)[k]
     ahead = (s > se) & (lateral <= 0.5 * (ego_width + width))
@@ -69,22 +69,50 @@ def headway(
     return out
 
 
-def near_polyline(px: Array, py: Array, x: Array, y: Array, reach: float) -> np.ndarray:
-    """A superset of the points (x, y) within ``reach`` (m) of the polyline, by
-    spatial hashing: the points in a cell next to one the polyline crosses
-    (cells 2 reach wide, the polyline densified to half a cell)."""
-    cell = max(2.0 * reach, 1e-3)
+def _cells(px: Array, py: Array, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The hash keys of the cells a polyline crosses, densified to half a cell (both
+    ends of every segment included), and the segment of each."""
     seg = np.hypot(np.diff(px), np.diff(py))
-    reps = np.maximum(1, np.ceil(seg / (0.5 * cell))).astype(int)
-    i = np.append(np.repeat(np.arange(seg.size), reps), px.size - 1)
+    reps = np.maximum(1, np.ceil(seg / (0.5 * cell))).astype(int) + 1  # vertices per segment
+    owner = np.repeat(np.arange(seg.size), reps)
     first = np.repeat(np.cumsum(reps) - reps, reps)
-    f = np.append((np.arange(first.size) - first) / np.repeat(reps, reps), 0.0)
-    nxt = np.minimum(i + 1, px.size - 1)
-    vx, vy = px[i] + f * (px[nxt] - px[i]), py[i] + f * (py[nxt] - py[i])
-    cx, cy = np.floor(vx / cell).astype(np.int64), np.floor(vy / cell).astype(np.int64)
-    keys = np.unique(
-        np.concatenate([(cx + a) * _PRIME + (cy + b) for a in (-1, 0, 1) for b in (-1, 0, 1)])
-    )
-    qx = np.floor(np.asarray(x, float) / cell).astype(np.int64)
-    qy = np.floor(np.asarray(y, float) / cell).astype(np.int64)
-    return np.isin(qx * _PRIME + qy, keys)
+    f = (np.arange(owner.size) - first) / np.repeat(reps - 1, reps)
+    vx = px[owner] + f * (px[owner + 1] - px[owner])
+    vy = py[owner] + f * (py[owner + 1] - py[owner])
+    return _key(vx, vy, cell), owner
+
+
+def _key(x: Array, y: Array, cell: float) -> np.ndarray:
+    x, y = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+    return np.floor(x / cell).astype(np.int64) * _PRIME + np.floor(y / cell).astype(np.int64)
+
+
+_AROUND = np.array([a * _PRIME + b for a in (-1, 0, 1) for b in (-1, 0, 1)], dtype=np.int64)
+
+
+def near_segments(
+    px: Array, py: Array, x: Array, y: Array, reach: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A superset of the (point, segment) index pairs (some twice) where the polyline's segment
+    lies within ``reach`` (m) of the point (x, y), by spatial hashing: cells 2 reach
+    wide, a point paired with the segments crossing the 3 x 3 cells around its own
+    (:func:`_cells`)."""
+    cell = max(2.0 * reach, 1e-3)
+    keys, owner = _cells(px, py, cell)
+    n = px.size - 1
+    pair = np.unique(keys * n + owner)  # (cell, segment), sorted by cell
+    cells, owners = pair // n, pair % n
+    around = (_key(x, y, cell)[:, None] + _AROUND).ravel()
+    lo = np.searchsorted(cells, around, "left")
+    count = np.searchsorted(cells, around, "right") - lo
+    point = np.repeat(np.arange(around.size) // 9, count)
+    at = np.repeat(lo - (np.cumsum(count) - count), count) + np.arange(int(count.sum()))
+    return point, owners[at]  # a pair may repeat: harmless to a nearest-segment search
+
+
+def near_polyline(px: Array, py: Array, x: Array, y: Array, reach: float) -> np.ndarray:
+    """A superset of the points (x, y) within ``reach`` (m) of the polyline: those in
+    the 3 x 3 cells around one it crosses (as :func:`near_segments`), per point."""
+    cell = max(2.0 * reach, 1e-3)
+    keys = np.unique(_cells(px, py, cell)[0])
+    return np.isin(_key(x, y, cell), np.unique((keys[:, None] + _AROUND).ravel()))
