@@ -20,6 +20,7 @@ from PIL import Image, ImageDraw, ImageFont
 from ..drawing import ASINH, boxes, chevrons, int_ticks, outlines
 from ..evaluation import CANDIDATE as CANDIDATE_TYPE
 from ..evaluation import Evaluation, align
+from ..ids import short_id
 from ..palette import CANDIDATE, EGO, GAP, MAP, OPPONENTS, OVERLAP, RGB, opponent_colors, tint
 from ..scenario import Agent
 
@@ -545,7 +546,7 @@ class FrameRenderer(ClipData):
             shapes.append(("line", pts, {"fill": GAP, "width": 2 * w}))
             shapes += [("dot", p[None], {"fill": GAP, "r": 3 * w}) for p in pts]
             if n == 0:
-                labels.append((f"D = {distance:.2f} m ({_short(other)})", pts.mean(0), "lb", GAP))
+                labels.append((f"D = {distance:.2f} m ({short_id(other)})", pts.mean(0), "lb", GAP))
         return shapes, labels
 
     def _agents(self, shapes: list, labels: list, k: int, w: int) -> None:
@@ -577,11 +578,11 @@ class FrameRenderer(ClipData):
             a = self.agents[here[j]]
             ring = boxes(x[j : j + 1], y[j : j + 1], h[j : j + 1], a.length + 1.2, a.width + 1.2)
             shapes.append(("line", view.px(ring[0]), {"fill": INK, "width": int(1.5 * w)}))
-            labels.append((f"worst: {_short(a.id)}", self._below(x[j], y[j], h[j], a), "mt", INK))
+            labels.append((f"worst: {short_id(a.id)}", self._below(x[j], y[j], h[j], a), "mt", INK))
         if self.ev.ego in ids:
             j = ids.index(self.ev.ego)
             a = self.agents[here[j]]
-            name = "ego" if a.id == "ego" else f"ego: {_short(a.id)}"
+            name = "ego" if a.id == "ego" else f"ego: {short_id(a.id)}"
             labels.append((name, self._below(x[j], y[j], h[j], a), "mt", self.ego_color))
 
     def _below(self, x: float, y: float, h: float, a: Agent) -> np.ndarray:
@@ -632,7 +633,7 @@ class FrameRenderer(ClipData):
             hit = np.flatnonzero(np.abs(ts - self.ev.t[k]) < 1e-9)
             if hit.size:
                 value = float(v[hit[0]])
-                parts.append((f"{_short(other)} {_int_text(value)}", color))
+                parts.append((f"{short_id(other)} {_int_text(value)}", color))
         if self.plot_ttc is not None:
             other, color, ts, v = self.ttc_series[0]
             hit = np.flatnonzero(np.abs(ts - self.ev.t[k]) < 1e-9)
@@ -651,12 +652,6 @@ class FrameRenderer(ClipData):
 def _int_text(v: float) -> str:
     """Int with its unit: an overlap in m², a gap (negative) in m."""
     return f"{v:.3g} m²".replace("-", "−") if v > 0 else f"{v:.3g} m".replace("-", "−")
-
-
-def _short(agent: str, limit: int = 14) -> str:
-    if len(agent) <= limit:
-        return agent
-    return f"{agent[: limit // 2 - 1]}…{agent[-(limit // 2 - 1) :]}"
 
 
 def _darker(rgb: RGB, amount: float = 0.3) -> RGB:

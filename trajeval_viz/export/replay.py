@@ -43,6 +43,8 @@ from . import Clip
 from .frames import GHOST_TINT, INK, MIN_EXTENT, NEAREST_GAPS, ClipData, action_box
 
 Z_TRACK, Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.02, 0.06, 0.1, 0.14, 1.5
+Z_PANEL = 2.0  # m: the strip and the title, over a white sheet above the boxes
+ASPECT = 1.6  # the framed region's width to height
 FOV = 75.0  # degrees: viser's default vertical field of view
 STRIP = 0.3  # the strip's height, as a share of the scene's
 
@@ -87,6 +89,7 @@ class _ReplayScene:
         lo, hi = clip.box if clip.box is not None else action_box(ev, r.times, r.others)
         centre = (np.asarray(lo) + np.asarray(hi)) / 2
         half = np.maximum((np.asarray(hi) - np.asarray(lo)) / 2, MIN_EXTENT / 2)
+        half = np.maximum(half, half[::-1] * (ASPECT, 1 / ASPECT))  # a 16:10 region
         self.lo, self.hi = centre - half, centre + half
         self.unit = float(2 * half[1])  # m: the scene's height sets every size below
         self.handles: dict[str, object] = {}
@@ -109,11 +112,11 @@ class _ReplayScene:
         )
 
     def _text(self, name: str, text: str, xy, height: float, anchor: str = "top-left"):
-        """A label lying in the scene, ``height`` m high (it scales with the zoom)."""
+        """A label lying on a panel, ``height`` m high (it scales with the zoom)."""
         self.handles[name] = self.scene.add_label(
             f"/{name}",
             text,
-            position=(float(xy[0]), float(xy[1]), Z_MARK),
+            position=(float(xy[0]), float(xy[1]), Z_PANEL + 0.05),
             font_size_mode="scene",
             font_scene_height=height,
             anchor=anchor,
@@ -154,6 +157,7 @@ class _ReplayScene:
         u = self.unit
         title, *rest = [self.clip.title, *self.clip.subtitle.split("\n")]
         top = hi[1] + 0.2 * u
+        self._sheet("title/sheet", (lo[0], hi[1] + 0.03 * u), (hi[0], top + 0.02 * u))
         self._text("title/0", title, (lo[0], top), 0.045 * u)
         for n, line in enumerate(rest[:2]):
             self._text(f"title/{n + 1}", line, (lo[0], top - (0.065 + 0.045 * n) * u), 0.032 * u)
@@ -170,9 +174,10 @@ class _ReplayScene:
         self.y_range = (float(np.arcsinh(lo / ASINH)), float(np.arcsinh(hi / ASINH)))
         ticks, names = int_ticks(lo, hi, count=5)
         frame = [np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]])]
-        self._lines("strip/frame", frame, 0.0, MAP, 1.0)
+        self._sheet("strip/sheet", (x0 - 0.1 * u, y0 - 0.06 * u), (x1 + 0.02 * u, y1 + 0.07 * u))
+        self._lines("strip/frame", frame, Z_PANEL, MAP, 1.0)
         grid = [np.array([[x0, self._y(v)], [x1, self._y(v)]]) for v in ticks]
-        self._lines("strip/grid", grid, 0.0, tint(MAP, 0.5), 1.0)
+        self._lines("strip/grid", grid, Z_PANEL, tint(MAP, 0.5), 1.0)
         h = 0.025 * u
         for n, (v, name) in enumerate(zip(ticks, names, strict=True)):
             self._text(f"strip/tick/{n}", name, (x0 - 0.01 * u, self._y(v)), h, "center-right")
@@ -186,9 +191,24 @@ class _ReplayScene:
             keep = (t >= t0) & (t <= t1)
             runs = np.split(np.flatnonzero(keep), np.flatnonzero(np.diff(t[keep]) > 0.5) + 1)
             curves = [np.stack((self._x(t[i]), self._y(v[i])), -1) for i in runs if i.size > 1]
-            self._lines(f"strip/series/{k}", curves, 0.01, color, 2.0)
-        self._lines("strip/cursor", [np.array([[x0, y0], [x0, y1]])], 0.02, INK, 1.5)
+            self._lines(f"strip/series/{k}", curves, Z_PANEL + 0.01, color, 2.0)
+        self._lines("strip/cursor", [np.array([[x0, y0], [x0, y1]])], Z_PANEL + 0.02, INK, 1.5)
         self._text("strip/values", "", (x1, y1 + 0.035 * u), h, "bottom-right")
+
+    def _sheet(self, name: str, lo, hi) -> None:
+        """A white sheet just under the panels' height: the scene under a panel is
+        hidden, not mixed with it."""
+        (x0, y0), (x1, y1) = lo, hi
+        z = Z_PANEL - 0.05
+        corners = np.array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+        self.handles[name] = self.scene.add_mesh_simple(
+            f"/{name}",
+            vertices=corners,
+            faces=np.array([[0, 1, 2], [0, 2, 3]]),
+            color=(255, 255, 255),
+            flat_shading=True,
+            side="double",
+        )
 
     def _x(self, t):
         x0, _, x1, _ = self.plot
@@ -249,12 +269,12 @@ class _ReplayScene:
             )
 
     def _camera(self) -> None:
-        """Straight down at the scene, its strip and its title (a 16:9 window)."""
+        """Straight down at the scene, its strip and its title (in a 3:2 window or wider)."""
         x0, y0, x1, _ = self.plot
         top = float(self.hi[1]) + 0.25 * self.unit
         cx, cy = (x0 + x1) / 2, (y0 - 0.05 * self.unit + top) / 2
         half_h = (top - y0 + 0.05 * self.unit) / 2
-        half = max(half_h, (x1 - x0) / 2 / (16 / 9))
+        half = max(half_h, (x1 - x0) / 2 / 1.5)  # a window at least 3:2
         height = 1.05 * half / np.tan(np.radians(FOV) / 2)
         cam = self.server.initial_camera
         cam.up = (0.0, 1.0, 0.0)
@@ -377,7 +397,7 @@ class _ReplayScene:
     def _cursor(self, k: int, t: float) -> None:
         _, y0, _, y1 = self.plot
         x = float(self._x(t))
-        self._set("strip/cursor", [np.array([[x, y0], [x, y1]])], 0.02)
+        self._set("strip/cursor", [np.array([[x, y0], [x, y1]])], Z_PANEL + 0.02)
         parts = []
         for other, _, ts, v in self.r.series[:3]:
             hit = np.flatnonzero(np.abs(ts - self.clip.evaluation.t[k]) < 1e-9)
