@@ -14,7 +14,7 @@ from shared_data import AV2_SCENARIO, needs_av2
 
 import trajeval_viz as tv
 import trajeval_viz.path
-from trajeval_viz.evaluation import evaluate
+from trajeval_viz.evaluation import evaluate, overlap_seconds
 from trajeval_viz.scenario import ScenarioError, load_scenario, scenario_from_dict
 
 DATA = trajeval_viz.data.DATA_DIR
@@ -249,6 +249,30 @@ def test_overlap_s_counts_overlapping_steps_times_the_tracks_dt():
     np.testing.assert_array_equal(pair.t[pair.overlap], t[14:67])  # 2.8 ... 13.2
     assert pair.overlap_s == pytest.approx(53 * 0.2, rel=1e-12)
     assert pair.to_dict()["overlap_s"] == pytest.approx(10.6, rel=1e-12)
+
+
+def test_overlap_s_never_exceeds_the_time_the_pair_is_sampled():
+    """Zones overlapping at every one of 21 samples over 0 ... 2 s overlap for the
+    2.00 s the track lasts (not 21 x 0.1 s); one interior overlapping sample stands
+    for one step; a gap in the data (two samples 1 s apart) adds at most one step."""
+    t = np.round(np.arange(0, 2.0001, 0.1), 10)
+    sc = scenario_from_dict(
+        {
+            "name": "o",
+            "ego": "a",
+            "agents": [agent("a", t, 5 * t, 0 * t), agent("e", t, 5 * t + 3, 0 * t)],
+        },
+        "mem",
+    )
+    pair = evaluate(sc).pair("e")
+    assert pair.overlap.all()
+    assert pair.overlap_s == pytest.approx(2.0, rel=1e-12)
+    one = np.zeros(t.size, bool)
+    one[7] = True
+    assert overlap_seconds(t, one, 0.1) == pytest.approx(0.1, rel=1e-9)
+    gappy = np.array([0.0, 0.1, 0.2, 1.2, 1.3])
+    assert overlap_seconds(gappy, np.ones(5, bool), 0.1) == pytest.approx(0.4, rel=1e-9)
+    assert overlap_seconds(gappy, np.ones(5, bool), 0.1) <= gappy[-1] - gappy[0]
 
 
 def test_a_single_missing_sample_is_bridged_two_are_not():

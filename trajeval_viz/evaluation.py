@@ -495,7 +495,7 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
                 max_int=max_int,
                 t_max_int=float(t[steps[k]]),
                 min_gap=max(0.0, -max_int),
-                overlap_s=float(result.overlap[sl].sum() * dt),
+                overlap_s=overlap_seconds(t[steps], result.overlap[sl], dt),
                 c_safe=float(beta(max_int, p.beta.M, p.beta.p, p.beta.alpha)),
                 ego_zone=ego_zone[steps],
                 other_zone=zone,
@@ -508,6 +508,19 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
             )
         )
     return tuple(out)
+
+
+def overlap_seconds(t: Array, overlap: np.ndarray, dt: float) -> float:
+    """Seconds (s) the sampled zones overlap: each sample at ``t`` (s, shape (n,))
+    stands for half of each interval to its neighbours, an interval counted up to
+    ``dt`` (s, the track's usual step; a longer one is a gap in the data), so the
+    result never exceeds the time the pair is sampled (all n samples overlapping
+    give t[-1] - t[0], not n * dt)."""
+    half = np.minimum(np.diff(t), dt) / 2
+    weight = np.zeros(t.size)
+    weight[1:] += half
+    weight[:-1] += half
+    return float(weight[overlap].sum())
 
 
 def _dims(agent: Agent, p: Params) -> tuple[float, float]:
