@@ -73,34 +73,53 @@ def first_colors(replay: tv.Replay, colors: dict[str, RGB]) -> dict[str, RGB]:
     return out
 
 
-def decision_strip(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -> dict:
+Base = tuple  # (x, lines, dots, cursor low, cursor high): a plot's data without its cursor
+
+
+def with_now(base: Base, t_now: float) -> tuple[np.ndarray, ...]:
+    """A plot's data (see :data:`Base`) with the cursor at ``t_now`` (s)."""
+    return _with_now(*base[:3], t_now, *base[3:])
+
+
+def strip_base(replay: tv.Replay | None, colors: dict[str, RGB]) -> Base:
+    """The strip's series (see :func:`decision_strip`) at the ticks' times:
+    lines arrival, max Int; dots overlap, one per first-passer, no crossing, flips."""
+    if replay is None or len(replay.ticks) < 2:
+        nan = np.full(2, np.nan)
+        return np.array([0.0, 1.0]), [nan, nan], [nan, nan, nan], -1e9, 1e9
+    x = np.array([tk.t for tk in replay.ticks])
+    ds = [tk.decision for tk in replay.ticks]
+    arrival = np.array([np.nan if tk.arrival is None else tk.arrival for tk in replay.ticks])
+    max_int = np.array([np.nan if d.max_int is None else d.max_int for d in ds])
+    who = [_first(d) for d in ds]
+    bands = [np.where([w == f for w in who], BAND, np.nan) for f in first_colors(replay, colors)]
+    none = np.where([w is None for w in who], BAND, np.nan)
+    rings = np.full(x.size, np.nan)
+    rings[replay.flips()] = BAND
+    overlap = np.where(max_int > 0, max_int, np.nan)
+    return x, [arrival, max_int], [overlap, *bands, none, rings], -1e9, 1e9
+
+
+def decision_strip(
+    replay: tv.Replay | None, t_now: float, colors: dict[str, RGB], base: Base | None = None
+) -> dict:
     """The decision at every tick: the plan's arrival (scenario time, s, left),
     the predicted max Int (arcsinh, right; red dots where the predicted zones
     overlap), who passes first (a dot per tick along the top, in the ego's or
     the opponent's colour, hollow grey without a predicted crossing), rings at
-    the flips; the current time as a cursor. None: an empty strip."""
+    the flips; the current time as a cursor. None: an empty strip. ``base``:
+    :func:`strip_base`, if already made."""
+    base = base or strip_base(replay, colors)
+    x, (arrival, max_int) = base[0], base[1]
     if replay is None or len(replay.ticks) < 2:
-        x, scale_x = np.array([0.0, 1.0]), plots._x_scale(np.array([0.0, 1.0]))
-        arrival = max_int = np.full(2, np.nan)
-        firsts: dict[str, RGB] = {}
-        bands, none, rings, overlap = [], np.full(2, np.nan), np.full(2, np.nan), np.full(2, np.nan)
+        scale_x, firsts = plots._x_scale(x), {}
     else:
-        x, scale_x = _x(replay)
-        ds = [tk.decision for tk in replay.ticks]
-        arrival = np.array([np.nan if tk.arrival is None else tk.arrival for tk in replay.ticks])
-        max_int = np.array([np.nan if d.max_int is None else d.max_int for d in ds])
-        overlap = np.where(max_int > 0, max_int, np.nan)
-        firsts = first_colors(replay, colors)
-        who = [_first(d) for d in ds]
-        bands = [np.where([w == f for w in who], BAND, np.nan) for f in firsts]
-        none = np.where([w is None for w in who], BAND, np.nan)
-        rings = np.full(x.size, np.nan)
-        rings[replay.flips()] = BAND
+        scale_x, firsts = _x(replay)[1], first_colors(replay, colors)
     known = arrival[np.isfinite(arrival)]
     lo_t, hi_t = (float(known.min()), float(known.max())) if known.size else (0.0, 1.0)
     span = max(hi_t - lo_t, 2.0)
     seconds = (lo_t - 0.1 * span, hi_t + 0.35 * span)  # headroom: the band above the line
-    data = _with_now(x, [arrival, max_int], [overlap, *bands, none, rings], t_now, -1e9, 1e9)
+    data = with_now(base, t_now)
     int_scale, int_ticks = plots.int_scale([max_int], count=3)
     s_ticks = round_ticks(*seconds)
     plain = uplot.Series_Points(show=False)
@@ -189,28 +208,37 @@ def _errors(replay: tv.Replay, other: str) -> tuple[np.ndarray, np.ndarray]:
     return ade, fde
 
 
-def error_plot(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -> dict:
-    """ADE (solid) and FDE (dashed) over the horizon of each shown opponent's
-    prediction (m) at every tick, in the opponent's colour."""
+def error_base(replay: tv.Replay | None, colors: dict[str, RGB]) -> Base:
+    """ADE and FDE (m) of each of :func:`error_opponents` at the ticks' times."""
     if replay is None or len(replay.ticks) < 2:
-        x, ys, series = np.array([0.0, 1.0]), [np.full(2, np.nan)], [plots._line("–", CANDIDATE)]
-        scale_x = plots._x_scale(x)
-    else:
-        x, scale_x = _x(replay)
-        ys, series = [], []
-        for other in error_opponents(replay, colors):
-            color = colors.get(other, OPPONENTS[0])
-            ade, fde = _errors(replay, other)
-            ys += [ade, fde]
-            series += [
-                plots._line(f"ADE {other}", color),
-                plots._line(f"FDE {other}", color, 1.5, (5, 3)),
-            ]
-        if not ys:
-            ys, series = [np.full(x.size, np.nan)], [plots._line("–", CANDIDATE)]
+        return np.array([0.0, 1.0]), [np.full(2, np.nan)], [], 0.0, 1.15
+    x = np.array([tk.t for tk in replay.ticks])
+    ys = [e for other in error_opponents(replay, colors) for e in _errors(replay, other)]
+    ys = ys or [np.full(x.size, np.nan)]
     peak = float(np.nanmax(np.r_[np.concatenate(ys), 1.0]))
-    top = peak * 1.15
-    data = _with_now(x, ys, [], t_now, 0.0, top)
+    return x, ys, [], 0.0, peak * 1.15
+
+
+def error_plot(
+    replay: tv.Replay | None, t_now: float, colors: dict[str, RGB], base: Base | None = None
+) -> dict:
+    """ADE (solid) and FDE (dashed) over the horizon of each shown opponent's
+    prediction (m) at every tick, in the opponent's colour. ``base``:
+    :func:`error_base`, if already made."""
+    base = base or error_base(replay, colors)
+    shown = error_opponents(replay, colors) if replay is not None and len(replay.ticks) > 1 else []
+    series = [
+        line
+        for other in shown
+        for line in (
+            plots._line(f"ADE {other}", colors.get(other, OPPONENTS[0])),
+            plots._line(f"FDE {other}", colors.get(other, OPPONENTS[0]), 1.5, (5, 3)),
+        )
+    ] or [plots._line("–", CANDIDATE)]
+    scale_x = _x(replay)[1] if shown else plots._x_scale(base[0])
+    top = base[4]
+    peak = top / 1.15
+    data = with_now(base, t_now)
     mark = float(f"{peak:.1g}")  # one round tick below the peak
     ticks = (0.0, mark) if mark <= peak else (0.0, mark / 2)
     return {

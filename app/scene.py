@@ -109,6 +109,7 @@ class SceneView:
         self._ego_color: RGB | None = None
         self._pose_cache: dict[str, np.ndarray] = {}
         self._tick_key: object = None  # the closed-loop tick drawn
+        self._tick_strips: dict[int, tuple] = {}  # id(tick): (tick, its tick_strips)
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
 
@@ -120,6 +121,7 @@ class SceneView:
             h.remove()
         self.handles.clear()
         self.selected, self._pose_key, self._ego_color, self._tick_key = None, None, EGO, None
+        self._tick_strips = {}
         sc = s.scenario
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
         lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
@@ -405,7 +407,7 @@ class SceneView:
         if key == self._tick_key:
             return
         self._tick_key = key
-        plan, others, errors = tick_strips(s.scenario, tick) if tick else ([], {}, [])
+        plan, others, errors = self.tick_drawing(s, tick) if tick else ([], {}, [])
         drawn: dict[str, list] = {}
         for other, (predicted, real) in others.items():
             k = OPPONENTS.index(s.colors.get(other, OPPONENTS[0]))
@@ -416,6 +418,15 @@ class SceneView:
             self._set(f"closed_loop/prediction/{k}", drawn.get(f"prediction/{k}", []), Z_PLAN)
             self._set(f"closed_loop/real/{k}", drawn.get(f"real/{k}", []), Z_PLAN / 2)
         self._set("closed_loop/error", errors, Z_PLAN)
+
+    def tick_drawing(self, s: Session, tick) -> tuple:
+        """``replays.tick_strips`` of ``tick`` against the session's logged
+        tracks, computed once per tick (the Closed loop tab fills this after a
+        replay, so that moving the time only draws)."""
+        hit = self._tick_strips.get(id(tick))
+        if hit is None or hit[0] is not tick:
+            hit = self._tick_strips[id(tick)] = (tick, tick_strips(s.scenario, tick))
+        return hit[1]
 
     def _marks(self, s: Session, positions: dict[str, tuple[float, float, float]]) -> None:
         """Heading chevrons, id labels (ego, worst opponent, selected agent), the ring

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import trajeval_viz as tv
 
-from .. import replay_plots
+from .. import plots, replay_plots
 from ..fmt import interaction, seconds, short_id
 from ..replays import ASSUMED, PREDICTIONS, assumptions, flips, tick_at, track_name
 from ..worker import LatestWins
@@ -104,6 +104,8 @@ class ClosedLoopPanel(Panel):
         self.state = "idle"
         self.replay: tv.Replay | None = None  # the one the plots show (the shown track's)
         self._jumps: dict[str, tv.Tick] = {}
+        self._tick: tv.Tick | None = None  # the tick in force whose words are shown
+        self._bases: tuple = ()  # the plots' data without their cursors
         self._generation = 0
         self._cancelled = -1  # the generation Cancel stopped
         self._request: tuple[int, str, float] = (0, "cv", 0.5)
@@ -152,22 +154,31 @@ class ClosedLoopPanel(Panel):
         self.refresh_time(full=True)
 
     def refresh_time(self, full: bool = False) -> None:
-        """What depends on the time: the tick in force, the plots' cursors."""
+        """What depends on the time: the plots' cursors, and the tick in force
+        (its words only when it changes)."""
         s, rp = self.s, self.replay
-        strip = replay_plots.decision_strip(rp, s.time, s.colors)
-        errors = replay_plots.error_plot(rp, s.time, s.colors)
         if full:
-            replay_plots.plots.apply(self.strip, strip)
-            replay_plots.plots.apply(self.errors, errors)
+            self._bases = (
+                replay_plots.strip_base(rp, s.colors),
+                replay_plots.error_base(rp, s.colors),
+            )
+            plots.apply(
+                self.strip, replay_plots.decision_strip(rp, s.time, s.colors, self._bases[0])
+            )
+            plots.apply(self.errors, replay_plots.error_plot(rp, s.time, s.colors, self._bases[1]))
         else:
-            self.strip.data, self.errors.data = strip["data"], errors["data"]
+            self.strip.data = replay_plots.with_now(self._bases[0], s.time)
+            self.errors.data = replay_plots.with_now(self._bases[1], s.time)
+        tk = tick_at(rp, s.time) if rp is not None else None
+        if not full and tk is self._tick:
+            return
+        self._tick = tk
         self.error_legend.content = (
             f'<div class="tv-plot-legend">{replay_plots.error_legend(rp, s.time, s.colors)}</div>'
         )
-        if rp is None:
+        if tk is None:
             self.now.content = ""
             return
-        tk = tick_at(rp, s.time)
         arrival = f", its plan arrives at {seconds(tk.arrival)}" if tk.arrival is not None else ""
         self.now.content = (
             f'<div class="tv-explain"><b>Tick in force:</b> t = {tk.t:.1f} s ({tk.index + 1} of '
@@ -274,6 +285,9 @@ class ClosedLoopPanel(Panel):
             rp = tv.replay(scenario, tick, model, callback=progress, **changes)
             self._show("running", f"{html.escape(name)}: comparing with the oracle and the log…")
             rp.comparison()  # the oracle's optimization, here rather than in a handler
+            for tk in rp.ticks:  # what the scene draws of each tick, once
+                self.app.yield_to_ui()
+                self.app.scene.tick_drawing(s, tk)
         except Superseded:
             if generation == self._cancelled and not self._stop.is_set():
                 self._show(
