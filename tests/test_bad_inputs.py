@@ -203,6 +203,10 @@ def test_resuming_a_batch_with_another_set_is_refused(tmp_path, capsys):
     assert code == 2 and err.count("\n") == 1, err
     assert f"{out} holds 2 rows with no --set, this run has --set ttc_th=3" in err
     assert out.read_text() == before
+    # so is another --types: the rows would hold other opponents
+    assert main(["batch", str(folder), "--out", str(out), "--types", "Car", "--workers", "1"]) == 2
+    assert "this run has --types car: resume with the same" in capsys.readouterr().err
+    assert out.read_text() == before
     # the same --set resumes
     assert main(["batch", str(folder), "--out", str(out), "--workers", "1"]) == 0
     assert out.read_text().count("\n") > before.count("\n")

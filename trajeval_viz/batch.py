@@ -134,7 +134,7 @@ def evaluate_file(
     from .scenario import load_scenario
 
     changes = changes or {}
-    params_text = changes_text(changes)
+    params_text = changes_text(changes, types)
     method = changes.get("method", "")
     try:
         sc = load_scenario(path, **({"ego": "focal"} if ego == "focal" else {}))
@@ -159,9 +159,13 @@ def evaluate_file(
         return [_error_row(path, text, method, params_text)]
 
 
-def changes_text(changes: dict[str, Any] | None) -> str:
-    """The ``params`` column: a run's parameter changes as sorted JSON."""
-    return json.dumps(changes or {}, sort_keys=True)
+def changes_text(changes: dict[str, Any] | None, types: tuple[str, ...] | None = None) -> str:
+    """The ``params`` column: a run's parameter changes (and its ``--types``, under
+    ``types``) as sorted JSON."""
+    made = dict(changes or {})
+    if types:
+        made["types"] = sorted({t.lower() for t in types})
+    return json.dumps(made, sort_keys=True)
 
 
 def _as_set(text: str) -> str:
@@ -177,7 +181,10 @@ def _as_set(text: str) -> str:
         for k, value in sorted(changes.items())
         for sub, v in (value.items() if isinstance(value, dict) else [(None, value)])
     ]
-    return " ".join(f"--set {k}={'none' if v is None else v}" for k, v in flat)
+    return " ".join(
+        f"--types {','.join(v)}" if k == "types" else f"--set {k}={'none' if v is None else v}"
+        for k, v in flat
+    )
 
 
 def _ego_columns(ev, scenario: str, params: str) -> dict[str, Any]:
@@ -246,16 +253,21 @@ def scenario_status(rows: Iterable[dict[str, Any]]) -> tuple[set[str], set[str]]
     return done, seen - done
 
 
-def check_same_changes(out: Path, made: dict[str, int], changes: dict[str, Any] | None) -> None:
+def check_same_changes(
+    out: Path,
+    made: dict[str, int],
+    changes: dict[str, Any] | None,
+    types: tuple[str, ...] | None = None,
+) -> None:
     """Refuse to resume ``out`` when its rows were made with other parameter changes
-    (``made``: the count of rows per ``params`` column) than this run's."""
-    mine = changes_text(changes)
+    or ``--types`` (``made``: the count of rows per ``params`` column) than this run's."""
+    mine = changes_text(changes, types)
     other = {text: n for text, n in made.items() if text != mine}
     if other:
         rows = ", ".join(f"{n} rows with {_as_set(text)}" for text, n in sorted(other.items()))
         raise BatchError(
             f"{out} holds {rows}, this run has {_as_set(mine)}: resume with the same "
-            "--set/--method, or write to another --out"
+            "--set/--method/--types, or write to another --out"
         )
 
 
@@ -461,7 +473,7 @@ def run_batch(
         names = ", ".join(str(i) for i in inputs)
         raise ScenarioError(names, "", f"no scenario files ({', '.join(SUFFIXES)}) found")
     sink = open_sink(out)
-    check_same_changes(out, sink.made, changes)
+    check_same_changes(out, sink.made, changes, types)
     todo = [f for f in files if str(f) not in sink.done]
     retry = sink.failed & {str(f) for f in todo}
     counts = {
