@@ -26,6 +26,45 @@ def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> 
     return f"{text} {unit}" if unit else text
 
 
+PARAM_NAMES = {  # what the controls and the state line call a parameter
+    "ttc_th": "TTC threshold",
+    "d_safe": "d_safe",
+    "length": "Length",
+    "width": "Width",
+    "samples": "Samples N",
+    "method": "Method",
+    "continuous": "Check between samples",
+    "w1": "w1",
+    "w2": "w2",
+    "tau_long": "τ_long",
+    "tau_lat": "τ_lat",
+    "beta.M": "β M",
+    "beta.p": "β p",
+    "beta.alpha": "β α",
+    "psi.M": "ψ M",
+    "psi.p": "ψ p",
+}
+
+
+def param_text(key: str, value) -> str:
+    """A parameter and its value in words: 'w1 100', 'check between samples on',
+    'length as recorded'."""
+    name = PARAM_NAMES.get(key, key)
+    if isinstance(value, bool):
+        return f"{name[0].lower()}{name[1:]} {'on' if value else 'off'}"
+    if value is None:
+        return f"{name} as recorded"
+    return f"{name} {as_typed(value)}"
+
+
+def changes_text(changed: dict) -> str:
+    """What changed, in words: {"ttc_th": (1.5, 3.0)} -> 'TTC threshold 1.5 → 3'."""
+    return ", ".join(
+        f"{param_text(k, a)} → {as_typed(b)}" if not isinstance(b, bool) else param_text(k, b)
+        for k, (a, b) in changed.items()
+    )
+
+
 def as_typed(v) -> str:
     """A value as the user would type it: every digit a number has and no more
     ("0.05", "3", "1e+22"); anything else as text."""

@@ -576,6 +576,17 @@ def _second_ticks(lo: float, hi: float) -> tuple[float, ...]:
     return tuple(float(v) for v in np.arange(np.ceil(lo / step) * step, hi + 1e-9, step))
 
 
+def sweep_axis(v: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Where a sweep's values (n,) sit on the strip's x axis, and whether it is a
+    log axis: log10 of log-spaced values, a leading 0 one step left of the first."""
+    rest = v[1:] if v.size > 2 and v[0] == 0 else v
+    ratio = np.diff(np.log(rest)) if np.all(rest > 0) else np.zeros(0)
+    if not (ratio.size and np.allclose(ratio, ratio[0]) and ratio[0] > 0):
+        return v, False
+    x = np.log10(rest)
+    return (np.r_[x[0] - (x[1] - x[0]), x] if rest is not v else x), True
+
+
 def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) -> dict:
     """A :class:`~trajeval_viz.optimization.sweep.Sweep` against its parameter:
     T_global and the standing time (s, left axis), max Int (arcsinh, right
@@ -585,19 +596,23 @@ def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) 
     the values as tick labels; ``labels`` name the parameters. ``sw`` None: an
     empty strip."""
     if sw is None or len(sw.values) < 2:
-        x, ys, log = np.array([0.0, 1.0]), [np.full(2, np.nan)] * 5, False
+        v = x = np.array([0.0, 1.0])
+        ys, log = [np.full(2, np.nan)] * 5, False
         name = "parameter"
     else:
         v = np.asarray(sw.values, float)
-        log = bool(np.all(v > 0) and np.allclose(np.diff(np.log(v)), np.log(v[1] / v[0])))
-        x = np.log10(v) if log else v
+        x, log = sweep_axis(v)
         flips = np.full(v.size, np.nan)
         flips[sw.flips] = sw.t_global[sw.flips]
         overlaps = np.where(sw.max_int > 0, sw.max_int, np.nan)
         ys = [sw.t_global, sw.stop_s, flips, sw.max_int, overlaps]
         name = (labels or {}).get(sw.name, sw.name)
-    at = current if current is not None else float(x[-1])
-    at = float(np.log10(at)) if log and at > 0 else float(at)
+    if current is None:
+        at = float(x[-1])
+    elif log:  # a value at or below 0 sits on the leading 0
+        at = float(np.log10(current)) if current > 0 else float(x[0])
+    else:
+        at = float(current)
     at = float(np.clip(at, x[0], x[-1]))
     data = with_cursor(x, ys, at)
     seconds_hi = float(np.nanmax(np.r_[ys[0], ys[1], 1.0]))
@@ -605,11 +620,13 @@ def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) 
     int_scale_, int_ticks = int_scale([ys[3]], count=3)
     axis_x = {"label": name, "labelSize": 18, "size": 36}
     if log:
-        ticks = np.arange(np.floor(x[0]), np.ceil(x[-1]) + 1)
+        zero = v[0] == 0  # a log sweep from 0: the 0 one step left of the first decade
+        ticks = np.arange(np.ceil(x[1] if zero else x[0]), np.floor(x[-1]) + 1)
+        splits = ([float(x[0])] if zero else []) + [float(t) for t in ticks]
         axis_x |= {
             "label": f"{name}, log scale",
-            "splits": tuple(float(t) for t in ticks),
-            "values": tuple(f"{10**t:g}" for t in ticks),
+            "splits": tuple(splits),
+            "values": (("0",) if zero else ()) + tuple(f"{10**t:g}" for t in ticks),
         }
     plain = uplot.Series_Points(show=False)
     series = (

@@ -60,6 +60,10 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
     "labels/contact_at",
 )
 CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
+LABEL_CLEARANCE_PX = 4.0  # px kept free around what labels explain
+RING_MARGIN = 1.2  # m the worst opponent's ring is longer and wider than its box
+SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
+LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0)  # px from a label's home, tried in turn
 
 
 def _text_box(label, mpp: float) -> tuple[float, float, float, float]:
@@ -110,8 +114,14 @@ class SceneView:
         self._pose_cache: dict[str, np.ndarray] = {}
         self._tick_key: object = None  # the closed-loop tick drawn
         self._tick_strips: dict[int, tuple] = {}  # id(tick): (tick, its tick_strips)
+        # per label: where it belongs and the side it prefers; ground boxes no label covers
+        self._homes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._protected: list[tuple[float, float, float, float]] = []
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
+        # no environment map: the client draws the scene faded until one has loaded
+        # (seconds on a large scene); the flat colours need none
+        self.scene.configure_environment_map(None)
 
     # --- building ---------------------------------------------------------
 
@@ -293,6 +303,7 @@ class SceneView:
             if here
         }
         self.positions = positions
+        self._homes, self._protected = {}, []  # filled by the layers, used by _declutter
         self._zones(s, k)
         self._tracks(s, t)
         self._closed_loop(s, t)
@@ -309,8 +320,11 @@ class SceneView:
         self._declutter()
 
     def _declutter(self) -> None:
-        """Hide a label whose text would overlap a more important one's on screen, as
-        seen from the first client's camera (labels are shared by all clients)."""
+        """Put each label, most important first, where its text covers neither what
+        the labels explain (the gap segment, the ego's and the worst opponent's
+        boxes) nor a label already placed: beside its home, on its preferred side
+        or else around it, further out step by step; hide it where no place is
+        free. As seen from the first client's camera (labels are shared)."""
         clients = list(self.server.get_clients().values())
         if not clients:
             return
@@ -319,16 +333,45 @@ class SceneView:
         if height_px <= 0:
             return
         mpp = 2 * abs(float(cam.position[2])) * np.tan(float(cam.fov) / 2) / height_px  # m/px
-        kept: list[tuple[float, float, float, float]] = []
+        pad = LABEL_CLEARANCE_PX * mpp
+        kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in self._protected]
+        width_px = float(getattr(cam, "image_width", 0) or 0)
+        if width_px > 0:  # the ground around the canvas: a label there would be cut
+            cx, cy = float(cam.look_at[0]), float(cam.look_at[1])
+            half_w, half_h = (width_px / 2 - pad / mpp) * mpp, (height_px / 2 - pad / mpp) * mpp
+            big = 1e9
+            kept += [
+                (-big, -big, cx - half_w, big),
+                (cx + half_w, -big, big, big),
+                (-big, -big, big, cy - half_h),
+                (-big, cy + half_h, big, big),
+            ]
         for name in LABEL_PRIORITY:
             label = self.handles[name]
             if not label.visible:
                 continue
-            box = _text_box(label, mpp)
-            if any(_overlaps(box, k) for k in kept):
+            home, prefer = self._homes[name]
+            box = self._place(label, home, prefer, mpp, kept)
+            if box is None:
                 label.visible = False
             else:
                 kept.append(box)
+
+    @staticmethod
+    def _place(label, home: np.ndarray, prefer: np.ndarray, mpp: float, taken: list):
+        """Move ``label`` to the first free place around ``home`` (``prefer``: the
+        side tried first) and return the ground box its text covers there (None:
+        none is free; the label is left where it was)."""
+        sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(8) * np.pi / 4]
+        z = float(label.position[2])
+        for px in LABEL_STEPS_PX:
+            for side in sides:
+                at = home + side * px * mpp
+                label.position, label.anchor = (float(at[0]), float(at[1]), z), label_anchor(side)
+                box = _text_box(label, mpp)
+                if not any(_overlaps(box, k) for k in taken):
+                    return box
+        return None
 
     def _zones(self, s: Session, k: int) -> None:
         ev = s.evaluation
@@ -364,9 +407,15 @@ class SceneView:
             mid, along = gap.mean(axis=0), gap[1] - gap[0]
             side = np.array([-along[1], along[0]])
             side = side / np.hypot(*side) if np.hypot(*side) > 0 else np.array([0.0, 1.0])
-            label.position = (float(mid[0] + 0.3 * side[0]), float(mid[1] + 0.3 * side[1]), 0.5)
-            label.anchor = label_anchor(side)
+            at = mid + 0.3 * side  # beside the segment (moved clear of it by _declutter)
+            label.position, label.anchor = (float(at[0]), float(at[1]), 0.5), label_anchor(side)
             label.text = f"D = {distance:.2f} m ({short_id(other)})"
+            self._homes["gap_label"] = (mid, side)
+            ends = gap[0] + np.linspace(0, 1, SEGMENT_PIECES + 1)[:, None] * (gap[1] - gap[0])
+            self._protected += [
+                (*np.minimum(a, b), *np.maximum(a, b))
+                for a, b in zip(ends[:-1], ends[1:], strict=True)
+            ]
         label.visible = bool(gaps) and self.visible["gaps"]
         self._set_polygons(polys)
 
@@ -447,18 +496,36 @@ class SceneView:
             label = self.handles[f"labels/{name}"]
             shown = agent in positions and (name != "selected" or agent not in (s.ego, worst))
             label.visible = shown and self.visible["labels"]
-            if shown:  # below the box's rear: gap labels sit beside zones, ahead
+            if shown:  # behind the box's rear: gap labels sit beside zones, ahead
                 x, y, h = positions[agent]
                 back = sc.agent(agent).length / 2
-                label.position = (x - back * np.cos(h), y - back * np.sin(h), 2.0)
-                label.anchor = label_anchor(-np.array([np.cos(h), np.sin(h)]))
+                rear, behind = (
+                    np.array([x, y]) - back * np.array([np.cos(h), np.sin(h)]),
+                    -np.array([np.cos(h), np.sin(h)]),
+                )
+                label.position, label.anchor = (*map(float, rear), 2.0), label_anchor(behind)
                 label.text = f"{prefix}{short_id(agent)}"
+                self._homes[f"labels/{name}"] = (rear, behind)
+        for agent, ring in ((s.ego, 0.0), (worst, RING_MARGIN)):  # the worst with its ring
+            if agent in positions:
+                x, y, h = positions[agent]
+                a = sc.agent(agent)
+                corners = boxes(
+                    np.array([x]), np.array([y]), np.array([h]), a.length + ring, a.width + ring
+                )[0]
+                self._protected.append((*corners.min(axis=0), *corners.max(axis=0)))
         ring = []
         if worst in positions:
             x, y, h = positions[worst]
             a = sc.agent(worst)
             ring = list(
-                boxes(np.array([x]), np.array([y]), np.array([h]), a.length + 1.2, a.width + 1.2)
+                boxes(
+                    np.array([x]),
+                    np.array([y]),
+                    np.array([h]),
+                    a.length + RING_MARGIN,
+                    a.width + RING_MARGIN,
+                )
             )
         self._set("labels/worst_ring", ring, Z_MARK)
         first = next((m for m in s.moments if m.key == "first_overlap"), None)
@@ -473,6 +540,7 @@ class SceneView:
                 label.position = (float(front[0]), float(front[1]), 2.0)
                 label.anchor = label_anchor(ahead)
                 label.text = f"first overlap {first.t:.2f} s"
+                self._homes["labels/first_overlap"] = (front, ahead)
         self._set("labels/first_overlap", footprint, Z_MARK)
         label.visible = bool(footprint) and self.visible["labels"]
         self._contact(s)
@@ -495,6 +563,7 @@ class SceneView:
                 c = strips[0].mean(axis=0)
                 label.position, label.anchor = (float(c[0]), float(c[1]), 2.0), "bottom-center"
                 label.text = f"missed contact {t:.3f} s ({short_id(pair.other)})"
+                self._homes["labels/contact_at"] = (c, np.array([0.0, 1.0]))
         self._set("labels/contact", strips, Z_MARK)
         label.visible = bool(strips) and self.visible["labels"]
 

@@ -288,7 +288,7 @@ def test_typed_weights_move_the_optimized_decision_and_the_strip_shows_the_flip(
         set_number(page, "w1 (time)", "100")
         set_number(page, "TTC threshold", "1")
         assert wait_until(lambda: "Goes before opponent" in state.inner_text(), 60)
-        assert "w1 100" in state.inner_text() and "ttc_th 1" in state.inner_text()
+        assert "w1 100" in state.inner_text() and "TTC threshold 1" in state.inner_text()
         assert "re-scored" not in state.inner_text()  # optimized for these parameters
         assert app.live.wait(120)
         legend = page.locator(".tv-plot-legend", has_text="Decision vs TTC threshold (s)").first

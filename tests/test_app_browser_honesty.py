@@ -6,6 +6,7 @@ import re
 
 import pytest
 import trajeval_viz.data
+from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from test_app_browser import browser as browser  # noqa: F401 - the module's Chromium
 from test_app_browser import number_box, open_page, pytestmark, readout, wait_until  # noqa: F401
 from trajeval_viz_app import DebuggerApp, Session
@@ -125,6 +126,35 @@ def test_the_live_status_never_calls_an_overlapping_plan_settled(browser):
         assert "tv-live-done" not in status.get_attribute("class")  # not success green
         colour = status.evaluate("e => getComputedStyle(e).backgroundColor")
         assert colour != "rgb(220, 252, 231)"  # the green of "done"
+        page.close()
+    finally:
+        app.close()
+
+
+DEU_GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
+
+
+@pytest.mark.parametrize(
+    ("path", "size"),
+    [
+        pytest.param(AV2_SCENARIO, (1400, 900), marks=needs_av2),
+        pytest.param(DEU_GAR, (1400, 900), marks=pytest.mark.shared_data(DEU_GAR, "CommonRoad")),
+        pytest.param(DEU_GAR, (1920, 1080), marks=pytest.mark.shared_data(DEU_GAR, "CommonRoad")),
+    ],
+)
+def test_the_readout_fits_and_the_scene_is_drawn_at_once_on_recorded_data(browser, path, size):
+    """The right panel does not scroll (the jerk legend on screen) with a warning
+    and two rows of Jump buttons; the scene is not drawn faded while an
+    environment map loads."""
+    app = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
+    try:
+        page = open_page(browser, app, size)
+        canvas = page.locator("canvas").first
+        assert canvas.evaluate("e => getComputedStyle(e).opacity") == "1"
+        legend = page.locator(".tv-plot-legend", has_text="j_long").first
+        assert wait_until(lambda: legend.is_visible())
+        box = legend.bounding_box()
+        assert box["y"] + box["height"] <= size[1]
         page.close()
     finally:
         app.close()

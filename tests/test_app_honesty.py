@@ -69,3 +69,113 @@ def test_an_upload_and_the_command_line_follow_one_rule_for_auto():
         assert a.live.auto.value
     finally:
         a.close()
+
+
+@pytest.mark.parametrize(
+    ("name", "current"), [("w2", 0.0), ("w2", 1000.0), ("w1", 0.01), ("ttc_th", 4.5)]
+)
+def test_the_sweep_takes_in_the_value_in_use_and_the_cursor_sits_on_it(name, current):
+    import numpy as np
+    from trajeval_viz_app import plots
+
+    from trajeval_viz.optimization.sweep import sweep_values
+
+    v = sweep_values(name, current)
+    assert len(v) == 12 and v.min() <= current <= v.max()
+    assert v.min() == current or v.max() == current or name == "ttc_th"
+    sw = SimpleNamespace(
+        name=name,
+        values=v,
+        flips=[],
+        t_global=np.linspace(9, 10, 12),
+        stop_s=np.zeros(12),
+        max_int=np.full(12, -1.0),
+    )
+    spec = plots.sweep_plot(sw, current)
+    x, cursor = np.asarray(spec["data"][0], float), np.asarray(spec["data"][-1], float)
+    at = x[np.isfinite(cursor)][0]
+    axis = spec["axes"][0]
+    if "splits" in axis:  # a log axis: the cursor at the tick of the value in use
+        ticks = dict(zip(axis["values"], axis["splits"], strict=True))
+        want = ticks["0"] if current == 0 else np.log10(current)
+    else:
+        want = current
+    assert at == pytest.approx(want)
+    assert np.all(np.diff(x) >= 0)  # the cursor inserted in order
+
+
+@pytest.fixture()
+def seen(app, monkeypatch):
+    out = []
+    monkeypatch.setattr(
+        app, "notify", lambda title, body, color="blue", client=None: out.append((title, body))
+    )
+    return out
+
+
+def test_a_garbage_upload_does_not_show_the_servers_private_path(app, seen):
+    upload = UploadedFile("garbage.parquet", b"not a parquet file" * 10)
+    event = SimpleNamespace(target=SimpleNamespace(value=upload), client=None)
+    app.guarded(app.scenario.on_upload)(event)
+    assert seen and seen[0][1].startswith("garbage.parquet: ")
+    assert app.tmp.name not in seen[0][1] and "/tmp" not in seen[0][1]
+
+
+def test_frame_all_and_focus_worst_stop_following(app):
+    from trajeval_viz_app.panels.readout import FOCUS, FOLLOW_OFF, FOLLOW_ON, FRAME_ALL
+
+    def click(label):
+        with app.muted():
+            app.readout.camera.value = label
+        app.readout._on_camera(None)
+
+    for other in (FRAME_ALL, FOCUS):
+        click(FOLLOW_OFF)  # "Follow ego"
+        assert app.readout.following and FOLLOW_ON in app.readout.camera.options
+        click(other)
+        assert not app.readout.following and FOLLOW_ON not in app.readout.camera.options
+
+
+def test_the_changed_parameters_are_said_in_words(app):
+    app.params.continuous.value = True
+    app.params.length.value = "4.5"
+    state = app.readout.state.content
+    assert "check between samples on" in state and "Length 4.5" in state
+    assert "continuous True" not in state
+
+
+def test_the_time_slider_ends_are_round_and_a_time_beyond_them_is_refused(app, seen):
+    t = app.s.t
+    slider = app.readout.slider
+    assert slider.min == round(float(t[0]), 2) and slider.max == round(float(t[-1]), 2)
+    before = app.s.time
+    slider.value = 16.0 if t[-1] < 15 else 1e6  # "1e6" typed in its box arrives as 16
+    assert app.s.time == before and slider.value == pytest.approx(before)
+    assert seen and seen[0][1].startswith("Time: ") and "outside the shown track" in seen[0][1]
+
+
+def test_the_plots_give_up_height_to_more_text_above_them(app):
+    r = app.readout
+    from trajeval_viz_app.panels.readout import MIN_HEIGHTS
+
+    plots_ = (r.int_plot, r.ttc_plot, r.jerk_plot)
+    r.fit_height(900)
+    heights = [p.height for p in plots_]
+    app.params.w1.value = "3"  # a changed-parameters line
+    app.params.continuous.value = True
+    r.fit_height(900)
+    shorter = [p.height for p in plots_]
+    assert sum(shorter) < sum(heights)
+    assert all(h >= m for h, m in zip(shorter, MIN_HEIGHTS, strict=True))
+
+
+def test_the_default_opens_at_the_worst_moment_of_the_plan_the_auto_run_settles_on():
+    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
+    try:
+        assert a.live.auto.value
+        assert a.live.wait(180) and a.s.optimization is not None
+        worst = a.s.evaluation.worst
+        assert a.s.time == pytest.approx(worst.t_max_int)  # after every better plan
+        assert a.readout.slider.value == pytest.approx(worst.t_max_int)
+    finally:
+        a.close()

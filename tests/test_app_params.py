@@ -55,7 +55,7 @@ def test_a_refused_value_does_not_freeze_the_session(app, seen):
     app.params.w1.value = "3"
     assert app.s.evaluation.params.d_safe == 1.0 and app.s.evaluation.params.w1 == 3.0
     assert len(seen) == 1  # one message, not one per later change
-    assert "ttc_th 2" in app.readout.state.content
+    assert "TTC threshold 2" in app.readout.state.content
 
 
 def test_a_text_field_refuses_a_bad_value_once_it_stays(app, seen):

@@ -185,8 +185,8 @@ def test_a_run_goes_stale_when_the_parameters_change(app):
     run_optimizer(app)
     assert not app.optimize.stale.content and "optimized for other" not in app.readout.state.content
     app.params.ttc.value = 3.0
-    assert "ttc_th 3" in app.readout.state.content  # the parameters in effect
-    assert "optimized for other parameters (ttc_th 1.5 → 3.0)" in app.readout.state.content
+    assert "TTC threshold 3" in app.readout.state.content  # the parameters in effect
+    assert "optimized for other parameters (TTC threshold 1.5 → 3)" in app.readout.state.content
     assert "Stale" in app.optimize.stale.content
     app.params.ttc.value = 1.5
     assert not app.optimize.stale.content
@@ -483,18 +483,33 @@ def test_a_deeply_nested_session_is_a_clear_error():
         s.load_json("[" * 100_000 + "]" * 100_000, "deep.json")
 
 
-def test_a_label_that_would_cover_a_more_important_one_is_hidden(app, monkeypatch):
+def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
+    """At the worst moment the gap label, the ego's and the worst opponent's id
+    labels are placed clear of the gap segment, of both boxes and of each other;
+    where there is no room the less important one is hidden."""
+    from trajeval_viz_app.scene import LABEL_PRIORITY, _overlaps, _text_box
+
     camera = SimpleNamespace(image_height=900, position=(0.0, 0.0, 60.0), fov=1.3)
     monkeypatch.setattr(app.server, "get_clients", lambda: {0: SimpleNamespace(camera=camera)})
-    worst, ego = app.scene.handles["labels/worst"], app.scene.handles["labels/ego"]
-    for label in (worst, ego):
-        label.visible, label.position, label.anchor = True, (10.0, 5.0, 2.0), "center-left"
-    worst.text, ego.text = "worst: opponent", "ego"
-    app.scene._declutter()
-    assert worst.visible and not ego.visible  # the worst opponent's label wins
-    ego.visible, ego.position = True, (10.0, -20.0, 2.0)  # far apart: both stay
-    app.scene._declutter()
-    assert worst.visible and ego.visible
+    scene = app.scene
+    labelled = 0
+    for t in (app.s.evaluation.worst.t_max_int, 5.0, 7.0, 8.0, 12.0):
+        app.readout.go_to(t)
+        scene.update(app.s)  # (go_to to the time shown already draws nothing)
+        mpp = 2 * 60.0 * np.tan(1.3 / 2) / 900
+        shown = [scene.handles[n] for n in LABEL_PRIORITY if scene.handles[n].visible]
+        assert scene.handles["labels/ego"] in shown
+        labelled += scene.handles["gap_label"] in shown
+        texts = [_text_box(label, mpp) for label in shown]
+        for box in texts:
+            assert not any(_overlaps(box, p) for p in scene._protected)
+        for i, a in enumerate(texts):
+            assert not any(_overlaps(a, b) for b in texts[i + 1 :])
+    assert labelled >= 3  # the zones apart: the gap labelled
+    worst, ego = scene.handles["labels/worst"], scene.handles["labels/ego"]
+    scene._protected = [(-1e4, -1e4, 1e4, 1e4)]  # no room anywhere: both hidden
+    scene._declutter()
+    assert not worst.visible and not ego.visible
 
 
 @pytest.fixture()

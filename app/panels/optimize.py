@@ -17,7 +17,7 @@ import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled
 
 from .. import plots
-from ..fmt import interaction, num, seconds
+from ..fmt import changes_text, interaction, num, seconds
 from ..scene import zone_outlines_of
 from . import Panel
 
@@ -83,7 +83,7 @@ class OptimizePanel(Panel):
         auto = self.app.live.auto.value
         self.stale.content = (
             '<div class="tv-warn">⚠ Stale: the parameters changed since this run ('
-            + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+            + html.escape(changes_text(stale))
             + "). The optimized track is re-scored under the new ones, not re-optimized: "
             + (
                 "auto re-optimization is on it (Params tab).</div>"

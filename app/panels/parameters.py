@@ -19,7 +19,7 @@ from typing import Any
 import trajeval_viz as tv
 
 from .. import plots
-from ..fmt import as_typed
+from ..fmt import PARAM_NAMES, as_typed
 from . import Panel
 
 REJECT_AFTER = 1.0  # s a text field may hold an unacceptable value before it is refused
@@ -28,14 +28,18 @@ REJECT_AFTER = 1.0  # s a text field may hold an unacceptable value before it is
 @dataclass(frozen=True)
 class Control:
     """One parameter's control: ``key`` is the parameter (dotted inside beta and
-    psi: "beta.M"), ``name`` what messages call it; a ``text`` field holds the
-    value as text; ``optional``: 0 or empty means None (as recorded)."""
+    psi: "beta.M"); a ``text`` field holds the value as text; ``optional``: 0 or
+    empty means None (as recorded)."""
 
     key: str
-    name: str
     handle: Any
     text: bool = False
     optional: bool = False
+
+    @property
+    def name(self) -> str:
+        """What messages call it."""
+        return PARAM_NAMES[self.key]
 
     def read(self) -> Any:
         """The control's value as a parameter (ValueError if it is not a number)."""
@@ -104,22 +108,22 @@ class ParametersPanel(Panel):
             self.psi_m = gui.add_text("ψ M", "1", hint="> 0")
             self.psi_p = gui.add_text("ψ p", "5", hint="> 0")
         self.controls = (
-            Control("ttc_th", "TTC threshold", self.ttc),
-            Control("d_safe", "d_safe", self.d_safe),
-            Control("length", "Length", self.length, text=True, optional=True),
-            Control("width", "Width", self.width, text=True, optional=True),
-            Control("samples", "Samples N", self.samples),
-            Control("method", "Method", self.method),
-            Control("continuous", "Check between samples", self.continuous),
-            Control("w1", "w1", self.w1, text=True),
-            Control("w2", "w2", self.w2, text=True),
-            Control("tau_long", "τ_long", self.tau_long, text=True),
-            Control("tau_lat", "τ_lat", self.tau_lat, text=True),
-            Control("beta.M", "β M", self.beta_m, text=True),
-            Control("beta.p", "β p", self.beta_p, text=True),
-            Control("beta.alpha", "β α", self.beta_alpha, text=True),
-            Control("psi.M", "ψ M", self.psi_m, text=True),
-            Control("psi.p", "ψ p", self.psi_p, text=True),
+            Control("ttc_th", self.ttc),
+            Control("d_safe", self.d_safe),
+            Control("length", self.length, text=True, optional=True),
+            Control("width", self.width, text=True, optional=True),
+            Control("samples", self.samples),
+            Control("method", self.method),
+            Control("continuous", self.continuous),
+            Control("w1", self.w1, text=True),
+            Control("w2", self.w2, text=True),
+            Control("tau_long", self.tau_long, text=True),
+            Control("tau_lat", self.tau_lat, text=True),
+            Control("beta.M", self.beta_m, text=True),
+            Control("beta.p", self.beta_p, text=True),
+            Control("beta.alpha", self.beta_alpha, text=True),
+            Control("psi.M", self.psi_m, text=True),
+            Control("psi.p", self.psi_p, text=True),
         )
         self._held: dict[str, threading.Timer] = {}  # key: the pending refusal of a text
         for c in self.controls:

@@ -4,6 +4,7 @@ explanation with its named moments, and the Int(t), TTC(t) and jerk plots."""
 from __future__ import annotations
 
 import html
+import re
 import sys
 import threading
 import time
@@ -14,7 +15,7 @@ import numpy as np
 from trajeval_viz.palette import hex_color
 
 from .. import camera, plots
-from ..fmt import id_html, interaction, num, seconds
+from ..fmt import changes_text, id_html, interaction, num, param_text, seconds, short_id
 from ..scene import track_color
 from ..worker import LatestWins
 from . import Panel
@@ -25,6 +26,13 @@ PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
 INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT = 108, 66, 88  # px, for a 900 px tall window
 TALL = (1000, 74, 36, 42)  # from this window height (px), the plots grow by these (px)
+HEIGHTS = (INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT)
+# the text above the plots: about this many characters fill a line of the panel,
+# and the plots' heights above leave room for this many lines and one row of Jump
+# buttons; each line (px) or row (px) more is taken from the plots, down to MIN_HEIGHTS
+CHARS_PER_LINE, BASE_LINES, LINE_PX, ROW_PX = 78, 8, 18, 32
+CHARS_PER_ROW, BUTTON_CHARS = 74, 4  # a row of Jump buttons: label characters + padding
+MIN_HEIGHTS = (72, 44, 60)  # px, Int(t), TTC(t) and jerks
 MOMENT_ORDER = (
     "first_overlap",
     "first_contact",
@@ -35,6 +43,11 @@ MOMENT_ORDER = (
     "min_ttc",
     "pet",
 )
+
+
+def text_lines(markup: str) -> list[str]:
+    """The words of an HTML block, one string per line break it has."""
+    return [html.unescape(re.sub(r"<[^>]+>", "", part)) for part in re.split(r"<br\s*/?>", markup)]
 
 
 class ReadoutPanel(Panel):
@@ -61,6 +74,8 @@ class ReadoutPanel(Panel):
         self.jerk_plot = gui.add_uplot(**plots.jerk_plot(ev, 0.0), height=JERK_HEIGHT)
         self.jerk_legend = gui.add_html("")
         self.following = False
+        self._window_px = 900
+        self._texts: list[str] = []  # the state line and explain text, as lines of words
         self.playing = False
         self._jumps: dict = {}
         self._other_method = "exact"
@@ -84,9 +99,11 @@ class ReadoutPanel(Panel):
         t = s.evaluation.t
         self.track.options = tuple(s.track_names())
         self.track.value = s.shown
-        self.slider.min, self.slider.max = float(t[0]), float(t[-1])
+        # the ends on the 0.01 s grid times are shown on (a track's last sample may sit
+        # at 9.00004 s); the slider snaps to the nearest sample
+        self.slider.min, self.slider.max = round(float(t[0]), 2), round(float(t[-1]), 2)
         self.slider.step = float(np.round(np.median(np.diff(t)), 6)) if t.size > 1 else 0.1
-        self.slider.value = s.time
+        self.slider.value = float(np.clip(round(s.time, 6), self.slider.min, self.slider.max))
 
     def refresh(self) -> None:
         s, ev = self.s, self.s.evaluation
@@ -108,6 +125,11 @@ class ReadoutPanel(Panel):
         self.explain.content = (
             f'<div class="tv-explain"><b>Explain.</b> {html.escape(ev.explain())}{warning}</div>'
         )
+        head, tail = self._state
+        self._texts = text_lines(f"{head}t = {seconds(s.time)}{tail}") + text_lines(
+            self.explain.content
+        )
+        self.fit_height()
         self.refresh_time(full=True)
 
     def refresh_time(self, full: bool = False) -> None:
@@ -138,12 +160,26 @@ class ReadoutPanel(Panel):
         self.alternative.stop()
         self._thread.join(timeout=30)
 
-    def fit_height(self, window_px: int) -> None:
-        """Taller plots in a taller window (everything still fits without scrolling)."""
-        grow = window_px >= TALL[0]
-        self.int_plot.height = INT_HEIGHT + (TALL[1] if grow else 0)
-        self.ttc_plot.height = TTC_HEIGHT + (TALL[2] if grow else 0)
-        self.jerk_plot.height = JERK_HEIGHT + (TALL[3] if grow else 0)
+    def fit_height(self, window_px: int | None = None) -> None:
+        """Taller plots in a taller window, shorter ones when the text above them
+        takes more lines than usual (a changed-parameters line, warnings, a second
+        row of Jump buttons): everything fits without scrolling. ``window_px``
+        None: the last window's."""
+        self._window_px = self._window_px if window_px is None else window_px
+        grow = self._window_px >= TALL[0]
+        lines = sum(-(-len(t) // CHARS_PER_LINE) for t in self._texts) - BASE_LINES
+        rows, width = 1, 0
+        for label in self.jump.options:
+            width += len(label) + BUTTON_CHARS
+            if width > CHARS_PER_ROW and width > len(label) + BUTTON_CHARS:
+                rows, width = rows + 1, len(label) + BUTTON_CHARS
+        less = max(LINE_PX * lines + ROW_PX * (rows - 1), 0)  # (a short text gives room back)
+        plots_ = (self.int_plot, self.ttc_plot, self.jerk_plot)
+        full = [h + (tall if grow else 0) for h, tall in zip(HEIGHTS, TALL[1:], strict=True)]
+        spare = [h - m for h, m in zip(full, MIN_HEIGHTS, strict=True)]
+        share = min(less / max(sum(spare), 1), 1.0)  # each gives the same part of its spare
+        for plot, h, room in zip(plots_, full, spare, strict=True):
+            plot.height = h - round(share * room)
 
     def _compute_alternative(self) -> None:
         """The other method's max Int, shown beside ours when they differ; computed in
@@ -180,8 +216,7 @@ class ReadoutPanel(Panel):
         changed = s.changed_params()
         params = (  # only what differs from the scenario's own parameters
             '<br><span class="tv-muted">changed: '
-            + html.escape(", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
-                                    for k, (_, v) in changed.items()))
+            + html.escape(", ".join(param_text(k, v) for k, (_, v) in changed.items()))
             + "</span>"
             if changed
             else ""
@@ -189,15 +224,17 @@ class ReadoutPanel(Panel):
         stale = s.stale_optimization() if s.shown == "optimized" else {}
         warning = (
             '<br><span class="tv-warn">⚠ optimized for other parameters ('
-            + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+            + html.escape(changes_text(stale))
             + "): re-scored, not re-optimized</span>"
             if stale
             else ""
         )
         if s.shown in s.replays:  # a closed loop: its run, assumptions, staleness
             run, warning = replay_note(s)
-        decided = (
-            '<br><span class="tv-decision"><b>Decision:</b> '
+        other = s.decision.other if s.decision is not None else None
+        full = f' title="{html.escape(other)}"' if other and short_id(other) != other else ""
+        decided = (  # a shortened id in full on hover
+            f'<br><span class="tv-decision"{full}><b>Decision:</b> '
             f"{html.escape(s.decision.sentence())}</span>"
             if s.decision is not None and ev.pairs
             else ""
@@ -283,8 +320,21 @@ class ReadoutPanel(Panel):
         self.app.recompute()
         self.app.frame_all_clients()  # the shown ego may be elsewhere now
 
-    def _on_time(self, _event) -> None:
-        self.s.time_index = int(np.argmin(np.abs(self.s.t - self.slider.value)))
+    def _on_time(self, event) -> None:
+        t, typed = self.s.t, float(self.slider.value)
+        half = 0.5 * float(self.slider.step)
+        if not self.slider.min - half <= typed <= self.slider.max + half:  # typed in its box
+            with self.app.muted():
+                self.slider.value = self.s.time
+            self.app.notify(
+                "Value refused",
+                f"Time: {typed:g} s is outside the shown track's {seconds(float(t[0]))}–"
+                f"{seconds(float(t[-1]))} (kept {seconds(self.s.time)})",
+                "red",
+                getattr(event, "client", None),
+            )
+            return
+        self.s.time_index = int(np.argmin(np.abs(t - typed)))
         self.app.refresh_time()
 
     def step(self, delta: int) -> None:
@@ -316,8 +366,10 @@ class ReadoutPanel(Panel):
     def _on_camera(self, _event) -> None:
         choice = self.camera.value
         if choice == FOCUS:
+            self.set_following(False)
             self.focus_worst()
         elif choice == FRAME_ALL:
+            self.set_following(False)  # the camera leaves the ego
             sc = self.s.shown_scenario()
             xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
             for c in self.app.clients:

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import html
 import re
+import sys
+import traceback
 from pathlib import Path
 
 import trajeval_viz as tv
@@ -62,6 +64,16 @@ def scene_legend() -> str:
         + "□ 1 s</div>"
     )
     return f'<div class="tv-legend tv-grid">{cells}</div>'
+
+
+def private(err: Exception, path: Path, name: str) -> tv.ScenarioError:
+    """``err`` from reading the upload stored at ``path`` as the user's file ``name``
+    sees it: without the server's private folder."""
+    if not isinstance(err, tv.ScenarioError):  # a reader's bug: its trace for the log
+        traceback.print_exc(file=sys.stderr)
+        err = tv.ScenarioError(name, "", f"cannot be read ({type(err).__name__}: {err})")
+    text = err.problem.replace(str(path), name).replace(str(path.parent), "(upload)")
+    return tv.ScenarioError(name, err.field, text, err.index)
 
 
 class ScenarioPanel(Panel):
@@ -176,9 +188,9 @@ class ScenarioPanel(Panel):
         path = self.save_upload(event, "scenario")
         try:
             sc = tv.load_scenario(path)
-        except tv.ScenarioError:
+        except Exception as err:
             path.unlink(missing_ok=True)
-            raise
+            raise private(err, path, event.target.value.name) from None
         self.s.set_scenario(sc)
         self.app.reload()
         with self.app.muted():

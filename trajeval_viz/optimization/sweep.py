@@ -38,13 +38,18 @@ SWEEP_RANGES: dict[str, tuple[float, float, bool]] = {
 
 
 def sweep_values(name: str, current: float, points: int = SWEEP_POINTS) -> Array:
-    """The values (points,) a sweep of ``name`` visits; see ``SWEEP_RANGES``."""
+    """The values (points,) a sweep of ``name`` visits: its ``SWEEP_RANGES`` range
+    widened to take in ``current``, the value in use (so the strip shows it). A log
+    range and ``current`` <= 0: 0, then ``points - 1`` log-spaced values."""
     if name in SWEEP_RANGES:
         low, high, log = SWEEP_RANGES[name]
     else:
         if not current > 0:
             raise ValueError(f"cannot sweep {name} around {current!r}: give it a positive value")
         low, high, log = current / 10, current * 10, True
+    if log and not current > 0:
+        return np.r_[0.0, np.geomspace(low, high, points - 1)]
+    low, high = min(low, current), max(high, current)
     return np.geomspace(low, high, points) if log else np.linspace(low, high, points)
 
 
