@@ -239,6 +239,13 @@ class DebuggerApp:
         self.live.fit_height(int(client.camera.image_height or 0))
         self.closed_loop.fit_height(int(client.camera.image_height or 0))
         self.frame_action(client)
+        # the labels are placed for the first client's zoom: again when it zooms
+        client.camera.on_update(lambda cam: self._camera_moved(cam.client))
+
+    def _camera_moved(self, client: viser.ClientHandle) -> None:
+        clients = self.clients
+        if clients and client is clients[0]:
+            self.scene.place_labels()
 
     def frame_action(
         self, client: viser.ClientHandle, t: float | None = None, other: str | None = None
@@ -248,6 +255,7 @@ class DebuggerApp:
         lo, hi = camera.action_box(self.s, t, other)
         camera.frame(client, lo, hi)
         self.framed = (lo, hi)
+        self.scene.place_labels()  # for the new zoom
 
     def keep_in_view(self) -> None:
         """Re-frame every client when the ego has left the box last framed (after

@@ -66,11 +66,12 @@ SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
 LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0)  # px from a label's home, tried in turn
 
 
-def _text_box(label, mpp: float) -> tuple[float, float, float, float]:
-    """The ground box (x0, y0, x1, y1) a label's text covers, from its anchor."""
+def _text_box(label, mpp: float, at=None, anchor: str | None = None) -> tuple[float, ...]:
+    """The ground box (x0, y0, x1, y1) a label's text covers from its anchor (or
+    were it at ``at`` with ``anchor``)."""
     w, h = len(label.text) * CHAR_PX * mpp, LINE_PX * mpp
-    x, y = float(label.position[0]), float(label.position[1])
-    vert, horiz = label.anchor.split("-")
+    x, y = (float(v) for v in (label.position if at is None else at)[:2])
+    vert, horiz = (label.anchor if anchor is None else anchor).split("-")
     x0 = {"left": x, "center": x - w / 2, "right": x - w}[horiz]
     y0 = {"bottom": y, "center": y - h / 2, "top": y - h}[vert]
     return x0, y0, x0 + w, y0 + h
@@ -303,7 +304,7 @@ class SceneView:
             if here
         }
         self.positions = positions
-        self._homes, self._protected = {}, []  # filled by the layers, used by _declutter
+        self._homes, self._protected = {}, []  # filled by the layers, used by place_labels
         self._zones(s, k)
         self._tracks(s, t)
         self._closed_loop(s, t)
@@ -317,9 +318,9 @@ class SceneView:
                 sel = np.flatnonzero((worst.steps >= k) & (worst.steps < k + 40))[::5]
                 ghosts += list(outlines(worst.other_zone[sel])) if sel.size else []
         self._set("ghosts", ghosts, Z_ZONE / 2)
-        self._declutter()
+        self.place_labels()
 
-    def _declutter(self) -> None:
+    def place_labels(self) -> None:
         """Put each label, most important first, where its text covers neither what
         the labels explain (the gap segment, the ego's and the worst opponent's
         boxes) nor a label already placed: beside its home, on its preferred side
@@ -334,7 +335,8 @@ class SceneView:
             return
         mpp = 2 * abs(float(cam.position[2])) * np.tan(float(cam.fov) / 2) / height_px  # m/px
         pad = LABEL_CLEARANCE_PX * mpp
-        kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in self._protected]
+        homes, protected = self._homes, list(self._protected)
+        kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in protected]
         width_px = float(getattr(cam, "image_width", 0) or 0)
         if width_px > 0:  # the ground around the canvas: a label there would be cut
             cx, cy = float(cam.look_at[0]), float(cam.look_at[1])
@@ -350,7 +352,9 @@ class SceneView:
             label = self.handles[name]
             if not label.visible:
                 continue
-            home, prefer = self._homes[name]
+            if name not in homes:  # (being redrawn meanwhile: that redraw places it)
+                continue
+            home, prefer = homes[name]
             box = self._place(label, home, prefer, mpp, kept)
             if box is None:
                 label.visible = False
@@ -361,15 +365,17 @@ class SceneView:
     def _place(label, home: np.ndarray, prefer: np.ndarray, mpp: float, taken: list):
         """Move ``label`` to the first free place around ``home`` (``prefer``: the
         side tried first) and return the ground box its text covers there (None:
-        none is free; the label is left where it was)."""
+        none is free; the label is left where it was). Only the place taken is
+        sent to the clients."""
         sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(8) * np.pi / 4]
-        z = float(label.position[2])
         for px in LABEL_STEPS_PX:
             for side in sides:
-                at = home + side * px * mpp
-                label.position, label.anchor = (float(at[0]), float(at[1]), z), label_anchor(side)
-                box = _text_box(label, mpp)
+                at, anchor = home + side * px * mpp, label_anchor(side)
+                box = _text_box(label, mpp, at, anchor)
                 if not any(_overlaps(box, k) for k in taken):
+                    where = (float(at[0]), float(at[1]), float(label.position[2]))
+                    if tuple(label.position) != where or label.anchor != anchor:
+                        label.position, label.anchor = where, anchor
                     return box
         return None
 
@@ -407,7 +413,7 @@ class SceneView:
             mid, along = gap.mean(axis=0), gap[1] - gap[0]
             side = np.array([-along[1], along[0]])
             side = side / np.hypot(*side) if np.hypot(*side) > 0 else np.array([0.0, 1.0])
-            at = mid + 0.3 * side  # beside the segment (moved clear of it by _declutter)
+            at = mid + 0.3 * side  # beside the segment (moved clear of it by place_labels)
             label.position, label.anchor = (float(at[0]), float(at[1]), 0.5), label_anchor(side)
             label.text = f"D = {distance:.2f} m ({short_id(other)})"
             self._homes["gap_label"] = (mid, side)

@@ -508,7 +508,7 @@ def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
     assert labelled >= 3  # the zones apart: the gap labelled
     worst, ego = scene.handles["labels/worst"], scene.handles["labels/ego"]
     scene._protected = [(-1e4, -1e4, 1e4, 1e4)]  # no room anywhere: both hidden
-    scene._declutter()
+    scene.place_labels()
     assert not worst.visible and not ego.visible
 
 

@@ -30,9 +30,10 @@ HEIGHTS = (INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT)
 # the text above the plots: about this many characters fill a line of the panel,
 # and the plots' heights above leave room for this many lines and one row of Jump
 # buttons; each line (px) or row (px) more is taken from the plots, down to MIN_HEIGHTS
-CHARS_PER_LINE, BASE_LINES, LINE_PX, ROW_PX = 78, 8, 18, 32
+CHARS_PER_LINE, BASE_LINES, LINE_PX, ROW_PX = 78, 11, 18, 32
+LEGEND_CHARS = 64  # a plot legend's line (smaller type, but colour swatches)
 CHARS_PER_ROW, BUTTON_CHARS = 74, 4  # a row of Jump buttons: label characters + padding
-MIN_HEIGHTS = (72, 44, 60)  # px, Int(t), TTC(t) and jerks
+MIN_HEIGHTS = (60, 36, 52)  # px, Int(t), TTC(t) and jerks
 MOMENT_ORDER = (
     "first_overlap",
     "first_contact",
@@ -75,7 +76,8 @@ class ReadoutPanel(Panel):
         self.jerk_legend = gui.add_html("")
         self.following = False
         self._window_px = 900
-        self._texts: list[str] = []  # the state line and explain text, as lines of words
+        # the text above and between the plots, line by line: (characters a line, words)
+        self._texts: list[tuple[int, str]] = []
         self.playing = False
         self._jumps: dict = {}
         self._other_method = "exact"
@@ -125,12 +127,16 @@ class ReadoutPanel(Panel):
         self.explain.content = (
             f'<div class="tv-explain"><b>Explain.</b> {html.escape(ev.explain())}{warning}</div>'
         )
-        head, tail = self._state
-        self._texts = text_lines(f"{head}t = {seconds(s.time)}{tail}") + text_lines(
-            self.explain.content
-        )
-        self.fit_height()
         self.refresh_time(full=True)
+        head, tail = self._state
+        self._texts = [
+            (CHARS_PER_LINE, t)
+            for t in text_lines(f"{head}{tail}") + text_lines(self.explain.content)
+        ] + [
+            (LEGEND_CHARS, t)
+            for t in text_lines(self.int_legend.content) + text_lines(self.jerk_legend.content)
+        ]
+        self.fit_height()
 
     def refresh_time(self, full: bool = False) -> None:
         """What depends on the current time: state line, metrics, cursors, legends."""
@@ -167,7 +173,7 @@ class ReadoutPanel(Panel):
         None: the last window's."""
         self._window_px = self._window_px if window_px is None else window_px
         grow = self._window_px >= TALL[0]
-        lines = sum(-(-len(t) // CHARS_PER_LINE) for t in self._texts) - BASE_LINES
+        lines = sum(-(-len(t) // chars) for chars, t in self._texts) - BASE_LINES
         rows, width = 1, 0
         for label in self.jump.options:
             width += len(label) + BUTTON_CHARS
@@ -374,6 +380,7 @@ class ReadoutPanel(Panel):
             xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
             for c in self.app.clients:
                 camera.frame(c, xy.min(axis=0), xy.max(axis=0))
+            self.app.scene.place_labels()  # for the new zoom
         else:
             self.set_following(choice == FOLLOW_OFF)
 
@@ -385,6 +392,7 @@ class ReadoutPanel(Panel):
         if on and pose is not None:
             for c in self.app.clients:
                 camera.around(c, pose[0], pose[1])
+            self.app.scene.place_labels()
 
     def _on_jump(self, _event) -> None:
         """To a named moment: its time, and the camera on the ego and whom it involves."""
