@@ -179,7 +179,7 @@ class ReadoutPanel(Panel):
             width += len(label) + BUTTON_CHARS
             if width > CHARS_PER_ROW and width > len(label) + BUTTON_CHARS:
                 rows, width = rows + 1, len(label) + BUTTON_CHARS
-        less = max(LINE_PX * lines + ROW_PX * (rows - 1), 0)  # (a short text gives room back)
+        less = LINE_PX * max(lines, 0) + ROW_PX * (rows - 1)
         plots_ = (self.int_plot, self.ttc_plot, self.jerk_plot)
         full = [h + (tall if grow else 0) for h, tall in zip(HEIGHTS, TALL[1:], strict=True)]
         spare = [h - m for h, m in zip(full, MIN_HEIGHTS, strict=True)]
