@@ -164,29 +164,29 @@ def _pair_contacts(
 def _chunk_boxes(x0, y0, x1, y1, r) -> tuple[np.ndarray, ...]:
     """Axis-aligned bounds (m) of consecutive runs of ``CHUNK`` items, each item the
     segment (x0, y0)-(x1, y1) grown by its radius r."""
-    n = x0.size
-    pad = (-n) % CHUNK
-
-    def runs(v, fill, how):
-        return how(np.concatenate([v, np.full(pad, fill)]).reshape(-1, CHUNK), axis=1)
-
-    lo_x = runs(np.minimum(x0, x1) - r, np.inf, np.min)
-    lo_y = runs(np.minimum(y0, y1) - r, np.inf, np.min)
-    hi_x = runs(np.maximum(x0, x1) + r, -np.inf, np.max)
-    hi_y = runs(np.maximum(y0, y1) + r, -np.inf, np.max)
-    return lo_x, lo_y, hi_x, hi_y
+    starts = np.arange(0, x0.size, CHUNK)
+    return (
+        np.minimum.reduceat(np.minimum(x0, x1) - r, starts),
+        np.minimum.reduceat(np.minimum(y0, y1) - r, starts),
+        np.maximum.reduceat(np.maximum(x0, x1) + r, starts),
+        np.maximum.reduceat(np.maximum(y0, y1) + r, starts),
+    )
 
 
 def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
     """(pose, move) index pairs whose boxes may touch: runs of ``CHUNK`` poses and
-    moves whose grown bounds meet, then each pose and move whose boxes (the moving
-    one swept over its step) are not separated on the pose's two axes."""
+    moves whose grown bounds meet, then each pose and move whose bounding circles
+    meet (the moving box's over its step), then those whose boxes (the moving one
+    swept over its step) are not separated on the pose's two axes."""
     st = moves.st
-    ex, ey = st.x + st.vx * st.dt, st.y + st.vy * st.dt
+    if poses.t.size == 0 or st.t.size == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    hx, hy = 0.5 * st.vx * st.dt, 0.5 * st.vy * st.dt  # half the step
+    mx, my = st.x + hx, st.y + hy
     r_pose = np.hypot(poses.half_l, poses.half_w)
-    r_move = np.hypot(moves.half_l, moves.half_w)
+    r_move = np.hypot(moves.half_l, moves.half_w) + np.hypot(hx, hy)
     a = _chunk_boxes(poses.x, poses.y, poses.x, poses.y, r_pose)
-    b = _chunk_boxes(st.x, st.y, ex, ey, r_move)
+    b = _chunk_boxes(mx - hx, my - hy, mx + hx, my + hy, r_move - np.hypot(hx, hy))
     ca, cb = np.nonzero(
         (a[0][:, None] <= b[2][None, :])
         & (b[0][None, :] <= a[2][:, None])
@@ -194,21 +194,22 @@ def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
         & (b[1][None, :] <= a[3][:, None])
     )
     k = np.arange(CHUNK)
-    i = (ca[:, None, None] * CHUNK + k[None, :, None]) + 0 * k[None, None, :]
-    j = (cb[:, None, None] * CHUNK + k[None, None, :]) + 0 * k[None, :, None]
+    i = np.broadcast_to(ca[:, None, None] * CHUNK + k[None, :, None], (ca.size, CHUNK, CHUNK))
+    j = np.broadcast_to(cb[:, None, None] * CHUNK + k[None, None, :], (cb.size, CHUNK, CHUNK))
     i, j = i.ravel(), j.ravel()
     ok = (i < poses.t.size) & (j < st.t.size)
     i, j = i[ok], j[ok]
+    dx, dy = mx[j] - poses.x[i], my[j] - poses.y[i]
+    ok = dx * dx + dy * dy <= (r_pose[i] + r_move[j]) ** 2
+    i, j, dx, dy = i[ok], j[ok], dx[ok], dy[ok]
     # separating axes of the pose: the moving box swept over its step (its support
     # plus half the step's) must reach the pose's box on both of the pose's axes
-    hx, hy = 0.5 * st.vx[j] * st.dt[j], 0.5 * st.vy[j] * st.dt[j]
-    dx, dy = st.x[j] + hx - poses.x[i], st.y[j] + hy - poses.y[i]
     c, s = np.cos(poses.heading[i]), np.sin(poses.heading[i])
     cm, sm = np.cos(st.heading[j]), np.sin(st.heading[j])
     cr, sr = np.abs(c * cm + s * sm), np.abs(c * sm - s * cm)
-    hl, hw = moves.half_l[j], moves.half_w[j]
-    near = np.abs(dx * c + dy * s) <= poses.half_l[i] + hl * cr + hw * sr + np.abs(hx * c + hy * s)
-    near &= np.abs(dy * c - dx * s) <= poses.half_w[i] + hl * sr + hw * cr + np.abs(hy * c - hx * s)
+    hl, hw, sx, sy = moves.half_l[j], moves.half_w[j], hx[j], hy[j]
+    near = np.abs(dx * c + dy * s) <= poses.half_l[i] + hl * cr + hw * sr + np.abs(sx * c + sy * s)
+    near &= np.abs(dy * c - dx * s) <= poses.half_w[i] + hl * sr + hw * cr + np.abs(sy * c - sx * s)
     return i[near], j[near]
 
 
@@ -240,10 +241,8 @@ def _fine_poses(tr: Track, t: float, pair: int) -> _Boxes:
     length, width = _size(tr)
     n = ts.size
     return _Boxes(
-        ts, np.interp(ts, tr.t, tr.x), np.interp(ts, tr.t, tr.y),
-        np.interp(ts, tr.t, _unwrapped(tr)), np.full(n, length / 2), np.full(n, width / 2),
-        np.full(n, pair),
-    )  # fmt: skip
+        *_poses_at(tr, ts), np.full(n, length / 2), np.full(n, width / 2), np.full(n, pair)
+    )
 
 
 def _near_moves(moves: _Moves, pair: int, t: float) -> np.ndarray:
@@ -257,14 +256,17 @@ def _near_moves(moves: _Moves, pair: int, t: float) -> np.ndarray:
 
 
 def _overlapping(tr1: Track, tr2: Track) -> Pet:
-    """PET when the boxes overlap at one time: the least PET(P) over the corners
-    and centres of both boxes at every sample (positions neither covers drop out)."""
+    """PET when the boxes overlap at one time: the least PET(P) over the corners and
+    centres of both boxes at the samples where they overlap the other's box at
+    that time, and the samples next to those (at every sample when the overlap
+    falls between samples only); positions both do not cover drop out."""
     points = []
-    for tr in (tr1, tr2):
+    for tr, other in ((tr1, tr2), (tr2, tr1)):
+        k = _overlap_samples(tr, other)
         length, width = _size(tr)
-        c, s = np.cos(tr.heading)[:, None], np.sin(tr.heading)[:, None]
+        c, s = np.cos(tr.heading[k])[:, None], np.sin(tr.heading[k])[:, None]
         u, v = 0.5 * length * _CORNERS[:, 0], 0.5 * width * _CORNERS[:, 1]
-        points.append((tr.x[:, None] + c * u - s * v, tr.y[:, None] + s * u + c * v))
+        points.append((tr.x[k, None] + c * u - s * v, tr.y[k, None] + s * u + c * v))
     px = np.concatenate([p[0].ravel() for p in points])
     py = np.concatenate([p[1].ravel() for p in points])
     a1, d1 = _occupancy(px, py, tr1, _steps(tr1))
@@ -278,6 +280,26 @@ def _overlapping(tr1: Track, tr2: Track) -> Pet:
     k = int(np.argmin(value))
     later = a2[k] if one_first[k] else a1[k]
     return Pet(float(value[k]), float(later), 1 if one_first[k] else 2)
+
+
+def _overlap_samples(tr: Track, other: Track) -> np.ndarray:
+    """Indices of ``tr``'s samples where its box overlaps ``other``'s at that time
+    (interpolated), with their neighbours; all samples when there are none."""
+    inside = (tr.t >= other.t[0]) & (tr.t <= other.t[-1])
+    t, x, y, h = (v[inside] for v in _poses_at(other, tr.t))
+    (l1, w1), (l2, w2) = _size(tr), _size(other)
+    s_in, s_out = relative_contact(
+        x - tr.x[inside], y - tr.y[inside], 0.0, 0.0, tr.heading[inside], l1, w1, h, l2, w2
+    )
+    hit = np.flatnonzero(inside)[(s_in <= 0) & (s_out >= 0)]
+    if hit.size == 0:
+        return np.arange(tr.t.size)
+    return np.unique(np.clip(np.concatenate([hit - 1, hit, hit + 1]), 0, tr.t.size - 1))
+
+
+def _poses_at(tr: Track, t: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(t, x, y, heading) of the interpolated track at the times ``t`` (s)."""
+    return t, np.interp(t, tr.t, tr.x), np.interp(t, tr.t, tr.y), np.interp(t, tr.t, _unwrapped(tr))
 
 
 def _occupancy(px: np.ndarray, py: np.ndarray, tr: Track, st: _Steps) -> tuple[np.ndarray, ...]:

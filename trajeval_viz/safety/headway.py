@@ -47,9 +47,11 @@ def headway(
         py = np.append(py, py[-1] + EXTEND * uy / n)
     arc = path_arc(px, py)
     reach = 0.5 * (ego_width + float(np.max(width, initial=0.0)))
-    q, j = near_segments(px, py, x, y, reach)
+    near = np.flatnonzero(near_polyline(px, py, x, y, reach))  # cheap, then exact pairs
+    q, j = near_segments(px, py, np.asarray(x, float)[near], np.asarray(y, float)[near], reach)
     if q.size == 0:
         return out
+    q = near[q]
     ax, ay, dx, dy = px[j], py[j], px[j + 1] - px[j], py[j + 1] - py[j]
     seg2 = np.maximum(dx * dx + dy * dy, 1e-300)
     qx, qy = np.asarray(x, float)[q], np.asarray(y, float)[q]
