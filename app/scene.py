@@ -118,6 +118,7 @@ class SceneView:
         # per label: where it belongs and the side it prefers; ground boxes no label covers
         self._homes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._protected: list[tuple[float, float, float, float]] = []
+        self._wanted: list[str] = []  # the labels the last redraw shows
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
         # no environment map: the client draws the scene faded until one has loaded
@@ -318,6 +319,7 @@ class SceneView:
                 sel = np.flatnonzero((worst.steps >= k) & (worst.steps < k + 40))[::5]
                 ghosts += list(outlines(worst.other_zone[sel])) if sel.size else []
         self._set("ghosts", ghosts, Z_ZONE / 2)
+        self._wanted = [n for n in LABEL_PRIORITY if self.handles[n].visible]
         self.place_labels()
 
     def place_labels(self) -> None:
@@ -337,28 +339,15 @@ class SceneView:
         pad = LABEL_CLEARANCE_PX * mpp
         homes, protected = self._homes, list(self._protected)
         kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in protected]
-        width_px = float(getattr(cam, "image_width", 0) or 0)
-        if width_px > 0:  # the ground around the canvas: a label there would be cut
-            cx, cy = float(cam.look_at[0]), float(cam.look_at[1])
-            half_w, half_h = (width_px / 2 - pad / mpp) * mpp, (height_px / 2 - pad / mpp) * mpp
-            big = 1e9
-            kept += [
-                (-big, -big, cx - half_w, big),
-                (cx + half_w, -big, big, big),
-                (-big, -big, big, cy - half_h),
-                (-big, cy + half_h, big, big),
-            ]
-        for name in LABEL_PRIORITY:
-            label = self.handles[name]
-            if not label.visible:
-                continue
+        for name in self._wanted:  # the labels the last redraw shows, most important first
             if name not in homes:  # (being redrawn meanwhile: that redraw places it)
                 continue
+            label = self.handles[name]
             home, prefer = homes[name]
             box = self._place(label, home, prefer, mpp, kept)
-            if box is None:
-                label.visible = False
-            else:
+            if label.visible != (box is not None):
+                label.visible = box is not None
+            if box is not None:
                 kept.append(box)
 
     @staticmethod

@@ -510,6 +510,9 @@ def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
     scene._protected = [(-1e4, -1e4, 1e4, 1e4)]  # no room anywhere: both hidden
     scene.place_labels()
     assert not worst.visible and not ego.visible
+    scene._protected = []  # room again (the camera moved): shown again
+    scene.place_labels()
+    assert worst.visible and ego.visible
 
 
 @pytest.fixture()
