@@ -334,7 +334,8 @@ def test_cli_table_states_the_missed_contact(tmp_path, capsys):
     out = capsys.readouterr().out
     header = next(line for line in out.splitlines() if "max Int" in line)
     row = next(line for line in out.splitlines() if line.strip().startswith("fast"))
-    assert header.split()[-1] == "missed" and row.split()[-1] == "MISSED"
+    col = header.index(" missed ") + 1  # the column, wherever the measures' columns put it
+    assert row[col : col + 6] == "MISSED"
     assert main(["evaluate", str(path)]) == 0
     assert "missed" not in capsys.readouterr().out
 
