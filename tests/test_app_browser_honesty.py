@@ -120,7 +120,7 @@ def test_the_live_status_never_calls_an_overlapping_plan_settled(browser):
         assert worst.max_int > 0  # no plan keeps the zones apart under these parameters
         text = status.inner_text()
         assert text.startswith(
-            f"No plan keeps the zones apart: best overlap {interaction(worst.max_int)}"
+            f"No plan found keeps the zones apart: best overlap {interaction(worst.max_int)}"
         )
         assert "tv-live-unsafe" in status.get_attribute("class")
         assert "tv-live-done" not in status.get_attribute("class")  # not success green

@@ -52,13 +52,13 @@ def unsafe_words(ev: tv.Evaluation) -> str:
     worst, o = ev.worst, ev.objective
     if worst is not None and worst.max_int > 0:
         return (
-            f"No plan keeps the zones apart: best overlap {interaction(worst.max_int)} "
+            f"No plan found keeps the zones apart: best overlap {interaction(worst.max_int)} "
             f"(with {short_id(worst.other)} at {seconds(worst.t_max_int)})"
         )
     penalties = float(o.longi_penalty + o.lat_penalty)
     if penalties > float(o.time_term + o.safety_term):
         return (
-            f"No plan keeps the jerks within τ: the comfort penalties are {num(penalties)} "
+            f"No plan found keeps the jerks within τ: the comfort penalties are {num(penalties)} "
             f"of Q {num(ev.q)}"
         )
     return ""
