@@ -99,7 +99,7 @@ def main() -> None:
         per_15 = gif.stat().st_size / span * 15 / 1e6
         print(
             f"{name}: HTML replay {html.stat().st_size / 1e6:.2f} MB in {html_s:.1f} s "
-            f"(target <= 20 MB); GIF 640x360 {per_15:.2f} MB per 15 s (target < 10 MB)"
+            f"(target <= 20 MB); GIF 800x450 {per_15:.2f} MB per 15 s (target < 10 MB)"
         )
 
 

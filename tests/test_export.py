@@ -96,9 +96,9 @@ def test_frame_renderer_draws_the_palette_and_the_title(bundled):
 
 
 def test_gif_is_small_and_loops(bundled, tmp_path):
-    out = write(bundled, tmp_path / "a.gif", fps=10)  # 133 frames, 640x360
+    out = write(bundled, tmp_path / "a.gif", fps=10)  # 133 frames, 800x450
     with Image.open(out) as g:
-        assert g.size == (640, 360) and g.n_frames == 133 and g.info["loop"] == 0
+        assert g.size == (800, 450) and g.n_frames == 133 and g.info["loop"] == 0
         assert g.info["duration"] == 100
     per_15s = out.stat().st_size / 13.3 * 15
     assert per_15s < 10e6

@@ -289,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="frames per second of playback, up to 60 (default 10)",
     )
     ex.add_argument(
-        "--size", metavar="WxH", help="frame size, even numbers (default 1280x720; a GIF 640x360)"
+        "--size", metavar="WxH", help="frame size, even numbers (default 1280x720; a GIF 800x450)"
     )
     ex.add_argument(
         "--track",

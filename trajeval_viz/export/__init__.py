@@ -10,6 +10,7 @@ end, so a failed or cancelled export leaves nothing behind.
     frames.py   the frame renderer (numpy, Pillow)
     encode.py   the MP4 (PyAV) and GIF (Pillow) encoders
     replay.py   the HTML replay (viser's scene serializer)
+    bulk.py     one clip per row of a batch's results (``top --export``)
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ TRACKS = ("original", "optimized", "closed-loop")
 MAX_FPS = 60.0
 MIN_SIZE = (320, 180)  # px: below it the labels and the strip cannot be read
 MAX_SIZE = (3840, 2160)
-DEFAULT_SIZE = {".mp4": (1280, 720), ".gif": (640, 360), ".html": (1280, 720)}
+DEFAULT_SIZE = {".mp4": (1280, 720), ".gif": (800, 450), ".html": (1280, 720)}
 Progress = Callable[[int, int], None]  # (frames done, frames in all)
 
 
