@@ -259,7 +259,7 @@ def test_the_replay_recording_has_a_tick_timeline(yield_replay, tmp_path):
     np.testing.assert_allclose(scalars(chunks, "/closed_loop/series/arrival"), arrivals)
     assert rows["/world/agents/ego/box"] == r.executed.t.size  # the executed track's entities
     kinds = view_kinds(reader)
-    assert "TextLog" in kinds and kinds.count("TimeSeries") == 3
+    assert "TextLog" in kinds and kinds.count("TimeSeries") == 4  # Int, TTC, jerk, ticks
     text = chunks["/closed_loop/decision"][0].to_record_batch().column("TextLog:text").to_pylist()
     assert text[0][0] == f"t = 0.0 s, predicting cv: {r.ticks[0].decision.sentence()}"
     summary = chunks["/summary"][0].to_record_batch().column("TextDocument:text").to_pylist()
