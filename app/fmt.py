@@ -71,7 +71,9 @@ def as_typed(v) -> str:
     if isinstance(v, bool) or not isinstance(v, int | float):
         return str(v)
     text = repr(float(v))
-    return text[:-2] if text.endswith(".0") else text
+    text = text[:-2] if text.endswith(".0") else text
+    short = f"{v:g}"  # 1e+12 rather than 1000000000000, when it is the same number
+    return short if float(short) == v and len(short) < len(text) else text
 
 
 def seconds(t: float) -> str:

@@ -57,7 +57,8 @@ def browser():
 def open_page(browser, app, size=(1400, 900)):
     page = browser.new_page(viewport={"width": size[0], "height": size[1]})
     page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
-    page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
+    # a page takes 5-15 s to build on a busy 2-core machine, the fifth of five open ones longer
+    page.locator("label", has_text="Time (s)").first.wait_for(timeout=90_000)
     assert wait_until(lambda: len(app.clients) > 0)
     return page
 
@@ -241,7 +242,7 @@ def test_screenshot_shows_the_3d_view(browser, app):
         background = np.median(area.reshape(-1, 3), axis=0)
         return int((np.abs(area - background).sum(axis=-1) > 60).sum())
 
-    assert wait_until(lambda: drawn() > 500, timeout=20)
+    assert wait_until(lambda: drawn() > 500, timeout=60)
     page.close()
 
 

@@ -118,5 +118,5 @@ def test_a_session_value_beyond_a_slider_widens_it(app):
 
 def test_values_are_shown_as_typed():
     assert [as_typed(v) for v in (1.0, 0.05, 1e12, 1e22, 2.5e-3, 7)] == [
-        "1", "0.05", "1000000000000", "1e+22", "0.0025", "7",
+        "1", "0.05", "1e+12", "1e+22", "0.0025", "7",
     ]  # fmt: skip
