@@ -167,6 +167,8 @@ def test_ttc_is_invariant_under_a_rigid_motion(a, b, ox, oy, phi):
     before, after = call(tv.ttc, (*a, *b)), call(tv.ttc, (*moved(a), *moved(b)))
     if math.isinf(before):  # a grazing miss may become a touch under rounding: compare gaps
         assert math.isinf(after) or distance_at((*a, *b), after) < 1e-6
+    elif math.isinf(after):  # and a touch (boxes edge to edge) a grazing miss
+        assert distance_at((*moved(a), *moved(b)), before) < 1e-6
     else:
         assert after == pytest.approx(before, rel=1e-6, abs=1e-6)
 
