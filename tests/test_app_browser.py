@@ -214,7 +214,8 @@ def test_optimize_done_then_cancelled_and_the_optimized_path_in_colour(browser, 
     assert page.locator(".tv-state", has_text="optimized").first.is_visible()
     thumb = page.locator("label", has_text="Time (s)").first.get_attribute("for")
     slider = page.locator(f'[id="{thumb}"]').locator("[role=slider]").first
-    assert wait_until(lambda: float(slider.get_attribute("aria-valuemax")) >= opt.track.t[-1])
+    end = opt.track.t[-1] - 0.005  # the slider's ends are rounded to 0.01 s
+    assert wait_until(lambda: float(slider.get_attribute("aria-valuemax")) >= end)
 
     def purple() -> int:
         px, _ = canvas_pixels(page)
