@@ -84,6 +84,8 @@ class LivePanel(Panel):
         self.swept = DEFAULT_SWEPT
         self._scenario = app.s.scenario  # the scenario the switch was last set for
         self._jumped_to = -1  # the time index a shown plan's worst moment last set
+        self._cause = "opening the scenario"  # what the next round answers (status words)
+        self._opened: tuple = (None, None)  # the scenario and ego of the last sync
         self._round_of: tuple = (None, None)  # the scenario and ego of the round in flight
         self.sweep: Sweep | None = None
         self._swept_with: dict = {}  # the parameter overrides the sweep was made with
@@ -109,6 +111,9 @@ class LivePanel(Panel):
         """A new scenario or ego: forget the strip, re-optimize from scratch (a new
         scenario sets the switch by the app's one rule, ``auto_for``)."""
         self._jumped_to = -1
+        other_ego = self._opened[0] is self.s.scenario and self._opened[1] != self.s.ego
+        self._cause = "choosing the ego" if other_ego else "opening the scenario"
+        self._opened = (self.s.scenario, self.s.ego)
         if self.s.scenario is not self._scenario:
             self._scenario = self.s.scenario
             self.auto.value = self.app.auto_for(self._scenario)
@@ -125,6 +130,7 @@ class LivePanel(Panel):
         sweepable = sorted(n for n in names if n in SWEEP_RANGES)
         if sweepable:  # else (samples, method, shaping...) the strip keeps its parameter
             self.swept = sweepable[0]
+        self._cause = "the change"
         self.request()
         if self.auto.value:
             self._draw(stale=True)  # the cursor at the new value, the strip marked stale
@@ -149,6 +155,7 @@ class LivePanel(Panel):
     # --- the round -------------------------------------------------------------
 
     def _on_auto(self, _event) -> None:
+        self._cause = "switching auto on"
         self.request()
 
     def _run(self) -> None:
@@ -181,6 +188,7 @@ class LivePanel(Panel):
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
             self._round_of = (s.scenario, s.ego)
+        cause, swept = self._cause, plots.PARAM_LABELS.get(self.swept, self.swept)
         self._say("running", "Warm re-optimization…")
         problem = PlanningProblem(scenario.with_params(**changes))
         stream = self._streamer(problem, start, generation, current)
@@ -191,8 +199,8 @@ class LivePanel(Panel):
         self._publish(warm, f"{WARM_NOTE}, settling…", generation)
         self._say(
             "running",
-            f"Warm start shown {self.timings['first']:.2f} s after the change, finished after "
-            f"{self.timings['warm']:.2f} s · cold run…",
+            f"Warm start shown {self.timings['first']:.2f} s after {cause}, finished after "
+            f"{self.timings['warm']:.2f} s · now a cold run…",
         )
         settings = opt_tab.settings()
         cold = tv.optimize(scenario, callback=current, **settings, **changes)
@@ -210,12 +218,15 @@ class LivePanel(Panel):
         self._publish(best, note, generation, redraw=better, about=both)
         settled = (
             f"Settled on the {'cold' if better else 'warm'} run {self.timings['cold']:.2f} s "
-            f"after the change: {both}"
+            f"after {cause}: {both}"
         )
         unsafe = unsafe_words(best.after)
         if unsafe:
             settled = f"{unsafe} · {settled[0].lower()}{settled[1:]}"
-        self._say("unsafe" if unsafe else "running", f"{settled} · sweeping {self.swept}…")
+        self._say(
+            "unsafe" if unsafe else "running",
+            f"{settled} · now sweeping {swept} for the strip below (one warm run per value)",
+        )
         self._draw(stale=True)
         values = sweep_values(self.swept, float(getattr(s.params, self.swept)))
         result = sweep(
@@ -227,9 +238,7 @@ class LivePanel(Panel):
         self.timings["sweep"] = time.perf_counter() - start
         self._draw()
         swept_s = self.timings["sweep"] - self.timings["cold"]
-        self._say(
-            "unsafe" if unsafe else "done", f"{settled} · {self.swept} swept in {swept_s:.2f} s"
-        )
+        self._say("unsafe" if unsafe else "done", f"{settled} · {swept} swept in {swept_s:.2f} s")
 
     def _streamer(self, problem: PlanningProblem, start: float, generation: int, current):
         """The warm run's callback: cancels it when superseded, and shows its best

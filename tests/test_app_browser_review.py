@@ -1,0 +1,55 @@
+"""The debugger in a real headless Chromium, as a demanding reviewer reads it:
+the live status says what its round answers, in the parameters' own labels, and
+nothing is cut off."""
+
+import trajeval_viz.data
+from test_app_browser import browser as browser  # noqa: F401 - the module's Chromium
+from test_app_browser import number_box, open_page, pytestmark, wait_until  # noqa: F401
+from trajeval_viz_app import DebuggerApp, Session
+
+
+def fits(locator) -> bool:
+    """The element shows all of its text: nothing clipped inside it, and it lies
+    within its panel's width."""
+    return locator.evaluate(
+        """e => {
+            const r = e.getBoundingClientRect();
+            let p = e.parentElement;
+            while (p && getComputedStyle(p).overflowX === 'visible') p = p.parentElement;
+            const q = p ? p.getBoundingClientRect() : {left: 0, right: innerWidth};
+            return e.scrollWidth <= e.clientWidth + 1 && e.scrollHeight <= e.clientHeight + 1
+                && r.left >= q.left - 1 && r.right <= q.right + 1;
+        }"""
+    )
+
+
+def test_the_live_status_names_what_started_its_round_in_the_panels_labels(browser):
+    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
+    try:
+        page = open_page(browser, app)
+        page.get_by_role("tab", name="Params").click()
+        status = page.locator(".tv-live").first
+        assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+        text = status.inner_text()
+        assert "after opening the scenario" in text
+        assert "after the change" not in text  # no change was made
+        assert "w1 (time) swept in" in text
+        assert fits(status)
+        box = number_box(page, "TTC threshold")
+        box.click()
+        box.fill("2")
+        assert wait_until(
+            lambda: (
+                app.s.optimization is not None
+                and app.s.optimization.problem.params.ttc_th == 2.0
+                and "swept" in status.inner_text()
+            ),
+            180,
+        )
+        text = status.inner_text()
+        assert "after the change" in text
+        assert "TTC threshold (s) swept in" in text and "ttc_th" not in text
+        assert fits(status)
+        page.close()
+    finally:
+        app.close()
