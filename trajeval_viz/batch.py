@@ -34,7 +34,8 @@ from urllib.parse import urlsplit
 
 from .measures import SUMMARY_KEYS, measure, worst_first
 from .scenario.errors import ScenarioError
-from .scenario.names import is_tfrecord
+from .scenario.names import SUFFIXES, detect
+from .scenario.readers import BY_FORMAT
 
 PAIR_COLUMNS = ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe", *SUMMARY_KEYS)
 COLUMNS = (
@@ -54,7 +55,6 @@ COLUMNS = (
     "error",
 )
 NUMERIC = COLUMNS[COLUMNS.index("max_int") : COLUMNS.index("q") + 1]
-SUFFIXES = (".json", ".csv", ".parquet", ".xml", ".tfrecord", ".pkl")  # and Waymo shards
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
 DASK_MISSING = (
     "batch needs Dask, from the optional 'batch' extra: pip install 'trajeval-viz[batch]'"
@@ -76,9 +76,11 @@ def discover(inputs: Iterable[str | Path], exclude: Iterable[Path] = ()) -> list
             raise ScenarioError(str(p), "", "no such file or folder")
         files = [p] if p.is_file() else [f for f in p.rglob("*") if f.is_file()]
         for f in files:
-            if not _scenario_name(f) or f.resolve() in skip:
+            fmt = detect(f)
+            if fmt is None or f.resolve() in skip:
                 continue
-            if p.is_dir() and f.suffix.lower() == ".xml" and not _is_commonroad(f):
+            looks_like = BY_FORMAT[fmt].looks_like
+            if p.is_dir() and looks_like is not None and not looks_like(f):
                 continue  # other XML in a folder (maps, configs) is not a scenario
             if f.name.startswith("log_map_archive_") or f.name.endswith(".session.json"):
                 continue
@@ -86,20 +88,6 @@ def discover(inputs: Iterable[str | Path], exclude: Iterable[Path] = ()) -> list
                 continue
             found.add(f)
     return sorted(found)
-
-
-def _scenario_name(f: Path) -> bool:
-    """A name a reader takes: ``SUFFIXES`` or a Waymo shard ``*.tfrecord-NNNNN-of-NNNNN``."""
-    return f.suffix.lower() in SUFFIXES or is_tfrecord(f)
-
-
-def _is_commonroad(f: Path) -> bool:
-    """An XML file whose first 4 KiB open a ``<commonRoad`` element."""
-    try:
-        with f.open("rb") as fh:
-            return b"<commonRoad" in fh.read(4096)
-    except OSError:
-        return True  # unreadable: let the evaluation report it
 
 
 def _is_results(f: Path) -> bool:

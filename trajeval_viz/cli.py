@@ -39,14 +39,14 @@ def _default_scenario() -> str:
 
 
 def _scenario_args(p: argparse.ArgumentParser) -> None:
+    from .scenario.names import HELP
+
     p.add_argument(
         "scenario",
         nargs="?",
         default=None,
         metavar="SCENARIO",
-        help="scenario file: .json (native), .csv (INTERACTION), .parquet (Argoverse 2), "
-        ".xml (CommonRoad), .tfrecord (Waymo Open Motion), .pkl (ScenarioNet); "
-        "default: the bundled intersection_yield.json",
+        help=f"scenario file: {HELP}; default: the bundled intersection_yield.json",
     )
     p.add_argument(
         "--ego", help="ego agent id (Argoverse 2: also 'focal'); default: the scenario's"

@@ -9,8 +9,8 @@ from typing import Any
 from ..limits import MAX_FILE_MIB
 from .errors import ScenarioError
 from .model import Scenario
-from .names import FORMATS, KNOWN, detect  # noqa: F401 - FORMATS re-exported
-from .native import load_native
+from .names import KNOWN, detect
+from .readers import BY_FORMAT
 
 # in data/
 BUNDLED = ("intersection_yield", "intersection_braking", "left_turn_profiles", "straight_road")
@@ -37,13 +37,11 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     """Load a scenario, detecting the format from the file; a bare name such as
     ``"intersection_yield"`` opens that bundled scenario (names: ``BUNDLED``).
 
-    ``.json`` native (docs/scenario-format.md), ``.csv`` INTERACTION tracks,
-    ``.parquet`` Argoverse 2, ``.xml`` CommonRoad, ``.tfrecord`` (or
-    ``*.tfrecord-NNNNN-of-NNNNN``) Waymo Open Motion, ``.pkl`` ScenarioNet.
-    Options: ``ego`` (an id; for AV2 also ``"focal"``), ``map_path`` (CSV and
-    AV2), ``scenario`` (Waymo: a scenario id or record index; default the
-    first), and any parameter of :class:`~trajeval_viz.scenario.params.Params`
-    as an override.
+    The reader is the one of ``readers.READERS`` that takes the file's name
+    (``KNOWN``; the native JSON: docs/scenario-format.md). Options: ``ego``
+    (an id; for AV2 also ``"focal"``), ``map_path`` (CSV and AV2), ``scenario``
+    (Waymo: a scenario id or record index; default the first), and any
+    parameter of :class:`~trajeval_viz.scenario.params.Params` as an override.
     """
     file = str(path)
     p = bundled(path) or Path(path)
@@ -57,7 +55,7 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
     size = p.stat().st_size
     # a Waymo shard holds hundreds of scenarios and is read one record at a time:
     # the bound applies to each record (load_waymo's limit), not to the file
-    if size > MAX_FILE_BYTES and fmt != "waymo":
+    if size > MAX_FILE_BYTES and "limit" not in BY_FORMAT[fmt].takes:
         raise ScenarioError(
             file, "", f"too large: {size / 2**20:.0f} MiB (scenario files up to {MAX_FILE_MIB} MiB)"
         )
@@ -82,38 +80,18 @@ def check_regular(p: Path, file: str, what: str = "scenario file") -> None:
 
 def _load(p: Path, file: str, fmt: str, **options: Any) -> Scenario:
     """The reader of ``fmt`` on ``p``, with the options of :func:`load_scenario`."""
+    reader = BY_FORMAT[fmt]
     ego = options.pop("ego", None)
     map_path = options.pop("map_path", None)
     choice = options.pop("scenario", None)
-    if choice is not None and fmt != "waymo":
+    if choice is not None and "scenario" not in reader.takes:
         raise ScenarioError(file, "scenario", "only Waymo tfrecords hold several scenarios")
-    if map_path is not None and fmt in ("commonroad", "waymo", "scenarionet"):
+    if map_path is not None and "map_path" not in reader.takes:
         raise ScenarioError(file, "map_path", f"{fmt} scenarios carry their own map")
-    if fmt == "native":
-        if map_path is not None:
-            raise ScenarioError(file, "map_path", "native scenarios carry their own map")
-        sc = load_native(p)
-        if ego is not None:
-            sc.agent(str(ego))
-            sc = replace(sc, ego=str(ego))
-    elif fmt == "interaction":
-        from .interaction_csv import load_interaction
-
-        sc = load_interaction(p, ego=ego, map_path=map_path)
-    elif fmt == "av2":
-        from .argoverse2 import load_av2
-
-        sc = load_av2(p, ego=ego or "AV", map_path=map_path)
-    elif fmt == "commonroad":
-        from .commonroad import load_commonroad
-
-        sc = load_commonroad(p, ego=ego)
-    elif fmt == "waymo":
-        from .waymo import load_waymo
-
-        sc = load_waymo(p, ego=ego, scenario=choice, limit=MAX_FILE_BYTES)
-    else:
-        from .scenarionet import load_scenarionet
-
-        sc = load_scenarionet(p, ego=ego)
+    if reader.default_ego and not ego:
+        ego = reader.default_ego
+    sc = reader.load(p, ego=ego, map_path=map_path, scenario=choice, limit=MAX_FILE_BYTES)
+    if ego is not None and "ego" not in reader.takes:
+        sc.agent(str(ego))
+        sc = replace(sc, ego=str(ego))
     return sc.with_params(**options) if options else sc

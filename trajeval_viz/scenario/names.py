@@ -1,31 +1,25 @@
-"""Which reader a file name asks for (no numpy import: batch discovery uses it)."""
+"""Which reader a file name asks for (no numpy import: batch discovery uses it),
+from the table of readers (``readers.READERS``)."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
-FORMATS = {
-    ".json": "native",
-    ".csv": "interaction",
-    ".parquet": "av2",
-    ".xml": "commonroad",
-    ".tfrecord": "waymo",
-    ".pkl": "scenarionet",
-}
-KNOWN = (
-    ".json native, .csv INTERACTION, .parquet Argoverse 2, .xml CommonRoad, "
-    ".tfrecord (and .tfrecord-NNNNN-of-NNNNN) Waymo Open Motion, .pkl ScenarioNet"
+from .readers import BY_FORMAT, READERS
+
+SUFFIXES = tuple(r.suffix for r in READERS)  # and the names of ``Reader.shards``
+KNOWN = ", ".join(
+    f"{r.suffix}{f' (and {r.shard_names})' if r.shard_names else ''} {r.name}" for r in READERS
 )
-# ``x.tfrecord`` and the dataset's shards ``x.tfrecord-00000-of-01000``
-TFRECORD_NAME = re.compile(r"\.tfrecord(-\d{5}-of-\d{5})?$", re.IGNORECASE)
+HELP = ", ".join(f"{r.suffix} ({r.name})" for r in READERS)  # the command line's
 
 
 def is_tfrecord(path: str | Path) -> bool:
-    return TFRECORD_NAME.search(Path(path).name) is not None
+    """A Waymo tfrecord's name: ``x.tfrecord`` or a shard ``x.tfrecord-NNNNN-of-NNNNN``."""
+    return BY_FORMAT["waymo"].matches(Path(path))
 
 
 def detect(path: str | Path) -> str | None:
-    """The format of ``path`` from its name (``FORMATS``), or None."""
+    """The format of ``path`` from its name (the first reader that takes it), or None."""
     p = Path(path)
-    return "waymo" if is_tfrecord(p) else FORMATS.get(p.suffix.lower())
+    return next((r.format for r in READERS if r.matches(p)), None)
