@@ -16,8 +16,9 @@ from reference import reference_area, reference_gap
 from shared_data import AV2_SCENARIO, needs_av2
 
 import trajeval_viz as tv
-from trajeval_viz.safety.continuous import Track, continuous_pairs
+from trajeval_viz.safety.continuous import continuous_pairs
 from trajeval_viz.safety.exact import exact_interaction
+from trajeval_viz.safety.steps import AgentStates as Track
 
 # a small ttc_th: with 1.5 s a zone reaches 1.5 s of its travel ahead and behind, so
 # a straight crossing cannot slip between samples of <= 1 s

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from trajeval_viz.safety.continuous import Track
 from trajeval_viz.safety.encroachment import pet
+from trajeval_viz.safety.steps import AgentStates as Track
 
 
 def track(x0, y0, heading, speed, t_end=10.0, dt=0.1, turn=0.0, length=4.0, width=2.0):

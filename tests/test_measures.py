@@ -16,8 +16,8 @@ from trajeval_viz.batch import COLUMNS, NUMERIC, pair_rows, top
 from trajeval_viz.cli import main
 from trajeval_viz.measures import MEASURES, SERIES, SUMMARY_KEYS
 from trajeval_viz.moments import named_moments
-from trajeval_viz.safety.continuous import Track
 from trajeval_viz.safety.encroachment import pet
+from trajeval_viz.safety.steps import AgentStates as Track
 
 
 @pytest.fixture(scope="module")

@@ -13,10 +13,11 @@ from .comfort import comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
 from .measures import SERIES, PairSteps, pair_values, series_values, summaries
 from .objective import Objective, objective
-from .safety.continuous import ContinuousResult, Track, continuous_pairs
+from .safety.continuous import ContinuousResult, continuous_pairs
 from .safety.headway import path_arc
 from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
+from .safety.steps import AgentStates
 from .safety.zone import Array, Ellipse, safety_zone
 from .scenario.errors import ScenarioError
 from .scenario.model import CANDIDATE, Agent, Scenario
@@ -531,9 +532,9 @@ def _dims(agent: Agent, p: Params) -> tuple[float, float]:
     )
 
 
-def _track(agent: Agent, p: Params) -> Track:
+def _track(agent: Agent, p: Params) -> AgentStates:
     length, width = _dims(agent, p)
-    return Track(
+    return AgentStates(
         agent.t, agent.x, agent.y, agent.heading, agent.speed, np.float64(length), np.float64(width)
     )
 
@@ -586,7 +587,7 @@ def _continuous(
     pair = np.concatenate([np.full(a[0].size, i) for i, a in enumerate(aligned)])
 
     el, ew = footprint(ego, ego.t[steps_all], p)
-    ego_track = Track(
+    ego_track = AgentStates(
         ego.t[steps_all],
         ego.x[steps_all],
         ego.y[steps_all],
@@ -596,7 +597,7 @@ def _continuous(
         ew,
     )
     sizes = [footprint(o, ego.t[a[0]], p) for o, a in zip(others, aligned, strict=True)]
-    opp_track = Track(
+    opp_track = AgentStates(
         ego.t[steps_all],
         *(np.concatenate([a[j] for a in aligned]) for j in range(1, 5)),
         np.concatenate([length for length, _ in sizes]),

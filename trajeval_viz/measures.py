@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # the table is read by the command line's start-up: numpy on first use
     import numpy as np
 
-    from .safety.continuous import Track
+    from .safety.steps import AgentStates
 
     Array = np.ndarray
 
@@ -37,7 +37,7 @@ class PairSteps:
 
 
 SeriesFn = Callable[[PairSteps, "dict[str, Array]"], "Array"]
-PairFn = Callable[["Track", "list[Track]"], list[tuple[float, float | None]]]
+PairFn = Callable[["AgentStates", "list[AgentStates]"], list[tuple[float, float | None]]]
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,7 @@ def _time_headway(s: PairSteps, done: dict[str, Array]) -> Array:
     return np.where(np.isinf(gap), np.inf, np.where(gap == 0, 0.0, out))
 
 
-def _pet(ego: Track, others: list[Track]) -> list[tuple[float, float | None]]:
+def _pet(ego: AgentStates, others: list[AgentStates]) -> list[tuple[float, float | None]]:
     from .safety.encroachment import pet_many
 
     return [(p.value, p.t) for p in pet_many(ego, others)]
@@ -193,7 +193,7 @@ def series_values(steps: PairSteps) -> dict[str, Array]:
     return out
 
 
-def pair_values(ego: Track, others: list[Track]) -> dict[str, list[tuple[float, Any]]]:
+def pair_values(ego: AgentStates, others: list[AgentStates]) -> dict[str, list[tuple[float, Any]]]:
     """Every whole-pair measure of the table: (value, time) per track of ``others``."""
     return {m.key: m.fn(ego, others) for m in MEASURES if m.reduce == "pair"}
 

@@ -4,10 +4,11 @@ The swarm minimises Q with Int sampled on the planning grid (every ``dt``). A
 fast opponent can cross the ego's zone between two grid steps that both show a
 gap, and the swarm then returns a plan that looks safe and is not. With
 ``continuous=True`` the plan is checked, after the swarm, with the
-continuous-time machinery of :mod:`trajeval_viz.safety.continuous` (exact
-geometry between the samples, the model of ``docs/metrics.md``, "Between the
-samples": each agent's position, speed and heading linear in time between two
-grid steps, the zone ``safety_zone`` of the interpolated state):
+continuous-time machinery of :mod:`trajeval_viz.safety.continuous` and
+:mod:`trajeval_viz.safety.steps` (exact geometry between the samples, the
+model of ``docs/metrics.md``, "Between the samples": each agent's position,
+speed and heading linear in time between two grid steps, the zone
+``safety_zone`` of the interpolated state):
 
 1. The swarm's best plan, exported as ``optimize()`` exports it (up to the first
    grid step at or past the goal), is evaluated with ``continuous=True``; that
@@ -20,20 +21,19 @@ grid steps, the zone ``safety_zone`` of the interpolated state):
    evaluated (its whole history, ranked by Q) is checked for a contact at any
    instant, in batches (:class:`ContactCheck`: a bounding-circle bound over
    each candidate-opponent step decides most; the rest get a lower bound on the
-   gap at the ends and, where the Lipschitz bound of ``continuous.py`` does not
-   prove the step free, a search cutting it into ``SPLIT`` parts per level
-   until every part is proved free or a point overlaps), until the
-   contact-free plan of lowest Q is found.
+   gap at the ends and, where the Lipschitz bound does not prove the step free,
+   the piece search :func:`~trajeval_viz.safety.steps.refine` cutting it into
+   ``SPLIT`` parts per level until every part is proved free or a point
+   overlaps), until the contact-free plan of lowest Q is found.
 3. The swarm runs again (same settings, the same seeds with that plan first),
    with every candidate that touches at any instant, samples included, given
    ``Q + CONTACT_PENALTY`` (1e6): a contact-free plan beats every touching one,
    so the re-run searches among contact-free plans (death-penalty constraint
-   handling; a penalty of ``beta(0)``, the least the continuous C_safe of a
-   touching plan can be, was tried first: the swarm kept touching plans, and
-   the history's contact-free plans cost up to 20x the swarm's Q on fast
-   crossings). A candidate is checked only if its Q is below its particle's
-   best so far (otherwise it cannot become a personal or the global best, so
-   whether it touches changes nothing). The re-run is not reported to
+   handling: the penalty is far above the Q of any plan the swarm would
+   otherwise keep, so no saving in Q can pay for a contact). A candidate is
+   checked only if its Q is below its particle's best so far (otherwise it
+   cannot become a personal or the global best, so whether it touches changes
+   nothing). The re-run is not reported to
    ``callback`` (its iterations would read as the first swarm's), so it cannot
    be cancelled; it is skipped when the first swarm was cancelled.
 4. Of the contact-free plans found (the history's and the re-run's), the one of
@@ -66,9 +66,7 @@ from typing import Any
 import numpy as np
 
 from ..evaluation import Evaluation, align, evaluate
-from ..safety.bounds import gap_lower_bound, refined_upper_bound
-from ..safety.continuous import MAX_PIECES, TIME_TOL, Track, _Steps
-from ..safety.exact import exact_interaction
+from ..safety.steps import AgentStates, AnyContact, Steps, refine
 from ..safety.zone import Array
 from .problem import PlanningProblem
 from .pso import PSOResult, PSOSettings, pso
@@ -212,8 +210,9 @@ class ContactCheck:
     the origin to the segment of relative centre positions exceeds both zones'
     largest semi-axes over the step (circumscribed circles); the others get a
     lower bound on the gap at both ends (separating axes, else the exact Int) and,
-    where the Lipschitz bound of :mod:`trajeval_viz.safety.continuous` does not
-    prove them free, the search of :func:`_touching`.
+    where the Lipschitz bound of :mod:`trajeval_viz.safety.steps` does not
+    prove them free, its piece search (:func:`~trajeval_viz.safety.steps.refine`,
+    ``SPLIT`` parts per level, stopped at each candidate's first contact).
     """
 
     def __init__(self, problem: PlanningProblem):
@@ -290,7 +289,7 @@ class ContactCheck:
             return np.stack((a, b), axis=1).ravel()
 
         t = pb.t
-        ego = Track(
+        ego = AgentStates(
             flat(t[lo], t[hi]),
             flat(tr.x[c, lo], tr.x[c, hi]),
             flat(tr.y[c, lo], tr.y[c, hi]),
@@ -299,7 +298,7 @@ class ContactCheck:
             np.full(2 * n, ego_len, dtype=float),
             np.full(2 * n, ego_wid, dtype=float),
         )
-        opp = Track(
+        opp = AgentStates(
             ego.t,
             flat(self.x[r], self.x[r2]),
             flat(self.y[r], self.y[r2]),
@@ -308,63 +307,14 @@ class ContactCheck:
             flat(self.size[r, 0], self.size[r2, 0]),
             flat(self.size[r, 1], self.size[r2, 1]),
         )
-        st = _Steps(ego, opp, np.arange(0, 2 * n, 2), self.ttc, self.d_safe)
+        st = Steps(ego, opp, np.arange(0, 2 * n, 2), self.ttc, self.d_safe)
         both = np.arange(n)
-        va, vb = _lower_int(st, both, np.zeros(n)), _lower_int(st, both, np.ones(n))
+        va, vb = st.gap_value(both, np.zeros(n)), st.gap_value(both, np.ones(n))
         touch = np.zeros(k_count, bool)
         touch[c[(va >= 0) | (vb >= 0)]] = True
-        _touching(st, c, va, vb, touch)
+        refine(st, both, va, vb, st.gap_value, SPLIT, AnyContact(c, touch))
         ok &= ~touch
         return ok
-
-
-def _lower_int(st: _Steps, idx: np.ndarray, f: Array) -> Array:
-    """Int at fraction f of steps idx where the zones overlap, else a value between
-    -D and 0: ``-F``, F > 0 a separating-axis gap (three cheap axes, then a few
-    Newton steps on the best, :mod:`~trajeval_viz.safety.bounds`), where one
-    separates them (a lower bound on D is all the Lipschitz bound needs), else the
-    exact Int."""
-    e1, e2 = st.zones(idx, f)
-    out = -gap_lower_bound(e1, e2)
-    near = np.flatnonzero(out >= 0)
-    if near.size:
-        out[near] = np.minimum(refined_upper_bound(e1[near], e2[near]), 0.0)
-        near = near[out[near] >= 0]
-    if near.size:
-        r = exact_interaction(e1[near], e2[near])
-        out[near] = np.where(r.overlap, r.area, -r.distance)
-    return out
-
-
-def _touching(st: _Steps, cand: np.ndarray, fa: Array, fb: Array, touch: np.ndarray) -> None:
-    """Set touch[k] for every candidate k with a step where the zones touch.
-
-    Steps of candidates already touching are dropped; a piece is free when the
-    Lipschitz bound on its gap is positive, else cut into ``SPLIT`` parts; an
-    inner point that overlaps is a contact; a piece ``TIME_TOL`` wide still
-    undecided counts as a contact (a graze within ``L * TIME_TOL / 2``;
-    conservative, as in ``continuous.py``).
-    Unlike the first-contact search there, no contact is timed."""
-    idx = np.arange(cand.size)
-    a, b = np.zeros(idx.size), np.ones(idx.size)
-    while idx.size:
-        w = b - a
-        open_ = ~touch[cand[idx]] & ((-fa - fb - st.lip[idx] * w) / 2 <= 0) & (st.h[idx] > 0)
-        idx, a, b, fa, fb, w = (z[open_] for z in (idx, a, b, fa, fb, w))
-        graze = (w * st.h[idx] <= TIME_TOL) | (idx.size > MAX_PIECES)
-        touch[cand[idx[graze]]] = True
-        idx, a, b, fa, fb = (z[~graze] for z in (idx, a, b, fa, fb))
-        if not idx.size:
-            break
-        # SPLIT equal parts, their inner points evaluated in one batch
-        j = np.arange(1, SPLIT)[:, None] / SPLIT
-        m = a + j * (b - a)  # (SPLIT - 1, n)
-        fm = _lower_int(st, np.tile(idx, SPLIT - 1), m.ravel()).reshape(m.shape)
-        touch[cand[np.tile(idx, SPLIT - 1)[fm.ravel() >= 0]]] = True
-        ends, values = np.vstack((a, m, b)), np.vstack((fa, fm, fb))
-        idx = np.tile(idx, SPLIT)
-        a, b = ends[:-1].ravel(), ends[1:].ravel()
-        fa, fb = values[:-1].ravel(), values[1:].ravel()
 
 
 def certify(

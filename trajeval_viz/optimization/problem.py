@@ -78,7 +78,7 @@ class Start:
 
 
 @dataclass(frozen=True)
-class Track:
+class PlanStates:
     """One candidate on the planning grid: t, s, v, a, x, y, heading (T,)."""
 
     t: Array
@@ -201,7 +201,7 @@ class PlanningProblem:
         length, width = footprint(other, times[steps], p)
         return steps, safety_zone(x, y, h, v, length, width, p.ttc_th, p.d_safe)
 
-    def track(self, free: Array) -> Track:
+    def track(self, free: Array) -> PlanStates:
         """The candidate's states on the whole grid; free (..., D)."""
         v, a, s = self._motion(free)
         return self._track(v, a, s, self.t.size)
@@ -212,13 +212,13 @@ class PlanningProblem:
         v = np.maximum(v, 0.0)
         return v, a, progress(self.t, v)
 
-    def _track(self, v: Array, a: Array, s: Array, n: int) -> Track:
+    def _track(self, v: Array, a: Array, s: Array, n: int) -> PlanStates:
         """The first n grid steps of a motion, with its pose along the path."""
         v, a, s = v[..., :n], a[..., :n], s[..., :n]
         x, y, heading = self.path.pose(self.s0 + np.minimum(s, self.goal))
-        return Track(self.t[:n], s, v, a, x, y, heading)
+        return PlanStates(self.t[:n], s, v, a, x, y, heading)
 
-    def _max_interaction(self, tr: Track, before_goal: np.ndarray) -> Array:
+    def _max_interaction(self, tr: PlanStates, before_goal: np.ndarray) -> Array:
         """The largest Int (P,) of each candidate over every opponent and grid step
         before its goal (-inf if none).
 
@@ -295,12 +295,18 @@ class PlanningProblem:
         return best
 
     def _centre_line_gap(
-        self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray, rows: np.ndarray
+        self,
+        tr: PlanStates,
+        rx: Array,
+        ry: float,
+        pi: np.ndarray,
+        cols: np.ndarray,
+        rows: np.ndarray,
     ) -> Array:
         """bounds.centre_line_gap of the pairs (candidate pi at step cols, opponent row rows)."""
         return centre_line_gap(self._ego_zones(tr, rx, ry, pi, cols), self._opp[rows])
 
-    def _ego_zones(self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):
+    def _ego_zones(self, tr: PlanStates, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):
         """The ego zones of candidates ``pi`` at grid steps ``cols``, flat (B,)."""
         return Ellipse._derived(
             (
@@ -313,7 +319,13 @@ class PlanningProblem:
         )
 
     def _pair_values(
-        self, tr: Track, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray, rows: np.ndarray
+        self,
+        tr: PlanStates,
+        rx: Array,
+        ry: float,
+        pi: np.ndarray,
+        cols: np.ndarray,
+        rows: np.ndarray,
     ) -> Array:
         """Int of the pairs (candidate pi at step cols, opponent row rows), flat."""
         p = self.params

@@ -1,25 +1,12 @@
 """Certified continuous-time contact and the supremum of the exact Int between samples.
 
-Model between two samples (of the ego, and of an opponent aligned on the ego's
-time grid): position, speed and heading vary linearly in time, the heading on
-the shorter arc; the zone at time t is :func:`~.zone.safety_zone` of the
-interpolated state, so ``rx = length/2 + ttc_th * v(t)`` changes with the speed.
-
-Certificate (Lipschitz). Every point of a zone ``c(t) + R(theta(t)) diag(rx(t),
-ry) w`` (``|w| <= 1``) moves at most at ``S = |c'| + |theta'| r_max + |rx'|``
-(``r_max`` the largest semi-axis over the step, reached at an end since rx is
-linear), so the distance D(t) between two zones, which depends on their
-relative position only, changes at most at ``L = |c2' - c1'| + sum over both of
-(|theta'| r_max + |rx'|)`` and, on a step [a, b] where both ends are separated,
-``D(t) >= (D(a) + D(b) - L (b - a)) / 2``. Where that bound is positive the
-step is certified contact-free; elsewhere it is halved (all such steps of all
-pairs in one batched exact call per level) until every piece is certified, or
-shows a sign change of Int (bisected to ``TIME_TOL``), or is ``TIME_TOL`` wide
-with the bound still not positive (a graze within ``L * TIME_TOL / 2`` of
-touching, reported as a contact: conservative; so are all pieces at once if
-more than ``MAX_PIECES`` are undecided). The overlap area changes at
-most at ``perimeter * L <= 2 pi min(r_max1, r_max2) L``, which bounds Int on
-steps that may overlap.
+Model between two samples, and the Lipschitz bounds on the distance D and the
+overlap area over a step: :mod:`.steps`. Contact: every step whose ends are
+both separated and whose bound is not positive, or whose end overlaps, goes
+through the piece search :func:`.steps.refine` (halving, the exact Int),
+which times each step's first contact (bisected to ``TIME_TOL``; a graze
+within ``L * TIME_TOL / 2`` of touching counts as a contact, conservative; so
+do all pieces at once if more than ``MAX_PIECES`` are undecided).
 
 Supremum: the same bounds prune steps that cannot beat the best Int found so
 far (branch and bound, ``SUP_LEVELS`` halvings, evaluating every surviving
@@ -37,27 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .exact import exact_interaction
-from .zone import Array, Ellipse, safety_zone
+from .steps import AgentStates, FirstContact, Steps, refine
+from .zone import Array, safety_zone
 
-TIME_TOL = 1e-7  # s, width at which contact bisection stops
-MAX_PIECES = 200_000  # undecided pieces at once; beyond, all count as contacts (conservative)
 SUP_LEVELS = 3
 SUP_TIME_TOL = 1e-5  # s, width at which golden section stops
 _GOLD = (np.sqrt(5.0) - 1.0) / 2.0
-
-
-@dataclass(frozen=True)
-class Track:
-    """Sampled states of one agent (flat, (n,)): time (s), x, y (m), heading (rad),
-    speed (m/s); footprint length, width (m, scalars or (n,))."""
-
-    t: Array
-    x: Array
-    y: Array
-    heading: Array
-    speed: Array
-    length: Array
-    width: Array
 
 
 @dataclass(frozen=True)
@@ -80,69 +52,7 @@ class ContinuousResult:
         }
 
 
-def _wrap(a: Array) -> Array:
-    """Angle differences on the shorter arc, in [-pi, pi)."""
-    return (a + np.pi) % (2 * np.pi) - np.pi
-
-
-class _Steps:
-    """Flat batch of step intervals with both agents' start states and increments."""
-
-    def __init__(self, ego: Track, opp: Track, lo: np.ndarray, ttc: float, d_safe: float):
-        hi = lo + 1
-        self.t0 = ego.t[lo]
-        self.h = ego.t[hi] - ego.t[lo]
-        self.ttc, self.d_safe = ttc, d_safe
-        self.s = []
-        for tr in (ego, opp):
-            length = np.broadcast_to(tr.length, tr.t.shape)
-            width = np.broadcast_to(tr.width, tr.t.shape)
-            start = (tr.x[lo], tr.y[lo], tr.heading[lo], tr.speed[lo])
-            delta = (
-                tr.x[hi] - tr.x[lo],
-                tr.y[hi] - tr.y[lo],
-                _wrap(tr.heading[hi] - tr.heading[lo]),
-                tr.speed[hi] - tr.speed[lo],
-            )
-            self.s.append((start, delta, length[lo], width[lo]))
-        rate, rmax = [], []
-        for tr, (_, (_dx, _dy, dth, dv), length, width) in zip((ego, opp), self.s, strict=True):
-            rx = length / 2 + ttc * np.maximum(tr.speed[lo], tr.speed[hi])
-            r = np.maximum(rx, width / 2 + d_safe)
-            rmax.append(r)
-            rate.append(np.abs(dth) * r + ttc * np.abs(dv))  # turning and growing, per fraction
-        # D depends on the relative position only: the centres count by their relative motion
-        (_, (ex, ey, _, _), _, _), (_, (ox, oy, _, _), _, _) = self.s
-        self.lip = np.hypot(ox - ex, oy - ey) + rate[0] + rate[1]  # m per unit fraction
-        self.lip_area = 2 * np.pi * np.minimum(rmax[0], rmax[1]) * self.lip  # m^2 per fraction
-
-    def zones(self, i: np.ndarray, f: Array) -> tuple[Ellipse, Ellipse]:
-        out = []
-        for (x, y, th, v), (dx, dy, dth, dv), length, width in self.s:
-            out.append(
-                safety_zone(
-                    x[i] + f * dx[i],
-                    y[i] + f * dy[i],
-                    th[i] + f * dth[i],
-                    np.maximum(v[i] + f * dv[i], 0.0),
-                    length[i],
-                    width[i],
-                    self.ttc,
-                    self.d_safe,
-                )
-            )
-        return out[0], out[1]
-
-    def value(self, i: np.ndarray, f: Array) -> Array:
-        """Exact Int at fraction f of steps i (flat)."""
-        if i.size == 0:
-            return np.zeros(0)
-        e1, e2 = self.zones(i, f)
-        r = exact_interaction(e1, e2)
-        return np.where(r.overlap, r.area, -r.distance)
-
-
-def exact_values(ego: Track, opp: Track, ttc: float, d_safe: float) -> Array:
+def exact_values(ego: AgentStates, opp: AgentStates, ttc: float, d_safe: float) -> Array:
     """Exact Int at the samples."""
     e1 = safety_zone(ego.x, ego.y, ego.heading, ego.speed, ego.length, ego.width, ttc, d_safe)
     e2 = safety_zone(opp.x, opp.y, opp.heading, opp.speed, opp.length, opp.width, ttc, d_safe)
@@ -162,8 +72,8 @@ def _upper(lip: Array, lip_area: Array, fa: Array, fb: Array, w: Array) -> Array
 
 
 def continuous_pairs(
-    ego: Track,
-    opp: Track,
+    ego: AgentStates,
+    opp: AgentStates,
     pair: np.ndarray,
     pairs: int,
     sampled: Array,
@@ -182,7 +92,7 @@ def continuous_pairs(
     """
     v = exact_values(ego, opp, ttc, d_safe) if exact is None else np.asarray(exact, float)
     lo = np.flatnonzero(link & (pair[1:] == pair[:-1]) & (np.diff(ego.t) > 0))
-    st = _Steps(ego, opp, lo, ttc, d_safe)
+    st = Steps(ego, opp, lo, ttc, d_safe)
     sp = pair[lo]
     va, vb = v[lo], v[lo + 1]
 
@@ -190,7 +100,7 @@ def continuous_pairs(
     contact_t = np.full(lo.size, np.inf)  # first contact in each step
     contact_t[va >= 0] = st.t0[va >= 0]
     search = np.flatnonzero((va < 0) & ((vb >= 0) | ((-va - vb - st.lip) / 2 <= 0)))
-    _first_roots(st, search, va[search], vb[search], contact_t)
+    refine(st, search, va[search], vb[search], st.value, 2, FirstContact(st, contact_t))
 
     first = np.full(pairs, np.inf)
     np.minimum.at(first, pair[v >= 0], ego.t[v >= 0])
@@ -229,41 +139,7 @@ def _argmax_into(best, best_t, group, values, times) -> None:
     best_t[group[hit[::-1]]] = times[hit[::-1]]  # the earliest on ties
 
 
-def _first_roots(st: _Steps, idx: np.ndarray, fa: Array, fb: Array, out: Array) -> None:
-    """out[idx] = the first time Int >= 0 in each step (inf if certified none)."""
-    a = np.zeros(idx.size)
-    b = np.ones(idx.size)
-    while idx.size:
-        w = b - a
-        # pieces after the earliest sign change of their step do not matter
-        definite = fb >= 0
-        earliest = np.full(st.h.size, np.inf)
-        np.minimum.at(earliest, idx[definite], a[definite])
-        keep = a <= earliest[idx]
-        keep &= definite | ((-fa - fb - st.lip[idx] * w) / 2 <= 0)
-        idx, a, b, fa, fb, w = (z[keep] for z in (idx, a, b, fa, fb, w))
-        done = (w * st.h[idx] <= TIME_TOL) | (idx.size > MAX_PIECES)
-        if done.any():
-            # a sign change (root in (a, b]) or a graze within L*TIME_TOL/2: contact
-            t = st.t0[idx[done]] + 0.5 * (a[done] + b[done]) * st.h[idx[done]]
-            np.minimum.at(out, idx[done], t)
-            idx, a, b, fa, fb = (z[~done] for z in (idx, a, b, fa, fb))
-            # a step with a found contact: later pieces of it are irrelevant
-            found = np.isfinite(out[idx])
-            keep = ~found | (st.t0[idx] + a * st.h[idx] < out[idx])
-            idx, a, b, fa, fb = (z[keep] for z in (idx, a, b, fa, fb))
-        if not idx.size:
-            break
-        m = 0.5 * (a + b)
-        fm = st.value(idx, m)
-        idx = np.concatenate((idx, idx))
-        a, b = np.concatenate((a, m)), np.concatenate((m, b))
-        fa, fb = np.concatenate((fa, fm)), np.concatenate((fm, fb))
-        left = fa >= 0  # a piece starting inside an overlap: the contact is earlier
-        idx, a, b, fa, fb = (z[~left] for z in (idx, a, b, fa, fb))
-
-
-def _supremum(st: _Steps, sp: np.ndarray, va: Array, vb: Array, best: Array, best_t: Array):
+def _supremum(st: Steps, sp: np.ndarray, va: Array, vb: Array, best: Array, best_t: Array):
     """Raise best/best_t per pair to the supremum of Int over its steps."""
     idx = np.arange(sp.size)
     a, b, fa, fb = np.zeros(idx.size), np.ones(idx.size), va.copy(), vb.copy()

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .continuous import Track
 from .headway import near_polyline
+from .steps import AgentStates
 from .surrogate import relative_contact
 
 MAX_GAP_STEPS = 2.5
@@ -70,7 +70,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def _steps(tr: Track) -> _Steps:
+def _steps(tr: AgentStates) -> _Steps:
     dt = np.diff(tr.t)
     ok = dt <= MAX_GAP_STEPS * np.median(dt) if dt.size else dt.astype(bool)
     vx, vy = np.diff(tr.x) / dt, np.diff(tr.y) / dt
@@ -79,17 +79,17 @@ def _steps(tr: Track) -> _Steps:
     return _Steps(tr.t[k], dt[k], tr.x[k], tr.y[k], vx[k], vy[k], mid[k])
 
 
-def _size(tr: Track) -> tuple[float, float]:
+def _size(tr: AgentStates) -> tuple[float, float]:
     """The footprint (m): the largest length and width of the track."""
     return float(np.asarray(tr.length).max()), float(np.asarray(tr.width).max())
 
 
-def _radius(tr: Track) -> float:
+def _radius(tr: AgentStates) -> float:
     length, width = _size(tr)
     return 0.5 * float(np.hypot(length, width))
 
 
-def _unwrapped(tr: Track) -> np.ndarray:
+def _unwrapped(tr: AgentStates) -> np.ndarray:
     """The heading (rad) unwrapped along the track: the shorter arc between samples."""
     return tr.heading[0] + np.concatenate([[0.0], np.cumsum(_wrap(np.diff(tr.heading)))])
 
@@ -119,7 +119,7 @@ class _Moves:
     pair: np.ndarray
 
 
-def _ego_side(tr: Track) -> tuple[_Boxes, _Moves]:
+def _ego_side(tr: AgentStates) -> tuple[_Boxes, _Moves]:
     """The ego's poses at its samples and its steps, once for every pair (pair -1)."""
     length, width = _size(tr)
     st = _steps(tr)
@@ -213,7 +213,7 @@ def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
     return i[near], j[near]
 
 
-def _others_side(others: list[Track], keep: np.ndarray) -> tuple[_Boxes, _Moves]:
+def _others_side(others: list[AgentStates], keep: np.ndarray) -> tuple[_Boxes, _Moves]:
     """The poses and steps of the opponents ``keep`` (indices), all in one flat batch."""
     tracks = [others[k] for k in keep]
     sizes = np.array([_size(o) for o in tracks]).reshape(-1, 2)
@@ -234,7 +234,7 @@ def _others_side(others: list[Track], keep: np.ndarray) -> tuple[_Boxes, _Moves]
     return poses, _Moves(st, half_l[k], half_w[k], pair[k])
 
 
-def _fine_poses(tr: Track, t: float, pair: int) -> _Boxes:
+def _fine_poses(tr: AgentStates, t: float, pair: int) -> _Boxes:
     """``2 REFINE + 1`` interpolated poses of a track within one usual step of ``t``."""
     step = float(np.median(np.diff(tr.t)))
     ts = np.clip(np.linspace(t - step, t + step, 2 * REFINE + 1), tr.t[0], tr.t[-1])
@@ -255,7 +255,7 @@ def _near_moves(moves: _Moves, pair: int, t: float) -> np.ndarray:
     return k[np.abs(moves.st.t[k] + 0.5 * moves.st.dt[k] - t) <= 2 * usual]
 
 
-def _overlapping(tr1: Track, tr2: Track) -> Pet:
+def _overlapping(tr1: AgentStates, tr2: AgentStates) -> Pet:
     """PET when the boxes overlap at one time: the least PET(P) over the corners and
     centres of both boxes at the samples where they overlap the other's box at
     that time, and the samples next to those (at every sample when the overlap
@@ -282,7 +282,7 @@ def _overlapping(tr1: Track, tr2: Track) -> Pet:
     return Pet(float(value[k]), float(later), 1 if one_first[k] else 2)
 
 
-def _overlap_samples(tr: Track, other: Track) -> np.ndarray:
+def _overlap_samples(tr: AgentStates, other: AgentStates) -> np.ndarray:
     """Indices of ``tr``'s samples where its box overlaps ``other``'s at that time
     (interpolated), with their neighbours; all samples when there are none."""
     inside = (tr.t >= other.t[0]) & (tr.t <= other.t[-1])
@@ -297,12 +297,14 @@ def _overlap_samples(tr: Track, other: Track) -> np.ndarray:
     return np.unique(np.clip(np.concatenate([hit - 1, hit, hit + 1]), 0, tr.t.size - 1))
 
 
-def _poses_at(tr: Track, t: np.ndarray) -> tuple[np.ndarray, ...]:
+def _poses_at(tr: AgentStates, t: np.ndarray) -> tuple[np.ndarray, ...]:
     """(t, x, y, heading) of the interpolated track at the times ``t`` (s)."""
     return t, np.interp(t, tr.t, tr.x), np.interp(t, tr.t, tr.y), np.interp(t, tr.t, _unwrapped(tr))
 
 
-def _occupancy(px: np.ndarray, py: np.ndarray, tr: Track, st: _Steps) -> tuple[np.ndarray, ...]:
+def _occupancy(
+    px: np.ndarray, py: np.ndarray, tr: AgentStates, st: _Steps
+) -> tuple[np.ndarray, ...]:
     """Arrival and departure times (s) of ``tr``'s box at each point (inf, -inf: never)."""
     length, width = _size(tr)
     s_in, s_out = relative_contact(
@@ -317,7 +319,7 @@ def _occupancy(px: np.ndarray, py: np.ndarray, tr: Track, st: _Steps) -> tuple[n
     return arrive, depart
 
 
-def pet_many(ego: Track, others: list[Track]) -> list[Pet]:
+def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
     """The PET of ``ego`` (agent 1) against each of ``others`` (agent 2), all pairs in
     one batch. Only the opponents' poses and steps that come within reach of the
     ego's path (its sample polyline: the ego's box is centred on it) take part
@@ -390,6 +392,6 @@ def _concat_boxes(parts: list[_Boxes]) -> _Boxes:
     )
 
 
-def pet(tr1: Track, tr2: Track) -> Pet:
+def pet(tr1: AgentStates, tr2: AgentStates) -> Pet:
     """The post-encroachment time of two tracks (see the module's docstring)."""
     return pet_many(tr1, [tr2])[0]
