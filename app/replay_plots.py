@@ -16,13 +16,22 @@ from .fmt import num, short_id
 from .replays import tick_at
 
 ARRIVAL, MAX_INT = EGO, (55, 65, 81)  # the plan's arrival in the plan's colour; max Int grey
+MAX_INT_DASH = (5, 3)  # px: max Int dashed, the arrival solid
 BAND = 0.93  # where the who-goes-first dots sit on the strip's hidden 0..1 scale
+OVERLAP_ROW = 0.81  # the row below it: a red dot where a tick's plan overlaps a prediction
 ERROR_SERIES = 4  # opponents in the prediction-error plot
 
 
 def _first(d) -> str | None:
     """Who passes the crossing first at a tick: 'ego', the opponent's id, None."""
     return d.first if d.relation is not None else None
+
+
+def _overlaps(d) -> bool:
+    """Whether a tick's plan overlaps a prediction as its decision says it: the
+    exact max Int where it and the Int method disagree, else the method's."""
+    value = d.exact_max_int if d.exact_max_int is not None else d.max_int
+    return value is not None and value > 0
 
 
 def _x(replay: tv.Replay) -> tuple[np.ndarray, uplot.Scale]:
@@ -83,7 +92,8 @@ def with_now(base: Base, t_now: float) -> tuple[np.ndarray, ...]:
 
 def strip_base(replay: tv.Replay | None, colors: dict[str, RGB]) -> Base:
     """The strip's series (see :func:`decision_strip`) at the ticks' times:
-    lines arrival, max Int; dots overlap, one per first-passer, no crossing, flips."""
+    lines arrival, max Int; dots overlap (a row), one per first-passer, no
+    crossing, flips (the top row)."""
     if replay is None or len(replay.ticks) < 2:
         nan = np.full(2, np.nan)
         return np.array([0.0, 1.0]), [nan, nan], [nan, nan, nan], -1e9, 1e9
@@ -96,18 +106,19 @@ def strip_base(replay: tv.Replay | None, colors: dict[str, RGB]) -> Base:
     none = np.where([w is None for w in who], BAND, np.nan)
     rings = np.full(x.size, np.nan)
     rings[replay.flips()] = BAND
-    overlap = np.where(max_int > 0, max_int, np.nan)
+    overlap = np.where([_overlaps(d) for d in ds], OVERLAP_ROW, np.nan)
     return x, [arrival, max_int], [overlap, *bands, none, rings], -1e9, 1e9
 
 
 def decision_strip(
     replay: tv.Replay | None, t_now: float, colors: dict[str, RGB], base: Base | None = None
 ) -> dict:
-    """The decision at every tick: the plan's arrival (scenario time, s, left),
-    the predicted max Int (arcsinh, right; red dots where the predicted zones
-    overlap), who passes first (a dot per tick along the top, in the ego's or
+    """The decision at every tick: the plan's arrival (scenario time, s, left,
+    solid), the max Int of the plan against the predictions (arcsinh, right,
+    dashed), who passes first (a dot per tick along the top, in the ego's or
     the opponent's colour, hollow grey without a predicted crossing), rings at
-    the flips; the current time as a cursor. None: an empty strip. ``base``:
+    the flips, and below that row a red dot at each tick whose plan overlaps a
+    prediction; the current time as a cursor. None: an empty strip. ``base``:
     :func:`strip_base`, if already made."""
     base = base or strip_base(replay, colors)
     x, (arrival, max_int) = base[0], base[1]
@@ -118,7 +129,7 @@ def decision_strip(
     known = arrival[np.isfinite(arrival)]
     lo_t, hi_t = (float(known.min()), float(known.max())) if known.size else (0.0, 1.0)
     span = max(hi_t - lo_t, 2.0)
-    seconds = (lo_t - 0.1 * span, hi_t + 0.35 * span)  # headroom: the band above the line
+    seconds = (lo_t - 0.1 * span, hi_t + 0.5 * span)  # headroom: the two rows above the line
     data = with_now(base, t_now)
     int_scale, int_ticks = plots.int_scale([max_int], count=3)
     s_ticks = round_ticks(*seconds)
@@ -127,9 +138,14 @@ def decision_strip(
         uplot.Series(label="tick t (s)"),
         uplot.Series(label="arrival", stroke=hex_color(ARRIVAL), width=2, points=plain),
         uplot.Series(
-            label="max Int", stroke=hex_color(MAX_INT), width=1.5, scale="int", points=plain
+            label="max Int",
+            stroke=hex_color(MAX_INT),
+            width=1.5,
+            dash=MAX_INT_DASH,
+            scale="int",
+            points=plain,
         ),
-        _points("overlap", plots.OVERLAP_MARK, 6, plots.OVERLAP_MARK, scale="int"),
+        _points("overlap", plots.OVERLAP_MARK, 7, plots.OVERLAP_MARK),
         *(_points(f, hex_color(c), 7, hex_color(c)) for f, c in firsts.items()),
         _points("no crossing", hex_color(CANDIDATE), 7, "#ffffff"),
         _points("flip", plots.FLIP, 14, "rgba(0,0,0,0)"),
@@ -178,11 +194,12 @@ def strip_legend(replay: tv.Replay | None, colors: dict[str, RGB]) -> str:
     )
     return " ".join(
         (
-            plots.swatch(ARRIVAL, "planned arrival"),
-            plots.swatch(MAX_INT, "predicted max Int (right)"),
-            f'<span class="tv-key" style="color:{plots.OVERLAP_MARK}">● overlap</span>',
+            plots.swatch(ARRIVAL, "when the tick's plan arrives (left)"),
+            plots.swatch(MAX_INT, "its max Int vs the predictions (right)", dash=True),
             f'<span class="tv-key">top row, who goes first: {dots}'
             '<span style="color:#6b7280">○ no crossing</span></span>',
+            f'<span class="tv-key">row below: <span style="color:{plots.OVERLAP_MARK}">●</span>'
+            " the plan's zone overlaps a prediction</span>",
             '<span class="tv-key">◯ flip</span>'
             if replay is None or replay.flips()
             else '<span class="tv-key"><b>no flip</b>: the loop never changed its mind</span>',

@@ -15,7 +15,7 @@ from dataclasses import replace
 import trajeval_viz as tv
 
 from .. import plots, replay_plots
-from ..fmt import interaction, seconds, short_id
+from ..fmt import changes_text, interaction, seconds, short_id
 from ..replays import ASSUMED, PREDICTIONS, assumptions, flips, tick_at, track_name
 from ..worker import LatestWins
 from . import Panel
@@ -44,7 +44,7 @@ def replay_note(s) -> tuple[str, str]:
     stale = s.stale_replay(s.shown)
     warning = (
         '<br><span class="tv-warn">⚠ replayed under other parameters ('
-        + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+        + html.escape(changes_text(stale))
         + "): re-scored, not replayed</span>"
         if stale
         else ""
@@ -183,8 +183,8 @@ class ClosedLoopPanel(Panel):
         self.now.content = (
             f'<div class="tv-explain"><b>Tick in force:</b> t = {tk.t:.1f} s ({tk.index + 1} of '
             f"{len(rp.ticks)}){arrival}<br>"
-            f'<span class="tv-decision"><b>Decided</b> (times from the tick): '
-            f"{html.escape(tk.decision.sentence())}</span></div>"
+            f'<span class="tv-decision"><b>Decided vs its predictions</b> (times from the '
+            f"tick): {html.escape(tk.decision.sentence())}</span></div>"
         )
 
     def fit_height(self, window_px: int) -> None:
@@ -228,7 +228,7 @@ class ClosedLoopPanel(Panel):
         if stale:
             facts += (
                 '<br><span class="tv-warn">⚠ Stale: the parameters changed since this replay ('
-                + html.escape(", ".join(f"{k} {a} → {b}" for k, (a, b) in stale.items()))
+                + html.escape(changes_text(stale))
                 + "): its executed track is re-scored, not replayed; press Replay.</span>"
             )
         elif (model, tick) != (rp.prediction, rp.tick):

@@ -238,9 +238,11 @@ class ReadoutPanel(Panel):
         if s.shown in s.replays:  # a closed loop: its run, assumptions, staleness
             run, warning = replay_note(s)
         other = s.decision.other if s.decision is not None else None
+        # a closed loop's ticks decide against predictions (its tab): say what this one is
+        judged = " (vs the logged opponents)" if s.shown in s.replays else ""
         full = f' title="{html.escape(other)}"' if other and short_id(other) != other else ""
         decided = (  # a shortened id in full on hover
-            f'<br><span class="tv-decision"{full}><b>Decision:</b> '
+            f'<br><span class="tv-decision"{full}><b>Decision{judged}:</b> '
             f"{html.escape(s.decision.sentence())}</span>"
             if s.decision is not None and ev.pairs
             else ""

@@ -1,0 +1,115 @@
+"""What a demanding reviewer reads on screen, driven from Python (no browser):
+the closed-loop strip's marks and keys, the words of its staleness, and what
+each decision on screen is judged against."""
+
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import trajeval_viz.data
+from trajeval_viz_app import DebuggerApp, Session, replay_plots
+from trajeval_viz_app.replays import track_name
+
+from trajeval_viz.decision import Decision
+
+DATA = trajeval_viz.data.DATA_DIR
+
+
+def fake_replay(max_ints, exacts):
+    """A replay of ticks 0.5 s apart whose decisions have these max Ints (paper
+    method, and the exact ones where they disagree); the first yields, the rest go."""
+    ticks = [
+        SimpleNamespace(
+            t=0.5 * i,
+            arrival=10.0 + i,
+            errors={},
+            decision=Decision(
+                wait_s=0.0,
+                stop_s=0.0,
+                arrival_s=10.0,
+                other="7",
+                first="7" if i == 0 else "ego",
+                t_ego=5.0,
+                t_other=4.0,
+                max_int=m,
+                exact_max_int=x,
+            ),
+        )
+        for i, (m, x) in enumerate(zip(max_ints, exacts, strict=True))
+    ]
+    return SimpleNamespace(
+        ticks=ticks, flips=lambda: [1], executed=SimpleNamespace(t=np.array([0.0, 5.0]))
+    )
+
+
+def test_the_strip_marks_every_overlapping_tick_in_a_row_of_its_own():
+    """A red mark at each tick whose plan overlaps a prediction (as its decision
+    says: exact where the methods disagree), in a row of its own below the
+    who-goes-first row, not on the max Int line where a large overlap sat under
+    that row's dots."""
+    rp = fake_replay([4.9, 3.2, -0.3, -0.2, 0.1], [None, None, None, 0.05, -0.01])
+    spec = replay_plots.decision_strip(rp, 0.0, {"7": (200, 100, 0)})
+    labels = [s["label"] for s in spec["series"]]
+    i = labels.index("overlap")
+    assert spec["series"][i]["scale"] == "band"
+    x = np.asarray(spec["data"][0], float)
+    marks = np.asarray(spec["data"][i], float)
+    marked = sorted({float(t) for t in x[np.isfinite(marks)]})
+    assert marked == [0.0, 0.5, 1.5]  # 0.1 paper but -0.01 exact: the sentence says apart
+    row = set(marks[np.isfinite(marks)])
+    top = {
+        float(v)
+        for j, lab in enumerate(labels)
+        if lab in ("ego", "7", "no crossing", "flip")
+        for v in np.asarray(spec["data"][j], float)
+        if np.isfinite(v)
+    }
+    assert len(row) == 1 and not row & top and max(row) < min(top)
+    arrival, max_int = (spec["series"][labels.index(n)] for n in ("arrival", "max Int"))
+    assert max_int.get("dash") and not arrival.get("dash")  # the two lines look different
+    low, high = spec["scales"]["y"]["range"]
+    assert (np.nanmax(np.asarray(spec["data"][1], float)) - low) / (high - low) < min(row)
+    legend = replay_plots.strip_legend(rp, {"7": (200, 100, 0)})
+    assert "dashed" in legend and "overlaps a prediction" in legend
+    assert "arrives (left)" in legend and "vs the predictions (right)" in legend
+
+
+@pytest.fixture(scope="module")
+def braking():
+    app = DebuggerApp(
+        Session.open(DATA / "intersection_braking.json"),
+        host="127.0.0.1",
+        port=0,
+        auto_reoptimize=False,
+    )
+    app.closed_loop.run_btn.value = True  # a click: runs its callback
+    end = time.monotonic() + 240
+    while time.monotonic() < end and not (
+        app.closed_loop.worker.wait(1.0) and app.closed_loop.state != "running"
+    ):
+        pass
+    assert app.s.shown == track_name("cv", 0.5)
+    yield app
+    app.close()
+
+
+def test_each_decision_on_screen_says_what_it_is_judged_against(braking):
+    """The Readout's decision of the executed track (vs the logged opponents) and
+    the tab's decision of the tick in force (vs its predictions) can differ: each
+    says which it is."""
+    state = braking.readout.state.content
+    assert "<b>Decision (vs the logged opponents):</b>" in state
+    assert "<b>Decided vs its predictions</b>" in braking.closed_loop.now.content
+
+
+def test_a_stale_replay_names_the_parameters_as_their_controls_do(braking):
+    app = braking
+    app.params.ttc.value = 2.0
+    try:
+        status, state = app.closed_loop.status.content, app.readout.state.content
+        assert "TTC threshold 1.5 → 2" in status and "TTC threshold 1.5 → 2" in state
+        assert "ttc_th" not in status and "ttc_th" not in state
+    finally:
+        app.params.ttc.value = 1.5
+    assert "Stale" not in app.closed_loop.status.content
