@@ -100,3 +100,34 @@ def test_pet_is_inf_when_the_footprints_never_share_a_position():
     assert lanes.value == math.inf and lanes.t is None
     short = track(0, 0, 0, 0, t_end=0.0)  # one sample: no motion to speak of
     assert pet(short, track(0, 0, 0, 1)).value == math.inf
+
+
+def test_the_candidate_search_drops_no_touching_pose_and_step():
+    """The pruned search for (pose, step) pairs that touch (bounds of runs, then of
+    each pair, then the pose's separating axes) gives the least gap of every pair
+    that all (pose, step) pairs give, on random tracks around one another."""
+    from trajeval_viz.safety.encroachment import (
+        _candidates,
+        _ego_side,
+        _others_side,
+        _pair_contacts,
+    )
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        ego = track(*rng.uniform(-20, 0, 2), rng.uniform(-np.pi, np.pi), rng.uniform(0, 12),
+                    t_end=4, turn=rng.uniform(-0.4, 0.4))  # fmt: skip
+        others = [
+            track(*rng.uniform(-15, 15, 2), rng.uniform(-np.pi, np.pi), rng.uniform(0, 12),
+                  t_end=rng.uniform(1, 4), turn=rng.uniform(-0.4, 0.4),
+                  length=rng.uniform(0.5, 12), width=rng.uniform(0.5, 3))
+            for _ in range(6)
+        ]  # fmt: skip
+        n = len(others)
+        ego_poses, ego_moves = _ego_side(ego)
+        opp_poses, opp_moves = _others_side(others, np.arange(n))
+        for poses, moves in ((ego_poses, opp_moves), (opp_poses, ego_moves)):
+            i, j = np.meshgrid(np.arange(poses.t.size), np.arange(moves.st.t.size))
+            every = _pair_contacts(poses, moves, i.ravel(), j.ravel(), n)[0]
+            pruned = _pair_contacts(poses, moves, *_candidates(poses, moves), n)[0]
+            np.testing.assert_array_equal(pruned, every)

@@ -207,6 +207,8 @@ def summaries(
     that never coexists (no steps)."""
     import numpy as np
 
+    from .safety.runs import first_extreme
+
     n = len(counts)
     sizes = np.asarray(counts, dtype=int)
     has = np.flatnonzero(sizes > 0)
@@ -219,11 +221,8 @@ def summaries(
             for k in has:
                 values[k], times[k] = whole[m.key][k]
         elif has.size:
-            v = series[m.series]
-            ext = (np.minimum if m.reduce == "min" else np.maximum).reduceat(v, starts)
-            pair = np.repeat(np.arange(has.size), sizes[has])
-            hit = np.flatnonzero(v == ext[pair])  # the first step reaching each extreme
-            first = hit[np.r_[True, pair[hit][1:] != pair[hit][:-1]]]
+            ufunc = np.minimum if m.reduce == "min" else np.maximum
+            ext, first = first_extreme(series[m.series], starts, ufunc)  # and its first step
             for k, e, i in zip(has.tolist(), ext.tolist(), first.tolist(), strict=True):
                 values[k], times[k] = e, (None if e == m.never else float(t[i]))
         for k in range(n):

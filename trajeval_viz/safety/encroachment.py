@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .headway import near_polyline
+from .runs import run_starts
 from .steps import AgentStates
 from .surrogate import relative_contact
 
@@ -156,37 +157,46 @@ def _pair_contacts(
     gap = np.abs(t2 - t1)
     pair = np.maximum(poses.pair[i], moves.pair[j])  # the ego's side is -1
     order = np.lexsort((gap, pair))
-    first = order[np.r_[True, pair[order][1:] != pair[order][:-1]]] if order.size else order
+    first = order[run_starts(pair[order])]
     best[pair[first]], t1_best[pair[first]], t2_best[pair[first]] = gap[first], t1[first], t2[first]
     return best, t1_best, t2_best
 
 
-def _chunk_boxes(x0, y0, x1, y1, r) -> tuple[np.ndarray, ...]:
-    """Axis-aligned bounds (m) of consecutive runs of ``CHUNK`` items, each item the
-    segment (x0, y0)-(x1, y1) grown by its radius r."""
-    starts = np.arange(0, x0.size, CHUNK)
+def _extents(heading: np.ndarray, half_l: np.ndarray, half_w: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The half extents (m) on x and on y of oriented boxes (their axis-aligned
+    bounds about the centre), and the cos and sin of their headings."""
+    c, s = np.cos(heading), np.sin(heading)
+    ac, as_ = np.abs(c), np.abs(s)
+    return ac * half_l + as_ * half_w, as_ * half_l + ac * half_w, c, s
+
+
+def _chunk_bounds(x, y, ex, ey) -> tuple[np.ndarray, ...]:
+    """Axis-aligned bounds (m) of consecutive runs of ``CHUNK`` items, each item
+    centred on (x, y) with half extents (ex, ey)."""
+    starts = np.arange(0, x.size, CHUNK)
     return (
-        np.minimum.reduceat(np.minimum(x0, x1) - r, starts),
-        np.minimum.reduceat(np.minimum(y0, y1) - r, starts),
-        np.maximum.reduceat(np.maximum(x0, x1) + r, starts),
-        np.maximum.reduceat(np.maximum(y0, y1) + r, starts),
+        np.minimum.reduceat(x - ex, starts),
+        np.minimum.reduceat(y - ey, starts),
+        np.maximum.reduceat(x + ex, starts),
+        np.maximum.reduceat(y + ey, starts),
     )
 
 
 def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
     """(pose, move) index pairs whose boxes may touch: runs of ``CHUNK`` poses and
-    moves whose grown bounds meet, then each pose and move whose bounding circles
-    meet (the moving box's over its step), then those whose boxes (the moving one
+    moves whose axis-aligned bounds meet (the moving box's over its step), then
+    each pose and move whose bounds meet, then those whose boxes (the moving one
     swept over its step) are not separated on the pose's two axes."""
     st = moves.st
     if poses.t.size == 0 or st.t.size == 0:
         return np.zeros(0, int), np.zeros(0, int)
     hx, hy = 0.5 * st.vx * st.dt, 0.5 * st.vy * st.dt  # half the step
-    mx, my = st.x + hx, st.y + hy
-    r_pose = np.hypot(poses.half_l, poses.half_w)
-    r_move = np.hypot(moves.half_l, moves.half_w) + np.hypot(hx, hy)
-    a = _chunk_boxes(poses.x, poses.y, poses.x, poses.y, r_pose)
-    b = _chunk_boxes(mx - hx, my - hy, mx + hx, my + hy, r_move - np.hypot(hx, hy))
+    mx, my = st.x + hx, st.y + hy  # the step's middle
+    pex, pey, c, s = _extents(poses.heading, poses.half_l, poses.half_w)
+    mex, mey, cm, sm = _extents(st.heading, moves.half_l, moves.half_w)
+    mex, mey = mex + np.abs(hx), mey + np.abs(hy)  # the box swept over its step
+    a = _chunk_bounds(poses.x, poses.y, pex, pey)
+    b = _chunk_bounds(mx, my, mex, mey)
     ca, cb = np.nonzero(
         (a[0][:, None] <= b[2][None, :])
         & (b[0][None, :] <= a[2][:, None])
@@ -200,12 +210,11 @@ def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
     ok = (i < poses.t.size) & (j < st.t.size)
     i, j = i[ok], j[ok]
     dx, dy = mx[j] - poses.x[i], my[j] - poses.y[i]
-    ok = dx * dx + dy * dy <= (r_pose[i] + r_move[j]) ** 2
+    ok = (np.abs(dx) <= pex[i] + mex[j]) & (np.abs(dy) <= pey[i] + mey[j])
     i, j, dx, dy = i[ok], j[ok], dx[ok], dy[ok]
     # separating axes of the pose: the moving box swept over its step (its support
     # plus half the step's) must reach the pose's box on both of the pose's axes
-    c, s = np.cos(poses.heading[i]), np.sin(poses.heading[i])
-    cm, sm = np.cos(st.heading[j]), np.sin(st.heading[j])
+    c, s, cm, sm = c[i], s[i], cm[j], sm[j]
     cr, sr = np.abs(c * cm + s * sm), np.abs(c * sm - s * cm)
     hl, hw, sx, sy = moves.half_l[j], moves.half_w[j], hx[j], hy[j]
     near = np.abs(dx * c + dy * s) <= poses.half_l[i] + hl * cr + hw * sr + np.abs(sx * c + sy * s)

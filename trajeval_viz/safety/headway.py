@@ -2,9 +2,10 @@
 
 The path is the polyline of the ego's samples, continued straight for
 ``EXTEND`` m past its last one. A vehicle is ahead on the path at an ego step
-when its centre projects onto the path (nearest point) at an arc length beyond
-the ego's and within ``(ego width + its width) / 2`` of the path; the headway is
-then the gap from the ego's front to its rear along the path,
+when its centre projects onto the path (nearest point; of equally near ones,
+where the path passes more than once, the one of least arc length) at an arc
+length beyond the ego's and within ``(ego width + its width) / 2`` of the
+path; the headway is then the gap from the ego's front to its rear along the path,
 ``s_other - s_ego - (ego length + its length) / 2`` (m, floored at 0), and the
 time headway that gap over the ego's speed (s). Elsewhere both are inf.
 """
@@ -12,6 +13,8 @@ time headway that gap over the ego's speed (s). Elsewhere both are inf.
 from __future__ import annotations
 
 import numpy as np
+
+from .runs import first_extreme, run_starts
 
 EXTEND = 100.0  # m of straight path past the ego's last sample
 _PRIME = 1_000_003  # cell keys: ix * _PRIME + iy
@@ -47,19 +50,16 @@ def headway(
         py = np.append(py, py[-1] + EXTEND * uy / n)
     arc = path_arc(px, py)
     reach = 0.5 * (ego_width + float(np.max(width, initial=0.0)))
-    near = np.flatnonzero(near_polyline(px, py, x, y, reach))  # cheap, then exact pairs
-    q, j = near_segments(px, py, np.asarray(x, float)[near], np.asarray(y, float)[near], reach)
+    qx, qy = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
+    q, j = near_segments(px, py, qx, qy, reach)  # cheap, then exact pairs
     if q.size == 0:
         return out
-    q = near[q]
     ax, ay, dx, dy = px[j], py[j], px[j + 1] - px[j], py[j + 1] - py[j]
     seg2 = np.maximum(dx * dx + dy * dy, 1e-300)
-    qx, qy = np.asarray(x, float)[q], np.asarray(y, float)[q]
-    u = np.clip(((qx - ax) * dx + (qy - ay) * dy) / seg2, 0.0, 1.0)
-    ex, ey = qx - (ax + u * dx), qy - (ay + u * dy)
+    u = np.clip(((qx[q] - ax) * dx + (qy[q] - ay) * dy) / seg2, 0.0, 1.0)
+    ex, ey = qx[q] - (ax + u * dx), qy[q] - (ay + u * dy)
     d2 = ex * ex + ey * ey
-    order = np.lexsort((d2, q))  # each point's nearest segment first
-    best = order[np.r_[True, q[order][1:] != q[order][:-1]]]
+    best = first_extreme(d2, run_starts(q), np.fmin)[1]  # each point's nearest segment
     k, j = q[best], j[best]
     s = arc[j] + u[best] * np.sqrt(seg2[best])
     lateral = np.sqrt(d2[best])
@@ -92,29 +92,46 @@ def _key(x: Array, y: Array, cell: float) -> np.ndarray:
 _AROUND = np.array([a * _PRIME + b for a in (-1, 0, 1) for b in (-1, 0, 1)], dtype=np.int64)
 
 
+def _segment_cells(px: Array, py: Array, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """The (cell key, segment) pairs of a polyline (:func:`_cells`), each once,
+    sorted by cell."""
+    keys, owner = _cells(px, py, cell)
+    n = px.size - 1
+    pair = np.unique(keys * n + owner)
+    return pair // n, pair % n
+
+
+def _in_reach(keys: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Whether each point's cell key is one of the 3 x 3 cells around a cell of
+    ``cells`` (sorted)."""
+    around = np.unique((np.unique(cells)[:, None] + _AROUND).ravel())
+    at = np.minimum(np.searchsorted(around, keys), around.size - 1)
+    return around[at] == keys
+
+
 def near_segments(
     px: Array, py: Array, x: Array, y: Array, reach: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """A superset of the (point, segment) index pairs (some twice) where the polyline's segment
-    lies within ``reach`` (m) of the point (x, y), by spatial hashing: cells 2 reach
-    wide, a point paired with the segments crossing the 3 x 3 cells around its own
-    (:func:`_cells`)."""
+    """A superset of the (point, segment) index pairs, each once, points ascending
+    and then segments, where the polyline's segment lies within ``reach`` (m) of
+    the point (x, y), by spatial hashing: cells 2 reach wide, each segment listed
+    in the 3 x 3 cells around every cell it crosses (:func:`_cells`), a point
+    paired with the segments listed in its own cell."""
     cell = max(2.0 * reach, 1e-3)
-    keys, owner = _cells(px, py, cell)
+    cells, owners = _segment_cells(px, py, cell)
     n = px.size - 1
-    pair = np.unique(keys * n + owner)  # (cell, segment), sorted by cell
-    cells, owners = pair // n, pair % n
-    around = (_key(x, y, cell)[:, None] + _AROUND).ravel()
-    lo = np.searchsorted(cells, around, "left")
-    count = np.searchsorted(cells, around, "right") - lo
-    point = np.repeat(np.arange(around.size) // 9, count)
+    grown = np.unique(((cells[:, None] + _AROUND) * n + owners[:, None]).ravel())
+    cells, owners = grown // n, grown % n
+    keys = _key(x, y, cell)
+    lo = np.searchsorted(cells, keys, "left")
+    count = np.searchsorted(cells, keys, "right") - lo
+    point = np.repeat(np.arange(keys.size), count)
     at = np.repeat(lo - (np.cumsum(count) - count), count) + np.arange(int(count.sum()))
-    return point, owners[at]  # a pair may repeat: harmless to a nearest-segment search
+    return point, owners[at]
 
 
 def near_polyline(px: Array, py: Array, x: Array, y: Array, reach: float) -> np.ndarray:
     """A superset of the points (x, y) within ``reach`` (m) of the polyline: those in
     the 3 x 3 cells around one it crosses (as :func:`near_segments`), per point."""
     cell = max(2.0 * reach, 1e-3)
-    keys = np.unique(_cells(px, py, cell)[0])
-    return np.isin(_key(x, y, cell), np.unique((keys[:, None] + _AROUND).ravel()))
+    return _in_reach(_key(x, y, cell), _segment_cells(px, py, cell)[0])
