@@ -294,6 +294,37 @@ def straight_road() -> dict:
     }
 
 
+def traffic(n: int = 128, seed: int = 0, steps: int = 91, half: float = 100.0) -> dict:
+    """Synthetic, for scale tests: ``n`` agents around a junction of two roads
+    (x and y axes, a lane each way at +-1.75 m) in a ``2 half`` m square, on
+    ``steps`` steps of 0.1 s (Waymo's 9.1 s): a third parked along the kerbs
+    (+-7 m), a sixth pedestrians walking the pavements (+-9.5 m), the rest cars
+    in the lanes at constant speeds of 3 to 15 m/s. Ids ``1`` .. ``n``, the ego
+    the first car."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(steps) * DT
+    agents = []
+    for k in range(n):
+        role = ("parked", "car", "car", "parked", "car", "walker")[k % 6]
+        road = int(rng.integers(2))  # along x (0) or along y (1)
+        sign = float(rng.choice((-1.0, 1.0)))  # direction, and with it the lane's side
+        offset = {"parked": 7.0, "car": 1.75, "walker": 9.5}[role] * -sign
+        speed = {"parked": 0.0, "car": rng.uniform(3, 15), "walker": rng.uniform(0.8, 1.6)}[role]
+        along = rng.uniform(-half, half - speed * t[-1]) * sign + sign * speed * t
+        x, y = (along, np.full(steps, offset)) if road == 0 else (np.full(steps, offset), along)
+        heading = np.full(steps, (0.0 if sign > 0 else np.pi) + road * np.pi / 2)
+        track = _track(str(k + 1), t, x, y, heading, np.full(steps, speed))
+        if role == "walker":
+            track |= {"type": "pedestrian", "length": 0.6, "width": 0.6}
+        agents.append(track)
+    return {
+        "name": f"traffic_{n}_{seed}",
+        "description": f"Synthetic. {n} agents around a junction (scale tests).",
+        "ego": "2",
+        "agents": agents,
+    }
+
+
 SCENARIOS = {
     "intersection_yield.json": intersection_yield,
     "intersection_braking.json": intersection_braking,
@@ -435,6 +466,9 @@ def commonroad_xml(scenario: dict, version: str = "2020a", planning_problem: boo
     return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, "unicode") + "\n"
 
 
+WAYMO_TYPES = {"car": 1, "vehicle": 1, "pedestrian": 2, "cyclist": 3}  # else 4, other
+
+
 def waymo_scenario(scenario: dict, scenario_id: str = "", invalid: dict | None = None) -> bytes:
     """``scenario`` as a serialized Waymo Open Motion ``Scenario``: tracks with
     ids from :func:`_numbered` on the ego's time steps (states off those steps or in
@@ -448,7 +482,7 @@ def waymo_scenario(scenario: dict, scenario_id: str = "", invalid: dict | None =
     msg = scenario_pb2.Scenario(scenario_id=scenario_id or scenario["name"])
     msg.timestamps_seconds.extend(steps.tolist())
     for index, (oid, a) in enumerate(_numbered(scenario)):
-        track = msg.tracks.add(id=oid, object_type=1 if a["type"] in ("car", "vehicle") else 4)
+        track = msg.tracks.add(id=oid, object_type=WAYMO_TYPES.get(a["type"], 4))
         at = {round(float(t) / DT): k for k, t in enumerate(a["t"])}
         for j, t in enumerate(steps):
             k = at.get(round(float(t) / DT))

@@ -21,6 +21,7 @@ import io
 import json
 import math
 import os
+import re
 import socket
 import sys
 import threading
@@ -34,7 +35,7 @@ from urllib.parse import urlsplit
 
 from .measures import SUMMARY_KEYS, measure, worst_first
 from .scenario.errors import ScenarioError
-from .scenario.names import SUFFIXES, detect
+from .scenario.names import SUFFIXES, detect, is_tfrecord
 from .scenario.readers import BY_FORMAT
 
 PAIR_COLUMNS = ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe", *SUMMARY_KEYS)
@@ -55,6 +56,7 @@ COLUMNS = (
     "error",
 )
 NUMERIC = COLUMNS[COLUMNS.index("max_int") : COLUMNS.index("q") + 1]
+NEAR = 5.0  # m, --near: all-pairs rows only for zones that come this close
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
 DASK_MISSING = (
     "batch needs Dask, from the optional 'batch' extra: pip install 'trajeval-viz[batch]'"
@@ -105,30 +107,87 @@ def _is_results(f: Path) -> bool:
     return False
 
 
+# one unit of work: (key, file, record), record = (index, offset, length, count) of
+# a tfrecord's record (None: the whole file); the key names it in the results
+Unit = tuple[str, str, "tuple[int, int, int, int] | None"]
+RECORD_KEY = re.compile(r"^(?P<file>.+)#(?P<index>\d+)(?: \((?P<id>.*)\))?$")
+
+
+def units(files: Iterable[Path]) -> tuple[list[Unit], list[dict[str, Any]]]:
+    """The units of work of ``files``: one per file, one per record of a tfrecord
+    (key ``FILE#INDEX``); and the error rows of tfrecords whose framing breaks (a
+    cut, a length CRC mismatch: one row naming that record, those before it kept)."""
+    from .limits import MAX_FILE_MIB
+
+    out: list[Unit] = []
+    broken: list[dict[str, Any]] = []
+    for f in files:
+        if not is_tfrecord(f):
+            out.append((str(f), str(f), None))
+            continue
+        from .scenario.waymo import record_spans
+
+        spans, err = record_spans(f, limit=MAX_FILE_MIB * 2**20)
+        out += [
+            (f"{f}#{i}", str(f), (i, offset, length, len(spans)))
+            for i, (offset, length) in enumerate(spans)
+        ]
+        if err is not None:
+            broken.append(_error_row(f"{f}#{len(spans)}", str(err), "", "{}"))
+    return out, broken
+
+
+def unit_key(scenario: str) -> str:
+    """The unit key of a ``scenario`` column: ``FILE#INDEX`` of ``FILE#INDEX (ID)``."""
+    m = RECORD_KEY.match(scenario or "")
+    if m and is_tfrecord(m["file"]):
+        return f"{m['file']}#{m['index']}"
+    return scenario
+
+
+def scenario_ref(scenario: str) -> tuple[str, str | None]:
+    """The file and record index (None: not a record) a ``scenario`` column names."""
+    m = RECORD_KEY.match(scenario or "")
+    if m and is_tfrecord(m["file"]):
+        return m["file"], m["index"]
+    return scenario, None
+
+
 def evaluate_file(
     path: str,
     ego: str = "AV",
     changes: dict[str, Any] | None = None,
     types: tuple[str, ...] | None = None,
+    record: tuple[int, int, int, int] | None = None,
+    pairs: str = "ego",
+    near: float = NEAR,
 ) -> list[dict[str, Any]]:
-    """All rows of one scenario file (runs on a worker; never raises for bad input).
+    """All rows of one scenario file, or of one ``record`` (index, offset, length,
+    count) of a tfrecord (runs on a worker; never raises for bad input).
 
     ego: ``"AV"`` the scenario's own ego (AV for Argoverse 2, the file's ``ego``
     for native JSON, the first track for INTERACTION), ``"focal"`` the Argoverse
     2 focal track, ``"all"`` every non-candidate agent in turn, or an agent id.
     types: only opponents of these agent types (default: every type).
+    pairs: ``"ego"`` (those egos against every other agent) or ``"all"`` (every
+    unordered pair whose zones come within ``near`` m, :func:`near_rows`; ego
+    is then not used).
     """
     from .evaluation import CANDIDATE, evaluate
-    from .scenario import load_scenario
 
     changes = changes or {}
-    params_text = changes_text(changes, types)
+    params_text = changes_text(changes, types, pairs, near)
     method = changes.get("method", "")
+    name = str(path) if record is None else f"{path}#{record[0]}"
     try:
-        sc = load_scenario(path, **({"ego": "focal"} if ego == "focal" else {}))
+        sc = _read(path, ego, record)
+        if record is not None:
+            name = f"{name} ({sc.name})"
         sc = sc.with_params(**changes) if changes else sc
         sc = sc.of_types(types) if types else sc
         method = sc.params.method
+        if pairs == "all":
+            return near_rows(sc, near, name, params_text)
         if ego == "all":
             egos = [a.id for a in sc.agents if a.type != CANDIDATE and a.t.size >= 3]
         elif ego in ("AV", "focal"):
@@ -139,20 +198,68 @@ def evaluate_file(
         rows = []
         for e in egos:
             ev = evaluate(sc, ego=e)
-            pairs = pair_rows(ev, str(path), params_text)
-            rows += pairs or [nothing_row(ev, str(path), params_text)]
-        return rows or [_error_row(path, "", method, params_text)]  # ego "all", no agent
+            pairs = pair_rows(ev, name, params_text)
+            rows += pairs or [nothing_row(ev, name, params_text)]
+        return rows or [_error_row(name, "", method, params_text)]  # ego "all", no agent
     except Exception as err:  # noqa: BLE001 - a bad file is a row, the batch goes on
         text = str(err) if isinstance(err, ScenarioError) else f"{type(err).__name__}: {err}"
-        return [_error_row(path, text, method, params_text)]
+        return [_error_row(name, text, method, params_text)]
 
 
-def changes_text(changes: dict[str, Any] | None, types: tuple[str, ...] | None = None) -> str:
+def near_rows(sc, near: float, name: str, params: str) -> list[dict[str, Any]]:
+    """The rows of every pair of ``sc`` whose zones come within ``near`` m (m) or
+    overlap (:mod:`.scan`), each as ``evaluate`` with the pair's first agent by
+    id as the ego gives it; one row with ``ego`` and ``other`` empty when no pair
+    is near. The first row carries ``_unit_steps``: the pair-steps of every pair
+    considered."""
+    from .scan import id_order, near_evaluations
+
+    found, evaluations = near_evaluations(sc, near)
+    near_set = set(found.near)
+    rows = []
+    for ego, ev in evaluations:
+        if isinstance(ev, ScenarioError):  # an ego evaluate does not take
+            error = _error_row(name, str(ev), sc.params.method, params)
+            rows += [{**error, "ego": a, "other": b} for a, b in found.near if a == ego]
+            continue
+        rows += [
+            r
+            for r in pair_rows(ev, name, params)
+            if (r["ego"], r["other"]) in near_set and r["max_int"] >= -near
+        ]
+    rows.sort(key=lambda r: (id_order(r["ego"]), id_order(r["other"])))
+    if not rows:
+        rows = [{**_error_row(name, "", sc.params.method, params), "ego": ""}]
+    rows[0]["_unit_steps"] = found.pair_steps
+    return rows
+
+
+def _read(path: str, ego: str, record: tuple[int, int, int, int] | None):
+    """The scenario of a file, or of one record of a tfrecord (its map left out)."""
+    if record is None:
+        from .scenario import load_scenario
+
+        return load_scenario(path, **({"ego": "focal"} if ego == "focal" else {}))
+    from .scenario.waymo import load_record
+
+    index, offset, length, count = record
+    chosen = None if ego in ("AV", "focal", "all") else ego
+    return load_record(path, index, (offset, length), count, ego=chosen, with_map=False)
+
+
+def changes_text(
+    changes: dict[str, Any] | None,
+    types: tuple[str, ...] | None = None,
+    pairs: str = "ego",
+    near: float = 0.0,
+) -> str:
     """The ``params`` column: a run's parameter changes (and its ``--types``, under
-    ``types``) as sorted JSON."""
+    ``types``; with ``--pairs all``, ``pairs`` and ``near``) as sorted JSON."""
     made = dict(changes or {})
     if types:
         made["types"] = sorted({t.lower() for t in types})
+    if pairs != "ego":
+        made |= {"pairs": pairs, "near": float(near)}
     return json.dumps(made, sort_keys=True)
 
 
@@ -169,8 +276,9 @@ def _as_set(text: str) -> str:
         for k, value in sorted(changes.items())
         for sub, v in (value.items() if isinstance(value, dict) else [(None, value)])
     ]
+    named = {"types": lambda v: ",".join(v), "pairs": str, "near": lambda v: f"{v:g}"}
     return " ".join(
-        f"--types {','.join(v)}" if k == "types" else f"--set {k}={'none' if v is None else v}"
+        f"--{k} {named[k](v)}" if k in named else f"--set {k}={'none' if v is None else v}"
         for k, v in flat
     )
 
@@ -231,13 +339,14 @@ def _error_row(path: str, error: str, method: str, params: str) -> dict[str, Any
 
 
 def scenario_status(rows: Iterable[dict[str, Any]]) -> tuple[set[str], set[str]]:
-    """The scenarios of ``rows`` that are done (a row without error) and those that
-    failed (only error rows)."""
+    """The units (:func:`unit_key` of the scenario column) of ``rows`` that are done
+    (a row without error) and those that failed (only error rows)."""
     done, seen = set(), set()
     for r in rows:
-        seen.add(r["scenario"])
+        k = unit_key(r["scenario"])
+        seen.add(k)
         if not r.get("error"):
-            done.add(r["scenario"])
+            done.add(k)
     return done, seen - done
 
 
@@ -246,16 +355,19 @@ def check_same_changes(
     made: dict[str, int],
     changes: dict[str, Any] | None,
     types: tuple[str, ...] | None = None,
+    pairs: str = "ego",
+    near: float = 0.0,
 ) -> None:
-    """Refuse to resume ``out`` when its rows were made with other parameter changes
-    or ``--types`` (``made``: the count of rows per ``params`` column) than this run's."""
-    mine = changes_text(changes, types)
+    """Refuse to resume ``out`` when its rows were made with other parameter changes,
+    ``--types`` or ``--pairs``/``--near`` (``made``: the count of rows per ``params``
+    column) than this run's."""
+    mine = changes_text(changes, types, pairs, near)
     other = {text: n for text, n in made.items() if text != mine}
     if other:
         rows = ", ".join(f"{n} rows with {_as_set(text)}" for text, n in sorted(other.items()))
         raise BatchError(
             f"{out} holds {rows}, this run has {_as_set(mine)}: resume with the same "
-            "--set/--method/--types, or write to another --out"
+            "--set/--method/--types/--pairs/--near, or write to another --out"
         )
 
 
@@ -293,7 +405,7 @@ class CsvSink:
         rewriting the file atomically."""
         if not scenarios:
             return
-        keep = [r for r in self._existing() if r["scenario"] not in scenarios]
+        keep = [r for r in self._existing() if unit_key(r["scenario"]) not in scenarios]
         buf = io.StringIO()
         buf.write(",".join(COLUMNS) + "\n")  # as written, so the file reads the same
         csv.DictWriter(buf, fieldnames=COLUMNS).writerows(keep)
@@ -368,13 +480,13 @@ class ParquetSink:
         if not scenarios:
             return
         import pyarrow as pa
-        import pyarrow.compute as pc
 
         for f in self._files():
             table = self.pq.read_table(f)
-            drop = pc.is_in(table.column("scenario"), value_set=pa.array(sorted(scenarios)))
+            names = table.column("scenario").to_pylist()
+            keep = pa.array([unit_key(v) not in scenarios for v in names], type=pa.bool_())
             tmp = f.with_name(f.name + ".tmp")
-            self.pq.write_table(table.filter(pc.invert(drop)), tmp)
+            self.pq.write_table(table.filter(keep), tmp)
             tmp.replace(f)
         self.failed -= scenarios
 
@@ -436,23 +548,29 @@ def run_batch(
     ego: str = "AV",
     changes: dict[str, Any] | None = None,
     types: tuple[str, ...] | None = None,
+    pairs: str = "ego",
+    near: float = NEAR,
     workers: int = 2,
     scheduler: str | None = None,
-    progress: Callable[[int, int, int], None] | None = None,
+    progress: Callable[[int, int, int, int], None] | None = None,
 ) -> dict[str, int]:
     """Evaluate every scenario under ``inputs`` on Dask and stream rows to ``out``.
 
-    A local cluster of ``workers`` processes unless ``scheduler`` names an
-    existing one. Scenarios already in ``out`` are skipped, except failed ones
-    (only error rows), which run again and replace their rows. Returns counts:
-    scenarios, skipped (done in ``out``), retried (failed in ``out``, run again),
-    rows, errors (error rows), failed (scenarios of this run with only error
-    rows), nothing (scenarios with nothing to evaluate), pair_steps (time steps
-    evaluated over all pairs). Raises :class:`BatchError` when Dask is missing
-    or ``scheduler`` does not answer; nothing is written then.
+    The unit of work is a file, or one record of a tfrecord (:func:`units`).
+    pairs: ``"ego"`` the ego against every other agent, ``"all"`` every pair of
+    agents whose zones come within ``near`` m (:mod:`.scan`). A local cluster
+    of ``workers`` processes unless ``scheduler`` names an existing one. Units
+    already in ``out`` are skipped, except failed ones (only error rows), which
+    run again and replace their rows. progress(done, total, rows, pair_steps)
+    after each unit. Returns counts: scenarios (units), skipped (done in
+    ``out``), retried (failed in ``out``, run again), rows, errors (error rows),
+    failed (units of this run with only error rows), nothing (units with nothing
+    to evaluate), pair_steps (time steps over all pairs considered). Raises
+    :class:`BatchError` when Dask is missing or ``scheduler`` does not answer;
+    nothing is written then.
     """
     try:
-        from dask.distributed import LocalCluster, as_completed
+        from dask.distributed import LocalCluster
     except ImportError:
         raise BatchError(DASK_MISSING) from None
     out, inputs = Path(out), list(inputs)
@@ -461,64 +579,34 @@ def run_batch(
         names = ", ".join(str(i) for i in inputs)
         raise ScenarioError(names, "", f"no scenario files ({', '.join(SUFFIXES)}) found")
     sink = open_sink(out)
-    check_same_changes(out, sink.made, changes, types)
-    todo = [f for f in files if str(f) not in sink.done]
-    retry = sink.failed & {str(f) for f in todo}
-    counts = {
-        "scenarios": len(files),
-        "skipped": len(files) - len(todo),
+    check_same_changes(out, sink.made, changes, types, pairs, near)
+    work, broken = units(files)
+    todo = [u for u in work if u[0] not in sink.done]
+    params_text = changes_text(changes, types, pairs, near)
+    for r in broken:
+        r["params"] = params_text
+    retry = sink.failed & ({u[0] for u in todo} | {r["scenario"] for r in broken})
+    counts = dict.fromkeys(("rows", "errors", "failed", "nothing", "pair_steps"), 0)
+    counts |= {
+        "scenarios": len(work) + len(broken),
+        "skipped": len(work) - len(todo),
         "retried": len(retry),
-        "rows": 0,
-        "errors": 0,
-        "failed": 0,
-        "nothing": 0,
-        "pair_steps": 0,
     }
-    if not todo:
+    if not todo and not broken:
         return counts
     client = connect(scheduler) if scheduler else None
     cluster = None
     sink.forget(retry)
     try:
+        for r in broken:  # a tfrecord whose framing breaks: known without a worker
+            _written(sink, [r], counts)
         if client is None:
             from dask.distributed import Client
 
             cluster = _local_cluster(LocalCluster, workers)
             client = Client(cluster)
-        window = max(4 * max(workers, 1), 8)  # bounded number of tasks in flight
-        pending = iter(todo)
-        running = as_completed(
-            [
-                client.submit(evaluate_file, str(f), ego, changes, types, pure=False)
-                for f in _take(pending, window)
-            ]
-        )
-        finished = 0
-        with _interrupt_flag() as interrupted:
-            while not running.is_empty():
-                if interrupted.is_set():
-                    raise KeyboardInterrupt  # here, outside any call into Dask
-                batch = running.next_batch(block=False)
-                if not batch:  # wait as as_completed does: woken by the next result
-                    with running.thread_condition:
-                        running.thread_condition.wait(timeout=0.1)
-                    continue
-                for fut in batch:
-                    rows = fut.result()
-                    fut.release()
-                    sink.write(rows)
-                    finished += 1
-                    counts["rows"] += len(rows)
-                    counts["errors"] += sum(1 for r in rows if r.get("error"))
-                    counts["failed"] += all(r.get("error") for r in rows)
-                    counts["nothing"] += all(is_nothing(r) for r in rows)
-                    counts["pair_steps"] += sum(r.get("_steps") or 0 for r in rows)
-                    if progress:
-                        progress(finished, len(todo), counts["rows"])
-                    for f in _take(pending, 1):
-                        running.add(
-                            client.submit(evaluate_file, str(f), ego, changes, types, pure=False)
-                        )
+        task = (ego, changes, types, pairs, near)
+        _stream(client, todo, task, max(4 * max(workers, 1), 8), sink, counts, progress)
     finally:
         if client is not None:
             client.close()
@@ -526,6 +614,50 @@ def run_batch(
         if cluster is not None:
             cluster.close()
     return counts
+
+
+def _stream(client, todo: list[Unit], task: tuple, window: int, sink, counts, progress) -> None:
+    """Run ``todo`` on ``client`` with at most ``window`` units in flight, writing each
+    unit's rows to ``sink`` as it finishes."""
+    from dask.distributed import as_completed
+
+    pending = iter(todo)
+
+    def submit(unit: Unit):
+        key, path, record = unit
+        return client.submit(evaluate_file, path, *task[:3], record, *task[3:], pure=False)
+
+    running = as_completed([submit(u) for u in _take(pending, window)])
+    finished = 0
+    with _interrupt_flag() as interrupted:
+        while not running.is_empty():
+            if interrupted.is_set():
+                raise KeyboardInterrupt  # here, outside any call into Dask
+            batch = running.next_batch(block=False)
+            if not batch:  # wait as as_completed does: woken by the next result
+                with running.thread_condition:
+                    running.thread_condition.wait(timeout=0.1)
+                continue
+            for fut in batch:
+                rows = fut.result()
+                fut.release()
+                _written(sink, rows, counts)
+                finished += 1
+                if progress:
+                    progress(finished, len(todo), counts["rows"], counts["pair_steps"])
+                for u in _take(pending, 1):
+                    running.add(submit(u))
+
+
+def _written(sink, rows: list[dict[str, Any]], counts: dict[str, int]) -> None:
+    """Write one unit's rows and count them."""
+    sink.write(rows)
+    counts["rows"] += len(rows)
+    counts["errors"] += sum(1 for r in rows if r.get("error"))
+    counts["failed"] += all(r.get("error") for r in rows)
+    counts["nothing"] += all(is_nothing(r) for r in rows)
+    # an all-pairs unit's first row carries the pair-steps of every pair considered
+    counts["pair_steps"] += rows[0].get("_unit_steps") or sum(r.get("_steps") or 0 for r in rows)
 
 
 @contextmanager
@@ -613,16 +745,28 @@ def _take(it, n: int) -> list:
     return out
 
 
-def text_progress(done: int, total: int, rows: int, stream=sys.stderr) -> None:
-    """A one-line progress bar on stderr."""
-    width = 30
-    filled = int(width * done / max(total, 1))
-    stream.write(
-        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} scenarios, {rows} rows"
-    )
-    if done == total:
-        stream.write("\n")
-    stream.flush()
+class TextProgress:
+    """A one-line progress bar on stderr: units done (files or records), rows, and
+    pair-steps per second since the first unit finished."""
+
+    def __init__(self, stream=None):
+        self.stream, self.first = stream, None
+
+    def __call__(self, done: int, total: int, rows: int, pair_steps: int = 0) -> None:
+        stream = self.stream or sys.stderr
+        now = time.perf_counter()
+        if self.first is None:
+            self.first = (now, pair_steps)
+        t0, s0 = self.first
+        rate = f", {(pair_steps - s0) / (now - t0):,.0f} pair-steps/s" if now > t0 else ""
+        width = 30
+        filled = int(width * done / max(total, 1))
+        stream.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} records, {rows} rows{rate}"
+        )
+        if done == total:
+            stream.write("\n")
+        stream.flush()
 
 
 # --- reading results ----------------------------------------------------------------
@@ -682,12 +826,16 @@ def time_of(by: str) -> str:
 
 def app_command(row: dict[str, Any], by: str = "max_int") -> str:
     """The command line that opens this interaction in the debugger at the time of
-    its ``by`` value (its worst Int by default)."""
+    its ``by`` value (its worst Int by default); a tfrecord's record by its index
+    (``--scenario``)."""
     import shlex
 
     t, other = row.get(time_of(by)), row.get("other")
+    file, index = scenario_ref(str(row["scenario"]))
     return (
-        f"trajeval-viz app {shlex.quote(str(row['scenario']))} --ego {shlex.quote(str(row['ego']))}"
+        f"trajeval-viz app {shlex.quote(file)}"
+        + (f" --scenario {index}" if index is not None else "")
+        + f" --ego {shlex.quote(str(row['ego']))}"
         + (f" --against {shlex.quote(str(other))}" if other else "")
         + (f" --time {t:.2f}" if t is not None else "")
     )

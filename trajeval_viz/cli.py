@@ -839,7 +839,7 @@ def check_listen(host: str, port: int) -> None:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from .batch import BatchError, run_batch, text_progress
+    from .batch import BatchError, TextProgress, run_batch
     from .scenario import Params
 
     changes = overrides(args)
@@ -858,7 +858,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
             types=args.types,
             workers=args.workers,
             scheduler=args.scheduler,
-            progress=text_progress,
+            progress=TextProgress(),
         )
     except BatchError as err:
         raise CliError(str(err)) from None

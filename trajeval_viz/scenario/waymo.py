@@ -70,48 +70,48 @@ class Records:
         self.fh.close()
 
     def index(self) -> list[tuple[int, int]]:
+        """The (offset, length) of every record whose framing is sound, in order.
+        Where the framing breaks (a cut, a length CRC mismatch, an oversized
+        record, or no record at all) the walk stops and :attr:`error` names that
+        record; the records before it stay readable."""
+        self.error: ScenarioError | None = None
         pos = 0
-        while pos < self.size:
-            i = len(self.spans)
-            self.fh.seek(pos)
-            head = self.fh.read(_HEADER.size)
-            if len(head) < _HEADER.size:
-                raise ScenarioError(
-                    self.file,
-                    "record",
-                    f"truncated: {len(head)} bytes where a header needs 12",
-                    i,
-                )
-            length, length_crc = _HEADER.unpack(head)
-            if masked_crc(head[:8], self.crc32c) != length_crc:
-                raise ScenarioError(
-                    self.file,
-                    "record",
-                    "CRC mismatch in the length (damaged file or not a tfrecord)",
-                    i,
-                )
-            body = pos + _HEADER.size
-            end = body + length + _FOOTER.size
-            if end > self.size:
-                present = max(self.size - body - _FOOTER.size, 0)
-                raise ScenarioError(
-                    self.file,
-                    "record",
-                    f"truncated: {length} bytes announced, {present} present",
-                    i,
-                )
-            if length > self.limit:
-                raise ScenarioError(
-                    self.file,
-                    "record",
-                    f"too large: {length / 2**20:.0f} MiB (records up to {self.limit >> 20} MiB)",
-                    i,
-                )
-            self.spans.append((body, length))
-            pos = end
-        if not self.spans:
-            raise ScenarioError(self.file, "", "empty tfrecord (no records)")
+        while pos < self.size and self.error is None:
+            pos = self._next(pos)
+        if not self.spans and self.error is None:
+            self.error = ScenarioError(self.file, "", "empty tfrecord (no records)")
         return self.spans
+
+    def _next(self, pos: int) -> int:
+        """Read the header at ``pos``; add its span and return the next record's offset
+        (or set :attr:`error`)."""
+        i = len(self.spans)
+        self.fh.seek(pos)
+        head = self.fh.read(_HEADER.size)
+        if len(head) < _HEADER.size:
+            return self._broken(i, f"truncated: {len(head)} bytes where a header needs 12")
+        length, length_crc = _HEADER.unpack(head)
+        if masked_crc(head[:8], self.crc32c) != length_crc:
+            return self._broken(
+                i,
+                "CRC mismatch in the length (damaged file or not a tfrecord); "
+                "the records after it cannot be located",
+            )
+        body = pos + _HEADER.size
+        end = body + length + _FOOTER.size
+        if end > self.size:
+            present = max(self.size - body - _FOOTER.size, 0)
+            return self._broken(i, f"truncated: {length} bytes announced, {present} present")
+        if length > self.limit:
+            return self._broken(
+                i, f"too large: {length / 2**20:.0f} MiB (records up to {self.limit >> 20} MiB)"
+            )
+        self.spans.append((body, length))
+        return end
+
+    def _broken(self, i: int, why: str) -> int:
+        self.error = ScenarioError(self.file, "record", why, i)
+        return self.size
 
     def payload(self, i: int) -> bytes:
         body, length = self.spans[i]
@@ -126,7 +126,25 @@ def read_records(path: str | Path, crc32c=None, limit: int = 2**40) -> list[byte
     """Every record of a TFRecord file, each CRC-checked; errors name the record index."""
     crc32c = crc32c or _need(str(path))[2]
     with Records(path, crc32c, limit) as records:
-        return [records.payload(i) for i in range(len(records.index()))]
+        count = len(records.index())
+        if records.error is not None:
+            raise records.error
+        return [records.payload(i) for i in range(count)]
+
+
+def record_spans(
+    path: str | Path, limit: int = 2**40
+) -> tuple[list[tuple[int, int]], Exception | None]:
+    """The (offset, length) of each record of a TFRecord file whose framing is
+    sound, and the error where the framing breaks (None if it never does): a
+    batch reads the records before a cut and reports the cut as one error."""
+    try:
+        with Records(path, _need(str(path))[2], limit) as records:
+            return records.index(), records.error
+    except ScenarioError as err:
+        return [], err
+    except OSError as err:
+        return [], ScenarioError(str(path), "", f"cannot read it ({err.strerror})")
 
 
 def _decode(file: str, record: bytes, index: int, pb, decode_error) -> Any:
@@ -157,7 +175,35 @@ def load_waymo(
     pb, decode_error, crc32c = _need(file)
     with Records(path, crc32c, limit) as records:
         count = len(records.index())
+        if records.error is not None:  # a damaged file is refused whole here
+            raise records.error
         index, msg = _choose(file, records, scenario, pb, decode_error)
+    return _scenario(file, msg, index, count, ego)
+
+
+def load_record(
+    path: str | Path,
+    index: int,
+    span: tuple[int, int],
+    count: int,
+    ego: str | None = None,
+    with_map: bool = True,
+) -> Scenario:
+    """Read record ``index`` (of ``count``) of a tfrecord at the ``span`` (offset,
+    length) :func:`record_spans` found, without walking the file again: how a
+    batch reads each record of a shard. with_map=False skips the map features
+    (a batch does not use them)."""
+    file = str(path)
+    pb, decode_error, crc32c = _need(file)
+    with Records(path, crc32c, 2**40) as records:
+        records.spans = [(0, 0)] * index + [tuple(span)]
+        msg = _decode(file, records.payload(index), index, pb, decode_error)
+    return _scenario(file, msg, index, count, ego, with_map)
+
+
+def _scenario(file: str, msg, index: int, count: int, ego: str | None, with_map: bool = True):
+    """The :class:`Scenario` of a decoded Waymo ``Scenario`` message, record ``index``
+    of ``count`` in ``file``."""
     t = np.asarray(msg.timestamps_seconds, dtype=np.float64)
     tracks = msg.tracks
     for k, track in enumerate(tracks):
@@ -223,7 +269,7 @@ def load_waymo(
         ego=ego_id,
         agents=hold_still(agents, t, ego_id),
         params=Params(smoothing="savgol"),
-        map=_map(msg.map_features),
+        map=_map(msg.map_features) if with_map else None,
         description=(
             f"Waymo Open Motion scenario {sid} (record {index} of {count}); "
             f"ego: {'the SDC' if ego is None else 'chosen'}"

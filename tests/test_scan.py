@@ -1,0 +1,137 @@
+"""The all-pairs near scan against a full evaluation of every pair: no near pair
+missed, none extra, each row equal to ``evaluate`` with that agent as ego."""
+
+import math
+
+import numpy as np
+import pytest
+from trajeval_viz.data.generate import traffic
+
+from trajeval_viz.batch import PAIR_COLUMNS, near_rows, pair_rows
+from trajeval_viz.evaluation import evaluate
+from trajeval_viz.scan import id_order, scan
+from trajeval_viz.scenario import ScenarioError
+from trajeval_viz.scenario.native import scenario_from_dict
+
+
+def random_scene(seed: int, n: int = 14) -> dict:
+    """Agents moving at constant velocity in a 40 m square, some late, some leaving
+    early, one with a gap in its samples, ids numeric and not ("z")."""
+    rng = np.random.default_rng(seed)
+    t = np.round(np.arange(30) * 0.1, 6)
+    agents = []
+    for k in range(n):
+        x0, y0 = rng.uniform(-20, 20, 2)
+        psi, v = rng.uniform(-np.pi, np.pi), rng.choice([0.0, rng.uniform(0.5, 9)])
+        keep = np.ones(t.size, bool)
+        if k % 5 == 1:
+            keep[: rng.integers(5, 20)] = False  # arrives late
+        if k % 5 == 2:
+            keep[rng.integers(10, 25) :] = False  # leaves early
+        if k == 3:
+            keep[12:15] = False  # a gap: cannot be a savgol ego
+        tt = t[keep]
+        agents.append(
+            {
+                "id": "z" if k == 7 else str(3 * k + 1),
+                "type": "car",
+                "length": float(rng.uniform(0.6, 5)),
+                "width": float(rng.uniform(0.6, 2)),
+                "t": tt.tolist(),
+                "x": (x0 + v * np.cos(psi) * tt).tolist(),
+                "y": (y0 + v * np.sin(psi) * tt).tolist(),
+                "heading": np.full(tt.size, psi).tolist(),
+                "speed": np.full(tt.size, v).tolist(),
+            }
+        )
+    return {"name": f"random{seed}", "ego": "1", "agents": agents}
+
+
+def every_pair(sc):
+    """Each unordered pair's (ego, other) -> max Int, by a full evaluation: the
+    first by id as ego, the other if evaluate refuses it; None if both refuse."""
+    ids = sorted(sc.ids, key=id_order)
+    out = {}
+    for i, a in enumerate(ids):
+        for b in ids[i + 1 :]:
+            for ego, other in ((a, b), (b, a)):
+                try:
+                    out[(ego, other)] = evaluate(sc, ego=ego, others=[other]).pairs[0].max_int
+                    break
+                except ScenarioError:
+                    continue
+            else:
+                out[(a, b)] = None
+    return out
+
+
+@pytest.mark.parametrize("method", ["paper", "exact"])
+@pytest.mark.parametrize("seed", range(4))
+def test_no_near_pair_is_missed_and_rows_equal_evaluate(seed, method):
+    sc = scenario_from_dict(random_scene(seed), "random.json").with_params(method=method)
+    truth = every_pair(sc)
+    gaps = sorted(-v for v in truth.values() if v is not None and v < 0)
+    # thresholds: the default, and exactly at (and just under) a pair's closest gap
+    at = gaps[len(gaps) // 3]
+    for near in (5.0, at, math.nextafter(at, 0), 0.5):
+        expect = {
+            k for k, v in truth.items() if v is None and k[0] < k[1] or v is not None and v >= -near
+        }
+        found = scan(sc, near)
+        got = set(found.near)
+        # a pair of two agents neither of which can be an ego is listed when near
+        assert {k for k in expect if truth[k] is not None} == {
+            k for k in got if truth.get(k) is not None
+        }, near
+        assert found.pair_steps == sum(
+            evaluate(sc, ego=a, others=[b]).pairs[0].t.size
+            for (a, b), v in truth.items()
+            if v is not None
+        )
+    rows = near_rows(sc, 5.0, "random.json", "{}")
+    ok = [r for r in rows if not r["error"]]
+    assert ok, "the scene has near pairs"
+    for r in ok:
+        full = pair_rows(evaluate(sc, ego=r["ego"]), "random.json")
+        (want,) = [w for w in full if w["other"] == r["other"]]
+        assert {k: r[k] for k in want} == want  # every column, bitwise
+        assert r["min_gap"] <= 5.0
+    for r in rows:
+        if r["error"]:
+            assert "savgol smoothing needs uniform time steps" in r["error"]
+            assert truth.get((r["ego"], r["other"]), 0) is None
+
+
+def test_rows_carry_the_pair_steps_of_every_pair_considered():
+    sc = scenario_from_dict(traffic(30, seed=3), "t.json")
+    rows = near_rows(sc, 5.0, "t.json", "{}")
+    n = len(sc.agents)
+    assert rows[0]["_unit_steps"] == n * (n - 1) // 2 * 91  # every agent on every step
+    assert [(r["ego"], r["other"]) for r in rows] == sorted(
+        ((r["ego"], r["other"]) for r in rows), key=lambda k: (id_order(k[0]), id_order(k[1]))
+    )
+    assert all(id_order(r["ego"]) < id_order(r["other"]) for r in rows)
+    assert all(r[k] is not None for r in rows for k in PAIR_COLUMNS[:5])
+
+
+def test_far_pairs_get_no_geometry():
+    """Two clusters 1 km apart: the tree lists no pair-step across them."""
+    d = traffic(20, seed=4)
+    for a in d["agents"][10:]:
+        a["x"] = [x + 1000.0 for x in a["x"]]
+    sc = scenario_from_dict(d, "t.json")
+    found = scan(sc, 5.0)
+    near_a = scan(scenario_from_dict({**d, "agents": d["agents"][:10]}, "a.json"), 5.0)
+    near_b = scan(scenario_from_dict({**d, "agents": d["agents"][10:], "ego": "11"}, "b"), 5.0)
+    assert found.listed == near_a.listed + near_b.listed
+    assert found.exact == near_a.exact + near_b.exact
+    assert found.exact < found.pair_steps / 10
+
+
+def test_a_scene_with_no_near_pair_is_one_row_without_error():
+    d = traffic(4, seed=5)
+    for k, a in enumerate(d["agents"]):
+        a["y"] = [y + 200.0 * k for y in a["y"]]
+    (row,) = near_rows(scenario_from_dict(d, "t.json"), 5.0, "t.json", "{}")
+    assert not row["error"] and not row["ego"] and not row["other"]
+    assert row["_unit_steps"] == 6 * 91
