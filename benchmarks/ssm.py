@@ -10,13 +10,20 @@
    published code is). Median of 5 runs each, alternated; target <= 0.3 s and
    >= 10x the baseline. The two are compared where neither overlaps now.
 2. ``evaluate`` on the Argoverse 2 reference scenario with every measure
-   against ``measures=False`` (median of 15 alternated rounds; target <= 1.3x).
-   Skipped, with a message, without the data.
+   against ``measures=False``: medians of 51 alternated rounds, of the wall time
+   and of the process's CPU time (which a busy machine's waits do not inflate),
+   with the load average; target <= 1.3x. Skipped, with a message, without the
+   data.
 
     python benchmarks/ssm.py
 """
 
 from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Callable
 
 import numpy as np
 from common import AV2, alternated_medians
@@ -110,20 +117,38 @@ def evaluate_av2() -> None:
         print(f"Argoverse 2: skipped (no data at {AV2})")
         return
     sc = load_scenario(AV2)
-    times = alternated_medians(
-        {
-            "without": lambda: evaluate(sc, measures=False),
-            "with": lambda: evaluate(sc),
-        },
-        repeats=15,
-    )
+    fns = {"without": lambda: evaluate(sc, measures=False), "with": lambda: evaluate(sc)}
+    load = os.getloadavg()[0]
+    wall, cpu = clock_medians(fns, repeats=51)
     ev = evaluate(sc)
-    ratio = times["with"] / times["without"]
     print(
         f"evaluate on Argoverse 2 ({len(ev.pairs)} pairs, {sum(p.t.size for p in ev.pairs)} "
-        f"pair steps): without the measures {times['without'] * 1e3:.1f} ms, with them "
-        f"{times['with'] * 1e3:.1f} ms = {ratio:.2f}x (target <= 1.3x)"
+        f"pair steps; load average {load:.1f} -> {os.getloadavg()[0]:.1f}), target <= 1.3x:"
     )
+    for name, times in (("wall", wall), ("CPU", cpu)):
+        print(
+            f"  {name} time: without the measures {times['without'] * 1e3:.1f} ms, with them "
+            f"{times['with'] * 1e3:.1f} ms = {times['with'] / times['without']:.2f}x"
+        )
+
+
+def clock_medians(
+    fns: dict[str, Callable[[], object]], repeats: int
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Median wall and CPU times (s) of each ``fn()`` over ``repeats`` rounds after
+    one warm-up each, every round running every function once."""
+    for fn in fns.values():
+        fn()
+    wall: dict[str, list[float]] = {name: [] for name in fns}
+    cpu: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            w, c = time.perf_counter(), time.process_time()
+            fn()
+            cpu[name].append(time.process_time() - c)
+            wall[name].append(time.perf_counter() - w)
+    median = statistics.median
+    return {k: median(v) for k, v in wall.items()}, {k: median(v) for k, v in cpu.items()}
 
 
 if __name__ == "__main__":

@@ -82,7 +82,11 @@ def _steps(tr: AgentStates) -> _Steps:
 
 def _size(tr: AgentStates) -> tuple[float, float]:
     """The footprint (m): the largest length and width of the track."""
-    return float(np.asarray(tr.length).max()), float(np.asarray(tr.width).max())
+    return _largest(tr.length), _largest(tr.width)
+
+
+def _largest(v: float | np.ndarray) -> float:
+    return float(v) if np.isscalar(v) else float(np.max(v))
 
 
 def _radius(tr: AgentStates) -> float:
@@ -354,7 +358,7 @@ def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
     gap = np.where(first, g2[0], g1[0])
     t1 = np.where(first, g2[2], g1[1])  # the ego's time
     t2 = np.where(first, g2[1], g1[2])  # the opponent's
-    refine = [int(k) for k in keep if 0 < gap[k] < np.inf]
+    refine = np.flatnonzero((gap > 0) & (gap < np.inf)).tolist()
     if refine:  # again with poses between the samples, around each pair's best times
         fine_ego = [_fine_poses(ego, t1[k], k) for k in refine]
         fine_opp = [_fine_poses(others[k], t2[k], k) for k in refine]
@@ -376,10 +380,10 @@ def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
             gap = np.where(better, r[0], gap)
             t1 = np.where(better, r[1] if ego_pose else r[2], t1)
             t2 = np.where(better, r[2] if ego_pose else r[1], t2)
-    for k in keep:
+    for k in np.flatnonzero(np.isfinite(gap)).tolist():
         if gap[k] == 0.0:  # the boxes overlap at one time
             out[k] = _overlapping(ego, others[k])
-        elif np.isfinite(gap[k]):
+        else:
             out[k] = Pet(float(gap[k]), float(max(t1[k], t2[k])), 1 if t1[k] < t2[k] else 2)
     return out
 
