@@ -161,6 +161,15 @@ class Session:
         """The scenario with the closed loop ``name``'s executed track as the ego's."""
         return replace(self.scenario, ego=self.ego).with_ego_track(self.replays[name].executed)
 
+    def arrives(self) -> bool | None:
+        """Whether the shown track reaches its goal: a plan's or a closed loop's
+        result; None for a recorded track, which simply ends."""
+        if self.shown == OPTIMIZED and self.optimization is not None:
+            return self.optimization.reached_goal
+        if self.shown in self.replays:
+            return self.replays[self.shown].reached_goal
+        return None
+
     def recompute(self) -> tv.Evaluation:
         """Evaluate the shown track with the current choices (its own time grid)."""
         with self.lock:
@@ -172,7 +181,7 @@ class Session:
             if set(self.colors) != set(self.scenario.ids) - {self.ego}:
                 self.colors = opponent_colors(self.scenario, self.ego)
             self.evaluation = ev
-            self.decision = decision(ev)
+            self.decision = decision(ev, arrives=self.arrives())
             self.moments = named_moments(ev)
             self.contact_warning = missed_contact_warning(ev)
             p = ev.params  # the warning depends on the ego track, smoothing and tau only

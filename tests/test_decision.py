@@ -66,9 +66,30 @@ def test_a_vehicle_that_never_moves_never_arrives():
     assert f"stands the whole {d.arrival_s:.2f} s and does not reach its goal" in s
 
 
-def test_a_moving_ego_still_arrives():
+def test_a_plan_that_reaches_its_goal_arrives_and_a_record_simply_ends():
+    """Issue 22: 'arrives' only for a track that reaches its goal (a plan, or a
+    log at its path's end); a recorded track that simply ends does not arrive."""
     d = _lane(5 * T, 5 * T + 20)
-    assert not d.stands and f"arrives after {d.arrival_s:.2f} s" in d.sentence()
+    assert not d.stands and d.arrives is None
+    assert "arrives" not in d.sentence()
+    assert f", its record ends at t = {T[-1]:.2f} s" in d.sentence()
+    ev = tv.evaluate(
+        tv.Scenario(
+            "lane",
+            "ego",
+            (_agent("ego", T, 5 * T, 0 * T, 0.0), _agent("o", T, 5 * T + 20, 0 * T, 0.0)),
+        )
+    )
+    assert f", arrives after {ev.t_global:.2f} s" in decision(ev, arrives=True).sentence()
+    short = decision(ev, arrives=False).sentence()
+    assert "arrives" not in short
+    assert f", does not reach its goal within {ev.t_global:.2f} s" in short
+
+
+@pytest.mark.shared_data(GAR, "CommonRoad reference files")
+def test_deu_gar_recorded_ego_does_not_arrive_where_its_record_ends():
+    d = decision(tv.evaluate(tv.load_scenario(GAR)))
+    assert "arrives" not in d.sentence() and "its record ends at t = 2.00 s" in d.sentence()
 
 
 def test_follow_and_lead_on_one_lane_with_headway_and_time_gap():

@@ -72,7 +72,11 @@ class Decision:
     stands: the ego is below ``STOP_SPEED`` at every step (it never moves, so
     it never arrives); method: the Int method of max_int; exact_max_int: the
     exact max Int of the pair where it and max_int disagree
-    (:attr:`~trajeval_viz.evaluation.PairResult.methods_disagree`), else None."""
+    (:attr:`~trajeval_viz.evaluation.PairResult.methods_disagree`), else None;
+    arrives: True for a track that reaches its goal (a plan that reached it, a
+    log that ends at its path's end), False for a plan that stops short of it,
+    None for a record that simply ends (it has no goal to reach); t_end: the
+    scenario time (s) of the track's last sample."""
 
     wait_s: float
     stop_s: float
@@ -86,6 +90,8 @@ class Decision:
     stands: bool = False
     method: str = "paper"
     exact_max_int: float | None = None
+    arrives: bool | None = None
+    t_end: float = 0.0
 
     @property
     def relation(self) -> str | None:
@@ -112,8 +118,10 @@ class Decision:
     def sentence(self, name: Callable[[str], str] = short_id) -> str:
         """'Yields to 7: below 1 m/s for 3.1 s (standing 1.2 s), arrives after 17.60 s.',
         'Follows 202 (time gap 0.65 s, headway 10.46 m at t = 2.00 s): ...' and, when
-        they do, '; the zones overlap by 0.19 m²'. A standing ego 'stands the whole
-        9.00 s and does not reach its goal'. ``name`` writes an agent id (default:
+        they do, '; the zones overlap by 0.19 m²'. A record that simply ends does not
+        arrive: '..., its record ends at t = 2.00 s'; a plan short of its goal 'does
+        not reach its goal within 9.00 s'. A standing ego 'stands the whole 9.00 s
+        and does not reach its goal'. ``name`` writes an agent id (default:
         :func:`~trajeval_viz.ids.short_id`)."""
         other = name(self.other) if self.other is not None else None
         f = self.following
@@ -144,7 +152,12 @@ class Decision:
             )
             if self.stop_s > 0:
                 motion += f" (standing {self.stop_s:.1f} s)"
-            motion += f", arrives after {self.arrival_s:.2f} s"
+            if self.arrives is None:
+                motion += f", its record ends at t = {self.t_end:.2f} s"
+            elif self.arrives:
+                motion += f", arrives after {self.arrival_s:.2f} s"
+            else:
+                motion += f", does not reach its goal within {self.arrival_s:.2f} s"
         return f"{lead}: {motion}{self._overlap()}."
 
     def _overlap(self) -> str:
@@ -163,15 +176,23 @@ class Decision:
         return f"; exactly the zones stay {-x:.3g} m apart ({sampled})" if self.overlaps else ""
 
 
-def decision(ev: Evaluation) -> Decision:
-    """The decision of the evaluated ego track (see :class:`Decision`)."""
+def decision(ev: Evaluation, arrives: bool | None = None) -> Decision:
+    """The decision of the evaluated ego track (see :class:`Decision`). ``arrives``:
+    whether the track reaches its goal, None (the default) for a record that
+    simply ends, which an evaluation alone cannot tell from an arrival."""
     t, v = ev.t, ev.speed
     dt = np.diff(t, append=t[-1])
     wait, stop = float(np.sum(dt[v < WAIT_SPEED])), float(np.sum(dt[v < STOP_SPEED]))
     stands = bool(np.all(v < STOP_SPEED))
     worst = ev.worst
     facts = dict(
-        wait_s=wait, stop_s=stop, arrival_s=ev.t_global, stands=stands, method=ev.params.method
+        wait_s=wait,
+        stop_s=stop,
+        arrival_s=ev.t_global,
+        stands=stands,
+        method=ev.params.method,
+        arrives=arrives,
+        t_end=float(t[-1]),
     )
     if worst is None:
         return Decision(other=None, first=None, t_ego=None, t_other=None, **facts)

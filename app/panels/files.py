@@ -93,7 +93,7 @@ class FilesPanel(Panel):
         client's, looking down) if given, else around the ego and worst opponent."""
         s = self.s
         ev = s.evaluation
-        title, subtitle = export.describe(ev, f"{s.shown} track", s.scenario.params)
+        title, subtitle = export.describe(ev, f"{s.shown} track", s.scenario.params, s.arrives())
         ghost, ghost_color = None, track_color(ORIGINAL)
         if s.optimization is not None:  # the other of original and optimized, lighter
             other = ORIGINAL if s.shown != ORIGINAL else OPTIMIZED

@@ -337,7 +337,7 @@ def _contact_words(ev: Evaluation) -> str:
 
 
 def _outcome(ev: Evaluation, reached: bool) -> dict[str, Any]:
-    d = decision(ev)
+    d = decision(ev, arrives=reached)
     worst = ev.worst
     return {
         "arrival": float(ev.t[-1]) if reached else None,
@@ -461,7 +461,7 @@ def replay(
                 t_k,
                 result.track,
                 predictions,
-                decision(result.after),
+                decision(result.after, arrives=result.reached_goal),
                 {i: prediction_error(pr, logged[i]) for i, pr in predictions.items()},
                 time.perf_counter() - clock,
                 result,

@@ -62,11 +62,12 @@ class Clip:
     box: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def describe(ev, shown: str, base_params=None) -> tuple[str, str]:
+def describe(ev, shown: str, base_params=None, arrives: bool | None = None) -> tuple[str, str]:
     """The title band of a clip of ``ev``: 'scenario · ego ID · SHOWN' (SHOWN: which
     track, e.g. 'original track'), and
     two lines: the parameters changed from ``base_params`` (default: the
-    scenario's), and the decision sentence."""
+    scenario's), and the decision sentence (``arrives``: whether the track reaches
+    its goal, None for a record that simply ends)."""
     from ..decision import decision
 
     changes = ev.params.changes_from(base_params or ev.scenario.params)
@@ -79,7 +80,7 @@ def describe(ev, shown: str, base_params=None) -> tuple[str, str]:
     p = ev.params
     used = f"method {p.method}, TTC {p.ttc_th:g} s, d_safe {p.d_safe:g} m"
     title = f"{ev.scenario.name} · ego {ev.ego} · {shown}"
-    return title, f"{changed} ({used})\n{decision(ev).sentence()}"
+    return title, f"{changed} ({used})\n{decision(ev, arrives).sentence()}"
 
 
 def _value(v: Any) -> str:
@@ -277,7 +278,8 @@ def track_clip(
     if track == "optimized":
         if optimize is None:
             from ..optimization import optimize
-        shown, name = optimize(sc).scenario, "optimized track"
+        result = optimize(sc)
+        shown, name, arrives = result.scenario, "optimized track", result.reached_goal
     else:
         if closed_loop is None:
             from ..closed_loop import replay as closed_loop
@@ -285,8 +287,8 @@ def track_clip(
             run = closed_loop(sc)
         except ValueError as err:
             raise ExportError(f"--track closed-loop: {err}") from None
-        shown = sc.with_ego_track(run.executed)
+        shown, arrives = sc.with_ego_track(run.executed), run.reached_goal
         name = f"closed-loop track ({run.prediction} prediction, a plan every {run.tick:g} s)"
     ev = evaluate(shown, others=others)
-    title, subtitle = describe(ev, name, base_params)
+    title, subtitle = describe(ev, name, base_params, arrives)
     return Clip(ev, title, subtitle, OPTIMIZED, ghost=sc.agent(sc.ego), ghost_color=EGO)

@@ -139,5 +139,5 @@ def sweep(
         name,
         np.asarray(values, float),
         tuple(results),
-        tuple(decision(r.after) for r in results),
+        tuple(decision(r.after, arrives=r.reached_goal) for r in results),
     )
