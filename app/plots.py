@@ -681,8 +681,49 @@ def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) 
     }
 
 
+_RELATION_WORDS = {"yields": "yields to", None: "no crossing path with"}
+
+
+def _runs(values: np.ndarray, mask: np.ndarray) -> list[str]:
+    """'[a, b]' (or 'a' alone) for each run of consecutive values where ``mask``."""
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+    return [
+        f"{values[i]:.3g}" if i == j - 1 else f"[{values[i]:.3g}, {values[j - 1]:.3g}]"
+        for i, j in zip(edges[::2], edges[1::2], strict=True)
+    ]
+
+
+def sweep_verdict(sw, labels: dict[str, str] | None = None) -> str:
+    """What the strip shows, in one sentence that agrees with its marks: where the
+    decision flips (or that it is the same throughout, and which), then where
+    the zones overlap (the red dots: max Int > 0) or that they stay apart."""
+    name = (labels or PARAM_LABELS).get(sw.name, sw.name)
+    v = np.asarray(sw.values, float)
+    if sw.flips:
+        decided = sw.flip_text()
+        decided = decided[0].upper() + decided[1:]
+    else:
+        d = sw.decisions[0]
+        words = (
+            f"{_RELATION_WORDS.get(d.relation, d.relation)} {short_id(d.other)}"
+            if d.other is not None
+            else "no opponent"
+        )
+        decided = f"The decision is the same over {name} in [{v[0]:.3g}, {v[-1]:.3g}]: {words}"
+    overlap = np.asarray(sw.max_int, float) > 0
+    if overlap.all():
+        zones = "the zones overlap at every value (red dots)"
+    elif overlap.any():
+        zones = f"the zones overlap over {name} {', '.join(_runs(v, overlap))} (red dots)"
+    elif np.isfinite(sw.max_int).any():
+        zones = "the zones stay apart at every value"
+    else:
+        return decided
+    return f"{decided}; {zones}"
+
+
 def sweep_legend(sw) -> str:
-    """The strip's legend, and where the decision flips (or that it does not)."""
+    """The strip's legend, and what it shows (:func:`sweep_verdict`)."""
     keys = " ".join(
         (
             swatch(SWEEP_ARRIVAL, "T_global (s)"),
@@ -694,4 +735,4 @@ def sweep_legend(sw) -> str:
     )
     if sw is None:
         return keys
-    return f"{keys}<br><b>{html.escape(sw.flip_text().capitalize())}</b>"
+    return f"{keys}<br><b>{html.escape(sweep_verdict(sw))}</b>"

@@ -113,3 +113,25 @@ def test_a_stale_replay_names_the_parameters_as_their_controls_do(braking):
     finally:
         app.params.ttc.value = 1.5
     assert "Stale" not in app.closed_loop.status.content
+
+
+def test_the_sweep_verdict_agrees_with_its_red_marks():
+    """The same decision at every value, but the zones overlap from w1 10 on: the
+    verdict says both (it said only 'does not change' above red marks)."""
+    from test_app_plots import _fake_sweep
+    from trajeval_viz_app import plots
+
+    values = np.geomspace(0.1, 100, 4)
+    sw = _fake_sweep(values, ["o"] * 4, [18.0, 17.5, 17.0, 16.0], [1.0] * 4, [-0.5, -0.3, 0.2, 0.4])
+    marks = plots.sweep_plot(sw, 1.0)["data"][5]
+    assert np.isfinite(marks).sum() == 2  # red at 10 and 100
+    legend = plots.sweep_legend(sw)
+    assert "The decision is the same over w1 (time) in [0.1, 100]: yields to o" in legend
+    assert "the zones overlap over w1 (time) [10, 100] (red dots)" in legend
+    assert "does not change" not in legend
+    apart = _fake_sweep(values, ["o"] * 4, [18.0] * 4, [1.0] * 4, [-0.5] * 4)
+    assert "the zones stay apart at every value" in plots.sweep_legend(apart)
+    split = _fake_sweep(values, ["o", "ego", "ego", "o"], [18.0] * 4, [1.0] * 4, [0.1, -1, -1, 2])
+    verdict = plots.sweep_verdict(split)
+    assert verdict.startswith("Flips between w1 0.1 and 1")
+    assert verdict.endswith("the zones overlap over w1 (time) 0.1, 100 (red dots)")
