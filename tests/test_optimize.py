@@ -398,7 +398,7 @@ def test_the_waymo_sample_sdc_stands_and_is_refused(capsys):
 
 
 def test_a_plan_worse_than_the_original_is_not_called_an_optimization(scenario, result, capsys):
-    from trajeval_viz.cli import _warn_goal
+    from trajeval_viz.cli.common import warn_goal as _warn_goal
 
     assert result.improved and result.describe().startswith("The optimized ego")
     assert result.worse_warning() is None
