@@ -26,3 +26,20 @@ def test_the_command_line_does_not_import_numpy_or_scipy_for_help():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", out.stderr
+
+
+def test_every_package_of_the_tree_is_installed():
+    """pyproject lists its packages by hand: a folder with an ``__init__.py`` left
+    out would be missing from a wheel (an editable install hides it)."""
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    tool = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    homes = {"trajeval_viz": "trajeval_viz"} | {d: n for n, d in tool["package-dir"].items()}
+    found = {
+        ".".join((name, *init.parent.relative_to(root / folder).parts))
+        for folder, name in homes.items()
+        for init in (root / folder).rglob("__init__.py")
+    }
+    assert sorted(found) == sorted(tool["packages"])
