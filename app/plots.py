@@ -16,6 +16,7 @@ from viser import uplot
 import trajeval_viz as tv
 from trajeval_viz.drawing import ASINH, int_ticks, log10_floored
 from trajeval_viz.moments import Moment
+from trajeval_viz.objective import TERMS
 from trajeval_viz.optimization import Breakdown
 from trajeval_viz.palette import (
     BEST_Q,
@@ -428,14 +429,6 @@ def beta_plot(ev: tv.Evaluation) -> dict:
     )
 
 
-TERMS = (
-    ("time", "w1·T_global", "time_term"),
-    ("safety", "w2·C_safe", "safety_term"),
-    ("comfort_long", "ψ(C_longi)", "longi_penalty"),
-    ("comfort_lat", "ψ(C_lat)", "lat_penalty"),
-)
-
-
 def convergence_plot(
     best: list[float], terms: Breakdown | None = None, selected: int | None = None
 ) -> dict:
@@ -448,9 +441,9 @@ def convergence_plot(
     series = [uplot.Series(label="iteration"), _line("log10 best Q", BEST_Q, 3)]
     if terms is not None:
         o = terms.terms
-        for key, label, field in TERMS:
-            ys.append(log10_floored(getattr(o, field)))
-            series.append(_line(label, TERM_COLORS[key], 1.5))
+        for t in TERMS:
+            ys.append(log10_floored(t.of(o)))
+            series.append(_line(t.symbol, TERM_COLORS[t.key], 1.5))
     if it.size < 2:  # uPlot needs two x values
         it = np.array([0.0, 1.0])
         ys = [np.r_[y, y][:2] if y.size else np.full(2, np.nan) for y in ys]
@@ -462,7 +455,7 @@ def convergence_plot(
 def convergence_legend(terms: Breakdown | None) -> str:
     parts = [swatch(BEST_Q, "best Q")]
     if terms is not None:
-        parts += [swatch(TERM_COLORS[key], label) for key, label, _ in TERMS]
+        parts += [swatch(TERM_COLORS[t.key], t.symbol) for t in TERMS]
     return " ".join(parts) + ' <span class="tv-muted">(log10, floor −3)</span>'
 
 

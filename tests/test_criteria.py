@@ -132,3 +132,25 @@ def test_objective_components():
     assert obj.lat_penalty == pytest.approx(np.expm1(1.0))
     assert obj.q == pytest.approx(24.0 + 1.2 + np.expm1(1.0))
     assert set(obj.components()) == {"time", "safety", "comfort_long", "comfort_lat"}
+
+
+def test_the_table_of_q_terms_names_each_once_for_every_view():
+    from trajeval_viz.objective import TERMS
+    from trajeval_viz.palette import TERM_COLORS
+
+    obj = tv.objective(12.0, 0.4, -0.1, 0.2, w1=2.0, w2=3.0)
+    assert [t.key for t in TERMS] == list(obj.components()) == list(TERM_COLORS)
+    assert sum(float(t.of(obj)) for t in TERMS) == pytest.approx(float(obj.q))
+    assert [t.title for t in TERMS] == [
+        "Travel time (w1·T_global)",
+        "Safety (w2·C_safe)",
+        "Longitudinal comfort ψ(C_longi)",
+        "Lateral comfort ψ(C_lat)",
+    ]
+    assert obj.term_texts(lambda v: f"{v:.4g}", plain=True) == [
+        "w1*T 24",
+        "w2*C_safe 1.2",
+        "psi(C_longi) 0",
+        "psi(C_lat) 1.718",
+    ]
+    assert obj.term_texts(lambda v: f"{v:.4g}")[::3] == ["w1·T 24", "ψ(C_lat) 1.718"]

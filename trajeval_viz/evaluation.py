@@ -12,7 +12,7 @@ import numpy as np
 from .comfort import comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
 from .measures import SERIES, PairSteps, pair_values, series_values, summaries
-from .objective import Objective, objective
+from .objective import TERM_BY_KEY, Objective, objective
 from .safety.continuous import ContinuousResult, continuous_pairs
 from .safety.headway import path_arc
 from .safety.interaction import Interaction, interaction
@@ -229,7 +229,7 @@ class Evaluation:
         any comfort threshold the jerks exceed (by how much, when). Values with 4
         significant digits, times to 0.01 s, as the debugger shows them."""
         top = self.dominant_term
-        lines = [f"{_TERM_NAMES[top]} dominates Q ({self.term_shares[top]:.0%})."]
+        lines = [f"{TERM_BY_KEY[top].title} dominates Q ({self.term_shares[top]:.0%})."]
         worst = self.worst
         if worst is not None and worst.methods_disagree:  # both values, each named
             lines.append(
@@ -280,14 +280,6 @@ class Evaluation:
             "c_safe": self.c_safe,
             "q": self.q,
         }
-
-
-_TERM_NAMES = {
-    "time": "Travel time (w1·T_global)",
-    "safety": "Safety (w2·C_safe)",
-    "comfort_long": "Longitudinal comfort ψ(C_longi)",
-    "comfort_lat": "Lateral comfort ψ(C_lat)",
-}
 
 
 def _closeness(max_int: float, overlap: bool) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,48 @@ def psi(x: ArrayLike, M: float = 1.0, p: float = 5.0) -> Array:
 
 
 @dataclass(frozen=True)
+class Term:
+    """One of Q's four terms, as every view names it (its colour:
+    ``palette.TERM_COLORS[key]``).
+
+    key: its key (``Objective.components``, recording paths, colours); field:
+    the :class:`Objective` field that holds it; name: what it weighs, in words;
+    symbol: its formula; short: the formula in a sum (``Q = w1·T + ...``).
+    """
+
+    key: str
+    field: str
+    name: str
+    symbol: str
+    short: str
+
+    def of(self, objective: Objective) -> Array:
+        """This term's values in ``objective``."""
+        return getattr(objective, self.field)
+
+    @property
+    def title(self) -> str:
+        """Name and formula, e.g. ``Safety (w2·C_safe)``; a formula that ends in its
+        own parenthesis is not put in another, ``Lateral comfort ψ(C_lat)``."""
+        formula = self.symbol if self.symbol.endswith(")") else f"({self.symbol})"
+        return f"{self.name} {formula}"
+
+    @property
+    def ascii(self) -> str:
+        """``short`` in ASCII, as the command line prints it: ``w1*T``, ``psi(C_lat)``."""
+        return self.short.replace("·", "*").replace("ψ", "psi")
+
+
+TERMS = (
+    Term("time", "time_term", "Travel time", "w1·T_global", "w1·T"),
+    Term("safety", "safety_term", "Safety", "w2·C_safe", "w2·C_safe"),
+    Term("comfort_long", "longi_penalty", "Longitudinal comfort", "ψ(C_longi)", "ψ(C_longi)"),
+    Term("comfort_lat", "lat_penalty", "Lateral comfort", "ψ(C_lat)", "ψ(C_lat)"),
+)
+TERM_BY_KEY = {t.key: t for t in TERMS}
+
+
+@dataclass(frozen=True)
 class Objective:
     """Q and its four terms (arrays of the broadcast input shape)."""
 
@@ -32,12 +75,13 @@ class Objective:
     lat_penalty: Array  # psi(C_lat)
 
     def components(self) -> dict[str, Array]:
-        return {
-            "time": self.time_term,
-            "safety": self.safety_term,
-            "comfort_long": self.longi_penalty,
-            "comfort_lat": self.lat_penalty,
-        }
+        """The four terms by key (``TERMS``)."""
+        return {t.key: t.of(self) for t in TERMS}
+
+    def term_texts(self, form: Callable[[float], str], plain: bool = False) -> list[str]:
+        """Each term of a scalar Q as ``short value`` (``w1·T 13.25``; ASCII when
+        ``plain``), the value formatted by ``form``."""
+        return [f"{t.ascii if plain else t.short} {form(float(t.of(self)))}" for t in TERMS]
 
 
 def objective(

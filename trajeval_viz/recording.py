@@ -37,6 +37,7 @@ import rerun.blueprint as rrb
 from .drawing import boxes, log10_floored, outlines
 from .evaluation import Evaluation, zones_at
 from .measures import MEASURES, worst_first
+from .objective import TERMS
 from .palette import (
     BEST_Q,
     EGO,
@@ -386,8 +387,7 @@ def summary_markdown(ev: Evaluation, extra: str = "") -> str:
         ("Q", f"{ev.q:.6g}"),
         (
             "Q terms",
-            f"w1·T {float(o.time_term):.4g}, w2·C_safe {float(o.safety_term):.4g}, "
-            f"ψ(C_longi) {float(o.longi_penalty):.4g}, ψ(C_lat) {float(o.lat_penalty):.4g}",
+            ", ".join(o.term_texts(lambda v: f"{v:.4g}")),
         ),
     ]
     table = "\n".join(f"| {k} | {v} |" for k, v in rows)
@@ -419,28 +419,14 @@ def _log_optimization(rec, opt) -> None:
     spread = np.array([float(np.mean(np.std(h.positions, axis=0))) for h in hist])
     o = opt.best_terms.terms  # the best particle's terms of Q, floored for the log scale
 
+    terms = [
+        (f"pso/terms/{t.key}", f"log10 {t.symbol}", log10_floored(t.of(o)), TERM_COLORS[t.key])
+        for t in TERMS
+    ]
     for path, label, column, color in (
         ("pso/best_q", "log10 best Q", log10_floored(best), BEST_Q),
         ("pso/spread", "swarm spread (m/s)", spread, THRESHOLD),
-        ("pso/terms/time", "log10 w1·T_global", log10_floored(o.time_term), TERM_COLORS["time"]),
-        (
-            "pso/terms/safety",
-            "log10 w2·C_safe",
-            log10_floored(o.safety_term),
-            TERM_COLORS["safety"],
-        ),
-        (
-            "pso/terms/comfort_long",
-            "log10 ψ(C_longi)",
-            log10_floored(o.longi_penalty),
-            TERM_COLORS["comfort_long"],
-        ),
-        (
-            "pso/terms/comfort_lat",
-            "log10 ψ(C_lat)",
-            log10_floored(o.lat_penalty),
-            TERM_COLORS["comfort_lat"],
-        ),
+        *terms,
     ):
         rr.send_columns(
             path, indexes=index, columns=rr.Scalars.columns(scalars=column), recording=rec

@@ -291,9 +291,8 @@ class ReadoutPanel(Panel):
             ("T_global", seconds(ev.t_global)),
             (
                 "Q",
-                f"<b>{num(ev.q)}</b> <span class='tv-muted'>= w1·T {num(float(o.time_term))}"
-                f" + w2·C_safe {num(float(o.safety_term))} + ψ(C_longi) "
-                f"{num(float(o.longi_penalty))} + ψ(C_lat) {num(float(o.lat_penalty))}</span>",
+                f"<b>{num(ev.q)}</b> <span class='tv-muted'>= "
+                f"{' + '.join(o.term_texts(num))}</span>",
             ),
         ]
         selected = self.app.scene.selected

@@ -100,9 +100,7 @@ def format_table(ev) -> str:
         f"efficiency    T_global {ev.t_global:.2f} s",
         f"safety        C_safe {common.num(ev.c_safe)}"
         + (f"  (worst: {ev.worst.other} at t = {ev.worst.t_max_int:.1f} s)" if ev.worst else ""),
-        f"objective     Q {common.num(ev.q)} = w1*T {common.num(float(o.time_term))} + w2*C_safe "
-        f"{common.num(float(o.safety_term))} + psi(C_longi) {common.num(float(o.longi_penalty))} + "
-        f"psi(C_lat) {common.num(float(o.lat_penalty))}",
+        f"objective     Q {common.num(ev.q)} = " + " + ".join(o.term_texts(common.num, plain=True)),
         "",
         *legend(ev),
         "",
