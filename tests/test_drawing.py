@@ -28,3 +28,26 @@ def test_a_dash_follows_the_bend_of_the_line():
     assert _length(first) == pytest.approx(2.0)
     np.testing.assert_allclose(first, [[0, 0], [1, 0], [1, 1]], atol=1e-12)
     assert dashes(xy[:1], 2.0, 1.0) == []
+
+
+def test_the_fan_mesh_of_convex_polygons_covers_each_once():
+    from trajeval_viz.drawing import fan_mesh
+
+    def area(p):  # shoelace
+        x, y = p[:, 0], p[:, 1]
+        return abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2
+
+    angles = np.sort(np.random.default_rng(3).uniform(0, 2 * np.pi, 11))
+    polys = [
+        np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]]),
+        np.stack((5 + 3 * np.cos(angles), -1 + 2 * np.sin(angles)), -1),  # in an ellipse
+    ]
+    vertices, faces = fan_mesh(polys, 0.25)
+    assert vertices.shape == (14, 3) and vertices.dtype == np.float32
+    assert faces.shape == (1 + 9, 3) and faces.dtype == np.uint32
+    assert np.all(vertices[:, 2] == np.float32(0.25))
+    a, b, c = (vertices[faces[:, i], :2].astype(float) for i in range(3))
+    cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+    assert np.all(cross > 0)  # counter-clockwise: no triangle folds over another
+    assert abs(cross[:1]).sum() / 2 == pytest.approx(area(polys[0]))
+    assert abs(cross[1:]).sum() / 2 == pytest.approx(area(polys[1]), rel=1e-6)

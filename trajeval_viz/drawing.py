@@ -106,6 +106,21 @@ def segments(strips: list[np.ndarray], z: float) -> np.ndarray:
     return np.concatenate((seg, np.full(seg.shape[:2] + (1,), z)), axis=-1)
 
 
+def fan_mesh(polys: list[np.ndarray], z: float) -> tuple[np.ndarray, np.ndarray]:
+    """One mesh of convex polygons (each (n >= 3, 2), m), each a fan of triangles
+    from its first vertex, at height ``z`` (m): vertices (V, 3) float32 and faces
+    (V - 2 len(polys), 3) uint32."""
+    verts, faces, base = [], [], 0
+    for poly in polys:
+        n = len(poly)
+        verts.append(np.concatenate((poly, np.full((n, 1), z)), axis=1))
+        faces.append(
+            np.stack((np.zeros(n - 2, int), np.arange(1, n - 1), np.arange(2, n)), 1) + base
+        )
+        base += n
+    return np.concatenate(verts).astype(np.float32), np.concatenate(faces).astype(np.uint32)
+
+
 def dashes(xy: Array, on: float, off: float) -> list[Array]:
     """A polyline (K, 2) (m) cut into dashes: the pieces (each (k, 2), k >= 2)
     covering arc lengths [j (on + off), j (on + off) + on] for j = 0, 1, ...

@@ -30,6 +30,7 @@ from ..drawing import (
     UNIT_BOX,
     boxes,
     chevrons,
+    fan_mesh,
     heading_wxyz,
     int_ticks,
     linear_rgb,
@@ -353,16 +354,7 @@ class _ReplayScene:
         if not polys:
             h.visible = False
             return
-        verts, faces, base = [], [], 0
-        for poly in polys:  # convex: a fan from the first vertex
-            n = len(poly)
-            verts.append(np.concatenate((poly, np.full((n, 1), Z_POLY)), axis=1))
-            faces.append(
-                np.stack((np.zeros(n - 2, int), np.arange(1, n - 1), np.arange(2, n)), 1) + base
-            )
-            base += n
-        h.vertices = np.concatenate(verts).astype(np.float32)
-        h.faces = np.concatenate(faces).astype(np.uint32)
+        h.vertices, h.faces = fan_mesh(polys, Z_POLY)  # intersections are convex
         h.visible = True
 
     def _labels(self, pose: np.ndarray, here: np.ndarray) -> None:
