@@ -25,11 +25,16 @@ def _agent(agent_id, t, x, y, heading, length=4.0, width=2.0):
 T = np.round(np.arange(0, 6.0001, 0.1), 10)
 
 
-def _lane(ego_x, other_x, other_y=0.0, other_heading=0.0, ids=("ego", "o")):
+def _lane_scenario(ego_x, other_x, other_y=0.0, other_heading=0.0, ids=("ego", "o")):
     """The ego drives east along y = 0; the other at (other_x, other_y), heading other_heading."""
     ego = _agent(ids[0], T, ego_x, 0 * T, 0.0)
     other = _agent(ids[1], T, other_x, other_y + 0 * T, other_heading)
-    return decision(tv.evaluate(tv.Scenario("lane", ids[0], (ego, other), source="hand")))
+    return tv.Scenario("lane", ids[0], (ego, other), source="hand")
+
+
+def _lane(*args, **kwargs):
+    """The decision of :func:`_lane_scenario`."""
+    return decision(tv.evaluate(_lane_scenario(*args, **kwargs)))
 
 
 @pytest.mark.shared_data(GAR, "CommonRoad reference files")
@@ -97,9 +102,20 @@ def test_follow_and_lead_on_one_lane_with_headway_and_time_gap():
     d = _lane(8 * T, 20 + 5 * T)
     f = d.following
     assert d.relation == "follows" and f.leader == "o" and f.t == pytest.approx(6.0)
-    headway = (20 + 30) - 48 - 4.0  # centres 2 m apart at t = 6 s, minus half the lengths summed
-    assert f.headway_m == pytest.approx(headway) and f.time_gap_s == pytest.approx(headway / 8)
-    assert d.sentence().startswith("Follows o (time gap ")
+    # centres 2 m apart at t = 6 s, less half the lengths summed: the bumpers overlap,
+    # and the headway is floored at 0 as the pair's headway measure is
+    assert f.headway_m == 0.0 and f.time_gap_s == 0.0
+    assert d.sentence().startswith("Follows o (time gap 0.00 s, headway 0.00 m at t = 6.00 s)")
+    # at t = 2 s the centres are 14 m apart: 10 m bumper to bumper, 1.25 s at 8 m/s
+    from trajeval_viz.decision import _following
+
+    sc = _lane_scenario(8 * T, 20 + 5 * T)
+    at2 = _following(sc.agent("ego"), sc.agent("o"), 2.0)
+    assert at2.headway_m == pytest.approx(10.0) and at2.time_gap_s == pytest.approx(10.0 / 8)
+    # the sentence's headway is the pair's headway measure at that step
+    pr = tv.evaluate(sc).pair("o")
+    k = int(np.argmin(np.abs(pr.t - 6.0)))
+    assert f.headway_m == pr.headway[k] and f.time_gap_s == pr.time_headway[k]
     assert not any(w in d.sentence() for w in CROSSING_WORDS)
     # the ego ahead, the other catching up from behind
     lead = _lane(20 + 5 * T, 8 * T)

@@ -151,10 +151,11 @@ def test_headway_to_a_vehicle_ahead_on_the_egos_path():
     assert side.t_min_headway is None and side.pet == math.inf
 
 
-def brute_headway(px, py, s_ego, el, ew, x, y, length, width):
+def brute_headway(px, py, heading, s_ego, el, ew, x, y, length, width):
     """Headway by brute force: every point against every segment of the path
-    continued 100 m straight, the nearest one (least arc length on a tie)."""
-    u = np.array([px[-1] - px[-2], py[-1] - py[-2]]) / math.hypot(px[-1] - px[-2], py[-1] - py[-2])
+    continued 100 m straight along the last heading, the nearest one (least arc
+    length on a tie)."""
+    u = np.array([math.cos(heading), math.sin(heading)])
     px, py = np.append(px, px[-1] + 100 * u[0]), np.append(py, py[-1] + 100 * u[1])
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(py)))])
     out = np.full(len(x), math.inf)
@@ -162,6 +163,8 @@ def brute_headway(px, py, s_ego, el, ew, x, y, length, width):
         best = None
         for j in range(px.size - 1):
             d = np.array([px[j + 1] - px[j], py[j + 1] - py[j]])
+            if d @ d == 0:
+                continue
             f = min(max(((x[k] - px[j]) * d[0] + (y[k] - py[j]) * d[1]) / (d @ d), 0.0), 1.0)
             dist = math.hypot(x[k] - px[j] - f * d[0], y[k] - py[j] - f * d[1])
             if best is None or dist < best[0]:
@@ -173,37 +176,54 @@ def brute_headway(px, py, s_ego, el, ew, x, y, length, width):
 
 
 def test_headway_matches_a_brute_force_nearest_point_on_random_paths():
-    from trajeval_viz.safety.headway import headway, path_arc
+    from trajeval_viz.safety.headway import agent_path, headway
 
     rng = np.random.default_rng(3)
     for _ in range(30):
         n = int(rng.integers(2, 40))
         heading = rng.uniform(-np.pi, np.pi) + np.cumsum(rng.normal(0, 0.3, n))
-        step = rng.uniform(0.0, 3.0, n)  # standing (0) included
+        step = rng.uniform(0.0, 3.0, n) * (rng.uniform(0, 1, n) > 0.2)  # standing steps too
+        step[1] = max(step[1], 0.5)  # it moves at least once
         px = np.cumsum(step * np.cos(heading))
         py = np.cumsum(step * np.sin(heading))
-        if math.hypot(px[-1] - px[-2], py[-1] - py[-2]) == 0:
-            px[-1] += 1.0
         m = 200
         at = rng.integers(0, n, m)
         x = px[at] + rng.normal(0, 4, m) + rng.uniform(0, 30) * rng.integers(0, 2, m)
         y = py[at] + rng.normal(0, 4, m)
         length, width = rng.uniform(0.5, 15, m), rng.uniform(0.5, 3.5, m)
-        s_ego = path_arc(px, py)[rng.integers(0, n, m)]
-        got = headway(px, py, s_ego, 4.5, 1.8, x, y, length, width)
-        want = brute_headway(px, py, s_ego, 4.5, 1.8, x, y, length, width)
+        path = agent_path(px, py, heading)
+        s_ego = path.sample_arc[rng.integers(0, n, m)]
+        got = headway(path, s_ego, 4.5, 1.8, x, y, length, width)
+        want = brute_headway(px, py, heading[-1], s_ego, 4.5, 1.8, x, y, length, width)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
 
 
 def test_headway_on_a_path_that_doubles_back_takes_the_first_pass():
     """A vehicle as near to the path's way out as to its way back is on the way out
     (the least arc length of its nearest points)."""
-    from trajeval_viz.safety.headway import headway
+    from trajeval_viz.safety.headway import agent_path, headway
 
-    px, py = np.array([0.0, 10.0, 0.0]), np.zeros(3)  # out 10 m and back
-    got = headway(px, py, np.array([0.0, 7.0]), 2.0, 2.0, [5.0, 5.0], [0.0, 0.0], 2.0, 2.0)
+    path = agent_path(np.array([0.0, 10.0, 0.0]), np.zeros(3), np.zeros(3))  # out and back
+    got = headway(path, np.array([0.0, 7.0]), 2.0, 2.0, [5.0, 5.0], [0.0, 0.0], 2.0, 2.0)
     assert got[0] == 3.0  # s = 5 on the way out, less the half lengths
     assert got[1] == math.inf  # behind the ego at s = 7, though it meets it again at s = 15
+
+
+def test_a_path_that_ends_standing_or_never_moves_goes_on_along_its_heading():
+    """An ego that stops (its last steps of zero length, or a jitter of 1 mm
+    sideways) or stands throughout still sees the vehicle standing ahead of it:
+    the path goes on along its last heading."""
+    from trajeval_viz.safety.headway import agent_path, headway
+
+    stops = agent_path(np.array([0.0, 5.0, 10.0, 10.0, 10.0]), np.zeros(5), np.zeros(5))
+    assert headway(stops, [10.0], 4.0, 2.0, [30.0], [0.0], [4.0], [2.0])[0] == 16.0
+    y = np.array([0.0, 0.0, 0.0, 0.001, 0.0])
+    jitters = agent_path(np.array([0.0, 5.0, 10.0, 10.0, 10.0]), y, np.zeros(5))
+    at_end = jitters.sample_arc[-1:]  # 10.002 m: the jitter counts in the arc length
+    assert headway(jitters, at_end, 4.0, 2.0, [30.0], [0.0], [4.0], [2.0])[0] == pytest.approx(16.0)
+    stands = agent_path(np.full(4, 3.0), np.full(4, 1.0), np.full(4, np.pi / 2))  # faces north
+    assert headway(stands, [0.0], 4.0, 2.0, [3.0], [11.0], [4.0], [2.0])[0] == pytest.approx(6.0)
+    assert headway(stands, [0.0], 4.0, 2.0, [13.0], [1.0], [4.0], [2.0])[0] == math.inf
 
 
 GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"

@@ -4,24 +4,27 @@ matters most (the worst pair's): follows it, leads it, yields to it or goes
 before it at the crossing of their paths.
 
 Follow or cross. At the worst step (the time of the worst pair's max Int,
-the moment the sentence's overlap or gap refers to) each agent's position is
-projected onto the other's path: the polyline of its whole track, extended
-straight beyond both ends along its heading there (so a leader beyond the
-end of the follower's recorded track still counts). The pair drive one path,
-one behind the other, when for one of the two projections
+the moment the sentence's overlap or gap refers to) each agent is seen on the
+other's path, as the evaluation's headway measure sees a vehicle ahead
+(:mod:`trajeval_viz.safety.headway`: the polyline of its whole track,
+continued straight 100 m past its end along its heading). The pair drive one
+path, one behind the other, when one of the two is ahead on the other's path
+(the ego's path first, then the other's; then each path continued 100 m before
+its start as well, for a follower behind where the leader's record begins):
 
-- the lateral offset from the path is at most half their widths summed (their
-  footprints overlap sideways: neither can pass the other without changing
-  lane), and
-- the projected agent's heading is within ``FOLLOW_ANGLE`` of the path's
-  direction there (same direction; opposite lanes and crossings fail it).
+- its centre projects onto that path beyond the follower's position, at most
+  half their widths summed from it (their footprints overlap sideways:
+  neither can pass the other without changing lane), and
+- its heading is within ``FOLLOW_ANGLE`` of the path's direction there (same
+  direction; opposite lanes and crossings fail it).
 
-Then the one further along the path leads; the headway is the bumper-to-bumper
-gap along the path (centre stations apart minus half their lengths summed),
-and the time gap is the headway over the follower's speed (none while the
-follower stands). Otherwise the paths cross where they come closest (each ego
-point's nearest opponent point, by a k-d tree) if they come within half their
-widths plus ``CROSS_MARGIN``; whoever passes that point first goes before.
+Then it leads; the headway is the bumper-to-bumper gap along the follower's
+path (:func:`~trajeval_viz.safety.headway.headway`: the figure of the
+pair's headway measure at that step when the ego follows), and the time gap
+is the headway over the follower's speed (none while the follower stands).
+Otherwise the paths cross where they come closest (each ego point's nearest
+opponent point, by a k-d tree) if they come within half their widths plus
+``CROSS_MARGIN``; whoever passes that point first goes before.
 
 Computed from an :class:`~trajeval_viz.evaluation.Evaluation`, so the same
 words describe a recorded track, an optimized one and every point of a
@@ -37,14 +40,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .comfort import STOP_SPEED
-from .evaluation import Evaluation, align
+from .evaluation import Evaluation, align, box_size
 from .ids import short_id
+from .safety.headway import EXTEND, agent_path, headway, project
 from .scenario.model import Agent
+from .scenario.params import Params
 
 WAIT_SPEED = 1.0  # m/s; slower than this the ego is waiting (crawling or standing)
 CROSS_MARGIN = 1.0  # m beyond half the two widths within which the paths cross
 FOLLOW_ANGLE = np.radians(30.0)  # rad: heading vs the path's direction, same-direction pair
-_EXTEND = 1e4  # m: a path's straight extension beyond each end of its track
 
 
 @dataclass(frozen=True)
@@ -199,7 +203,7 @@ def decision(ev: Evaluation, arrives: bool | None = None) -> Decision:
     ego, other = ev.scenario.agent(ev.ego), ev.scenario.agent(worst.other)
     exact = worst.exact_max[0] if worst.methods_disagree else None
     facts |= dict(other=other.id, max_int=worst.max_int, exact_max_int=exact)
-    following = _following(ego, other, worst.t_max_int)
+    following = _following(ego, other, worst.t_max_int, ev.params)
     if following is not None:
         return Decision(
             first=following.leader, t_ego=None, t_other=None, following=following, **facts
@@ -212,66 +216,55 @@ def decision(ev: Evaluation, arrives: bool | None = None) -> Decision:
     return Decision(first=first, t_ego=t_ego, t_other=t_other, **facts)
 
 
-def _following(ego: Agent, other: Agent, t: float) -> Following | None:
+def _following(ego: Agent, other: Agent, t: float, p: Params | None = None) -> Following | None:
     """The lead–follow facts of the pair at time ``t`` (s), or None when they do not
-    drive one path one behind the other then (the test of the module's docstring)."""
+    drive one path one behind the other then (the test of the module's docstring);
+    the footprints with the override of ``p``, as the evaluation's measures."""
     at = np.array([t])
     states = []
     for agent in (ego, other):
         steps, x, y, heading, speed = align(agent, at)
         if steps.size == 0:
             return None
-        states.append((float(x[0]), float(y[0]), float(heading[0]), float(speed[0])))
-    (ex, ey, eh, ev), (ox, oy, oh, ov) = states
-    half_widths = (ego.width + other.width) / 2
-    views = ((ego, (ox, oy), oh, (ex, ey)), (other, (ex, ey), eh, (ox, oy)))
-    for path, point, heading, own in views:  # the other on the ego's path, then vice versa
-        station, lateral, direction = _on_path(path, *point)
-        turn = np.angle(np.exp(1j * (heading - direction)))
-        if abs(lateral) > half_widths or abs(turn) > FOLLOW_ANGLE:
-            continue
-        ahead = station - _on_path(path, *own)[0]  # > 0: the projected agent is further along
-        other_leads = ahead > 0 if path is ego else ahead < 0
-        headway = abs(ahead) - (ego.length + other.length) / 2
-        follower_speed = ev if other_leads else ov
-        return Following(
-            other.id if other_leads else "ego",
-            float(t),
-            float(headway),
-            float(headway / follower_speed) if follower_speed >= STOP_SPEED else None,
-        )
+        size = box_size(agent, p) if p is not None else (agent.length, agent.width)
+        states.append(_State(agent, x, y, float(heading[0]), float(speed[0]), *size))
+    for behind in (False, True):  # ahead on the ego's path, on the other's, then behind
+        for owner, seen in (states, states[::-1]):
+            path = agent_path(owner.agent.x, owner.agent.y, owner.agent.heading, behind * EXTEND)
+            s_seen, _, direction = project(path, seen.x, seen.y, (owner.width + seen.width) / 2)
+            turn = np.angle(np.exp(1j * (seen.heading - direction[0])))
+            if not np.isfinite(s_seen[0]) or abs(turn) > FOLLOW_ANGLE:
+                continue
+            s_owner = np.interp(at, owner.agent.t, path.sample_arc)
+            # ahead: the headway measure's view from the owner; behind: the seen one's
+            leader, follower, s_own = (owner, seen, s_seen) if behind else (seen, owner, s_owner)
+            gap = float(headway(path, s_own, *follower.size, leader.x, leader.y, *leader.size)[0])
+            if np.isfinite(gap):
+                return Following(
+                    "ego" if leader.agent is ego else other.id,
+                    float(t),
+                    gap,
+                    gap / follower.speed if follower.speed >= STOP_SPEED else None,
+                )
     return None
 
 
-def _on_path(agent: Agent, x: float, y: float) -> tuple[float, float, float]:
-    """The point (x, y) seen from ``agent``'s path: station (m, from the track's first
-    point), signed lateral offset (m, left positive) and the path's direction
-    (rad) at the nearest point. The path is the track's polyline (repeated
-    points dropped), extended straight by ``_EXTEND`` beyond both ends along the
-    heading there; a track that never moves is the line along its heading."""
-    pts = np.stack((agent.x, agent.y), -1)
-    moved = np.concatenate(([True], np.hypot(*np.diff(pts, axis=0).T) > 1e-6))
-    pts = pts[moved]
-    h0, h1 = agent.heading[0], agent.heading[-1]
-    pts = np.vstack(
-        (
-            pts[0] - _EXTEND * np.array([np.cos(h0), np.sin(h0)]),
-            pts,
-            pts[-1] + _EXTEND * np.array([np.cos(h1), np.sin(h1)]),
-        )
-    )
-    seg = np.diff(pts, axis=0)
-    length = np.hypot(seg[:, 0], seg[:, 1])
-    keep = length > 0
-    seg, length, start = seg[keep], length[keep], pts[:-1][keep]
-    u = seg / length[:, None]
-    rel = np.array([x, y]) - start
-    along = np.clip(np.sum(rel * u, axis=1), 0.0, length)
-    dist = np.hypot(*(rel - along[:, None] * u).T)
-    i = int(np.argmin(dist))
-    station = float(np.sum(length[:i]) + along[i] - _EXTEND)
-    lateral = float(u[i, 0] * rel[i, 1] - u[i, 1] * rel[i, 0])
-    return station, lateral, float(np.arctan2(u[i, 1], u[i, 0]))
+@dataclass(frozen=True)
+class _State:
+    """An agent's state at one time: position (m, (1,)), heading (rad), speed (m/s),
+    footprint (m)."""
+
+    agent: Agent
+    x: np.ndarray
+    y: np.ndarray
+    heading: float
+    speed: float
+    length: float
+    width: float
+
+    @property
+    def size(self) -> tuple[float, float]:
+        return self.length, self.width
 
 
 def _crossing(ego: Agent, other: Agent) -> tuple[float, float] | None:

@@ -14,7 +14,7 @@ from .efficiency import travel_time
 from .measures import SERIES, PairSteps, pair_values, series_values, summaries
 from .objective import TERM_BY_KEY, Objective, objective
 from .safety.continuous import ContinuousResult, continuous_pairs
-from .safety.headway import path_arc
+from .safety.headway import agent_path
 from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
 from .safety.steps import AgentStates
@@ -516,8 +516,9 @@ def overlap_seconds(t: Array, overlap: np.ndarray, dt: float) -> float:
     return float(weight[overlap].sum())
 
 
-def _dims(agent: Agent, p: Params) -> tuple[float, float]:
-    """An agent's footprint (m), with the override of ``p``."""
+def box_size(agent: Agent, p: Params) -> tuple[float, float]:
+    """An agent's footprint (m) in the surrogate safety measures: its length and
+    width, with the override of ``p``."""
     return (
         p.length if p.length is not None else agent.length,
         p.width if p.width is not None else agent.width,
@@ -525,7 +526,7 @@ def _dims(agent: Agent, p: Params) -> tuple[float, float]:
 
 
 def _track(agent: Agent, p: Params) -> AgentStates:
-    length, width = _dims(agent, p)
+    length, width = box_size(agent, p)
     return AgentStates(
         agent.t, agent.x, agent.y, agent.heading, agent.speed, np.float64(length), np.float64(width)
     )
@@ -536,12 +537,13 @@ def _measures(
 ) -> tuple[dict[str, Array], dict[str, list]]:
     """The table's measures of every pair: the per-step series over all pair steps
     at once (:func:`~.measures.series_values`) and the whole-pair values."""
-    el, ew = _dims(ego, p)
+    el, ew = box_size(ego, p)
     n = steps_all.size
     counts = [a[0].size for a in aligned]
     sizes = np.repeat(
-        np.array([_dims(o, p) for o in others], dtype=float).reshape(-1, 2), counts, 0
+        np.array([box_size(o, p) for o in others], dtype=float).reshape(-1, 2), counts, 0
     )
+    path = agent_path(ego.x, ego.y, ego.heading)
     steps = PairSteps(
         ego=(
             ego.x[steps_all],
@@ -559,8 +561,8 @@ def _measures(
             sizes[:, 0],
             sizes[:, 1],
         ),
-        s_ego=path_arc(ego.x, ego.y)[steps_all],
-        path=(ego.x, ego.y),
+        s_ego=path.sample_arc[steps_all],
+        path=path,
     )
     series = series_values(steps) if n else {}
     return series, pair_values(_track(ego, p), [_track(o, p) for o in others])

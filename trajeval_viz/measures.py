@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # the table is read by the command line's start-up: numpy on first use
     import numpy as np
 
+    from .safety.headway import Path
     from .safety.steps import AgentStates
 
     Array = np.ndarray
@@ -28,12 +29,13 @@ if TYPE_CHECKING:  # the table is read by the command line's start-up: numpy on 
 class PairSteps:
     """The ego and the opponents on every time step of every pair, flat ((m,),
     pairs one after the other): states of both (m, rad, m/s), footprints (m), the
-    ego's arc length along its own path (m); ``path`` the ego's path polyline."""
+    ego's arc length along its own path (m); ``path`` the ego's path
+    (:func:`~.safety.headway.agent_path`)."""
 
     ego: tuple[Array, ...]  # x, y, heading, speed, length, width
     other: tuple[Array, ...]
     s_ego: Array
-    path: tuple[Array, Array]
+    path: Path
 
 
 SeriesFn = Callable[[PairSteps, "dict[str, Array]"], "Array"]
@@ -80,7 +82,7 @@ def _headway(s: PairSteps, _: dict[str, Array]) -> Array:
     from .safety.headway import headway
 
     x, y, _h, _v, length, width = s.other
-    return headway(*s.path, s.s_ego, s.ego[4][0], s.ego[5][0], x, y, length, width)
+    return headway(s.path, s.s_ego, s.ego[4][0], s.ego[5][0], x, y, length, width)
 
 
 def _time_headway(s: PairSteps, done: dict[str, Array]) -> Array:

@@ -1,22 +1,29 @@
-"""Headway to a vehicle ahead along the ego's own path.
+"""Headway to a vehicle ahead along an agent's own path.
 
-The path is the polyline of the ego's samples, continued straight for
-``EXTEND`` m past its last one. A vehicle is ahead on the path at an ego step
-when its centre projects onto the path (nearest point; of equally near ones,
-where the path passes more than once, the one of least arc length) at an arc
-length beyond the ego's and within ``(ego width + its width) / 2`` of the
-path; the headway is then the gap from the ego's front to its rear along the path,
-``s_other - s_ego - (ego length + its length) / 2`` (m, floored at 0), and the
-time headway that gap over the ego's speed (s). Elsewhere both are inf.
+The path (:func:`agent_path`) is the polyline of the agent's samples (repeated
+points dropped), continued straight for ``EXTEND`` m past its last one along
+its heading there (a track that stops with a jitter of its position, or never
+moves, still looks ahead along its heading). A
+vehicle is ahead on the path of the agent at arc length ``s`` when its centre
+projects onto the path (nearest point; of equally near ones, where the path
+passes more than once, the one of least arc length) at an arc length beyond
+``s`` and within ``(agent width + its width) / 2`` of the path; the headway is
+then the gap from the agent's front to its rear along the path,
+``s_other - s - (agent length + its length) / 2`` (m, floored at 0), and the
+time headway that gap over the agent's speed (s). Elsewhere both are inf. The
+evaluation's measures take the ego's path; the decision's lead-follow facts
+the follower's (:mod:`trajeval_viz.decision`).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from .runs import first_extreme, run_starts
 
-EXTEND = 100.0  # m of straight path past the ego's last sample
+EXTEND = 100.0  # m of straight path past the last sample
 _PRIME = 1_000_003  # cell keys: ix * _PRIME + iy
 Array = np.ndarray
 
@@ -26,48 +33,81 @@ def path_arc(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
 
 
-def headway(
-    path_x: np.ndarray,
-    path_y: np.ndarray,
-    s_ego: np.ndarray,
-    ego_length: float,
-    ego_width: float,
-    x: np.ndarray,
-    y: np.ndarray,
-    length: np.ndarray,
-    width: np.ndarray,
-) -> np.ndarray:
-    """Headway (m) of the ego at arc ``s_ego`` (m, (m,)) to vehicles at (x, y) of
-    footprint length, width (m, (m,)); inf where not ahead on the path."""
-    px, py = np.asarray(path_x, float), np.asarray(path_y, float)
-    out = np.full(np.shape(x), np.inf)
-    if px.size < 2:
-        return out
-    ux, uy = px[-1] - px[-2], py[-1] - py[-2]
-    n = np.hypot(ux, uy)
-    if n > 0:  # the straight continuation past the last sample
-        px = np.append(px, px[-1] + EXTEND * ux / n)
-        py = np.append(py, py[-1] + EXTEND * uy / n)
+@dataclass(frozen=True)
+class Path:
+    """An agent's path: vertices x, y (m, (k,)) and the arc length at each (m, (k,));
+    ``sample_arc`` (m, (n,)): the arc length at each of the agent's samples."""
+
+    x: Array
+    y: Array
+    arc: Array
+    sample_arc: Array
+
+
+def agent_path(x: Array, y: Array, heading: Array, behind: float = 0.0) -> Path:
+    """The path of an agent sampled at (x, y) (m, (n,)) with headings (rad, (n,)),
+    as the module's docstring says; ``behind`` (m): continued straight as far
+    before its first sample too (its arc lengths there negative)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    moved = np.concatenate([[True], np.hypot(np.diff(x), np.diff(y)) > 0])
+    px, py = x[moved], y[moved]
+    px = np.append(px, px[-1] + EXTEND * np.cos(heading[-1]))
+    py = np.append(py, py[-1] + EXTEND * np.sin(heading[-1]))
     arc = path_arc(px, py)
-    reach = 0.5 * (ego_width + float(np.max(width, initial=0.0)))
+    if behind > 0:
+        px = np.insert(px, 0, px[0] - behind * np.cos(heading[0]))
+        py = np.insert(py, 0, py[0] - behind * np.sin(heading[0]))
+        arc = np.insert(arc, 0, -behind)
+    return Path(px, py, arc, path_arc(x, y))
+
+
+def project(path: Path, x: Array, y: Array, reach: float) -> tuple[Array, Array, Array]:
+    """The points (x, y) (m, (m,)) on the path: the arc length (m) of their nearest
+    point, their distance from it (m) and the path's direction there (rad); inf,
+    inf and NaN for a point farther than ``reach`` (m) from the path."""
     qx, qy = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
-    q, j = near_segments(px, py, qx, qy, reach)  # cheap, then exact pairs
+    s, lateral = np.full(qx.size, np.inf), np.full(qx.size, np.inf)
+    direction = np.full(qx.size, np.nan)
+    q, j = near_segments(path.x, path.y, qx, qy, reach)  # cheap, then exact pairs
     if q.size == 0:
-        return out
+        return s, lateral, direction
+    px, py = path.x, path.y
     ax, ay, dx, dy = px[j], py[j], px[j + 1] - px[j], py[j + 1] - py[j]
     seg2 = np.maximum(dx * dx + dy * dy, 1e-300)
     u = np.clip(((qx[q] - ax) * dx + (qy[q] - ay) * dy) / seg2, 0.0, 1.0)
     ex, ey = qx[q] - (ax + u * dx), qy[q] - (ay + u * dy)
     d2 = ex * ex + ey * ey
     best = first_extreme(d2, run_starts(q), np.fmin)[1]  # each point's nearest segment
-    k, j = q[best], j[best]
-    s = arc[j] + u[best] * np.sqrt(seg2[best])
-    lateral = np.sqrt(d2[best])
-    length, width = np.broadcast_to(length, np.shape(x))[k], np.broadcast_to(width, np.shape(x))[k]
-    se = np.asarray(s_ego, float)[k]
-    ahead = (s > se) & (lateral <= 0.5 * (ego_width + width))
-    gap = np.maximum(s - se - 0.5 * (ego_length + length), 0.0)
-    out[k[ahead]] = gap[ahead]
+    gap = np.sqrt(d2[best])
+    near = best[gap <= reach]
+    k, j = q[near], j[near]
+    s[k] = path.arc[j] + u[near] * np.sqrt(seg2[near])
+    lateral[k] = gap[gap <= reach]
+    direction[k] = np.arctan2(dy[near], dx[near])
+    return s, lateral, direction
+
+
+def headway(
+    path: Path,
+    s_own: Array,
+    own_length: float,
+    own_width: float,
+    x: Array,
+    y: Array,
+    length: Array,
+    width: Array,
+) -> np.ndarray:
+    """Headway (m) of the agent of ``path`` at arc length ``s_own`` (m, (m,)) to
+    vehicles at (x, y) (m, (m,)) of footprint length, width (m, (m,)); inf where
+    not ahead on the path."""
+    out = np.full(np.shape(x), np.inf)
+    reach = 0.5 * (own_width + float(np.max(width, initial=0.0)))
+    s, lateral, _ = project(path, x, y, reach)
+    length, width = np.broadcast_to(length, np.shape(x)), np.broadcast_to(width, np.shape(x))
+    s_own = np.asarray(s_own, float)
+    ahead = np.flatnonzero((s > s_own) & (lateral <= 0.5 * (own_width + width)))
+    gap = s[ahead] - s_own[ahead] - 0.5 * (own_length + length[ahead])
+    out[ahead] = np.maximum(gap, 0.0)
     return out
 
 
