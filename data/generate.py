@@ -294,21 +294,22 @@ def straight_road() -> dict:
     }
 
 
-def traffic(n: int = 128, seed: int = 0, steps: int = 91, half: float = 100.0) -> dict:
-    """Synthetic, for scale tests: ``n`` agents around a junction of two roads
-    (x and y axes, a lane each way at +-1.75 m) in a ``2 half`` m square, on
-    ``steps`` steps of 0.1 s (Waymo's 9.1 s): a third parked along the kerbs
-    (+-7 m), a sixth pedestrians walking the pavements (+-9.5 m), the rest cars
-    in the lanes at constant speeds of 3 to 15 m/s. Ids ``1`` .. ``n``, the ego
-    the first car."""
+def traffic(n: int = 128, seed: int = 0, steps: int = 91, half: float = 150.0) -> dict:
+    """Synthetic, for scale tests: ``n`` agents on a grid of six roads (three along
+    x, three along y, ``half`` m apart, a lane each way at +-1.75 m) in a ``2 half``
+    m square, on ``steps`` steps of 0.1 s (Waymo's 9.1 s): a third parked along
+    the kerbs (+-7 m), a sixth pedestrians walking the pavements (+-9.5 m), the
+    rest cars in the lanes at constant speeds of 3 to 15 m/s. Ids ``1`` .. ``n``,
+    the ego the first car."""
     rng = np.random.default_rng(seed)
     t = np.arange(steps) * DT
     agents = []
     for k in range(n):
         role = ("parked", "car", "car", "parked", "car", "walker")[k % 6]
         road = int(rng.integers(2))  # along x (0) or along y (1)
+        centre = half * float(rng.integers(-1, 2))  # which of the three roads
         sign = float(rng.choice((-1.0, 1.0)))  # direction, and with it the lane's side
-        offset = {"parked": 7.0, "car": 1.75, "walker": 9.5}[role] * -sign
+        offset = centre - sign * {"parked": 7.0, "car": 1.75, "walker": 9.5}[role]
         speed = {"parked": 0.0, "car": rng.uniform(3, 15), "walker": rng.uniform(0.8, 1.6)}[role]
         along = rng.uniform(-half, half - speed * t[-1]) * sign + sign * speed * t
         x, y = (along, np.full(steps, offset)) if road == 0 else (np.full(steps, offset), along)
@@ -319,7 +320,7 @@ def traffic(n: int = 128, seed: int = 0, steps: int = 91, half: float = 100.0) -
         agents.append(track)
     return {
         "name": f"traffic_{n}_{seed}",
-        "description": f"Synthetic. {n} agents around a junction (scale tests).",
+        "description": f"Synthetic. {n} agents on a grid of roads (scale tests).",
         "ego": "2",
         "agents": agents,
     }

@@ -92,9 +92,13 @@ def test_no_near_pair_is_missed_and_rows_equal_evaluate(seed, method):
     ok = [r for r in rows if not r["error"]]
     assert ok, "the scene has near pairs"
     for r in ok:
-        full = pair_rows(evaluate(sc, ego=r["ego"]), "random.json")
+        ev = evaluate(sc, ego=r["ego"])
+        full = pair_rows(ev, "random.json")
         (want,) = [w for w in full if w["other"] == r["other"]]
         assert {k: r[k] for k in want} == want  # every column, bitwise
+        (d,) = [d for d in ev.to_dict()["pairs"] if d["other"] == r["other"]]
+        assert {k: r[k] for k in PAIR_COLUMNS} == {k: d[k] for k in PAIR_COLUMNS}
+        assert (r["q"], r["c_longi"]) == (ev.q, ev.c_longi)
         assert r["min_gap"] <= 5.0
     for r in rows:
         if r["error"]:

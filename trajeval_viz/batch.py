@@ -285,7 +285,9 @@ def _as_set(text: str) -> str:
 
 def _ego_columns(ev, scenario: str, params: str) -> dict[str, Any]:
     """The columns of an evaluation that do not depend on the opponent."""
-    d = ev.to_dict()
+    from dataclasses import replace
+
+    d = replace(ev, pairs=()).to_dict()  # its JSON, without the per-step series
     return {
         "scenario": scenario,
         "ego": d["ego"],
@@ -315,18 +317,19 @@ def is_nothing(row: dict[str, Any]) -> bool:
 
 
 def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
-    """The rows (``COLUMNS``, plus ``_steps``: the pair's time steps) of one evaluation."""
-    d = ev.to_dict()
+    """The rows (``COLUMNS``, plus ``_steps``: the pair's time steps) of one evaluation:
+    the summaries of its JSON (``PairResult.to_dict``), read without building its
+    per-step lists."""
     common = _ego_columns(ev, scenario, params)
     return [
         {
             **common,
-            "other": pr["other"],
-            "other_type": pr["type"],
-            "_steps": len(pr["t"]),
-            **{k: pr.get(k) for k in PAIR_COLUMNS},  # the measures are absent when off
+            "other": pr.other,
+            "other_type": pr.other_type,
+            "_steps": pr.t.size,
+            **{k: getattr(pr, k) for k in PAIR_COLUMNS},  # a measure is None when off
         }
-        for pr in d["pairs"]
+        for pr in ev.pairs
     ]
 
 
