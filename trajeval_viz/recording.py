@@ -35,7 +35,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .drawing import boxes, log10_floored, outlines
-from .evaluation import Evaluation, zones_at
+from .evaluation import Evaluation, PairResult, zones_at
 from .measures import MEASURES, worst_first
 from .objective import TERMS
 from .palette import (
@@ -46,12 +46,14 @@ from .palette import (
     MAP,
     OPTIMIZED,
     OVERLAP,
+    RGB,
     TERM_COLORS,
     THRESHOLD,
     opponent_colors,
     tint,
 )
 from .safety.zone import Array, safety_zone
+from .scenario.model import Agent
 
 GAP_ON_DARK = (210, 210, 210)  # gap segments: rerun's viewer is dark (the app's GAP is not)
 
@@ -192,6 +194,7 @@ def _log_map(rec, ev: Evaluation) -> None:
 
 
 def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
+    """Every agent's trajectory, the ego's box and zone, and each pair (:func:`_log_pair`)."""
     sc = ev.scenario
     ego = sc.agent(ev.ego)
     any_overlap = np.zeros(ev.t.size, dtype=bool)
@@ -222,75 +225,80 @@ def _log_agents_and_pairs(rec, ev: Evaluation) -> None:
         np.where(any_overlap[:, None], OVERLAP, EGO),
     )
     for pair in ev.pairs:
-        if pair.t.size == 0:
-            continue
-        name, other = entity(pair.other), sc.agent(pair.other)
-        z = pair.other_zone
-        heading = np.asarray(z.theta)
-        _strips(
-            rec,
-            f"world/agents/{name}/box",
-            pair.t,
-            boxes(np.asarray(z.cx), np.asarray(z.cy), heading, other.length, other.width),
-            colors[pair.other],
-        )
-        _strips(
-            rec,
-            f"world/zones/{name}",
-            pair.t,
-            outlines(z),
-            np.where(pair.overlap[:, None], OVERLAP, colors[pair.other]),
-        )
-        r = pair.interaction
-        shapes = {int(i): r.polygon(int(i)) for i in np.flatnonzero(pair.overlap)}
-        shapes = {i: np.concatenate((p, p[:1])) for i, p in shapes.items() if len(p) >= 3}
-        polys = list(shapes.values())
-        has_poly = np.isin(np.arange(pair.t.size), list(shapes)).astype(int)
-        if polys:
-            rr.send_columns(
-                f"world/pairs/{name}/polygon",
-                indexes=_time(pair.t),
-                columns=rr.LineStrips3D.columns(
-                    strips=[lift(q, 0.1) for q in polys],
-                    colors=[OVERLAP] * len(polys),
-                    radii=[0.15] * len(polys),
-                ).partition(has_poly),
-                recording=rec,
-            )
-        gap = ~pair.overlap
-        segments = np.stack((r.n_v, r.n_o), axis=1)[gap]
-        counts = gap.astype(int)
-        if segments.size:
-            rr.send_columns(
-                f"world/pairs/{name}/gap",
-                indexes=_time(pair.t),
-                columns=rr.LineStrips3D.columns(
-                    strips=list(lift(segments, 0.1)),
-                    colors=[GAP_ON_DARK] * len(segments),
-                    radii=[0.06] * len(segments),
-                ).partition(counts),
-                recording=rec,
-            )
-            rr.send_columns(
-                f"world/pairs/{name}/gap_points",
-                indexes=_time(pair.t),
-                columns=rr.Points3D.columns(
-                    positions=lift(segments.reshape(-1, 2), 0.1),
-                    radii=np.full(2 * len(segments), 0.25),
-                ).partition(2 * counts),
-                recording=rec,
-            )
+        if pair.t.size:
+            _log_pair(rec, pair, sc.agent(pair.other), colors[pair.other])
+
+
+def _log_pair(rec, pair: PairResult, other: Agent, color: RGB) -> None:
+    """One pair over its steps: the other's box and zone (red while they overlap),
+    the intersection polygons, the gap segments and the Int(t) series."""
+    name = entity(pair.other)
+    z = pair.other_zone
+    heading = np.asarray(z.theta)
+    _strips(
+        rec,
+        f"world/agents/{name}/box",
+        pair.t,
+        boxes(np.asarray(z.cx), np.asarray(z.cy), heading, other.length, other.width),
+        color,
+    )
+    _strips(
+        rec,
+        f"world/zones/{name}",
+        pair.t,
+        outlines(z),
+        np.where(pair.overlap[:, None], OVERLAP, color),
+    )
+    r = pair.interaction
+    shapes = {int(i): r.polygon(int(i)) for i in np.flatnonzero(pair.overlap)}
+    shapes = {i: np.concatenate((p, p[:1])) for i, p in shapes.items() if len(p) >= 3}
+    polys = list(shapes.values())
+    has_poly = np.isin(np.arange(pair.t.size), list(shapes)).astype(int)
+    if polys:
         rr.send_columns(
-            f"int/{name}",
+            f"world/pairs/{name}/polygon",
             indexes=_time(pair.t),
-            columns=rr.Scalars.columns(scalars=pair.int),
+            columns=rr.LineStrips3D.columns(
+                strips=[lift(q, 0.1) for q in polys],
+                colors=[OVERLAP] * len(polys),
+                radii=[0.15] * len(polys),
+            ).partition(has_poly),
             recording=rec,
         )
-        rec.log(
-            f"int/{name}",
-            rr.SeriesLines(names=f"Int vs {pair.other}", colors=[colors[pair.other]]),
-            static=True,
+    gap = ~pair.overlap
+    segments = np.stack((r.n_v, r.n_o), axis=1)[gap]
+    counts = gap.astype(int)
+    if segments.size:
+        rr.send_columns(
+            f"world/pairs/{name}/gap",
+            indexes=_time(pair.t),
+            columns=rr.LineStrips3D.columns(
+                strips=list(lift(segments, 0.1)),
+                colors=[GAP_ON_DARK] * len(segments),
+                radii=[0.06] * len(segments),
+            ).partition(counts),
+            recording=rec,
         )
+        rr.send_columns(
+            f"world/pairs/{name}/gap_points",
+            indexes=_time(pair.t),
+            columns=rr.Points3D.columns(
+                positions=lift(segments.reshape(-1, 2), 0.1),
+                radii=np.full(2 * len(segments), 0.25),
+            ).partition(2 * counts),
+            recording=rec,
+        )
+    rr.send_columns(
+        f"int/{name}",
+        indexes=_time(pair.t),
+        columns=rr.Scalars.columns(scalars=pair.int),
+        recording=rec,
+    )
+    rec.log(
+        f"int/{name}",
+        rr.SeriesLines(names=f"Int vs {pair.other}", colors=[color]),
+        static=True,
+    )
 
 
 def _log_series(rec, ev: Evaluation) -> None:
