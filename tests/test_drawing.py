@@ -1,9 +1,10 @@
-"""trajeval_viz/drawing.py: the dashes of a dashed line against their closed form."""
+"""trajeval_viz/drawing.py: the dashes of a dashed line against their closed form, the
+floored log scale, the fan mesh of convex polygons."""
 
 import numpy as np
 import pytest
 
-from trajeval_viz.drawing import dashes
+from trajeval_viz.drawing import dashes, log10_floored
 
 
 def _length(piece: np.ndarray) -> float:
@@ -51,3 +52,8 @@ def test_the_fan_mesh_of_convex_polygons_covers_each_once():
     assert np.all(cross > 0)  # counter-clockwise: no triangle folds over another
     assert abs(cross[:1]).sum() / 2 == pytest.approx(area(polys[0]))
     assert abs(cross[1:]).sum() / 2 == pytest.approx(area(polys[1]), rel=1e-6)
+
+
+def test_log10_floored_by_hand():
+    got = log10_floored([1e3, 1.0, 0.01, 1e-3, 1e-5, 0.0])
+    np.testing.assert_allclose(got, [3.0, 0.0, -2.0, -3.0, -3.0, -3.0], rtol=0, atol=1e-15)

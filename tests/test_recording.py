@@ -171,13 +171,6 @@ def test_truncated_recording_fails_verification(tmp_path):
     assert out.returncode != 0
 
 
-def test_log10_floored_by_hand():
-    from trajeval_viz.recording import log10_floored
-
-    got = log10_floored([1e3, 1.0, 0.01, 1e-3, 1e-5, 0.0])
-    np.testing.assert_allclose(got, [3.0, 0.0, -2.0, -3.0, -3.0, -3.0], rtol=0, atol=1e-15)
-
-
 @pytest.mark.parametrize("on_path", [True, False], ids=["rerun-on-path", "venv-bin-not-on-path"])
 def test_the_rerun_cli_is_found_and_its_verdict_counts(tmp_path, monkeypatch, on_path):
     """Without the venv's bin on PATH the console script beside sys.executable (or
