@@ -2,9 +2,17 @@
 the live status says what its round answers, in the parameters' own labels, and
 nothing is cut off."""
 
+import pytest
 import trajeval_viz.data
 from test_app_browser import browser as browser  # noqa: F401 - the module's Chromium
-from test_app_browser import number_box, open_page, pytestmark, wait_until  # noqa: F401
+from test_app_browser import (  # noqa: F401
+    canvas_pixels,
+    number_box,
+    open_page,
+    pytestmark,
+    screen_point,
+    wait_until,
+)
 from trajeval_viz_app import DebuggerApp, Session
 
 
@@ -50,6 +58,48 @@ def test_the_live_status_names_what_started_its_round_in_the_panels_labels(brows
         assert "after the change" in text
         assert "TTC threshold (s) swept in" in text and "ttc_th" not in text
         assert fits(status)
+        page.close()
+    finally:
+        app.close()
+
+
+def in_canvas(page, client, xy) -> bool:
+    """Whether the ground point ``xy`` (m) is drawn within the canvas (between the
+    docked panels), from the client's camera."""
+    _, box = canvas_pixels(page)
+    sx, sy = screen_point(client, box, xy)
+    return box["x"] < sx < box["x"] + box["width"] and box["y"] < sy < box["y"] + box["height"]
+
+
+def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(browser):
+    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
+    try:
+        page = open_page(browser, app)
+        page.get_by_role("tab", name="Params").click()
+        status = page.locator(".tv-live").first
+        assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+        client, before = app.clients[0], app.s.time
+        x, y, _ = app.scene.positions[app.s.ego]
+        height = float(client.camera.position[2])
+        client.camera.position = (x + 500.0, y - 1e-2, height)  # the user looks elsewhere
+        client.camera.look_at = (x + 500.0, y, 0.0)
+        assert wait_until(lambda: not in_canvas(page, client, (x, y)))
+        box = number_box(page, "TTC threshold")
+        box.click()
+        box.fill("1")
+        assert wait_until(
+            lambda: (
+                app.s.optimization is not None
+                and app.s.optimization.problem.params.ttc_th == 1.0
+                and "swept" in status.inner_text()
+            ),
+            180,
+        )
+        worst = app.s.evaluation.worst
+        assert app.s.time == pytest.approx(worst.t_max_int) and app.s.time != before
+        for agent in (app.s.ego, worst.other):  # the camera moved there too
+            ax, ay, _ = app.scene.positions[agent]
+            assert wait_until(lambda ax=ax, ay=ay: in_canvas(page, client, (ax, ay))), agent
         page.close()
     finally:
         app.close()

@@ -283,10 +283,11 @@ class LivePanel(Panel):
         """Show ``result`` as the optimized track, unless a newer change came
         (``redraw`` False: it is shown already, only its note changes; ``about``:
         more words for the Optimize tab). The time
-        jumps to its worst moment (and the camera follows) when it is the first
-        optimized track or its decision flipped, and follows the worst moment of
-        each better plan while the user has not moved it since; otherwise the
-        time stays the user's, and the camera too unless the ego left its view."""
+        jumps to its worst moment when it is the first optimized track or its
+        decision flipped, and follows the worst moment of each better plan while
+        the user has not moved it since; the camera frames the action there (a
+        jump of the time alone leaves a camera that follows the ego). Otherwise the time stays the
+        user's, and the camera too unless the ego left its view."""
         with self.s.lock:  # (another scenario may be open before its round is requested)
             scenario, ego = self._round_of
             if (
@@ -304,11 +305,13 @@ class LivePanel(Panel):
             # the time follows the worst moment too while it stays where a jump put it
             follow = jump or self.s.time_index == self._jumped_to
             worst = self.s.evaluation.worst
+            moved = False  # the time jumped to another moment
             if redraw and follow and worst is not None:
-                self.s.time_index = int(np.argmin(np.abs(self.s.t - worst.t_max_int)))
-                self._jumped_to = self.s.time_index
+                k = int(np.argmin(np.abs(self.s.t - worst.t_max_int)))
+                moved, self.s.time_index = k != self.s.time_index, k
+                self._jumped_to = k
         self.app.redraw()
-        if redraw and jump:
+        if redraw and (jump or (moved and not self.app.readout.following)):
             self.app.frame_all_clients()
         elif redraw:
             self.app.keep_in_view()
