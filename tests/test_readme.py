@@ -1,4 +1,5 @@
-"""The README's examples stay true: its Python blocks run, its commands exist."""
+"""The README's examples stay true: its Python blocks run, its commands exist, its
+table of the code names every module."""
 
 import os
 import re
@@ -81,3 +82,33 @@ def test_the_readme_evaluate_examples_run(monkeypatch, capsys):
     for line in lines:
         assert main(shlex.split(line, comments=True)) == 0, line
     assert capsys.readouterr().err == ""
+
+
+def test_the_layout_table_names_every_module():
+    """Each module of trajeval_viz/ and app/ is named in the README's table of the
+    code: a top-level module in the first column, a package's module in the row of
+    its package, app/'s in app/'s row (generated protobuf modules aside)."""
+    rows = re.findall(r"^\| (`[^|]+`) \| (.+) \|$", README.split("### The code", 1)[1], re.M)
+
+    def named(rel: Path) -> bool:
+        name = f"`{rel.name}`"
+        if rel.parts[0] == "app":
+            return any(where == "`app/`" and name in what for where, what in rows)
+        if len(rel.parts) == 2:
+            return any(
+                where.startswith("`trajeval_viz/")
+                and (f"`{rel.as_posix()}`" in where or name in where)
+                for where, _ in rows
+            )
+        home = f"`{rel.parts[0]}/{rel.parts[1]}/`"
+        return any(home in where and name in where + what for where, what in rows)
+
+    missing = [
+        rel.as_posix()
+        for folder in ("trajeval_viz", "app")
+        for rel in (m.relative_to(ROOT) for m in sorted((ROOT / folder).rglob("*.py")))
+        if rel.name not in ("__init__.py", "__main__.py")
+        and "waymo_protos" not in rel.parts
+        and not named(rel)
+    ]
+    assert not missing, missing
