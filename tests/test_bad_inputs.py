@@ -3,6 +3,7 @@ writes nothing (Ctrl-C during a batch: one line, exit 130, the CSV resumes)."""
 
 import builtins
 import io
+import math
 import os
 import shutil
 import signal
@@ -46,6 +47,10 @@ def one_line_error(capsys, argv, message, tmp_path=None):
         (["optimize", "--set", "v_max=1e308"], "params.v_max: must be at most 100 m/s"),
         (["optimize", "--set", "a_min=-1e300"], "params.a_min: must be at least -50 m/s^2"),
         (["batch", "{tmp}", "--out", "{tmp}/r.csv", "--set", "d_safe=1e308"], "params.d_safe"),
+        (["evaluate", "--set", "w2=1e308"], "params.w2: must be at most 1e+12 ("),
+        (["optimize", "--set", "w1=1e13"], "params.w1: must be at most 1e+12 per s ("),
+        (["evaluate", "--set", "beta.M=1e300"], "params.beta.M: must be in [1e-06, 1e+06] ("),
+        (["evaluate", "--set", "psi.M=1e-9"], "params.psi.M: must be in [1e-06, 1e+06] ("),
         (["evaluate", "--set", "dt=1e-300"], "horizon / dt = 3e+301 planning steps"),
         (
             ["evaluate", "--method", "exact", "--set", "method=paper"],
@@ -85,6 +90,31 @@ def test_every_method_is_finite_and_quiet_at_the_bounds():
             assert np.isfinite(values).all(), (method, values)
         res = tv.optimize(sc, particles=6, iterations=3, v_max=100.0, a_min=-50.0, a_max=50.0)
         assert np.isfinite(res.after.q)
+
+
+def test_q_and_its_shares_stay_finite_at_the_bounds_of_the_weights_and_shapes():
+    """The largest weights with the steepest shaping (a vast overlap, jerks far over
+    their thresholds): Q is a float, each term's share a number, and the 'why'
+    line prints a percentage (w2 = 1e308 printed 'nan%' before the bounds)."""
+    from trajeval_viz.limits import MAX_WEIGHT, SHAPE_BOUNDS
+
+    low, high = SHAPE_BOUNDS
+    sc = tv.load_scenario("intersection_yield")
+    shapes = [
+        {"beta": {"M": high, "p": high, "alpha": low}, "psi": {"M": low, "p": high}},
+        {"beta": {"M": high, "p": high, "alpha": high}, "psi": {"M": high, "p": high}},
+    ]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for shape in shapes:
+            ev = tv.evaluate(
+                sc, w1=MAX_WEIGHT, w2=MAX_WEIGHT, ttc_th=60.0, tau_long=0.01, tau_lat=0.01, **shape
+            )
+            assert math.isfinite(ev.q) and ev.q > 0
+            shares = list(ev.term_shares.values())
+            assert np.isfinite(shares).all() and sum(shares) == pytest.approx(1.0)
+            why = ev.explain()
+            assert "nan" not in why and "inf" not in why and "dominates Q (" in why
 
 
 def test_a_footprint_in_a_file_above_the_bound_names_the_agent(tmp_path, capsys):

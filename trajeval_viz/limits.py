@@ -29,10 +29,12 @@ MAX_PARTICLE_STEPS = 350_000
 PATIENCE = 25  # iterations without improvement after which the swarm stops
 
 # Physical magnitudes a parameter (or a footprint read from a file) may take, in SI
-# units: (largest value, unit, what lies beyond it). A zone grows by speed x ttc_th
-# plus d_safe; beyond these bounds it is larger than any road scene, and at 1e200
-# its arithmetic overflows.
+# units: (largest value, unit, what lies beyond it), and Q's weights. A zone grows by
+# speed x ttc_th plus d_safe; beyond these bounds it is larger than any road scene,
+# and at 1e200 its arithmetic overflows.
 MAX_EXTENT = 100.0  # m: an agent's length or width (road vehicles are below 30 m)
+MAX_WEIGHT = 1e12  # w1, w2: beyond a trillion times another term's, one term is all of Q
+WEIGHT_WHY = "only the weights' ratio matters, and Q must stay a float"
 PARAM_BOUNDS: dict[str, tuple[float, str, str]] = {
     "ttc_th": (60.0, "s", "a minute ahead covers any encounter"),
     "d_safe": (100.0, "m", "a margin wider than a road scene"),
@@ -43,4 +45,14 @@ PARAM_BOUNDS: dict[str, tuple[float, str, str]] = {
     "a_max": (50.0, "m/s^2", "5 g"),
     "tau_long": (1000.0, "m/s^3", "above any jerk a vehicle survives"),
     "tau_lat": (1000.0, "m/s^3", "above any jerk a vehicle survives"),
+    "w1": (MAX_WEIGHT, "per s", WEIGHT_WHY),
+    "w2": (MAX_WEIGHT, "", WEIGHT_WHY),
 }
+
+# The shaping functions' M, p and alpha (beta's, psi's) lie within six orders of
+# magnitude of the paper's 1 and 5 either way; the exponent of beta's and psi's
+# exp() saturates at MAX_EXPONENT, so that w2 C_safe <= MAX_WEIGHT M e^MAX_EXPONENT
+# (2e300) and psi <= e^MAX_EXPONENT / M: Q stays a float (< 1.8e308) however vast
+# the overlap or the jerk, and so does every share of it.
+SHAPE_BOUNDS = (1e-6, 1e6)
+MAX_EXPONENT = 650.0

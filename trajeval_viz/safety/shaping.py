@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..limits import MAX_EXPONENT
 from .zone import Array
 
-# exp() saturates here so that a huge overlap gives a huge but finite cost
-_MAX_EXPONENT = 700.0
+# exp() saturates here so that a huge overlap gives a huge but finite cost (and Q,
+# its weighted sum, stays finite: trajeval_viz/limits.py)
+_MAX_EXPONENT = MAX_EXPONENT
 
 
 def _check_shape_params(M: float, p: float, alpha: float | None = None) -> None:

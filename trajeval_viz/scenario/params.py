@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..limits import MAX_PLANNING_STEPS, MAX_SAMPLES, PARAM_BOUNDS
+from ..limits import MAX_PLANNING_STEPS, MAX_SAMPLES, PARAM_BOUNDS, SHAPE_BOUNDS
 from ..safety.interaction import METHODS
 from .errors import ScenarioError
 
@@ -107,7 +107,7 @@ class Params:
             v = getattr(self, name)
             if v is not None and abs(v) > most:
                 limit = f"at least {-most:g}" if v < 0 else f"at most {most:g}"
-                raise bad(name, f"must be {limit} {unit} ({why}), got {v:g}")
+                raise bad(name, f"must be {limit}{f' {unit}' if unit else ''} ({why}), got {v:g}")
         if self.horizon < 2 * self.dt - 1e-9:
             raise bad(
                 "horizon",
@@ -140,6 +140,13 @@ class Params:
                 v = getattr(shape, key)
                 if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                     raise bad(f"{name}.{key}", f"must be a finite number > 0, got {v!r}")
+                low, high = SHAPE_BOUNDS
+                if not low <= v <= high:
+                    raise bad(
+                        f"{name}.{key}",
+                        f"must be in [{low:g}, {high:g}] (six orders of magnitude of the "
+                        f"paper's 1 and 5 either way; Q must stay a float), got {v:g}",
+                    )
 
     @property
     def planning_steps(self) -> int:
