@@ -20,7 +20,8 @@ from playwright.sync_api import sync_playwright
 from trajeval_viz_app import DebuggerApp, Session
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_app_browser import ARGS, CHROMIUM, number_box, readout  # noqa: E402
+from chromium import ARGS, CHROMIUM  # noqa: E402
+from test_app_browser import number_box, readout  # noqa: E402
 
 VIEW = (1400, 900)  # px; software WebGL cost grows with it
 CHANGED = """before => {

@@ -15,6 +15,11 @@ Reference data (``tests/shared_data.py``): the tests marked ``needs_av2`` /
 with ``TRAJEVAL_REQUIRE_SHARED=1``, or on CI (``CI`` set and not ``0``/``false``
 before this file runs, as ``.ci/run`` does) they *fail* instead, so CI never
 passes silently without them. ``TRAJEVAL_REQUIRE_SHARED=0`` skips even on CI.
+
+The app's fixtures: ``app`` (the debugger on the bundled default scenario, auto
+re-optimize off), ``open_app`` (opens more: another scenario, auto on; each is
+closed when the test ends; ``open_module_app`` when the module ends) and
+``browser`` (one headless Chromium per module, see ``chromium.py``).
 """
 
 import os
@@ -71,3 +76,56 @@ def pytest_runtest_setup(item):
             pytest.fail(reason, pytrace=False)
         if reason:
             pytest.skip(reason)
+
+
+def _apps():
+    """A function opening debuggers (``scenario``: a path, a name or a Session, the
+    bundled default if None; ``auto``: the auto re-optimize switch, None: the
+    app's own rule), then, resumed, closing those still open."""
+    from trajeval_viz.data import DEFAULT_SCENARIO
+    from trajeval_viz_app import DebuggerApp, Session
+
+    opened = []
+
+    def open_app(scenario=None, auto: bool | None = False):
+        if not isinstance(scenario, Session):
+            scenario = Session.open(DEFAULT_SCENARIO if scenario is None else scenario)
+        a = DebuggerApp(
+            scenario,
+            host="127.0.0.1",
+            port=0,
+            auto_reoptimize=auto,
+        )
+        opened.append(a)
+        return a
+
+    yield open_app
+    for a in opened:
+        if not a.closed.is_set():
+            a.close()
+
+
+@pytest.fixture()
+def open_app():
+    yield from _apps()
+
+
+@pytest.fixture(scope="module")
+def open_module_app():
+    yield from _apps()
+
+
+@pytest.fixture()
+def app(open_app):
+    return open_app()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from chromium import ARGS, CHROMIUM
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()

@@ -2,56 +2,18 @@
 
 import io
 import re
-import shutil
 import time
 
 import numpy as np
 import pytest
-import trajeval_viz.data
+from chromium import needs_chromium
 from PIL import Image
-from trajeval_viz_app import DebuggerApp, Session
 from trajeval_viz_app.fmt import interaction
 
 from trajeval_viz.palette import OPTIMIZED
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-pytestmark = pytest.mark.skipif(
-    shutil.which("chromium") is None, reason="needs Debian's chromium (apt-get install chromium)"
-)
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-dev-shm-usage",
-]
+pytestmark = needs_chromium
 SIZES = ((1400, 900), (1920, 1080))
-
-
-@pytest.fixture()
-def app():
-    a = DebuggerApp(
-        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    yield a
-    a.close()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield b
-        b.close()
 
 
 def open_page(browser, app, size=(1400, 900)):
@@ -277,33 +239,32 @@ def test_five_clients_at_once(browser, app):
 
 
 @pytest.mark.parametrize("size", SIZES)
-def test_typed_weights_move_the_optimized_decision_and_the_strip_shows_the_flip(browser, size):
+def test_typed_weights_move_the_optimized_decision_and_the_strip_shows_the_flip(
+    browser, size, open_app
+):
     """Auto re-optimization on: typing w1 = 100 then TTC = 1 s makes the ego go
     first (the readout's decision line), the strip sweeps TTC and marks where
     the decision flips; the strip, the w1 box and the decision are in view."""
-    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
-    try:
-        page = open_page(browser, app, size)
-        state = page.locator(".tv-state").first
-        assert wait_until(lambda: "Yields to opponent" in state.inner_text(), 60)
-        page.get_by_role("tab", name="Params").click()
-        set_number(page, "w1 (time)", "100")
-        set_number(page, "TTC threshold", "1")
-        assert wait_until(lambda: "Goes before opponent" in state.inner_text(), 60)
-        assert "w1 100" in state.inner_text() and "TTC threshold 1" in state.inner_text()
-        assert "re-scored" not in state.inner_text()  # optimized for these parameters
-        assert app.live.wait(120)
-        legend = page.locator(".tv-plot-legend", has_text="Decision vs TTC threshold (s)").first
-        assert wait_until(lambda: legend.is_visible(), 30)
-        flips = page.locator(".tv-plot-legend", has_text="Flips between ttc_th").first
-        assert wait_until(lambda: flips.is_visible(), 30)
-        assert "goes first → yields" in flips.inner_text()
-        strip = page.locator(".uplot >> visible=true").first.bounding_box()
-        w1 = page.locator("label", has_text="w1 (time)").first.bounding_box()
-        for b in (strip, w1, state.bounding_box()):
-            assert b["x"] >= 0 and b["y"] >= 0
-            assert b["x"] + b["width"] <= size[0] and b["y"] + b["height"] <= size[1]
-        assert page.evaluate("() => [window.scrollX, window.scrollY]") == [0, 0]
-        page.close()
-    finally:
-        app.close()
+    app = open_app(auto=None)
+    page = open_page(browser, app, size)
+    state = page.locator(".tv-state").first
+    assert wait_until(lambda: "Yields to opponent" in state.inner_text(), 60)
+    page.get_by_role("tab", name="Params").click()
+    set_number(page, "w1 (time)", "100")
+    set_number(page, "TTC threshold", "1")
+    assert wait_until(lambda: "Goes before opponent" in state.inner_text(), 60)
+    assert "w1 100" in state.inner_text() and "TTC threshold 1" in state.inner_text()
+    assert "re-scored" not in state.inner_text()  # optimized for these parameters
+    assert app.live.wait(120)
+    legend = page.locator(".tv-plot-legend", has_text="Decision vs TTC threshold (s)").first
+    assert wait_until(lambda: legend.is_visible(), 30)
+    flips = page.locator(".tv-plot-legend", has_text="Flips between ttc_th").first
+    assert wait_until(lambda: flips.is_visible(), 30)
+    assert "goes first → yields" in flips.inner_text()
+    strip = page.locator(".uplot >> visible=true").first.bounding_box()
+    w1 = page.locator("label", has_text="w1 (time)").first.bounding_box()
+    for b in (strip, w1, state.bounding_box()):
+        assert b["x"] >= 0 and b["y"] >= 0
+        assert b["x"] + b["width"] <= size[0] and b["y"] + b["height"] <= size[1]
+    assert page.evaluate("() => [window.scrollX, window.scrollY]") == [0, 0]
+    page.close()

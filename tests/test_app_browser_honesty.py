@@ -5,28 +5,9 @@ unsafe plan settled."""
 import re
 
 import pytest
-import trajeval_viz.data
 from shared_data import AV2_SCENARIO, SHARED, needs_av2
-from test_app_browser import browser as browser  # noqa: F401 - the module's Chromium
 from test_app_browser import number_box, open_page, pytestmark, readout, wait_until  # noqa: F401
-from trajeval_viz_app import DebuggerApp, Session
 from trajeval_viz_app.fmt import interaction
-
-
-def make_app(auto: bool) -> DebuggerApp:
-    return DebuggerApp(
-        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=auto,
-    )
-
-
-@pytest.fixture()
-def app():
-    a = make_app(False)
-    yield a
-    a.close()
 
 
 def type_into(page, label: str, text: str) -> None:
@@ -99,36 +80,33 @@ def test_scientific_notation_beyond_a_slider_is_refused_not_rewritten(browser, a
     page.close()
 
 
-def test_the_live_status_never_calls_an_overlapping_plan_settled(browser):
-    app = make_app(True)
-    try:
-        page = open_page(browser, app)
-        page.get_by_role("tab", name="Params").click()
-        status = page.locator(".tv-live").first
-        assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
-        type_into(page, "d_safe", "2")
-        type_into(page, "TTC threshold", "3")
-        assert wait_until(
-            lambda: (
-                app.s.optimization is not None
-                and app.s.optimization.problem.params.ttc_th == 3.0
-                and "swept" in status.inner_text()
-            ),
-            180,
-        )
-        worst = app.s.evaluation.worst
-        assert worst.max_int > 0  # no plan keeps the zones apart under these parameters
-        text = status.inner_text()
-        assert text.startswith(
-            f"No plan found keeps the zones apart: best overlap {interaction(worst.max_int)}"
-        )
-        assert "tv-live-unsafe" in status.get_attribute("class")
-        assert "tv-live-done" not in status.get_attribute("class")  # not success green
-        colour = status.evaluate("e => getComputedStyle(e).backgroundColor")
-        assert colour != "rgb(220, 252, 231)"  # the green of "done"
-        page.close()
-    finally:
-        app.close()
+def test_the_live_status_never_calls_an_overlapping_plan_settled(browser, open_app):
+    app = open_app(auto=True)
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    status = page.locator(".tv-live").first
+    assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+    type_into(page, "d_safe", "2")
+    type_into(page, "TTC threshold", "3")
+    assert wait_until(
+        lambda: (
+            app.s.optimization is not None
+            and app.s.optimization.problem.params.ttc_th == 3.0
+            and "swept" in status.inner_text()
+        ),
+        180,
+    )
+    worst = app.s.evaluation.worst
+    assert worst.max_int > 0  # no plan keeps the zones apart under these parameters
+    text = status.inner_text()
+    assert text.startswith(
+        f"No plan found keeps the zones apart: best overlap {interaction(worst.max_int)}"
+    )
+    assert "tv-live-unsafe" in status.get_attribute("class")
+    assert "tv-live-done" not in status.get_attribute("class")  # not success green
+    colour = status.evaluate("e => getComputedStyle(e).backgroundColor")
+    assert colour != "rgb(220, 252, 231)"  # the green of "done"
+    page.close()
 
 
 DEU_GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
@@ -142,19 +120,18 @@ DEU_GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
         pytest.param(DEU_GAR, (1920, 1080), marks=pytest.mark.shared_data(DEU_GAR, "CommonRoad")),
     ],
 )
-def test_the_readout_fits_and_the_scene_is_drawn_at_once_on_recorded_data(browser, path, size):
+def test_the_readout_fits_and_the_scene_is_drawn_at_once_on_recorded_data(
+    browser, path, size, open_app
+):
     """The right panel does not scroll (the jerk legend on screen) with a warning
     and two rows of Jump buttons; the scene is not drawn faded while an
     environment map loads."""
-    app = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
-    try:
-        page = open_page(browser, app, size)
-        canvas = page.locator("canvas").first
-        assert canvas.evaluate("e => getComputedStyle(e).opacity") == "1"
-        legend = page.locator(".tv-plot-legend", has_text="j_long").first
-        assert wait_until(lambda: legend.is_visible())
-        box = legend.bounding_box()
-        assert box["y"] + box["height"] <= size[1]
-        page.close()
-    finally:
-        app.close()
+    app = open_app(path, auto=None)
+    page = open_page(browser, app, size)
+    canvas = page.locator("canvas").first
+    assert canvas.evaluate("e => getComputedStyle(e).opacity") == "1"
+    legend = page.locator(".tv-plot-legend", has_text="j_long").first
+    assert wait_until(lambda: legend.is_visible())
+    box = legend.bounding_box()
+    assert box["y"] + box["height"] <= size[1]
+    page.close()

@@ -3,8 +3,6 @@ the live status says what its round answers, in the parameters' own labels, and
 nothing is cut off."""
 
 import pytest
-import trajeval_viz.data
-from test_app_browser import browser as browser  # noqa: F401 - the module's Chromium
 from test_app_browser import (  # noqa: F401
     canvas_pixels,
     number_box,
@@ -13,7 +11,6 @@ from test_app_browser import (  # noqa: F401
     screen_point,
     wait_until,
 )
-from trajeval_viz_app import DebuggerApp, Session
 
 
 def fits(locator) -> bool:
@@ -31,36 +28,33 @@ def fits(locator) -> bool:
     )
 
 
-def test_the_live_status_names_what_started_its_round_in_the_panels_labels(browser):
-    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
-    try:
-        page = open_page(browser, app)
-        page.get_by_role("tab", name="Params").click()
-        status = page.locator(".tv-live").first
-        assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
-        text = status.inner_text()
-        assert "after opening the scenario" in text
-        assert "after the change" not in text  # no change was made
-        assert "w1 (time) swept in" in text
-        assert fits(status)
-        box = number_box(page, "TTC threshold")
-        box.click()
-        box.fill("2")
-        assert wait_until(
-            lambda: (
-                app.s.optimization is not None
-                and app.s.optimization.problem.params.ttc_th == 2.0
-                and "swept" in status.inner_text()
-            ),
-            180,
-        )
-        text = status.inner_text()
-        assert "after the change" in text
-        assert "TTC threshold (s) swept in" in text and "ttc_th" not in text
-        assert fits(status)
-        page.close()
-    finally:
-        app.close()
+def test_the_live_status_names_what_started_its_round_in_the_panels_labels(browser, open_app):
+    app = open_app(auto=None)
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    status = page.locator(".tv-live").first
+    assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+    text = status.inner_text()
+    assert "after opening the scenario" in text
+    assert "after the change" not in text  # no change was made
+    assert "w1 (time) swept in" in text
+    assert fits(status)
+    box = number_box(page, "TTC threshold")
+    box.click()
+    box.fill("2")
+    assert wait_until(
+        lambda: (
+            app.s.optimization is not None
+            and app.s.optimization.problem.params.ttc_th == 2.0
+            and "swept" in status.inner_text()
+        ),
+        180,
+    )
+    text = status.inner_text()
+    assert "after the change" in text
+    assert "TTC threshold (s) swept in" in text and "ttc_th" not in text
+    assert fits(status)
+    page.close()
 
 
 def in_canvas(page, client, xy) -> bool:
@@ -71,35 +65,32 @@ def in_canvas(page, client, xy) -> bool:
     return box["x"] < sx < box["x"] + box["width"] and box["y"] < sy < box["y"] + box["height"]
 
 
-def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(browser):
-    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
-    try:
-        page = open_page(browser, app)
-        page.get_by_role("tab", name="Params").click()
-        status = page.locator(".tv-live").first
-        assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
-        client, before = app.clients[0], app.s.time
-        x, y, _ = app.scene.positions[app.s.ego]
-        height = float(client.camera.position[2])
-        client.camera.position = (x + 500.0, y - 1e-2, height)  # the user looks elsewhere
-        client.camera.look_at = (x + 500.0, y, 0.0)
-        assert wait_until(lambda: not in_canvas(page, client, (x, y)))
-        box = number_box(page, "TTC threshold")
-        box.click()
-        box.fill("1")
-        assert wait_until(
-            lambda: (
-                app.s.optimization is not None
-                and app.s.optimization.problem.params.ttc_th == 1.0
-                and "swept" in status.inner_text()
-            ),
-            180,
-        )
-        worst = app.s.evaluation.worst
-        assert app.s.time == pytest.approx(worst.t_max_int) and app.s.time != before
-        for agent in (app.s.ego, worst.other):  # the camera moved there too
-            ax, ay, _ = app.scene.positions[agent]
-            assert wait_until(lambda ax=ax, ay=ay: in_canvas(page, client, (ax, ay))), agent
-        page.close()
-    finally:
-        app.close()
+def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(browser, open_app):
+    app = open_app(auto=None)
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    status = page.locator(".tv-live").first
+    assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+    client, before = app.clients[0], app.s.time
+    x, y, _ = app.scene.positions[app.s.ego]
+    height = float(client.camera.position[2])
+    client.camera.position = (x + 500.0, y - 1e-2, height)  # the user looks elsewhere
+    client.camera.look_at = (x + 500.0, y, 0.0)
+    assert wait_until(lambda: not in_canvas(page, client, (x, y)))
+    box = number_box(page, "TTC threshold")
+    box.click()
+    box.fill("1")
+    assert wait_until(
+        lambda: (
+            app.s.optimization is not None
+            and app.s.optimization.problem.params.ttc_th == 1.0
+            and "swept" in status.inner_text()
+        ),
+        180,
+    )
+    worst = app.s.evaluation.worst
+    assert app.s.time == pytest.approx(worst.t_max_int) and app.s.time != before
+    for agent in (app.s.ego, worst.other):  # the camera moved there too
+        ax, ay, _ = app.scene.positions[agent]
+        assert wait_until(lambda ax=ax, ay=ay: in_canvas(page, client, (ax, ay))), agent
+    page.close()

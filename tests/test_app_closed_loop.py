@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, SHARED, needs_av2
-from trajeval_viz_app import DebuggerApp, Session
 from trajeval_viz_app.fmt import seconds
 from trajeval_viz_app.replays import tick_at, track_name
 
@@ -18,10 +17,6 @@ from trajeval_viz.palette import OPPONENTS
 
 DATA = trajeval_viz.data.DATA_DIR
 WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
-
-
-def open_app(path):
-    return DebuggerApp(Session.open(path), host="127.0.0.1", port=0, auto_reoptimize=False)
 
 
 def replayed(app, timeout=240.0) -> None:
@@ -35,11 +30,10 @@ def replayed(app, timeout=240.0) -> None:
 
 
 @pytest.fixture(scope="module")
-def braking():
-    app = open_app(DATA / "intersection_braking.json")
+def braking(open_module_app):
+    app = open_module_app(DATA / "intersection_braking.json")
     replayed(app)
-    yield app
-    app.close()
+    return app
 
 
 def test_the_executed_track_is_shown_with_its_run_and_assumptions(braking):
@@ -137,82 +131,67 @@ def test_a_parameter_change_makes_the_replay_stale(braking):
     app.closed_loop.model.value = "cv: constant velocity"
 
 
-def test_cancel_stops_a_replay_and_shows_nothing_new():
+def test_cancel_stops_a_replay_and_shows_nothing_new(open_app):
     app = open_app(DATA / "intersection_yield.json")
-    try:
-        panel = app.closed_loop
-        panel.on_run(None)
-        end = time.monotonic() + 60
-        while "tick 1 of" not in panel.status.content and time.monotonic() < end:
-            time.sleep(0.05)
-        panel.on_cancel(None)
-        assert panel.worker.wait(60)
-        assert panel.state == "cancelled" and "nothing shown" in panel.status.content
-        assert app.s.shown == "original" and not app.s.replays
-    finally:
-        app.close()
+    panel = app.closed_loop
+    panel.on_run(None)
+    end = time.monotonic() + 60
+    while "tick 1 of" not in panel.status.content and time.monotonic() < end:
+        time.sleep(0.05)
+    panel.on_cancel(None)
+    assert panel.worker.wait(60)
+    assert panel.state == "cancelled" and "nothing shown" in panel.status.content
+    assert app.s.shown == "original" and not app.s.replays
 
 
-def test_a_refused_tick_and_a_standing_ego_are_said():
+def test_a_refused_tick_and_a_standing_ego_are_said(open_app):
     app = open_app(DATA / "intersection_yield.json")
-    try:
-        app.closed_loop.tick.value = 0.25  # not a whole number of dt = 0.1 s steps
-        replayed(app, 30)
-        assert app.closed_loop.state == "failed"
-        assert "tick must be a whole number" in app.closed_loop.status.content
-        assert app.s.shown == "original"
-    finally:
-        app.close()
+    app.closed_loop.tick.value = 0.25  # not a whole number of dt = 0.1 s steps
+    replayed(app, 30)
+    assert app.closed_loop.state == "failed"
+    assert "tick must be a whole number" in app.closed_loop.status.content
+    assert app.s.shown == "original"
 
 
 @needs_av2
-def test_argoverse_2_replays_against_its_many_opponents():
+def test_argoverse_2_replays_against_its_many_opponents(open_app):
     app = open_app(AV2_SCENARIO)
-    try:
-        replayed(app)
-        s, panel = app.s, app.closed_loop
-        assert panel.state == "done" and s.shown == track_name("cv", 0.5)
-        rp = panel.replay
-        assert len(s.evaluation.pairs) > 10  # the executed track against every logged opponent
-        shown = [sr["label"] for sr in panel.errors.series if sr["label"].startswith("ADE ")]
-        assert 1 <= len(shown) <= 4 and len(rp.flips()) == len(panel._jumps)
-        tick = tick_at(rp, s.time)
-        judged = tick.decision.other
-        if judged is not None and judged in tick.predictions:  # its footprints are drawn
-            slot = OPPONENTS.index(s.colors[judged])
-            assert app.scene.handles[f"closed_loop/prediction/{slot}"].visible
-    finally:
-        app.close()
+    replayed(app)
+    s, panel = app.s, app.closed_loop
+    assert panel.state == "done" and s.shown == track_name("cv", 0.5)
+    rp = panel.replay
+    assert len(s.evaluation.pairs) > 10  # the executed track against every logged opponent
+    shown = [sr["label"] for sr in panel.errors.series if sr["label"].startswith("ADE ")]
+    assert 1 <= len(shown) <= 4 and len(rp.flips()) == len(panel._jumps)
+    tick = tick_at(rp, s.time)
+    judged = tick.decision.other
+    if judged is not None and judged in tick.predictions:  # its footprints are drawn
+        slot = OPPONENTS.index(s.colors[judged])
+        assert app.scene.handles[f"closed_loop/prediction/{slot}"].visible
 
 
 @pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
-def test_the_waymo_sdc_that_barely_moves_is_refused_in_one_sentence():
+def test_the_waymo_sdc_that_barely_moves_is_refused_in_one_sentence(open_app):
     app = open_app(WAYMO)
-    try:
-        replayed(app, 60)
-        panel = app.closed_loop
-        assert panel.state == "failed" and "cannot replay" in panel.status.content
-        assert "nothing to" in panel.status.content  # the core's refusal, not a traceback
-        assert "Traceback" not in panel.status.content and app.s.shown == "original"
-        assert panel.now.content == "" and not app.scene.handles["closed_loop/plan"].visible
-    finally:
-        app.close()
+    replayed(app, 60)
+    panel = app.closed_loop
+    assert panel.state == "failed" and "cannot replay" in panel.status.content
+    assert "nothing to" in panel.status.content  # the core's refusal, not a traceback
+    assert "Traceback" not in panel.status.content and app.s.shown == "original"
+    assert panel.now.content == "" and not app.scene.handles["closed_loop/plan"].visible
 
 
-def test_the_oracle_is_named_so_and_a_replay_without_flip_goes_to_its_worst_moment():
+def test_the_oracle_is_named_so_and_a_replay_without_flip_goes_to_its_worst_moment(open_app):
     app = open_app(DATA / "intersection_yield.json")
-    try:
-        app.closed_loop.model.value = "oracle: the real future (log)"
-        replayed(app)
-        s, panel = app.s, app.closed_loop
-        assert s.shown == "closed loop (oracle: the real future, 0.5 s ticks)"
-        assert "an oracle (the planner knew the real future)" in app.readout.state.content
-        assert "0 by construction: the oracle" in panel.error_legend.content
-        labels = [sr["label"] for sr in panel.errors.series]
-        ade = np.asarray(panel.errors.data[labels.index("ADE opponent")], float)
-        assert np.nanmax(np.abs(ade)) < 1e-9  # the logged future predicts itself
-        assert not panel.replay.flips() and not panel.jump.visible
-        assert "no flip" in panel.strip_legend.content
-        assert s.time == pytest.approx(s.evaluation.worst.t_max_int)
-    finally:
-        app.close()
+    app.closed_loop.model.value = "oracle: the real future (log)"
+    replayed(app)
+    s, panel = app.s, app.closed_loop
+    assert s.shown == "closed loop (oracle: the real future, 0.5 s ticks)"
+    assert "an oracle (the planner knew the real future)" in app.readout.state.content
+    assert "0 by construction: the oracle" in panel.error_legend.content
+    labels = [sr["label"] for sr in panel.errors.series]
+    ade = np.asarray(panel.errors.data[labels.index("ADE opponent")], float)
+    assert np.nanmax(np.abs(ade)) < 1e-9  # the logged future predicts itself
+    assert not panel.replay.flips() and not panel.jump.visible
+    assert "no flip" in panel.strip_legend.content
+    assert s.time == pytest.approx(s.evaluation.worst.t_max_int)

@@ -6,17 +6,14 @@ import json
 import numpy as np
 import pytest
 from test_continuous import slipping_scenario
-from trajeval_viz_app import DebuggerApp, Session
 
 
 @pytest.fixture()
-def app(tmp_path):
+def app(tmp_path, open_app):
     _, _, _, data = slipping_scenario()
     path = tmp_path / "slip.json"
     path.write_text(json.dumps(data))
-    a = DebuggerApp(Session.open(path), host="127.0.0.1", port=0, auto_reoptimize=False)
-    yield a
-    a.close()
+    return open_app(path)
 
 
 def test_a_missed_contact_is_marked_named_and_drawn(app):

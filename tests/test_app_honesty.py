@@ -6,22 +6,9 @@ from types import SimpleNamespace
 import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, needs_av2
-from trajeval_viz_app import DebuggerApp, Session
 from viser import UploadedFile
 
 DATA = trajeval_viz.data.DATA_DIR
-
-
-@pytest.fixture()
-def app():
-    a = DebuggerApp(
-        Session.open(DATA / "intersection_yield.json"),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    yield a
-    a.close()
 
 
 def run(app, particles, iterations, cancel=False):
@@ -47,28 +34,22 @@ def test_a_cancelled_run_does_not_replace_a_better_shown_plan(app):
 
 
 @needs_av2
-def test_an_upload_and_the_command_line_follow_one_rule_for_auto():
+def test_an_upload_and_the_command_line_follow_one_rule_for_auto(open_app):
     """A recorded drive opens with its recorded track and auto off, however it is
     opened; a planning scenario (a reference path) with auto on."""
-    cli = DebuggerApp(Session.open(AV2_SCENARIO), host="127.0.0.1", port=0)
-    try:
-        assert not cli.live.auto.value and cli.s.optimization is None
-    finally:
-        cli.close()
-    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
-    try:
-        assert a.live.auto.value  # the bundled scenario has a reference path
-        a.live.wait(120)
-        upload = UploadedFile(AV2_SCENARIO.name, AV2_SCENARIO.read_bytes())
-        a.scenario.on_upload(SimpleNamespace(target=SimpleNamespace(value=upload), client=None))
-        assert a.s.scenario.ego == cli.s.scenario.ego
-        assert not a.live.auto.value and "off" in a.live.status.content
-        a.live.wait(60)
-        assert a.s.optimization is None and a.s.shown == "original"  # the recorded track
-        a.scenario.scenario_dd.value = "intersection_yield"
-        assert a.live.auto.value
-    finally:
-        a.close()
+    cli = open_app(AV2_SCENARIO, auto=None)
+    assert not cli.live.auto.value and cli.s.optimization is None
+    a = open_app(DATA / "intersection_yield.json", auto=None)
+    assert a.live.auto.value  # the bundled scenario has a reference path
+    a.live.wait(120)
+    upload = UploadedFile(AV2_SCENARIO.name, AV2_SCENARIO.read_bytes())
+    a.scenario.on_upload(SimpleNamespace(target=SimpleNamespace(value=upload), client=None))
+    assert a.s.scenario.ego == cli.s.scenario.ego
+    assert not a.live.auto.value and "off" in a.live.status.content
+    a.live.wait(60)
+    assert a.s.optimization is None and a.s.shown == "original"  # the recorded track
+    a.scenario.scenario_dd.value = "intersection_yield"
+    assert a.live.auto.value
 
 
 @pytest.mark.parametrize(
@@ -169,13 +150,10 @@ def test_the_plots_give_up_height_to_more_text_above_them(app):
     assert all(h >= m for h, m in zip(shorter, MIN_HEIGHTS, strict=True))
 
 
-def test_the_default_opens_at_the_worst_moment_of_the_plan_the_auto_run_settles_on():
-    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
-    try:
-        assert a.live.auto.value
-        assert a.live.wait(180) and a.s.optimization is not None
-        worst = a.s.evaluation.worst
-        assert a.s.time == pytest.approx(worst.t_max_int)  # after every better plan
-        assert a.readout.slider.value == pytest.approx(worst.t_max_int)
-    finally:
-        a.close()
+def test_the_default_opens_at_the_worst_moment_of_the_plan_the_auto_run_settles_on(open_app):
+    a = open_app(DATA / "intersection_yield.json", auto=None)
+    assert a.live.auto.value
+    assert a.live.wait(180) and a.s.optimization is not None
+    worst = a.s.evaluation.worst
+    assert a.s.time == pytest.approx(worst.t_max_int)  # after every better plan
+    assert a.readout.slider.value == pytest.approx(worst.t_max_int)

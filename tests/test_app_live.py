@@ -5,7 +5,6 @@ import time
 
 import pytest
 import trajeval_viz.data
-from trajeval_viz_app import DebuggerApp, Session
 
 import trajeval_viz as tv
 
@@ -13,10 +12,8 @@ DATA = trajeval_viz.data.DATA_DIR
 
 
 @pytest.fixture()
-def app():
-    a = DebuggerApp(Session.open(DATA / "intersection_yield.json"), host="127.0.0.1", port=0)
-    yield a
-    a.close()
+def app(open_app):
+    return open_app(DATA / "intersection_yield.json", auto=None)  # auto on: a reference path
 
 
 def settle(app, until=lambda: True, timeout=120.0):
@@ -106,13 +103,10 @@ def test_switched_off_nothing_runs_and_the_stale_warning_says_press_optimize(app
     assert app.s.optimization.problem.params.ttc_th == 2.5
 
 
-def test_off_by_default_without_a_path(tmp_path):
-    a = DebuggerApp(Session.open(DATA / "straight_road.json"), host="127.0.0.1", port=0)
-    try:
-        assert a.s.scenario.path is None and not a.live.auto.value
-        assert a.s.optimization is None
-    finally:
-        a.close()
+def test_off_by_default_without_a_path(tmp_path, open_app):
+    a = open_app(DATA / "straight_road.json", auto=None)
+    assert a.s.scenario.path is None and not a.live.auto.value
+    assert a.s.optimization is None
 
 
 def test_the_strip_keeps_its_parameter_when_one_it_cannot_sweep_changes(app):
@@ -143,7 +137,7 @@ def test_another_scenario_starts_a_new_round_and_forgets_the_strip(app):
     assert app.live.sweep.results[0].after.scenario.name == "left_turn_profiles"
 
 
-def test_a_scenario_that_cannot_be_planned_says_so_and_still_shows_each_change(tmp_path):
+def test_a_scenario_that_cannot_be_planned_says_so_and_still_shows_each_change(tmp_path, open_app):
     import json
 
     from hand import agent
@@ -153,17 +147,14 @@ def test_a_scenario_that_cannot_be_planned_says_so_and_still_shows_each_change(t
     other = agent("o", t, [-15 + 3 * v for v in t], [4.0] * 31)
     path = tmp_path / "standing.json"
     path.write_text(json.dumps({"name": "standing", "ego": "ego", "agents": [standing, other]}))
-    a = DebuggerApp(Session.open(path), host="127.0.0.1", port=0, auto_reoptimize=True)
-    try:
-        settle(a)
-        assert "cannot re-optimize" in a.live.status.content and a.s.optimization is None
-        before = a.readout.metrics.content
-        a.params.ttc.value = 3.0
-        settle(a)
-        assert a.s.evaluation.params.ttc_th == 3.0
-        assert a.readout.metrics.content != before  # the change reached the readout
-    finally:
-        a.close()
+    a = open_app(path, auto=True)
+    settle(a)
+    assert "cannot re-optimize" in a.live.status.content and a.s.optimization is None
+    before = a.readout.metrics.content
+    a.params.ttc.value = 3.0
+    settle(a)
+    assert a.s.evaluation.params.ttc_th == 3.0
+    assert a.readout.metrics.content != before  # the change reached the readout
 
 
 def test_a_change_during_a_background_redraw_is_not_lost(app):

@@ -2,26 +2,12 @@
 cursor), its legend, and the min-TTC and min-PET moments to jump to; from Python
 and in a real headless Chromium at 1400x900 and 1920x1080."""
 
-import shutil
-
 import numpy as np
 import pytest
-import trajeval_viz.data
-from test_app_browser import ARGS, CHROMIUM, SIZES, open_page, wait_until
-from trajeval_viz_app import DebuggerApp, Session, plots
+from chromium import needs_chromium
+from test_app_browser import SIZES, open_page, wait_until
+from trajeval_viz_app import plots
 from trajeval_viz_app.fmt import num
-
-
-@pytest.fixture()
-def app():
-    a = DebuggerApp(
-        Session.open(trajeval_viz.data.DEFAULT_SCENARIO),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    yield a
-    a.close()
 
 
 def test_the_ttc_plot_draws_the_pairs_ttc_with_the_int_plots_cursor(app):
@@ -59,21 +45,6 @@ def test_the_legend_says_the_ttc_now_and_the_least_values(app):
     assert f"min PET <b>{num(pair.pet, 's')}</b>" in legend
     app.readout.go_to(float(ev.t[-1]))  # past the crossing: the boxes never meet
     assert np.isinf(pair.ttc[-1]) and "opponent <b>never</b>" in app.readout.int_legend.content
-
-
-needs_chromium = pytest.mark.skipif(
-    shutil.which("chromium") is None, reason="needs Debian's chromium (apt-get install chromium)"
-)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        yield b
-        b.close()
 
 
 @needs_chromium

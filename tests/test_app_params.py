@@ -5,24 +5,16 @@ import time
 
 import pytest
 import trajeval_viz.data
-from trajeval_viz_app import DebuggerApp, Session
 from trajeval_viz_app.fmt import as_typed
 from trajeval_viz_app.panels import parameters
 
 DATA = trajeval_viz.data.DATA_DIR
 
 
-@pytest.fixture()
-def app(monkeypatch):
+@pytest.fixture(autouse=True)
+def quick_refusal(monkeypatch):
+    """A half-typed value is refused 0.05 s after it was typed (not 1 s)."""
     monkeypatch.setattr(parameters, "REJECT_AFTER", 0.05)
-    a = DebuggerApp(
-        Session.open(DATA / "intersection_yield.json"),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    yield a
-    a.close()
 
 
 @pytest.fixture()
@@ -77,8 +69,9 @@ def test_a_half_typed_value_is_not_refused_when_typing_goes_on(app, seen):
     assert app.s.params.beta.p == 0.5
     app.params.w1.value = "1e"  # on the way to 1e12
     app.params.w1.value = "1e12"
-    time.sleep(0.2)
-    assert seen == []
+    assert app.params.held == set()  # no refusal pending
+    time.sleep(4 * parameters.REJECT_AFTER)  # past the hold
+    assert seen == [] and app.params.held == set()
     assert app.s.params.w1 == 1e12 and app.params.w1.value == "1e12"
 
 

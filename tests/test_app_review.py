@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trajeval_viz.data
-from trajeval_viz_app import DebuggerApp, Session, replay_plots
+from trajeval_viz_app import replay_plots
 from trajeval_viz_app.replays import track_name
 
 from trajeval_viz.decision import Decision
@@ -76,13 +76,8 @@ def test_the_strip_marks_every_overlapping_tick_in_a_row_of_its_own():
 
 
 @pytest.fixture(scope="module")
-def braking():
-    app = DebuggerApp(
-        Session.open(DATA / "intersection_braking.json"),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
+def braking(open_module_app):
+    app = open_module_app(DATA / "intersection_braking.json")
     app.closed_loop.run_btn.value = True  # a click: runs its callback
     end = time.monotonic() + 240
     while time.monotonic() < end and not (
@@ -90,8 +85,7 @@ def braking():
     ):
         pass
     assert app.s.shown == track_name("cv", 0.5)
-    yield app
-    app.close()
+    return app
 
 
 def test_each_decision_on_screen_says_what_it_is_judged_against(braking):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, needs_av2
-from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app import Session
 from trajeval_viz_app.fmt import interaction, num
 from trajeval_viz_app.scene import NEAREST_GAPS
 from viser import UploadedFile
@@ -19,18 +19,6 @@ import trajeval_viz as tv
 from trajeval_viz.scenario import save_native
 
 DATA = trajeval_viz.data.DATA_DIR
-
-
-@pytest.fixture()
-def app():
-    a = DebuggerApp(
-        Session.open(DATA / "intersection_yield.json"),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    yield a
-    a.close()
 
 
 def max_int(app) -> float:
@@ -216,17 +204,12 @@ def test_a_failed_run_is_shown_as_failed(app, monkeypatch):
     assert not panel.progress.animated and not panel.cancel_btn.visible
 
 
-def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path):
+def test_optimize_warns_when_the_goal_is_out_of_reach(tmp_path, open_app):
     short = tv.load_scenario(DATA / "intersection_yield.json").with_params(horizon=3.0)
     save_native(short, tmp_path / "short.json")
-    a = DebuggerApp(
-        Session.open(tmp_path / "short.json"), host="127.0.0.1", port=0, auto_reoptimize=False
-    )
-    try:
-        run_optimizer(a, particles=4, iterations=2)
-        assert "the optimized track does not reach the goal" in a.optimize.result.content
-    finally:
-        a.close()
+    a = open_app(tmp_path / "short.json")
+    run_optimizer(a, particles=4, iterations=2)
+    assert "the optimized track does not reach the goal" in a.optimize.result.content
 
 
 def test_opponent_colours_are_stable_across_parameter_changes(app):
@@ -273,24 +256,16 @@ def test_planner_outputs_are_kept_apart_and_checked_against_the_scenario(app):
     assert {"uploaded plan", "uploaded plan (2)", "uploaded x"} <= set(app.s.candidates())
 
 
-def test_compare_lists_every_candidate():
-    a = DebuggerApp(
-        Session.open(DATA / "left_turn_profiles.json"),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    try:
-        for name in ("original (balanced)", "conservative", "assertive"):
-            assert name in a.compare.table.content
-        for key, extra in (("speed", 1), ("int", 1), ("j_long", 3), ("j_lat", 3)):
-            assert len(a.compare.plots[key].data) == 1 + 3 + extra  # + cursor (and ±τ)
-        labels = [s["label"] for s in a.compare.plots["j_long"].series]
-        assert labels[1:4] == ["original (balanced)", "conservative", "assertive"]
-        strokes = {s["stroke"] for s in a.compare.plots["j_long"].series[2:4]}
-        assert not strokes & {"#ea8a00", "#009688"}  # candidates never in opponent colours
-    finally:
-        a.close()
+def test_compare_lists_every_candidate(open_app):
+    a = open_app(DATA / "left_turn_profiles.json")
+    for name in ("original (balanced)", "conservative", "assertive"):
+        assert name in a.compare.table.content
+    for key, extra in (("speed", 1), ("int", 1), ("j_long", 3), ("j_lat", 3)):
+        assert len(a.compare.plots[key].data) == 1 + 3 + extra  # + cursor (and ±τ)
+    labels = [s["label"] for s in a.compare.plots["j_long"].series]
+    assert labels[1:4] == ["original (balanced)", "conservative", "assertive"]
+    strokes = {s["stroke"] for s in a.compare.plots["j_long"].series[2:4]}
+    assert not strokes & {"#ea8a00", "#009688"}  # candidates never in opponent colours
 
 
 def test_layers_toggle(app):
@@ -428,40 +403,34 @@ def test_save_rrd_and_session_downloads(app, tmp_path):
 
 
 @needs_av2
-def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only():
-    a = DebuggerApp(Session.open(AV2_SCENARIO), host="127.0.0.1", port=0, auto_reoptimize=False)
-    try:
-        a.readout.slider.value = 5.0
-        ev, k = a.s.evaluation, a.s.time_index
-        separated = [p for p in ev.pairs if k in p.steps and not p.overlap[list(p.steps).index(k)]]
-        assert len(separated) > 10  # dozens of opponents in view
-        gaps = a.scene.handles["gaps"].points  # (segments, 2, 3): one segment per gap
-        assert len(gaps) == NEAREST_GAPS
-        nearest = min(p.interaction.distance[list(p.steps).index(k)] for p in separated)
-        assert a.scene.handles["gap_label"].text.startswith(f"D = {nearest:.2f} m")
-        # the label sits beside its segment: its anchor points away from the line
-        seg = gaps[0][:, :2]
-        along = seg[1] - seg[0]
-        pos = np.array(a.scene.handles["gap_label"].position[:2]) - seg.mean(axis=0)
-        assert abs(np.dot(pos, along)) < 1e-3 * np.hypot(*pos) * np.hypot(*along)
-        assert np.hypot(*pos) > 0.2
-        # a recorded human drive: the explanation warns that its jerks are noise
-        assert "noise" in a.readout.explain.content and "savgol" in a.readout.explain.content
-    finally:
-        a.close()
+def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only(open_app):
+    a = open_app(AV2_SCENARIO)
+    a.readout.slider.value = 5.0
+    ev, k = a.s.evaluation, a.s.time_index
+    separated = [p for p in ev.pairs if k in p.steps and not p.overlap[list(p.steps).index(k)]]
+    assert len(separated) > 10  # dozens of opponents in view
+    gaps = a.scene.handles["gaps"].points  # (segments, 2, 3): one segment per gap
+    assert len(gaps) == NEAREST_GAPS
+    nearest = min(p.interaction.distance[list(p.steps).index(k)] for p in separated)
+    assert a.scene.handles["gap_label"].text.startswith(f"D = {nearest:.2f} m")
+    # the label sits beside its segment: its anchor points away from the line
+    seg = gaps[0][:, :2]
+    along = seg[1] - seg[0]
+    pos = np.array(a.scene.handles["gap_label"].position[:2]) - seg.mean(axis=0)
+    assert abs(np.dot(pos, along)) < 1e-3 * np.hypot(*pos) * np.hypot(*along)
+    assert np.hypot(*pos) > 0.2
+    # a recorded human drive: the explanation warns that its jerks are noise
+    assert "noise" in a.readout.explain.content and "savgol" in a.readout.explain.content
 
 
 @needs_av2
-def test_several_opponents_from_the_command_line_are_one_choice():
+def test_several_opponents_from_the_command_line_are_one_choice(open_app):
     s = Session.open(AV2_SCENARIO, against=["139509", "139417"])
     assert [p.other for p in s.evaluation.pairs] == ["139509", "139417"]
-    a = DebuggerApp(s, host="127.0.0.1", port=0, auto_reoptimize=False)
-    try:
-        assert a.scenario.opp_dd.value == "2 chosen: 139509, 139417"
-        a.scenario.opp_dd.value = next(o for o in a.scenario.opp_dd.options if o.startswith("1395"))
-        assert len(a.s.opponents) == 1
-    finally:
-        a.close()
+    a = open_app(s)
+    assert a.scenario.opp_dd.value == "2 chosen: 139509, 139417"
+    a.scenario.opp_dd.value = next(o for o in a.scenario.opp_dd.options if o.startswith("1395"))
+    assert len(a.s.opponents) == 1
 
 
 def test_a_taken_port_is_refused_not_moved():
@@ -516,19 +485,12 @@ def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
 
 
 @pytest.fixture()
-def hand_app(tmp_path):
+def hand_app(tmp_path, open_app):
     """The hand-computed scenario of tests/hand.py: ego a; b 1.0 m from a and 3.4 m
     from c; c 7.6 m from a (exact method)."""
     from hand import side_by_side, write
 
-    a = DebuggerApp(
-        Session.open(write(tmp_path, side_by_side())),
-        host="127.0.0.1",
-        port=0,
-        auto_reoptimize=False,
-    )
-    yield a
-    a.close()
+    return open_app(write(tmp_path, side_by_side()))
 
 
 def beta_gap(gap: float, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> float:

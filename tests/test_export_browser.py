@@ -9,13 +9,7 @@ import io
 import numpy as np
 import pytest
 from PIL import Image
-from test_app_browser import (  # noqa: F401 - the shared fixtures and skip
-    app,
-    browser,
-    open_page,
-    pytestmark,
-    wait_until,
-)
+from test_app_browser import open_page, pytestmark, wait_until  # noqa: F401 - the skip
 from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
@@ -42,7 +36,7 @@ def replay_file(tmp_path_factory):
     return out
 
 
-def test_replay_opens_from_file_without_a_server(browser, replay_file):  # noqa: F811
+def test_replay_opens_from_file_without_a_server(browser, replay_file):
     text = replay_file.read_text()
     assert text.startswith("<!doctype html>") and "__VISER_EMBED_DATA__" in text
     assert replay_file.stat().st_size < 5e6
@@ -70,7 +64,7 @@ def test_replay_opens_from_file_without_a_server(browser, replay_file):  # noqa:
     page.close()
 
 
-def test_files_tab_saves_the_video_and_the_replay(browser, app, monkeypatch):  # noqa: F811
+def test_files_tab_saves_the_video_and_the_replay(browser, app, monkeypatch):
     page = open_page(browser, app)
     sent: dict[str, bytes] = {}
     client = app.clients[0]

@@ -13,7 +13,7 @@ from trajeval_viz.data.generate import (
     tfrecord,
     waymo_scenario,
 )
-from trajeval_viz_app import DebuggerApp, Session
+from trajeval_viz_app import Session
 from trajeval_viz_app.panels.scenario import UPLOAD_SUFFIX
 from viser import UploadedFile
 
@@ -39,33 +39,25 @@ def test_upload_filter_takes_the_new_names():
 
 
 @pytest.mark.parametrize("name", sorted(_contents()))
-def test_open_and_upload(tmp_path, name):
+def test_open_and_upload(tmp_path, name, open_app):
     content = _contents()[name]
     (tmp_path / name).write_bytes(content)
     opened = Session.open(tmp_path / name)
     assert opened.ego == "3" and opened.evaluation.worst is not None
-    app = DebuggerApp(
-        Session.open("intersection_yield"), host="127.0.0.1", port=0, auto_reoptimize=False
-    )
-    try:
-        seen = []
-        app.notify = lambda title, body, color="blue", client=None: seen.append((title, body))
-        value = UploadedFile(name, content)
-        app.guarded(app.scenario.on_upload)(SimpleNamespace(target=SimpleNamespace(value=value)))
-        assert not [t for t, _ in seen if t == "Invalid input"], seen
-        assert app.s.scenario.name == "straight_following_overtaking"
-        assert app.s.scenario.source.endswith(name.split(".", 1)[1].lower())
-    finally:
-        app.close()
+    app = open_app("intersection_yield")
+    seen = []
+    app.notify = lambda title, body, color="blue", client=None: seen.append((title, body))
+    value = UploadedFile(name, content)
+    app.guarded(app.scenario.on_upload)(SimpleNamespace(target=SimpleNamespace(value=value)))
+    assert not [t for t, _ in seen if t == "Invalid input"], seen
+    assert app.s.scenario.name == "straight_following_overtaking"
+    assert app.s.scenario.source.endswith(name.split(".", 1)[1].lower())
 
 
 @needs_waymo
-def test_open_the_waymo_sample():
-    app = DebuggerApp(Session.open(WAYMO), host="127.0.0.1", port=0, auto_reoptimize=False)
-    try:
-        assert app.s.ego == "2406" and len(app.s.scenario.agents) == 83
-    finally:
-        app.close()
+def test_open_the_waymo_sample(open_app):
+    app = open_app(WAYMO)
+    assert app.s.ego == "2406" and len(app.s.scenario.agents) == 83
 
 
 def test_app_opens_the_chosen_scenario_of_a_tfrecord(tmp_path):

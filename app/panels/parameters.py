@@ -129,6 +129,11 @@ class ParametersPanel(Panel):
         for c in self.controls:
             c.handle.on_update(app.guarded(lambda event, c=c: self._on_change(c, event)))
 
+    @property
+    def held(self) -> set[str]:
+        """The parameters (keys) whose control holds a value awaiting its refusal."""
+        return set(self._held)
+
     def stop(self) -> None:
         for timer in self._held.values():
             timer.cancel()
