@@ -8,6 +8,8 @@ import numpy as np
 
 from trajeval_viz.ids import ID_CHARS, short_id
 
+from .controls import PARAM_NAMES
+
 SIG = 4  # significant digits of every metric
 
 
@@ -24,26 +26,6 @@ def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> 
         text = f"{v:+.{digits}f}" if sign else f"{v:.{digits}f}"
     text = text.replace("-", "−")
     return f"{text} {unit}" if unit else text
-
-
-PARAM_NAMES = {  # what the controls and the state line call a parameter
-    "ttc_th": "TTC threshold",
-    "d_safe": "d_safe",
-    "length": "Length",
-    "width": "Width",
-    "samples": "Samples N",
-    "method": "Method",
-    "continuous": "Check between samples",
-    "w1": "w1",
-    "w2": "w2",
-    "tau_long": "τ_long",
-    "tau_lat": "τ_lat",
-    "beta.M": "β M",
-    "beta.p": "β p",
-    "beta.alpha": "β α",
-    "psi.M": "ψ M",
-    "psi.p": "ψ p",
-}
 
 
 def param_text(key: str, value) -> str:

@@ -32,6 +32,7 @@ from trajeval_viz.palette import (
     hex_color,
 )
 
+from .controls import PARAM_LABELS
 from .fmt import interaction, num, short_id
 
 CURSOR = "#111827"
@@ -552,15 +553,6 @@ def compare_legend(names: list[str]) -> str:
 # track's arrival) and the overlap marks in the overlap red
 SWEEP_ARRIVAL, SWEEP_STAND, SWEEP_INT = OPTIMIZED, (100, 116, 139), (55, 65, 81)
 FLIP, OVERLAP_MARK = "#111827", "#dc2626"
-# the names of the swept parameters, as their controls call them
-PARAM_LABELS = {
-    "w1": "w1 (time)",
-    "w2": "w2 (safety)",
-    "ttc_th": "TTC threshold (s)",
-    "d_safe": "d_safe (m)",
-    "tau_long": "τ_long (m/s³)",
-    "tau_lat": "τ_lat (m/s³)",
-}
 
 
 def _second_ticks(lo: float, hi: float) -> tuple[float, ...]:

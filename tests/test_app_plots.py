@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import trajeval_viz.data
 from trajeval_viz_app import plots
+from trajeval_viz_app.controls import PARAM_LABELS
 
 import trajeval_viz as tv
 
@@ -95,7 +96,7 @@ def test_the_sweep_strip_draws_log_values_with_their_names_and_marks_the_flips()
     assert sw.flips == [2]
     axis = props["axes"][0]
     assert axis["splits"] == (-1.0, 0.0, 1.0, 2.0) and axis["values"] == ("0.1", "1", "10", "100")
-    named = plots.sweep_plot(sw, 1.0, plots.PARAM_LABELS)["axes"][0]
+    named = plots.sweep_plot(sw, 1.0, PARAM_LABELS)["axes"][0]
     assert named["label"] == "w1 (time), log scale"
     assert props["series"][4]["scale"] == "int" and "int" in props["scales"]
     assert "Flips between w1 1 and 10 (yields → goes first)" in plots.sweep_legend(sw)

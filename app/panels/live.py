@@ -27,6 +27,7 @@ from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep, sweep, sweep_va
 from trajeval_viz.optimization.warm import WARM_INERTIA, WARM_ITERATIONS, reoptimize
 
 from .. import plots
+from ..controls import PARAM_LABELS
 from ..fmt import interaction, num, seconds, short_id
 from ..worker import LatestWins
 from . import Panel
@@ -188,7 +189,7 @@ class LivePanel(Panel):
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
             self._round_of = (s.scenario, s.ego)
-        cause, swept = self._cause, plots.PARAM_LABELS.get(self.swept, self.swept)
+        cause, swept = self._cause, PARAM_LABELS.get(self.swept, self.swept)
         self._say("running", "Warm re-optimization…")
         problem = PlanningProblem(scenario.with_params(**changes))
         stream = self._streamer(problem, start, generation, current)
@@ -335,8 +336,8 @@ class LivePanel(Panel):
         if sw is not None and sw.name != self.swept:
             sw = self.sweep = None  # another parameter is being swept
         current = float(getattr(self.s.params, sw.name)) if sw is not None else None
-        plots.apply(self.strip, plots.sweep_plot(sw, current, plots.PARAM_LABELS))
-        name = html.escape(plots.PARAM_LABELS.get(self.swept, self.swept))
+        plots.apply(self.strip, plots.sweep_plot(sw, current, PARAM_LABELS))
+        name = html.escape(PARAM_LABELS.get(self.swept, self.swept))
         if sw is None:
             title = (
                 f"<b>Decision vs {name}</b>: sweeping…"

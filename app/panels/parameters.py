@@ -19,7 +19,8 @@ from typing import Any
 import trajeval_viz as tv
 
 from .. import plots
-from ..fmt import PARAM_NAMES, as_typed
+from ..controls import FOLDERS, PARAMETERS, SHAPING, Parameter
+from ..fmt import as_typed
 from . import Panel
 
 REJECT_AFTER = 1.0  # s a text field may hold an unacceptable value before it is refused
@@ -27,19 +28,30 @@ REJECT_AFTER = 1.0  # s a text field may hold an unacceptable value before it is
 
 @dataclass(frozen=True)
 class Control:
-    """One parameter's control: ``key`` is the parameter (dotted inside beta and
-    psi: "beta.M"); a ``text`` field holds the value as text; ``optional``: 0 or
-    empty means None (as recorded)."""
+    """One parameter's control: its row of :data:`~trajeval_viz_app.controls.PARAMETERS`
+    and the viser handle; a text field holds the value as text."""
 
-    key: str
+    param: Parameter
     handle: Any
-    text: bool = False
-    optional: bool = False
+
+    @property
+    def key(self) -> str:
+        """The parameter ("ttc_th", "beta.M")."""
+        return self.param.key
 
     @property
     def name(self) -> str:
         """What messages call it."""
-        return PARAM_NAMES[self.key]
+        return self.param.name
+
+    @property
+    def text(self) -> bool:
+        return self.param.kind == "text"
+
+    @property
+    def optional(self) -> bool:
+        """0 or empty means None (as recorded)."""
+        return self.param.optional
 
     def read(self) -> Any:
         """The control's value as a parameter (ValueError if it is not a number)."""
@@ -57,9 +69,7 @@ class Control:
 
     def show(self, value: Any) -> Any:
         """A parameter value as the control holds it."""
-        if not self.text:
-            return value
-        return "0" if value is None else as_typed(value)
+        return _shown(self.param, value)
 
     def out_of_range(self, value: Any) -> str | None:
         """Why a slider cannot take ``value`` (it spans min..max), or None."""
@@ -72,62 +82,38 @@ class Control:
 class ParametersPanel(Panel):
     def __init__(self, app):
         super().__init__(app)
-        gui = self.gui
-        hint = "any value >= 0, e.g. 0.05 or 1e3"
-        with gui.add_folder("Weights and comfort"):
-            self.w1 = gui.add_text("w1 (time)", "1", hint=f"weight of T_global in Q: {hint}")
-            self.w2 = gui.add_text("w2 (safety)", "1", hint=f"weight of C_safe in Q: {hint}")
-            self.tau_long = gui.add_text("τ_long (m/s³)", "0.9", hint=hint)
-            self.tau_lat = gui.add_text("τ_lat (m/s³)", "0.9", hint=hint)
-        with gui.add_folder("Safety zone and geometry"):
-            self.ttc = gui.add_slider("TTC threshold (s)", 0.0, 5.0, 0.01, 1.5)
-            self.d_safe = gui.add_slider("d_safe (m)", 0.0, 3.0, 0.01, 0.5)
-            self.length = gui.add_text(
-                "Length (m, 0: as recorded)", "0", hint="every agent's length, > 0"
-            )
-            self.width = gui.add_text(
-                "Width (m, 0: as recorded)", "0", hint="every agent's width, > 0"
-            )
-            self.samples = gui.add_slider("Samples N", 8, 512, 8, 64)
-            self.method = gui.add_dropdown("Method", tv.METHODS, initial_value="paper")
-            self.continuous = gui.add_checkbox(
-                "Check between samples",
-                False,
-                hint="exact contact and sup Int between the time samples (docs/metrics.md)",
-            )
-        with gui.add_folder("Shaping β and ψ", expand_by_default=False):
-            self.beta_m = gui.add_text("β M", "1", hint="> 0")
-            self.beta_p = gui.add_text("β p", "5", hint="> 0")
-            self.beta_alpha = gui.add_text("β α", "0.5", hint="> 0")
-            self.beta_plot = gui.add_uplot(**plots.beta_plot(self.s.evaluation), height=150)
-            self.beta_legend = gui.add_html(
-                '<div class="tv-plot-legend">'
-                + plots.swatch((37, 99, 235), "β(x) = C_safe for max Int x")
-                + ' <span class="tv-key">● the current max Int</span></div>'
-            )
-            self.psi_m = gui.add_text("ψ M", "1", hint="> 0")
-            self.psi_p = gui.add_text("ψ p", "5", hint="> 0")
-        self.controls = (
-            Control("ttc_th", self.ttc),
-            Control("d_safe", self.d_safe),
-            Control("length", self.length, text=True, optional=True),
-            Control("width", self.width, text=True, optional=True),
-            Control("samples", self.samples),
-            Control("method", self.method),
-            Control("continuous", self.continuous),
-            Control("w1", self.w1, text=True),
-            Control("w2", self.w2, text=True),
-            Control("tau_long", self.tau_long, text=True),
-            Control("tau_lat", self.tau_lat, text=True),
-            Control("beta.M", self.beta_m, text=True),
-            Control("beta.p", self.beta_p, text=True),
-            Control("beta.alpha", self.beta_alpha, text=True),
-            Control("psi.M", self.psi_m, text=True),
-            Control("psi.p", self.psi_p, text=True),
-        )
+        controls = {}
+        for folder in FOLDERS:
+            with self.gui.add_folder(folder, expand_by_default=folder != SHAPING):
+                for p in (p for p in PARAMETERS if p.folder == folder):
+                    controls[p.key] = Control(p, self._add(p))
+                    setattr(self, p.handle_name, controls[p.key].handle)
+                    if p.key == "beta.alpha":  # β(x) drawn below its three parameters
+                        self._add_beta_plot()
+        self.controls = tuple(controls[p.key] for p in PARAMETERS)
         self._held: dict[str, threading.Timer] = {}  # key: the pending refusal of a text
         for c in self.controls:
             c.handle.on_update(app.guarded(lambda event, c=c: self._on_change(c, event)))
+
+    def _add(self, p: Parameter):
+        """The control of ``p``, at its default value (the session's comes by sync)."""
+        value = _shown(p, _get(tv.Params(), p.key))
+        gui, hint = self.gui, {"hint": p.hint} if p.hint else {}
+        if p.kind == "text":
+            return gui.add_text(p.label, value, **hint)
+        if p.kind == "slider":
+            return gui.add_slider(p.label, *p.span, value, **hint)
+        if p.kind == "dropdown":
+            return gui.add_dropdown(p.label, p.options, initial_value=value, **hint)
+        return gui.add_checkbox(p.label, value, **hint)
+
+    def _add_beta_plot(self) -> None:
+        self.beta_plot = self.gui.add_uplot(**plots.beta_plot(self.s.evaluation), height=150)
+        self.beta_legend = self.gui.add_html(
+            '<div class="tv-plot-legend">'
+            + plots.swatch((37, 99, 235), "β(x) = C_safe for max Int x")
+            + ' <span class="tv-key">● the current max Int</span></div>'
+        )
 
     @property
     def held(self) -> set[str]:
@@ -216,6 +202,14 @@ class ParametersPanel(Panel):
             c.handle.value = kept
         back = "as recorded" if c.optional and kept == "0" else as_typed(kept)
         self.app.notify("Value refused", f"{c.name}: {why} (kept {back})", "red", client)
+
+
+def _shown(p: Parameter, value: Any) -> Any:
+    """A parameter value as its control holds it (a text field: as typed, "0" for
+    None)."""
+    if p.kind != "text":
+        return value
+    return "0" if value is None else as_typed(value)
 
 
 def _get(p: tv.Params, key: str) -> Any:
