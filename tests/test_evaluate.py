@@ -103,6 +103,7 @@ def test_summaries_and_json_equal_cli(tmp_path):
     cli = json.loads(out.stdout)
     assert set(cli) == {
         "scenario",
+        "file",
         "ego",
         "params",
         "pairs",
@@ -117,6 +118,8 @@ def test_summaries_and_json_equal_cli(tmp_path):
     }
     assert {"other", "type", "t", "int", "max_int", "t_max_int", "overlap"} <= set(cli["pairs"][0])
     assert cli == json.loads(json.dumps(ev.to_dict() | {"jerk_noise_warning": None}))
+    assert cli["file"] == str(ev.scenario.source)
+    assert cli["file"].endswith("intersection_yield.json")
 
 
 def test_explain_says_why_q_is_what_it_is():

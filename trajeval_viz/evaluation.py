@@ -265,6 +265,7 @@ class Evaluation:
         """The documented JSON of ``trajeval-viz evaluate --format json``."""
         return {
             "scenario": self.scenario.name,
+            "file": self.scenario.source,
             "ego": self.ego,
             "params": self.params.to_dict(),
             "pairs": [p.to_dict() for p in self.pairs],
