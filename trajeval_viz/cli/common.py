@@ -62,8 +62,11 @@ def choice_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def against_option(p: argparse.ArgumentParser, text: str = "opponents (default: all others)"):
-    """--against ID...: the opponents, with the help ``text``."""
+def against_option(
+    p: argparse.ArgumentParser, text: str = "opponents (default: all others)"
+) -> None:
+    """--against ID...: the opponents, with the help ``text`` (checked by
+    :func:`check_against`)."""
     p.add_argument("--against", nargs="+", metavar="ID", help=text)
 
 
@@ -73,6 +76,7 @@ def seed_option(p: argparse.ArgumentParser, what: str = "random seed") -> None:
 
 
 def types_option(p: argparse.ArgumentParser) -> None:
+    """--types TYPE,...: the opponents' agent types."""
     from ..scenario.footprints import KNOWN_TYPES
 
     p.add_argument(
@@ -92,6 +96,7 @@ def _type_list(text: str) -> tuple[str, ...]:
 
 
 def override_options(p: argparse.ArgumentParser) -> None:
+    """--set KEY=VALUE and --method: the parameter changes (:func:`overrides`)."""
     p.add_argument(
         "--set",
         dest="assignments",
@@ -219,14 +224,18 @@ class SwarmProgress:
         self.stream.flush()
 
     def line(self, it) -> str:
+        """The progress line of swarm iteration ``it``, before its elapsed time."""
         return f"optimize: iteration {it.index}/{self.budget}, best Q {it.best_value:.4g}"
 
     def done(self) -> None:
+        """End the line rewritten in place, if one was shown."""
         if self.shown and self.stream.isatty():
             self.stream.write("\n")
 
 
 def check_swarm(particles: int, iterations: int, steps: int = 0) -> None:
+    """--particles and --iterations within the swarm's budget (``steps``: the
+    scenario's planning steps, once known)."""
     from ..optimization.optimize import budget_problem
 
     problem = budget_problem(particles, iterations, steps)
@@ -284,11 +293,14 @@ def _check_writable(out: Path, flag: str) -> None:
 
 
 def check_seed(seed: int) -> None:
+    """--seed must be >= 0."""
     if seed < 0:
         raise CliError(f"--seed must be >= 0, got {seed}")
 
 
 def num(v: float | None, digits: int = 3) -> str:
+    """A number of the command line's tables: ``digits`` decimals, 4 significant
+    digits from 1e6 on, ``inf``, and ``-`` for None."""
     if v is None:
         return "-"
     if math.isinf(v):

@@ -101,6 +101,7 @@ class TickProgress(common.SwarmProgress):
         self.horizon = horizon
 
     def line(self, tick) -> str:
+        """The progress line of replay tick ``tick``, before its elapsed time."""
         return (
             f"replay: tick {tick.index + 1} at t = {tick.t:.1f} s (the loop ends at the goal "
             f"or after {self.horizon:g} s)"
