@@ -111,4 +111,4 @@ def test_the_layout_table_names_every_module():
         and "waymo_protos" not in rel.parts
         and not named(rel)
     ]
-    assert not missing, missing
+    assert not missing, f"name these in the row of their folder in README.md's table: {missing}"
