@@ -12,6 +12,7 @@ from pathlib import Path
 
 import trajeval_viz as tv
 from trajeval_viz.palette import EGO, GAP, OPPONENTS, OPTIMIZED, OVERLAP, hex_color, tint
+from trajeval_viz.scenario.names import ENDING, SUFFIXES
 
 from .. import plots
 from ..fmt import interaction, short_id
@@ -20,7 +21,7 @@ from ..session import bundled_scenarios
 from . import Panel
 
 UPLOAD_LIMIT = 50 * 1024 * 1024  # bytes
-UPLOAD_SUFFIX = re.compile(r"(?i)\.(json|csv|parquet|xml|pkl|tfrecord(-\d{5}-of-\d{5})?)$")
+UPLOAD_SUFFIX = ENDING  # the name endings the readers take
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "4x": 4.0}
 ALL = "all opponents"
 LAYER_LABELS = {
@@ -175,9 +176,8 @@ class ScenarioPanel(Panel):
             raise tv.ScenarioError(f.name, "", f"file is larger than {UPLOAD_LIMIT >> 20} MB")
         match = UPLOAD_SUFFIX.search(f.name)
         if match is None:
-            raise tv.ScenarioError(
-                f.name, "", "unknown format (upload .json, .csv, .parquet, .xml, .tfrecord or .pkl)"
-            )
+            known = f"{', '.join(SUFFIXES[:-1])} or {SUFFIXES[-1]}"
+            raise tv.ScenarioError(f.name, "", f"unknown format (upload {known})")
         stem = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(f.name).name)[: -len(match.group(0))] or "up"
         target = Path(self.app.tmp.name) / folder / f"{stem}{match.group(0).lower()}"
         target.parent.mkdir(parents=True, exist_ok=True)

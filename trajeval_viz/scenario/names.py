@@ -3,6 +3,7 @@ from the table of readers (``readers.READERS``)."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from .readers import BY_FORMAT, READERS
@@ -12,6 +13,14 @@ KNOWN = ", ".join(
     f"{r.suffix}{f' (and {r.shard_names})' if r.shard_names else ''} {r.name}" for r in READERS
 )
 HELP = ", ".join(f"{r.suffix} ({r.name})" for r in READERS)  # the command line's
+# the end of a file name some reader takes, in any case (the app's uploads keep it)
+ENDING = re.compile(
+    "|".join(
+        [re.escape(r.suffix) + "$" for r in READERS]
+        + [r.shards.pattern for r in READERS if r.shards]
+    ),
+    re.IGNORECASE,
+)
 
 
 def is_tfrecord(path: str | Path) -> bool:
