@@ -381,3 +381,34 @@ def test_a_goal_reached_within_a_tick_ends_the_loop(bundled):
     assert r.describe().startswith("planned once, every 1 s")
     with pytest.raises(tv.ScenarioError, match="0.80 m from the end of its path"):
         tv.replay(dataclasses.replace(bundled, path=np.stack((ego.x, ego.y), -1)[:3]))
+
+
+def test_a_loop_short_of_its_goal_says_why_in_facts(bundled):
+    """The opponent's log ends at 1.5 s and the horizon at 4 s: the ego cannot reach
+    the end of its path; the summary says from when it drove alone, how far it had
+    to go and drove (their difference the shortfall), how fast, and its jerks."""
+    opp = bundled.agent("opponent")
+    keep = opp.t <= 1.5
+    cut = dataclasses.replace(
+        opp, t=opp.t[keep], x=opp.x[keep], y=opp.y[keep], heading=opp.heading[keep],
+        speed=opp.speed[keep],
+    )  # fmt: skip
+    agents = tuple(cut if a.id == "opponent" else a for a in bundled.agents)
+    sc = dataclasses.replace(bundled, agents=agents).with_params(horizon=4.0)
+    r = tv.replay(sc, tick=1.0)
+    assert not r.reached_goal and r.shortfall > 0
+    alone = next(k for k, tk in enumerate(r.ticks) if not tk.predictions)
+    assert all(not tk.predictions for tk in r.ticks[alone:])
+    tk = r.ticks[alone]
+    left = tk.optimization.problem.goal
+    words = r.describe()
+    assert (
+        f"did not reach the goal within the 4 s horizon ({r.shortfall:.1f} m short at t = " in words
+    )
+    assert (
+        f"from t = {tk.t:.1f} s no opponent was left to predict, with {left:.1f} m to go; "
+        f"alone it drove {left - r.shortfall:.1f} m in the {4.0 - tk.t:.1f} s left" in words
+    )
+    after = r.evaluation.t >= tk.t
+    assert f"at up to {r.evaluation.speed[after].max():.1f} m/s, its jerks " in words
+    assert f"; the log drives its path in {r.logged.t_global:.1f} s" in words

@@ -189,10 +189,44 @@ class Replay:
             else:
                 arrive += ", which the oracle does not within the horizon"
         else:
-            arrive = f"did not reach the goal within the horizon ({self.shortfall:.1f} m short)"
+            arrive = self._short_words()
         parts.append(arrive)
         parts.append(_contact_words(ev))
         return "; ".join(parts) + "."
+
+    def _short_words(self) -> str:
+        """Why the loop stops short of the goal, in facts: where the horizon ends;
+        from the first tick after which no opponent is left to predict, how far
+        it had to go, how far and how fast it drove alone and its jerks against
+        the comfort thresholds; the log's time, speed and jerks."""
+        p, ev = self.scenario.params, self.evaluation
+        end = self.ticks[0].t + p.horizon
+        words = (
+            f"did not reach the goal within the {p.horizon:g} s horizon "
+            f"({self.shortfall:.1f} m short at t = {end:.1f} s)"
+        )
+        alone = len(self.ticks)
+        while alone > 0 and not self.ticks[alone - 1].predictions:
+            alone -= 1
+        if alone < len(self.ticks):
+            tk = self.ticks[alone]
+            left = tk.optimization.problem.goal
+            after = ev.t >= tk.t - 1e-9
+            j_long, j_lat = np.abs(ev.j_long[after]).max(), np.abs(ev.j_lat[after]).max()
+            within = j_long <= p.tau_long and j_lat <= p.tau_lat
+            words += (
+                f": from t = {tk.t:.1f} s no opponent was left to predict, with {left:.1f} m "
+                f"to go; alone it drove {left - self.shortfall:.1f} m in the {end - tk.t:.1f} s "
+                f"left, at up to {ev.speed[after].max():.1f} m/s, its jerks "
+                f"{'within' if within else 'beyond'} the comfort thresholds (|j_long| up to "
+                f"{j_long:.2f} of {p.tau_long:g}, |j_lat| {j_lat:.2f} of {p.tau_lat:g} m/s³)"
+            )
+        log = self.logged
+        return words + (
+            f"; the log drives its path in {log.t_global:.1f} s, at up to "
+            f"{log.speed.max():.1f} m/s with jerks up to "
+            f"{max(np.abs(log.j_long).max(), np.abs(log.j_lat).max()):.1f} m/s³"
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """The documented JSON of ``trajeval-viz replay --format json``."""
