@@ -111,7 +111,8 @@ def format_table(ev) -> str:
 
 def legend(ev) -> list[str]:
     """The key to the table: Int's sign and units, min gap, and why C_safe can be huge."""
-    from ..safety.shaping import _MAX_EXPONENT, beta
+    from ..limits import MAX_EXPONENT
+    from ..safety.shaping import beta
 
     b = ev.params.beta
     pad = " " * 14
@@ -125,14 +126,14 @@ def legend(ev) -> list[str]:
         f"{pad}C_safe = beta(max Int): M exp(p Int / M) for an overlap (M {b.M:g}, p {b.p:g}), "
         "exponential by design:",
         f"{pad}1 m^2 gives {shaped(1.0)}, 10 m^2 {shaped(10.0)}, saturating at "
-        f"{b.M * math.exp(_MAX_EXPONENT):.1e}; below M for a gap",
+        f"{b.M * math.exp(MAX_EXPONENT):.1e}; below M for a gap",
     ]
     worst = ev.worst
     if worst is not None and worst.max_int > 0:
         a = worst.max_int
         how = (
             f"{b.M:g} exp({b.p:g} x {a:.4g} / {b.M:g})"
-            if b.p * a / b.M <= _MAX_EXPONENT
+            if b.p * a / b.M <= MAX_EXPONENT
             else "saturated"
         )
         lines.append(
