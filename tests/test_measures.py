@@ -242,3 +242,36 @@ def test_the_crime_figures_of_deu_gar_ego_200_against_202():
     assert pr.headway[0] == pytest.approx(22.16, abs=0.2)  # ours 22.31 m
     assert pr.ttc[0] == pytest.approx(3.7, abs=0.05)  # ours 3.712 s
     assert pr.time_headway[0] == pytest.approx(pr.headway[0] / 16.0)
+
+
+def test_the_spatial_hash_misses_no_segment_within_reach():
+    """near_segments and near_polyline (headway's and PET's cheap first pass) keep
+    every (point, segment) pair and every point within reach of the polyline, on
+    random polylines (short, long and zero-length segments) and points near the
+    edge of the reach, against brute-force point-to-segment distances."""
+    from trajeval_viz.safety.headway import near_polyline, near_segments
+
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        n = int(rng.integers(2, 30))
+        step = rng.choice([0.0, 0.3, 2.0, 40.0], n - 1) * rng.uniform(0.5, 1.0, n - 1)
+        turn = np.cumsum(rng.normal(0, 1.0, n - 1))
+        px = np.concatenate([[0.0], np.cumsum(step * np.cos(turn))]) + rng.uniform(-1e4, 1e4)
+        py = np.concatenate([[0.0], np.cumsum(step * np.sin(turn))]) + rng.uniform(-1e4, 1e4)
+        reach = float(rng.uniform(0.05, 5.0))
+        m = 400  # about a reach from a point along a segment, in any direction
+        at, f = rng.integers(0, n - 1, m), rng.uniform(0, 1, m)
+        angle = rng.uniform(-np.pi, np.pi, m)
+        r = reach * rng.uniform(0.9, 1.1, m)
+        x = px[at] + f * (px[at + 1] - px[at]) + r * np.cos(angle)
+        y = py[at] + f * (py[at + 1] - py[at]) + r * np.sin(angle)
+        ax, ay = px[:-1], py[:-1]
+        dx, dy = np.diff(px), np.diff(py)
+        seg2 = np.maximum(dx * dx + dy * dy, 1e-300)
+        u = np.clip(((x[:, None] - ax) * dx + (y[:, None] - ay) * dy) / seg2, 0, 1)
+        d = np.hypot(x[:, None] - ax - u * dx, y[:, None] - ay - u * dy)  # (m, n - 1)
+        q, j = near_segments(px, py, x, y, reach)
+        found = np.zeros(d.shape, bool)
+        found[q, j] = True
+        assert not (d <= reach)[~found].any()
+        assert near_polyline(px, py, x, y, reach)[(d <= reach).any(axis=1)].all()

@@ -124,6 +124,14 @@ def _cells(px: Array, py: Array, cell: float) -> tuple[np.ndarray, np.ndarray]:
     return _key(vx, vy, cell), owner
 
 
+def _cell_size(reach: float) -> float:
+    """The hash's cell (m) for points within ``reach`` (m) of a polyline: such a
+    point is within ``reach + cell / 4`` of a sample of the segment (samples at
+    most half a cell apart, :func:`_cells`), so within one cell on each axis, in
+    the 3 x 3 cells around its own, once ``cell >= 4/3 reach``."""
+    return max(4.0 / 3.0 * reach * (1.0 + 1e-9), 1e-3)
+
+
 def _key(x: Array, y: Array, cell: float) -> np.ndarray:
     x, y = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
     return np.floor(x / cell).astype(np.int64) * _PRIME + np.floor(y / cell).astype(np.int64)
@@ -154,10 +162,10 @@ def near_segments(
 ) -> tuple[np.ndarray, np.ndarray]:
     """A superset of the (point, segment) index pairs, each once, points ascending
     and then segments, where the polyline's segment lies within ``reach`` (m) of
-    the point (x, y), by spatial hashing: cells 2 reach wide, each segment listed
-    in the 3 x 3 cells around every cell it crosses (:func:`_cells`), a point
-    paired with the segments listed in its own cell."""
-    cell = max(2.0 * reach, 1e-3)
+    the point (x, y), by spatial hashing: cells of :func:`_cell_size`, each segment
+    listed in the 3 x 3 cells around every cell it crosses (:func:`_cells`), a
+    point paired with the segments listed in its own cell."""
+    cell = _cell_size(reach)
     cells, owners = _segment_cells(px, py, cell)
     n = px.size - 1
     grown = np.unique(((cells[:, None] + _AROUND) * n + owners[:, None]).ravel())
@@ -173,5 +181,5 @@ def near_segments(
 def near_polyline(px: Array, py: Array, x: Array, y: Array, reach: float) -> np.ndarray:
     """A superset of the points (x, y) within ``reach`` (m) of the polyline: those in
     the 3 x 3 cells around one it crosses (as :func:`near_segments`), per point."""
-    cell = max(2.0 * reach, 1e-3)
+    cell = _cell_size(reach)
     return _in_reach(_key(x, y, cell), _segment_cells(px, py, cell)[0])
