@@ -18,6 +18,11 @@ MARGIN = 1.5  # the framed region fills 1/MARGIN of the canvas (room for labels)
 MIN_EXTENT = 30.0  # m: never closer than this across
 WINDOW = 2.0  # s: the action around a moment, before and after
 FOLLOW_HALF = 25.0  # m: what "follow ego" keeps in view around the ego
+KEEP_MARGIN = 0.08  # of the canvas's smaller extent: the ego nearer an edge is re-centred
+
+
+# per client id: the box last framed and the canvas aspect it was fitted to
+_framed: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
 
 
 def frame(client: viser.ClientHandle, lo: np.ndarray, hi: np.ndarray) -> None:
@@ -30,6 +35,21 @@ def frame(client: viser.ClientHandle, lo: np.ndarray, hi: np.ndarray) -> None:
     client.camera.up_direction = (0.0, 1.0, 0.0)
     client.camera.position = (float(centre[0]), float(centre[1]) - 1e-2, float(height))
     client.camera.look_at = (float(centre[0]), float(centre[1]), 0.0)
+    _framed[client.client_id] = (lo, hi, aspect)
+
+
+def refit(client: viser.ClientHandle) -> None:
+    """Frame the box last framed again once the canvas has changed shape (the
+    docked panels take their width after the first frame), while the camera
+    still looks where that frame put it."""
+    if client.client_id not in _framed:
+        return
+    lo, hi, aspect = _framed[client.client_id]
+    now = float(client.camera.aspect) or 1.0
+    centre = (lo + hi) / 2
+    still = np.allclose(np.asarray(client.camera.look_at, float)[:2], centre, atol=1e-3)
+    if still and abs(now - aspect) > 0.01 * aspect:
+        frame(client, lo, hi)
 
 
 def action_box(
@@ -64,6 +84,45 @@ def action_box(
         ego = sc.agent(s.ego)
         xy = np.stack((ego.x, ego.y), -1)
     return xy.min(axis=0), xy.max(axis=0)
+
+
+def visible_box(camera, z: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The box (lo, hi) (m, (2,) each) of the plane at height ``z`` (m) a camera
+    looking down sees: its canvas, which lies between the docked panels (the
+    client's aspect ratio is the canvas's), around the point it looks at."""
+    eye, target = np.asarray(camera.position, float), np.asarray(camera.look_at, float)
+    depth = max(float(np.linalg.norm(eye - target)) - z, 0.0)  # nearer: a smaller box
+    half_h = depth * float(np.tan(camera.fov / 2))
+    half = np.array([half_h * (float(camera.aspect) or 1.0), half_h])
+    return target[:2] - half, target[:2] + half
+
+
+def ego_circle(s: Session) -> tuple[float, float, float] | None:
+    """The circle (x, y, radius, m) around the ego's safety zone now, which covers
+    its box; None when the ego has no step now."""
+    ev, k = s.evaluation, s.time_index
+    if not 0 <= k < ev.t.size:
+        return None
+    z = ev.ego_zone[k : k + 1]
+    return float(z.cx[0]), float(z.cy[0]), float(np.maximum(z.rx, z.ry)[0])
+
+
+def shows(client: viser.ClientHandle, x: float, y: float, radius: float = 0.0) -> bool:
+    """Whether the client's canvas shows the circle of ``radius`` (m) around the
+    ground point (x, y), with ``KEEP_MARGIN`` of its extent to spare on every
+    side (a circle larger than a third of the canvas: its centre)."""
+    lo, hi = visible_box(client.camera)
+    extent = float(np.min(hi - lo))
+    margin = KEEP_MARGIN * extent + (radius if radius < extent / 3 else 0.0)
+    return bool(lo[0] + margin <= x <= hi[0] - margin and lo[1] + margin <= y <= hi[1] - margin)
+
+
+def keep(client: viser.ClientHandle, s: Session) -> None:
+    """Bring the ego's zone back to the centre of the canvas, at the same zoom,
+    once part of it has left the canvas (a time moved by hand)."""
+    circle = ego_circle(s)
+    if circle is not None and not shows(client, *circle):
+        follow(client, circle[0], circle[1])
 
 
 def around(client: viser.ClientHandle, x: float, y: float, half: float = FOLLOW_HALF) -> None:

@@ -64,7 +64,6 @@ class DebuggerApp:
         # set while this thread syncs controls from the session (per thread: a
         # background redraw must not swallow a user's change arriving meanwhile)
         self._syncing = threading.local()
-        self.framed = None  # the ground box (lo, hi) the cameras were last put on
         self.handling = 0  # control handlers running now
         self.scene = SceneView(self.server)
         self.scene.on_select = lambda _agent: self.refresh_time()
@@ -226,11 +225,12 @@ class DebuggerApp:
         self.readout.refresh_time()
         self.compare.move_cursor()
         self.closed_loop.refresh_time()
-        if self.readout.following:
-            x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
-            if x is not None:
-                for c in self.clients:
-                    camera.follow(c, x, y)
+        x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
+        for c in self.clients:  # followed, or brought back once it leaves the canvas
+            if not self.readout.following:
+                camera.keep(c, self.s)
+            elif x is not None:
+                camera.follow(c, x, y)
 
     def _on_connect(self, client: viser.ClientHandle) -> None:
         """Fit the plots to the window's height (the docked panels span it; the GUI
@@ -243,6 +243,7 @@ class DebuggerApp:
         client.camera.on_update(lambda cam: self._camera_moved(cam.client))
 
     def _camera_moved(self, client: viser.ClientHandle) -> None:
+        camera.refit(client)  # the canvas took its shape between the panels after a frame
         clients = self.clients
         if clients and client is clients[0]:
             self.scene.place_labels()
@@ -254,17 +255,13 @@ class DebuggerApp:
         opponent) around ``t`` (default: now)."""
         lo, hi = camera.action_box(self.s, t, other)
         camera.frame(client, lo, hi)
-        self.framed = (lo, hi)
         self.scene.place_labels()  # for the new zoom
 
     def keep_in_view(self) -> None:
-        """Re-frame every client when the ego has left the box last framed (after
+        """Re-frame every client when the ego has left a client's canvas (after
         a new optimized track replaced the one the camera was put on)."""
-        x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
-        if x is None:
-            return
-        lo, hi = self.framed if self.framed is not None else (None, None)
-        if lo is None or not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
+        circle = camera.ego_circle(self.s)
+        if circle is not None and not all(camera.shows(c, *circle) for c in self.clients):
             self.frame_all_clients()
 
     def frame_all_clients(self, t: float | None = None, other: str | None = None) -> None:

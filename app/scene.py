@@ -24,7 +24,7 @@ from trajeval_viz.drawing import (
     segments,
 )
 from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
-from trajeval_viz.evaluation import align, zones_at
+from trajeval_viz.evaluation import DISAGREE_RATIO, align, zones_at
 from trajeval_viz.palette import (
     CANDIDATE,
     EGO,
@@ -37,14 +37,17 @@ from trajeval_viz.palette import (
     tint,
 )
 
-from .fmt import short_id
+from .camera import visible_box
+from .fmt import interaction, short_id
 from .replays import is_closed_loop, tick_at, tick_strips
 from .session import OPTIMIZED as SHOWN_OPTIMIZED
 from .session import ORIGINAL, Session
 
 FIRST_OVERLAP: RGB = (236, 72, 153)  # pink: the ego's footprint at its first overlap
 WORST_RING: RGB = (17, 24, 39)  # the ring around the worst opponent
+EXACT_GAP: RGB = (192, 38, 211)  # fuchsia: the exact gap where the method's D is off
 Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.06, 0.1, 0.14, 1.5
+Z_LABEL = 2.0  # m: the highest label (id and moment labels; gap labels at 0.5)
 LAYERS = ("map", "trajectories", "closed_loop", "zones", "ghosts", "polygons", "gaps", "labels")
 NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy scene has dozens)
 GHOST_TINT = 0.55  # the track not shown, and future zones: lighter
@@ -57,6 +60,7 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
     "labels/selected",
     "labels/ego",
     "gap_label",
+    "exact_gap_label",
     "labels/first_overlap",
     "labels/contact_at",
 )
@@ -80,6 +84,21 @@ def _text_box(label, mpp: float, at=None, anchor: str | None = None) -> tuple[fl
 
 def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _exact_if_off(pr, i: int) -> tuple[float, np.ndarray | None] | None:
+    """The exact Int of pair ``pr`` at its step ``i`` and its gap segment (2, 2)
+    (m; None where the exact zones overlap) when the method's value there is off
+    by more than ``DISAGREE_RATIO`` or in sign; None when they agree (always
+    with the exact method)."""
+    if pr.interaction.method == "exact":
+        return None
+    p, e = float(pr.int[i]), float(pr.exact.value[i])
+    agree = (p > 0) == (e > 0) and max(abs(p), abs(e)) <= DISAGREE_RATIO * min(abs(p), abs(e))
+    if agree or not np.isfinite(e):
+        return None
+    seg = np.stack((pr.exact.n_v[i], pr.exact.n_o[i]))
+    return e, (seg if e <= 0 and np.isfinite(seg).all() else None)
 
 
 def track_color(shown: str) -> RGB:
@@ -208,6 +227,7 @@ class SceneView:
         self._lines("zones/others/overlap", [], Z_ZONE, OVERLAP, 3.0)
         self._lines("ghosts", [], Z_ZONE / 2, tint(EGO, GHOST_TINT), 1.5)
         self._lines("gaps", [], Z_GAP, GAP, 2.0)
+        self._lines("gaps/exact", [], Z_GAP, EXACT_GAP, 2.5)
         self._lines("labels/headings", [], Z_MARK, GAP, 2.0)
         self._lines("labels/worst_ring", [], Z_MARK, WORST_RING, 3.5)
         self._lines("labels/first_overlap", [], Z_MARK, FIRST_OVERLAP, 3.5)
@@ -223,7 +243,8 @@ class SceneView:
             cast_shadow=False,
             receive_shadow=False,
         )
-        self.handles["gap_label"] = self.scene.add_label("/gap_label", "", font_screen_scale=1.1)
+        for name in ("gap_label", "exact_gap_label"):
+            self.handles[name] = self.scene.add_label(f"/{name}", "", font_screen_scale=1.1)
         for name in ("ego", "worst", "selected", "first_overlap", "contact_at"):
             self.handles[f"labels/{name}"] = self.scene.add_label(
                 f"/labels/{name}", "", font_screen_scale=1.0, anchor="bottom-center"
@@ -326,9 +347,10 @@ class SceneView:
     def place_labels(self) -> None:
         """Put each label, most important first, where its text covers neither what
         the labels explain (the gap segment, the ego's and the worst opponent's
-        boxes) nor a label already placed: beside its home, on its preferred side
-        or else around it, further out step by step; hide it where no place is
-        free. As seen from the first client's camera (labels are shared)."""
+        boxes) nor a label already placed, and lies within the canvas (between
+        the docked panels): beside its home, on its preferred side or else
+        around it, further out step by step; hide it where no place is free. As
+        seen from the first client's camera (labels are shared)."""
         clients = list(self.server.get_clients().values())
         if not clients:
             return
@@ -340,29 +362,33 @@ class SceneView:
         pad = LABEL_CLEARANCE_PX * mpp
         homes, protected = self._homes, list(self._protected)
         kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in protected]
+        lo, hi = visible_box(cam, Z_LABEL)  # (labels float above the ground: seen further out)
+        view = (lo[0] + pad, lo[1] + pad, hi[0] - pad, hi[1] - pad)
         for name in self._wanted:  # the labels the last redraw shows, most important first
             if name not in homes:  # (being redrawn meanwhile: that redraw places it)
                 continue
             label = self.handles[name]
             home, prefer = homes[name]
-            box = self._place(label, home, prefer, mpp, kept)
+            box = self._place(label, home, prefer, mpp, kept, view)
             if label.visible != (box is not None):
                 label.visible = box is not None
             if box is not None:
                 kept.append(box)
 
     @staticmethod
-    def _place(label, home: np.ndarray, prefer: np.ndarray, mpp: float, taken: list):
-        """Move ``label`` to the first free place around ``home`` (``prefer``: the
-        side tried first) and return the ground box its text covers there (None:
-        none is free; the label is left where it was). Only the place taken is
-        sent to the clients."""
+    def _place(label, home: np.ndarray, prefer: np.ndarray, mpp: float, taken: list, view):
+        """Move ``label`` to the first free place within the ground box ``view``
+        around ``home`` (``prefer``: the side tried first) and return the ground
+        box its text covers there (None: none is free; the label is left where
+        it was). Only the place taken is sent to the clients."""
         sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(8) * np.pi / 4]
         for px in LABEL_STEPS_PX:
             for side in sides:
                 at, anchor = home + side * px * mpp, label_anchor(side)
                 box = _text_box(label, mpp, at, anchor)
-                if not any(_overlaps(box, k) for k in taken):
+                inside = view[0] <= box[0] and box[2] <= view[2]
+                inside = inside and view[1] <= box[1] and box[3] <= view[3]
+                if inside and not any(_overlaps(box, k) for k in taken):
                     where = (float(at[0]), float(at[1]), float(label.position[2]))
                     if tuple(label.position) != where or label.anchor != anchor:
                         label.position, label.anchor = where, anchor
@@ -372,7 +398,7 @@ class SceneView:
     def _zones(self, s: Session, k: int) -> None:
         ev = s.evaluation
         by_color: dict[str, list[np.ndarray]] = {}
-        polys, gaps, any_overlap = [], [], False
+        polys, gaps, overlapping, any_overlap = [], [], [], False
         for pr in ev.pairs:
             hit = np.flatnonzero(pr.steps == k)
             if not hit.size:
@@ -381,6 +407,7 @@ class SceneView:
             outline = outlines(pr.other_zone[i : i + 1])[0]
             if pr.overlap[i]:
                 any_overlap = True
+                overlapping.append((None, pr, i))
                 by_color.setdefault("overlap", []).append(outline)
                 poly = pr.interaction.polygon(i)
                 if len(poly) >= 3:
@@ -389,31 +416,59 @@ class SceneView:
                 color = s.colors.get(pr.other, OPPONENTS[0])
                 by_color.setdefault(str(OPPONENTS.index(color)), []).append(outline)
                 gap = np.stack((pr.interaction.n_v[i], pr.interaction.n_o[i]))
-                gaps.append((float(pr.interaction.distance[i]), gap, pr.other))
+                gaps.append((float(pr.interaction.distance[i]), gap, pr, i))
         for key in [str(j) for j in range(len(OPPONENTS))] + ["overlap"]:
             self._set(f"zones/others/{key}", by_color.get(key, []), Z_ZONE)
         ego = self.handles["zones/ego"]
         ego.colors = np.array(OVERLAP if any_overlap else EGO, np.uint8)
         self._set("zones/ego", list(outlines(ev.ego_zone[k : k + 1])), Z_ZONE)
         gaps.sort(key=lambda g: g[0])  # the nearest first; far ones only clutter
-        self._set("gaps", [g for _, g, _ in gaps[:NEAREST_GAPS]], Z_GAP)
-        label = self.handles["gap_label"]
-        if gaps:
-            distance, gap, other = gaps[0]
-            mid, along = gap.mean(axis=0), gap[1] - gap[0]
-            side = np.array([-along[1], along[0]])
-            side = side / np.hypot(*side) if np.hypot(*side) > 0 else np.array([0.0, 1.0])
-            at = mid + 0.3 * side  # beside the segment (moved clear of it by place_labels)
-            label.position, label.anchor = (float(at[0]), float(at[1]), 0.5), label_anchor(side)
-            label.text = f"D = {distance:.2f} m ({short_id(other)})"
-            self._homes["gap_label"] = (mid, side)
-            ends = gap[0] + np.linspace(0, 1, SEGMENT_PIECES + 1)[:, None] * (gap[1] - gap[0])
-            self._protected += [
-                (*np.minimum(a, b), *np.maximum(a, b))
-                for a, b in zip(ends[:-1], ends[1:], strict=True)
-            ]
-        label.visible = bool(gaps) and self.visible["gaps"]
+        drawn = gaps[:NEAREST_GAPS]
+        self._set("gaps", [g for _, g, _, _ in drawn], Z_GAP)
+        # where the method's value and the exact one disagree at this step, the exact
+        # gap beside it (the nearest drawn pair's first: the labelled one)
+        exact = [  # (pair, exact Int, exact gap segment or None, the method's or None)
+            (pr, *x, gap)
+            for gap, pr, i in [(g, pr, i) for _, g, pr, i in drawn] + overlapping
+            if (x := _exact_if_off(pr, i)) is not None
+        ]
+        self._set("gaps/exact", [x[2] for x in exact if x[2] is not None], Z_GAP)
+        label, exact_label = self.handles["gap_label"], self.handles["exact_gap_label"]
+        first = drawn[0] if drawn else None
+        off = next((x for x in exact if first is not None and x[0] is first[2]), None)
+        off = off or (exact[0] if exact else None)
+        if first is not None:
+            distance, gap, pr, _ = first
+            paper = off is not None and off[0] is pr
+            name = f"{pr.interaction.method} D" if paper else "D"
+            self._gap_label("gap_label", f"{name} = {distance:.2f} m ({short_id(pr.other)})", gap)
+        if off is not None:
+            pr, value, seg, gap = off
+            text = (
+                f"exact gap {-value:.2f} m ({short_id(pr.other)})"
+                if seg is not None
+                else f"exact: overlap {interaction(value)} ({short_id(pr.other)})"
+            )
+            self._gap_label("exact_gap_label", text, seg if seg is not None else gap)
+        label.visible = first is not None and self.visible["gaps"]
+        exact_label.visible = off is not None and self.visible["gaps"]
         self._set_polygons(polys)
+
+    def _gap_label(self, name: str, text: str, gap: np.ndarray) -> None:
+        """Put label ``name`` beside the segment ``gap`` (2, 2) (m) and keep the
+        segment free of labels."""
+        label = self.handles[name]
+        mid, along = gap.mean(axis=0), gap[1] - gap[0]
+        side = np.array([-along[1], along[0]])
+        side = side / np.hypot(*side) if np.hypot(*side) > 0 else np.array([0.0, 1.0])
+        at = mid + 0.3 * side  # beside the segment (moved clear of it by place_labels)
+        label.position, label.anchor = (float(at[0]), float(at[1]), 0.5), label_anchor(side)
+        label.text = text
+        self._homes[name] = (mid, side)
+        ends = gap[0] + np.linspace(0, 1, SEGMENT_PIECES + 1)[:, None] * (gap[1] - gap[0])
+        self._protected += [
+            (*np.minimum(a, b), *np.maximum(a, b)) for a, b in zip(ends[:-1], ends[1:], strict=True)
+        ]
 
     def _tracks(self, s: Session, t: float) -> None:
         """The shown ego track in its colour; the other one (original or optimized) as
@@ -499,7 +554,7 @@ class SceneView:
                     np.array([x, y]) - back * np.array([np.cos(h), np.sin(h)]),
                     -np.array([np.cos(h), np.sin(h)]),
                 )
-                label.position, label.anchor = (*map(float, rear), 2.0), label_anchor(behind)
+                label.position, label.anchor = (*map(float, rear), Z_LABEL), label_anchor(behind)
                 label.text = f"{prefix}{short_id(agent)}"
                 self._homes[f"labels/{name}"] = (rear, behind)
         for agent, ring in ((s.ego, 0.0), (worst, RING_MARGIN)):  # the worst with its ring
@@ -533,7 +588,7 @@ class SceneView:
                 footprint = list(boxes(x, y, h, ego.length, ego.width))
                 ahead = np.array([np.cos(h[0]), np.sin(h[0])])  # ahead of that footprint
                 front = np.array([x[0], y[0]]) + ego.length / 2 * ahead
-                label.position = (float(front[0]), float(front[1]), 2.0)
+                label.position = (float(front[0]), float(front[1]), Z_LABEL)
                 label.anchor = label_anchor(ahead)
                 label.text = f"first overlap {first.t:.2f} s"
                 self._homes["labels/first_overlap"] = (front, ahead)
@@ -557,7 +612,7 @@ class SceneView:
             ]
             if strips:
                 c = strips[0].mean(axis=0)
-                label.position, label.anchor = (float(c[0]), float(c[1]), 2.0), "bottom-center"
+                label.position, label.anchor = (float(c[0]), float(c[1]), Z_LABEL), "bottom-center"
                 label.text = f"missed contact {t:.3f} s ({short_id(pair.other)})"
                 self._homes["labels/contact_at"] = (c, np.array([0.0, 1.0]))
         self._set("labels/contact", strips, Z_MARK)

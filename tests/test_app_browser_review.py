@@ -2,7 +2,9 @@
 the live status says what its round answers, in the parameters' own labels, and
 nothing is cut off."""
 
+import numpy as np
 import pytest
+from shared_data import SHARED
 from test_app_browser import (  # noqa: F401
     canvas_pixels,
     number_box,
@@ -93,4 +95,78 @@ def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(b
     for agent in (app.s.ego, worst.other):  # the camera moved there too
         ax, ay, _ = app.scene.positions[agent]
         assert wait_until(lambda ax=ax, ay=ay: in_canvas(page, client, (ax, ay))), agent
+    page.close()
+
+
+def on_screen(client, box: dict, xyz) -> tuple[float, float]:
+    """Where the point ``xyz`` (m; a label floats above the ground) appears in the
+    page (px), from the client's camera."""
+    cam = client.camera
+    eye, target = np.array(cam.position), np.array(cam.look_at)
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, np.array(cam.up_direction))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rel = np.asarray(xyz, float) - eye
+    depth = rel @ forward
+    tan = np.tan(cam.fov / 2)
+    ndc_x, ndc_y = (rel @ right) / (depth * tan * cam.aspect), (rel @ up) / (depth * tan)
+    return box["x"] + (ndc_x + 1) / 2 * box["width"], box["y"] + (1 - ndc_y) / 2 * box["height"]
+
+
+def labels_off_canvas(page, app) -> list[str]:
+    """The scene's shown labels whose text (as the scene sizes it, a little wider
+    than drawn) does not lie within the canvas."""
+    from trajeval_viz_app.scene import LABEL_PRIORITY, _text_box
+
+    client = app.clients[0]
+    _, box = canvas_pixels(page)
+    cam = client.camera
+    mpp = 2 * abs(float(cam.position[2])) * np.tan(float(cam.fov) / 2) / float(cam.image_height)
+    out = []
+    for name in LABEL_PRIORITY:
+        label = app.scene.handles[name]
+        if not label.visible:
+            continue
+        x0, y0, x1, y1 = _text_box(label, mpp)
+        z = float(label.position[2])
+        for corner in ((x0, y0, z), (x1, y1, z)):
+            sx, sy = on_screen(client, box, corner)
+            if not (box["x"] <= sx <= box["x"] + box["width"] and 0 <= sy <= box["height"]):
+                out.append(f"{label.text} at {sx:.0f}, {sy:.0f} px")
+    return out
+
+
+DEU_GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
+
+
+@pytest.mark.shared_data(DEU_GAR, "CommonRoad")
+def test_no_label_is_cut_by_a_docked_panel_on_deu_gar(browser, open_app):
+    app = open_app(DEU_GAR, auto=None)
+    page = open_page(browser, app)
+    first = app.scene.handles["labels/first_overlap"]
+    assert wait_until(lambda: first.visible and first.text.startswith("first overlap"))
+    page.wait_for_timeout(1000)  # the client's camera reported
+    app.scene.place_labels()
+    assert first.visible  # room for it inside the canvas
+    assert labels_off_canvas(page, app) == []
+    page.close()
+
+
+def test_at_t0_the_ego_is_in_the_canvas_not_under_the_right_panel(browser, app):
+    page = open_page(browser, app)
+    client = app.clients[0]
+    page.wait_for_timeout(1000)
+    box = number_box(page, "Time (s)")
+    box.click()
+    box.fill("0")
+    box.press("Enter")
+    assert wait_until(lambda: app.s.time == 0.0)
+    ego = app.s.scenario.agent(app.s.ego)
+    x, y, h = app.scene.positions[app.s.ego]
+    half = ego.length / 2
+    ends = [(x + s * half * np.cos(h), y + s * half * np.sin(h)) for s in (-1, 1)]
+    for end in ends:  # the whole box, both its ends
+        assert wait_until(lambda end=end: in_canvas(page, client, end)), end
+    assert labels_off_canvas(page, app) == []
     page.close()

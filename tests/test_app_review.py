@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trajeval_viz.data
-from trajeval_viz_app import replay_plots
+from trajeval_viz_app import Session, replay_plots
 from trajeval_viz_app.replays import track_name
 
 from trajeval_viz.decision import Decision
@@ -129,3 +129,57 @@ def test_the_sweep_verdict_agrees_with_its_red_marks():
     verdict = plots.sweep_verdict(split)
     assert verdict.startswith("Flips between w1 0.1 and 1")
     assert verdict.endswith("the zones overlap over w1 (time) 0.1, 100 (red dots)")
+
+
+def optimized_session() -> Session:
+    """The bundled intersection with its default optimized plan shown (whose
+    closest approach the paper method's D overstates by more than 2x)."""
+    s = Session.open(DATA / "intersection_yield.json")
+    s.set_optimization(trajeval_viz.optimize(s.scenario), "test")
+    return s
+
+
+def test_the_scene_draws_the_exact_gap_beside_the_papers_where_they_disagree(open_app):
+    """Default scenario at its worst moment: the paper method's sampled D (0.33 m)
+    is more than twice the exact gap there, so the scene draws the exact gap
+    segment in its own colour, each labelled by name; with the exact method
+    there is one gap, plainly 'D'."""
+    from trajeval_viz_app.panels.scenario import scene_legend
+    from trajeval_viz_app.scene import EXACT_GAP
+
+    from trajeval_viz.palette import GAP, OPPONENTS, hex_color
+
+    app = open_app(optimized_session())
+    app.reload()
+    app.readout.go_to(app.s.evaluation.worst.t_max_int)
+    pr, k = app.s.evaluation.worst, app.s.time_index
+    i = int(np.flatnonzero(pr.steps == k)[0])
+    paper, exact = -float(pr.int[i]), -float(pr.exact.value[i])
+    assert paper > 2 * exact > 0  # they disagree here by more than 2x
+    handles = app.scene.handles
+    segment = np.asarray(handles["gaps/exact"].points)[0][:, :2]
+    expected = np.stack((pr.exact.n_v[i], pr.exact.n_o[i]))
+    np.testing.assert_allclose(segment, expected, atol=1e-9)
+    assert np.hypot(*(segment[1] - segment[0])) == pytest.approx(exact, abs=1e-6)
+    assert handles["gaps/exact"].visible and handles["gaps"].visible
+    assert tuple(np.asarray(handles["gaps/exact"].colors).reshape(-1, 3)[0]) == EXACT_GAP != GAP
+    assert EXACT_GAP not in OPPONENTS
+    assert handles["gap_label"].text == f"paper D = {paper:.2f} m (opponent)"
+    assert handles["exact_gap_label"].text == f"exact gap {exact:.2f} m (opponent)"
+    assert handles["exact_gap_label"].visible
+    assert hex_color(EXACT_GAP) in scene_legend() and "exact gap" in scene_legend()
+    app.params.method.value = "exact"  # one method: one gap, no second segment
+    assert not handles["gaps/exact"].visible and not handles["exact_gap_label"].visible
+    assert handles["gap_label"].text.startswith("D = ")
+
+
+def test_the_explain_and_decision_lines_never_state_the_sampled_value_alone():
+    """Where the methods disagree, the Explain line names both values, each
+    named; the Decision line states no sampled gap as the truth."""
+    s = optimized_session()
+    worst = s.evaluation.worst
+    assert worst.methods_disagree
+    explain = s.evaluation.explain()
+    assert "paper method's sampled D" in explain and "the exact gap is" in explain
+    sentence = s.decision.sentence()
+    assert f"{-worst.max_int:.3g} m" not in sentence and "apart" not in sentence

@@ -458,7 +458,9 @@ def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
     where there is no room the less important one is hidden."""
     from trajeval_viz_app.scene import LABEL_PRIORITY, _overlaps, _text_box
 
-    camera = SimpleNamespace(image_height=900, position=(0.0, 0.0, 60.0), fov=1.3)
+    camera = SimpleNamespace(
+        image_height=900, position=(0.0, 0.0, 60.0), look_at=(0.0, 0.0, 0.0), fov=1.3, aspect=1.0
+    )
     monkeypatch.setattr(app.server, "get_clients", lambda: {0: SimpleNamespace(camera=camera)})
     scene = app.scene
     labelled = 0

@@ -16,7 +16,7 @@ from trajeval_viz.scenario.names import ENDING, SUFFIXES
 
 from .. import plots
 from ..fmt import interaction, short_id
-from ..scene import FIRST_OVERLAP, GHOST_TINT, LAYERS, PREDICTION_ERROR, WORST_RING
+from ..scene import EXACT_GAP, FIRST_OVERLAP, GHOST_TINT, LAYERS, PREDICTION_ERROR, WORST_RING
 from ..session import bundled_scenarios
 from . import Panel
 
@@ -50,6 +50,7 @@ def scene_legend() -> str:
         plots.swatch(OVERLAP, "zone overlapping ego's"),
         f'<span class="tv-key">{fill}overlap area A</span>',
         plots.swatch(GAP, "gap D (N_v–N_o)"),
+        plots.swatch(EXACT_GAP, "exact gap, where D is off >2×"),
         plots.swatch(WORST_RING, "ring: worst opponent"),
         plots.swatch(FIRST_OVERLAP, "1st overlap, missed contact"),
         '<span class="tv-key">∧ heading · click: id</span>',
