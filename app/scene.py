@@ -427,8 +427,8 @@ class SceneView:
         self._set("gaps", [g for _, g, _, _ in drawn], Z_GAP)
         # where the method's value and the exact one disagree at this step, the exact
         # gap beside it (the nearest drawn pair's first: the labelled one)
-        exact = [  # (pair, exact Int, exact gap segment or None, the method's or None)
-            (pr, *x, gap)
+        exact = [  # (pair, exact Int, its gap segment or None, the method's or None, its Int)
+            (pr, *x, gap, float(pr.int[i]))
             for gap, pr, i in [(g, pr, i) for _, g, pr, i in drawn] + overlapping
             if (x := _exact_if_off(pr, i)) is not None
         ]
@@ -443,11 +443,15 @@ class SceneView:
             name = f"{pr.interaction.method} D" if paper else "D"
             self._gap_label("gap_label", f"{name} = {distance:.2f} m ({short_id(pr.other)})", gap)
         if off is not None:
-            pr, value, seg, gap = off
+            pr, value, seg, gap, sampled = off
+            who = short_id(pr.other)
+            if first is None or pr is not first[2]:  # the method's value is labelled nowhere
+                method = pr.interaction.method
+                who += f"; {method} D {-sampled:.2f} m" if sampled <= 0 else f"; {method} overlap"
             text = (
-                f"exact gap {-value:.2f} m ({short_id(pr.other)})"
+                f"exact gap {-value:.2f} m ({who})"
                 if seg is not None
-                else f"exact: overlap {interaction(value)} ({short_id(pr.other)})"
+                else f"exact: overlap {interaction(value)} ({who})"
             )
             self._gap_label("exact_gap_label", text, seg if seg is not None else gap)
         label.visible = first is not None and self.visible["gaps"]
