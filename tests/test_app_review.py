@@ -183,3 +183,10 @@ def test_the_explain_and_decision_lines_never_state_the_sampled_value_alone():
     assert "paper method's sampled D" in explain and "the exact gap is" in explain
     sentence = s.decision.sentence()
     assert f"{-worst.max_int:.3g} m" not in sentence and "apart" not in sentence
+
+
+def test_a_scenario_without_opponents_says_so_in_the_state_line(open_app):
+    app = open_app(DATA / "left_turn_profiles.json")
+    assert not app.s.evaluation.pairs
+    assert "vs no opponent<br>" in app.readout.state.content
+    assert "all 0 opponents" not in app.readout.state.content

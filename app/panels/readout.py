@@ -207,7 +207,9 @@ class ReadoutPanel(Panel):
         color = hex_color(track_color(s.shown))
         n = len(ev.pairs)
         if s.opponents is None:
-            opponents = f"its {n} opponent" if n == 1 else f"all {n} opponents"
+            opponents = (
+                "no opponent" if n == 0 else f"its {n} opponent" if n == 1 else f"all {n} opponents"
+            )
         else:
             opponents = ", ".join(id_html(o) for o in s.opponents)
         ego = "the ego" if s.ego == "ego" else f"ego <b>{id_html(s.ego)}</b>"
