@@ -58,7 +58,7 @@ def test_every_record_is_a_unit_named_file_index_and_id(tmp_path):
 def test_shard_run_resumes_per_record(tmp_path):
     f, _ = shard(tmp_path)
     out = tmp_path / "r.csv"
-    first = run_batch([f], out, workers=1)
+    first = run_batch([f], out, workers=2)  # one shard, its records spread over both
     assert first["scenarios"] == 4 and first["failed"] == 0
     rows = read_results(out)
     assert sorted({r["scenario"] for r in rows}) == [f"{f}#{i} ({s})" for i, s in enumerate(IDS)]
