@@ -51,6 +51,10 @@ def test_every_record_is_a_unit_named_file_index_and_id(tmp_path):
     # record 2 is its own scenario, read at its offset: 11 opponents of the SDC
     rows = evaluate_file(str(f), record=work[2][2])
     assert len(rows) == 11
+    # an ego id, and the refusal of "focal", as for a whole file
+    assert {r["ego"] for r in evaluate_file(str(f), ego="5", record=work[2][2])} == {"5"}
+    (focal,) = evaluate_file(str(f), ego="focal", record=work[2][2])
+    assert "ego: unknown agent id 'focal'" in focal["error"]
     cmd = app_command(rows[0])
     assert cmd.startswith(f"trajeval-viz app {f} --scenario 2 --ego {rows[0]['ego']} --against")
 

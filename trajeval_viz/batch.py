@@ -243,7 +243,7 @@ def _read(path: str, ego: str, record: tuple[int, int, int, int] | None):
     from .scenario.waymo import load_record
 
     index, offset, length, count = record
-    chosen = None if ego in ("AV", "focal", "all") else ego
+    chosen = None if ego in ("AV", "all") else ego  # "focal" is refused, as load_scenario does
     return load_record(path, index, (offset, length), count, ego=chosen, with_map=False)
 
 
