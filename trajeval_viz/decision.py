@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .comfort import STOP_SPEED
-from .evaluation import Evaluation, align, box_size
+from .evaluation import Evaluation, align
 from .ids import short_id
 from .safety.headway import EXTEND, agent_path, headway, project
 from .scenario.model import Agent
@@ -226,7 +226,7 @@ def _following(ego: Agent, other: Agent, t: float, p: Params | None = None) -> F
         steps, x, y, heading, speed = align(agent, at)
         if steps.size == 0:
             return None
-        size = box_size(agent, p) if p is not None else (agent.length, agent.width)
+        size = p.footprint(agent) if p is not None else (agent.length, agent.width)
         states.append(_State(agent, x, y, float(heading[0]), float(speed[0]), *size))
     for behind in (False, True):  # ahead on the ego's path, on the other's, then behind
         for owner, seen in (states, states[::-1]):

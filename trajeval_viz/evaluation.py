@@ -20,7 +20,7 @@ from .safety.shaping import beta
 from .safety.steps import AgentStates
 from .safety.zone import Array, Ellipse, safety_zone
 from .scenario.errors import ScenarioError
-from .scenario.model import CANDIDATE, Agent, Scenario
+from .scenario.model import CANDIDATE, Agent, Scenario  # noqa: F401 (CANDIDATE: cli, batch, export and app import it from here)
 from .scenario.params import Params
 
 # a sampled (paper) Int and the exact one "disagree" beyond this ratio of their
@@ -318,8 +318,8 @@ def evaluate(
     if c_safe_from == "continuous" and not p.continuous:
         raise ValueError('c_safe_from="continuous" needs continuous=True')
     ego_agent = scenario.agent(ego or scenario.ego)
-    if others is None:  # candidates are alternative ego tracks, never opponents
-        other_agents = [a for a in scenario.agents if a.id != ego_agent.id and a.type != CANDIDATE]
+    if others is None:
+        other_agents = scenario.opponents(ego_agent.id)
     else:
         other_agents = [scenario.agent(o, f"others[{i}]") for i, o in enumerate(others)]
         if any(a.id == ego_agent.id for a in other_agents):
@@ -375,14 +375,13 @@ def footprint(agent: Agent, t: Array, p: Params) -> tuple[Array, Array]:
     interpolated (a footprint that changes along the track), else its own."""
     t = np.asarray(t, dtype=np.float64)
     if agent.sizes is None:
-        length, width = np.full(t.shape, agent.length), np.full(t.shape, agent.width)
+        length, width = p.footprint(agent)
     else:
-        length = np.interp(t, agent.t, agent.sizes[:, 0])
-        width = np.interp(t, agent.t, agent.sizes[:, 1])
-    return (
-        np.full(t.shape, p.length) if p.length is not None else length,
-        np.full(t.shape, p.width) if p.width is not None else width,
-    )
+        length, width = p.footprint(
+            agent,
+            (np.interp(t, agent.t, agent.sizes[:, 0]), np.interp(t, agent.t, agent.sizes[:, 1])),
+        )
+    return np.full(t.shape, length), np.full(t.shape, width)
 
 
 def _zones(
@@ -517,17 +516,8 @@ def overlap_seconds(t: Array, overlap: np.ndarray, dt: float) -> float:
     return float(weight[overlap].sum())
 
 
-def box_size(agent: Agent, p: Params) -> tuple[float, float]:
-    """An agent's footprint (m) in the surrogate safety measures: its length and
-    width, with the override of ``p``."""
-    return (
-        p.length if p.length is not None else agent.length,
-        p.width if p.width is not None else agent.width,
-    )
-
-
 def _track(agent: Agent, p: Params) -> AgentStates:
-    length, width = box_size(agent, p)
+    length, width = p.footprint(agent)
     return AgentStates(
         agent.t, agent.x, agent.y, agent.heading, agent.speed, np.float64(length), np.float64(width)
     )
@@ -538,11 +528,11 @@ def _measures(
 ) -> tuple[dict[str, Array], dict[str, list]]:
     """The table's measures of every pair: the per-step series over all pair steps
     at once (:func:`~.measures.series_values`) and the whole-pair values."""
-    el, ew = box_size(ego, p)
+    el, ew = p.footprint(ego)
     n = steps_all.size
     counts = [a[0].size for a in aligned]
     sizes = np.repeat(
-        np.array([box_size(o, p) for o in others], dtype=float).reshape(-1, 2), counts, 0
+        np.array([p.footprint(o) for o in others], dtype=float).reshape(-1, 2), counts, 0
     )
     path = agent_path(ego.x, ego.y, ego.heading)
     steps = PairSteps(

@@ -179,10 +179,10 @@ def still_working(what: str, after: float = 3.0, every: float = 5.0, stream=None
 
 def evaluate_noting(sc, others: list[str] | None = None):
     """evaluate() with a still-working line on stderr when it takes a while."""
-    from ..evaluation import CANDIDATE, evaluate
+    from ..evaluation import evaluate
 
     p = sc.params
-    n = len(others) if others else sum(a.type != CANDIDATE for a in sc.agents) - 1
+    n = len(others) if others else len(sc.opponents())
     if p.smoothing == "savgol":  # its import (0.7 s, seconds on a loaded machine) is not work
         import scipy.signal  # noqa: F401
     with still_working(f"evaluating {sc.ego} against {n} agents ({p.method}, N = {p.samples})"):

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..decision import Decision, decision
-from ..evaluation import CANDIDATE, Evaluation, evaluate
+from ..evaluation import Evaluation, evaluate
 from ..optimization.optimize import OptimizationResult, optimize
 from ..optimization.problem import PlanningProblem, Start
 from ..optimization.warm import Archive, reoptimize
@@ -425,7 +425,7 @@ def replay(
     steps = int(round(tick / p.dt))  # planning steps executed per tick
     plan_params = dataclasses.replace(p, continuous=False)
     ego = sc.agent(sc.ego)
-    logged = {a.id: a for a in sc.agents if a.id != ego.id and a.type != CANDIDATE}
+    logged = {a.id: a for a in sc.opponents(ego.id)}
     archive = Archive(TICK_ARCHIVE)
     ticks: list[Tick] = []
     pieces: list[tuple[np.ndarray, ...]] = []

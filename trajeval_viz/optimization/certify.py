@@ -67,7 +67,7 @@ import numpy as np
 
 from ..evaluation import Evaluation, align, evaluate
 from ..safety.steps import AgentStates, AnyContact, Steps, refine
-from ..safety.zone import Array
+from ..safety.zone import Array, semi_axes
 from .problem import PlanningProblem
 from .pso import PSOResult, PSOSettings, pso
 
@@ -225,8 +225,7 @@ class ContactCheck:
             steps, x, y, h, v = align(o, t)
             n = steps.size
             joined = np.append(np.diff(steps) == 1, False)  # the next grid step is there too
-            length = p.length if p.length is not None else o.length
-            width = p.width if p.width is not None else o.width
+            length, width = p.footprint(o)
             rows.append((steps, base + np.arange(n) + joined, x, y, h, v, np.full(n, length),
                          np.full(n, width)))  # fmt: skip
             base += n
@@ -235,7 +234,7 @@ class ContactCheck:
         self.x, self.y, self.h, self.v = cols[2:6]
         self.size = np.stack(cols[6:8], axis=1)
         self.reach = np.maximum(
-            self.size[:, 0] / 2 + self.ttc * self.v, self.size[:, 1] / 2 + self.d_safe
+            *semi_axes(self.size[:, 0], self.size[:, 1], self.v, self.ttc, self.d_safe)
         )
         self.checked = 0
 
@@ -265,7 +264,7 @@ class ContactCheck:
         tr = pb.track(positions)
         end = self.ends(tr.s)
         ego_len, ego_wid = pb.length, pb.width
-        ego_reach = np.maximum(ego_len / 2 + self.ttc * tr.v, ego_wid / 2 + self.d_safe)
+        ego_reach = np.maximum(*semi_axes(ego_len, ego_wid, tr.v, self.ttc, self.d_safe))
         c, r = np.nonzero(self.step[None, :] < end[:, None])  # rows within each track
         lo = self.step[r]
         r2 = np.where(self.step[self.next[r]] < end[c], self.next[r], r)  # the step's far end

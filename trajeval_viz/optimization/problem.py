@@ -24,13 +24,13 @@ import numpy as np
 
 from ..comfort import STOP_SPEED, GridJerks, comfort_constraints
 from ..efficiency import travel_time
-from ..evaluation import CANDIDATE, align, footprint
+from ..evaluation import align, footprint
 from ..objective import Objective, objective, psi
 from ..path import ReferencePath
 from ..safety.bounds import centre_line_gap
 from ..safety.interaction import bounded_max, may_beat, pair_values
 from ..safety.shaping import beta
-from ..safety.zone import Array, Ellipse, safety_zone
+from ..safety.zone import Array, Ellipse, safety_zone, semi_axes
 from ..scenario.errors import ScenarioError
 from ..scenario.model import Agent, Scenario
 from ..scenario.params import Params
@@ -134,10 +134,9 @@ def data_horizon(scenario: Scenario, params: Params) -> float:
     ego = scenario.agent(scenario.ego)
     grid = np.arange(0.0, params.horizon + 1e-9, params.dt)
     last = -1
-    for other in scenario.agents:
-        if other.id != ego.id and other.type != CANDIDATE:
-            steps = align(other, grid + ego.t[0])[0]
-            last = max(last, int(steps[-1]) if steps.size else -1)
+    for other in scenario.opponents(ego.id):
+        steps = align(other, grid + ego.t[0])[0]
+        last = max(last, int(steps[-1]) if steps.size else -1)
     if last < 0 or last == grid.size - 1:
         return params.horizon
     return float(max(grid[last], 2 * params.dt))
@@ -183,9 +182,8 @@ class PlanningProblem:
         self._jerks = GridJerks(self.t)
         self.lower = np.zeros(self.profile.size)
         self.upper = np.full(self.profile.size, p.v_max)
-        self.length = p.length if p.length is not None else ego.length
-        self.width = p.width if p.width is not None else ego.width
-        self.opponents = [a for a in scenario.agents if a.id != ego.id and a.type != CANDIDATE]
+        self.length, self.width = p.footprint(ego)
+        self.opponents = scenario.opponents(ego.id)
         # all opponents' zones on the grid as one flat batch, with their grid steps
         aligned = [self._aligned(o) for o in self.opponents]
         self._opp_step = np.concatenate([st for st, _ in aligned] + [np.zeros(0, np.int64)])
@@ -237,8 +235,7 @@ class PlanningProblem:
             return best
         k = self._opp_step[rows]
         # the ego zones' semi-axes, as safety_zone computes them
-        rx = self.length / 2.0 + p.ttc_th * tr.v
-        ry = self.width / 2.0 + p.d_safe
+        rx, ry = semi_axes(self.length, self.width, tr.v, p.ttc_th, p.d_safe)
         reach = np.maximum(rx, ry)  # circumscribed radius (P, n)
         cx, cy = tr.x.mean(axis=0), tr.y.mean(axis=0)
         spread = np.max(np.hypot(tr.x - cx, tr.y - cy) + reach, axis=0)  # (n,)

@@ -56,8 +56,7 @@ def exact_values(ego: AgentStates, opp: AgentStates, ttc: float, d_safe: float) 
     """Exact Int at the samples."""
     e1 = safety_zone(ego.x, ego.y, ego.heading, ego.speed, ego.length, ego.width, ttc, d_safe)
     e2 = safety_zone(opp.x, opp.y, opp.heading, opp.speed, opp.length, opp.width, ttc, d_safe)
-    r = exact_interaction(e1.ravel(), e2.ravel())
-    return np.where(r.overlap, r.area, -r.distance)
+    return exact_interaction(e1.ravel(), e2.ravel()).value
 
 
 def _upper(lip: Array, lip_area: Array, fa: Array, fb: Array, w: Array) -> Array:

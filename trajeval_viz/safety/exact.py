@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bounds import ProjectionGap, maximise_projection_gap, projection_gap
-from .zone import Array, Ellipse
+from .zone import Array, Ellipse, IntResult
 
 ROOT_IMAG_TOL = 1e-6
 GAP_CERT_TOL = 1e-12
@@ -57,16 +57,13 @@ _GAP_CANDIDATES = 32  # boundary normals per ellipse used as starting directions
 
 
 @dataclass(frozen=True)
-class ExactResult:
-    """Flat results for B pairs.
+class ExactResult(IntResult):
+    """Flat results for B pairs (:class:`~.zone.IntResult`, and Int as ``value``).
 
     crossings: (B, 4, 2) boundary crossing points sorted CCW along ellipse 1,
     NaN-padded; n_v, n_o: (B, 2) closest boundary points (NaN if overlapping).
     """
 
-    overlap: np.ndarray
-    area: Array
-    distance: Array
     crossings: Array
     n_v: Array
     n_o: Array

@@ -139,7 +139,7 @@ def interaction(
     else:
         r = sampled_interaction(e1, e2, samples, literal=method == "paper-literal")
         rows, vertices, count = r.polygon_rows, r.polygon, r.polygon_size
-    value = np.where(r.overlap, r.area, -r.distance)
+    value = r.value
     return Interaction(
         overlap=r.overlap.reshape(shape),
         area=r.area.reshape(shape),

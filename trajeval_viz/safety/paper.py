@@ -28,18 +28,16 @@ from functools import lru_cache
 import numpy as np
 
 from .bounds import gap_lower_bound
-from .zone import Array, Ellipse
+from .zone import Array, Ellipse, IntResult
 
 
 @dataclass(frozen=True)
-class SampledResult:
-    """Flat results for B pairs. polygon: (H, K <= 2N, 2) CCW vertices of the H
-    overlapping pairs ``polygon_rows`` (sorted), first ``polygon_size`` valid;
-    n_v, n_o: (B, 2) gap end points (NaN if overlapping)."""
+class SampledResult(IntResult):
+    """Flat results for B pairs (:class:`~.zone.IntResult`, and Int as ``value``).
+    polygon: (H, K <= 2N, 2) CCW vertices of the H overlapping pairs
+    ``polygon_rows`` (sorted), first ``polygon_size`` valid; n_v, n_o: (B, 2)
+    gap end points (NaN if overlapping)."""
 
-    overlap: np.ndarray
-    area: Array
-    distance: Array
     polygon_rows: np.ndarray
     polygon: Array
     polygon_size: np.ndarray

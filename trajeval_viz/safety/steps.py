@@ -33,7 +33,7 @@ import numpy as np
 
 from .bounds import gap_lower_bound, refined_upper_bound
 from .exact import exact_interaction
-from .zone import Array, Ellipse, safety_zone
+from .zone import Array, Ellipse, safety_zone, semi_axes
 
 TIME_TOL = 1e-7  # s, width at which the contact search stops
 MAX_PIECES = 200_000  # undecided pieces at once; beyond, all count as contacts (conservative)
@@ -85,8 +85,8 @@ class Steps:
             self.s.append((start, delta, length[lo], width[lo]))
         rate, rmax = [], []
         for tr, (_, (_dx, _dy, dth, dv), length, width) in zip((ego, opp), self.s, strict=True):
-            rx = length / 2 + ttc * np.maximum(tr.speed[lo], tr.speed[hi])
-            r = np.maximum(rx, width / 2 + d_safe)
+            rx, ry = semi_axes(length, width, np.maximum(tr.speed[lo], tr.speed[hi]), ttc, d_safe)
+            r = np.maximum(rx, ry)
             rmax.append(r)
             rate.append(np.abs(dth) * r + ttc * np.abs(dv))  # turning and growing, per fraction
         # D depends on the relative position only: the centres count by their relative motion
@@ -117,8 +117,7 @@ class Steps:
         if i.size == 0:
             return np.zeros(0)
         e1, e2 = self.zones(i, f)
-        r = exact_interaction(e1, e2)
-        return np.where(r.overlap, r.area, -r.distance)
+        return exact_interaction(e1, e2).value
 
     def gap_value(self, i: np.ndarray, f: Array) -> Array:
         """Int at fraction f of steps i where the zones overlap, else a value in
@@ -132,8 +131,7 @@ class Steps:
             out[near] = np.minimum(refined_upper_bound(e1[near], e2[near]), 0.0)
             near = near[out[near] >= 0]
         if near.size:
-            r = exact_interaction(e1[near], e2[near])
-            out[near] = np.where(r.overlap, r.area, -r.distance)
+            out[near] = exact_interaction(e1[near], e2[near]).value
         return out
 
 

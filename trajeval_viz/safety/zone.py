@@ -152,6 +152,22 @@ class Ellipse:
 FIELDS = ("cx", "cy", "rx", "ry", "theta")
 
 
+@dataclass(frozen=True)
+class IntResult:
+    """Overlap flag, overlap area (m²) and gap (m) of a batch of zone pairs; the
+    base of the exact and the sampled geometry's results."""
+
+    overlap: np.ndarray
+    area: Array
+    distance: Array
+
+    @property
+    def value(self) -> Array:
+        """Int (eq. 2): the overlap area (m²) where the zones overlap, else minus
+        their gap (m)."""
+        return np.where(self.overlap, self.area, -self.distance)
+
+
 def safety_zone(
     x: ArrayLike,
     y: ArrayLike,
@@ -179,6 +195,16 @@ def safety_zone(
         if (value <= 0).any():
             index = tuple(int(i) for i in np.argwhere(value <= 0)[0])
             raise ValueError(f"safety_zone: {name} must be > 0 (index {index})")
+    rx, ry = semi_axes(length, width, speed, ttc_th, d_safe)
+    return Ellipse(x, y, rx, ry, heading)
+
+
+def semi_axes(
+    length: ArrayLike, width: ArrayLike, speed: ArrayLike, ttc_th: float, d_safe: float
+) -> tuple[Array, Array]:
+    """Eq. (1)'s semi-axes (m): ``rx = length/2 + ttc_th*speed`` along the heading,
+    ``ry = width/2 + d_safe`` across it; inputs as :func:`safety_zone` takes them
+    (it checks them; this does not)."""
     rx = np.asarray(length, dtype=np.float64) / 2.0 + ttc_th * speed
     ry = np.asarray(width, dtype=np.float64) / 2.0 + d_safe
-    return Ellipse(x, y, rx, ry, heading)
+    return rx, ry

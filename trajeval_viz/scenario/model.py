@@ -100,6 +100,12 @@ class Scenario:
     def ids(self) -> list[str]:
         return [a.id for a in self.agents]
 
+    def opponents(self, ego: str | None = None) -> list[Agent]:
+        """The agents the ego (id ``ego``, default the scenario's) is judged against:
+        every agent but the ego and the candidate tracks (alternative ego tracks)."""
+        ego = self.ego if ego is None else ego
+        return [a for a in self.agents if a.id != ego and a.type != CANDIDATE]
+
     def of_types(self, types: Sequence[str], role: str = "--types") -> Scenario:
         """A copy whose opponents are the agents of ``types`` (case-insensitive); the
         ego and the candidate tracks stay. A type that is neither a known one

@@ -6,11 +6,14 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..limits import MAX_PLANNING_STEPS, MAX_SAMPLES, PARAM_BOUNDS, SHAPE_BOUNDS
 from ..safety.interaction import METHODS
 from .errors import ScenarioError
+
+if TYPE_CHECKING:
+    from .model import Agent
 
 SMOOTHING = ("none", "savgol")
 
@@ -147,6 +150,16 @@ class Params:
                         f"must be in [{low:g}, {high:g}] (six orders of magnitude of the "
                         f"paper's 1 and 5 either way; Q must stay a float), got {v:g}",
                     )
+
+    def footprint(self, agent: Agent, sizes: tuple[Any, Any] | None = None) -> tuple[Any, Any]:
+        """The length and width (m) the metrics give ``agent``: the override of
+        these parameters where set, else ``sizes`` (its sizes at some times) when
+        given, else its own."""
+        length, width = (agent.length, agent.width) if sizes is None else sizes
+        return (
+            self.length if self.length is not None else length,
+            self.width if self.width is not None else width,
+        )
 
     @property
     def planning_steps(self) -> int:
