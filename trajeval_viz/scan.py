@@ -33,7 +33,7 @@ import numpy as np
 from .evaluation import align, evaluate, footprint
 from .safety.bounds import gap_lower_bound
 from .safety.interaction import interaction
-from .safety.zone import Ellipse
+from .safety.zone import Ellipse, semi_axes
 from .scenario.errors import ScenarioError
 from .scenario.model import CANDIDATE, Agent, Scenario
 from .scenario.params import Params
@@ -80,8 +80,7 @@ class Clock:
             steps, ax, ay, ah, av = align(a, t)
             length, width = footprint(a, t[steps], p)
             x[i, steps], y[i, steps], heading[i, steps] = ax, ay, ah
-            rx[i, steps] = length / 2 + p.ttc_th * av  # eq. (1), as safety_zone
-            ry[i, steps] = width / 2 + p.d_safe
+            rx[i, steps], ry[i, steps] = semi_axes(length, width, av, p.ttc_th, p.d_safe)
             own[i, np.searchsorted(t, a.t)] = True
         return Clock(agents, t, x, y, heading, rx, ry, own)
 
