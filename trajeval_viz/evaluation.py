@@ -29,7 +29,7 @@ DISAGREE_RATIO = 2.0
 _MAX_GAP_STEPS = 2.5  # interpolate across a missing sample, not across a longer gap
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PairResult:
     """Int(t) of the ego against one other agent, on the ego's time steps where
     both exist (``t``, s). Summaries are None when the two never coexist."""
@@ -171,7 +171,7 @@ class PairResult:
 C_SAFE_FROM = ("sampled", "continuous")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Evaluation:
     """Everything the paper's criteria say about the ego's track in a scenario.
 
@@ -349,23 +349,23 @@ def evaluate(
     t_global = float(travel_time(t))
     obj = objective(t_global, c_safe, c_longi, c_lat, p.w1, p.w2, p.psi.M, p.psi.p)
     return Evaluation(
-        scenario,
-        ego_agent.id,
-        p,
-        pairs,
-        ego_zone,
-        t,
-        speed,
-        course,
-        j_long,
-        j_lat,
-        c_longi,
-        c_lat,
-        t_global,
-        c_safe,
-        obj,
-        c_safe_from,
-        comfort_course(ego_agent)[1],
+        scenario=scenario,
+        ego=ego_agent.id,
+        params=p,
+        pairs=pairs,
+        ego_zone=ego_zone,
+        t=t,
+        speed=speed,
+        course=course,
+        j_long=j_long,
+        j_lat=j_lat,
+        c_longi=c_longi,
+        c_lat=c_lat,
+        t_global=t_global,
+        c_safe=c_safe,
+        objective=obj,
+        c_safe_from=c_safe_from,
+        course_from=comfort_course(ego_agent)[1],
     )
 
 
@@ -455,23 +455,23 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
             empty = np.zeros(0)
             out.append(
                 PairResult(
-                    other.id,
-                    empty,
-                    empty,
-                    np.zeros(0, bool),
-                    None,
-                    None,
-                    None,
-                    0.0,
-                    None,
-                    ego_zone[steps],
-                    zone,
-                    None,
-                    steps,
-                    facts[len(out)] if p.continuous else None,
-                    other.type,
-                    dict.fromkeys(SERIES, empty) if measured else {},
-                    summary[len(out)],
+                    other=other.id,
+                    t=empty,
+                    int=empty,
+                    overlap=np.zeros(0, bool),
+                    max_int=None,
+                    t_max_int=None,
+                    min_gap=None,
+                    overlap_s=0.0,
+                    c_safe=None,
+                    ego_zone=ego_zone[steps],
+                    other_zone=zone,
+                    interaction=None,
+                    steps=steps,
+                    continuous=facts[len(out)] if p.continuous else None,
+                    other_type=other.type,
+                    series=dict.fromkeys(SERIES, empty) if measured else {},
+                    summary=summary[len(out)],
                 )
             )
             continue

@@ -79,7 +79,7 @@ SPLIT = 4  # parts a piece is cut into per level of the contact search
 CONTACT_PENALTY = 1e6  # added to Q in the re-run for a plan that touches (samples included)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Certificate:
     """What the check between the planning steps found (``optimize(..., continuous=True)``).
 
@@ -334,14 +334,24 @@ def certify(
     after = evaluate(export(result.best_position))
     sup, sup_t, other, contact_t = _worst(after)
     sampled = _sampled_max(after)
-    swarm = (sup, contact_t, other)
 
     def done(status, res, ev, q, source, check, rerun) -> tuple[PSOResult, Evaluation, Certificate]:
         s, st, o, _ = _worst(ev)
         cert = Certificate(
-            status, s, st, o, *swarm, float(q), float(result.best_value), source,
-            check, rerun, time.perf_counter() - start,
-        )  # fmt: skip
+            status=status,
+            sup_int=s,
+            sup_int_t=st,
+            other=o,
+            swarm_sup_int=sup,
+            swarm_first_contact_t=contact_t,
+            swarm_other=other,
+            q=float(q),
+            swarm_q=float(result.best_value),
+            source=source,
+            checked=check,
+            rerun_evaluations=rerun,
+            wall_time_s=time.perf_counter() - start,
+        )
         return res, ev, cert
 
     if sup is None or sup < 0:

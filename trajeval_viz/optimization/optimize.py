@@ -41,7 +41,7 @@ def budget_problem(particles: int, iterations: int, steps: int = 0) -> str | Non
     return None
 
 
-@dataclass
+@dataclass(kw_only=True)
 class OptimizationResult:
     """The optimized ego track with the metrics before and after, and the swarm's
     history. ``before`` (the scenario's own ego track) is evaluated when first
@@ -400,15 +400,15 @@ def finish(
     track = track_agent(problem, result.best_position)
     optimized = sc.with_ego_track(track)
     return OptimizationResult(
-        optimized,
-        track,
-        after if after is not None else evaluate(optimized),
-        result,
-        problem,
-        time.perf_counter() - started,
-        settings.seed,
-        settings.particles,
-        settings.iterations,
-        certificate,
-        before,
+        scenario=optimized,
+        track=track,
+        after=after if after is not None else evaluate(optimized),
+        pso=result,
+        problem=problem,
+        wall_time_s=time.perf_counter() - started,
+        seed=settings.seed,
+        particles=settings.particles,
+        iterations=settings.iterations,
+        certificate=certificate,
+        given_before=before,
     )
