@@ -44,7 +44,7 @@ PADDING = (12, 16, 0, 4)  # px around the plot (top room for the top tick label)
 HIDDEN = uplot.Legend(show=False)
 
 
-def _x_scale(x: np.ndarray) -> uplot.Scale:
+def x_scale(x: np.ndarray) -> uplot.Scale:
     """The time range with 1% of room on each side, so a cursor at t0 stays visible."""
     x0, x1 = float(np.nanmin(x)), float(np.nanmax(x))
     pad = 0.01 * max(x1 - x0, 1e-6)
@@ -74,7 +74,7 @@ def spec(
         "data": data,
         "series": series,
         "scales": {
-            "x": _x_scale(data[0]),
+            "x": x_scale(data[0]),
             "y": y_scale or uplot.Scale(auto=False, range=(lo, hi)),
         },
         "axes": _axes(x_label, y_label, **axis),
@@ -118,7 +118,8 @@ def value_at(x: np.ndarray, y: np.ndarray, t: float, k: int | None = None) -> fl
     return float(np.interp(t, x[k - 1 : k + 1], y[k - 1 : k + 1]))
 
 
-def _line(label: str, color: RGB | str, width: float = 2.0, dash=None) -> uplot.Series:
+def line_series(label: str, color: RGB | str, width: float = 2.0, dash=None) -> uplot.Series:
+    """A line series (uPlot) of the given colour, width (px) and dash pattern."""
     stroke = color if isinstance(color, str) else hex_color(color)
     extra = {"dash": dash} if dash else {}
     return uplot.Series(label=label, stroke=stroke, width=width, **extra)
@@ -197,11 +198,11 @@ def int_plot(
     scale, ticks = int_scale(data[1:-1])
     series = (
         uplot.Series(label="t (s)"),
-        *(_line(lab, c) for lab, c in zip(labels, cols, strict=True)),
-        _line("0", "#9ca3af", 1, dash=(4, 4)),
+        *(line_series(lab, c) for lab, c in zip(labels, cols, strict=True)),
+        line_series("0", "#9ca3af", 1, dash=(4, 4)),
         _dots("moments"),
         _dots("missed contact", MISSED),
-        _line("now", CURSOR, 1.5),
+        line_series("now", CURSOR, 1.5),
     )
     return spec(data, series, "Int (m², −m)", "", y_scale=scale, **ticks)
 
@@ -291,10 +292,10 @@ def ttc_plot(
     cursor[np.isfinite(cursor)] = (0.0, TTC_CAP)  # the cursor spans the whole axis
     series = (
         uplot.Series(label="t (s)"),
-        *(_line(lab, c) for lab, c in zip(labels, cols, strict=True)),
-        _line("TTC_th", THRESHOLD, 1, dash=(4, 4)),
+        *(line_series(lab, c) for lab, c in zip(labels, cols, strict=True)),
+        line_series("TTC_th", THRESHOLD, 1, dash=(4, 4)),
         _dots("min TTC"),
-        _line("now", CURSOR, 1.5),
+        line_series("now", CURSOR, 1.5),
     )
     scale = uplot.Scale(auto=False, range=(0.0, TTC_CAP * 1.08))
     ticks = (0.0, TTC_CAP / 2, TTC_CAP)  # TTC_th: the dashed line, named in the legend
@@ -350,12 +351,12 @@ def jerk_plot(ev: tv.Evaluation, t_now: float, moments: list[Moment] = ()) -> di
     data = with_cursor(ev.t, [ev.j_long, ev.j_lat, *bands, dots], t_now)
     series = (
         uplot.Series(label="t (s)"),
-        _line("j_long", J_LONG),
-        _line("j_lat", J_LAT),
-        *(_line(lab, THRESHOLD, 1, dash=(4, 4)) for lab in ("+τ_long", "−τ_long")),
-        *(_line(lab, THRESHOLD, 1, dash=(1, 3)) for lab in ("+τ_lat", "−τ_lat")),
+        line_series("j_long", J_LONG),
+        line_series("j_lat", J_LAT),
+        *(line_series(lab, THRESHOLD, 1, dash=(4, 4)) for lab in ("+τ_long", "−τ_long")),
+        *(line_series(lab, THRESHOLD, 1, dash=(1, 3)) for lab in ("+τ_lat", "−τ_lat")),
         _dots("peaks"),
-        _line("now", CURSOR, 1.5),
+        line_series("now", CURSOR, 1.5),
     )
     return spec(data, series, "jerk (m/s³)", **jerk_ticks(ev))
 
@@ -405,7 +406,7 @@ def beta_plot(ev: tv.Evaluation) -> dict:
     marker = np.where(x == m, y_all, np.nan)
     series = (
         uplot.Series(label="Int"),
-        _line("log10 β", EGO),
+        line_series("log10 β", EGO),
         uplot.Series(
             label="max Int",
             stroke=hex_color(TERM_COLORS["safety"]),
@@ -439,17 +440,17 @@ def convergence_plot(
     so a zero term is drawn on the floor). ``selected``: the iteration's cursor."""
     it = np.arange(len(best), dtype=float)
     ys = [log10_floored(best)]
-    series = [uplot.Series(label="iteration"), _line("log10 best Q", BEST_Q, 3)]
+    series = [uplot.Series(label="iteration"), line_series("log10 best Q", BEST_Q, 3)]
     if terms is not None:
         o = terms.terms
         for t in TERMS:
             ys.append(log10_floored(t.of(o)))
-            series.append(_line(t.symbol, TERM_COLORS[t.key], 1.5))
+            series.append(line_series(t.symbol, TERM_COLORS[t.key], 1.5))
     if it.size < 2:  # uPlot needs two x values
         it = np.array([0.0, 1.0])
         ys = [np.r_[y, y][:2] if y.size else np.full(2, np.nan) for y in ys]
     data = with_cursor(it, ys, float(selected if selected is not None else it[-1]))
-    series.append(_line("selected", CURSOR, 1.5))
+    series.append(line_series("selected", CURSOR, 1.5))
     return spec(data, tuple(series), "log10", x_label="iteration")
 
 
@@ -518,12 +519,12 @@ def compare_lines(evals: dict[str, tv.Evaluation]) -> dict[str, tuple]:
             y[(t < e.t[0]) | (t > e.t[-1])] = np.nan
             ys.append(y)
         series = [uplot.Series(label="t (s)")]
-        series += [_line(name, c, dash=d) for name, (c, d) in styles.items()]
+        series += [line_series(name, c, dash=d) for name, (c, d) in styles.items()]
         if key in ("j_long", "j_lat"):
             tau = first.tau_long if key == "j_long" else first.tau_lat
             ys += [np.full(t.size, tau), np.full(t.size, -tau)]
-            series += [_line(f"{sign}τ", THRESHOLD, 1, dash=(4, 4)) for sign in "+−"]
-        series.append(_line("now", CURSOR, 1.5))
+            series += [line_series(f"{sign}τ", THRESHOLD, 1, dash=(4, 4)) for sign in "+−"]
+        series.append(line_series("now", CURSOR, 1.5))
         out[key] = (label, t, ys, tuple(series))
     return out
 
@@ -638,7 +639,7 @@ def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) 
         "data": data,
         "series": series,
         "scales": {
-            "x": _x_scale(x),
+            "x": x_scale(x),
             "y": uplot.Scale(auto=False, range=seconds),
             "int": int_scale_,
         },

@@ -123,7 +123,7 @@ def decision_strip(
     base = base or strip_base(replay, colors)
     x, (arrival, max_int) = base[0], base[1]
     if replay is None or len(replay.ticks) < 2:
-        scale_x, firsts = plots._x_scale(x), {}
+        scale_x, firsts = plots.x_scale(x), {}
     else:
         scale_x, firsts = _x(replay)[1], first_colors(replay, colors)
     known = arrival[np.isfinite(arrival)]
@@ -248,11 +248,11 @@ def error_plot(
         line
         for other in shown
         for line in (
-            plots._line(f"ADE {other}", colors.get(other, OPPONENTS[0])),
-            plots._line(f"FDE {other}", colors.get(other, OPPONENTS[0]), 1.5, (5, 3)),
+            plots.line_series(f"ADE {other}", colors.get(other, OPPONENTS[0])),
+            plots.line_series(f"FDE {other}", colors.get(other, OPPONENTS[0]), 1.5, (5, 3)),
         )
-    ] or [plots._line("–", CANDIDATE)]
-    scale_x = _x(replay)[1] if shown else plots._x_scale(base[0])
+    ] or [plots.line_series("–", CANDIDATE)]
+    scale_x = _x(replay)[1] if shown else plots.x_scale(base[0])
     top = base[4]
     peak = top / 1.15
     data = with_now(base, t_now)
@@ -263,7 +263,7 @@ def error_plot(
         "series": (
             uplot.Series(label="tick t (s)"),
             *series,
-            plots._line("now", plots.CURSOR, 1.5),
+            plots.line_series("now", plots.CURSOR, 1.5),
         ),
         "scales": {"x": scale_x, "y": uplot.Scale(auto=False, range=(0.0, top))},
         "axes": (

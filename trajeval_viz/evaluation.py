@@ -17,7 +17,7 @@ from .safety.continuous import ContinuousResult, continuous_pairs
 from .safety.headway import agent_path
 from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
-from .safety.steps import AgentStates
+from .safety.steps import MAX_GAP_STEPS, AgentStates
 from .safety.zone import Array, Ellipse, safety_zone
 from .scenario.errors import ScenarioError
 from .scenario.model import CANDIDATE, Agent, Scenario  # noqa: F401 (CANDIDATE: cli, batch, export and app import it from here)
@@ -26,7 +26,6 @@ from .scenario.params import Params
 # a sampled (paper) Int and the exact one "disagree" beyond this ratio of their
 # magnitudes, or when one says overlap and the other a gap
 DISAGREE_RATIO = 2.0
-_MAX_GAP_STEPS = 2.5  # interpolate across a missing sample, not across a longer gap
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -337,7 +336,7 @@ def evaluate(
     ego_zone = _zones(a, a.t, a.x, a.y, a.heading, a.speed, p)
     pairs = _pairs(ego_agent, ego_zone, other_agents, p)
 
-    speed, course = _smoothed(ego_agent, p, scenario.source)
+    speed, course = smoothed_motion(ego_agent, p, scenario.source)
     j_long, j_lat = jerks(t, speed, course)
     c_longi, c_lat = (float(v) for v in comfort_constraints(j_long, j_lat, p.tau_long, p.tau_lat))
     if c_safe_from == "continuous":
@@ -414,7 +413,7 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
         gap = agent.t[k] - agent.t[k - 1]
         usual = np.median(np.diff(agent.t))
         exact = np.isclose(agent.t[np.clip(k - 1, 0, None)], t) | np.isclose(agent.t[k], t)
-        inside &= (gap <= _MAX_GAP_STEPS * usual) | exact
+        inside &= (gap <= MAX_GAP_STEPS * usual) | exact
     else:
         inside &= np.isclose(t, agent.t[0])
     steps = np.flatnonzero(inside)
@@ -627,7 +626,7 @@ def comfort_course(agent: Agent) -> tuple[Array, str]:
     return heading, "heading"
 
 
-def _smoothed(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
+def smoothed_motion(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
     """Ego speed and course (:func:`comfort_course`), Savitzky-Golay filtered when
     ``p.smoothing == "savgol"``."""
     if p.savgol_window > agent.t.size and p.savgol_window != Params.savgol_window:

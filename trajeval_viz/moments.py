@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .comfort import jerks
-from .evaluation import Evaluation, _smoothed
+from .evaluation import Evaluation, smoothed_motion
 from .measures import MEASURES, worst_first
 
 NOISE_RATE = 2.0  # sign changes per second of a jerk beyond which it is called noise
@@ -115,7 +115,7 @@ def jerk_noise_warning(ev: Evaluation) -> str | None:
     if window > p.savgol_order:  # the evaluation's own smoothing, with that window
         agent = ev.scenario.agent(ev.ego)
         smoothed = replace(p, smoothing="savgol", savgol_window=window)
-        speed, course = _smoothed(agent, smoothed, ev.scenario.source)
+        speed, course = smoothed_motion(agent, smoothed, ev.scenario.source)
         j = dict(zip(("j_long", "j_lat"), jerks(agent.t, speed, course), strict=True))
         c_now = {"j_long": ev.c_longi, "j_lat": ev.c_lat}
         changes = [

@@ -8,17 +8,18 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .safety.shaping import _MAX_EXPONENT, _check_shape_params, reject_nan
+from .limits import MAX_EXPONENT
+from .safety.shaping import check_shape_params, reject_nan
 from .safety.zone import Array
 
 
 def psi(x: ArrayLike, M: float = 1.0, p: float = 5.0) -> Array:
     """Exterior penalty of a constraint value x (<= 0 satisfied): 0 for x < 0,
     ``(exp(M p x) - 1) / M`` for x >= 0 (slope p at 0+)."""
-    _check_shape_params(M, p)
+    check_shape_params(M, p)
     x = np.asarray(x, dtype=np.float64)
     reject_nan("psi: x", x)
-    grown = np.expm1(np.minimum(M * p * np.maximum(x, 0.0), _MAX_EXPONENT)) / M
+    grown = np.expm1(np.minimum(M * p * np.maximum(x, 0.0), MAX_EXPONENT)) / M
     return np.where(x < 0, 0.0, grown)
 
 

@@ -42,8 +42,10 @@ from ..evaluation import Evaluation, evaluate
 from ..optimization.optimize import OptimizationResult, optimize
 from ..optimization.problem import PlanningProblem, Start
 from ..optimization.warm import Archive, reoptimize
+from ..safety.zone import Array
 from ..scenario.errors import ScenarioError
 from ..scenario.model import Agent, Scenario
+from ..scenario.params import Params
 from .predict import PREDICTION_NAMES, PREDICTIONS, PredictionError, predict, prediction_error
 
 # a warm tick's swarm (the first tick runs optimize()'s defaults): about 130 ms of CPU a
@@ -413,15 +415,8 @@ def replay(
     path to plan along.
     """
     start_clock = time.perf_counter()
-    if prediction not in PREDICTIONS:
-        raise ValueError(f"prediction must be one of {', '.join(PREDICTIONS)}, got {prediction!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
-    sc = scenario.with_params(**params) if params else scenario
+    sc = _checked(scenario, tick, prediction, seed, params)
     p = sc.params
-    refused = check_tick(tick, p.dt, p.horizon)
-    if refused:
-        raise ValueError(refused)
     steps = int(round(tick / p.dt))  # planning steps executed per tick
     plan_params = dataclasses.replace(p, continuous=False)
     ego = sc.agent(sc.ego)
@@ -438,57 +433,17 @@ def replay(
             break
         t_k = float(ego.t[0] + k * steps * p.dt)
         times = t_k + np.arange(0.0, horizon + 1e-9, p.dt)  # the problem's grid (SpeedProfile)
-        predictions = {}
-        for o in logged.values():
-            pred = predict(o, t_k, times, prediction)
-            if pred is not None:
-                predictions[o.id] = pred
-        me = ego if state is None else _standing(ego, t_k, state)
-        sc_k = dataclasses.replace(
-            sc, agents=(me, *predictions.values()), params=plan_params.updated(horizon=horizon)
-        )
-        # the loop's own horizon: its opponents are predictions made for this grid
-        # (the log's, under "log", may end sooner: the loop stops planning there)
-        problem = PlanningProblem(sc_k, start=state, clip=False)
-        if state is None and problem.goal < MIN_PATH:
-            raise ScenarioError(
-                sc.source,
-                "path",
-                f"the ego {ego.id} starts {max(problem.goal, 0.0):.2f} m from the end of its "
-                f"path (under {MIN_PATH:g} m): nothing to plan",
-            )
-        if not ticks:  # the first plan: a cold default run
-            result = optimize(sc_k, seed=seed, problem=problem)
-            archive.add(result)
-        else:
-            result = reoptimize(
-                sc_k,
-                archive,
-                particles=TICK_PARTICLES,
-                iterations=TICK_ITERATIONS,
-                seed=seed + k,
-                problem=problem,
-            )
+        predictions = _predictions(logged, t_k, times, prediction)
+        sc_k = _tick_scenario(sc, state, t_k, predictions, plan_params.updated(horizon=horizon))
+        problem = _tick_problem(sc_k, state)
+        result = _plan(sc_k, problem, archive, seed, k, first=not ticks)
         track = problem.track(result.pso.best_position[None])
         s, v, a = track.s[0], track.v[0], track.a[0]
-        hit = np.flatnonzero(s >= problem.goal)
-        last = horizon - steps * p.dt < 2 * p.dt - 1e-9  # no later tick can plan
-        if hit.size and hit[0] <= steps:
-            end, reached, last = int(hit[0]) + 1, True, True  # driven up to the goal
-        elif last:
-            end = s.size  # the rest of this plan is driven
-            shortfall = float(problem.goal - s[-1])
-        else:
-            end = steps
+        end, reached, last, shortfall = _driven(s, problem.goal, steps, horizon, p.dt)
         pieces.append(
-            (
-                times[:end],
-                track.x[0, :end],
-                track.y[0, :end],
-                track.heading[0, :end],
-                v[:end],
-            )
+            (times[:end], *(c[0, :end] for c in (track.x, track.y, track.heading, track.v)))
         )
+        errors = {i: prediction_error(pr, logged[i]) for i, pr in predictions.items()}
         ticks.append(
             Tick(
                 k,
@@ -496,7 +451,7 @@ def replay(
                 result.track,
                 predictions,
                 decision(result.after, arrives=result.reached_goal),
-                {i: prediction_error(pr, logged[i]) for i, pr in predictions.items()},
+                errors,
                 time.perf_counter() - clock,
                 result,
             )
@@ -505,8 +460,7 @@ def replay(
             callback(ticks[-1])
         if last:
             break
-        acc = float(a[steps]) if v[steps] > 0 else max(float(a[steps]), 0.0)
-        state = Start(problem.path, problem.s0 + float(s[steps]), float(v[steps]), acc)
+        state = _executed_start(problem, s, v, a, steps)
         archive.advance(steps * p.dt)
     t, x, y, h, v = (np.concatenate(c) for c in zip(*pieces, strict=True))
     executed = Agent(ego.id, ego.type, ego.length, ego.width, t, x, y, np.unwrap(h), v)
@@ -521,6 +475,103 @@ def replay(
         shortfall,
         time.perf_counter() - start_clock,
     )
+
+
+def _checked(
+    scenario: Scenario, tick: float, prediction: str, seed: int, params: dict[str, Any]
+) -> Scenario:
+    """The scenario under ``params``; ValueError for a bad prediction model, seed or tick."""
+    if prediction not in PREDICTIONS:
+        raise ValueError(f"prediction must be one of {', '.join(PREDICTIONS)}, got {prediction!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    sc = scenario.with_params(**params) if params else scenario
+    refused = check_tick(tick, sc.params.dt, sc.params.horizon)
+    if refused:
+        raise ValueError(refused)
+    return sc
+
+
+def _predictions(
+    logged: dict[str, Agent], t: float, times: Array, prediction: str
+) -> dict[str, Agent]:
+    """Every logged opponent seen at ``t`` (s), predicted on ``times`` (s) by ``prediction``."""
+    out = {}
+    for o in logged.values():
+        pred = predict(o, t, times, prediction)
+        if pred is not None:
+            out[o.id] = pred
+    return out
+
+
+def _plan(
+    sc_k: Scenario, problem: PlanningProblem, archive: Archive, seed: int, k: int, first: bool
+) -> OptimizationResult:
+    """Tick k's plan: the first a cold default run (kept in ``archive``), the next
+    ones warm-started from it (:func:`~..optimization.warm.reoptimize`, seed + k)."""
+    if first:
+        result = optimize(sc_k, seed=seed, problem=problem)
+        archive.add(result)
+        return result
+    return reoptimize(
+        sc_k,
+        archive,
+        particles=TICK_PARTICLES,
+        iterations=TICK_ITERATIONS,
+        seed=seed + k,
+        problem=problem,
+    )
+
+
+def _tick_scenario(
+    sc: Scenario, state: Start | None, t: float, predictions: dict[str, Agent], params: Params
+) -> Scenario:
+    """What the planner sees at ``t`` (s): the ego (logged while ``state`` is None,
+    else standing in its executed state) and the predicted opponents, under ``params``."""
+    ego = sc.agent(sc.ego)
+    me = ego if state is None else _standing(ego, t, state)
+    return dataclasses.replace(sc, agents=(me, *predictions.values()), params=params)
+
+
+def _executed_start(problem: PlanningProblem, s: Array, v: Array, a: Array, steps: int) -> Start:
+    """Where the next tick starts: the plan's state after ``steps`` grid steps
+    (progress s, m; speed v, m/s; acceleration a, m/s², each (T,)), its
+    acceleration not negative at a standstill."""
+    acc = float(a[steps]) if v[steps] > 0 else max(float(a[steps]), 0.0)
+    return Start(problem.path, problem.s0 + float(s[steps]), float(v[steps]), acc)
+
+
+def _tick_problem(sc_k: Scenario, state: Start | None) -> PlanningProblem:
+    """The planning problem of one tick (``sc_k``: the ego and the predictions, on
+    the tick's horizon), from the executed ``state`` (None: the logged start); a
+    ScenarioError when the first plan starts under ``MIN_PATH`` from the path's end."""
+    # the loop's own horizon: its opponents are predictions made for this grid
+    # (the log's, under "log", may end sooner: the loop stops planning there)
+    problem = PlanningProblem(sc_k, start=state, clip=False)
+    if state is None and problem.goal < MIN_PATH:
+        ego = sc_k.agent(sc_k.ego)
+        raise ScenarioError(
+            sc_k.source,
+            "path",
+            f"the ego {ego.id} starts {max(problem.goal, 0.0):.2f} m from the end of its "
+            f"path (under {MIN_PATH:g} m): nothing to plan",
+        )
+    return problem
+
+
+def _driven(
+    s: Array, goal: float, steps: int, horizon: float, dt: float
+) -> tuple[int, bool, bool, float]:
+    """How much of a tick's plan (progress s (T,), m) is driven: the samples
+    ``end``, whether the goal is reached, whether this is the last tick, and the
+    distance (m) short of the goal the last plan ends (0 otherwise)."""
+    hit = np.flatnonzero(s >= goal)
+    last = horizon - steps * dt < 2 * dt - 1e-9  # no later tick can plan
+    if hit.size and hit[0] <= steps:
+        return int(hit[0]) + 1, True, True, 0.0  # driven up to the goal
+    if last:
+        return s.size, False, True, float(goal - s[-1])  # the rest of this plan is driven
+    return steps, False, False, 0.0
 
 
 def _standing(ego: Agent, t: float, state: Start) -> Agent:

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..evaluation import _MAX_GAP_STEPS, align
+from ..evaluation import align
+from ..safety.steps import MAX_GAP_STEPS
 from ..safety.zone import Array
 from ..scenario.model import Agent
 
@@ -44,7 +45,7 @@ def last_seen(agent: Agent, t: float) -> int | None:
     if i < 0:
         return None
     usual = float(np.median(np.diff(agent.t[: i + 1]))) if i > 0 else 0.0
-    if t - agent.t[i] > _MAX_GAP_STEPS * usual + eps:
+    if t - agent.t[i] > MAX_GAP_STEPS * usual + eps:
         return None
     return i
 

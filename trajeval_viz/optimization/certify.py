@@ -361,47 +361,12 @@ def certify(
 
     check = ContactCheck(problem)
     check.checked = 1
-    # 2. the swarm's history, ranked by Q: its contact-free plan of lowest Q
-    positions = np.concatenate([it.positions for it in result.history])
-    values = np.concatenate([it.values for it in result.history])
-    order = np.argsort(values, kind="stable")
-    order = order[np.isfinite(values[order])]
-    positions, values = positions[order], values[order]
-    found: tuple[float, Array, str] | None = None
-    begin, size = 0, CHUNK
-    while begin < len(positions) and found is None:
-        free = np.flatnonzero(check.free(positions[begin : begin + size]))
-        if free.size:
-            found = (float(values[begin + free[0]]), positions[begin + free[0]], "history")
-        begin, size = begin + size, 2 * size
-
-    # 3. the swarm again, with contacts between the steps penalised, seeded with that
-    # plan (not reported to callback: its iterations would read as the first swarm's)
+    found = _history_best(check, result)
     rerun_evaluations = 0
     xs, qs = np.zeros((0, problem.lower.size)), np.zeros(0)
     if result.stop_reason != "cancelled":  # the user stopped the swarm: no re-run
-        seen: list[tuple[Array, Array]] = []
-        # each particle's best penalised value so far, as pso() keeps it: a candidate
-        # whose Q is not below it cannot become a personal (or the global) best, so
-        # whether it touches changes nothing and it is not checked
-        own_best = np.full(settings.particles, np.inf)
-
-        def penalised(x: Array) -> Array:
-            b = problem.evaluate(x)
-            free = np.zeros(len(x), bool)
-            maybe = np.flatnonzero((b.max_int < 0) & (b.q < own_best))
-            free[maybe] = check.free(x[maybe])  # the others touch at a sample anyway
-            seen.append((x[free], b.q[free]))
-            f = b.q + np.where(free, 0.0, CONTACT_PENALTY)
-            np.minimum(own_best, f, out=own_best)
-            return f
-
         start_at = seeds if found is None else np.concatenate((found[1][None], seeds))
-        rerun_evaluations = pso(
-            penalised, problem.lower, problem.upper, settings, seeds=start_at
-        ).evaluations
-        xs = np.concatenate([x for x, _ in seen])
-        qs = np.concatenate([q for _, q in seen])
+        xs, qs, rerun_evaluations = _rerun(problem, settings, start_at, check)
 
     # the contact-free plans of lowest Q, verified by evaluate(continuous=True)
     sources = ["rerun"] * qs.size
@@ -415,4 +380,52 @@ def certify(
             return done("replaced", best, ev, qs[k], sources[k], check.checked, rerun_evaluations)
     return done(
         "failed", result, after, result.best_value, "swarm", check.checked, rerun_evaluations
+    )
+
+
+def _history_best(check: ContactCheck, result: PSOResult) -> tuple[float, Array] | None:
+    """Step 2: the contact-free plan of lowest Q in the swarm's history (its Q and
+    position), checked in batches of doubling size from the lowest Q; None if none."""
+    positions = np.concatenate([it.positions for it in result.history])
+    values = np.concatenate([it.values for it in result.history])
+    order = np.argsort(values, kind="stable")
+    order = order[np.isfinite(values[order])]
+    positions, values = positions[order], values[order]
+    begin, size = 0, CHUNK
+    while begin < len(positions):
+        free = np.flatnonzero(check.free(positions[begin : begin + size]))
+        if free.size:
+            return float(values[begin + free[0]]), positions[begin + free[0]]
+        begin, size = begin + size, 2 * size
+    return None
+
+
+def _rerun(
+    problem: PlanningProblem, settings: PSOSettings, seeds: Array, check: ContactCheck
+) -> tuple[Array, Array, int]:
+    """Step 3: the swarm again from ``seeds``, with contacts between the steps
+    penalised (not reported to a callback: its iterations would read as the first
+    swarm's). Returns the contact-free plans it evaluated (positions, Q) and its
+    evaluations."""
+    seen: list[tuple[Array, Array]] = []
+    # each particle's best penalised value so far, as pso() keeps it: a candidate
+    # whose Q is not below it cannot become a personal (or the global) best, so
+    # whether it touches changes nothing and it is not checked
+    own_best = np.full(settings.particles, np.inf)
+
+    def penalised(x: Array) -> Array:
+        b = problem.evaluate(x)
+        free = np.zeros(len(x), bool)
+        maybe = np.flatnonzero((b.max_int < 0) & (b.q < own_best))
+        free[maybe] = check.free(x[maybe])  # the others touch at a sample anyway
+        seen.append((x[free], b.q[free]))
+        f = b.q + np.where(free, 0.0, CONTACT_PENALTY)
+        np.minimum(own_best, f, out=own_best)
+        return f
+
+    evaluations = pso(penalised, problem.lower, problem.upper, settings, seeds=seeds).evaluations
+    return (
+        np.concatenate([x for x, _ in seen]),
+        np.concatenate([q for _, q in seen]),
+        evaluations,
     )

@@ -305,7 +305,7 @@ class PlanningProblem:
 
     def _ego_zones(self, tr: PlanStates, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):
         """The ego zones of candidates ``pi`` at grid steps ``cols``, flat (B,)."""
-        return Ellipse._derived(
+        return Ellipse.derived(
             (
                 tr.x[pi, cols],
                 tr.y[pi, cols],

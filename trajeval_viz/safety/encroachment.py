@@ -31,10 +31,9 @@ import numpy as np
 
 from .headway import near_polyline
 from .runs import run_starts
-from .steps import AgentStates
+from .steps import MAX_GAP_STEPS, AgentStates
 from .surrogate import relative_contact
 
-MAX_GAP_STEPS = 2.5
 REFINE = 32  # poses per sample step in the refinement around the best pair
 CHUNK = 4  # poses or steps per run in the search for candidate pairs
 _CORNERS = np.array([(1, 1), (-1, 1), (-1, -1), (1, -1), (0, 0)], dtype=float)

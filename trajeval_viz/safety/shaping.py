@@ -5,15 +5,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..limits import MAX_EXPONENT
+from ..limits import MAX_EXPONENT  # exp() saturates there: a huge overlap, a finite cost
 from .zone import Array
 
-# exp() saturates here so that a huge overlap gives a huge but finite cost (and Q,
-# its weighted sum, stays finite: trajeval_viz/limits.py)
-_MAX_EXPONENT = MAX_EXPONENT
 
-
-def _check_shape_params(M: float, p: float, alpha: float | None = None) -> None:
+def check_shape_params(M: float, p: float, alpha: float | None = None) -> None:
+    """A ValueError unless the shaping parameters M, p (and alpha, when given) are > 0."""
     if not M > 0:
         raise ValueError(f"beta/psi parameter M must be > 0, got {M}")
     if not p > 0:
@@ -38,13 +35,13 @@ def beta(x: ArrayLike, M: float = 1.0, p: float = 5.0, alpha: float = 0.5) -> Ar
     grows), ``M * exp(p x / M)`` for x > 0. Continuous with value M and slope p
     at 0 from both sides.
     """
-    _check_shape_params(M, p, alpha)
+    check_shape_params(M, p, alpha)
     x = np.asarray(x, dtype=np.float64)
     reject_nan("beta: x", x)
     neg = np.minimum(x, 0.0)
     pos = np.maximum(x, 0.0)
     gap_part = M * (1.0 - p * neg / (M * alpha)) ** (-alpha)
-    overlap_part = M * np.exp(np.minimum(p * pos / M, _MAX_EXPONENT))
+    overlap_part = M * np.exp(np.minimum(p * pos / M, MAX_EXPONENT))
     return np.where(x <= 0, gap_part, overlap_part)
 
 

@@ -35,6 +35,9 @@ from .bounds import gap_lower_bound, refined_upper_bound
 from .exact import exact_interaction
 from .zone import Array, Ellipse, safety_zone, semi_axes
 
+# a sample step longer than this many of a track's usual steps is a gap in its data:
+# no model step bridges it
+MAX_GAP_STEPS = 2.5
 TIME_TOL = 1e-7  # s, width at which the contact search stops
 MAX_PIECES = 200_000  # undecided pieces at once; beyond, all count as contacts (conservative)
 

@@ -67,14 +67,14 @@ class Ellipse:
 
     def __getitem__(self, index) -> Ellipse:
         d = self.__dict__
-        e = self._derived(d[f][index] for f in FIELDS)
+        e = self.derived(d[f][index] for f in FIELDS)
         trig = d.get("_trig")
         if trig is not None:  # indexing commutes with cos and sin
             e.__dict__["_trig"] = (trig[0][index], trig[1][index])
         return e
 
     def ravel(self) -> Ellipse:
-        return self._derived(np.ravel(getattr(self, f)) for f in FIELDS)
+        return self.derived(np.ravel(getattr(self, f)) for f in FIELDS)
 
     def trig(self) -> tuple[Array, Array]:
         """cos(theta), sin(theta), computed once per batch and carried along by
@@ -93,13 +93,13 @@ class Ellipse:
     @staticmethod
     def concatenate(ellipses: Sequence[Ellipse]) -> Ellipse:
         """One flat batch (B,) of every ellipse of the given batches (raveled)."""
-        return Ellipse._derived(
+        return Ellipse.derived(
             np.concatenate([np.ravel(getattr(e, f)) for e in ellipses] + [np.zeros(0)])
             for f in FIELDS
         )
 
     @staticmethod
-    def _derived(fields) -> Ellipse:
+    def derived(fields) -> Ellipse:
         """An Ellipse of fields taken from a validated one by the same index or
         reshaping (still finite, positive and of one shape): no checks again."""
         e = object.__new__(Ellipse)

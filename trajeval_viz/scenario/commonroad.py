@@ -295,25 +295,10 @@ def _occupancy_agent(
     if v0 is not None:
         speed[0] = abs(v0)
     dropped = len(occupancies) - len(timed)
-    kept = f" ({dropped} at or before the initial state's time: that state kept)" if dropped else ""
-    note = (
-        f"{where}: an occupancy set of {len(occupancies)} shapes{kept}, read per time step as "
-        f"boxes (centre, heading and size: {lengths[1:].min():.3g}–{lengths[1:].max():.3g} m by "
-        f"{widths[1:].min():.3g}–{widths[1:].max():.3g} m; its own shape "
-        f"{length:g} × {width:g} m at the initial state)"
-        if t.size > 1
-        else f"{where}: an occupancy set with no shape after the initial state"
+    own = (length, width)
+    notes.append(
+        _occupancy_note(where, len(occupancies), dropped, t, lengths, widths, cover, index, own)
     )
-    loose = np.flatnonzero(cover < BOX_COVER)
-    if loose.size:
-        worst = loose[np.argmin(cover[loose])]
-        steps = ", ".join(f"{t[i]:g}" for i in loose)
-        note += (
-            f"; {loose.size} of the shapes are too irregular for a box (covering less than "
-            f"{BOX_COVER:.0%} of it, read as the box all the same): time steps {steps}, the "
-            f"least covering {cover[worst]:.0%} (occupancy[{index[worst]}])"
-        )
-    notes.append((note, bool(loose.size)))
     agent = make_agent(
         file,
         where,
@@ -329,6 +314,44 @@ def _occupancy_agent(
         sizes=np.stack((lengths, widths), -1),
     )
     return agent, (t[0], x0, y0, v0)
+
+
+def _occupancy_note(
+    where: str,
+    shapes: int,
+    dropped: int,
+    t: np.ndarray,
+    lengths: np.ndarray,
+    widths: np.ndarray,
+    cover: np.ndarray,
+    index: np.ndarray,
+    own: tuple[float, float],
+) -> tuple[str, bool]:
+    """The sentence saying how an occupancy set of ``shapes`` shapes was read
+    (``dropped`` at or before the initial state; per sample: time step t, box
+    length and width, how much of its box each shape covers, its occupancy
+    index; ``own``: the obstacle's own shape), flagged when a shape covers less
+    than ``BOX_COVER`` of its box."""
+    length, width = own
+    kept = f" ({dropped} at or before the initial state's time: that state kept)" if dropped else ""
+    note = (
+        f"{where}: an occupancy set of {shapes} shapes{kept}, read per time step as "
+        f"boxes (centre, heading and size: {lengths[1:].min():.3g}–{lengths[1:].max():.3g} m by "
+        f"{widths[1:].min():.3g}–{widths[1:].max():.3g} m; its own shape "
+        f"{length:g} × {width:g} m at the initial state)"
+        if t.size > 1
+        else f"{where}: an occupancy set with no shape after the initial state"
+    )
+    loose = np.flatnonzero(cover < BOX_COVER)
+    if loose.size:
+        worst = loose[np.argmin(cover[loose])]
+        steps = ", ".join(f"{t[i]:g}" for i in loose)
+        note += (
+            f"; {loose.size} of the shapes are too irregular for a box (covering less than "
+            f"{BOX_COVER:.0%} of it, read as the box all the same): time steps {steps}, the "
+            f"least covering {cover[worst]:.0%} (occupancy[{index[worst]}])"
+        )
+    return note, bool(loose.size)
 
 
 def _box(
@@ -510,7 +533,7 @@ def _points(file: str, where: str, bound: ET.Element | None) -> np.ndarray:
 def _lanelets(file: str, root: ET.Element) -> MapData | None:
     """Every lanelet: left and right bounds, the centre their pointwise mean (CommonRoad
     bounds have one point each per station) or else resampled."""
-    from .interaction_csv import _centerline
+    from .interaction_csv import centerline
 
     lanes = []
     for k, lanelet in enumerate(root.findall("lanelet")):
@@ -519,6 +542,6 @@ def _lanelets(file: str, root: ET.Element) -> MapData | None:
         right = _points(file, f"{where}.rightBound", lanelet.find("rightBound"))
         if len(left) < 2 or len(right) < 2:
             continue
-        centre = 0.5 * (left + right) if len(left) == len(right) else _centerline(left, right)
+        centre = 0.5 * (left + right) if len(left) == len(right) else centerline(left, right)
         lanes.append(Lane(str(lanelet.get("id")), centre, left, right))
     return MapData(tuple(lanes)) if lanes else None

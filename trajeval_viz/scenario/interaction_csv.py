@@ -180,11 +180,11 @@ def load_lanelet2(path: str | Path) -> MapData:
         left, right = members.get("left"), members.get("right")
         if left is None or right is None or len(left) < 2 or len(right) < 2:
             continue
-        lanes.append(Lane(rel.get("id"), _centerline(left, right), left, right))
+        lanes.append(Lane(rel.get("id"), centerline(left, right), left, right))
     return MapData(tuple(lanes), ())
 
 
-def _centerline(left: np.ndarray, right: np.ndarray, samples: int = 20) -> np.ndarray:
+def centerline(left: np.ndarray, right: np.ndarray, samples: int = 20) -> np.ndarray:
     """Mean of the two boundaries resampled at equal fractions of their lengths."""
 
     def resample(line):

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -193,6 +194,43 @@ def make_agent(
         return f"{i}, line {int(rows[i])}" if rows is not None else str(i)
 
     arrays = {"t": t, "x": x, "y": y, "heading": heading, "speed": speed}
+    values = _track_arrays(file, where, arrays, locate)
+    _check_footprint(file, where, length, width)
+    if "speed" in values and (values["speed"] < 0).any():
+        i = int(np.argmax(values["speed"] < 0))
+        raise ScenarioError(
+            file, f"{where}.speed", f"must be >= 0, got {values['speed'][i]}", locate(i)
+        )
+    if sizes is not None:
+        sizes = _track_sizes(file, where, sizes, values["t"].size, locate)
+    t_, x_, y_ = values["t"], values["x"], values["y"]
+    head = values.get("heading")
+    if head is None:
+        head = derived_heading(t_, x_, y_)
+    spd = values.get("speed")
+    if spd is None:
+        spd = derived_speed(t_, x_, y_)
+    return Agent(
+        str(agent_id),
+        str(agent_type),
+        float(length),
+        float(width),
+        t_,
+        x_,
+        y_,
+        np.unwrap(head),
+        spd,
+        sizes,
+    )
+
+
+def _track_arrays(
+    file: str, where: str, arrays: dict[str, Any], locate: Callable[[int], str]
+) -> dict[str, Array]:
+    """The given (not None) arrays of one track as float arrays of one length: a
+    ScenarioError naming ``where`` and the field (and ``locate(index)``) for one
+    that is not a list, holds NaN or inf, or has another length than t, for an
+    empty track, or for timestamps not increasing."""
     values: dict[str, Array] = {}
     for name, value in arrays.items():
         if value is None:
@@ -223,6 +261,11 @@ def make_agent(
         raise ScenarioError(
             file, f"{where}.t", f"{what} ({values['t'][i]} after {values['t'][i - 1]})", locate(i)
         )
+    return values
+
+
+def _check_footprint(file: str, where: str, length: float, width: float) -> None:
+    """A ScenarioError unless length and width (m) are in (0, ``MAX_EXTENT``]."""
     for name, v in (("length", length), ("width", width)):
         if not (np.isfinite(v) and v > 0):
             raise ScenarioError(file, f"{where}.{name}", f"must be > 0, got {v}")
@@ -232,41 +275,24 @@ def make_agent(
                 f"{where}.{name}",
                 f"must be at most {MAX_EXTENT:g} m (larger than any road vehicle), got {v:g}",
             )
-    if "speed" in values and (values["speed"] < 0).any():
-        i = int(np.argmax(values["speed"] < 0))
+
+
+def _track_sizes(
+    file: str, where: str, sizes: Array, n: int, locate: Callable[[int], str]
+) -> Array:
+    """Per-sample (length, width) pairs (n, 2) as floats; a ScenarioError for
+    another shape or a size not > 0."""
+    sizes = np.asarray(sizes, dtype=np.float64)
+    if sizes.shape != (n, 2):
         raise ScenarioError(
-            file, f"{where}.speed", f"must be >= 0, got {values['speed'][i]}", locate(i)
+            file, f"{where}.sizes", f"expected {n} (length, width) pairs, got {sizes.shape}"
         )
-    if sizes is not None:
-        sizes = np.asarray(sizes, dtype=np.float64)
-        if sizes.shape != (n, 2):
-            raise ScenarioError(
-                file, f"{where}.sizes", f"expected {n} (length, width) pairs, got {sizes.shape}"
-            )
-        bad = np.flatnonzero(~(np.isfinite(sizes) & (sizes > 0)).all(axis=1))
-        if bad.size:
-            raise ScenarioError(
-                file, f"{where}.sizes", f"must be > 0, got {sizes[bad[0]]}", locate(bad[0])
-            )
-    t_, x_, y_ = values["t"], values["x"], values["y"]
-    head = values.get("heading")
-    if head is None:
-        head = derived_heading(t_, x_, y_)
-    spd = values.get("speed")
-    if spd is None:
-        spd = derived_speed(t_, x_, y_)
-    return Agent(
-        str(agent_id),
-        str(agent_type),
-        float(length),
-        float(width),
-        t_,
-        x_,
-        y_,
-        np.unwrap(head),
-        spd,
-        sizes,
-    )
+    bad = np.flatnonzero(~(np.isfinite(sizes) & (sizes > 0)).all(axis=1))
+    if bad.size:
+        raise ScenarioError(
+            file, f"{where}.sizes", f"must be > 0, got {sizes[bad[0]]}", locate(bad[0])
+        )
+    return sizes
 
 
 STILL_RADIUS = 0.5  # m: a track whose every position lies this close to its median never moves

@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import ScenarioError
 from .footprints import footprint
-from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
+from .model import Agent, Lane, MapData, Scenario, check_scenario, hold_still, make_agent
 from .params import Params
 
 # Not bytes or bytearray: bytes(10**12) would allocate whatever size a file asks
@@ -118,52 +118,9 @@ def load_scenarionet(path: str | Path, ego: str | None = None) -> Scenario:
     t = _time(file, data, meta)
     agents = []
     for tid, track in tracks.items():
-        where = f"tracks[{tid!r}]"
-        state = track.get("state") if isinstance(track, dict) else None
-        if not isinstance(state, dict):
-            raise ScenarioError(file, f"{where}.state", "missing (expected a dict of arrays)")
-        arrays = {}
-        for key in STATE_KEYS:
-            if key not in state:
-                raise ScenarioError(file, f"{where}.state.{key}", "missing")
-            arr = np.asarray(state[key])
-            if arr.shape[:1] != t.shape:
-                raise ScenarioError(
-                    file,
-                    f"{where}.state.{key}",
-                    f"has shape {arr.shape}, expected {t.size} steps (metadata.ts)",
-                )
-            arrays[key] = arr
-        if arrays["position"].ndim != 2 or arrays["position"].shape[1] < 2:
-            raise ScenarioError(file, f"{where}.state.position", "expected (T, 2) or (T, 3)")
-        if arrays["velocity"].ndim != 2 or arrays["velocity"].shape[1] < 2:
-            raise ScenarioError(file, f"{where}.state.velocity", "expected (T, 2)")
-        ok = arrays["valid"].astype(bool).reshape(-1)
-        if not ok.any():
-            continue  # never valid: not an agent
-        kind = str(track.get("type", "unknown")).lower()
-        lengths = arrays["length"].reshape(-1)[ok].astype(np.float64)
-        widths = arrays["width"].reshape(-1)[ok].astype(np.float64)
-        length, width = float(np.median(lengths)), float(np.median(widths))
-        if not (length > 0 and width > 0):
-            length, width = footprint(kind)
-        pos = arrays["position"][ok].astype(np.float64)
-        vel = arrays["velocity"][ok].astype(np.float64)
-        agents.append(
-            make_agent(
-                file,
-                where,
-                str(tid),
-                t[ok],
-                pos[:, 0],
-                pos[:, 1],
-                length,
-                width,
-                heading=arrays["heading"].reshape(-1)[ok],
-                speed=np.hypot(vel[:, 0], vel[:, 1]),
-                agent_type=kind,
-            )
-        )
+        agent = _track_agent(file, tid, track, t)
+        if agent is not None:  # None: never valid, not an agent
+            agents.append(agent)
     if not agents:
         raise ScenarioError(file, "tracks", "no track has a valid state")
     sdc = meta.get("sdc_id")
@@ -185,6 +142,56 @@ def load_scenarionet(path: str | Path, ego: str | None = None) -> Scenario:
         format="scenarionet",
     )
     return check_scenario(sc)
+
+
+def _track_agent(file: str, tid: Any, track: Any, t: np.ndarray) -> Agent | None:
+    """The agent of one ScenarioNet track on the scenario's times t (s): its valid
+    states, its footprint the median of its valid sizes (else its type's); None
+    when it is never valid."""
+    where = f"tracks[{tid!r}]"
+    state = track.get("state") if isinstance(track, dict) else None
+    if not isinstance(state, dict):
+        raise ScenarioError(file, f"{where}.state", "missing (expected a dict of arrays)")
+    arrays = {}
+    for key in STATE_KEYS:
+        if key not in state:
+            raise ScenarioError(file, f"{where}.state.{key}", "missing")
+        arr = np.asarray(state[key])
+        if arr.shape[:1] != t.shape:
+            raise ScenarioError(
+                file,
+                f"{where}.state.{key}",
+                f"has shape {arr.shape}, expected {t.size} steps (metadata.ts)",
+            )
+        arrays[key] = arr
+    if arrays["position"].ndim != 2 or arrays["position"].shape[1] < 2:
+        raise ScenarioError(file, f"{where}.state.position", "expected (T, 2) or (T, 3)")
+    if arrays["velocity"].ndim != 2 or arrays["velocity"].shape[1] < 2:
+        raise ScenarioError(file, f"{where}.state.velocity", "expected (T, 2)")
+    ok = arrays["valid"].astype(bool).reshape(-1)
+    if not ok.any():
+        return None  # never valid: not an agent
+    kind = str(track.get("type", "unknown")).lower()
+    lengths = arrays["length"].reshape(-1)[ok].astype(np.float64)
+    widths = arrays["width"].reshape(-1)[ok].astype(np.float64)
+    length, width = float(np.median(lengths)), float(np.median(widths))
+    if not (length > 0 and width > 0):
+        length, width = footprint(kind)
+    pos = arrays["position"][ok].astype(np.float64)
+    vel = arrays["velocity"][ok].astype(np.float64)
+    return make_agent(
+        file,
+        where,
+        str(tid),
+        t[ok],
+        pos[:, 0],
+        pos[:, 1],
+        length,
+        width,
+        heading=arrays["heading"].reshape(-1)[ok],
+        speed=np.hypot(vel[:, 0], vel[:, 1]),
+        agent_type=kind,
+    )
 
 
 def _time(file: str, data: dict, meta: dict) -> np.ndarray:
