@@ -112,7 +112,8 @@ def test_the_legend_explains_int_min_gap_and_huge_c_safe(road, capsys):
     assert "Int: the zones' overlap in m^2 when > 0, minus their gap in m when < 0" in out
     assert "min gap: the gap at the closest, 0 once the zones overlap" in out
     assert "exponential by design:" in out
-    # the numbers it quotes are the shaping's: beta(1) = exp(5) and beta(10) = exp(50)
-    assert f"1 m^2 gives {np.exp(5):.0f}, 10 m^2 {np.exp(50):.3e}, saturating at 1.0e+304" in out
+    # the numbers it quotes are the shaping's: beta(1) = exp(5), beta(10) = exp(50) and
+    # the saturation M exp(650) = 1.95e282 (limits.MAX_EXPONENT)
+    assert f"1 m^2 gives {np.exp(5):.0f}, 10 m^2 {np.exp(50):.3e}, saturating at 2.0e+282" in out
     assert f"= 1 exp(5 x {worst.max_int:.4g} / 1): {worst.other}'s overlap of" in out
     assert worst.c_safe == pytest.approx(np.exp(5 * worst.max_int), rel=1e-12)
