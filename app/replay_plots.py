@@ -194,12 +194,12 @@ def strip_legend(replay: tv.Replay | None, colors: dict[str, RGB]) -> str:
     )
     return " ".join(
         (
-            plots.swatch(ARRIVAL, "when the tick's plan arrives (left)"),
-            plots.swatch(MAX_INT, "its max Int vs the predictions (right)", dash=True),
+            plots.swatch(ARRIVAL, "plan's arrival (left)"),
+            plots.swatch(MAX_INT, "its max Int vs predictions (right)", dash=True),
             f'<span class="tv-key">top row, who goes first: {dots}'
             '<span style="color:#6b7280">○ no crossing</span></span>',
-            f'<span class="tv-key">row below: <span style="color:{plots.OVERLAP_MARK}">●</span>'
-            " the plan's zone overlaps a prediction</span>",
+            f'<span class="tv-key" style="color:{plots.OVERLAP_MARK}">● below it: the plan '
+            "overlaps a prediction</span>",
             '<span class="tv-key">◯ flip</span>'
             if replay is None or replay.flips()
             else '<span class="tv-key"><b>no flip</b>: the loop never changed its mind</span>',

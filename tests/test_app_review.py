@@ -72,7 +72,7 @@ def test_the_strip_marks_every_overlapping_tick_in_a_row_of_its_own():
     assert (np.nanmax(np.asarray(spec["data"][1], float)) - low) / (high - low) < min(row)
     legend = replay_plots.strip_legend(rp, {"7": (200, 100, 0)})
     assert "dashed" in legend and "overlaps a prediction" in legend
-    assert "arrives (left)" in legend and "vs the predictions (right)" in legend
+    assert "arrival (left)" in legend and "vs predictions (right)" in legend
 
 
 @pytest.fixture(scope="module")

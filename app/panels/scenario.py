@@ -49,8 +49,13 @@ def scene_legend() -> str:
         plots.swatch(tint(EGO, GHOST_TINT), "track not shown"),
         plots.swatch(OVERLAP, "zone overlapping ego's"),
         f'<span class="tv-key">{fill}overlap area A</span>',
-        plots.swatch(GAP, "gap D (N_v–N_o)"),
-        plots.swatch(EXACT_GAP, "exact gap, where D is off >2×"),
+        plots.swatch(GAP, "gap D", title="the gap segment N_v–N_o of the Int method")
+        + plots.swatch(
+            EXACT_GAP,
+            "exact gap",
+            title="drawn beside D where the method's value is off the exact one by more "
+            "than 2× or in sign",
+        ),
         plots.swatch(WORST_RING, "ring: worst opponent"),
         plots.swatch(FIRST_OVERLAP, "1st overlap, missed contact"),
         '<span class="tv-key">∧ heading · click: id</span>',
