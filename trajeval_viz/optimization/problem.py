@@ -261,15 +261,16 @@ class PlanningProblem:
         if some.size:
             j0 = np.argmin(circles[some], axis=1)
             bar = np.full(len(best), -np.inf)
-            bar[some] = self._centre_line_gap(tr, rx, ry, some, kn[j0], rn[j0])
+            bar[some] = centre_line_gap(*self._pair_zones(tr, rx, ry, some, kn[j0], rn[j0]))
             pi, j = np.nonzero(use & (circles <= bar[:, None]))
-            est = self._centre_line_gap(tr, rx, ry, pi, kn[j], rn[j])
+            est = centre_line_gap(*self._pair_zones(tr, rx, ry, pi, kn[j], rn[j]))
             least = np.full(len(best), np.inf)
             np.minimum.at(least, pi, est)
             pick = est == least[pi]
             first[pi[pick], j[pick]] = True
         pi, j = np.nonzero(first)
-        np.maximum.at(best, pi, self._pair_values(tr, rx, ry, pi, kn[j], rn[j]))
+        values = pair_values(*self._pair_zones(tr, rx, ry, pi, kn[j], rn[j]), p.samples, p.method)
+        np.maximum.at(best, pi, values)
 
         coarse = np.where(circles > 0, -circles, np.inf)  # Int <= coarse
         pi, j = np.nonzero(use & ~first & may_beat(coarse, best[:, None]))
@@ -291,7 +292,7 @@ class PlanningProblem:
             bounded_max(best, pi, ego, o[row], p.samples, p.method, first=False)
         return best
 
-    def _centre_line_gap(
+    def _pair_zones(
         self,
         tr: PlanStates,
         rx: Array,
@@ -299,9 +300,9 @@ class PlanningProblem:
         pi: np.ndarray,
         cols: np.ndarray,
         rows: np.ndarray,
-    ) -> Array:
-        """bounds.centre_line_gap of the pairs (candidate pi at step cols, opponent row rows)."""
-        return centre_line_gap(self._ego_zones(tr, rx, ry, pi, cols), self._opp[rows])
+    ) -> tuple[Ellipse, Ellipse]:
+        """The zones of the pairs (candidate pi at step cols, opponent row rows), flat (B,)."""
+        return self._ego_zones(tr, rx, ry, pi, cols), self._opp[rows]
 
     def _ego_zones(self, tr: PlanStates, rx: Array, ry: float, pi: np.ndarray, cols: np.ndarray):
         """The ego zones of candidates ``pi`` at grid steps ``cols``, flat (B,)."""
@@ -313,21 +314,6 @@ class PlanningProblem:
                 np.full(pi.size, ry),
                 tr.heading[pi, cols],
             )
-        )
-
-    def _pair_values(
-        self,
-        tr: PlanStates,
-        rx: Array,
-        ry: float,
-        pi: np.ndarray,
-        cols: np.ndarray,
-        rows: np.ndarray,
-    ) -> Array:
-        """Int of the pairs (candidate pi at step cols, opponent row rows), flat."""
-        p = self.params
-        return pair_values(
-            self._ego_zones(tr, rx, ry, pi, cols), self._opp[rows], p.samples, p.method
         )
 
     def _columns(self, v: Array, s: Array) -> int:
