@@ -170,3 +170,19 @@ def test_at_t0_the_ego_is_in_the_canvas_not_under_the_right_panel(browser, app):
         assert wait_until(lambda end=end: in_canvas(page, client, end)), end
     assert labels_off_canvas(page, app) == []
     page.close()
+
+
+TUTORIAL = SHARED / "commonroad" / "ZAM_Tutorial-1_2_T-1.xml"
+
+
+@pytest.mark.shared_data(TUTORIAL, "CommonRoad")
+def test_the_readout_fits_when_a_metric_value_wraps(browser, open_app):
+    """ZAM_Tutorial's Q is written over two lines of the metrics table: the plots
+    give up that height too, and the jerk legend stays on screen."""
+    app = open_app(TUTORIAL, auto=None)
+    page = open_page(browser, app)
+    legend = page.locator(".tv-plot-legend", has_text="j_long").first
+    assert wait_until(lambda: legend.is_visible())
+    box = legend.bounding_box()
+    assert box["y"] + box["height"] <= 900
+    page.close()

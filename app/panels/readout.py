@@ -32,6 +32,7 @@ HEIGHTS = (INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT)
 # buttons; each line (px) or row (px) more is taken from the plots, down to MIN_HEIGHTS
 CHARS_PER_LINE, BASE_LINES, LINE_PX, ROW_PX = 78, 11, 18, 32
 LEGEND_CHARS = 64  # a plot legend's line (smaller type, but colour swatches)
+VALUE_CHARS = 54  # a metric's value cell: a longer value wraps, one line a row more
 CHARS_PER_ROW, BUTTON_CHARS = 74, 4  # a row of Jump buttons: label characters + padding
 MIN_HEIGHTS = (60, 36, 52)  # px, Int(t), TTC(t) and jerks
 MOMENT_ORDER = (
@@ -49,6 +50,12 @@ MOMENT_ORDER = (
 def text_lines(markup: str) -> list[str]:
     """The words of an HTML block, one string per line break it has."""
     return [html.unescape(re.sub(r"<[^>]+>", "", part)) for part in re.split(r"<br\s*/?>", markup)]
+
+
+def value_texts(table: str) -> list[str]:
+    """The words of each value cell of a metrics table."""
+    cells = re.findall(r'<td class="v">(.*?)</td>', table, flags=re.S)
+    return [html.unescape(re.sub(r"<[^>]+>", "", c)) for c in cells]
 
 
 class ReadoutPanel(Panel):
@@ -174,6 +181,7 @@ class ReadoutPanel(Panel):
         self._window_px = self._window_px if window_px is None else window_px
         grow = self._window_px >= TALL[0]
         lines = sum(-(-len(t) // chars) for chars, t in self._texts) - BASE_LINES
+        lines += sum(-(-len(v) // VALUE_CHARS) - 1 for v in value_texts(self.metrics.content))
         rows, width = 1, 0
         for label in self.jump.options:
             width += len(label) + BUTTON_CHARS
