@@ -411,11 +411,11 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
     if agent.t.size > 1:
         k = np.clip(np.searchsorted(agent.t, t, side="right"), 1, agent.t.size - 1)
         gap = agent.t[k] - agent.t[k - 1]
-        usual = np.median(np.diff(agent.t))
-        exact = np.isclose(agent.t[np.clip(k - 1, 0, None)], t) | np.isclose(agent.t[k], t)
+        usual = _median(np.diff(agent.t))
+        exact = _close(agent.t[np.clip(k - 1, 0, None)], t) | _close(agent.t[k], t)
         inside &= (gap <= MAX_GAP_STEPS * usual) | exact
     else:
-        inside &= np.isclose(t, agent.t[0])
+        inside &= _close(t, agent.t[0])
     steps = np.flatnonzero(inside)
     ts = t[steps]
     return (steps,) + tuple(
@@ -423,17 +423,43 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
     )
 
 
+def _median(values: Array) -> float:
+    """``np.median`` of a finite 1-D array (the mean of the two middle values for
+    an even count), without its per-call overhead."""
+    v = np.sort(values)
+    m = v.size // 2
+    return float(v[m]) if v.size % 2 else float((v[m - 1] + v[m]) / 2)
+
+
+def _close(a: Array, b: Array | float) -> np.ndarray:
+    """``np.isclose(a, b)`` (rtol 1e-5, atol 1e-8) of finite arrays."""
+    return np.abs(a - b) <= 1e-8 + 1e-5 * np.abs(b)
+
+
+def _opponent_zones(
+    others: list[Agent], aligned: list[tuple], t: Array, p: Params
+) -> tuple[Ellipse, list[Ellipse]]:
+    """Every opponent's zones (eq. 1) at its aligned steps of the ego's times ``t``
+    (s), in one flat batch, and each opponent's as a slice of it."""
+    sizes = [footprint(o, t[a[0]], p) for o, a in zip(others, aligned, strict=True)]
+    opp = safety_zone(
+        *(np.concatenate([a[j] for a in aligned] + [np.zeros(0)]) for j in (1, 2, 3, 4)),
+        *(np.concatenate([s[j] for s in sizes] + [np.zeros(0)]) for j in (0, 1)),
+        p.ttc_th,
+        p.d_safe,
+    )
+    ends = np.cumsum([a[0].size for a in aligned], dtype=int).tolist()
+    return opp, [opp[e - a[0].size : e] for e, a in zip(ends, aligned, strict=True)]
+
+
 def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tuple[PairResult, ...]:
     """Int(t) of every pair, computed in one batched ``interaction`` call."""
     t = ego.t
     aligned = [align(o, t) for o in others]
-    zones = [
-        _zones(o, t[st], x, y, h, v, p) for o, (st, x, y, h, v) in zip(others, aligned, strict=True)
-    ]
     steps_all = np.concatenate([a[0] for a in aligned]) if aligned else np.zeros(0, int)
+    opp, zones = _opponent_zones(others, aligned, t, p)
     facts = [ContinuousResult(None, None, None, False)] * len(others)  # pairs never coexisting
     if steps_all.size:
-        opp = Ellipse.concatenate(zones)
         ego_batch = ego_zone[steps_all]
         result = interaction(ego_batch, opp, p.samples, p.method)
         if p.continuous:
