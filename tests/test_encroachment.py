@@ -131,3 +131,35 @@ def test_the_candidate_search_drops_no_touching_pose_and_step():
             every = _pair_contacts(poses, moves, i.ravel(), j.ravel(), n)[0]
             pruned = _pair_contacts(poses, moves, *_candidates(poses, moves), n)[0]
             np.testing.assert_array_equal(pruned, every)
+
+
+def test_occupancy_reach_filter_drops_no_touching_step():
+    """_occupancy (only the point-steps within a box's reach of a step) gives the
+    arrival and departure times of every (point, step) pair computed whole."""
+    from trajeval_viz.safety.encroachment import _occupancy, _steps
+    from trajeval_viz.safety.surrogate import relative_contact
+
+    rng = np.random.default_rng(7)
+    covered = 0
+    for seed in range(20):
+        tr = track(
+            *rng.uniform(-20, 20, 2), rng.uniform(-math.pi, math.pi), rng.uniform(0, 15),
+            t_end=5.0, turn=rng.uniform(-0.5, 0.5),
+            length=rng.uniform(1, 12), width=rng.uniform(1, 3),
+        )  # fmt: skip
+        st = _steps(tr)
+        # points anywhere, and points near the track (some covered, some just outside)
+        near = rng.integers(0, tr.t.size, 200)
+        px = np.concatenate((rng.uniform(-60, 60, 200), tr.x[near] + rng.normal(0, 3, 200)))
+        py = np.concatenate((rng.uniform(-60, 60, 200), tr.y[near] + rng.normal(0, 3, 200)))
+        s_in, s_out = relative_contact(
+            st.x - px[:, None], st.y - py[:, None], st.vx, st.vy, 0.0, 0.0, 0.0,
+            st.heading, tr.length, tr.width,
+        )  # fmt: skip
+        lo, hi = st.t + np.maximum(s_in, 0.0), st.t + np.minimum(s_out, st.dt)
+        touch = lo <= hi
+        arrive, depart = _occupancy(px, py, tr, st)
+        assert np.array_equal(arrive, np.where(touch, lo, np.inf).min(axis=1)), seed
+        assert np.array_equal(depart, np.where(touch, hi, -np.inf).max(axis=1)), seed
+        covered += int(np.isfinite(arrive).sum())
+    assert covered > 1000  # the comparison covers points the box reaches

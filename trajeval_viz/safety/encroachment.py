@@ -36,6 +36,7 @@ from .surrogate import relative_contact
 
 REFINE = 32  # poses per sample step in the refinement around the best pair
 CHUNK = 4  # poses or steps per run in the search for candidate pairs
+REACH_SLACK = 1e-3  # m: beyond a box's reach in a step, for its rounding
 _CORNERS = np.array([(1, 1), (-1, 1), (-1, -1), (1, -1), (0, 0)], dtype=float)
 
 
@@ -317,17 +318,24 @@ def _poses_at(tr: AgentStates, t: np.ndarray) -> tuple[np.ndarray, ...]:
 def _occupancy(
     px: np.ndarray, py: np.ndarray, tr: AgentStates, st: _Steps
 ) -> tuple[np.ndarray, ...]:
-    """Arrival and departure times (s) of ``tr``'s box at each point (inf, -inf: never)."""
+    """Arrival and departure times (s) of ``tr``'s box at each point (inf, -inf: never).
+
+    Only the (point, step) pairs within the box's half diagonal plus the step's
+    travel (and ``REACH_SLACK``) of each other take part: the box cannot cover a
+    point farther than that during the step."""
     length, width = _size(tr)
+    dx, dy = st.x - px[:, None], st.y - py[:, None]
+    reach = 0.5 * np.hypot(length, width) + np.hypot(st.vx, st.vy) * st.dt + REACH_SLACK
+    p, k = np.nonzero(np.hypot(dx, dy) <= reach)
     s_in, s_out = relative_contact(
-        st.x - px[:, None], st.y - py[:, None], st.vx, st.vy, 0.0, 0.0, 0.0,
-        st.heading, length, width,
-    )  # fmt: skip
-    lo = st.t + np.maximum(s_in, 0.0)
-    hi = st.t + np.minimum(s_out, st.dt)
+        dx[p, k], dy[p, k], st.vx[k], st.vy[k], 0.0, 0.0, 0.0, st.heading[k], length, width
+    )
+    lo = st.t[k] + np.maximum(s_in, 0.0)
+    hi = st.t[k] + np.minimum(s_out, st.dt[k])
     touch = lo <= hi
-    arrive = np.where(touch, lo, np.inf).min(axis=1)
-    depart = np.where(touch, hi, -np.inf).max(axis=1)
+    arrive, depart = np.full(px.size, np.inf), np.full(px.size, -np.inf)
+    np.minimum.at(arrive, p[touch], lo[touch])
+    np.maximum.at(depart, p[touch], hi[touch])
     return arrive, depart
 
 
