@@ -10,8 +10,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import trajeval_viz as tv
+from trajeval_viz.limits import PARAM_BOUNDS
 
 _ANY = "any value >= 0, e.g. 0.05 or 1e3"
+
+
+def _up_to(key: str, example: str) -> str:
+    """A text field's hint for a value from 0 to its bound in PARAM_BOUNDS."""
+    most, unit, _ = PARAM_BOUNDS[key]
+    return f"any value from 0 to {most:g} {unit}, e.g. {example}"
 
 
 @dataclass(frozen=True)
@@ -51,8 +58,10 @@ WEIGHTS, ZONE, SHAPING = "Weights and comfort", "Safety zone and geometry", "Sha
 FOLDERS = (WEIGHTS, ZONE, SHAPING)  # in the tab's order; the shaping folder starts closed
 
 PARAMETERS: tuple[Parameter, ...] = (
-    Parameter("ttc_th", "TTC threshold", "slider", ZONE, "s", span=(0.0, 5.0, 0.01), attr="ttc"),
-    Parameter("d_safe", "d_safe", "slider", ZONE, "m", span=(0.0, 3.0, 0.01)),
+    Parameter(
+        "ttc_th", "TTC threshold", "text", ZONE, "s", hint=_up_to("ttc_th", "2.5"), attr="ttc"
+    ),
+    Parameter("d_safe", "d_safe", "text", ZONE, "m", hint=_up_to("d_safe", "0.25 or 1e-1")),
     Parameter(
         "length",
         "Length",

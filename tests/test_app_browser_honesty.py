@@ -67,16 +67,25 @@ def test_typed_weights_are_taken_as_typed(browser, app, label, text, key, value)
     page.close()
 
 
-def test_scientific_notation_beyond_a_slider_is_refused_not_rewritten(browser, app):
+def test_ttc_and_d_safe_take_what_is_typed_and_refuse_what_is_beyond_their_bounds(browser, app):
     page = open_page(browser, app)
     page.get_by_role("tab", name="Params").click()
     box = number_box(page, "d_safe")
-    box.select_text()
-    box.press_sequentially("1e9", delay=80)  # the slider's box drops the "e": 1, then 19
+    type_into(page, "d_safe", "1e9")
     assert wait_until(lambda: refused(page))
-    assert "d_safe: 19 is outside this slider's 0–3 (kept 1)" in refused(page)[0]
-    assert app.s.params.d_safe == 1.0  # the "1" typed on the way was a value of its own
-    assert wait_until(lambda: box.input_value() == "1")
+    (message,) = refused(page)
+    assert "d_safe: must be at most 100 m (a margin wider than a road scene), got 1e+09" in message
+    assert "(kept 0.5)" in message and app.s.params.d_safe == 0.5
+    assert wait_until(lambda: box.input_value() == "0.5")  # back to the last accepted value
+    for label, text, key, value in (
+        ("TTC threshold", "1.2345678", "ttc_th", 1.2345678),
+        ("d_safe", "2.5e-1", "d_safe", 0.25),
+    ):
+        type_into(page, label, text)
+        assert wait_until(lambda: getattr(app.s.evaluation.params, key) == value)  # noqa: B023
+        page.wait_for_timeout(300)
+        assert number_box(page, label).input_value() == text  # never rounded nor rewritten
+    assert len(refused(page)) == 1
     page.close()
 
 

@@ -549,7 +549,7 @@ def test_load_session_restores_scenario_ego_opponents_parameters_and_time(app):
     app.guarded(app.files._on_load_session)(event)
     s = app.s
     assert s.scenario.name == "hand" and s.ego == "b" and s.opponents == ["a"]
-    assert s.params.d_safe == 0.3 and app.params.d_safe.value == pytest.approx(0.3)
+    assert s.params.d_safe == 0.3 and app.params.d_safe.value == "0.3"
     assert app.scenario.ego_dd.value == "b" and app.scenario.scenario_dd.value == "hand"
     assert [p.other for p in s.evaluation.pairs] == ["a"]
     assert s.evaluation.worst.max_int == pytest.approx(-1.4, abs=1e-9)

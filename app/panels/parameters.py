@@ -3,7 +3,7 @@ thresholds and weights. Every accepted change recomputes everything at once.
 
 A value that cannot be accepted is refused with one message naming the control,
 and the control goes back to the last accepted value; the session keeps the
-values it had. Weights, thresholds, shaping and footprint are text fields: they
+values it had. Weights, thresholds (TTC, d_safe, τ), shaping and footprint are text fields: they
 take any value at full precision, in decimal or scientific notation ("0.05",
 "1e12"), never rounded to a step. A text field may hold what is not (yet) an
 acceptable value while it is typed ("1e", "0" on the way to "0.5"): it is
@@ -134,11 +134,8 @@ class ParametersPanel(Panel):
                 same = c.read() == value
             except ValueError:
                 same = False
-            if same:
-                continue
-            if not c.text and isinstance(value, float):  # a slider grows to a value beyond it
-                c.handle.max = max(c.handle.max, value)
-            c.handle.value = c.show(value)
+            if not same:
+                c.handle.value = c.show(value)
 
     def refresh(self) -> None:
         plots.apply(self.beta_plot, plots.beta_plot(self.s.evaluation))
