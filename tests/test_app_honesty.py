@@ -16,8 +16,8 @@ def run(app, particles, iterations, cancel=False):
     panel.particles.value, panel.iterations.value = particles, iterations
     panel.on_run(None)
     if cancel:
-        panel._cancel.set()
-    panel._thread.join(timeout=120)
+        panel.on_cancel(None)
+    panel.run.wait(120)
     return panel
 
 

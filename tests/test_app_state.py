@@ -129,8 +129,8 @@ def run_optimizer(app, particles=10, iterations=6, cancel=False, check_running=T
     if check_running:  # (a run that fails at once may be over already)
         assert panel.state == "running" and panel.progress.animated and panel.cancel_btn.visible
     if cancel:
-        panel._cancel.set()
-    panel._thread.join(timeout=60)
+        panel.on_cancel(None)
+    panel.run.wait(60)
     return panel
 
 
@@ -188,10 +188,9 @@ def test_a_new_run_clears_the_last_results_and_a_cancelled_run_says_so(app):
     assert "stopped at iteration" in panel.status.content and not panel.progress.animated
     assert panel.progress.value < 100.0
     panel.particles.value = 4
-    panel._cancel.clear()
     panel.on_run(None)  # a new run: the old table and slider go at once
     assert not panel.iter_slider.visible and panel.result.content == ""
-    panel._thread.join(timeout=60)
+    panel.run.wait(60)
 
 
 def test_a_failed_run_is_shown_as_failed(app, monkeypatch):

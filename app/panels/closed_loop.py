@@ -8,7 +8,6 @@ over the ticks, with the flips named and a button to jump to each."""
 from __future__ import annotations
 
 import html
-import threading
 import time
 from dataclasses import replace
 
@@ -17,9 +16,8 @@ import trajeval_viz as tv
 from .. import plots, replay_plots
 from ..fmt import changes_text, interaction, seconds, short_id
 from ..replays import ASSUMED, PREDICTIONS, assumptions, flips, tick_at, track_name
-from ..worker import LatestWins
+from ..worker import Run
 from . import Panel
-from .optimize import STATES
 
 STRIP_HEIGHT, ERROR_HEIGHT = 118, 90  # px, for a 900 px tall window
 TALL = (1000, 50, 40)  # from this window height (px), the plots grow by these (px)
@@ -101,31 +99,36 @@ class ClosedLoopPanel(Panel):
         self.jump = gui.add_button_group("Jump to flip", ("–",))
         self.errors = gui.add_uplot(**replay_plots.error_plot(None, 0.0, {}), height=ERROR_HEIGHT)
         self.error_legend = gui.add_html("")
-        self.state = "idle"
         self.replay: tv.Replay | None = None  # the one the plots show (the shown track's)
         self._jumps: dict[str, tv.Tick] = {}
         self._tick: tv.Tick | None = None  # the tick in force whose words are shown
         self._bases: tuple = ()  # the plots' data without their cursors
-        self._generation = 0
-        self._cancelled = -1  # the generation Cancel stopped
-        self._request: tuple[int, str, float] = (0, "cv", 0.5)
-        self._stop = threading.Event()
-        self.worker = LatestWins(self._run, self._failed)
+        self._request: tuple[str, float] = ("cv", 0.5)  # the prediction and tick asked for
+        self.run = Run(
+            self._run,
+            self._failed,
+            (self.status, self.progress, self.run_btn, self.cancel_btn),
+            bar_in=("running", "cancelled"),
+        )
+        self.worker = self.run.worker
         g = app.guarded
         self.run_btn.on_click(g(self.on_run))
         self.cancel_btn.on_click(g(self.on_cancel))
         self.jump.on_click(g(self._on_jump))
-        self._show("idle", IDLE_TEXT)
+        self.run.show("idle", IDLE_TEXT)
 
     # --- hooks ---------------------------------------------------------------
 
+    @property
+    def state(self) -> str:
+        """idle, running, done, cancelled or failed."""
+        return self.run.state
+
     def start(self) -> None:
-        self.worker.start()
+        self.run.serve()
 
     def stop(self) -> None:
-        self._stop.set()
-        self._generation += 1
-        self.worker.stop()
+        self.run.stop()
 
     def sync(self) -> None:
         """A new scenario or ego: a replay running for the old one is dropped."""
@@ -194,20 +197,6 @@ class ClosedLoopPanel(Panel):
 
     # --- state ---------------------------------------------------------------
 
-    def _show(self, state: str, text: str) -> None:
-        """Put the tab in ``state`` (idle, running, done, cancelled, failed)."""
-        self.state = state
-        bg, fg, bar = STATES[state]
-        self.status.content = (
-            f'<div class="tv-status" style="background:{bg};color:{fg}">'
-            f"<b>{state.capitalize()}</b>: {text}</div>"
-        )
-        self.progress.animated = state == "running"
-        self.progress.color = bar
-        self.progress.visible = state in ("running", "cancelled")
-        self.run_btn.disabled = state == "running"
-        self.cancel_btn.visible = state == "running"
-
     def _show_shown(self) -> None:
         """The state when no replay runs: what is shown (the core's summary of
         it), and whether it is stale."""
@@ -215,7 +204,7 @@ class ClosedLoopPanel(Panel):
         if rp is None:
             if self.state == "done":
                 names = ", ".join(s.replays) or "none"
-                self._show("idle", f"no closed loop is shown (replayed: {html.escape(names)}).")
+                self.run.show("idle", f"no closed loop is shown (replayed: {html.escape(names)}).")
             return
         model, tick = self._controls()
         n = len(rp.flips())
@@ -236,7 +225,7 @@ class ClosedLoopPanel(Panel):
                 f'<br><span class="tv-warn">The controls ask for '
                 f"{html.escape(track_name(model, tick))}: press Replay.</span>"
             )
-        self._show("done", facts)
+        self.run.show("done", facts)
 
     def _controls(self) -> tuple[str, float]:
         return self._models[self.model.value], float(self.tick.value)
@@ -244,22 +233,20 @@ class ClosedLoopPanel(Panel):
     # --- running -------------------------------------------------------------
 
     def on_run(self, _event) -> None:
-        self._generation += 1
         model, tick = self._controls()
-        self._request = (self._generation, model, tick)
+        self._request = (model, tick)
         self.progress.value = 0.0
-        self._show("running", f"{html.escape(track_name(model, tick))}: starting…")
-        self.worker.request()
+        self.run.show("running", f"{html.escape(track_name(model, tick))}: starting…")
+        self.run.start()
 
     def on_cancel(self, _event) -> None:
-        self._cancelled = self._generation
-        self._generation += 1
+        self.run.cancel()
 
     def _failed(self, err: Exception) -> None:
-        self._show("failed", html.escape(f"{type(err).__name__}: {err}"))
+        self.run.show("failed", html.escape(f"{type(err).__name__}: {err}"))
 
-    def _run(self) -> None:
-        generation, model, tick = self._request
+    def _run(self, generation: int) -> None:
+        model, tick = self._request
         s = self.s
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
@@ -270,11 +257,11 @@ class ClosedLoopPanel(Panel):
 
         def progress(tk: tv.Tick) -> None:
             self.app.yield_to_ui()
-            if generation != self._generation or self._stop.is_set():
+            if self.run.superseded(generation):
                 raise Superseded
             done[0] = tk.index + 1
             self.progress.value = min(100.0 * done[0] / most, 100.0)
-            self._show(
+            self.run.show(
                 "running",
                 f"{html.escape(name)}: tick {done[0]} of at most {most} planned "
                 f"(t = {tk.t:.1f} s: {html.escape(tk.decision.sentence())}) · "
@@ -283,14 +270,14 @@ class ClosedLoopPanel(Panel):
 
         try:
             rp = tv.replay(scenario, tick, model, callback=progress, **changes)
-            self._show("running", f"{html.escape(name)}: comparing with the oracle and the log…")
+            self.run.show("running", f"{html.escape(name)}: comparing with the oracle and the log…")
             rp.comparison()  # the oracle's optimization, here rather than in a handler
             for tk in rp.ticks:  # what the scene draws of each tick, once
                 self.app.yield_to_ui()
                 self.app.scene.tick_drawing(s, tk)
         except Superseded:
-            if generation == self._cancelled and not self._stop.is_set():
-                self._show(
+            if self.run.was_cancelled(generation):
+                self.run.show(
                     "cancelled",
                     f"{html.escape(name)} stopped after {done[0]} ticks "
                     f"({time.perf_counter() - start:.1f} s): nothing shown (a closed loop "
@@ -298,14 +285,14 @@ class ClosedLoopPanel(Panel):
                 )
             return
         except (tv.ScenarioError, ValueError) as err:
-            self._show("failed", f"cannot replay: {html.escape(str(err))}")
+            self.run.show("failed", f"cannot replay: {html.escape(str(err))}")
             return
         with s.lock:
-            if generation != self._generation or s.ego != scenario.ego:
+            if generation != self.run.generation or s.ego != scenario.ego:
                 return
             s.add_replay(name, rp)
         self.progress.value = 100.0
-        self.state = "done"
+        self.run.state = "done"
         self.app.redraw()
         named = flips(rp)
         if named:  # the action: the first change of mind, ego and the opponent it concerns

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import html
 import sys
-import threading
 import time
 import traceback
 from dataclasses import replace
@@ -19,6 +18,7 @@ from trajeval_viz.optimization import Cancelled
 from .. import plots
 from ..fmt import changes_text, interaction, num, seconds
 from ..scene import zone_outlines_of
+from ..worker import Run
 from . import Panel
 
 # the before/after rows: key of OptimizationResult.to_dict()["before"], name, formatter
@@ -31,13 +31,6 @@ ROWS = (
     ("q", "Q", num),
     ("v_min", "min speed", lambda v: num(v, "m/s")),
 )
-STATES = {  # state: (background, text colour, progress bar colour)
-    "idle": ("#f3f4f6", "#374151", "gray"),
-    "running": ("#dbeafe", "#1e3a8a", "blue"),
-    "done": ("#dcfce7", "#14532d", "green"),
-    "cancelled": ("#fef3c7", "#78350f", "yellow"),
-    "failed": ("#fee2e2", "#7f1d1d", "red"),
-}
 IDLE_TEXT = "Optimize the ego's speed profile along its path: the swarm minimizes Q."
 
 
@@ -62,20 +55,29 @@ class OptimizePanel(Panel):
         self.conv_legend = gui.add_html("")
         self.iter_slider = gui.add_slider("Swarm iteration", 0, 1, 1, 0, visible=False)
         self.result = gui.add_html("")
-        self.state = "idle"
-        self._cancel = threading.Event()
-        self._thread: threading.Thread | None = None
+        self.run = Run(
+            self._worker,
+            self._failed,
+            (self.status, self.progress, self.run_btn, self.cancel_btn),
+            bar_in=("running", "done", "cancelled", "failed"),
+        )
         self._best: list[float] = []
         g = app.guarded
         self.run_btn.on_click(g(self.on_run))
-        self.cancel_btn.on_click(g(lambda _e: self._cancel.set()))
+        self.cancel_btn.on_click(g(self.on_cancel))
         self.iter_slider.on_update(g(self._on_iteration))
-        self._show("idle", IDLE_TEXT)
+        self.run.show("idle", IDLE_TEXT)
+
+    @property
+    def state(self) -> str:
+        """idle, running, done, cancelled or failed."""
+        return self.run.state
+
+    def start(self) -> None:
+        self.run.serve()
 
     def stop(self) -> None:
-        self._cancel.set()
-        if self._thread is not None:
-            self._thread.join(timeout=30)
+        self.run.stop()
 
     def refresh(self) -> None:
         """Say so when the parameters changed since the shown run."""
@@ -107,7 +109,7 @@ class OptimizePanel(Panel):
 
     def show_run(self, res: tv.OptimizationResult, note: str) -> None:
         """Show a run made elsewhere (auto re-optimization) as this tab's result."""
-        if self._thread is not None and self._thread.is_alive():
+        if self.run.busy:
             return  # a run of this tab is in progress: its own result follows
         self._best = [it.best_value for it in res.history]
         self.conv_plot.visible = True
@@ -117,23 +119,9 @@ class OptimizePanel(Panel):
         """A new scenario or ego: the last run's results no longer apply."""
         if self.s.optimization is None and self.state != "running":
             self._clear()
-            self._show("idle", IDLE_TEXT)
+            self.run.show("idle", IDLE_TEXT)
 
     # --- state -------------------------------------------------------------------
-
-    def _show(self, state: str, text: str) -> None:
-        """Put the panel in ``state``: its colour, the progress bar, the buttons."""
-        self.state = state
-        bg, fg, bar = STATES[state]
-        self.status.content = (
-            f'<div class="tv-status" style="background:{bg};color:{fg}">'
-            f"<b>{state.capitalize()}</b>: {text}</div>"
-        )
-        self.progress.animated = state == "running"
-        self.progress.color = bar
-        self.progress.visible = state != "idle"
-        self.run_btn.disabled = state == "running"
-        self.cancel_btn.visible = state == "running"
 
     def _clear(self) -> None:
         """Hide the previous run's plot, table and iteration slider."""
@@ -144,20 +132,25 @@ class OptimizePanel(Panel):
     # --- running -----------------------------------------------------------------
 
     def on_run(self, _event) -> None:
-        if self._thread is not None and self._thread.is_alive():
+        if self.run.busy:
             return
-        self._cancel.clear()
         self._clear()
         self.progress.value = 0.0
         self.conv_plot.visible = True
         self.conv_legend.content = (
             f'<div class="tv-plot-legend">{plots.convergence_legend(None)}</div>'
         )
-        self._show("running", f"0 of {int(self.iterations.value)} iterations")
-        self._thread = threading.Thread(target=self._worker, daemon=True)
-        self._thread.start()
+        self.run.show("running", f"0 of {int(self.iterations.value)} iterations")
+        self.run.start()
 
-    def _worker(self) -> None:
+    def on_cancel(self, _event) -> None:
+        """Stop the run at its next iteration: its best so far is shown."""
+        self.run.cancel()
+
+    def _failed(self, err: Exception) -> None:
+        self.run.show("failed", html.escape(f"{type(err).__name__}: {err}"))
+
+    def _worker(self, generation: int) -> None:
         iterations = int(self.iterations.value)
         self._best = best = []
         last_push = [0.0]
@@ -168,11 +161,11 @@ class OptimizePanel(Panel):
             if now - last_push[0] > 0.1:
                 last_push[0] = now
                 self.progress.value = 100.0 * it.index / iterations
-                self._show(
+                self.run.show(
                     "running", f"{it.index} of {iterations} iterations, best Q {num(it.best_value)}"
                 )
                 plots.apply(self.conv_plot, plots.convergence_plot(best))
-            if self._cancel.is_set():
+            if self.run.superseded(generation):
                 raise Cancelled
 
         try:
@@ -184,7 +177,7 @@ class OptimizePanel(Panel):
             )
         except Exception as err:  # noqa: BLE001 - report, keep serving
             traceback.print_exc(file=sys.stderr)
-            self._show("failed", html.escape(f"{type(err).__name__}: {err}"))
+            self.run.show("failed", html.escape(f"{type(err).__name__}: {err}"))
             self.progress.value = 100.0
             return
         self.s.archive.add(res)
@@ -197,7 +190,7 @@ class OptimizePanel(Panel):
         ):  # a cancelled run does not replace a better plan made for the same parameters
             self._show_result(res)
             self.iter_slider.visible = False  # it scrubs the shown run, not this one
-            self._show(
+            self.run.show(
                 "cancelled",
                 f"stopped at iteration {len(res.history) - 1} of {res.iterations}: its best Q "
                 f"{num(res.after.q)} is worse than the shown plan's Q {num(shown.after.q)}, "
@@ -233,7 +226,7 @@ class OptimizePanel(Panel):
             f"; the ego stands still for {stands:.1f} s" if stands > 0 else ""
         )
         if res.pso.cancelled:
-            self._show(
+            self.run.show(
                 "cancelled",
                 f"stopped at iteration {ran} of {res.iterations}: the best track so far is "
                 f"shown. {facts}",
@@ -241,7 +234,7 @@ class OptimizePanel(Panel):
         else:
             self.progress.value = 100.0
             by = f"{html.escape(note)}: " if note else ""
-            self._show("done", f"{by}{html.escape(res.stopped())}. {facts}")
+            self.run.show("done", f"{by}{html.escape(res.stopped())}. {facts}")
         self.result.content = (
             (f'<div class="tv-warn">⚠ {html.escape(warning)}</div>' if warning else "")
             + f'<div class="tv-explain">{html.escape(res.describe())}</div>'
