@@ -20,11 +20,9 @@ from dataclasses import replace
 import numpy as np
 
 import trajeval_viz as tv
-from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings
-from trajeval_viz.optimization.optimize import finish
-from trajeval_viz.optimization.pso import PSOResult
-from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep, sweep, sweep_values
-from trajeval_viz.optimization.warm import WARM_INERTIA, WARM_ITERATIONS, reoptimize
+from trajeval_viz.optimization import Cancelled, PlanningProblem
+from trajeval_viz.optimization.rounds import Stage, live_round, warm_so_far
+from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep
 
 from .. import plots
 from ..controls import PARAM_LABELS
@@ -163,7 +161,7 @@ class LivePanel(Panel):
         """One round for the latest request (the worker reruns it for a newer one)."""
         try:
             self._round(self._generation)
-        except Superseded:
+        except (Superseded, Cancelled):  # a newer change, another scenario, closing
             pass
         except tv.ScenarioError as err:
             self._say("failed", f"cannot re-optimize: {err}")
@@ -174,7 +172,9 @@ class LivePanel(Panel):
         self.app.redraw()
 
     def _round(self, generation: int) -> None:
-        s, opt_tab = self.s, self.app.optimize
+        """Show each stage of the core's round (warm, cold, sweep) as it comes, in
+        the status's words."""
+        s = self.s
         start = time.perf_counter()
         self.timings = {}
 
@@ -182,35 +182,31 @@ class LivePanel(Panel):
             self.app.yield_to_ui()
             return generation == self._generation and not self._stop.is_set()
 
-        def current(_iteration=None) -> None:  # a swarm's callback: stop when superseded
-            if not live():
-                raise Cancelled
-
         with s.lock:
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
             self._round_of = (s.scenario, s.ego)
         cause, swept = self._cause, PARAM_LABELS.get(self.swept, self.swept)
+        settings = self.app.optimize.settings()
         self._say("running", "Warm re-optimization…")
-        problem = PlanningProblem(scenario.with_params(**changes))
-        stream = self._streamer(problem, start, generation, current)
-        warm = reoptimize(scenario, s.archive, callback=stream, problem=problem, **changes)
-        if not live():
-            raise Superseded
-        self.timings["warm"] = time.perf_counter() - start
+        stages = live_round(
+            scenario,
+            s.archive,
+            changes,
+            self.swept,
+            settings,
+            live=live,
+            on_warm=self._streamer(start, generation),
+        )
+        warm = self._stage(next(stages))
         self._publish(warm, f"{WARM_NOTE}, settling…", generation)
         self._say(
             "running",
             f"Warm start shown {self.timings['first']:.2f} s after {cause}, finished after "
             f"{self.timings['warm']:.2f} s · now a cold run…",
         )
-        settings = opt_tab.settings()
-        cold = tv.optimize(scenario, callback=current, **settings, **changes)
-        if not live():
-            raise Superseded
-        s.archive.add(cold)
-        self.timings["cold"] = time.perf_counter() - start
+        cold = self._stage(next(stages))
         better = cold.after.q < warm.after.q  # as the readout scores them
-        best, other = (cold, warm) if better else (warm, cold)
+        best = cold if better else warm
         both = (
             f"cold run ({settings['particles']}×{settings['iterations']}, seed "
             f"{settings['seed']}) Q {num(cold.after.q)}, warm Q {num(warm.after.q)}"
@@ -229,39 +225,32 @@ class LivePanel(Panel):
             f"{settled} · now sweeping {swept} for the strip below (one warm run per value)",
         )
         self._draw(stale=True)
-        values = sweep_values(self.swept, float(getattr(s.params, self.swept)))
-        result = sweep(
-            scenario, self.swept, values, s.archive, cancelled=lambda: not live(), **changes
-        )
-        if result is None or not live():
-            raise Superseded
-        self.sweep, self._swept_with = result, changes
-        self.timings["sweep"] = time.perf_counter() - start
+        self.sweep, self._swept_with = self._stage(next(stages)), changes
         self._draw()
         swept_s = self.timings["sweep"] - self.timings["cold"]
         self._say("unsafe" if unsafe else "done", f"{settled} · {swept} swept in {swept_s:.2f} s")
 
-    def _streamer(self, problem: PlanningProblem, start: float, generation: int, current):
-        """The warm run's callback: cancels it when superseded, and shows its best
-        so far after its first iteration and whenever it improves, at most every
-        ``STREAM_INTERVAL`` s (or twice what showing one costs, if more). Its
-        results' ``before`` is evaluated only if asked for (the readout never is)."""
-        settings = PSOSettings(iterations=WARM_ITERATIONS, inertia=WARM_INERTIA)
+    def _stage(self, stage: Stage):
+        """A stage's result, its time kept in ``timings``."""
+        self.timings[stage.name] = stage.elapsed
+        return stage.result
+
+    def _streamer(self, start: float, generation: int):
+        """The warm run's iterations: its best so far shown after its first
+        iteration and whenever it improves, at most every ``STREAM_INTERVAL`` s
+        (or twice what showing one costs, if more). Its results' ``before`` is
+        evaluated only if asked for (the readout never is)."""
         history: list = []
         shown = {"q": np.inf, "at": 0.0, "cost": 0.0}
 
-        def stream(it) -> None:
-            current()
+        def stream(problem: PlanningProblem, it) -> None:
             history.append(it)
             now = time.perf_counter()
             wait = max(STREAM_INTERVAL, 2 * shown["cost"])
             if it.best_value >= shown["q"] or (it.index and now - shown["at"] < wait):
                 return
-            so_far = PSOResult(
-                it.best_position, it.best_value, it.evaluations, it.index, list(history)
-            )
             self._publish(
-                finish(problem, so_far, settings, start),
+                warm_so_far(problem, it, history, start),
                 f"{WARM_NOTE}, iteration {it.index}, settling…",
                 generation,
                 final=False,
