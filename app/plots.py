@@ -65,22 +65,45 @@ def _axes(x_label: str, y_label: str, **y) -> tuple[uplot.Axis, uplot.Axis]:
     return x, uplot.Axis(label=y_label, labelSize=18, size=Y_AXIS, **y)
 
 
-def spec(
-    data: tuple, series: tuple, y_label: str, x_label: str = "t (s)", y_scale=None, **axis
-) -> dict:
-    """Keyword arguments for ``add_uplot`` (and the props to update a plot)."""
-    lo, hi = _y_range(data[1:])
+def props(data: tuple, series: tuple, scales: dict, axes: tuple) -> dict:
+    """Keyword arguments for ``add_uplot`` (and the props to update a plot): every
+    plot of the app (here and in replay_plots) with its legend hidden (the HTML
+    legends below the plots name the series) and the same padding."""
     return {
         "data": data,
         "series": series,
-        "scales": {
-            "x": x_scale(data[0]),
-            "y": y_scale or uplot.Scale(auto=False, range=(lo, hi)),
-        },
-        "axes": _axes(x_label, y_label, **axis),
+        "scales": scales,
+        "axes": axes,
         "legend": HIDDEN,
         "padding": PADDING,
     }
+
+
+def spec(
+    data: tuple, series: tuple, y_label: str, x_label: str = "t (s)", y_scale=None, **axis
+) -> dict:
+    """A plot of series over time: :func:`props` with the time axis, its range,
+    and a value axis fitted to the data unless ``y_scale`` is given."""
+    lo, hi = _y_range(data[1:])
+    scales = {
+        "x": x_scale(data[0]),
+        "y": y_scale or uplot.Scale(auto=False, range=(lo, hi)),
+    }
+    return props(data, series, scales, _axes(x_label, y_label, **axis))
+
+
+def int_axis(ticks: dict) -> uplot.Axis:
+    """The max Int axis on the right of a plot (the "int" scale), without grid
+    lines; ``ticks``: its splits and values (see :func:`int_scale`)."""
+    return uplot.Axis(
+        scale="int",
+        side=1,
+        label="max Int",
+        labelSize=18,
+        size=Y_AXIS,
+        grid=uplot.Axis_Grid(show=False),
+        **ticks,
+    )
 
 
 def apply(handle, props: dict) -> None:
@@ -635,36 +658,23 @@ def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) 
         uplot.Series(label="current", stroke=CURSOR, width=1.5, points=plain),
     )
     s_ticks = _second_ticks(*seconds)
-    return {
-        "data": data,
-        "series": series,
-        "scales": {
-            "x": x_scale(x),
-            "y": uplot.Scale(auto=False, range=seconds),
-            "int": int_scale_,
-        },
-        "axes": (
-            uplot.Axis(**axis_x),
-            uplot.Axis(
-                label="time (s)",
-                labelSize=18,
-                size=44,
-                splits=s_ticks,
-                values=tuple(f"{t:g}" for t in s_ticks),
-            ),
-            uplot.Axis(
-                scale="int",
-                side=1,
-                label="max Int",
-                labelSize=18,
-                size=Y_AXIS,
-                grid=uplot.Axis_Grid(show=False),
-                **int_ticks,
-            ),
-        ),
-        "legend": HIDDEN,
-        "padding": PADDING,
+    scales = {
+        "x": x_scale(x),
+        "y": uplot.Scale(auto=False, range=seconds),
+        "int": int_scale_,
     }
+    axes = (
+        uplot.Axis(**axis_x),
+        uplot.Axis(
+            label="time (s)",
+            labelSize=18,
+            size=44,
+            splits=s_ticks,
+            values=tuple(f"{t:g}" for t in s_ticks),
+        ),
+        int_axis(int_ticks),
+    )
+    return props(data, series, scales, axes)
 
 
 _RELATION_WORDS = {"yields": "yields to", None: "no crossing path with"}

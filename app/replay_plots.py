@@ -151,37 +151,24 @@ def decision_strip(
         _points("flip", plots.FLIP, 14, "rgba(0,0,0,0)"),
         uplot.Series(label="now", stroke=plots.CURSOR, width=1.5, points=plain),
     )
-    return {
-        "data": data,
-        "series": series,
-        "scales": {
-            "x": scale_x,
-            "y": uplot.Scale(auto=False, range=seconds),
-            "int": int_scale,
-            "band": uplot.Scale(auto=False, range=(0.0, 1.0)),
-        },
-        "axes": (
-            uplot.Axis(label="tick t (s)", labelSize=18, size=36),
-            uplot.Axis(
-                label="arrival t (s)",
-                labelSize=18,
-                size=44,
-                splits=s_ticks,
-                values=tuple(f"{v + 0.0:g}" for v in s_ticks),
-            ),
-            uplot.Axis(
-                scale="int",
-                side=1,
-                label="max Int",
-                labelSize=18,
-                size=plots.Y_AXIS,
-                grid=uplot.Axis_Grid(show=False),
-                **int_ticks,
-            ),
-        ),
-        "legend": plots.HIDDEN,
-        "padding": plots.PADDING,
+    scales = {
+        "x": scale_x,
+        "y": uplot.Scale(auto=False, range=seconds),
+        "int": int_scale,
+        "band": uplot.Scale(auto=False, range=(0.0, 1.0)),
     }
+    axes = (
+        uplot.Axis(label="tick t (s)", labelSize=18, size=36),
+        uplot.Axis(
+            label="arrival t (s)",
+            labelSize=18,
+            size=44,
+            splits=s_ticks,
+            values=tuple(f"{v + 0.0:g}" for v in s_ticks),
+        ),
+        plots.int_axis(int_ticks),
+    )
+    return plots.props(data, series, scales, axes)
 
 
 def strip_legend(replay: tv.Replay | None, colors: dict[str, RGB]) -> str:
@@ -258,27 +245,23 @@ def error_plot(
     data = with_now(base, t_now)
     mark = float(f"{peak:.1g}")  # one round tick below the peak
     ticks = (0.0, mark) if mark <= peak else (0.0, mark / 2)
-    return {
-        "data": data,
-        "series": (
-            uplot.Series(label="tick t (s)"),
-            *series,
-            plots.line_series("now", plots.CURSOR, 1.5),
+    series = (
+        uplot.Series(label="tick t (s)"),
+        *series,
+        plots.line_series("now", plots.CURSOR, 1.5),
+    )
+    axes = (
+        uplot.Axis(size=24),
+        uplot.Axis(
+            label="error (m)",
+            labelSize=18,
+            size=plots.Y_AXIS,
+            splits=ticks,
+            values=tuple(f"{v:g}" for v in ticks),
         ),
-        "scales": {"x": scale_x, "y": uplot.Scale(auto=False, range=(0.0, top))},
-        "axes": (
-            uplot.Axis(size=24),
-            uplot.Axis(
-                label="error (m)",
-                labelSize=18,
-                size=plots.Y_AXIS,
-                splits=ticks,
-                values=tuple(f"{v:g}" for v in ticks),
-            ),
-        ),
-        "legend": plots.HIDDEN,
-        "padding": plots.PADDING,
-    }
+    )
+    scales = {"x": scale_x, "y": uplot.Scale(auto=False, range=(0.0, top))}
+    return plots.props(data, series, scales, axes)
 
 
 def error_legend(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB]) -> str:

@@ -12,7 +12,6 @@ INTERNAL = ("trajeval_viz", "trajeval_viz_app")  # absolute names of the package
 MAX_FUNCTION_LINES = 80
 # functions still longer, each with who is shortening it (issue 25)
 LONG_FUNCTIONS = {
-    ("app/plots.py", "sweep_plot"),  # i25-app
     ("app/scene.py", "build"),  # i25-app
 }
 
