@@ -36,6 +36,7 @@ from trajeval_viz.palette import (
     RGB,
     tint,
 )
+from trajeval_viz.scenario import Scenario
 
 from .camera import visible_box
 from .fmt import interaction, short_id
@@ -154,7 +155,13 @@ class SceneView:
         self.handles.clear()
         self.selected, self._pose_key, self._ego_color, self._tick_key = None, None, EGO, None
         self._tick_strips = {}
-        sc = s.scenario
+        self._build_ground(s.scenario)
+        self._build_agents(s)
+        self._build_layers()
+        self.update(s)
+
+    def _build_ground(self, sc: Scenario) -> None:
+        """The ground grid around every agent's track, and the map's lanes and areas."""
         xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
         lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
         centre = (lo + hi) / 2
@@ -175,6 +182,10 @@ class SceneView:
             areas = [np.concatenate((a, a[:1])) for a in sc.map.areas]
             self._lines("map/lanes", lanes, 0.0, tint(MAP, 0.4), 1.0)
             self._lines("map/bounds", bounds + areas, 0.0, MAP, 1.5)
+
+    def _build_agents(self, s: Session) -> None:
+        """The agents' boxes, the ego's ghost box and the other agents' tracks."""
+        sc = s.scenario
         # every agent's box in one batched mesh: one message per time step, not one per agent
         self.agent_ids = [a.id for a in sc.agents]
         self.sizes = np.array([(a.length, a.width, 1.4) for a in sc.agents])
@@ -213,6 +224,10 @@ class SceneView:
                 )
         for k, (color, strips) in enumerate(groups.items()):
             self._lines(f"trajectories/others/{k}", strips, 0.02, tint(color, 0.35), 1.5)
+
+    def _build_layers(self) -> None:
+        """The layers each redraw fills: tracks, closed-loop ticks, zones, gaps,
+        marks, the overlap polygons and the labels."""
         for name in ("shown", "other"):
             self._lines(f"trajectories/{name}", [], 0.03, EGO, 3.0)
         self._lines("trajectories/swarm", [], 0.05, OPTIMIZED, 2.0)
@@ -249,7 +264,6 @@ class SceneView:
             self.handles[f"labels/{name}"] = self.scene.add_label(
                 f"/labels/{name}", "", font_screen_scale=1.0, anchor="bottom-center"
             )
-        self.update(s)
 
     @staticmethod
     def agent_color(s: Session, agent: str, kind: str = "") -> RGB:

@@ -11,9 +11,7 @@ PACKAGES = ("trajeval_viz", "app")
 INTERNAL = ("trajeval_viz", "trajeval_viz_app")  # absolute names of the packages
 MAX_FUNCTION_LINES = 80
 # functions still longer, each with who is shortening it (issue 25)
-LONG_FUNCTIONS = {
-    ("app/scene.py", "build"),  # i25-app
-}
+LONG_FUNCTIONS: set[tuple[str, str]] = set()
 
 
 def _sources() -> list[tuple[str, ast.Module]]:
