@@ -444,8 +444,8 @@ class SceneView:
         exact = [  # (pair, exact Int, its gap segment or None, the method's or None, its Int)
             (pr, *x, gap, float(pr.int[i]))
             for gap, pr, i in [(g, pr, i) for _, g, pr, i in drawn] + overlapping
-            if (x := _exact_if_off(pr, i)) is not None
-        ]
+            if (x := _exact_if_off(pr, i)) is not None and (x[1] is not None or gap is not None)
+        ]  # (an exact gap without its closest points, beside an overlap: nothing to draw)
         self._set("gaps/exact", [x[2] for x in exact if x[2] is not None], Z_GAP)
         label, exact_label = self.handles["gap_label"], self.handles["exact_gap_label"]
         first = drawn[0] if drawn else None
@@ -463,9 +463,9 @@ class SceneView:
                 method = pr.interaction.method
                 who += f"; {method} D {-sampled:.2f} m" if sampled <= 0 else f"; {method} overlap"
             text = (
-                f"exact gap {-value:.2f} m ({who})"
-                if seg is not None
-                else f"exact: overlap {interaction(value)} ({who})"
+                f"exact: overlap {interaction(value)} ({who})"
+                if value > 0
+                else f"exact gap {-value:.2f} m ({who})"
             )
             self._gap_label("exact_gap_label", text, seg if seg is not None else gap)
         label.visible = first is not None and self.visible["gaps"]

@@ -190,3 +190,17 @@ def test_a_scenario_without_opponents_says_so_in_the_state_line(open_app):
     assert not app.s.evaluation.pairs
     assert "vs no opponent<br>" in app.readout.state.content
     assert "all 0 opponents" not in app.readout.state.content
+
+
+def test_an_exact_touch_beside_a_sampled_overlap_draws_no_segment_and_does_not_fail():
+    """The paper method's sampled A > 0 where the exact zones just touch (exact
+    Int 0, no closest points): they disagree in sign, but there is no exact gap
+    segment to draw, and the scene must not fail on it (it did, in a live round)."""
+    from trajeval_viz_app.scene import _exact_if_off
+
+    nan = np.full((1, 2), np.nan)
+    exact = SimpleNamespace(value=np.array([0.0]), n_v=nan, n_o=nan)
+    pr = SimpleNamespace(
+        interaction=SimpleNamespace(method="paper"), int=np.array([0.4]), exact=exact
+    )
+    assert _exact_if_off(pr, 0) == (0.0, None)  # off in sign, nothing to draw
