@@ -191,3 +191,18 @@ def test_bundled_names_are_the_bundled_files_and_a_real_file_wins(tmp_path, monk
     (tmp_path / "straight_road").write_text("{}")  # a file of that name, without suffix
     with pytest.raises(ScenarioError, match=r"^straight_road: unknown format ''"):
         load_scenario("straight_road")
+
+
+def test_median_equals_numpy_median():
+    """model.median (per agent, without numpy's per-call overhead) is np.median,
+    bit for bit, for odd and even counts, ties and negative values."""
+    from trajeval_viz.scenario.model import median
+
+    rng = np.random.default_rng(3)
+    for n in range(1, 60):
+        for values in (
+            rng.normal(0, 100, n),
+            rng.integers(-3, 3, n).astype(float),
+            np.diff(np.cumsum(rng.uniform(0.09, 0.11, n + 1))),
+        ):
+            assert median(values) == float(np.median(values)), (n, values)

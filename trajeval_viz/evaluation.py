@@ -20,7 +20,7 @@ from .safety.shaping import beta
 from .safety.steps import MAX_GAP_STEPS, AgentStates
 from .safety.zone import Array, Ellipse, safety_zone
 from .scenario.errors import ScenarioError
-from .scenario.model import CANDIDATE, Agent, Scenario  # noqa: F401 (CANDIDATE: cli, batch, export and app import it from here)
+from .scenario.model import CANDIDATE, Agent, Scenario, median  # noqa: F401 (CANDIDATE: cli, batch, export and app import it from here)
 from .scenario.params import Params
 
 # a sampled (paper) Int and the exact one "disagree" beyond this ratio of their
@@ -411,7 +411,7 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
     if agent.t.size > 1:
         k = np.clip(np.searchsorted(agent.t, t, side="right"), 1, agent.t.size - 1)
         gap = agent.t[k] - agent.t[k - 1]
-        usual = _median(np.diff(agent.t))
+        usual = median(np.diff(agent.t))
         exact = _close(agent.t[np.clip(k - 1, 0, None)], t) | _close(agent.t[k], t)
         inside &= (gap <= MAX_GAP_STEPS * usual) | exact
     else:
@@ -421,14 +421,6 @@ def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Arra
     return (steps,) + tuple(
         np.interp(ts, agent.t, v) for v in (agent.x, agent.y, agent.heading, agent.speed)
     )
-
-
-def _median(values: Array) -> float:
-    """``np.median`` of a finite 1-D array (the mean of the two middle values for
-    an even count), without its per-call overhead."""
-    v = np.sort(values)
-    m = v.size // 2
-    return float(v[m]) if v.size % 2 else float((v[m - 1] + v[m]) / 2)
 
 
 def _close(a: Array, b: Array | float) -> np.ndarray:
@@ -470,7 +462,7 @@ def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tup
         if measured
         else [{}] * len(others)
     )
-    dt = float(np.median(np.diff(t)))
+    dt = median(np.diff(t))
     out, start = [], 0
     for other, (steps, *_), zone in zip(others, aligned, zones, strict=True):
         n = steps.size

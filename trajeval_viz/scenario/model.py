@@ -298,9 +298,17 @@ def _track_sizes(
 STILL_RADIUS = 0.5  # m: a track whose every position lies this close to its median never moves
 
 
+def median(values: Array) -> float:
+    """``np.median`` of a finite 1-D array (the mean of the two middle values for
+    an even count), without its per-call overhead (it is called per agent)."""
+    v = np.sort(values)
+    m = v.size // 2
+    return float(v[m]) if v.size % 2 else float((v[m - 1] + v[m]) / 2)
+
+
 def never_moves(agent: Agent) -> bool:
     """Whether every position of ``agent`` lies within ``STILL_RADIUS`` of their median."""
-    x, y = np.median(agent.x), np.median(agent.y)
+    x, y = median(agent.x), median(agent.y)
     return bool(np.hypot(agent.x - x, agent.y - y).max() <= STILL_RADIUS)
 
 
@@ -311,9 +319,9 @@ def standing(agent: Agent, t: Array) -> Agent:
     return replace(
         agent,
         t=np.asarray(t, dtype=np.float64),
-        x=np.full(n, float(np.median(agent.x))),
-        y=np.full(n, float(np.median(agent.y))),
-        heading=np.full(n, float(np.median(agent.heading))),
+        x=np.full(n, median(agent.x)),
+        y=np.full(n, median(agent.y)),
+        heading=np.full(n, median(agent.heading)),
         speed=np.zeros(n),
     )
 
