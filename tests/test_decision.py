@@ -68,7 +68,10 @@ def test_a_vehicle_that_never_moves_never_arrives():
     assert d.stands and d.stop_s == pytest.approx(d.arrival_s)
     s = d.sentence()
     assert "arrives" not in s
-    assert f"stands the whole {d.arrival_s:.2f} s and does not reach its goal" in s
+    # a recording has no goal to miss (issue 22's review)
+    assert f"stands the whole {d.arrival_s:.2f} s of its record" in s
+    assert "goal" not in s
+    assert "and does not reach its goal" in decision(tv.evaluate(sc), arrives=False).sentence()
 
 
 def test_a_plan_that_reaches_its_goal_arrives_and_a_record_simply_ends():

@@ -125,7 +125,8 @@ class Decision:
         they do, '; the zones overlap by 0.19 m²'. A record that simply ends does not
         arrive: '..., its record ends at t = 2.00 s'; a plan short of its goal 'does
         not reach its goal within 9.00 s'. A standing ego 'stands the whole 9.00 s
-        and does not reach its goal'. ``name`` writes an agent id (default:
+        of its record' (a record has no goal), a standing plan 'stands the whole
+        9.00 s and does not reach its goal'. ``name`` writes an agent id (default:
         :func:`~trajeval_viz.ids.short_id`)."""
         other = name(self.other) if self.other is not None else None
         f = self.following
@@ -147,7 +148,9 @@ class Decision:
         else:
             lead = f"Yields to {other}"
         if self.stands:
-            motion = f"stands the whole {self.arrival_s:.2f} s and does not reach its goal"
+            motion = f"stands the whole {self.arrival_s:.2f} s" + (
+                " of its record" if self.arrives is None else " and does not reach its goal"
+            )
         else:
             motion = (
                 f"below {WAIT_SPEED:g} m/s for {self.wait_s:.1f} s"
