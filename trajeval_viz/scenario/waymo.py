@@ -9,6 +9,7 @@ decoded by ``protobuf`` from the trimmed message definitions in
 from __future__ import annotations
 
 import struct
+from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,10 @@ from .params import Params
 
 EXTRA = "pip install 'trajeval-viz[waymo]'"
 TYPES = {0: "unset", 1: "vehicle", 2: "pedestrian", 3: "cyclist", 4: "other"}
+# one track state's fields as a batch reads them (the grid's columns)
+STATE_FIELDS = attrgetter(
+    "center_x", "center_y", "heading", "velocity_x", "velocity_y", "length", "width", "valid"
+)
 _MASK_DELTA = 0xA282EAD8
 _HEADER = struct.Struct("<QI")
 _FOOTER = struct.Struct("<I")
@@ -213,20 +218,12 @@ def _scenario(file: str, msg, index: int, count: int, ego: str | None, with_map:
                 f"record[{index}].tracks[{k}] (id {track.id}).states",
                 f"has {len(track.states)} states for {t.size} timestamps",
             )
-    # every state of every track in one array (one pass over the messages)
+    # every state of every track in one array, its validity the last column
+    # (one pass over the messages)
     grid = np.array(
-        [
-            (s.center_x, s.center_y, s.heading, s.velocity_x, s.velocity_y, s.length, s.width)
-            for track in tracks
-            for s in track.states
-        ],
-        dtype=np.float64,
-    ).reshape(len(tracks), t.size, 7)
-    valid = np.fromiter(
-        (s.valid for track in tracks for s in track.states),
-        dtype=bool,
-        count=grid.shape[0] * t.size,
-    ).reshape(len(tracks), t.size)
+        [STATE_FIELDS(s) for track in tracks for s in track.states], dtype=np.float64
+    ).reshape(len(tracks), t.size, 8)
+    valid = grid[:, :, 7] != 0
     sdc = str(tracks[msg.sdc_track_index].id) if 0 <= msg.sdc_track_index < len(tracks) else ""
     agents = []
     for k, track in enumerate(tracks):
