@@ -241,7 +241,7 @@ class SceneView:
             self._lines(f"zones/others/{k}", [], Z_ZONE, color, 2.0)
         self._lines("zones/others/overlap", [], Z_ZONE, OVERLAP, 3.0)
         self._lines("ghosts", [], Z_ZONE / 2, tint(EGO, GHOST_TINT), 1.5)
-        self._lines("gaps", [], Z_GAP, GAP, 2.0)
+        self._lines("gaps/paper", [], Z_GAP, GAP, 2.0)  # beside gaps/exact, not its parent
         self._lines("gaps/exact", [], Z_GAP, EXACT_GAP, 2.5)
         self._lines("labels/headings", [], Z_MARK, GAP, 2.0)
         self._lines("labels/worst_ring", [], Z_MARK, WORST_RING, 3.5)
@@ -438,7 +438,7 @@ class SceneView:
         self._set("zones/ego", list(outlines(ev.ego_zone[k : k + 1])), Z_ZONE)
         gaps.sort(key=lambda g: g[0])  # the nearest first; far ones only clutter
         drawn = gaps[:NEAREST_GAPS]
-        self._set("gaps", [g for _, g, _, _ in drawn], Z_GAP)
+        self._set("gaps/paper", [g for _, g, _, _ in drawn], Z_GAP)
         # where the method's value and the exact one disagree at this step, the exact
         # gap beside it (the nearest drawn pair's first: the labelled one)
         exact = [  # (pair, exact Int, its gap segment or None, the method's or None, its Int)

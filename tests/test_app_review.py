@@ -161,7 +161,7 @@ def test_the_scene_draws_the_exact_gap_beside_the_papers_where_they_disagree(ope
     expected = np.stack((pr.exact.n_v[i], pr.exact.n_o[i]))
     np.testing.assert_allclose(segment, expected, atol=1e-9)
     assert np.hypot(*(segment[1] - segment[0])) == pytest.approx(exact, abs=1e-6)
-    assert handles["gaps/exact"].visible and handles["gaps"].visible
+    assert handles["gaps/exact"].visible and handles["gaps/paper"].visible
     assert tuple(np.asarray(handles["gaps/exact"].colors).reshape(-1, 3)[0]) == EXACT_GAP != GAP
     assert EXACT_GAP not in OPPONENTS
     assert handles["gap_label"].text == f"paper D = {paper:.2f} m (opponent)"
@@ -171,6 +171,15 @@ def test_the_scene_draws_the_exact_gap_beside_the_papers_where_they_disagree(ope
     app.params.method.value = "exact"  # one method: one gap, no second segment
     assert not handles["gaps/exact"].visible and not handles["exact_gap_label"].visible
     assert handles["gap_label"].text.startswith("D = ")
+
+
+def test_no_scene_handle_is_the_parent_of_another(open_app):
+    """viser hides a node's children with it: the exact gap (shown where the paper
+    method samples an overlap) must not sit under the paper's gap segments, which
+    are hidden then; and removing a parent would remove its children twice."""
+    names = sorted(open_app(optimized_session()).scene.handles)
+    nested = [(a, b) for a in names for b in names if b.startswith(a + "/")]
+    assert not nested
 
 
 def test_the_explain_and_decision_lines_never_state_the_sampled_value_alone():

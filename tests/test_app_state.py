@@ -408,7 +408,7 @@ def test_a_busy_scene_draws_gap_segments_to_the_nearest_opponents_only(open_app)
     ev, k = a.s.evaluation, a.s.time_index
     separated = [p for p in ev.pairs if k in p.steps and not p.overlap[list(p.steps).index(k)]]
     assert len(separated) > 10  # dozens of opponents in view
-    gaps = a.scene.handles["gaps"].points  # (segments, 2, 3): one segment per gap
+    gaps = a.scene.handles["gaps/paper"].points  # (segments, 2, 3): one segment per gap
     assert len(gaps) == NEAREST_GAPS
     nearest = min(p.interaction.distance[list(p.steps).index(k)] for p in separated)
     assert a.scene.handles["gap_label"].text.startswith(f"D = {nearest:.2f} m")
