@@ -5,6 +5,7 @@ start, cancel and stated progress (the Optimize and Closed loop tabs)."""
 
 from __future__ import annotations
 
+import html
 import sys
 import threading
 import traceback
@@ -72,15 +73,14 @@ class Run:
     state as the tab shows it. ``fn(generation)`` runs on a :class:`LatestWins`
     worker after each :meth:`start`; a newer start or :meth:`cancel` supersedes
     the run in flight, which its progress callback learns from
-    :meth:`superseded`. :meth:`show` states the state (idle, running, done,
-    cancelled, failed) in the status line in its colours, the progress bar
-    (animated while running, visible in the states ``bar_in``), Run disabled
-    and Cancel shown while it runs."""
+    :meth:`superseded`; an exception it raises is shown as failed. :meth:`show`
+    states the state (idle, running, done, cancelled, failed) in the status line
+    in its colours, the progress bar (animated while running, visible in the
+    states ``bar_in``), Run disabled and Cancel shown while it runs."""
 
     def __init__(
         self,
         fn: Callable[[int], None],
-        on_error: Callable[[Exception], None],
         handles: tuple,
         bar_in: tuple[str, ...],
     ):
@@ -91,7 +91,7 @@ class Run:
         self.cancelled = -1  # the generation cancel() stopped
         self.stopped = threading.Event()  # the app closes
         self.requested = 0  # the generation of the latest start
-        self.worker = LatestWins(lambda: fn(self.requested), on_error)
+        self.worker = LatestWins(lambda: fn(self.requested), self.failed)
 
     def serve(self) -> None:
         """Start the worker thread (the panel's start hook)."""
@@ -129,6 +129,10 @@ class Run:
         self.stopped.set()
         self.generation += 1
         self.worker.stop()
+
+    def failed(self, err: Exception) -> None:
+        """State a run's exception: its type and message."""
+        self.show("failed", html.escape(f"{type(err).__name__}: {err}"))
 
     def show(self, state: str, text: str) -> None:
         """Put the tab in ``state``: its colours, the progress bar, the buttons."""

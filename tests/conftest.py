@@ -129,3 +129,13 @@ def browser():
         b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         yield b
         b.close()
+
+
+@pytest.fixture()
+def seen(app, monkeypatch):
+    """The (title, body) of every notification the app sends, in order."""
+    out = []
+    monkeypatch.setattr(
+        app, "notify", lambda title, body, color="blue", client=None: out.append((title, body))
+    )
+    return out

@@ -85,15 +85,6 @@ def test_the_sweep_takes_in_the_value_in_use_and_the_cursor_sits_on_it(name, cur
     assert np.all(np.diff(x) >= 0)  # the cursor inserted in order
 
 
-@pytest.fixture()
-def seen(app, monkeypatch):
-    out = []
-    monkeypatch.setattr(
-        app, "notify", lambda title, body, color="blue", client=None: out.append((title, body))
-    )
-    return out
-
-
 def test_a_garbage_upload_does_not_show_the_servers_private_path(app, seen):
     upload = UploadedFile("garbage.parquet", b"not a parquet file" * 10)
     event = SimpleNamespace(target=SimpleNamespace(value=upload), client=None)

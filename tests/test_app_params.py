@@ -17,15 +17,6 @@ def quick_refusal(monkeypatch):
     monkeypatch.setattr(parameters, "REJECT_AFTER", 0.05)
 
 
-@pytest.fixture()
-def seen(app, monkeypatch):
-    out = []
-    monkeypatch.setattr(
-        app, "notify", lambda title, body, color="blue", client=None: out.append((title, body))
-    )
-    return out
-
-
 def wait_for(fn, timeout=5.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:

@@ -106,7 +106,6 @@ class ClosedLoopPanel(Panel):
         self._request: tuple[str, float] = ("cv", 0.5)  # the prediction and tick asked for
         self.run = Run(
             self._run,
-            self._failed,
             (self.status, self.progress, self.run_btn, self.cancel_btn),
             bar_in=("running", "cancelled"),
         )
@@ -241,9 +240,6 @@ class ClosedLoopPanel(Panel):
 
     def on_cancel(self, _event) -> None:
         self.run.cancel()
-
-    def _failed(self, err: Exception) -> None:
-        self.run.show("failed", html.escape(f"{type(err).__name__}: {err}"))
 
     def _run(self, generation: int) -> None:
         model, tick = self._request

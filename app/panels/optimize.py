@@ -57,7 +57,6 @@ class OptimizePanel(Panel):
         self.result = gui.add_html("")
         self.run = Run(
             self._worker,
-            self._failed,
             (self.status, self.progress, self.run_btn, self.cancel_btn),
             bar_in=("running", "done", "cancelled", "failed"),
         )
@@ -146,9 +145,6 @@ class OptimizePanel(Panel):
     def on_cancel(self, _event) -> None:
         """Stop the run at its next iteration: its best so far is shown."""
         self.run.cancel()
-
-    def _failed(self, err: Exception) -> None:
-        self.run.show("failed", html.escape(f"{type(err).__name__}: {err}"))
 
     def _worker(self, generation: int) -> None:
         iterations = int(self.iterations.value)
