@@ -8,6 +8,7 @@ on the shorter arc, and the exact zones checked at every one of those times.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -257,3 +258,36 @@ def test_the_history_supplies_the_plan_when_there_is_no_re_run(bundled):
     lower = positions[values < cert.q]
     assert not ContactCheck(problem).free(lower).any()
     assert sup_int(after) < 0 and np.max(dense_int(export(res.best_position))) < 0
+
+
+def test_the_batch_check_sizes_opponents_per_sample_as_evaluate_does(bundled):
+    """An opponent whose footprint grows along its track (a CommonRoad occupancy
+    set's boxes): the batch check must judge the sizes evaluate() uses at each
+    step, not the vehicle's own constant length and width."""
+    sc = bundled.with_params(dt=1.0, continuous=True)
+    ego = sc.agent(sc.ego)
+    grown = [
+        dataclasses.replace(
+            o,
+            sizes=np.stack(
+                (
+                    np.linspace(o.length, 1.5 * o.length, o.t.size),
+                    np.linspace(o.width, 2 * o.width, o.t.size),
+                ),
+                axis=1,
+            ),
+        )  # fmt: skip
+        if o.id != ego.id and o.type != "candidate"
+        else o
+        for o in sc.agents
+    ]
+    sc = dataclasses.replace(sc, agents=tuple(grown))
+    res = tv.optimize(sc, **SWARM)
+    problem = PlanningProblem(sc)
+    positions = np.concatenate([it.positions for it in res.history])[::7]
+    free = ContactCheck(problem).free(positions)
+    truth = [
+        sup_int(tv.evaluate(sc.with_ego_track(track_agent(problem, x)))) < 0 for x in positions
+    ]
+    assert free.tolist() == truth
+    assert 0 < free.sum() < free.size  # both kinds among them

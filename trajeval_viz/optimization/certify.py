@@ -65,7 +65,7 @@ from typing import Any
 
 import numpy as np
 
-from ..evaluation import Evaluation, align, evaluate
+from ..evaluation import Evaluation, align, evaluate, footprint
 from ..safety.steps import AgentStates, AnyContact, Steps, refine
 from ..safety.zone import Array, semi_axes
 from .problem import PlanningProblem
@@ -225,9 +225,8 @@ class ContactCheck:
             steps, x, y, h, v = align(o, t)
             n = steps.size
             joined = np.append(np.diff(steps) == 1, False)  # the next grid step is there too
-            length, width = p.footprint(o)
-            rows.append((steps, base + np.arange(n) + joined, x, y, h, v, np.full(n, length),
-                         np.full(n, width)))  # fmt: skip
+            length, width = footprint(o, t[steps], p)  # per sample, as evaluate sizes it
+            rows.append((steps, base + np.arange(n) + joined, x, y, h, v, length, width))
             base += n
         cols = [np.concatenate(c) for c in zip(*rows, strict=True)] if rows else [np.zeros(0)] * 8
         self.step, self.next = cols[0].astype(np.int64), cols[1].astype(np.int64)
