@@ -186,3 +186,19 @@ def test_the_rerun_cli_is_found_and_its_verdict_counts(tmp_path, monkeypatch, on
     for path, ok in ((good, True), (bad, False)):
         out = subprocess.run(command + ["rrd", "verify", str(path)], capture_output=True)
         assert (out.returncode == 0) == ok, (command, path, out.stderr)
+
+
+def test_the_swarm_zones_have_the_footprint_the_metrics_use(tmp_path):
+    """With a length override (params.length) the recorded swarm zones are the
+    evaluated ones: the first zone of the last best track reaches rx = L/2 +
+    TTC_th v along the heading, L the override, not the vehicle's own length."""
+    sc = tv.load_scenario(SCENARIO).with_params(length=12.0)
+    res = tv.optimize(sc, seed=0, particles=12, iterations=4)
+    _, _, chunks, _ = read(record(res.after, tmp_path / "opt.rrd", optimization=res))
+    strips = chunks["/world/pso/best_zones"][-1].to_record_batch().column("LineStrips3D:strips")
+    first = np.asarray(strips.to_pylist()[-1][0], dtype=float)[:, :2]  # its first zone
+    track, p = res.best_track(len(res.history) - 1), sc.params
+    reach = np.hypot(*(first - (track.x[0], track.y[0])).T).max()
+    rx = 12.0 / 2 + p.ttc_th * track.speed[0]
+    ry = track.width / 2 + p.d_safe
+    assert reach == pytest.approx(max(rx, ry), rel=1e-3)

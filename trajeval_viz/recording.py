@@ -456,7 +456,7 @@ def _log_optimization(rec, opt) -> None:
     for a in tracks:
         k = np.arange(0, a.t.size, 10)
         z = safety_zone(
-            a.x[k], a.y[k], a.heading[k], a.speed[k], a.length, a.width, p.ttc_th, p.d_safe
+            a.x[k], a.y[k], a.heading[k], a.speed[k], *p.footprint(a), p.ttc_th, p.d_safe
         )
         zones.extend(lift(outlines(z, 32), 0.03))
         counts.append(k.size)
