@@ -196,3 +196,25 @@ def test_the_sweep_names_follow_and_lead_flips():
     assert sw.flip_text() == (
         "flips between w1 1 and 2 (follows → leads); between w1 2 and 3 (leads → yields)"
     )
+
+
+def _lane_evaluation(t):
+    return tv.evaluate(
+        tv.Scenario(
+            "lane",
+            "ego",
+            (_agent("ego", t, 5 * T, 0 * T, 0.0), _agent("o", t, 5 * T + 20, 0 * T, 0.0)),
+        )
+    )
+
+
+def test_a_plan_that_starts_later_states_its_arrival_on_the_scenario_clock():
+    """A closed-loop tick's plan starts at the tick: its duration T_global must not
+    read as the arrival time the replay's 'plan arrives' column gives."""
+    late = T + 0.5
+    ev = _lane_evaluation(late)
+    arrived = decision(ev, arrives=True).sentence()
+    assert f", arrives after {ev.t_global:.2f} s, at t = {late[-1]:.2f} s" in arrived
+    short = decision(ev, arrives=False).sentence()
+    assert f"does not reach its goal within {ev.t_global:.2f} s, by t = {late[-1]:.2f} s" in short
+    assert ", at t =" not in decision(_lane_evaluation(T), arrives=True).sentence()

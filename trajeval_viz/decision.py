@@ -124,7 +124,9 @@ class Decision:
         'Follows 202 (time gap 0.65 s, headway 10.46 m at t = 2.00 s): ...' and, when
         they do, '; the zones overlap by 0.19 m²'. A record that simply ends does not
         arrive: '..., its record ends at t = 2.00 s'; a plan short of its goal 'does
-        not reach its goal within 9.00 s'. A standing ego 'stands the whole 9.00 s
+        not reach its goal within 9.00 s'; a track that starts after t = 0 (the plan
+        of a closed-loop tick) adds its clock time, 'arrives after 17.60 s, at t =
+        18.10 s'. A standing ego 'stands the whole 9.00 s
         of its record' (a record has no goal), a standing plan 'stands the whole
         9.00 s and does not reach its goal'. ``name`` writes an agent id (default:
         :func:`~trajeval_viz.ids.short_id`)."""
@@ -162,10 +164,18 @@ class Decision:
             if self.arrives is None:
                 motion += f", its record ends at t = {self.t_end:.2f} s"
             elif self.arrives:
-                motion += f", arrives after {self.arrival_s:.2f} s"
+                motion += f", arrives after {self.arrival_s:.2f} s{self._clock('at')}"
             else:
-                motion += f", does not reach its goal within {self.arrival_s:.2f} s"
+                motion += (
+                    f", does not reach its goal within {self.arrival_s:.2f} s{self._clock('by')}"
+                )
         return f"{lead}: {motion}{self._overlap()}."
+
+    def _clock(self, word: str) -> str:
+        """', at t = 18.10 s' for a track that starts after t = 0 (a plan of a
+        closed-loop tick), so its duration is not read as a scenario time; else ''."""
+        started = self.t_end - self.arrival_s
+        return f", {word} t = {self.t_end:.2f} s" if abs(started) >= 0.005 else ""
 
     def _overlap(self) -> str:
         """'; the zones overlap by 0.19 m²' when they do; where the method and the
