@@ -108,7 +108,12 @@ def test_follow_and_lead_on_one_lane_with_headway_and_time_gap():
     # centres 2 m apart at t = 6 s, less half the lengths summed: the bumpers overlap,
     # and the headway is floored at 0 as the pair's headway measure is
     assert f.headway_m == 0.0 and f.time_gap_s == 0.0
-    assert d.sentence().startswith("Follows o (time gap 0.00 s, headway 0.00 m at t = 6.00 s)")
+    # a floored headway is no following headway: the sentence says the boxes overlap
+    assert d.sentence().startswith(
+        "Boxes overlap with o at t = 6.00 s (the ego behind o on one path, so no following "
+        "headway): "
+    )
+    assert "headway 0.00" not in d.sentence() and "time gap" not in d.sentence()
     # at t = 2 s the centres are 14 m apart: 10 m bumper to bumper, 1.25 s at 8 m/s
     from trajeval_viz.decision import _following
 
@@ -124,7 +129,13 @@ def test_follow_and_lead_on_one_lane_with_headway_and_time_gap():
     lead = _lane(20 + 5 * T, 8 * T)
     assert lead.relation == "leads" and lead.first == "ego" and lead.following.leader == "ego"
     assert lead.following.time_gap_s == pytest.approx(lead.following.headway_m / 8)
-    assert lead.sentence().startswith("Leads o (o follows: time gap ")
+    assert lead.sentence().startswith("Boxes overlap with o at t = 6.00 s (o behind the ego")
+    apart = Following("ego", 2.0, 10.0, 1.25)  # 10 m ahead of its follower at t = 2 s
+    assert (
+        Decision(0, 0, 6, "o", "ego", None, None, following=apart)
+        .sentence()
+        .startswith("Leads o (o follows: time gap 1.25 s, headway 10.00 m at t = 2.00 s)")
+    )
 
 
 def test_a_standing_follower_has_a_headway_and_no_time_gap():
@@ -181,8 +192,8 @@ def test_long_ids_are_shortened_in_the_sentence_as_in_the_app():
     assert short_id("202") == "202" and short_id("x" * ID_CHARS) == "x" * ID_CHARS
     d = _lane(8 * T, 20 + 5 * T, ids=("ego", token))
     assert d.other == token  # the full id is kept
-    assert token not in d.sentence() and d.sentence().count(short_id(token)) == 1
-    assert d.sentence(name=str).startswith(f"Follows {token} (")
+    assert token not in d.sentence() and d.sentence().count(short_id(token)) == 2
+    assert d.sentence(name=str).startswith(f"Boxes overlap with {token} at ")
     lead = Decision(0, 0, 5, token, "ego", None, None, 1.0, Following("ego", 1, 3, 1))
     assert lead.sentence().count(short_id(token)) == 2 and token not in lead.sentence()
 
@@ -218,3 +229,18 @@ def test_a_plan_that_starts_later_states_its_arrival_on_the_scenario_clock():
     short = decision(ev, arrives=False).sentence()
     assert f"does not reach its goal within {ev.t_global:.2f} s, by t = {late[-1]:.2f} s" in short
     assert ", at t =" not in decision(_lane_evaluation(T), arrives=True).sentence()
+
+
+URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
+
+
+@pytest.mark.shared_data(URBAN, "CommonRoad reference files")
+def test_zam_urban_states_the_overlapping_boxes_not_a_headway_of_zero():
+    """Obstacle 99's occupancy box reaches over the ego's at the worst step: the
+    sentence says so beside the 104 m² overlap, never 'headway 0.00 m'."""
+    d = decision(tv.evaluate(tv.load_scenario(URBAN)))
+    assert d.following is not None and d.following.headway_m == 0.0
+    text = d.sentence()
+    assert text.startswith("Boxes overlap with 99 at t = 4.25 s (99 behind the ego on one path")
+    assert "headway 0.00" not in text and "Leads" not in text
+    assert text.endswith("; the zones overlap by 104 m².")

@@ -1,5 +1,7 @@
 """CommonRoad XML: the reference files, files written from the bundled scenarios, bad input."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from shared_data import SHARED
@@ -31,6 +33,10 @@ def test_reference_files(name):
     version, ego, ids, n, dt, lanelets = REFERENCE[name]
     sc = load_scenario(COMMONROAD / name)
     assert sc.format == "commonroad" and version in sc.description
+    assert f"time step {dt:g} s" in sc.description
+    # the name shown is the benchmark id: where it is not the file's, the description says so
+    renamed = sc.name != Path(name).stem
+    assert (f"(its benchmarkID; the file is {name})" in sc.description) == renamed
     assert sc.ids == ids and sc.ego == ego
     e = sc.agent(ego)
     assert e.t.size == n

@@ -135,16 +135,7 @@ class Decision:
         if self.first is None:
             lead = "No crossing path" + (f" with {other}" if other else "")
         elif f is not None:
-            gap = (
-                f"time gap {f.time_gap_s:.2f} s, headway {f.headway_m:.2f} m"
-                if f.time_gap_s is not None
-                else f"standing, headway {f.headway_m:.2f} m"
-            )
-            at = f"{gap} at t = {f.t:.2f} s"
-            if f.leader == "ego":
-                lead = f"Leads {other} ({other} follows: {at})"
-            else:
-                lead = f"Follows {other} ({at})"
+            lead = _follow_text(f, other)
         elif self.first == "ego":
             lead = f"Goes before {other}"
         else:
@@ -191,6 +182,28 @@ class Decision:
         if x > 0:
             return f"; the zones overlap by {x:.3g} m² exactly ({sampled})"
         return f"; exactly the zones stay {-x:.3g} m apart ({sampled})" if self.overlaps else ""
+
+
+def _follow_text(f: Following, other: str) -> str:
+    """'Follows 202 (time gap 0.65 s, headway 10.46 m at t = 2.00 s)', 'Leads 7 (7
+    follows: ...)'; where the headway is 0 (floored: the boxes meet or overlap along
+    the path) no headway is stated, the overlap of the boxes is."""
+    if f.headway_m <= 0.0:
+        behind = "the ego" if f.leader != "ego" else other
+        ahead = other if f.leader != "ego" else "the ego"
+        return (
+            f"Boxes overlap with {other} at t = {f.t:.2f} s ({behind} behind {ahead} on one "
+            "path, so no following headway)"
+        )
+    gap = (
+        f"time gap {f.time_gap_s:.2f} s, headway {f.headway_m:.2f} m"
+        if f.time_gap_s is not None
+        else f"standing, headway {f.headway_m:.2f} m"
+    )
+    at = f"{gap} at t = {f.t:.2f} s"
+    return (
+        f"Leads {other} ({other} follows: {at})" if f.leader == "ego" else f"Follows {other} ({at})"
+    )
 
 
 def decision(ev: Evaluation, arrives: bool | None = None) -> Decision:

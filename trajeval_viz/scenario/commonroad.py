@@ -78,9 +78,7 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         agents=tuple(sorted([a for a, _ in agents] + statics, key=lambda a: _id_key(a.id))),
         params=Params(smoothing="savgol"),  # recorded (or quantized) states
         map=_lanelets(file, root),
-        description=(
-            f"CommonRoad {version} scenario {root.get('benchmarkID', '')}, time step {dt:g} s"
-        ).replace("  ", " ")
+        description=_about(root, version, dt, Path(path))
         + "".join(f". {note}" for note, _ in notes),
         source=file,
         format="commonroad",
@@ -89,6 +87,14 @@ def load_commonroad(path: str | Path, ego: str | None = None) -> Scenario:
         if irregular:
             print(f"trajeval-viz: warning: {file}: {note}", file=sys.stderr)
     return check_scenario(sc)
+
+
+def _about(root: ET.Element, version: str, dt: float, path: Path) -> str:
+    """'CommonRoad 2020a scenario ZAM_Urban-7_1_S-1, time step 0.25 s', and where the
+    benchmark id is not the file's name, that it is not (the name shown is the id)."""
+    bench = root.get("benchmarkID", "")
+    other = f" (its benchmarkID; the file is {path.name})" if bench and bench != path.stem else ""
+    return f"CommonRoad {version} scenario {bench}{other}, time step {dt:g} s".replace("  ", " ")
 
 
 def _static_obstacles(root: ET.Element) -> list[ET.Element]:
