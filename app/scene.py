@@ -14,14 +14,23 @@ import numpy as np
 import viser
 
 from trajeval_viz.drawing import (
+    GROUND_GRID,
+    NEAREST_GAPS,
+    RING_MARGIN,
     UNIT_BOX,
+    ZONE_GROUPS,
+    agent_text,
     boxes,
     chevrons,
     fan_mesh,
+    gap_text,
     heading_wxyz,
     linear_rgb,
+    map_lines,
     outlines,
     segments,
+    step_zones,
+    worst_ring,
 )
 from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
 from trajeval_viz.evaluation import DISAGREE_RATIO, align, zones_at
@@ -50,7 +59,6 @@ EXACT_GAP: RGB = (192, 38, 211)  # fuchsia: the exact gap where the method's D i
 Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.06, 0.1, 0.14, 1.5
 Z_LABEL = 2.0  # m: the highest label (id and moment labels; gap labels at 0.5)
 LAYERS = ("map", "trajectories", "closed_loop", "zones", "ghosts", "polygons", "gaps", "labels")
-NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy scene has dozens)
 GHOST_TINT = 0.55  # the track not shown, and future zones: lighter
 PREDICTION_ERROR: RGB = (55, 65, 81)  # the closed loop's predicted-to-real segments
 Z_PLAN = 0.08
@@ -67,7 +75,6 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
 )
 CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
 LABEL_CLEARANCE_PX = 4.0  # px kept free around what labels explain
-RING_MARGIN = 1.2  # m the worst opponent's ring is longer and wider than its box
 SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
 LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0)  # px from a label's home, tried in turn
 
@@ -170,18 +177,12 @@ class SceneView:
             width=float(hi[0] - lo[0]),
             height=float(hi[1] - lo[1]),
             position=(float(centre[0]), float(centre[1]), -0.01),
-            cell_size=5.0,
-            section_size=25.0,
-            cell_color=(236, 236, 236),
-            section_color=(215, 215, 215),
-            plane="xy",
+            **GROUND_GRID,
         )
         if sc.map is not None:
-            lanes = [lane.centerline for lane in sc.map.lanes]
-            bounds = [b for lane in sc.map.lanes for b in (lane.left, lane.right) if b is not None]
-            areas = [np.concatenate((a, a[:1])) for a in sc.map.areas]
+            lanes, bounds = map_lines(sc.map)
             self._lines("map/lanes", lanes, 0.0, tint(MAP, 0.4), 1.0)
-            self._lines("map/bounds", bounds + areas, 0.0, MAP, 1.5)
+            self._lines("map/bounds", bounds, 0.0, MAP, 1.5)
 
     def _build_agents(self, s: Session) -> None:
         """The agents' boxes, the ego's ghost box and the other agents' tracks."""
@@ -411,39 +412,20 @@ class SceneView:
 
     def _zones(self, s: Session, k: int) -> None:
         ev = s.evaluation
-        by_color: dict[str, list[np.ndarray]] = {}
-        polys, gaps, overlapping, any_overlap = [], [], [], False
-        for pr in ev.pairs:
-            hit = np.flatnonzero(pr.steps == k)
-            if not hit.size:
-                continue
-            i = int(hit[0])
-            outline = outlines(pr.other_zone[i : i + 1])[0]
-            if pr.overlap[i]:
-                any_overlap = True
-                overlapping.append((None, pr, i))
-                by_color.setdefault("overlap", []).append(outline)
-                poly = pr.interaction.polygon(i)
-                if len(poly) >= 3:
-                    polys.append(poly)
-            else:
-                color = s.colors.get(pr.other, OPPONENTS[0])
-                by_color.setdefault(str(OPPONENTS.index(color)), []).append(outline)
-                gap = np.stack((pr.interaction.n_v[i], pr.interaction.n_o[i]))
-                gaps.append((float(pr.interaction.distance[i]), gap, pr, i))
-        for key in [str(j) for j in range(len(OPPONENTS))] + ["overlap"]:
-            self._set(f"zones/others/{key}", by_color.get(key, []), Z_ZONE)
+        zones = step_zones(ev.pairs, k, s.colors)
+        for key in ZONE_GROUPS:
+            self._set(f"zones/others/{key}", zones.outlines.get(key, []), Z_ZONE)
         ego = self.handles["zones/ego"]
-        ego.colors = np.array(OVERLAP if any_overlap else EGO, np.uint8)
+        ego.colors = np.array(OVERLAP if zones.overlapping else EGO, np.uint8)
         self._set("zones/ego", list(outlines(ev.ego_zone[k : k + 1])), Z_ZONE)
-        gaps.sort(key=lambda g: g[0])  # the nearest first; far ones only clutter
-        drawn = gaps[:NEAREST_GAPS]
-        self._set("gaps/paper", [g for _, g, _, _ in drawn], Z_GAP)
+        drawn = zones.gaps[:NEAREST_GAPS]
+        self._set("gaps/paper", [g.segment for g in drawn], Z_GAP)
         # where the method's value and the exact one disagree at this step, the exact
         # gap beside it (the nearest drawn pair's first: the labelled one)
         exact = [  # (pair, exact Int, its gap segment or None, the method's or None, its Int)
             (pr, *x, gap, float(pr.int[i]))
-            for gap, pr, i in [(g, pr, i) for _, g, pr, i in drawn] + overlapping
+            for gap, pr, i in [(g.segment, g.pair, g.index) for g in drawn]
+            + [(None, pr, i) for pr, i in zones.overlapping]
             if (x := _exact_if_off(pr, i)) is not None and (x[1] is not None or gap is not None)
         ]  # (an exact gap without its closest points, beside an overlap: nothing to draw)
         self._set("gaps/exact", [x[2] for x in exact if x[2] is not None], Z_GAP)
@@ -455,7 +437,7 @@ class SceneView:
             distance, gap, pr, _ = first
             paper = off is not None and off[0] is pr
             name = f"{pr.interaction.method} D" if paper else "D"
-            self._gap_label("gap_label", f"{name} = {distance:.2f} m ({short_id(pr.other)})", gap)
+            self._gap_label("gap_label", gap_text(distance, pr.other, name), gap)
         if off is not None:
             pr, value, seg, gap, sampled = off
             who = short_id(pr.other)
@@ -470,7 +452,7 @@ class SceneView:
             self._gap_label("exact_gap_label", text, seg if seg is not None else gap)
         label.visible = first is not None and self.visible["gaps"]
         exact_label.visible = off is not None and self.visible["gaps"]
-        self._set_polygons(polys)
+        self._set_polygons(zones.polygons)
 
     def _gap_label(self, name: str, text: str, gap: np.ndarray) -> None:
         """Put label ``name`` beside the segment ``gap`` (2, 2) (m) and keep the
@@ -557,11 +539,7 @@ class SceneView:
             marks = list(chevrons(pose[:, 0], pose[:, 1], pose[:, 2], size[:, 0], size[:, 1]))
         self._set("labels/headings", marks, Z_MARK)
         worst = ev.worst.other if ev.worst is not None else None
-        for name, agent, prefix in (
-            ("ego", s.ego, "" if s.ego == "ego" else "ego: "),
-            ("worst", worst, "worst: "),
-            ("selected", self.selected, ""),
-        ):
+        for name, agent in (("ego", s.ego), ("worst", worst), ("selected", self.selected)):
             label = self.handles[f"labels/{name}"]
             shown = agent in positions and (name != "selected" or agent not in (s.ego, worst))
             label.visible = shown and self.visible["labels"]
@@ -573,7 +551,7 @@ class SceneView:
                     -np.array([np.cos(h), np.sin(h)]),
                 )
                 label.position, label.anchor = (*map(float, rear), Z_LABEL), label_anchor(behind)
-                label.text = f"{prefix}{short_id(agent)}"
+                label.text = agent_text(agent, s.ego, worst)
                 self._homes[f"labels/{name}"] = (rear, behind)
         for agent, ring in ((s.ego, 0.0), (worst, RING_MARGIN)):  # the worst with its ring
             if agent in positions:
@@ -587,15 +565,7 @@ class SceneView:
         if worst in positions:
             x, y, h = positions[worst]
             a = sc.agent(worst)
-            ring = list(
-                boxes(
-                    np.array([x]),
-                    np.array([y]),
-                    np.array([h]),
-                    a.length + RING_MARGIN,
-                    a.width + RING_MARGIN,
-                )
-            )
+            ring = [worst_ring(x, y, h, a.length, a.width)]
         self._set("labels/worst_ring", ring, Z_MARK)
         first = next((m for m in s.moments if m.key == "first_overlap"), None)
         footprint, label = [], self.handles["labels/first_overlap"]

@@ -57,3 +57,42 @@ def test_the_fan_mesh_of_convex_polygons_covers_each_once():
 def test_log10_floored_by_hand():
     got = log10_floored([1e3, 1.0, 0.01, 1e-3, 1e-5, 0.0])
     np.testing.assert_allclose(got, [3.0, 0.0, -2.0, -3.0, -3.0, -3.0], rtol=0, atol=1e-15)
+
+
+def test_the_zones_of_a_step_are_grouped_and_the_gaps_nearest_first():
+    import trajeval_viz as tv
+    from trajeval_viz.drawing import ZONE_GROUPS, gap_text, step_zones
+    from trajeval_viz.palette import OPPONENTS, opponent_colors
+
+    sc = tv.load_scenario("intersection_yield")
+    ev = tv.evaluate(sc)
+    colors = opponent_colors(sc, ev.ego)
+    worst = ev.worst
+    k = int(worst.steps[np.argmax(worst.int)])  # the zones overlap there
+    zones = step_zones(ev.pairs, k, colors)
+    assert set(zones.outlines) <= set(ZONE_GROUPS)
+    assert [p for p, _ in zones.overlapping] == [worst]
+    assert len(zones.outlines["overlap"]) == 1 and len(zones.polygons) == 1
+    apart = step_zones(ev.pairs, 0, colors)
+    assert not apart.overlapping and not apart.polygons
+    assert [g.distance for g in apart.gaps] == sorted(g.distance for g in apart.gaps)
+    gap = apart.gaps[0]
+    key = str(OPPONENTS.index(colors[gap.pair.other]))
+    assert len(apart.outlines[key]) >= 1
+    assert gap.distance == pytest.approx(np.hypot(*np.diff(gap.segment, axis=0)[0]), rel=1e-6)
+    assert gap_text(1.234, "opponent") == "D = 1.23 m (opponent)"
+
+
+def test_map_lines_are_the_centrelines_then_the_bounds_and_closed_areas():
+    from types import SimpleNamespace
+
+    from trajeval_viz.drawing import map_lines
+
+    line = np.array([[0.0, 0.0], [10.0, 0.0]])
+    lane = SimpleNamespace(centerline=line, left=line + 2, right=None)
+    area = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    centres, bounds = map_lines(SimpleNamespace(lanes=[lane], areas=[area]))
+    assert len(centres) == 1 and centres[0] is line
+    assert len(bounds) == 2 and bounds[0] is lane.left
+    np.testing.assert_array_equal(bounds[1], np.vstack((area, area[:1])))
+    assert map_lines(None) == ([], [])

@@ -1,18 +1,41 @@
 """Geometry that every view draws, whatever draws it (the viser scene, the rerun
 recordings, the exported videos and replays): zone outlines, footprints,
-heading chevrons, the ticks of the arcsinh Int axis, and the floored log scale
-of Q's terms.
+heading chevrons, the ground grid and the map's lines, the zones, overlap
+polygons and gaps of one time step with the gap's label, the ticks of the
+arcsinh Int axis, and the floored log scale of Q's terms.
 
 Plain numpy: no drawing library is imported here.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping, Sequence
+from typing import Any, NamedTuple
+
 import numpy as np
 
+from .ids import short_id
+from .palette import OPPONENTS, RGB
 from .safety.zone import Array, Ellipse
 
 OUTLINE_SAMPLES = 48
+GRID_CELL, GRID_SECTION = 5.0, 25.0  # m between the ground grid's thin and its thick lines
+GRID: RGB = (236, 236, 236)  # the grid's thin lines
+GRID_MAJOR: RGB = (215, 215, 215)  # its thick ones
+GROUND_GRID = {
+    "cell_size": GRID_CELL,
+    "section_size": GRID_SECTION,
+    "cell_color": GRID,
+    "section_color": GRID_MAJOR,
+    "plane": "xy",
+}
+"""The ground grid's look as keyword arguments of viser's ``add_grid`` (the app's
+scene and the HTML replay; the video frames draw the same lines)."""
+NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only (a busy scene has dozens)
+RING_MARGIN = 1.2  # m the worst opponent's ring is longer and wider than its box
+ZONE_GROUPS = (*(str(j) for j in range(len(OPPONENTS))), "overlap")
+"""The keys of :attr:`StepZones.outlines`: each opponent colour's index in
+``OPPONENTS``, and the overlapping zones (one line a colour in viser)."""
 ASINH = 1.0  # Int axis: linear within +-1 (m or m^2), logarithmic beyond
 INT_TICKS = (-200, -100, -50, -20, -10, -5, -2, -1, 0, 1, 2, 5, 10, 20, 50, 100, 200)
 TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are drawn at log10 = -3
@@ -40,6 +63,13 @@ def boxes(x: Array, y: Array, heading: Array, length: float, width: float) -> Ar
         ),
         axis=-1,
     )
+
+
+def worst_ring(x: float, y: float, heading: float, length: float, width: float) -> Array:
+    """The closed ring (5, 2) (m) around the worst opponent's box of ``length`` and
+    ``width`` (m) at pose x, y (m), heading (rad): RING_MARGIN longer and wider."""
+    pose = (np.array([v], float) for v in (x, y, heading))
+    return boxes(*pose, length + RING_MARGIN, width + RING_MARGIN)[0]
 
 
 def chevrons(x: Array, y: Array, heading: Array, length: Array, width: Array) -> Array:
@@ -140,3 +170,92 @@ def dashes(xy: Array, on: float, off: float) -> list[Array]:
         at = np.concatenate(([a], s[inside], [b]))
         out.append(np.stack((np.interp(at, s, xy[:, 0]), np.interp(at, s, xy[:, 1])), -1))
     return out
+
+
+def map_lines(m) -> tuple[list[Array], list[Array]]:
+    """A scenario map's lines (each (K, 2), m): the lanes' centrelines (drawn thin
+    and light), and the lanes' boundaries with the areas' outlines, closed. No
+    lines without a map (``m`` None)."""
+    if m is None:
+        return [], []
+    centres = [lane.centerline for lane in m.lanes]
+    bounds = [b for lane in m.lanes for b in (lane.left, lane.right) if b is not None]
+    return centres, bounds + [np.concatenate((a, a[:1])) for a in m.areas]
+
+
+class Gap(NamedTuple):
+    """The gap between the ego's zone and an apart one at a time step: D (m), the
+    segment N_v-N_o between their closest points (2, 2) (m), the pair and the
+    step's index in the pair's steps."""
+
+    distance: float
+    segment: Array
+    pair: Any
+    index: int
+
+
+class StepZones(NamedTuple):
+    """The other agents' zones at one time step, as every view draws them:
+    outlines (each (S, 2), m) by :data:`ZONE_GROUPS` key (the opponent's colour,
+    or red while it overlaps the ego's), the overlap polygons (each (n >= 3, 2)),
+    the gaps nearest first, and the overlapping (pair, index)s."""
+
+    outlines: dict[str, list[Array]]
+    polygons: list[Array]
+    gaps: list[Gap]
+    overlapping: list[tuple[Any, int]]
+
+
+def at_step(pairs: Sequence, k: int) -> Iterator[tuple[int, Any, int]]:
+    """(n, pair, i) for each pair ``pairs[n]`` of an evaluation present at its
+    time step ``k``, ``i`` the step's index in the pair's steps."""
+    for n, pair in enumerate(pairs):
+        hit = np.flatnonzero(pair.steps == k)
+        if hit.size:
+            yield n, pair, int(hit[0])
+
+
+def gap_at(pair, i: int) -> Gap:
+    """The gap of ``pair`` at its step index ``i`` (its zones apart there)."""
+    r = pair.interaction
+    return Gap(float(r.distance[i]), np.stack((r.n_v[i], r.n_o[i])), pair, i)
+
+
+def step_zones(pairs: Sequence, k: int, colors: Mapping[str, RGB]) -> StepZones:
+    """The zones of ``pairs`` (an evaluation's) at time step ``k``, each apart one
+    in its opponent's colour of ``colors`` (the first of ``OPPONENTS`` if none)."""
+    by_group: dict[str, list[Array]] = {}
+    polygons, gaps, overlapping = [], [], []
+    for _, pair, i in at_step(pairs, k):
+        outline = outlines(pair.other_zone[i : i + 1])[0]
+        if pair.overlap[i]:
+            overlapping.append((pair, i))
+            by_group.setdefault("overlap", []).append(outline)
+            poly = pair.interaction.polygon(i)
+            if len(poly) >= 3:
+                polygons.append(poly)
+        else:
+            color = colors.get(pair.other, OPPONENTS[0])
+            by_group.setdefault(str(OPPONENTS.index(color)), []).append(outline)
+            gaps.append(gap_at(pair, i))
+    gaps.sort(key=lambda g: g.distance)  # the nearest first; far ones only clutter
+    return StepZones(by_group, polygons, gaps, overlapping)
+
+
+def gap_text(distance: float, other: str, name: str = "D") -> str:
+    """A gap segment's label: its length ``distance`` (m) named ``name``, and the
+    other agent's short id."""
+    return f"{name} = {distance:.2f} m ({short_id(other)})"
+
+
+def agent_text(agent: str, ego: str, worst: str | None) -> str:
+    """The label of the ego (``ego: id``, or ``ego`` when that is its id) or of the
+    worst opponent (``worst: id``) in a scene."""
+    if agent == ego:
+        return "ego" if agent == "ego" else f"ego: {short_id(agent)}"
+    return f"worst: {short_id(agent)}" if agent == worst else short_id(agent)
+
+
+def int_text(v: float) -> str:
+    """Int with its unit: an overlap in m², a gap (negative) in m (with a true minus)."""
+    return (f"{v:.3g} m²" if v > 0 else f"{v:.3g} m").replace("-", "−")

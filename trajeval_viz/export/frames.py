@@ -17,7 +17,24 @@ from dataclasses import dataclass
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from ..drawing import ASINH, boxes, chevrons, int_ticks, outlines
+from ..drawing import (
+    ASINH,
+    GRID,
+    GRID_CELL,
+    GRID_MAJOR,
+    GRID_SECTION,
+    NEAREST_GAPS,
+    agent_text,
+    at_step,
+    boxes,
+    chevrons,
+    gap_at,
+    gap_text,
+    int_text,
+    int_ticks,
+    outlines,
+    worst_ring,
+)
 from ..evaluation import CANDIDATE as CANDIDATE_TYPE
 from ..evaluation import Evaluation, align
 from ..ids import short_id
@@ -27,11 +44,8 @@ from ..scenario import Agent
 WHITE: RGB = (255, 255, 255)
 INK: RGB = (17, 24, 39)  # text, the worst opponent's ring, the time cursor
 MUTED: RGB = (100, 116, 139)
-GRID: RGB = (236, 236, 236)
-GRID_MAJOR: RGB = (215, 215, 215)
 POLYGON_FILL: RGB = tint(OVERLAP, 0.55)
 GHOST_TINT = 0.55  # the track not shown: lighter, as in the debugger
-NEAREST_GAPS = 5  # gap segments drawn: to the nearest opponents only
 TTC_MAX = 10.0  # s: the top of the strip's TTC axis at most
 MAX_SERIES = 5  # opponents drawn on the strip: the most critical ones
 SUPER = 2  # the scene is drawn at SUPER times the size, then reduced
@@ -313,7 +327,7 @@ class FrameRenderer(ClipData):
         img = Image.new("RGB", (view.w, view.h), WHITE)
         d = ImageDraw.Draw(img)
         lo, hi = view.bounds()
-        for step, color in ((5.0, GRID), (25.0, GRID_MAJOR)):
+        for step, color in ((GRID_CELL, GRID), (GRID_SECTION, GRID_MAJOR)):
             for x in np.arange(np.ceil(lo[0] / step) * step, hi[0], step):
                 u = view.px(np.array([x, 0.0]))[0]
                 d.line([u, 0, u, view.h], fill=color, width=SUPER)
@@ -519,11 +533,8 @@ class FrameRenderer(ClipData):
                 g = view.px(boxes(x, y, h, self.ghost.length, self.ghost.width)[0, :4])
                 shapes.append(("polygon", g, {"fill": tint(self.ghost_color, 0.7)}))
         polys, gaps = [], []
-        for p, outline in zip(ev.pairs, self.pair_outline, strict=True):
-            hit = np.flatnonzero(p.steps == k)
-            if not hit.size:
-                continue
-            i = int(hit[0])
+        for n, p, i in at_step(ev.pairs, k):
+            outline = self.pair_outline[n]
             if p.overlap[i]:
                 shapes.append(("line", outline[i], {"fill": OVERLAP, "width": int(2.5 * w)}))
                 poly = p.interaction.polygon(i)
@@ -532,21 +543,20 @@ class FrameRenderer(ClipData):
             else:
                 color = self.colors.get(p.other, OPPONENTS[0])
                 shapes.append(("line", outline[i], {"fill": color, "width": 2 * w}))
-                r = p.interaction
-                gaps.append((float(r.distance[i]), np.stack((r.n_v[i], r.n_o[i])), p.other))
+                gaps.append(gap_at(p, i))
         ego_zone = OVERLAP if self.overlap_any[k] else self.ego_color
         shapes.append(("line", self.ego_outline[k], {"fill": ego_zone, "width": int(2.5 * w)}))
         for poly in polys:
             style = {"fill": POLYGON_FILL, "outline": OVERLAP, "width": w}
             shapes.append(("polygon", poly, style))
         self._agents(shapes, labels, k, w)
-        gaps.sort(key=lambda g: g[0])
-        for n, (distance, seg, other) in enumerate(gaps[:NEAREST_GAPS]):
+        gaps.sort(key=lambda g: g.distance)
+        for n, (distance, seg, pair, _) in enumerate(gaps[:NEAREST_GAPS]):
             pts = view.px(seg)
             shapes.append(("line", pts, {"fill": GAP, "width": 2 * w}))
             shapes += [("dot", p[None], {"fill": GAP, "r": 3 * w}) for p in pts]
             if n == 0:
-                labels.append((f"D = {distance:.2f} m ({short_id(other)})", pts.mean(0), "lb", GAP))
+                labels.append((gap_text(distance, pair.other), pts.mean(0), "lb", GAP))
         return shapes, labels
 
     def _agents(self, shapes: list, labels: list, k: int, w: int) -> None:
@@ -576,13 +586,14 @@ class FrameRenderer(ClipData):
         if self.worst in ids:
             j = ids.index(self.worst)
             a = self.agents[here[j]]
-            ring = boxes(x[j : j + 1], y[j : j + 1], h[j : j + 1], a.length + 1.2, a.width + 1.2)
-            shapes.append(("line", view.px(ring[0]), {"fill": INK, "width": int(1.5 * w)}))
-            labels.append((f"worst: {short_id(a.id)}", self._below(x[j], y[j], h[j], a), "mt", INK))
+            ring = worst_ring(x[j], y[j], h[j], a.length, a.width)
+            shapes.append(("line", view.px(ring), {"fill": INK, "width": int(1.5 * w)}))
+            name = agent_text(a.id, self.ev.ego, self.worst)
+            labels.append((name, self._below(x[j], y[j], h[j], a), "mt", INK))
         if self.ev.ego in ids:
             j = ids.index(self.ev.ego)
             a = self.agents[here[j]]
-            name = "ego" if a.id == "ego" else f"ego: {short_id(a.id)}"
+            name = agent_text(a.id, self.ev.ego, self.worst)
             labels.append((name, self._below(x[j], y[j], h[j], a), "mt", self.ego_color))
 
     def _below(self, x: float, y: float, h: float, a: Agent) -> np.ndarray:
@@ -633,7 +644,7 @@ class FrameRenderer(ClipData):
             hit = np.flatnonzero(np.abs(ts - self.ev.t[k]) < 1e-9)
             if hit.size:
                 value = float(v[hit[0]])
-                parts.append((f"{short_id(other)} {_int_text(value)}", color))
+                parts.append((f"{short_id(other)} {int_text(value)}", color))
         if self.plot_ttc is not None:
             other, color, ts, v = self.ttc_series[0]
             hit = np.flatnonzero(np.abs(ts - self.ev.t[k]) < 1e-9)
@@ -647,11 +658,6 @@ class FrameRenderer(ClipData):
             self._write(d, (right, lay.strip[1] + int(6 * u)), text, "small", color, "ra")
             right -= d.textlength(printable(text, small), font=small) + int(16 * u)
         self._write(d, (lay.width - int(14 * u), int(8 * u)), f"t = {t:.2f} s", "title", INK, "ra")
-
-
-def _int_text(v: float) -> str:
-    """Int with its unit: an overlap in m², a gap (negative) in m."""
-    return f"{v:.3g} m²".replace("-", "−") if v > 0 else f"{v:.3g} m".replace("-", "−")
 
 
 def _darker(rgb: RGB, amount: float = 0.3) -> RGB:

@@ -27,21 +27,29 @@ import numpy as np
 
 from ..drawing import (
     ASINH,
+    GROUND_GRID,
+    NEAREST_GAPS,
     UNIT_BOX,
-    boxes,
+    ZONE_GROUPS,
+    agent_text,
     chevrons,
     fan_mesh,
+    gap_text,
     heading_wxyz,
+    int_text,
     int_ticks,
     linear_rgb,
+    map_lines,
     outlines,
     segments,
+    step_zones,
+    worst_ring,
 )
 from ..evaluation import align
 from ..ids import short_id
 from ..palette import GAP, MAP, OPPONENTS, OVERLAP, RGB, tint
 from . import Clip
-from .frames import GHOST_TINT, INK, MIN_EXTENT, NEAREST_GAPS, ClipData, action_box
+from .frames import GHOST_TINT, INK, MIN_EXTENT, ClipData, action_box
 
 Z_TRACK, Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.02, 0.06, 0.1, 0.14, 1.5
 Z_PANEL = 2.0  # m: the strip and the title, over a white sheet above the boxes
@@ -132,18 +140,12 @@ class _ReplayScene:
             width=float(hi[0] - lo[0]) * 1.6,
             height=float(hi[1] - lo[1]) * 1.2,
             position=(float((lo[0] + hi[0]) / 2), float((lo[1] + hi[1]) / 2), -0.01),
-            cell_size=5.0,
-            section_size=25.0,
-            cell_color=(236, 236, 236),
-            section_color=(215, 215, 215),
-            plane="xy",
+            **GROUND_GRID,
         )
         if sc.map is not None:
-            lanes = [lane.centerline for lane in sc.map.lanes]
-            bounds = [b for lane in sc.map.lanes for b in (lane.left, lane.right) if b is not None]
-            areas = [np.concatenate((a, a[:1])) for a in sc.map.areas]
+            lanes, bounds = map_lines(sc.map)
             self._lines("map/lanes", lanes, 0.0, tint(MAP, 0.4), 1.0)
-            self._lines("map/bounds", bounds + areas, 0.0, MAP, 1.5)
+            self._lines("map/bounds", bounds, 0.0, MAP, 1.5)
         groups: dict[RGB, list[np.ndarray]] = {}
         for a, color in zip(r.agents, r.agent_colors, strict=True):
             if a.id != ev.ego and a.t.size > 1:
@@ -311,41 +313,22 @@ class _ReplayScene:
             if steps.size:
                 ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), heading_wxyz(h[0])
             ghost.visible = bool(steps.size)
-        by_color: dict[str, list[np.ndarray]] = {}
-        polys, gaps = [], []
-        for p in ev.pairs:
-            hit = np.flatnonzero(p.steps == k)
-            if not hit.size:
-                continue
-            j = int(hit[0])
-            outline = outlines(p.other_zone[j : j + 1])[0]
-            if p.overlap[j]:
-                by_color.setdefault("overlap", []).append(outline)
-                poly = p.interaction.polygon(j)
-                if len(poly) >= 3:
-                    polys.append(poly)
-            else:
-                color = r.colors.get(p.other, OPPONENTS[0])
-                by_color.setdefault(str(OPPONENTS.index(color)), []).append(outline)
-                s = p.interaction
-                gaps.append((float(s.distance[j]), np.stack((s.n_v[j], s.n_o[j])), p.other))
-        for key in [str(n) for n in range(len(OPPONENTS))] + ["overlap"]:
-            self._set(f"zones/{key}", by_color.get(key, []), Z_ZONE)
+        zones = step_zones(ev.pairs, k, r.colors)
+        for key in ZONE_GROUPS:
+            self._set(f"zones/{key}", zones.outlines.get(key, []), Z_ZONE)
         ego_zone = list(outlines(ev.ego_zone[k : k + 1]))
         self._set("zones/ego", [] if r.overlap_any[k] else ego_zone, Z_ZONE)
         if r.overlap_any[k]:  # the ego's zone red while it overlaps
-            by_color.setdefault("overlap", []).extend(ego_zone)
-            self._set("zones/overlap", by_color["overlap"], Z_ZONE)
-        self._polygons(polys)
-        gaps.sort(key=lambda g: g[0])
-        self._set("gaps", [g for _, g, _ in gaps[:NEAREST_GAPS]], Z_GAP)
+            self._set("zones/overlap", zones.outlines.get("overlap", []) + ego_zone, Z_ZONE)
+        self._polygons(zones.polygons)
+        self._set("gaps", [g.segment for g in zones.gaps[:NEAREST_GAPS]], Z_GAP)
         label = self.handles["labels/gap"]
-        if gaps:
-            distance, seg, other = gaps[0]
-            mid = seg.mean(axis=0)
+        if zones.gaps:
+            nearest = zones.gaps[0]
+            mid = nearest.segment.mean(axis=0)
             label.position = (float(mid[0]), float(mid[1]), Z_MARK)
-            label.text = f"D = {distance:.2f} m ({short_id(other)})"
-        label.visible = bool(gaps)
+            label.text = gap_text(nearest.distance, nearest.pair.other)
+        label.visible = bool(zones.gaps)
         self._labels(pose, here)
         self._cursor(k, t)
 
@@ -372,18 +355,9 @@ class _ReplayScene:
             a = r.agents[j]
             reach = (abs(np.sin(h)) * a.length + abs(np.cos(h)) * a.width) / 2
             label.position = (float(x), float(y - reach - 0.5), Z_MARK)
-            text = short_id(agent)
-            label.text = (
-                ("ego" if agent == "ego" else f"ego: {text}")
-                if name == "ego"
-                else (f"worst: {text}")
-            )
+            label.text = agent_text(agent, ev.ego, r.worst)
             if name == "worst":
-                ring = list(
-                    boxes(
-                        np.array([x]), np.array([y]), np.array([h]), a.length + 1.2, a.width + 1.2
-                    )
-                )
+                ring = [worst_ring(x, y, h, a.length, a.width)]
         self._set("marks/ring", ring, Z_MARK)
 
     def _cursor(self, k: int, t: float) -> None:
@@ -394,7 +368,5 @@ class _ReplayScene:
         for other, _, ts, v in self.r.series[:3]:
             hit = np.flatnonzero(np.abs(ts - self.clip.evaluation.t[k]) < 1e-9)
             if hit.size:
-                value = float(v[hit[0]])
-                unit = "m²" if value > 0 else "m"
-                parts.append(f"{short_id(other)} {value:.3g} {unit}".replace("-", "−"))
+                parts.append(f"{short_id(other)} {int_text(float(v[hit[0]]))}")
         self.handles["strip/values"].text = f"t = {t:.2f} s   " + "   ".join(parts)
