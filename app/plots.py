@@ -40,6 +40,7 @@ MOMENT = "#111827"
 MISSED = "#ec4899"  # pink, as the scene's marks of first contacts
 MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
 Y_AXIS = 58  # px kept for the y tick labels (never clipped)
+SECONDS_AXIS = 44  # px: a strip's axis of seconds (short labels)
 PADDING = (12, 16, 0, 4)  # px around the plot (top room for the top tick label)
 HIDDEN = uplot.Legend(show=False)
 
@@ -103,6 +104,18 @@ def int_axis(ticks: dict) -> uplot.Axis:
         size=Y_AXIS,
         grid=uplot.Axis_Grid(show=False),
         **ticks,
+    )
+
+
+def tick_axis(label: str, ticks: tuple[float, ...], size: int = Y_AXIS) -> uplot.Axis:
+    """A value axis on the left named ``label``, with ticks at ``ticks`` labelled
+    as %g (0, never -0), ``size`` px wide."""
+    return uplot.Axis(
+        label=label,
+        labelSize=18,
+        size=size,
+        splits=ticks,
+        values=tuple(f"{v + 0.0:g}" for v in ticks),
     )
 
 
@@ -665,13 +678,7 @@ def sweep_plot(sw, current: float | None, labels: dict[str, str] | None = None) 
     }
     axes = (
         uplot.Axis(**axis_x),
-        uplot.Axis(
-            label="time (s)",
-            labelSize=18,
-            size=44,
-            splits=s_ticks,
-            values=tuple(f"{t:g}" for t in s_ticks),
-        ),
+        tick_axis("time (s)", s_ticks, SECONDS_AXIS),
         int_axis(int_ticks),
     )
     return props(data, series, scales, axes)

@@ -159,13 +159,7 @@ def decision_strip(
     }
     axes = (
         uplot.Axis(label="tick t (s)", labelSize=18, size=36),
-        uplot.Axis(
-            label="arrival t (s)",
-            labelSize=18,
-            size=44,
-            splits=s_ticks,
-            values=tuple(f"{v + 0.0:g}" for v in s_ticks),
-        ),
+        plots.tick_axis("arrival t (s)", s_ticks, plots.SECONDS_AXIS),
         plots.int_axis(int_ticks),
     )
     return plots.props(data, series, scales, axes)
@@ -252,13 +246,7 @@ def error_plot(
     )
     axes = (
         uplot.Axis(size=24),
-        uplot.Axis(
-            label="error (m)",
-            labelSize=18,
-            size=plots.Y_AXIS,
-            splits=ticks,
-            values=tuple(f"{v:g}" for v in ticks),
-        ),
+        plots.tick_axis("error (m)", ticks),
     )
     scales = {"x": scale_x, "y": uplot.Scale(auto=False, range=(0.0, top))}
     return plots.props(data, series, scales, axes)

@@ -105,3 +105,9 @@ def test_the_sweep_strip_draws_log_values_with_their_names_and_marks_the_flips()
     # before any sweep: an empty strip, still valid for uPlot (two x samples)
     empty = plots.sweep_plot(None, None)
     assert len(empty["data"][0]) == 4 and np.isnan(empty["data"][1]).all()
+
+
+def test_a_tick_axis_labels_its_ticks_and_never_minus_zero():
+    axis = plots.tick_axis("arrival t (s)", (-0.0, 2.0, 4.5), plots.SECONDS_AXIS)
+    assert axis["values"] == ("0", "2", "4.5") and axis["splits"] == (-0.0, 2.0, 4.5)
+    assert axis["size"] == plots.SECONDS_AXIS and axis["label"] == "arrival t (s)"
