@@ -35,7 +35,7 @@ from urllib.parse import urlsplit
 
 from .measures import SUMMARY_KEYS, measure, worst_first
 from .scenario.errors import ScenarioError
-from .scenario.names import SUFFIXES, detect, is_tfrecord
+from .scenario.names import SUFFIXES, detect, is_av2_map, is_tfrecord
 from .scenario.readers import BY_FORMAT
 
 PAIR_COLUMNS = ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe", *SUMMARY_KEYS)
@@ -84,7 +84,7 @@ def discover(inputs: Iterable[str | Path], exclude: Iterable[Path] = ()) -> list
             looks_like = BY_FORMAT[fmt].looks_like
             if p.is_dir() and looks_like is not None and not looks_like(f):
                 continue  # other XML in a folder (maps, configs) is not a scenario
-            if f.name.startswith("log_map_archive_") or f.name.endswith(".session.json"):
+            if is_av2_map(f) or f.name.endswith(".session.json"):
                 continue
             if any(part.endswith(".parts") for part in f.parts) or _is_results(f):
                 continue

@@ -10,6 +10,7 @@ import numpy as np
 from .errors import ScenarioError
 from .footprints import footprint
 from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
+from .names import AV2_MAP
 from .params import Params
 
 COLUMNS = (
@@ -83,7 +84,7 @@ def load_av2(
     steps = np.unique(cols["timestep"]) / RATE_HZ
     agents = hold_still(agents, steps, str(ego_id), STATIC_TYPES)
     if map_path is None:
-        beside = sorted(Path(path).parent.glob("log_map_archive_*.json"))
+        beside = sorted(Path(path).parent.glob(f"{AV2_MAP}*.json"))
         map_path = beside[0] if beside else None
     name = Path(path).stem.removeprefix("scenario_")
     sc = Scenario(

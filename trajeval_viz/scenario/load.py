@@ -9,7 +9,7 @@ from typing import Any
 from ..limits import MAX_FILE_MIB
 from .errors import ScenarioError
 from .model import Scenario
-from .names import KNOWN, detect
+from .names import KNOWN, detect, is_av2_map
 from .readers import BY_FORMAT
 
 # in data/
@@ -59,7 +59,7 @@ def load_scenario(path: str | Path, **options: Any) -> Scenario:
         raise ScenarioError(
             file, "", f"too large: {size / 2**20:.0f} MiB (scenario files up to {MAX_FILE_MIB} MiB)"
         )
-    if fmt == "native" and p.name.startswith("log_map_archive_"):
+    if fmt == "native" and is_av2_map(p):
         raise ScenarioError(file, "", "this is an Argoverse 2 map; open the scenario parquet")
     try:
         return _load(p, file, fmt, **options)

@@ -23,6 +23,14 @@ ENDING = re.compile(
 )
 
 
+AV2_MAP = "log_map_archive_"  # an Argoverse 2 map's name begins so: log_map_archive_*.json
+
+
+def is_av2_map(path: str | Path) -> bool:
+    """An Argoverse 2 map's name (``log_map_archive_*``): JSON, but not a scenario."""
+    return Path(path).name.startswith(AV2_MAP)
+
+
 def is_tfrecord(path: str | Path) -> bool:
     """A Waymo tfrecord's name: ``x.tfrecord`` or a shard ``x.tfrecord-NNNNN-of-NNNNN``."""
     return BY_FORMAT["waymo"].matches(Path(path))
