@@ -327,14 +327,22 @@ def standing(agent: Agent, t: Array) -> Agent:
 
 
 def hold_still(
-    agents: Sequence[Agent], t: Array, ego: str | None, static_types: Sequence[str] = ()
+    agents: Sequence[Agent],
+    t: Array,
+    ego: str | None,
+    static_types: Sequence[str] = (),
+    still: Sequence[bool] | None = None,
 ) -> tuple[Agent, ...]:
     """Recorded agents with the static ones standing still for the whole scenario
     (the times ``t``, s): those of a ``static_types`` type and those that never move
-    (:func:`never_moves`), seen for part of it or all. The ego keeps its track."""
+    (:func:`never_moves`, or ``still[i]`` for agent i where a reader computed it for
+    all at once), seen for part of it or all. The ego keeps its track."""
+
+    def static(i: int, a: Agent) -> bool:
+        return a.type in static_types or (never_moves(a) if still is None else bool(still[i]))
+
     return tuple(
-        standing(a, t) if a.id != ego and (a.type in static_types or never_moves(a)) else a
-        for a in agents
+        standing(a, t) if a.id != ego and static(i, a) else a for i, a in enumerate(agents)
     )
 
 

@@ -9,7 +9,6 @@ decoded by ``protobuf`` from the trimmed message definitions in
 from __future__ import annotations
 
 import struct
-from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
@@ -17,16 +16,20 @@ import numpy as np
 
 from .errors import ScenarioError
 from .footprints import footprint
-from .model import Lane, MapData, Scenario, check_scenario, hold_still, make_agent
+from .model import (
+    STILL_RADIUS,
+    Lane,
+    MapData,
+    Scenario,
+    check_scenario,
+    hold_still,
+    make_agent,
+)
 from .names import is_tfrecord  # noqa: F401 - the name test, here too
 from .params import Params
+from .waymo_arrays import TYPES, grid_agents, protobuf_states, raw_class, wire_states
 
 EXTRA = "pip install 'trajeval-viz[waymo]'"
-TYPES = {0: "unset", 1: "vehicle", 2: "pedestrian", 3: "cyclist", 4: "other"}
-# one track state's fields as a batch reads them (the grid's columns)
-STATE_FIELDS = attrgetter(
-    "center_x", "center_y", "heading", "velocity_x", "velocity_y", "length", "width", "valid"
-)
 _MASK_DELTA = 0xA282EAD8
 _HEADER = struct.Struct("<QI")
 _FOOTER = struct.Struct("<I")
@@ -152,15 +155,28 @@ def record_spans(
         return [], ScenarioError(str(path), "", f"cannot read it ({err.strerror})")
 
 
-def _decode(file: str, record: bytes, index: int, pb, decode_error) -> Any:
-    try:
-        msg = pb.Scenario.FromString(record)
-    except decode_error as err:
-        raise ScenarioError(file, "record", f"not a Waymo Scenario ({err})", index) from None
+def _decode(file: str, record: bytes, index: int, pb, decode_error, fast: bool = True):
+    """The decoded ``Scenario`` message of ``record`` and its states as a (states, 8)
+    array (``waymo_arrays.wire_states``), or None for the states to be read from the
+    message. fast: the states read from the wire where their layout is regular
+    (the message then has them as bytes); else, and with fast=False, the whole
+    record decoded by protobuf."""
+    states = None
+    if fast:
+        try:
+            msg = raw_class(pb).FromString(record)
+            states = wire_states(msg.tracks)
+        except decode_error:
+            pass  # the full decode below names the error
+    if states is None:
+        try:
+            msg = pb.Scenario.FromString(record)
+        except decode_error as err:
+            raise ScenarioError(file, "record", f"not a Waymo Scenario ({err})", index) from None
     if not msg.tracks or not msg.timestamps_seconds:
         missing = "tracks" if not msg.tracks else "timestamps_seconds"
         raise ScenarioError(file, "record", f"not a Waymo Scenario (no {missing})", index)
-    return msg
+    return msg, states
 
 
 def load_waymo(
@@ -182,8 +198,8 @@ def load_waymo(
         count = len(records.index())
         if records.error is not None:  # a damaged file is refused whole here
             raise records.error
-        index, msg = _choose(file, records, scenario, pb, decode_error)
-    return _scenario(file, msg, index, count, ego)
+        index, decoded = _choose(file, records, scenario, pb, decode_error)
+    return _scenario(file, decoded, index, count, ego)
 
 
 def load_record(
@@ -202,13 +218,41 @@ def load_record(
     pb, decode_error, crc32c = _need(file)
     with Records(path, crc32c, 2**40) as records:
         records.spans = [(0, 0)] * index + [tuple(span)]
-        msg = _decode(file, records.payload(index), index, pb, decode_error)
-    return _scenario(file, msg, index, count, ego, with_map)
+        record = records.payload(index)
+    return decode_record(file, record, index, count, ego, with_map)
 
 
-def _scenario(file: str, msg, index: int, count: int, ego: str | None, with_map: bool = True):
-    """The :class:`Scenario` of a decoded Waymo ``Scenario`` message, record ``index``
-    of ``count`` in ``file``."""
+def decode_record(
+    file: str,
+    record: bytes,
+    index: int,
+    count: int,
+    ego: str | None = None,
+    with_map: bool = True,
+    fast: bool = True,
+) -> Scenario:
+    """The :class:`Scenario` of ``record`` (the bytes of record ``index`` of ``count``
+    in ``file``, CRC-checked). fast=False: the reader as it was before the states
+    were read as arrays (protobuf's decode of every state, one validated agent
+    each), the reference the tests and benchmarks compare against; the same
+    scenario, and the same errors."""
+    pb, decode_error, _ = _need(file)
+    decoded = _decode(file, record, index, pb, decode_error, fast)
+    return _scenario(file, decoded, index, count, ego, with_map, fast)
+
+
+def _scenario(
+    file: str,
+    decoded: tuple[Any, np.ndarray | None],
+    index: int,
+    count: int,
+    ego: str | None,
+    with_map: bool = True,
+    fast: bool = True,
+) -> Scenario:
+    """The :class:`Scenario` of a decoded Waymo ``Scenario`` message and its states
+    (:func:`_decode`), record ``index`` of ``count`` in ``file``."""
+    msg, states = decoded
     t = np.asarray(msg.timestamps_seconds, dtype=np.float64)
     tracks = msg.tracks
     for k, track in enumerate(tracks):
@@ -218,13 +262,46 @@ def _scenario(file: str, msg, index: int, count: int, ego: str | None, with_map:
                 f"record[{index}].tracks[{k}] (id {track.id}).states",
                 f"has {len(track.states)} states for {t.size} timestamps",
             )
+    if states is None:
+        states = protobuf_states(tracks)
     # every state of every track in one array, its validity the last column
-    # (one pass over the messages)
-    grid = np.array(
-        [STATE_FIELDS(s) for track in tracks for s in track.states], dtype=np.float64
-    ).reshape(len(tracks), t.size, 8)
-    valid = grid[:, :, 7] != 0
+    grid = states.reshape(len(tracks), t.size, 8)
+    built = grid_agents(tracks, t, grid, STILL_RADIUS) if fast else None
+    if built is None:
+        built = _one_by_one(file, index, tracks, t, grid), None
+    agents, still = built
+    if not agents:
+        raise ScenarioError(file, f"record[{index}].tracks", "no track has a valid state")
     sdc = str(tracks[msg.sdc_track_index].id) if 0 <= msg.sdc_track_index < len(tracks) else ""
+    if ego is None and not sdc:
+        raise ScenarioError(
+            file,
+            f"record[{index}].sdc_track_index",
+            f"{msg.sdc_track_index} is not a track index (0..{len(msg.tracks) - 1}); "
+            "choose one with --ego",
+        )
+    sid = msg.scenario_id or f"record {index}"
+    ego_id = str(ego) if ego is not None else sdc
+    sc = Scenario(
+        name=sid,
+        ego=ego_id,
+        agents=hold_still(agents, t, ego_id, still=still),
+        params=Params(smoothing="savgol"),
+        map=_map(msg.map_features) if with_map else None,
+        description=(
+            f"Waymo Open Motion scenario {sid} (record {index} of {count}); "
+            f"ego: {'the SDC' if ego is None else 'chosen'}"
+        ),
+        source=file,
+        format="waymo",
+    )
+    return check_scenario(sc)
+
+
+def _one_by_one(file: str, index: int, tracks, t: np.ndarray, grid: np.ndarray) -> list:
+    """The agents of ``tracks`` (states ``grid``, (tracks, T, 8)), each validated by
+    ``make_agent``: the first failure is raised, naming its track, field and index."""
+    valid = grid[:, :, 7] != 0
     agents = []
     for k, track in enumerate(tracks):
         ok = valid[k]
@@ -250,36 +327,12 @@ def _scenario(file: str, msg, index: int, count: int, ego: str | None, with_map:
                 agent_type=kind,
             )
         )
-    if not agents:
-        raise ScenarioError(file, f"record[{index}].tracks", "no track has a valid state")
-    if ego is None and not sdc:
-        raise ScenarioError(
-            file,
-            f"record[{index}].sdc_track_index",
-            f"{msg.sdc_track_index} is not a track index (0..{len(msg.tracks) - 1}); "
-            "choose one with --ego",
-        )
-    sid = msg.scenario_id or f"record {index}"
-    ego_id = str(ego) if ego is not None else sdc
-    sc = Scenario(
-        name=sid,
-        ego=ego_id,
-        agents=hold_still(agents, t, ego_id),
-        params=Params(smoothing="savgol"),
-        map=_map(msg.map_features) if with_map else None,
-        description=(
-            f"Waymo Open Motion scenario {sid} (record {index} of {count}); "
-            f"ego: {'the SDC' if ego is None else 'chosen'}"
-        ),
-        source=file,
-        format="waymo",
-    )
-    return check_scenario(sc)
+    return agents
 
 
 def _choose(file: str, records: Records, scenario, pb, decode_error) -> tuple[int, Any]:
-    """The record index and decoded Scenario of ``scenario`` (an id, an index, or None
-    for the first)."""
+    """The record index and decoded Scenario (:func:`_decode`) of ``scenario`` (an id,
+    an index, or None for the first)."""
     count = len(records.spans)
     text = "0" if scenario is None else str(scenario).strip()
     if isinstance(scenario, int) or text.isdigit():
@@ -288,10 +341,10 @@ def _choose(file: str, records: Records, scenario, pb, decode_error) -> tuple[in
             return k, _decode(file, records.payload(k), k, pb, decode_error)
     ids = []
     for i in range(count):
-        msg = _decode(file, records.payload(i), i, pb, decode_error)
-        if msg.scenario_id == text:
-            return i, msg
-        ids.append(msg.scenario_id)
+        decoded = _decode(file, records.payload(i), i, pb, decode_error)
+        if decoded[0].scenario_id == text:
+            return i, decoded
+        ids.append(decoded[0].scenario_id)
     listed = ", ".join(f"{i}: {s}" for i, s in enumerate(ids[:20]))
     more = f", ... ({len(ids)} in all)" if len(ids) > 20 else ""
     raise ScenarioError(
