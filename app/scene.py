@@ -17,18 +17,15 @@ from trajeval_viz.drawing import (
     GROUND_GRID,
     NEAREST_GAPS,
     RING_MARGIN,
-    UNIT_BOX,
     ZONE_GROUPS,
     agent_text,
     boxes,
     chevrons,
-    fan_mesh,
     gap_text,
     heading_wxyz,
     linear_rgb,
     map_lines,
     outlines,
-    segments,
     step_zones,
     worst_ring,
 )
@@ -46,6 +43,16 @@ from trajeval_viz.palette import (
     tint,
 )
 from trajeval_viz.scenario import Scenario
+from trajeval_viz.viser_scene import (
+    BOX_HEIGHT,
+    add_agent_boxes,
+    add_lines,
+    add_polygons,
+    box_sizes,
+    move_boxes,
+    set_lines,
+    set_polygons,
+)
 
 from .camera import visible_box
 from .fmt import interaction, short_id
@@ -189,30 +196,15 @@ class SceneView:
         sc = s.scenario
         # every agent's box in one batched mesh: one message per time step, not one per agent
         self.agent_ids = [a.id for a in sc.agents]
-        self.sizes = np.array([(a.length, a.width, 1.4) for a in sc.agents])
-        colors = [self.agent_color(s, a.id, a.type) for a in sc.agents]
-        n = len(sc.agents)
-        self.handles["agents"] = agents = self.scene.add_batched_meshes_simple(
-            "/agents/boxes",
-            vertices=UNIT_BOX[0],
-            faces=UNIT_BOX[1],
-            batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
-            batched_positions=np.zeros((n, 3)),
-            batched_scales=np.zeros((n, 3)),
-            batched_colors=linear_rgb(np.array(colors)),
-            material="toon3",
-            flat_shading=True,
-            opacity=0.9,
-            lod="off",
-            cast_shadow=False,
-            receive_shadow=False,
-        )
+        self.sizes = box_sizes(sc.agents)
+        colors = np.array([self.agent_color(s, a.id, a.type) for a in sc.agents])
+        self.handles["agents"] = agents = add_agent_boxes(self.scene, "/agents/boxes", colors)
         agents.on_click(lambda e: self._clicked(self.agent_ids[e.instance_index]))
         ego = sc.agent(s.ego)
         self.handles["ghost_ego"] = self.scene.add_box(
             "/agents/__ghost_ego",
             color=EGO,
-            dimensions=(ego.length, ego.width, 1.4),
+            dimensions=(ego.length, ego.width, BOX_HEIGHT),
             material="toon3",
             opacity=0.3,
             visible=False,
@@ -248,16 +240,8 @@ class SceneView:
         self._lines("labels/worst_ring", [], Z_MARK, WORST_RING, 3.5)
         self._lines("labels/first_overlap", [], Z_MARK, FIRST_OVERLAP, 3.5)
         self._lines("labels/contact", [], Z_MARK, FIRST_OVERLAP, 2.0)
-        self.handles["polygons"] = self.scene.add_mesh_simple(
-            "/polygons",
-            vertices=np.zeros((3, 3)),
-            faces=np.array([[0, 1, 2]]),
-            color=OVERLAP,
-            opacity=0.55,
-            material="toon3",
-            side="double",
-            cast_shadow=False,
-            receive_shadow=False,
+        self.handles["polygons"] = add_polygons(
+            self.scene, "/polygons", material="toon3", cast_shadow=False, receive_shadow=False
         )
         for name in ("gap_label", "exact_gap_label"):
             self.handles[name] = self.scene.add_label(f"/{name}", "", font_screen_scale=1.1)
@@ -275,14 +259,7 @@ class SceneView:
         return s.colors.get(agent, OPPONENTS[0])
 
     def _lines(self, name: str, strips, z: float, color: RGB, width: float) -> None:
-        self.handles[name] = self.scene.add_line_segments(
-            f"/{name}",
-            segments(strips, z),
-            np.array(color, np.uint8),
-            thickness=width,
-            thickness_units="screen",
-            visible=bool(strips),
-        )
+        self.handles[name] = add_lines(self.scene, name, strips, z, color, width)
 
     def _clicked(self, agent: str) -> None:
         self.selected = None if self.selected == agent else agent
@@ -324,12 +301,8 @@ class SceneView:
         ev, k, t = s.evaluation, s.time_index, s.time
         poses = self._poses(s)
         now = np.array([poses[a][k] if a in poses else (np.nan,) * 3 for a in self.agent_ids])
-        present = np.isfinite(now[:, 0])
-        xyh = np.where(present[:, None], now, 0.0)
         agents = self.handles["agents"]
-        agents.batched_positions = np.stack((xyh[:, 0], xyh[:, 1], np.full(len(xyh), 0.7)), -1)
-        agents.batched_wxyzs = heading_wxyz(xyh[:, 2])
-        agents.batched_scales = self.sizes * present[:, None]  # an absent agent: no size
+        present = move_boxes(agents, now, self.sizes)  # an absent agent: no size
         ego_color = track_color(s.shown)
         if ego_color != self._ego_color:  # the ego's box in the shown track's colour
             self._ego_color = ego_color
@@ -452,7 +425,7 @@ class SceneView:
             self._gap_label("exact_gap_label", text, seg if seg is not None else gap)
         label.visible = first is not None and self.visible["gaps"]
         exact_label.visible = off is not None and self.visible["gaps"]
-        self._set_polygons(zones.polygons)
+        set_polygons(self.handles["polygons"], zones.polygons, Z_POLY, self.visible["polygons"])
 
     def _gap_label(self, name: str, text: str, gap: np.ndarray) -> None:
         """Put label ``name`` beside the segment ``gap`` (2, 2) (m) and keep the
@@ -494,7 +467,8 @@ class SceneView:
         ghost.color = track_color(other_name)
         ghost.visible = bool(steps.size) and self.visible["trajectories"]
         if steps.size:
-            ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), heading_wxyz(float(h[0]))
+            ghost.position = (float(x[0]), float(y[0]), BOX_HEIGHT / 2)
+            ghost.wxyz = heading_wxyz(float(h[0]))
 
     def _closed_loop(self, s: Session, t: float) -> None:
         """The closed loop's tick in force at ``t`` when one is shown: its plan
@@ -616,21 +590,8 @@ class SceneView:
     def _set(self, name: str, strips, z: float) -> None:
         """Draw ``strips`` with a line handle (hidden when empty or its layer is off);
         an empty handle already hidden is left alone (each change is a message)."""
-        h = self.handles[name]
-        layer = name.split("/")[0]
-        visible = bool(strips) and (self.visible.get(layer, True) or name.endswith("swarm"))
-        if visible:
-            h.points = segments(strips, z)
-        if h.visible != visible:
-            h.visible = visible
-
-    def _set_polygons(self, polys: list[np.ndarray]) -> None:
-        h = self.handles["polygons"]
-        if not polys:
-            h.visible = False
-            return
-        h.vertices, h.faces = fan_mesh(polys, Z_POLY)  # intersections are convex
-        h.visible = self.visible["polygons"]
+        shown = self.visible.get(name.split("/")[0], True) or name.endswith("swarm")
+        set_lines(self.handles[name], strips, z, shown)
 
 
 def zone_outlines_of(track, params, every: int = 10) -> list[np.ndarray]:

@@ -29,25 +29,31 @@ from ..drawing import (
     ASINH,
     GROUND_GRID,
     NEAREST_GAPS,
-    UNIT_BOX,
     ZONE_GROUPS,
     agent_text,
     chevrons,
-    fan_mesh,
     gap_text,
     heading_wxyz,
     int_text,
     int_ticks,
-    linear_rgb,
     map_lines,
     outlines,
-    segments,
     step_zones,
     worst_ring,
 )
 from ..evaluation import align
 from ..ids import short_id
 from ..palette import GAP, MAP, OPPONENTS, OVERLAP, RGB, tint
+from ..viser_scene import (
+    BOX_HEIGHT,
+    add_agent_boxes,
+    add_lines,
+    add_polygons,
+    box_sizes,
+    move_boxes,
+    set_lines,
+    set_polygons,
+)
 from . import Clip
 from .frames import GHOST_TINT, INK, MIN_EXTENT, ClipData, action_box
 
@@ -111,14 +117,7 @@ class _ReplayScene:
     # --- drawn once -------------------------------------------------------
 
     def _lines(self, name: str, strips, z: float, color: RGB, width: float, visible=True):
-        self.handles[name] = self.scene.add_line_segments(
-            f"/{name}",
-            segments(strips, z),
-            np.array(color, np.uint8),
-            thickness=width,
-            thickness_units="screen",
-            visible=visible and bool(strips),
-        )
+        self.handles[name] = add_lines(self.scene, name, strips, z, color, width, visible)
 
     def _text(self, name: str, text: str, xy, height: float, anchor: str = "top-left"):
         """A label lying on a panel, ``height`` m high (it scales with the zoom)."""
@@ -225,28 +224,13 @@ class _ReplayScene:
 
     def _movers(self) -> None:
         r = self.r
-        n = len(r.agents)
-        self.sizes = np.array([(a.length, a.width, 1.4) for a in r.agents])
-        self.handles["agents"] = self.scene.add_batched_meshes_simple(
-            "/agents",
-            vertices=UNIT_BOX[0],
-            faces=UNIT_BOX[1],
-            batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
-            batched_positions=np.zeros((n, 3)),
-            batched_scales=np.zeros((n, 3)),
-            batched_colors=linear_rgb(np.array(r.agent_colors)),
-            material="toon3",
-            flat_shading=True,
-            opacity=0.9,
-            lod="off",
-            cast_shadow=False,
-            receive_shadow=False,
-        )
+        self.sizes = box_sizes(r.agents)
+        self.handles["agents"] = add_agent_boxes(self.scene, "/agents", np.array(r.agent_colors))
         if r.ghost is not None:
             self.handles["ghost"] = self.scene.add_box(
                 "/ghost",
                 color=tint(r.ghost_color, 0.4),
-                dimensions=(r.ghost.length, r.ghost.width, 1.4),
+                dimensions=(r.ghost.length, r.ghost.width, BOX_HEIGHT),
                 opacity=0.35,
                 visible=False,
             )
@@ -257,15 +241,7 @@ class _ReplayScene:
         self._lines("gaps", [], Z_GAP, GAP, 2.0, visible=False)
         self._lines("marks/headings", [], Z_MARK, (255, 255, 255), 2.0, visible=False)
         self._lines("marks/ring", [], Z_MARK, INK, 3.0, visible=False)
-        self.handles["polygons"] = self.scene.add_mesh_simple(
-            "/polygons",
-            vertices=np.zeros((3, 3)),
-            faces=np.array([[0, 1, 2]]),
-            color=OVERLAP,
-            opacity=0.55,
-            side="double",
-            visible=False,
-        )
+        self.handles["polygons"] = add_polygons(self.scene, "/polygons", visible=False)
         for name in ("ego", "worst", "gap"):
             self.handles[f"labels/{name}"] = self.scene.add_label(
                 f"/labels/{name}", "", font_screen_scale=1.0, anchor="top-center", visible=False
@@ -287,23 +263,14 @@ class _ReplayScene:
     # --- per frame ----------------------------------------------------------
 
     def _set(self, name: str, strips, z: float) -> None:
-        h = self.handles[name]
-        if strips:
-            h.points = segments(strips, z)
-        if h.visible != bool(strips):
-            h.visible = bool(strips)
+        set_lines(self.handles[name], strips, z)
 
     def show(self, i: int) -> None:
         """Move everything to frame ``i``."""
         r, ev = self.r, self.clip.evaluation
         k, t = int(r.steps[i]), float(r.times[i])
         pose = r.pose[:, k]
-        here = np.isfinite(pose[:, 0])
-        xyh = np.where(here[:, None], pose, 0.0)
-        agents = self.handles["agents"]
-        agents.batched_positions = np.stack((xyh[:, 0], xyh[:, 1], np.full(len(xyh), 0.7)), -1)
-        agents.batched_wxyzs = heading_wxyz(xyh[:, 2])
-        agents.batched_scales = self.sizes * here[:, None]
+        here = move_boxes(self.handles["agents"], pose, self.sizes)
         idx = np.flatnonzero(here)
         marks = chevrons(*pose[idx].T, r.size[idx, 0], r.size[idx, 1]) if idx.size else []
         self._set("marks/headings", list(marks), Z_MARK)
@@ -311,7 +278,8 @@ class _ReplayScene:
             steps, x, y, h, _ = align(r.ghost, np.array([t]))
             ghost = self.handles["ghost"]
             if steps.size:
-                ghost.position, ghost.wxyz = (float(x[0]), float(y[0]), 0.7), heading_wxyz(h[0])
+                ghost.position = (float(x[0]), float(y[0]), BOX_HEIGHT / 2)
+                ghost.wxyz = heading_wxyz(h[0])
             ghost.visible = bool(steps.size)
         zones = step_zones(ev.pairs, k, r.colors)
         for key in ZONE_GROUPS:
@@ -320,7 +288,7 @@ class _ReplayScene:
         self._set("zones/ego", [] if r.overlap_any[k] else ego_zone, Z_ZONE)
         if r.overlap_any[k]:  # the ego's zone red while it overlaps
             self._set("zones/overlap", zones.outlines.get("overlap", []) + ego_zone, Z_ZONE)
-        self._polygons(zones.polygons)
+        set_polygons(self.handles["polygons"], zones.polygons, Z_POLY)
         self._set("gaps", [g.segment for g in zones.gaps[:NEAREST_GAPS]], Z_GAP)
         label = self.handles["labels/gap"]
         if zones.gaps:
@@ -331,14 +299,6 @@ class _ReplayScene:
         label.visible = bool(zones.gaps)
         self._labels(pose, here)
         self._cursor(k, t)
-
-    def _polygons(self, polys: list[np.ndarray]) -> None:
-        h = self.handles["polygons"]
-        if not polys:
-            h.visible = False
-            return
-        h.vertices, h.faces = fan_mesh(polys, Z_POLY)  # intersections are convex
-        h.visible = True
 
     def _labels(self, pose: np.ndarray, here: np.ndarray) -> None:
         r, ev = self.r, self.clip.evaluation
