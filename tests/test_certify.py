@@ -45,20 +45,17 @@ def dense_int(sc: tv.Scenario) -> np.ndarray:
             return a[k] + u * (a[k + 1] - a[k])
 
         dh = np.remainder(h[k + 1] - h[k] + math.pi, 2 * math.pi) - math.pi
-        length = p.length or agent.length
-        width = p.width or agent.width
+        length, width = p.footprint(agent)
         return tv.safety_zone(
             lin(x), lin(y), h[k] + u * dh, lin(v), length, width, p.ttc_th, p.d_safe
         )
 
     mine = zone(ego.x, ego.y, ego.heading, ego.speed, ego)
     rows = []
-    for o in sc.agents:
-        if o.id == ego.id or o.type == "candidate":
-            continue
+    for o in sc.opponents(ego.id):
         on = [np.interp(ego.t, o.t, v) for v in (o.x, o.y, np.unwrap(o.heading), o.speed)]
         r = exact_interaction(mine, zone(*on, o))
-        value = np.where(r.overlap, r.area, -r.distance)
+        value = r.value
         there = (ego.t[k] >= o.t[0] - 1e-9) & (ego.t[k + 1] <= o.t[-1] + 1e-9)
         rows.append(np.where(there, value, -np.inf))
     return np.array(rows)

@@ -60,7 +60,7 @@ def state(tr: Track, times: np.ndarray, ttc=TTC, d_safe=DSAFE) -> tv.Ellipse:
 def int_at(ego: Track, opp: Track, times) -> np.ndarray:
     times = np.atleast_1d(np.asarray(times, float))
     r = exact_interaction(state(ego, times).ravel(), state(opp, times).ravel())
-    return np.where(r.overlap, r.area, -r.distance)
+    return r.value
 
 
 def dense_reference(ego: Track, opp: Track):
