@@ -16,7 +16,7 @@ from trajeval_viz.data import DATA_DIR
 
 import trajeval_viz as tv
 from trajeval_viz.decision import Decision, decision
-from trajeval_viz.evaluation import CANDIDATE, align
+from trajeval_viz.evaluation import align
 from trajeval_viz.moments import Moment, jerk_noise_warning, missed_contact_warning, named_moments
 from trajeval_viz.optimization.warm import Archive
 from trajeval_viz.palette import RGB, opponent_colors
@@ -140,11 +140,7 @@ class Session:
         """The tracks the ego can be shown driving: original, optimized, closed
         loops, candidates."""
         names = [ORIGINAL] + ([OPTIMIZED] if self.optimization is not None else [])
-        return (
-            names
-            + list(self.replays)
-            + [a.id for a in self.scenario.agents if a.type == CANDIDATE and a.id != self.ego]
-        )
+        return names + list(self.replays) + [a.id for a in self.scenario.candidate_tracks(self.ego)]
 
     def shown_scenario(self) -> Scenario:
         """The scenario with the shown track as the ego's."""
@@ -230,10 +226,9 @@ class Session:
                     self.replay_scenario(name), ego=self.ego, others=opponents, **self.changes
                 )
             )
-        for a in base.agents:
-            if a.type == CANDIDATE and a.id != self.ego:
-                swapped = base.with_ego_track(replace(a, id=self.ego))
-                out[a.id] = tv.evaluate(swapped, ego=self.ego, others=opponents, **self.changes)
+        for a in base.candidate_tracks(self.ego):
+            swapped = base.with_ego_track(replace(a, id=self.ego))
+            out[a.id] = tv.evaluate(swapped, ego=self.ego, others=opponents, **self.changes)
         for name, sc in self.uploads.items():
             track = sc.agent(sc.ego)
             swapped = base.with_ego_track(replace(track, id=self.ego, type="car"))

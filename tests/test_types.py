@@ -117,3 +117,15 @@ def test_the_legend_explains_int_min_gap_and_huge_c_safe(road, capsys):
     assert f"1 m^2 gives {np.exp(5):.0f}, 10 m^2 {np.exp(50):.3e}, saturating at 2.0e+282" in out
     assert f"= 1 exp(5 x {worst.max_int:.4g} / 1): {worst.other}'s overlap of" in out
     assert worst.c_safe == pytest.approx(np.exp(5 * worst.max_int), rel=1e-12)
+
+
+def test_candidate_tracks_are_no_actors_and_never_opponents():
+    import trajeval_viz as tv
+
+    sc = tv.load_scenario("left_turn_profiles")  # three candidate tracks, the ego one of them
+    assert sc.actors == [] and sc.opponents() == []
+    assert [a.id for a in sc.candidate_tracks()] == ["conservative", "assertive"]
+    assert [a.id for a in sc.candidate_tracks("assertive")] == ["conservative", "balanced"]
+    yielding = tv.load_scenario("intersection_yield")
+    assert yielding.actors == list(yielding.agents) and yielding.candidate_tracks() == []
+    assert [a.id for a in yielding.opponents()] == ["opponent"]

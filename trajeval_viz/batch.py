@@ -173,7 +173,7 @@ def evaluate_file(
     unordered pair whose zones come within ``near`` m, :func:`near_rows`; ego
     is then not used).
     """
-    from .evaluation import CANDIDATE, evaluate
+    from .evaluation import evaluate
 
     changes = changes or {}
     params_text = changes_text(changes, types, pairs, near)
@@ -189,7 +189,7 @@ def evaluate_file(
         if pairs == "all":
             return near_rows(sc, near, name, params_text)
         if ego == "all":
-            egos = [a.id for a in sc.agents if a.type != CANDIDATE and a.t.size >= 3]
+            egos = [a.id for a in sc.actors if a.t.size >= 3]
         elif ego in ("AV", "focal"):
             egos = [sc.ego]
         else:

@@ -35,7 +35,7 @@ from .safety.bounds import gap_lower_bound
 from .safety.interaction import interaction
 from .safety.zone import Ellipse, semi_axes
 from .scenario.errors import ScenarioError
-from .scenario.model import CANDIDATE, Agent, Scenario
+from .scenario.model import Agent, Scenario
 from .scenario.params import Params
 
 MIN_EGO_STEPS = 3  # evaluate's least ego track (its jerks need 3 samples)
@@ -103,7 +103,7 @@ def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
     """The pairs of ``sc`` whose zones come within ``near`` m (m, > 0) or overlap
     under the method of ``p`` (default the scenario's), see the module's steps."""
     p = p or sc.params
-    agents = sorted((a for a in sc.agents if a.type != CANDIDATE), key=lambda a: id_order(a.id))
+    agents = sorted(sc.actors, key=lambda a: id_order(a.id))
     if len(agents) < 2:
         return NearScan([], {}, 0, 0, 0)
     clock = Clock.of(agents, p)

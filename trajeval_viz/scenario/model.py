@@ -101,11 +101,22 @@ class Scenario:
     def ids(self) -> list[str]:
         return [a.id for a in self.agents]
 
+    @property
+    def actors(self) -> list[Agent]:
+        """Every agent but the candidate tracks (alternative ego tracks)."""
+        return [a for a in self.agents if a.type != CANDIDATE]
+
     def opponents(self, ego: str | None = None) -> list[Agent]:
         """The agents the ego (id ``ego``, default the scenario's) is judged against:
         every agent but the ego and the candidate tracks (alternative ego tracks)."""
         ego = self.ego if ego is None else ego
-        return [a for a in self.agents if a.id != ego and a.type != CANDIDATE]
+        return [a for a in self.actors if a.id != ego]
+
+    def candidate_tracks(self, ego: str | None = None) -> list[Agent]:
+        """The candidate tracks (alternative tracks of the ego, id ``ego``, default
+        the scenario's) but the ego's own."""
+        ego = self.ego if ego is None else ego
+        return [a for a in self.agents if a.type == CANDIDATE and a.id != ego]
 
     def of_types(self, types: Sequence[str], role: str = "--types") -> Scenario:
         """A copy whose opponents are the agents of ``types`` (case-insensitive); the
