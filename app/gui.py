@@ -23,6 +23,7 @@ import viser
 import trajeval_viz as tv
 
 from . import camera
+from .events import Bus, Shared
 from .panels.closed_loop import ClosedLoopPanel
 from .panels.compare import ComparePanel
 from .panels.files import FilesPanel
@@ -65,6 +66,8 @@ class DebuggerApp:
         # background redraw must not swallow a user's change arriving meanwhile)
         self._syncing = threading.local()
         self.handling = 0  # control handlers running now
+        self.shared = Shared()  # what the panels share (they never call each other)
+        self.events = Bus()  # the events they publish and handle
         self.scene = SceneView(self.server)
         self.scene.on_select = lambda _agent: self.refresh_time()
         gui = self.server.gui
@@ -227,7 +230,7 @@ class DebuggerApp:
         self.closed_loop.refresh_time()
         x, y, _ = self.scene.positions.get(self.s.ego, (None, None, None))
         for c in self.clients:  # followed, or brought back once it leaves the canvas
-            if not self.readout.following:
+            if not self.shared.following:
                 camera.keep(c, self.s)
             elif x is not None:
                 camera.follow(c, x, y)

@@ -94,3 +94,119 @@ def test_no_function_is_longer_than_the_limit():
         if (path, name) not in LONG_FUNCTIONS
     ]
     assert not bad, f"functions longer than {MAX_FUNCTION_LINES} lines:\n" + "\n".join(bad)
+
+
+PANELS = "app/panels"
+
+
+def _module_name(path: str) -> str:
+    """The dotted name of a module: app/panels/live.py is app.panels.live."""
+    return path.removesuffix(".py").removesuffix("/__init__").replace("/", ".")
+
+
+def panel_modules(sources: list[tuple[str, ast.Module]]) -> set[str]:
+    """The modules under app/panels/ that define a panel (a subclass of ``Panel``)."""
+    return {
+        _module_name(path)
+        for path, tree in sources
+        if path.startswith(f"{PANELS}/")
+        and any(
+            isinstance(node, ast.ClassDef)
+            and any(isinstance(b, ast.Name) and b.id == "Panel" for b in node.bases)
+            for node in ast.walk(tree)
+        )
+    }
+
+
+def panel_attributes(shell: ast.Module) -> set[str]:
+    """The attributes the app's shell keeps its panels in: ``self.x = XPanel(self)``,
+    and a tuple of those (``self.panels``)."""
+    assigns = [node for node in ast.walk(shell) if isinstance(node, ast.Assign)]
+
+    def targets(node: ast.Assign) -> set[str]:
+        return {t.attr for t in node.targets if isinstance(t, ast.Attribute)}
+
+    found = {
+        name
+        for node in assigns
+        if isinstance(node.value, ast.Call) and ast.unparse(node.value.func).endswith("Panel")
+        for name in targets(node)
+    }
+    return found | {
+        name
+        for node in assigns
+        if isinstance(node.value, ast.Tuple)
+        and node.value.elts
+        and all(isinstance(e, ast.Attribute) and e.attr in found for e in node.value.elts)
+        for name in targets(node)
+    }
+
+
+def _imported(node: ast.Import | ast.ImportFrom, module: str) -> list[str]:
+    """The absolute names (``app.``, not ``trajeval_viz_app.``) an import may bring
+    in: its module and, for ``from x import y``, ``x.y``."""
+    if isinstance(node, ast.Import):
+        names = [alias.name for alias in node.names]
+    else:
+        package = module.split(".")[: len(module.split(".")) - node.level]
+        base = ".".join(package + ([node.module] if node.module else []))
+        base = base if node.level else (node.module or "")
+        names = [base] + [f"{base}.{alias.name}" for alias in node.names]
+    return [n.replace("trajeval_viz_app", "app", 1) for n in names]
+
+
+def cross_panel_uses(
+    tree: ast.Module, module: str, attributes: set[str], panels: set[str]
+) -> list[str]:
+    """Every place the module ``module`` reaches a panel other than itself: through
+    the app (``self.app.live``, ``app.compare``) or by importing its module."""
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and node.attr in attributes:
+            base = node.value
+            owner = base.attr if isinstance(base, ast.Attribute) else getattr(base, "id", "")
+            if owner == "app":
+                found.append(f"line {node.lineno}: {ast.unparse(node)}")
+        elif isinstance(node, ast.Import | ast.ImportFrom):
+            hit = sorted(n for n in _imported(node, module) if n in panels - {module})
+            if hit:
+                found.append(f"line {node.lineno}: imports {', '.join(hit)}")
+    return sorted(found, key=lambda use: int(use.split()[1].rstrip(":")))
+
+
+def test_no_panel_reaches_another_panel():
+    """Panels talk through the app's shared state and events (app/events.py)."""
+    sources = _sources()
+    shell = dict(sources)["app/gui.py"]
+    attributes, panels = panel_attributes(shell), panel_modules(sources)
+    assert {"readout", "compare", "live", "optimize", "panels"} <= attributes
+    assert {"app.panels.readout", "app.panels.live"} <= panels
+    assert "app.panels.style" not in panels  # their CSS, no panel
+    bad = [
+        f"{path} {use}"
+        for path, tree in sources
+        if path.startswith(f"{PANELS}/")
+        for use in cross_panel_uses(tree, _module_name(path), attributes, panels)
+    ]
+    assert not bad, "panels reaching other panels:\n" + "\n".join(bad)
+
+
+def test_the_scan_sees_panels_reaching_panels():
+    tree = ast.parse(
+        "from .closed_loop import replay_note\nfrom . import Panel, live\nfrom .style import CSS\n"
+        "from trajeval_viz_app.panels.compare import X\nimport trajeval_viz_app.panels.files\n"
+        "from ..panels import optimize\nfrom .readout import Y\n"
+        "self.app.readout.go_to(1)\napp.compare.worker\nself.app.scene\nself.s.scenario\n"
+    )
+    panels = {f"app.panels.{n}" for n in ("closed_loop", "live", "compare", "files", "optimize")}
+    panels.add("app.panels.readout")
+    uses = cross_panel_uses(tree, "app.panels.readout", {"readout", "compare", "scenario"}, panels)
+    assert uses == [
+        "line 1: imports app.panels.closed_loop",
+        "line 2: imports app.panels.live",
+        "line 4: imports app.panels.compare",
+        "line 5: imports app.panels.files",
+        "line 6: imports app.panels.optimize",
+        "line 8: self.app.readout",
+        "line 9: app.compare",
+    ]

@@ -14,8 +14,9 @@ from dataclasses import replace
 import trajeval_viz as tv
 
 from .. import plots, replay_plots
+from ..events import CompareStale, FocusWorst, GoToTime
 from ..fmt import changes_text, interaction, seconds, short_id
-from ..replays import ASSUMED, PREDICTIONS, assumptions, flips, tick_at, track_name
+from ..replays import ASSUMED, PREDICTIONS, flips, tick_at, track_name
 from ..worker import Run
 from . import Panel
 
@@ -31,23 +32,6 @@ IDLE_TEXT = (
 
 class Superseded(Exception):
     """A newer Replay press or Cancel: stop this replay."""
-
-
-def replay_note(s) -> tuple[str, str]:
-    """For the Readout's state line when a closed loop is shown: which run (seed,
-    ticks, assumptions) and a warning when the parameters changed since."""
-    rp = s.replays[s.shown]
-    run = f' (seed {rp.seed}; <span class="tv-muted">{html.escape(assumptions(rp))}</span>)'
-
-    stale = s.stale_replay(s.shown)
-    warning = (
-        '<br><span class="tv-warn">⚠ replayed under other parameters ('
-        + html.escape(changes_text(stale))
-        + "): re-scored, not replayed</span>"
-        if stale
-        else ""
-    )
-    return run, warning
 
 
 COMPARED = (("closed_loop", "closed loop"), ("oracle", "oracle (open loop)"), ("log", "log"))
@@ -293,16 +277,16 @@ class ClosedLoopPanel(Panel):
         named = flips(rp)
         if named:  # the action: the first change of mind, ego and the opponent it concerns
             tk = named[0][0]
-            self.app.readout.go_to(tk.t)
+            self.app.events.publish(GoToTime(tk.t))
             self.app.frame_all_clients(tk.t, tk.decision.other)
         else:  # no change of mind: the executed track's worst moment
-            self.app.readout.focus_worst()
-        self.app.compare.worker.request()
+            self.app.events.publish(FocusWorst())
+        self.app.events.publish(CompareStale())
 
     def _on_jump(self, _event) -> None:
         """To a flip: its tick's time, the camera on the ego and the opponent."""
         tk = self._jumps.get(self.jump.value)
         if tk is not None:
-            self.app.readout.go_to(tk.t)
-            if not self.app.readout.following:
+            self.app.events.publish(GoToTime(tk.t))
+            if not self.app.shared.following:
                 self.app.frame_all_clients(tk.t, tk.decision.other)

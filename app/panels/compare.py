@@ -6,11 +6,14 @@ parameter change."""
 from __future__ import annotations
 
 import html
+from pathlib import Path
 
 import trajeval_viz as tv
 
 from .. import plots
+from ..events import CompareStale
 from ..fmt import interaction, num, seconds
+from ..uploads import save_upload
 from ..worker import LatestWins
 from . import Panel
 
@@ -36,6 +39,7 @@ class ComparePanel(Panel):
             self.update,
             lambda err: app.notify("Compare failed", f"{type(err).__name__}: {err}", "red"),
         )
+        app.events.subscribe(CompareStale, self._on_stale)
 
     def sync(self) -> None:
         self.update()
@@ -45,6 +49,13 @@ class ComparePanel(Panel):
 
     def stop(self) -> None:
         self.worker.stop()
+
+    def _on_stale(self, event: CompareStale) -> None:
+        """Re-evaluate now (on the publisher's thread) or in the background."""
+        if event.now:
+            self.update()
+        else:
+            self.worker.request()
 
     def update(self) -> None:
         """Re-evaluate every compared track and redraw the table and plots."""
@@ -78,7 +89,7 @@ class ComparePanel(Panel):
                 self.plots[key].data = plots.with_cursor(t, ys, self.s.time)
 
     def _on_upload_track(self, event) -> None:
-        path = self.app.scenario.save_upload(event, "tracks")
+        path = save_upload(event, Path(self.app.tmp.name) / "tracks")
         sc = tv.load_scenario(path)
         key, warning = self.s.add_upload(path.stem, sc)
         self.update()

@@ -19,8 +19,8 @@ from trajeval_viz.recording import record
 
 from ..scene import track_color
 from ..session import OPTIMIZED, ORIGINAL
+from ..uploads import UPLOAD_LIMIT
 from . import Panel
-from .scenario import UPLOAD_LIMIT
 
 PICTURE = (1080, 1620)  # px (height, width) of a saved view
 

@@ -26,6 +26,7 @@ from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep
 
 from .. import plots
 from ..controls import PARAM_LABELS
+from ..events import CompareStale, ParamsChanged, PlanShown
 from ..fmt import interaction, num, seconds, short_id
 from ..worker import LatestWins
 from . import Panel
@@ -76,6 +77,7 @@ class LivePanel(Panel):
             app.auto_for(app.s.scenario),
             hint="after every change: a warm re-optimization, then a cold run, then the sweep",
         )
+        app.shared.mirror([self.auto], "auto", lambda: self.auto.value)
         self.status = gui.add_html("")
         self.title = gui.add_html("")
         self.strip = gui.add_uplot(**plots.sweep_plot(None, None), height=STRIP_HEIGHT)
@@ -93,6 +95,7 @@ class LivePanel(Panel):
         self._stop = threading.Event()
         self.worker = LatestWins(self._run, self._failed)
         self.auto.on_update(app.guarded(self._on_auto))
+        app.events.subscribe(ParamsChanged, lambda event: self.changed(set(event.names)))
         self._say("idle", "")
         self._draw()
 
@@ -186,7 +189,7 @@ class LivePanel(Panel):
             scenario, changes = replace(s.scenario, ego=s.ego), dict(s.changes)
             self._round_of = (s.scenario, s.ego)
         cause, swept = self._cause, PARAM_LABELS.get(self.swept, self.swept)
-        settings = self.app.optimize.settings()
+        settings = dict(self.app.shared.settings)
         self._say("running", "Warm re-optimization…")
         stages = live_round(
             scenario,
@@ -301,14 +304,15 @@ class LivePanel(Panel):
                 moved, self.s.time_index = k != self.s.time_index, k
                 self._jumped_to = k
         self.app.redraw()
-        if redraw and (jump or (moved and not self.app.readout.following)):
+        if redraw and (jump or (moved and not self.app.shared.following)):
             self.app.frame_all_clients()
         elif redraw:
             self.app.keep_in_view()
         if final:  # a run's end (not a warm run's best so far)
             words = [about] + ([WARM_ABOUT] if note.startswith(WARM_NOTE) else [])
-            self.app.optimize.show_run(result, f"{note} ({'; '.join(w for w in words if w)})")
-            self.app.compare.worker.request()
+            shown = f"{note} ({'; '.join(w for w in words if w)})"
+            self.app.events.publish(PlanShown(result, shown))
+            self.app.events.publish(CompareStale())
 
     # --- view ------------------------------------------------------------------
 

@@ -16,6 +16,7 @@ import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled
 
 from .. import plots
+from ..events import CompareStale, PlanShown
 from ..fmt import changes_text, interaction, num, seconds
 from ..scene import zone_outlines_of
 from ..worker import Run
@@ -55,6 +56,10 @@ class OptimizePanel(Panel):
         self.conv_legend = gui.add_html("")
         self.iter_slider = gui.add_slider("Swarm iteration", 0, 1, 1, 0, visible=False)
         self.result = gui.add_html("")
+        swarm = (self.inertia0, self.inertia1, self.cognitive, self.social)
+        app.shared.mirror(
+            (self.particles, self.iterations, self.seed, *swarm), "settings", self.settings
+        )
         self.run = Run(
             self._worker,
             (self.status, self.progress, self.run_btn, self.cancel_btn),
@@ -66,6 +71,7 @@ class OptimizePanel(Panel):
         self.cancel_btn.on_click(g(self.on_cancel))
         self.iter_slider.on_update(g(self._on_iteration))
         self.run.show("idle", IDLE_TEXT)
+        app.events.subscribe(PlanShown, lambda event: self.show_run(event.result, event.note))
 
     @property
     def state(self) -> str:
@@ -81,7 +87,7 @@ class OptimizePanel(Panel):
     def refresh(self) -> None:
         """Say so when the parameters changed since the shown run."""
         stale = self.s.stale_optimization()
-        auto = self.app.live.auto.value
+        auto = self.app.shared.auto
         self.stale.content = (
             '<div class="tv-warn">⚠ Stale: the parameters changed since this run ('
             + html.escape(changes_text(stale))
@@ -196,7 +202,7 @@ class OptimizePanel(Panel):
         self.s.set_optimization(res, "Optimize button")
         self.app.recompute()
         self.app.frame_all_clients()  # on the optimized ego, wherever it is now
-        self.app.compare.update()
+        self.app.events.publish(CompareStale(now=True))
         self._show_result(res)
 
     def _show_result(self, res: tv.OptimizationResult, note: str = "") -> None:

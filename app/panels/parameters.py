@@ -20,6 +20,7 @@ import trajeval_viz as tv
 
 from .. import plots
 from ..controls import FOLDERS, PARAMETERS, SHAPING, Parameter
+from ..events import CompareStale, ParamsChanged
 from ..fmt import as_typed
 from . import Panel
 
@@ -169,12 +170,12 @@ class ParametersPanel(Panel):
             return
         self._release(c)
         before, self.s.changes = self.s.params, changes
-        if self.app.live.auto.value:  # the round's first best redraws everything (~60 ms)
+        if self.app.shared.auto:  # the round's first best redraws everything (~60 ms)
             self.s.recompute()
         else:
             self.app.recompute()
-        self.app.compare.worker.request()  # the Compare tab follows in the background
-        self.app.live.changed(set(self.s.changed_params(since=before)))
+        self.app.events.publish(CompareStale())  # the Compare tab follows in the background
+        self.app.events.publish(ParamsChanged(frozenset(self.s.changed_params(since=before))))
 
     def _hold(self, c: Control, why: str, client) -> None:
         self._release(c)

@@ -15,11 +15,12 @@ import numpy as np
 from trajeval_viz.palette import hex_color
 
 from .. import camera, plots
+from ..events import FocusWorst, GoToTime
 from ..fmt import changes_text, id_html, interaction, num, param_text, seconds, short_id
+from ..replays import assumptions
 from ..scene import track_color
 from ..worker import LatestWins
 from . import Panel
-from .closed_loop import replay_note
 from .style import CSS
 
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
@@ -58,6 +59,23 @@ def value_texts(table: str) -> list[str]:
     return [html.unescape(re.sub(r"<[^>]+>", "", c)) for c in cells]
 
 
+def replay_note(s) -> tuple[str, str]:
+    """For the Readout's state line when a closed loop is shown: which run (seed,
+    ticks, assumptions) and a warning when the parameters changed since."""
+    rp = s.replays[s.shown]
+    run = f' (seed {rp.seed}; <span class="tv-muted">{html.escape(assumptions(rp))}</span>)'
+
+    stale = s.stale_replay(s.shown)
+    warning = (
+        '<br><span class="tv-warn">⚠ replayed under other parameters ('
+        + html.escape(changes_text(stale))
+        + "): re-scored, not replayed</span>"
+        if stale
+        else ""
+    )
+    return run, warning
+
+
 class ReadoutPanel(Panel):
     def __init__(self, app):
         super().__init__(app)
@@ -81,7 +99,6 @@ class ReadoutPanel(Panel):
         self.int_legend = gui.add_html("")
         self.jerk_plot = gui.add_uplot(**plots.jerk_plot(ev, 0.0), height=JERK_HEIGHT)
         self.jerk_legend = gui.add_html("")
-        self.following = False
         self._window_px = 900
         # the text above and between the plots, line by line: (characters a line, words)
         self._texts: list[tuple[int, str]] = []
@@ -100,6 +117,13 @@ class ReadoutPanel(Panel):
         self.playback.on_click(g(self._on_playback))
         self.camera.on_click(g(self._on_camera))
         self.jump.on_click(g(self._on_jump))
+        app.events.subscribe(GoToTime, lambda event: self.go_to(event.t))
+        app.events.subscribe(FocusWorst, lambda _event: self.focus_worst())
+
+    @property
+    def following(self) -> bool:
+        """Whether the camera follows the ego (the app's shared state)."""
+        return self.app.shared.following
 
     # --- hooks -----------------------------------------------------------------
 
@@ -397,7 +421,7 @@ class ReadoutPanel(Panel):
 
     def set_following(self, on: bool) -> None:
         """Follow the ego at a close zoom (FOLLOW_HALF around it), or stop following."""
-        self.following = on
+        self.app.shared.following = on
         self.camera.options = (FOCUS, FRAME_ALL, FOLLOW_ON if on else FOLLOW_OFF)
         pose = self.app.scene.positions.get(self.s.ego)
         if on and pose is not None:
@@ -417,7 +441,7 @@ class ReadoutPanel(Panel):
         while not self.app.closed.is_set():
             t = self.s.t
             dt = float(np.median(np.diff(t))) if t.size > 1 else 0.1
-            time.sleep(max(dt / self.app.scenario.speed_factor, 0.03))
+            time.sleep(max(dt / self.app.shared.speed, 0.03))
             if not self.playing:
                 continue
             try:

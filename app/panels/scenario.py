@@ -5,23 +5,21 @@ colours, shown above the tabs."""
 from __future__ import annotations
 
 import html
-import re
 import sys
 import traceback
 from pathlib import Path
 
 import trajeval_viz as tv
 from trajeval_viz.palette import EGO, GAP, OPPONENTS, OPTIMIZED, OVERLAP, hex_color, tint
-from trajeval_viz.scenario.names import ENDING, SUFFIXES
 
 from .. import plots
 from ..fmt import interaction, short_id
 from ..scene import EXACT_GAP, FIRST_OVERLAP, GHOST_TINT, LAYERS, PREDICTION_ERROR, WORST_RING
 from ..session import bundled_scenarios
+from ..uploads import UPLOAD_SUFFIX as UPLOAD_SUFFIX  # re-exported: the endings offered
+from ..uploads import save_upload
 from . import Panel
 
-UPLOAD_LIMIT = 50 * 1024 * 1024  # bytes
-UPLOAD_SUFFIX = ENDING  # the name endings the readers take
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "4x": 4.0}
 ALL = "all opponents"
 LAYER_LABELS = {
@@ -99,6 +97,7 @@ class ScenarioPanel(Panel):
             "Opponents", (ALL,), hint="id · type · max Int against the ego (all opponents)"
         )
         self.speed = gui.add_dropdown("Playback speed", tuple(SPEEDS), initial_value="1x")
+        app.shared.mirror([self.speed], "speed", lambda: self.speed_factor)
         with gui.add_folder("Layers", expand_by_default=False):
             self.layers = {
                 name: gui.add_checkbox(LAYER_LABELS[name], app.scene.visible[name])
@@ -175,23 +174,8 @@ class ScenarioPanel(Panel):
         self.s.set_scenario(tv.load_scenario(path))
         self.app.reload()
 
-    def save_upload(self, event, folder: str) -> Path:
-        """Store an uploaded file in the app's private folder (checked: size, format)."""
-        f = event.target.value
-        if len(f.content) > UPLOAD_LIMIT:
-            raise tv.ScenarioError(f.name, "", f"file is larger than {UPLOAD_LIMIT >> 20} MB")
-        match = UPLOAD_SUFFIX.search(f.name)
-        if match is None:
-            known = f"{', '.join(SUFFIXES[:-1])} or {SUFFIXES[-1]}"
-            raise tv.ScenarioError(f.name, "", f"unknown format (upload {known})")
-        stem = re.sub(r"[^A-Za-z0-9_.-]", "_", Path(f.name).name)[: -len(match.group(0))] or "up"
-        target = Path(self.app.tmp.name) / folder / f"{stem}{match.group(0).lower()}"
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_bytes(f.content)
-        return target
-
     def on_upload(self, event) -> None:
-        path = self.save_upload(event, "scenario")
+        path = save_upload(event, Path(self.app.tmp.name) / "scenario")
         try:
             sc = tv.load_scenario(path)
         except Exception as err:
