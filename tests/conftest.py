@@ -15,6 +15,8 @@ Reference data (``tests/shared_data.py``): the tests marked ``needs_av2`` /
 with ``TRAJEVAL_REQUIRE_SHARED=1``, or on CI (``CI`` set and not ``0``/``false``
 before this file runs, as ``.ci/run`` does) they *fail* instead, so CI never
 passes silently without them. ``TRAJEVAL_REQUIRE_SHARED=0`` skips even on CI.
+The browser tests (``needs_chromium``, ``chromium.py``) do the same without
+Debian's Chromium, by ``TRAJEVAL_REQUIRE_CHROMIUM``.
 
 The app's fixtures: ``app`` (the debugger on the bundled default scenario, auto
 re-optimize off), ``open_app`` (opens more: another scenario, auto on; each is
@@ -32,6 +34,7 @@ from hypothesis.database import DirectoryBasedExampleDatabase
 
 _ci = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
 os.environ.setdefault("TRAJEVAL_REQUIRE_SHARED", "1" if _ci else "0")
+os.environ.setdefault("TRAJEVAL_REQUIRE_CHROMIUM", "1" if _ci else "0")
 os.environ.setdefault("CI", "1")  # keeps rerun's analytics off in every test
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -65,13 +68,22 @@ def pytest_configure(config):
         "shared_data(path, reason): needs a file of ../shared/data; skips without it, "
         "fails without it when TRAJEVAL_REQUIRE_SHARED=1 (CI)",
     )
+    config.addinivalue_line(
+        "markers",
+        "chromium: needs Debian's chromium; skips without it, fails without it when "
+        "TRAJEVAL_REQUIRE_CHROMIUM=1 (CI)",
+    )
 
 
 def pytest_runtest_setup(item):
     from shared_data import missing_reason
 
-    for mark in item.iter_markers("shared_data"):
-        reason = missing_reason(*mark.args)
+    reasons = [missing_reason(*mark.args) for mark in item.iter_markers("shared_data")]
+    if item.get_closest_marker("chromium") is not None:
+        from chromium import missing_reason as no_chromium
+
+        reasons.append(no_chromium())
+    for reason in reasons:
         if reason and reason.startswith("required"):
             pytest.fail(reason, pytrace=False)
         if reason:

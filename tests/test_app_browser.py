@@ -34,6 +34,13 @@ def number_box(page, label: str):
     return row.locator("input.mantine-Input-input").first
 
 
+def type_into(page, label: str, text: str) -> None:
+    """Type ``text`` into a control's box (as a user does: no Enter)."""
+    box = number_box(page, label)
+    box.click()
+    box.fill(text)
+
+
 def set_number(page, label: str, value: str) -> None:
     box = number_box(page, label)
     box.click()
@@ -58,6 +65,21 @@ def wait_until(fn, timeout=15.0):
             return True
         time.sleep(0.1)
     return False
+
+
+def wait_for_round(app, status, timeout: float = 180.0, **params) -> bool:
+    """Until the live round is done (the status line ``status`` says "swept") for
+    an optimization made with ``params`` (``ttc_th=2.0``; none: any round, e.g.
+    the first)."""
+
+    def done() -> bool:
+        opt = app.s.optimization
+        made = not params or (
+            opt is not None and all(getattr(opt.problem.params, k) == v for k, v in params.items())
+        )
+        return made and "swept" in status.inner_text()
+
+    return wait_until(done, timeout)
 
 
 def canvas_pixels(page) -> tuple[np.ndarray, dict]:

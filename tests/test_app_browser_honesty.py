@@ -6,14 +6,16 @@ import re
 
 import pytest
 from shared_data import AV2_SCENARIO, SHARED, needs_av2
-from test_app_browser import number_box, open_page, pytestmark, readout, wait_until  # noqa: F401
+from test_app_browser import (  # noqa: F401
+    number_box,
+    open_page,
+    pytestmark,
+    readout,
+    type_into,
+    wait_for_round,
+    wait_until,
+)
 from trajeval_viz_app.fmt import interaction
-
-
-def type_into(page, label: str, text: str) -> None:
-    box = number_box(page, label)
-    box.click()
-    box.fill(text)
 
 
 def toasts(page) -> list[str]:
@@ -94,17 +96,10 @@ def test_the_live_status_never_calls_an_overlapping_plan_settled(browser, open_a
     page = open_page(browser, app)
     page.get_by_role("tab", name="Params").click()
     status = page.locator(".tv-live").first
-    assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+    assert wait_for_round(app, status, 120)  # the first round
     type_into(page, "d_safe", "2")
     type_into(page, "TTC threshold", "3")
-    assert wait_until(
-        lambda: (
-            app.s.optimization is not None
-            and app.s.optimization.problem.params.ttc_th == 3.0
-            and "swept" in status.inner_text()
-        ),
-        180,
-    )
+    assert wait_for_round(app, status, ttc_th=3.0)
     worst = app.s.evaluation.worst
     assert worst.max_int > 0  # no plan keeps the zones apart under these parameters
     text = status.inner_text()

@@ -11,6 +11,8 @@ from test_app_browser import (  # noqa: F401
     open_page,
     pytestmark,
     screen_point,
+    type_into,
+    wait_for_round,
     wait_until,
 )
 
@@ -35,23 +37,14 @@ def test_the_live_status_names_what_started_its_round_in_the_panels_labels(brows
     page = open_page(browser, app)
     page.get_by_role("tab", name="Params").click()
     status = page.locator(".tv-live").first
-    assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+    assert wait_for_round(app, status, 120)  # the first round
     text = status.inner_text()
     assert "after opening the scenario" in text
     assert "after the change" not in text  # no change was made
     assert "w1 (time) swept in" in text
     assert fits(status)
-    box = number_box(page, "TTC threshold")
-    box.click()
-    box.fill("2")
-    assert wait_until(
-        lambda: (
-            app.s.optimization is not None
-            and app.s.optimization.problem.params.ttc_th == 2.0
-            and "swept" in status.inner_text()
-        ),
-        180,
-    )
+    type_into(page, "TTC threshold", "2")
+    assert wait_for_round(app, status, ttc_th=2.0)
     text = status.inner_text()
     assert "after the change" in text
     assert "TTC threshold (s) swept in" in text and "ttc_th" not in text
@@ -72,24 +65,15 @@ def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(b
     page = open_page(browser, app)
     page.get_by_role("tab", name="Params").click()
     status = page.locator(".tv-live").first
-    assert wait_until(lambda: "swept" in status.inner_text(), 120)  # the first round
+    assert wait_for_round(app, status, 120)  # the first round
     client, before = app.clients[0], app.s.time
     x, y, _ = app.scene.positions[app.s.ego]
     height = float(client.camera.position[2])
     client.camera.position = (x + 500.0, y - 1e-2, height)  # the user looks elsewhere
     client.camera.look_at = (x + 500.0, y, 0.0)
     assert wait_until(lambda: not in_canvas(page, client, (x, y)))
-    box = number_box(page, "TTC threshold")
-    box.click()
-    box.fill("1")
-    assert wait_until(
-        lambda: (
-            app.s.optimization is not None
-            and app.s.optimization.problem.params.ttc_th == 1.0
-            and "swept" in status.inner_text()
-        ),
-        180,
-    )
+    type_into(page, "TTC threshold", "1")
+    assert wait_for_round(app, status, ttc_th=1.0)
     worst = app.s.evaluation.worst
     assert app.s.time == pytest.approx(worst.t_max_int) and app.s.time != before
     for agent in (app.s.ego, worst.other):  # the camera moved there too

@@ -1,5 +1,6 @@
 """Without ../shared/data the reference-data tests skip on a user's machine and fail
-on CI (tests/conftest.py, tests/shared_data.py)."""
+on CI (tests/conftest.py, tests/shared_data.py); so do the browser tests without
+Chromium (tests/chromium.py)."""
 
 import os
 import subprocess
@@ -51,3 +52,36 @@ def test_missing_reference_data_skips_locally_and_fails_on_ci(tmp_path, env, out
     assert (out.returncode != 0) == ("error" in outcome)  # an error in setup fails the run
     if "error" in outcome:
         assert "required:" in out.stdout and "TRAJEVAL_REQUIRE_SHARED=1" in out.stdout
+
+
+@pytest.mark.parametrize(
+    "env, outcome",
+    [
+        ({}, "1 skipped"),
+        ({"CI": "true"}, "1 error"),
+        ({"TRAJEVAL_REQUIRE_CHROMIUM": "1"}, "1 error"),
+        ({"CI": "true", "TRAJEVAL_REQUIRE_CHROMIUM": "0"}, "1 skipped"),
+    ],
+)
+def test_a_missing_chromium_skips_locally_and_fails_on_ci(tmp_path, env, outcome):
+    """The browser tests' mark (tests/chromium.py) as the reference data's."""
+    for name in ("conftest.py", "shared_data.py", "chromium.py"):
+        (tmp_path / name).write_text((ROOT / "tests" / name).read_text())
+    test = tmp_path / "test_uses_chromium.py"
+    test.write_text(
+        "from chromium import needs_chromium\n\n\n@needs_chromium\ndef test_opens_a_page():\n"
+        "    pass\n"
+    )
+    base = {k: v for k, v in os.environ.items() if not k.startswith(("CI", "TRAJEVAL_REQUIRE"))}
+    out = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider", test.name],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={**base, "PATH": str(tmp_path), **env},  # no chromium on it
+    )
+    assert outcome in out.stdout, out.stdout + out.stderr
+    assert "needs Debian's chromium" in out.stdout  # the reason, either way
+    assert (out.returncode != 0) == ("error" in outcome)
+    if "error" in outcome:
+        assert "required:" in out.stdout and "TRAJEVAL_REQUIRE_CHROMIUM=1" in out.stdout
