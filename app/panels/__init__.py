@@ -1,4 +1,8 @@
-"""The debugger's panels, one module each: what it shows and what its controls do."""
+"""The debugger's panels, one module each: what it shows and what its controls do.
+
+A panel never calls nor imports another: what several read is in ``app.shared``
+and what one asks of another is an event on ``app.events`` (``events.py``);
+tests/test_layout.py checks it."""
 
 from __future__ import annotations
 
