@@ -29,7 +29,6 @@ from trajeval_viz.drawing import (
     step_zones,
     worst_ring,
 )
-from trajeval_viz.evaluation import CANDIDATE as CANDIDATE_TYPE
 from trajeval_viz.evaluation import DISAGREE_RATIO, align, zones_at
 from trajeval_viz.palette import (
     CANDIDATE,
@@ -40,6 +39,7 @@ from trajeval_viz.palette import (
     OPTIMIZED,
     OVERLAP,
     RGB,
+    agent_color,
     tint,
 )
 from trajeval_viz.scenario import Scenario
@@ -197,7 +197,7 @@ class SceneView:
         # every agent's box in one batched mesh: one message per time step, not one per agent
         self.agent_ids = [a.id for a in sc.agents]
         self.sizes = box_sizes(sc.agents)
-        colors = np.array([self.agent_color(s, a.id, a.type) for a in sc.agents])
+        colors = np.array([self.agent_color(s, a) for a in sc.agents])
         self.handles["agents"] = agents = add_agent_boxes(self.scene, "/agents/boxes", colors)
         agents.on_click(lambda e: self._clicked(self.agent_ids[e.instance_index]))
         ego = sc.agent(s.ego)
@@ -212,9 +212,7 @@ class SceneView:
         groups: dict[RGB, list[np.ndarray]] = {}
         for a in sc.agents:
             if a.id != s.ego:
-                groups.setdefault(self.agent_color(s, a.id, a.type), []).append(
-                    np.stack((a.x, a.y), -1)
-                )
+                groups.setdefault(self.agent_color(s, a), []).append(np.stack((a.x, a.y), -1))
         for k, (color, strips) in enumerate(groups.items()):
             self._lines(f"trajectories/others/{k}", strips, 0.02, tint(color, 0.35), 1.5)
 
@@ -251,12 +249,9 @@ class SceneView:
             )
 
     @staticmethod
-    def agent_color(s: Session, agent: str, kind: str = "") -> RGB:
-        if agent == s.ego:
-            return EGO
-        if kind == CANDIDATE_TYPE:
-            return CANDIDATE
-        return s.colors.get(agent, OPPONENTS[0])
+    def agent_color(s: Session, agent) -> RGB:
+        """The colour of ``agent`` (an Agent) in the session's scene."""
+        return agent_color(agent, s.ego, s.colors)
 
     def _lines(self, name: str, strips, z: float, color: RGB, width: float) -> None:
         self.handles[name] = add_lines(self.scene, name, strips, z, color, width)
@@ -306,7 +301,7 @@ class SceneView:
         ego_color = track_color(s.shown)
         if ego_color != self._ego_color:  # the ego's box in the shown track's colour
             self._ego_color = ego_color
-            colors = np.array([self.agent_color(s, a.id, a.type) for a in s.scenario.agents])
+            colors = np.array([self.agent_color(s, a) for a in s.scenario.agents])
             colors[self.agent_ids.index(s.ego)] = ego_color
             agents.batched_colors = linear_rgb(colors)
         positions = {

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .evaluation import CANDIDATE as CANDIDATE_TYPE
 from .evaluation import align
 from .scenario import Scenario
 
@@ -31,6 +32,17 @@ OPPONENTS: tuple[RGB, ...] = (
     (202, 160, 0),  # gold
     (22, 101, 52),  # dark green
 )
+
+
+def agent_color(agent, ego: str, colors: dict[str, RGB], ego_color: RGB = EGO) -> RGB:
+    """The colour of ``agent`` (an :class:`~trajeval_viz.scenario.Agent`) in a scene
+    of ``ego``: ``ego_color``, grey for a candidate track, else its colour of
+    ``colors`` (:func:`opponent_colors`; the first opponent colour if it has none)."""
+    if agent.id == ego:
+        return ego_color
+    if agent.type == CANDIDATE_TYPE:
+        return CANDIDATE
+    return colors.get(agent.id, OPPONENTS[0])
 
 
 def hex_color(rgb: RGB) -> str:

@@ -35,10 +35,9 @@ from ..drawing import (
     outlines,
     worst_ring,
 )
-from ..evaluation import CANDIDATE as CANDIDATE_TYPE
 from ..evaluation import Evaluation, align
 from ..ids import short_id
-from ..palette import CANDIDATE, EGO, GAP, MAP, OPPONENTS, OVERLAP, RGB, opponent_colors, tint
+from ..palette import EGO, GAP, MAP, OPPONENTS, OVERLAP, RGB, agent_color, opponent_colors, tint
 from ..scenario import Agent
 
 WHITE: RGB = (255, 255, 255)
@@ -238,11 +237,7 @@ class ClipData:
         ]
 
     def _color(self, a: Agent) -> RGB:
-        if a.id == self.ev.ego:
-            return self.ego_color
-        if a.type == CANDIDATE_TYPE:
-            return CANDIDATE
-        return self.colors.get(a.id, OPPONENTS[0])
+        return agent_color(a, self.ev.ego, self.colors, self.ego_color)
 
     def _strip_series(self) -> list[tuple[str, RGB, np.ndarray, np.ndarray]]:
         """(id, colour, t, Int) of the most critical opponents within the clip."""
