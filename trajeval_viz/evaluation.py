@@ -11,13 +11,12 @@ import numpy as np
 
 from .comfort import comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
-from .measures import SERIES, PairSteps, pair_values, series_values, summaries
+from .grid import Grid, PairBatch, align, footprint, int_summaries, overlap_seconds, pair_measures  # noqa: F401 (align, footprint, overlap_seconds: imported from here)
 from .objective import TERM_BY_KEY, Objective, objective
 from .safety.continuous import ContinuousResult, continuous_pairs
-from .safety.headway import agent_path
 from .safety.interaction import Interaction, interaction
 from .safety.shaping import beta
-from .safety.steps import MAX_GAP_STEPS, AgentStates
+from .safety.steps import AgentStates
 from .safety.zone import Array, Ellipse, safety_zone
 from .scenario.errors import ScenarioError
 from .scenario.model import CANDIDATE, Agent, Scenario, median  # noqa: F401 (CANDIDATE: cli, batch, export and app import it from here)
@@ -28,31 +27,99 @@ from .scenario.params import Params
 DISAGREE_RATIO = 2.0
 
 
+@dataclass(frozen=True)
+class PairSource:
+    """What the pairs of one evaluation share, flat over their pair-steps: the
+    grid and the batch (:mod:`.grid`), the ego's zones (T,), every pair-step's
+    other zone, the method's :class:`~.safety.interaction.Interaction` (None
+    without pair-steps), its Int values, and the measures' series (None when off).
+    A :class:`PairResult` slices them when asked."""
+
+    grid: Grid
+    batch: PairBatch
+    ego_zone: Ellipse
+    other_zone: Ellipse | None
+    result: Interaction | None
+    value: Array
+    series: dict[str, Array] | None
+
+
 @dataclass(frozen=True, kw_only=True)
 class PairResult:
     """Int(t) of the ego against one other agent, on the ego's time steps where
-    both exist (``t``, s). Summaries are None when the two never coexist."""
+    both exist (``t``, s). Summaries are None when the two never coexist. The
+    per-step fields (``t``, ``int``, ``overlap``, the zones, ``interaction``,
+    ``steps``, ``series``) are slices of the evaluation's batch, made on first use."""
 
     other: str
-    t: Array
-    int: Array
-    overlap: np.ndarray
     max_int: float | None
     t_max_int: float | None
     min_gap: float | None
     overlap_s: float
     c_safe: float | None
-    ego_zone: Ellipse = field(repr=False)
-    other_zone: Ellipse = field(repr=False)
-    interaction: Interaction = field(repr=False)
-    steps: np.ndarray = field(repr=False)  # indices into the ego's time steps
+    source: PairSource = field(repr=False, compare=False)
+    index: int = field(repr=False, compare=False)  # the pair's index in ``source.batch``
     # with ``continuous=True``: the exact Int between the samples (docs/metrics.md)
     continuous: ContinuousResult | None = field(default=None, repr=False)
     other_type: str = ""  # the other agent's type, as its file names it
-    # the surrogate safety measures (:data:`~.measures.MEASURES`; empty with measures=False):
-    # per-step series on ``t`` (e.g. ``ttc``) and pair summaries (e.g. ``min_ttc``)
-    series: dict[str, Array] = field(default_factory=dict, repr=False)
+    # the surrogate safety measures' pair summaries (:data:`~.measures.MEASURES`, e.g.
+    # ``min_ttc``; empty with measures=False); their per-step series: ``series``
     summary: dict[str, float | None] = field(default_factory=dict, repr=False)
+
+    @cached_property
+    def _slice(self) -> slice:
+        b = self.source.batch
+        start = int(b.starts[self.index])
+        return slice(start, start + int(b.counts[self.index]))
+
+    @cached_property
+    def steps(self) -> np.ndarray:
+        """The pair's indices into the ego's time steps, (n,)."""
+        b = self.source.batch
+        return self.source.grid.sample[b.ego[self.index], b.g[self._slice]]
+
+    @cached_property
+    def t(self) -> Array:
+        """The pair's times (s), (n,)."""
+        return self.source.grid.t[self.source.batch.g[self._slice]]
+
+    @cached_property
+    def int(self) -> Array:
+        """Int(t) (m² or -m), (n,)."""
+        return self.source.value[self._slice]
+
+    @cached_property
+    def overlap(self) -> np.ndarray:
+        """Whether the method finds the zones overlapping, (n,)."""
+        r = self.source.result
+        return r.overlap[self._slice] if r is not None else np.zeros(0, bool)
+
+    @cached_property
+    def ego_zone(self) -> Ellipse:
+        """The ego's zones at the pair's steps, (n,)."""
+        return self.source.ego_zone[self.steps]
+
+    @cached_property
+    def other_zone(self) -> Ellipse:
+        """The other's zones at the pair's steps, (n,)."""
+        z = self.source.other_zone
+        return z[self._slice] if z is not None else self.source.ego_zone[self.steps]
+
+    @cached_property
+    def interaction(self) -> Interaction | None:
+        """The method's result at the pair's steps (None when they never coexist)."""
+        r = self.source.result
+        return r[self._slice] if r is not None and self._slice.stop > self._slice.start else None
+
+    @cached_property
+    def series(self) -> dict[str, Array]:
+        """The measures' per-step series on ``t`` (e.g. ``ttc``); empty when off."""
+        from .measures import SERIES
+
+        s = self.source.series
+        if s is None:
+            return {}
+        return {name: s[name][self._slice] if name in s else np.zeros(0) for name in SERIES}
 
     def __getattr__(self, name: str) -> Any:
         """A measure of the table by name: ``pr.ttc`` (series), ``pr.min_ttc`` (summary);
@@ -60,7 +127,7 @@ class PairResult:
         from .measures import SERIES, SUMMARY_KEYS
 
         if name in SERIES:
-            return self.__dict__.get("series", {}).get(name)
+            return self.series.get(name)
         if name in SUMMARY_KEYS:
             return self.__dict__.get("summary", {}).get(name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
@@ -325,70 +392,138 @@ def evaluate(
             raise ScenarioError(
                 scenario.source, "others", f"the ego {ego_agent.id!r} cannot be its own opponent"
             )
-    t = ego_agent.t
-    if t.size < 3:
-        raise ScenarioError(
-            scenario.source,
-            f"track {ego_agent.id}",
-            f"the ego needs at least 3 time steps to evaluate jerk, has {t.size}",
-        )
-    a = ego_agent
-    ego_zone = _zones(a, a.t, a.x, a.y, a.heading, a.speed, p)
-    pairs = _pairs(ego_agent, ego_zone, other_agents, p)
-
-    speed, course = smoothed_motion(ego_agent, p, scenario.source)
-    j_long, j_lat = jerks(t, speed, course)
-    c_longi, c_lat = (float(v) for v in comfort_constraints(j_long, j_lat, p.tau_long, p.tau_lat))
+    check_ego(ego_agent, scenario.source)
+    pairs, ego_zone = _pairs(ego_agent, other_agents, p)
+    terms = ego_terms(ego_agent, p, scenario.source)
     if c_safe_from == "continuous":
         maxima = [pr.sup_int for pr in pairs if pr.sup_int is not None]
     else:
         maxima = [pr.max_int for pr in pairs if pr.max_int is not None]
     # no opponent ever near: the gap is unbounded and beta tends to 0
     c_safe = float(beta(max(maxima), p.beta.M, p.beta.p, p.beta.alpha)) if maxima else 0.0
-    t_global = float(travel_time(t))
-    obj = objective(t_global, c_safe, c_longi, c_lat, p.w1, p.w2, p.psi.M, p.psi.p)
     return Evaluation(
         scenario=scenario,
         ego=ego_agent.id,
         params=p,
         pairs=pairs,
         ego_zone=ego_zone,
-        t=t,
-        speed=speed,
-        course=course,
-        j_long=j_long,
-        j_lat=j_lat,
-        c_longi=c_longi,
-        c_lat=c_lat,
-        t_global=t_global,
+        t=terms.t,
+        speed=terms.speed,
+        course=terms.course,
+        j_long=terms.j_long,
+        j_lat=terms.j_lat,
+        c_longi=terms.c_longi,
+        c_lat=terms.c_lat,
+        t_global=terms.t_global,
         c_safe=c_safe,
-        objective=obj,
+        objective=terms.objective(c_safe, p),
         c_safe_from=c_safe_from,
-        course_from=comfort_course(ego_agent)[1],
+        course_from=terms.course_from,
     )
 
 
-def footprint(agent: Agent, t: Array, p: Params) -> tuple[Array, Array]:
-    """The agent's length and width (m), each (T,), at the times ``t`` (s) where it
-    exists: the override of ``p`` where set, else its per-sample ``sizes``
-    interpolated (a footprint that changes along the track), else its own."""
-    t = np.asarray(t, dtype=np.float64)
-    if agent.sizes is None:
-        length, width = p.footprint(agent)
-    else:
-        length, width = p.footprint(
-            agent,
-            (np.interp(t, agent.t, agent.sizes[:, 0]), np.interp(t, agent.t, agent.sizes[:, 1])),
+def check_ego(agent: Agent, source: str) -> None:
+    """Raise the ScenarioError of an ego track too short for its jerks (< 3 samples)."""
+    if agent.t.size < 3:
+        raise ScenarioError(
+            source,
+            f"track {agent.id}",
+            f"the ego needs at least 3 time steps to evaluate jerk, has {agent.t.size}",
         )
-    return np.full(t.shape, length), np.full(t.shape, width)
 
 
-def _zones(
-    agent: Agent, t: Array, x: Array, y: Array, heading: Array, speed: Array, p: Params
-) -> Ellipse:
-    """The agent's zones (eq. 1) in the states (x, y, heading, speed) at the times t."""
-    length, width = footprint(agent, t, p)
-    return safety_zone(x, y, heading, speed, length, width, p.ttc_th, p.d_safe)
+@dataclass(frozen=True)
+class EgoTerms:
+    """The criteria of the ego's own track: its times ``t`` (s, (T,)), speed (m/s)
+    and course (rad) after smoothing, jerks ``j_long``, ``j_lat`` (m/s³, (T,)),
+    C_longi and C_lat (m/s³), T_global (s), and the course's source."""
+
+    t: Array
+    speed: Array
+    course: Array
+    j_long: Array
+    j_lat: Array
+    c_longi: float
+    c_lat: float
+    t_global: float
+    course_from: str
+
+    def objective(self, c_safe: float, p: Params) -> Objective:
+        """Q of these terms with ``c_safe`` (dimensionless)."""
+        return objective(
+            self.t_global, c_safe, self.c_longi, self.c_lat, p.w1, p.w2, p.psi.M, p.psi.p
+        )
+
+
+def ego_terms(agent: Agent, p: Params, source: str) -> EgoTerms:
+    """The :class:`EgoTerms` of ``agent`` as the ego (ScenarioError naming ``source``
+    for a track that cannot be one: :func:`check_ego`, :func:`smoothed_motion`)."""
+    check_ego(agent, source)
+    course, course_from = comfort_course(agent)
+    speed, course = _smoothed(agent, p, source, course)
+    j_long, j_lat = jerks(agent.t, speed, course)
+    c_longi, c_lat = (float(v) for v in comfort_constraints(j_long, j_lat, p.tau_long, p.tau_lat))
+    t_global = float(travel_time(agent.t))
+    return EgoTerms(agent.t, speed, course, j_long, j_lat, c_longi, c_lat, t_global, course_from)
+
+
+def _pairs(ego: Agent, others: list[Agent], p: Params) -> tuple[tuple[PairResult, ...], Ellipse]:
+    """Every pair's :class:`PairResult` (Int(t) of all pairs in one batched
+    ``interaction`` call, the measures in one batch) and the ego's zones (T,)."""
+    n = len(others)
+    grid = Grid.of([ego, *others], ego.t, p)
+    batch = PairBatch.of(grid, np.zeros(n, dtype=np.int64), np.arange(1, n + 1))
+    e, o, g = batch.ego_rows, batch.other_rows, batch.g
+    ego_zone = grid.zones(np.zeros(ego.t.size, dtype=np.int64), np.arange(ego.t.size))
+    result = opp = None
+    value, overlap = np.zeros(0), np.zeros(0, dtype=bool)
+    facts = [ContinuousResult(None, None, None, False)] * n  # pairs never coexisting
+    if g.size:
+        opp = grid.zones(o, g)
+        result = interaction(grid.zones(e, g), opp, p.samples, p.method)
+        value, overlap = result.value, result.overlap
+        if p.continuous:
+            facts = _continuous(grid, batch, result, p)
+    series, summary = pair_measures(grid, batch, p) if p.measures else (None, [{}] * n)
+    ints = int_summaries(grid, batch, value, overlap, p)
+    source = PairSource(grid, batch, ego_zone, opp, result, value, series)
+    rows = ints.rows()
+    return tuple(
+        PairResult(
+            other=other.id,
+            **rows[k],
+            source=source,
+            index=k,
+            continuous=facts[k] if p.continuous else None,
+            other_type=other.type,
+            summary=summary[k],
+        )
+        for k, other in enumerate(others)
+    ), ego_zone
+
+
+def _continuous(
+    grid: Grid, batch: PairBatch, result: Interaction, p: Params
+) -> list[ContinuousResult]:
+    """The continuous-time facts of every pair (:mod:`.safety.continuous`), in one
+    batch: the model steps between consecutive ego time steps both agents exist."""
+    e, o, g = batch.ego_rows, batch.other_rows, batch.g
+    t = grid.t[g]
+    ego_track = AgentStates(t, *grid.states(e, g), grid.length[e, g], grid.width[e, g])
+    opp_track = AgentStates(t, *grid.states(o, g), grid.length[o, g], grid.width[o, g])
+    link = (np.diff(g) == 1) & (batch.pair[1:] == batch.pair[:-1])
+    value = result.value
+    return continuous_pairs(
+        ego_track,
+        opp_track,
+        batch.pair,
+        batch.counts.size,
+        value,
+        p.ttc_th,
+        p.d_safe,
+        link,
+        exact=value if p.method == "exact" else None,
+    )
 
 
 def zones_at(agent: Agent, t: Array, p: Params) -> Ellipse:
@@ -397,227 +532,8 @@ def zones_at(agent: Agent, t: Array, p: Params) -> Ellipse:
     a flat batch, empty where the agent is absent."""
     t = np.asarray(t, dtype=np.float64)
     steps, x, y, heading, speed = align(agent, t)
-    return _zones(agent, t[steps], x, y, heading, speed, p)
-
-
-def align(agent: Agent, t: Array) -> tuple[np.ndarray, Array, Array, Array, Array]:
-    """The agent's state on the times ``t`` where it exists: (steps, x, y, heading, speed).
-
-    Linear interpolation (heading unwrapped) between the agent's samples; a
-    time falling in a gap longer than 2.5 of its usual steps does not count.
-    """
-    eps = 1e-9 * max(1.0, float(np.abs(t).max()))  # clocks built by different sums of dt
-    inside = (t >= agent.t[0] - eps) & (t <= agent.t[-1] + eps)
-    if agent.t.size > 1:
-        k = np.clip(np.searchsorted(agent.t, t, side="right"), 1, agent.t.size - 1)
-        gap = agent.t[k] - agent.t[k - 1]
-        usual = median(np.diff(agent.t))
-        exact = _close(agent.t[np.clip(k - 1, 0, None)], t) | _close(agent.t[k], t)
-        inside &= (gap <= MAX_GAP_STEPS * usual) | exact
-    else:
-        inside &= _close(t, agent.t[0])
-    steps = np.flatnonzero(inside)
-    ts = t[steps]
-    return (steps,) + tuple(
-        np.interp(ts, agent.t, v) for v in (agent.x, agent.y, agent.heading, agent.speed)
-    )
-
-
-def _close(a: Array, b: Array | float) -> np.ndarray:
-    """``np.isclose(a, b)`` (rtol 1e-5, atol 1e-8) of finite arrays."""
-    return np.abs(a - b) <= 1e-8 + 1e-5 * np.abs(b)
-
-
-def _opponent_zones(
-    others: list[Agent], aligned: list[tuple], t: Array, p: Params
-) -> tuple[Ellipse, list[Ellipse]]:
-    """Every opponent's zones (eq. 1) at its aligned steps of the ego's times ``t``
-    (s), in one flat batch, and each opponent's as a slice of it."""
-    sizes = [footprint(o, t[a[0]], p) for o, a in zip(others, aligned, strict=True)]
-    opp = safety_zone(
-        *(np.concatenate([a[j] for a in aligned] + [np.zeros(0)]) for j in (1, 2, 3, 4)),
-        *(np.concatenate([s[j] for s in sizes] + [np.zeros(0)]) for j in (0, 1)),
-        p.ttc_th,
-        p.d_safe,
-    )
-    ends = np.cumsum([a[0].size for a in aligned], dtype=int).tolist()
-    return opp, [opp[e - a[0].size : e] for e, a in zip(ends, aligned, strict=True)]
-
-
-def _pairs(ego: Agent, ego_zone: Ellipse, others: list[Agent], p: Params) -> tuple[PairResult, ...]:
-    """Int(t) of every pair, computed in one batched ``interaction`` call."""
-    t = ego.t
-    aligned = [align(o, t) for o in others]
-    steps_all = np.concatenate([a[0] for a in aligned]) if aligned else np.zeros(0, int)
-    opp, zones = _opponent_zones(others, aligned, t, p)
-    facts = [ContinuousResult(None, None, None, False)] * len(others)  # pairs never coexisting
-    if steps_all.size:
-        ego_batch = ego_zone[steps_all]
-        result = interaction(ego_batch, opp, p.samples, p.method)
-        if p.continuous:
-            facts = _continuous(ego, others, aligned, steps_all, result, p)
-    measured = _measures(ego, others, aligned, steps_all, p) if p.measures else None
-    summary = (
-        summaries(measured[0], t[steps_all], [a[0].size for a in aligned], measured[1])
-        if measured
-        else [{}] * len(others)
-    )
-    dt = median(np.diff(t))
-    out, start = [], 0
-    for other, (steps, *_), zone in zip(others, aligned, zones, strict=True):
-        n = steps.size
-        sl = slice(start, start + n)
-        start += n
-        if n == 0:
-            empty = np.zeros(0)
-            out.append(
-                PairResult(
-                    other=other.id,
-                    t=empty,
-                    int=empty,
-                    overlap=np.zeros(0, bool),
-                    max_int=None,
-                    t_max_int=None,
-                    min_gap=None,
-                    overlap_s=0.0,
-                    c_safe=None,
-                    ego_zone=ego_zone[steps],
-                    other_zone=zone,
-                    interaction=None,
-                    steps=steps,
-                    continuous=facts[len(out)] if p.continuous else None,
-                    other_type=other.type,
-                    series=dict.fromkeys(SERIES, empty) if measured else {},
-                    summary=summary[len(out)],
-                )
-            )
-            continue
-        values = result.value[sl]
-        k = int(np.argmax(values))
-        series = {name: v[sl] for name, v in measured[0].items()} if measured else {}
-        max_int = float(values[k])
-        out.append(
-            PairResult(
-                other=other.id,
-                t=t[steps],
-                int=values,
-                overlap=result.overlap[sl],
-                max_int=max_int,
-                t_max_int=float(t[steps[k]]),
-                min_gap=max(0.0, -max_int),
-                overlap_s=overlap_seconds(t[steps], result.overlap[sl], dt),
-                c_safe=float(beta(max_int, p.beta.M, p.beta.p, p.beta.alpha)),
-                ego_zone=ego_zone[steps],
-                other_zone=zone,
-                interaction=result[sl],
-                steps=steps,
-                continuous=facts[len(out)] if p.continuous else None,
-                other_type=other.type,
-                series=series,
-                summary=summary[len(out)],
-            )
-        )
-    return tuple(out)
-
-
-def overlap_seconds(t: Array, overlap: np.ndarray, dt: float) -> float:
-    """Seconds (s) the sampled zones overlap: each sample at ``t`` (s, shape (n,))
-    stands for half of each interval to its neighbours, an interval counted up to
-    ``dt`` (s, the track's usual step; a longer one is a gap in the data), so the
-    result never exceeds the time the pair is sampled (all n samples overlapping
-    give t[-1] - t[0], not n * dt)."""
-    half = np.minimum(np.diff(t), dt) / 2
-    weight = np.zeros(t.size)
-    weight[1:] += half
-    weight[:-1] += half
-    return float(weight[overlap].sum())
-
-
-def _track(agent: Agent, p: Params) -> AgentStates:
-    length, width = p.footprint(agent)
-    return AgentStates(
-        agent.t, agent.x, agent.y, agent.heading, agent.speed, np.float64(length), np.float64(width)
-    )
-
-
-def _measures(
-    ego: Agent, others: list[Agent], aligned: list[tuple], steps_all: np.ndarray, p: Params
-) -> tuple[dict[str, Array], dict[str, list]]:
-    """The table's measures of every pair: the per-step series over all pair steps
-    at once (:func:`~.measures.series_values`) and the whole-pair values."""
-    el, ew = p.footprint(ego)
-    n = steps_all.size
-    counts = [a[0].size for a in aligned]
-    sizes = np.repeat(
-        np.array([p.footprint(o) for o in others], dtype=float).reshape(-1, 2), counts, 0
-    )
-    path = agent_path(ego.x, ego.y, ego.heading)
-    steps = PairSteps(
-        ego=(
-            ego.x[steps_all],
-            ego.y[steps_all],
-            ego.heading[steps_all],
-            ego.speed[steps_all],
-            np.full(n, el, dtype=float),
-            np.full(n, ew, dtype=float),
-        ),
-        other=(
-            *(
-                np.concatenate([a[j] for a in aligned]) if aligned else np.zeros(0)
-                for j in (1, 2, 3, 4)
-            ),
-            sizes[:, 0],
-            sizes[:, 1],
-        ),
-        s_ego=path.sample_arc[steps_all],
-        path=path,
-    )
-    series = series_values(steps) if n else {}
-    return series, pair_values(_track(ego, p), [_track(o, p) for o in others])
-
-
-def _continuous(
-    ego: Agent,
-    others: list[Agent],
-    aligned: list[tuple],
-    steps_all: np.ndarray,
-    result: Interaction,
-    p: Params,
-) -> list[ContinuousResult]:
-    """The continuous-time facts of every pair (:mod:`.safety.continuous`), in one
-    batch: the model steps between consecutive ego time steps both agents exist."""
-    pair = np.concatenate([np.full(a[0].size, i) for i, a in enumerate(aligned)])
-
-    el, ew = footprint(ego, ego.t[steps_all], p)
-    ego_track = AgentStates(
-        ego.t[steps_all],
-        ego.x[steps_all],
-        ego.y[steps_all],
-        ego.heading[steps_all],
-        ego.speed[steps_all],
-        el,
-        ew,
-    )
-    sizes = [footprint(o, ego.t[a[0]], p) for o, a in zip(others, aligned, strict=True)]
-    opp_track = AgentStates(
-        ego.t[steps_all],
-        *(np.concatenate([a[j] for a in aligned]) for j in range(1, 5)),
-        np.concatenate([length for length, _ in sizes]),
-        np.concatenate([width for _, width in sizes]),
-    )
-    link = (np.diff(steps_all) == 1) & (pair[1:] == pair[:-1])
-    value = result.value
-    return continuous_pairs(
-        ego_track,
-        opp_track,
-        pair,
-        len(others),
-        value,
-        p.ttc_th,
-        p.d_safe,
-        link,
-        exact=value if p.method == "exact" else None,
-    )
+    length, width = footprint(agent, t[steps], p)
+    return safety_zone(x, y, heading, speed, length, width, p.ttc_th, p.d_safe)
 
 
 COARSE_HEADING = 2.0  # how much rougher than the positions' course a heading field may be
@@ -647,6 +563,11 @@ def comfort_course(agent: Agent) -> tuple[Array, str]:
 def smoothed_motion(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
     """Ego speed and course (:func:`comfort_course`), Savitzky-Golay filtered when
     ``p.smoothing == "savgol"``."""
+    return _smoothed(agent, p, file, comfort_course(agent)[0])
+
+
+def _smoothed(agent: Agent, p: Params, file: str, course: Array) -> tuple[Array, Array]:
+    """:func:`smoothed_motion` with the course (rad, (T,)) already known."""
     if p.savgol_window > agent.t.size and p.savgol_window != Params.savgol_window:
         raise ScenarioError(
             file,
@@ -655,7 +576,6 @@ def smoothed_motion(agent: Agent, p: Params, file: str) -> tuple[Array, Array]:
             f"({agent.t.size} samples); choose an odd window of at most "
             f"{agent.t.size if agent.t.size % 2 else agent.t.size - 1}",
         )
-    course, _ = comfort_course(agent)
     if p.smoothing == "none":
         return agent.speed, course
     steps = np.diff(agent.t)

@@ -27,15 +27,16 @@ if TYPE_CHECKING:  # the table is read by the command line's start-up: numpy on 
 
 @dataclass(frozen=True)
 class PairSteps:
-    """The ego and the opponents on every time step of every pair, flat ((m,),
-    pairs one after the other): states of both (m, rad, m/s), footprints (m), the
-    ego's arc length along its own path (m); ``path`` the ego's path
-    (:func:`~.safety.headway.agent_path`)."""
+    """The egos and their opponents on every time step of every pair, flat ((m,),
+    pairs one after the other, the pairs of one ego together): states of both
+    (m, rad, m/s), footprints (m), the ego's arc length along its own path (m);
+    ``paths`` each ego's path (:func:`~.safety.headway.agent_path`) with the
+    range [start, stop) of its pair-steps."""
 
     ego: tuple[Array, ...]  # x, y, heading, speed, length, width
     other: tuple[Array, ...]
     s_ego: Array
-    path: Path
+    paths: tuple[tuple[Path, int, int], ...]
 
 
 SeriesFn = Callable[[PairSteps, "dict[str, Array]"], "Array"]
@@ -79,10 +80,17 @@ def _drac(s: PairSteps, done: dict[str, Array]) -> Array:
 
 
 def _headway(s: PairSteps, _: dict[str, Array]) -> Array:
+    import numpy as np
+
     from .safety.headway import headway
 
     x, y, _h, _v, length, width = s.other
-    return headway(s.path, s.s_ego, s.ego[4][0], s.ego[5][0], x, y, length, width)
+    out = np.empty(x.size)
+    for path, a, b in s.paths:  # each ego along its own path
+        out[a:b] = headway(
+            path, s.s_ego[a:b], s.ego[4][a], s.ego[5][a], x[a:b], y[a:b], length[a:b], width[a:b]
+        )
+    return out
 
 
 def _time_headway(s: PairSteps, done: dict[str, Array]) -> Array:
