@@ -139,3 +139,96 @@ def test_a_scene_with_no_near_pair_is_one_row_without_error():
     (row,) = near_rows(scenario_from_dict(d, "t.json"), 5.0, "t.json", "{}")
     assert not row["error"] and not row["ego"] and not row["other"]
     assert row["_unit_steps"] == 6 * 91
+
+
+def dense_traffic(seed: int, n: int = 48) -> dict:
+    """A ``traffic`` scene on a small grid (near pairs abound), some tracks with
+    holes in their samples (aligned as opponents by interpolation, not savgol
+    egos), some arriving late or leaving early."""
+    d = traffic(n, seed=seed, half=75.0)
+    rng = np.random.default_rng(seed)
+    for a in d["agents"]:
+        keep = np.ones(len(a["t"]), bool)
+        kind = rng.integers(6)
+        if kind == 0:
+            keep[rng.integers(5, 80) + np.arange(2)] = False  # a hole of 2 samples
+        elif kind == 1:
+            keep[: rng.integers(5, 60)] = False
+        elif kind == 2:
+            keep[rng.integers(30, 85) :] = False
+        for f in ("t", "x", "y", "heading", "speed"):
+            a[f] = [v for v, k in zip(a[f], keep, strict=True) if k]
+    return d
+
+
+# The batched rows' values against ``evaluate``: equal to within floating-point
+# noise (1e-12 relative, 1e-12 absolute); the shared code makes them bit-identical
+# today, the tolerance leaves room for a batch's rounding.
+TOLERANCE = {"rel": 1e-12, "abs": 1e-12}
+
+
+@pytest.mark.parametrize(
+    "seed, changes",
+    [(s, {}) for s in range(6)]
+    + [(6, {"method": "exact"}), (7, {"smoothing": "none"}), (8, {"measures": False})],
+)
+def test_batched_rows_equal_evaluate_on_traffic(seed, changes):
+    """Every near row of the batched path (one clock, the scan's geometry, one
+    measures batch over every row pair) equals ``evaluate`` with that ego
+    against every other agent, column by column."""
+    sc = scenario_from_dict(dense_traffic(seed), "d.json").with_params(**changes)
+    rows = near_rows(sc, 5.0, "d.json", "{}")
+    ok = [r for r in rows if not r["error"]]
+    assert len(ok) >= 10, "the scene has near pairs"
+    full = {}
+    for r in ok:
+        if r["ego"] not in full:
+            ev = evaluate(sc, ego=r["ego"])
+            full[r["ego"]] = {w["other"]: w for w in pair_rows(ev, "d.json")}
+        want = full[r["ego"]][r["other"]]
+        assert set(r) >= set(want)
+        for k, v in want.items():
+            if isinstance(v, float) and math.isfinite(v):
+                assert r[k] == pytest.approx(v, **TOLERANCE), (r["ego"], r["other"], k)
+            else:
+                assert r[k] == v, (r["ego"], r["other"], k)
+    for r in rows:
+        if r["error"]:
+            assert "savgol smoothing needs uniform time steps" in r["error"]
+
+
+@pytest.mark.parametrize("method", ["paper", "exact"])
+@pytest.mark.parametrize("seed", range(3))
+def test_a_step_without_geometry_is_never_a_near_pairs_maximum(seed, method):
+    """The batched rows take Int only where the scan computed it; elsewhere a step
+    is proven more than ``near`` apart, so its Int (evaluate's, at that step) is
+    below -near, below the near pair's maximum (>= -near), and not an overlap:
+    the maximum, its time, the min gap and the overlap seconds depend only on
+    the computed steps, unless every step is far (then the pair is not near)."""
+    from trajeval_viz.grid import PairBatch
+    from trajeval_viz.scan import near_pairs
+
+    sc = scenario_from_dict(dense_traffic(seed + 20), "d.json").with_params(method=method)
+    near = 5.0
+    found, _ = near_pairs(sc, near)
+    grid = found.grid
+    row = {a.id: k for k, a in enumerate(grid.agents)}
+    ce, co, cg, cv, _cov = found.computed
+    computed = set(zip(ce.tolist(), co.tolist(), cg.tolist(), strict=True))
+    checked = skipped = 0
+    for ego, partners in found.partners.items():
+        if not any(a == ego for a, _ in found.near):
+            continue
+        ev = evaluate(sc, ego=ego, others=partners)
+        for pr in ev.pairs:
+            b = PairBatch.of(grid, np.array([row[ego]]), np.array([row[pr.other]]))
+            known = np.array([(row[ego], row[pr.other], g) in computed for g in b.g.tolist()])
+            assert b.counts[0] == pr.t.size and (grid.t[b.g] == pr.t).all()
+            assert (pr.int[~known] < -near).all() and not pr.overlap[~known].any()
+            assert pr.max_int >= -near and known[int(np.argmax(pr.int))]
+            mine = (ce == row[ego]) & (co == row[pr.other])
+            values = dict(zip(cg[mine].tolist(), cv[mine].tolist(), strict=True))
+            assert [values[g] for g in b.g[known].tolist()] == pr.int[known].tolist()
+            checked += 1
+            skipped += int((~known).sum())
+    assert checked >= 10 and skipped > 0

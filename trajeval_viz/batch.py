@@ -38,7 +38,8 @@ from .scenario.errors import ScenarioError
 from .scenario.names import SUFFIXES, detect, is_av2_map, is_tfrecord
 from .scenario.readers import BY_FORMAT
 
-PAIR_COLUMNS = ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe", *SUMMARY_KEYS)
+INT_COLUMNS = ("max_int", "t_max_int", "min_gap", "overlap_s", "c_safe")
+PAIR_COLUMNS = (*INT_COLUMNS, *SUMMARY_KEYS)
 COLUMNS = (
     "scenario",
     "ego",
@@ -212,24 +213,44 @@ def near_rows(sc, near: float, name: str, params: str) -> list[dict[str, Any]]:
     id as the ego gives it; one row with ``ego`` and ``other`` empty when no pair
     is near. The first row carries ``_unit_steps``: the pair-steps of every pair
     considered."""
-    from .scan import id_order, near_evaluations
+    import numpy as np
 
-    found, evaluations = near_evaluations(sc, near)
-    near_set = set(found.near)
+    from .scan import id_order, near_pairs
+
+    found, egos = near_pairs(sc, near)
+    method = sc.params.method
     rows = []
-    for ego, ev in evaluations:
-        if isinstance(ev, ScenarioError):  # an ego evaluate does not take
-            error = _error_row(name, str(ev), sc.params.method, params)
-            rows += [{**error, "ego": a, "other": b} for a, b in found.near if a == ego]
+    for ep in egos:
+        if ep.error is not None:  # an ego evaluate does not take
+            error = _error_row(name, str(ep.error), method, params)
+            rows += [{**error, "ego": a, "other": b} for a, b in found.near if a == ep.ego]
             continue
+        common = {
+            "scenario": name,
+            "ego": ep.ego,
+            "method": method,
+            "params": params,
+            "error": "",
+            "j_long_max": float(np.abs(ep.terms.j_long).max()),
+            "j_lat_max": float(np.abs(ep.terms.j_lat).max()),
+            "c_longi": ep.terms.c_longi,
+            "c_lat": ep.terms.c_lat,
+            "t_global": ep.terms.t_global,
+            "q": ep.q,
+        }
         rows += [
-            r
-            for r in pair_rows(ev, name, params)
-            if (r["ego"], r["other"]) in near_set and r["max_int"] >= -near
+            {
+                **common,
+                "other": other.id,
+                "other_type": other.type,
+                "_steps": steps,
+                **{k: values.get(k) for k in PAIR_COLUMNS},
+            }
+            for other, steps, values in ep.pairs
         ]
     rows.sort(key=lambda r: (id_order(r["ego"]), id_order(r["other"])))
     if not rows:
-        rows = [{**_error_row(name, "", sc.params.method, params), "ego": ""}]
+        rows = [{**_error_row(name, "", method, params), "ego": ""}]
     rows[0]["_unit_steps"] = found.pair_steps
     return rows
 
@@ -327,7 +348,8 @@ def pair_rows(ev, scenario: str, params: str = "{}") -> list[dict[str, Any]]:
             "other": pr.other,
             "other_type": pr.other_type,
             "_steps": pr.t.size,
-            **{k: getattr(pr, k) for k in PAIR_COLUMNS},  # a measure is None when off
+            **{k: getattr(pr, k) for k in INT_COLUMNS},
+            **{k: pr.summary.get(k) for k in SUMMARY_KEYS},  # a measure is None when off
         }
         for pr in ev.pairs
     ]

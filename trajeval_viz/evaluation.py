@@ -4,7 +4,7 @@ comfort, T_global, C_safe and Q, all pairs in one batch."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -589,7 +589,28 @@ def _smoothed(agent: Agent, p: Params, file: str, course: Array) -> tuple[Array,
     window = min(p.savgol_window, agent.t.size if agent.t.size % 2 else agent.t.size - 1)
     if window <= p.savgol_order:
         return agent.speed, course
+    if agent.t.size > SAVGOL_OPERATOR_MAX:  # its matrix would be large: scipy's filter
+        from scipy.signal import savgol_filter
+
+        speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
+        return np.maximum(speed, 0.0), savgol_filter(course, window, p.savgol_order, mode="interp")
+    op = savgol_operator(agent.t.size, window, p.savgol_order)
+    speed = (op * agent.speed).sum(axis=1)
+    return np.maximum(speed, 0.0), (op * course).sum(axis=1)
+
+
+SAVGOL_OPERATOR_MAX = 512  # samples: tracks up to this long are filtered by a matrix (2 MiB)
+
+
+@lru_cache(maxsize=32)
+def savgol_operator(n: int, window: int, order: int) -> Array:
+    """The Savitzky-Golay filter of ``n`` samples (scipy's ``savgol_filter``, mode
+    "interp": the window's polynomial fit, the first and last windows' fits at
+    the ends) as its (n, n) matrix, row i the weights of output i: the filter is
+    linear, so applying it is one product, the same arithmetic for every track of
+    that length (it differs from ``savgol_filter``'s by rounding only)."""
     from scipy.signal import savgol_filter  # 0.7 s to import: only when smoothing
 
-    speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
-    return np.maximum(speed, 0.0), savgol_filter(course, window, p.savgol_order, mode="interp")
+    op = savgol_filter(np.eye(n), window, order, axis=0, mode="interp")
+    op.flags.writeable = False
+    return op

@@ -30,10 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluation import align, evaluate, footprint
+from .evaluation import EgoTerms, ego_terms, evaluate
+from .grid import Grid, PairBatch, int_summaries, pair_measures
 from .safety.bounds import gap_lower_bound
 from .safety.interaction import interaction
-from .safety.zone import Ellipse, semi_axes
+from .safety.shaping import beta
 from .scenario.errors import ScenarioError
 from .scenario.model import Agent, Scenario
 from .scenario.params import Params
@@ -57,35 +58,6 @@ def can_be_ego(agent: Agent, p: Params) -> bool:
 
 
 @dataclass(frozen=True)
-class Clock:
-    """Every scanned agent on one clock ``t`` (G,): states (n, G), NaN where it is
-    not aligned; ``own`` (n, G) where ``t`` is one of its own samples."""
-
-    agents: list[Agent]
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    heading: np.ndarray
-    rx: np.ndarray
-    ry: np.ndarray
-    own: np.ndarray
-
-    @staticmethod
-    def of(agents: list[Agent], p: Params) -> Clock:
-        t = np.unique(np.concatenate([a.t for a in agents]))
-        n, g = len(agents), t.size
-        x, y, heading, rx, ry = (np.full((n, g), np.nan) for _ in range(5))
-        own = np.zeros((n, g), dtype=bool)
-        for i, a in enumerate(agents):
-            steps, ax, ay, ah, av = align(a, t)
-            length, width = footprint(a, t[steps], p)
-            x[i, steps], y[i, steps], heading[i, steps] = ax, ay, ah
-            rx[i, steps], ry[i, steps] = semi_axes(length, width, av, p.ttc_th, p.d_safe)
-            own[i, np.searchsorted(t, a.t)] = True
-        return Clock(agents, t, x, y, heading, rx, ry, own)
-
-
-@dataclass(frozen=True)
 class NearScan:
     """The outcome of :func:`scan`: ``near`` the unordered pairs (ego id, other
     id) that get a row, ``partners`` each ego's near opponents in either order,
@@ -97,6 +69,10 @@ class NearScan:
     pair_steps: int
     listed: int
     exact: int
+    grid: Grid | None = None  # every scanned agent on one clock (the union of their times)
+    # the pair-steps given the method's geometry: ego, other (grid rows), clock
+    # step, Int (m² or -m) and overlap flag, (k,) each
+    computed: tuple[np.ndarray, ...] = ()
 
 
 def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
@@ -106,7 +82,7 @@ def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
     agents = sorted(sc.actors, key=lambda a: id_order(a.id))
     if len(agents) < 2:
         return NearScan([], {}, 0, 0, 0)
-    clock = Clock.of(agents, p)
+    clock = Grid.of(agents, np.unique(np.concatenate([a.t for a in agents])), p)
     able = np.array([can_be_ego(a, p) for a in agents])
     i, j, g = _listed(clock, near)
     # both orientations: (i ego, j other) on i's own steps, and the reverse
@@ -117,10 +93,11 @@ def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
     # (its row is then the error evaluate gives)
     keep = clock.own[ego, g] & (able[ego] | (~able[other] & (ego < other)))
     ego, other, g = ego[keep], other[keep], g[keep]
-    e1, e2 = (_zones(clock, k, g) for k in (ego, other))
+    e1, e2 = (clock.zones(k, g) for k in (ego, other))
     close = gap_lower_bound(e1, e2) <= near
     ego, other, g = ego[close], other[close], g[close]
-    value = interaction(e1[close], e2[close], p.samples, p.method).value
+    result = interaction(e1[close], e2[close], p.samples, p.method)
+    value = result.value
     reach = value >= -near
     hit = np.unique(np.stack((ego[reach], other[reach]), axis=1), axis=0).reshape(-1, 2)
     partners: dict[str, list[str]] = {}
@@ -137,17 +114,12 @@ def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
         _pair_steps(clock, able),
         int(i.size),
         int(value.size),
+        clock,
+        (ego, other, g, value, result.overlap),
     )
 
 
-def _zones(clock: Clock, k: np.ndarray, g: np.ndarray) -> Ellipse:
-    """The zones of agents ``k`` at clock steps ``g`` (flat, all aligned there)."""
-    return Ellipse(
-        clock.x[k, g], clock.y[k, g], clock.rx[k, g], clock.ry[k, g], clock.heading[k, g]
-    )
-
-
-def _listed(clock: Clock, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _listed(clock: Grid, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The pair-steps (agent i < agent j, clock step g) whose circumscribed circles
     come within ``near`` m, from one k-d tree over the centres of every agent at
     every step (step g at height g * sep, so steps never pair up). Zones of radius
@@ -186,7 +158,7 @@ def _listed(clock: Clock, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return i, j, step[pa]
 
 
-def _pair_steps(clock: Clock, able: np.ndarray) -> int:
+def _pair_steps(clock: Grid, able: np.ndarray) -> int:
     """The pair-steps of every unordered pair considered: the first agent that can
     be an ego's own steps where the other is aligned."""
     aligned = np.isfinite(clock.x).astype(np.int64)
@@ -212,3 +184,84 @@ def near_evaluations(sc: Scenario, near: float) -> tuple[NearScan, list]:
             ev = err
         evaluations.append((e, ev))
     return found, evaluations
+
+
+@dataclass(frozen=True)
+class EgoPairs:
+    """The rows of one ego of near pairs, as ``evaluate`` with that ego gives them:
+    ``terms`` its own criteria, ``q`` its Q (C_safe from its worst opponent, always
+    a near one), and per row pair (other agent, its steps, the pair columns:
+    ``max_int``, ``t_max_int``, ``min_gap``, ``overlap_s``, ``c_safe`` and the
+    measures' summaries); or ``error``, the ScenarioError ``evaluate`` raises for
+    an agent it does not take as the ego."""
+
+    ego: str
+    terms: EgoTerms | None
+    q: float | None
+    pairs: list[tuple[Agent, int, dict[str, float | None]]]
+    error: ScenarioError | None = None
+
+
+def near_pairs(sc: Scenario, near: float) -> tuple[NearScan, list[EgoPairs]]:
+    """The :class:`NearScan` of ``sc`` and the rows of its near pairs, ego by ego in
+    id order, all in a few batches over the scan's clock: Int from the scan's
+    geometry (a pair-step it did not compute is proven farther than ``near``, so
+    it is neither a near pair's maximum nor an overlap), the measures of every
+    row pair at once, each ego's own terms."""
+    p = sc.params
+    found = scan(sc, near, p)
+    if not found.near:
+        return found, []
+    grid = found.grid
+    row_of = {a.id: k for k, a in enumerate(grid.agents)}
+    out: dict[str, EgoPairs | EgoTerms] = {}
+    for e in sorted({a for a, _ in found.near}, key=id_order):
+        try:
+            out[e] = ego_terms(grid.agents[row_of[e]], p, sc.source)
+        except ScenarioError as err:  # an ego evaluate does not take: its pairs' error
+            out[e] = EgoPairs(e, None, None, [], err)
+    egos = [e for e, v in out.items() if isinstance(v, EgoTerms)]
+    plan = [(e, o) for e in egos for o in sorted(found.partners[e], key=row_of.__getitem__)]
+    ego = np.array([row_of[e] for e, _ in plan], dtype=np.int64)
+    other = np.array([row_of[o] for _, o in plan], dtype=np.int64)
+    batch = PairBatch.of(grid, ego, other)
+    ints = int_summaries(grid, batch, *_known(found, batch), p).rows()
+    rows = set(found.near)
+    mine = np.array([pair in rows for pair in plan], dtype=bool)
+    sub = PairBatch.of(grid, ego[mine], other[mine])
+    summary = pair_measures(grid, sub, p)[1] if p.measures else [{}] * int(mine.sum())
+    columns = iter(
+        (grid.agents[k], int(n), {**ints[j], **summary[i]})
+        for i, (j, k, n) in enumerate(
+            zip(np.flatnonzero(mine).tolist(), sub.other.tolist(), sub.counts, strict=True)
+        )
+    )
+    worst: dict[str, float] = {}
+    for (e, _), r in zip(plan, ints, strict=True):
+        worst[e] = max(worst.get(e, -np.inf), r["max_int"])
+    for e in egos:
+        terms = out[e]
+        c_safe = float(beta(worst[e], p.beta.M, p.beta.p, p.beta.alpha))
+        n_rows = sum(1 for a, _ in found.near if a == e)
+        pairs = [next(columns) for _ in range(n_rows)]
+        out[e] = EgoPairs(e, terms, float(terms.objective(c_safe, p).q), pairs)
+    return found, list(out.values())
+
+
+def _known(found: NearScan, batch: PairBatch) -> tuple[np.ndarray, np.ndarray]:
+    """Int (m² or -m) and overlap of every pair-step of ``batch`` from the scan's
+    geometry: -inf and no overlap where it computed none (proven farther than its
+    ``near``)."""
+    n, size = len(found.grid.agents), found.grid.t.size
+    ce, co, cg, cv, cov = found.computed
+    key = (ce * n + co) * size + cg
+    order = np.argsort(key)
+    key = key[order]
+    want = (batch.ego_rows * n + batch.other_rows) * size + batch.g
+    at = np.minimum(np.searchsorted(key, want), max(key.size - 1, 0))
+    hit = key[at] == want if key.size else np.zeros(want.size, dtype=bool)
+    value = np.full(want.size, -np.inf)
+    overlap = np.zeros(want.size, dtype=bool)
+    value[hit] = cv[order][at[hit]]
+    overlap[hit] = cov[order][at[hit]]
+    return value, overlap
