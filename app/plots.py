@@ -41,7 +41,11 @@ MISSED = "#ec4899"  # pink, as the scene's marks of first contacts
 MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
 Y_AXIS = 58  # px kept for the y tick labels (never clipped)
 SECONDS_AXIS = 44  # px: a strip's axis of seconds (short labels)
-PADDING = (12, 16, 0, 4)  # px around the plot (top room for the top tick label)
+PADDING = (7, 16, 0, 4)  # px around the plot (top room for half the top tick label)
+X_TICKS, X_LABEL = 22, 16  # px of a time axis's tick labels (short ticks), of its "t (s)"
+X_BARE = 3  # px of a time axis without labels (a plot stacked on another that has them)
+TICK_PX = 15  # px at least between two value tick labels (12 px type)
+LABEL_CHAR_PX = 6.5  # px a character of an axis label takes (bold 12 px type)
 HIDDEN = uplot.Legend(show=False)
 
 
@@ -59,11 +63,35 @@ def _y_range(ys, pad: float = 0.08) -> tuple[float, float]:
     return lo - pad * span, hi + pad * span
 
 
-def _axes(x_label: str, y_label: str, **y) -> tuple[uplot.Axis, uplot.Axis]:
+def _axes(x_label: str | None, y_label: str, **y) -> tuple[uplot.Axis, uplot.Axis]:
     """The time axis (ticks only when ``x_label`` is empty: a plot stacked above
-    another that names it) and the value axis."""
-    x = uplot.Axis(label=x_label, labelSize=18, size=36) if x_label else uplot.Axis(size=26)
+    another that names it; grid lines only, no labels, when None: a plot stacked
+    on one whose axis labels the times) and the value axis."""
+    if x_label is None:  # transparent labels: the grid stays, the labels take no room
+        clear = "rgba(0,0,0,0)"
+        x = uplot.Axis(size=X_BARE, stroke=clear, ticks=uplot.Axis_Ticks(show=False))
+    else:
+        ticks = uplot.Axis_Ticks(size=4)
+        label = {"label": x_label, "labelSize": X_LABEL, "labelGap": 0} if x_label else {}
+        x = uplot.Axis(size=X_TICKS, ticks=ticks, **label)
     return x, uplot.Axis(label=y_label, labelSize=18, size=Y_AXIS, **y)
+
+
+def tick_count(height: int, x_axis: int) -> int:
+    """How many value tick labels fit TICK_PX apart on a plot ``height`` px tall
+    whose time axis takes ``x_axis`` px (at least 1)."""
+    return max(1, (height - PADDING[0] - x_axis) // TICK_PX)
+
+
+def spaced(ticks, pos, span: float, px: float) -> tuple[float, ...]:
+    """Of ``ticks`` (most important first), those whose positions (``pos`` of a
+    tick, on an axis ``span`` long drawn ``px`` tall) are TICK_PX from every tick
+    kept before them: labels that never overlap."""
+    kept: list[float] = []
+    for v in ticks:
+        if all(abs(pos(v) - pos(k)) * px / span >= TICK_PX for k in kept):
+            kept.append(v)
+    return tuple(sorted(kept))
 
 
 def props(data: tuple, series: tuple, scales: dict, axes: tuple) -> dict:
@@ -225,13 +253,19 @@ def int_scale(ys, count: int = 7) -> tuple[uplot.Scale, dict]:
 
 
 def int_plot(
-    ev: tv.Evaluation, t_now: float, colors: dict[str, RGB], moments: list[Moment] = ()
+    ev: tv.Evaluation,
+    t_now: float,
+    colors: dict[str, RGB],
+    moments: list[Moment] = (),
+    height: int | None = None,
 ) -> dict:
-    """Int(t) on an arcsinh axis: overlaps (m², up) and gaps (m, down) both readable."""
+    """Int(t) on an arcsinh axis: overlaps (m², up) and gaps (m, down) both readable;
+    stacked on TTC(t), whose axis labels the times. ``height`` (px): as many value
+    labels as fit on it without overlapping (7 when None)."""
     labels, cols, ys = int_series(ev, colors)
     dots = _moment_dots(ev.t, ys, moments, ("first_overlap", "worst_int", "closest_gap"))
     data = with_cursor(ev.t, ys + [np.zeros(ev.t.size), dots, missed_marks(ev)], t_now)
-    scale, ticks = int_scale(data[1:-1])
+    scale, ticks = int_scale(data[1:-1], 7 if height is None else tick_count(height, X_BARE))
     series = (
         uplot.Series(label="t (s)"),
         *(line_series(lab, c) for lab, c in zip(labels, cols, strict=True)),
@@ -240,7 +274,7 @@ def int_plot(
         _dots("missed contact", MISSED),
         line_series("now", CURSOR, 1.5),
     )
-    return spec(data, series, "Int (m², −m)", "", y_scale=scale, **ticks)
+    return spec(data, series, "Int (m², −m)", None, y_scale=scale, **ticks)
 
 
 def swatch(color: RGB | str, text: str, dash: bool = False, title: str = "") -> str:
@@ -316,10 +350,15 @@ def ttc_series(
 
 
 def ttc_plot(
-    ev: tv.Evaluation, t_now: float, colors: dict[str, RGB], moments: list[Moment] = ()
+    ev: tv.Evaluation,
+    t_now: float,
+    colors: dict[str, RGB],
+    moments: list[Moment] = (),
+    height: int | None = None,
 ) -> dict:
     """TTC(t) (s, 0 .. TTC_CAP) of the closest-to-contact opponents, with TTC_th dashed
-    (a zone reaches TTC_th of travel ahead: docs/metrics.md) and the min-TTC moment."""
+    (a zone reaches TTC_th of travel ahead: docs/metrics.md) and the min-TTC moment;
+    its value labels those that fit on ``height`` px (all three when None)."""
     labels, cols, ys = ttc_series(ev, colors)
     dots = _moment_dots(ev.t, ys, moments, ("min_ttc",))
     th = np.full(ev.t.size, ev.params.ttc_th)
@@ -334,16 +373,13 @@ def ttc_plot(
         line_series("now", CURSOR, 1.5),
     )
     scale = uplot.Scale(auto=False, range=(0.0, TTC_CAP * 1.08))
-    ticks = (0.0, TTC_CAP / 2, TTC_CAP)  # TTC_th: the dashed line, named in the legend
-    return spec(
-        data,
-        series,
-        "TTC (s)",
-        "",
-        y_scale=scale,
-        splits=ticks,
-        values=tuple(f"{v:g}" for v in ticks),
-    )
+    ticks = (0.0, TTC_CAP, TTC_CAP / 2)  # TTC_th: the dashed line, named in the legend
+    if height is not None:
+        ticks = spaced(ticks, float, TTC_CAP * 1.08, height - PADDING[0] - X_TICKS)
+    # the unit on the values: a short plot has no room for a long rotated label
+    values = tuple(f"{v:g} s" if v else "0" for v in ticks)
+    label = "TTC (s)" if height is None or fits("TTC (s)", height - PADDING[0] - X_TICKS) else "TTC"
+    return spec(data, series, label, "", y_scale=scale, splits=ticks, values=values)
 
 
 def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
@@ -377,7 +413,11 @@ def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
 # --- jerks ------------------------------------------------------------------
 
 
-def jerk_plot(ev: tv.Evaluation, t_now: float, moments: list[Moment] = ()) -> dict:
+def jerk_plot(
+    ev: tv.Evaluation, t_now: float, moments: list[Moment] = (), height: int | None = None
+) -> dict:
+    """j_long and j_lat with ±τ dashed and the peaks; value labels that fit on
+    ``height`` px (see :func:`jerk_ticks`)."""
     tau_l, tau_t = ev.params.tau_long, ev.params.tau_lat
     n = ev.t.size
     dots = _moment_dots(ev.t, [ev.j_long], moments, ("peak_j_long",))
@@ -394,19 +434,36 @@ def jerk_plot(ev: tv.Evaluation, t_now: float, moments: list[Moment] = ()) -> di
         _dots("peaks"),
         line_series("now", CURSOR, 1.5),
     )
-    return spec(data, series, "jerk (m/s³)", **jerk_ticks(ev))
+    out = spec(data, series, "jerk (m/s³)")
+    lo, hi = out["scales"]["y"]["range"]
+    plot_px = None if height is None else height - PADDING[0] - X_TICKS - X_LABEL
+    label = "jerk (m/s³)" if plot_px is None or fits("jerk (m/s³)", plot_px) else "jerk"
+    out["axes"] = _axes("t (s)", label, **jerk_ticks(ev, (lo, hi), plot_px))
+    return out
 
 
-def jerk_ticks(ev: tv.Evaluation) -> dict:
-    """Ticks at 0, ±tau and, when the jerks go well beyond tau, ±their rounded peak."""
+def jerk_ticks(ev: tv.Evaluation, span=None, px: float | None = None) -> dict:
+    """Ticks at 0, ±tau and, when the jerks go well beyond tau, ±their rounded peak,
+    in m/s³; with the axis range ``span`` drawn ``px`` tall, only those TICK_PX
+    apart (the outermost first, which give the scale; ±tau are also the dashed
+    lines the legend names)."""
     tau = max(ev.params.tau_long, ev.params.tau_lat)
     peak = float(max(np.abs(ev.j_long).max(), np.abs(ev.j_lat).max()))
-    marks = [0.0, tau, -tau]
+    marks = [tau, -tau, 0.0]
     if peak > 2 * tau:
         top = float(f"{peak:.1g}")
-        marks = [0.0, top, -top] + ([tau, -tau] if top < 4 * tau else [])  # ±tau: dashed
+        marks = [top, -top, 0.0] + ([tau, -tau] if top < 4 * tau else [])  # ±tau: dashed
     ticks = tuple(sorted(set(marks)))
+    if span is not None and px is not None:
+        ticks = spaced(dict.fromkeys(marks), float, span[1] - span[0], px)
     return {"splits": ticks, "values": tuple(f"{v:g}".replace("-", "−") for v in ticks)}
+
+
+def fits(label: str, plot_px: float) -> bool:
+    """Whether a value axis's rotated ``label`` (bold 12 px type, about LABEL_CHAR_PX
+    a character) fits beside a plot area ``plot_px`` tall: uPlot centres it on the
+    area and the canvas cuts what passes its top."""
+    return len(label) * LABEL_CHAR_PX <= plot_px + 2 * PADDING[0]
 
 
 def jerk_legend(ev: tv.Evaluation, t_now: float) -> str:

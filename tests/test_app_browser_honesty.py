@@ -139,3 +139,47 @@ def test_the_readout_fits_and_the_scene_is_drawn_at_once_on_recorded_data(
     box = legend.bounding_box()
     assert box["y"] + box["height"] <= size[1]
     page.close()
+
+
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
+SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
+RIGHT_PANEL = """() => { const v = [...document.querySelectorAll('.mantine-ScrollArea-viewport')]
+  .filter(e => e.getBoundingClientRect().x > window.innerWidth / 2)[0];
+  return [v.scrollHeight, v.clientHeight]; }"""
+
+
+def _fits(page, size) -> bool:
+    scroll, client = page.evaluate(RIGHT_PANEL)
+    legend = page.locator(".tv-plot-legend", has_text="j_long").first.bounding_box()
+    return scroll <= client + 1 and legend["y"] + legend["height"] <= size[1]
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        pytest.param(AV2_SCENARIO, marks=needs_av2),
+        pytest.param(DEU_GAR, marks=pytest.mark.shared_data(DEU_GAR, "CommonRoad")),
+        pytest.param(WAYMO, marks=pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")),
+        pytest.param(SCENARIONET, marks=pytest.mark.shared_data(SCENARIONET, "ScenarioNet")),
+    ],
+    ids=("av2", "deu_gar", "waymo", "scenarionet"),
+)
+def test_the_right_panel_never_scrolls_at_1400x900_even_after_edits(browser, path, open_app):
+    """docs/debugger.md: all on screen at once at 1400x900. The right panel's
+    content is no taller than the panel, the jerk legend inside the window, as
+    opened and once the text grows (a changed-parameters line, a selected agent's
+    row, the continuous check's marks)."""
+    size = (1400, 900)
+    app = open_app(path, auto=False)
+    page = open_page(browser, app, size)
+    page.locator(".tv-plot-legend", has_text="j_long").first.wait_for()
+    assert wait_until(lambda: _fits(page, size)), page.evaluate(RIGHT_PANEL)
+    app.params.w1.value = "3"
+    app.params.continuous.value = True
+    other = app.s.evaluation.worst.other
+    app.scene._clicked(other)  # noqa: SLF001 - a click on the worst opponent's box
+    assert wait_until(lambda: "changed: w1 3" in page.locator(".tv-state").inner_text())
+    assert wait_until(lambda: page.locator("td", has_text="selected").count() > 0)
+    page.wait_for_timeout(500)
+    assert _fits(page, size), page.evaluate(RIGHT_PANEL)
+    page.close()

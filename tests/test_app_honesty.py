@@ -148,3 +148,35 @@ def test_the_default_opens_at_the_worst_moment_of_the_plan_the_auto_run_settles_
     worst = a.s.evaluation.worst
     assert a.s.time == pytest.approx(worst.t_max_int)  # after every better plan
     assert a.readout.slider.value == pytest.approx(worst.t_max_int)
+
+
+def _tick_gaps_px(axis: dict, scale: dict, plot_px: float) -> list[float]:
+    """The distances (px) between a value axis's neighbouring tick labels."""
+    import numpy as np
+
+    lo, hi = scale["range"]
+    pos = np.arcsinh if scale.get("distr") == 4 else (lambda v: np.asarray(v, float))  # asinh 1
+    ys = np.sort(pos(np.array(axis["splits"], float)))
+    return list(np.diff(ys) * plot_px / float(pos(hi) - pos(lo)))
+
+
+@pytest.mark.parametrize("path", [None, pytest.param(AV2_SCENARIO, marks=needs_av2)])
+@pytest.mark.parametrize("window", [900, 1080])
+def test_the_plots_value_labels_never_overlap_at_the_height_they_get(open_app, path, window):
+    """Int(t) at 1400x900 had '1 m², −2 m, −20 m' on top of each other: the labels
+    are chosen from the plot's pixel height (TICK_PX apart at least)."""
+    from trajeval_viz_app import plots
+
+    app = open_app(path)
+    r = app.readout
+    r.fit_height(window)
+    app.params.w1.value = "3"  # a changed-parameters line: the plots give up height
+    bare, ticks, labelled = plots.X_BARE, plots.X_TICKS, plots.X_TICKS + plots.X_LABEL
+    for plot, x_axis in ((r.int_plot, bare), (r.ttc_plot, ticks), (r.jerk_plot, labelled)):
+        plot_px = plot.height - plots.PADDING[0] - x_axis
+        axis = plot.axes[1]
+        assert len(axis["splits"]) >= 2 and len(axis["values"]) == len(axis["splits"])
+        gaps = _tick_gaps_px(axis, plot.scales[axis.get("scale", "y")], plot_px)
+        assert min(gaps) >= plots.TICK_PX - 1e-9, (axis["values"], plot.height)
+        label = axis["label"]
+        assert plots.fits(label, plot_px)  # the rotated label is not cut at the top

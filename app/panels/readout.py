@@ -25,17 +25,21 @@ from .style import CSS
 
 PLAY = ("◀ Step", "▶ Play", "❚❚ Pause", "Step ▶")
 FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow ego", "✓ Following"
-INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT = 108, 66, 88  # px, for a 900 px tall window
+INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT = 108, 66, 88  # px, the plots when there is room
 TALL = (1000, 74, 36, 42)  # from this window height (px), the plots grow by these (px)
 HEIGHTS = (INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT)
-# the text above the plots: about this many characters fill a line of the panel,
-# and the plots' heights above leave room for this many lines and one row of Jump
-# buttons; each line (px) or row (px) more is taken from the plots, down to MIN_HEIGHTS
-CHARS_PER_LINE, BASE_LINES, LINE_PX, ROW_PX = 78, 11, 18, 32
-LEGEND_CHARS = 64  # a plot legend's line (smaller type, but colour swatches)
+MIN_HEIGHTS = (60, 46, 60)  # px, Int(t), TTC(t) and jerks: still two value labels each
+# The panel's height (px) is the window's, less CHROME (its title bar and tabs, its
+# padding, the shown-track, time, playback and camera rows, the gaps between blocks
+# and the plots' frames); the text above and between the plots takes the rest but
+# what the plots get: its lines, estimated from the characters a line holds
+# (measured in Chromium at 1400x900: the panel is 480 px wide at every size)
+CHROME = 252
+CHARS_PER_LINE, STATE_LINE, STATE_PAD = 78, 17, 6  # the state box (13 px type)
+EXPLAIN_CHARS, TEXT_LINE = 84, 16.25  # the metrics and explain text (12.5 px type)
+LEGEND_CHARS, LEGEND_LINE = 64, 15.5  # a plot legend (smaller type, colour swatches)
 VALUE_CHARS = 54  # a metric's value cell: a longer value wraps, one line a row more
-CHARS_PER_ROW, BUTTON_CHARS = 74, 4  # a row of Jump buttons: label characters + padding
-MIN_HEIGHTS = (60, 36, 52)  # px, Int(t), TTC(t) and jerks
+CHARS_PER_ROW, BUTTON_CHARS, ROW_PX = 74, 4, 27  # a row of Jump buttons, and its px
 MOMENT_ORDER = (
     "first_overlap",
     "first_contact",
@@ -100,8 +104,8 @@ class ReadoutPanel(Panel):
         self.jerk_plot = gui.add_uplot(**plots.jerk_plot(ev, 0.0), height=JERK_HEIGHT)
         self.jerk_legend = gui.add_html("")
         self._window_px = 900
-        # the text above and between the plots, line by line: (characters a line, words)
-        self._texts: list[tuple[int, str]] = []
+        self._drawn_for: list[int] = []  # the full heights the plots were last fitted to
+        self._text_px = 0.0  # the text's height (px) the plots were last fitted to
         self.playing = False
         self._jumps: dict = {}
         self._other_method = "exact"
@@ -142,9 +146,6 @@ class ReadoutPanel(Panel):
         s, ev = self.s, self.s.evaluation
         self._other_worst = None
         self.alternative.request()
-        plots.apply(self.int_plot, plots.int_plot(ev, s.time, s.colors, s.moments))
-        plots.apply(self.ttc_plot, plots.ttc_plot(ev, s.time, s.colors, s.moments))
-        plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time, s.moments))
         order = {k: i for i, k in enumerate(MOMENT_ORDER)}  # fixed slots, not time order
         moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
         self._jumps = {f"{m.label} {m.t:.1f} s": m for m in moments}
@@ -159,15 +160,16 @@ class ReadoutPanel(Panel):
             f'<div class="tv-explain"><b>Explain.</b> {html.escape(ev.explain())}{warning}</div>'
         )
         self.refresh_time(full=True)
-        head, tail = self._state
-        self._texts = [
-            (CHARS_PER_LINE, t)
-            for t in text_lines(f"{head}{tail}") + text_lines(self.explain.content)
-        ] + [
-            (LEGEND_CHARS, t)
-            for t in text_lines(self.int_legend.content) + text_lines(self.jerk_legend.content)
-        ]
         self.fit_height()
+
+    def _draw_plots(self) -> None:
+        """Int(t), TTC(t) and the jerks of the evaluation, their value labels chosen
+        for the plots' heights."""
+        s, ev = self.s, self.s.evaluation
+        h = self.int_plot.height, self.ttc_plot.height, self.jerk_plot.height
+        plots.apply(self.int_plot, plots.int_plot(ev, s.time, s.colors, s.moments, h[0]))
+        plots.apply(self.ttc_plot, plots.ttc_plot(ev, s.time, s.colors, s.moments, h[1]))
+        plots.apply(self.jerk_plot, plots.jerk_plot(ev, s.time, s.moments, h[2]))
 
     def refresh_time(self, full: bool = False) -> None:
         """What depends on the current time: state line, metrics, cursors, legends."""
@@ -186,6 +188,8 @@ class ReadoutPanel(Panel):
         self.jerk_legend.content = (
             f'<div class="tv-plot-legend">{plots.jerk_legend(ev, s.time)}</div>'
         )
+        if not full and self.text_px() != self._text_px:  # e.g. a row for a selected agent
+            self.fit_height()
 
     def start(self) -> None:
         self.alternative.start()
@@ -198,26 +202,50 @@ class ReadoutPanel(Panel):
         self._thread.join(timeout=30)
 
     def fit_height(self, window_px: int | None = None) -> None:
-        """Taller plots in a taller window, shorter ones when the text above them
-        takes more lines than usual (a changed-parameters line, warnings, a second
-        row of Jump buttons): everything fits without scrolling. ``window_px``
-        None: the last window's."""
+        """The plots' heights from the room the text above and between them leaves
+        in a window ``window_px`` tall (None: the last window's): up to HEIGHTS
+        (with TALL's growth in a tall window), each giving up the same part of
+        its height above MIN_HEIGHTS when the text takes more lines (a
+        changed-parameters line, warnings, a second row of Jump buttons), so the
+        jerk plot and its legend stay on screen."""
         self._window_px = self._window_px if window_px is None else window_px
         grow = self._window_px >= TALL[0]
-        lines = sum(-(-len(t) // chars) for chars, t in self._texts) - BASE_LINES
-        lines += sum(-(-len(v) // VALUE_CHARS) - 1 for v in value_texts(self.metrics.content))
+        full = [h + (tall if grow else 0) for h, tall in zip(HEIGHTS, TALL[1:], strict=True)]
+        self._text_px = self.text_px()
+        room = max(self._window_px, 600) - CHROME - self._text_px
+        spare = [h - m for h, m in zip(full, MIN_HEIGHTS, strict=True)]
+        less = sum(full) - room  # px the plots must give up
+        share = min(max(less, 0) / max(sum(spare), 1), 1.0)
+        heights = [h - round(share * sp) for h, sp in zip(full, spare, strict=True)]
+        plots_ = (self.int_plot, self.ttc_plot, self.jerk_plot)
+        if [p.height for p in plots_] != heights or full != self._drawn_for:
+            for plot, h in zip(plots_, heights, strict=True):
+                plot.height = h
+            self._drawn_for = full
+        self._draw_plots()
+
+    def text_px(self) -> float:
+        """The estimated height (px) of the text blocks above and between the plots:
+        state box, metrics, explain text, Jump rows and legends."""
+        lines = lambda texts, chars: sum(max(-(-len(t) // chars), 1) for t in texts)  # noqa: E731
+        head, tail = self._state
+        state = STATE_PAD + STATE_LINE * lines(
+            text_lines(f"{head}t = 0.00 s{tail}"), CHARS_PER_LINE
+        )
+        metrics = lines(value_texts(self.metrics.content), VALUE_CHARS)
+        explain = lines(text_lines(self.explain.content), EXPLAIN_CHARS)
+        legends = text_lines(self.int_legend.content) + text_lines(self.jerk_legend.content)
         rows, width = 1, 0
         for label in self.jump.options:
             width += len(label) + BUTTON_CHARS
             if width > CHARS_PER_ROW and width > len(label) + BUTTON_CHARS:
                 rows, width = rows + 1, len(label) + BUTTON_CHARS
-        less = LINE_PX * max(lines, 0) + ROW_PX * (rows - 1)
-        plots_ = (self.int_plot, self.ttc_plot, self.jerk_plot)
-        full = [h + (tall if grow else 0) for h, tall in zip(HEIGHTS, TALL[1:], strict=True)]
-        spare = [h - m for h, m in zip(full, MIN_HEIGHTS, strict=True)]
-        share = min(less / max(sum(spare), 1), 1.0)  # each gives the same part of its spare
-        for plot, h, room in zip(plots_, full, spare, strict=True):
-            plot.height = h - round(share * room)
+        return (
+            state
+            + TEXT_LINE * (metrics + explain)
+            + LEGEND_LINE * lines(legends, LEGEND_CHARS)
+            + ROW_PX * rows
+        )
 
     def _compute_alternative(self) -> None:
         """The other method's max Int, shown beside ours when they differ; computed in
