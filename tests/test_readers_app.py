@@ -76,3 +76,13 @@ def test_app_opens_the_chosen_scenario_of_a_tfrecord(tmp_path):
         timeout=60,
     )
     assert bad.returncode == 2 and "nope" in bad.stderr and "second" in bad.stderr
+
+
+def test_the_upload_hint_names_every_reader_and_the_limit():
+    from trajeval_viz_app.uploads import UPLOAD_HINT, UPLOAD_LIMIT
+
+    from trajeval_viz.scenario.readers import READERS
+
+    assert all(f"{r.name} {r.suffix}" in UPLOAD_HINT for r in READERS)
+    assert f" or {READERS[-1].name} " in UPLOAD_HINT
+    assert UPLOAD_HINT.endswith(f", up to {UPLOAD_LIMIT >> 20} MB")

@@ -16,8 +16,8 @@ from .. import plots
 from ..fmt import interaction, short_id
 from ..scene import EXACT_GAP, FIRST_OVERLAP, GHOST_TINT, LAYERS, PREDICTION_ERROR, WORST_RING
 from ..session import bundled_scenarios
+from ..uploads import UPLOAD_HINT, save_upload
 from ..uploads import UPLOAD_SUFFIX as UPLOAD_SUFFIX  # re-exported: the endings offered
-from ..uploads import save_upload
 from . import Panel
 
 SPEEDS = {"0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0, "4x": 4.0}
@@ -89,8 +89,7 @@ class ScenarioPanel(Panel):
         self.upload = gui.add_upload_button(
             "Upload scenario",
             icon="upload",
-            hint="native .json, INTERACTION .csv, Argoverse 2 .parquet, CommonRoad .xml, "
-            "Waymo .tfrecord or ScenarioNet .pkl, up to 50 MB",
+            hint=UPLOAD_HINT,
         )
         self.ego_dd = gui.add_dropdown("Ego", ("-",))
         self.opp_dd = gui.add_dropdown(
