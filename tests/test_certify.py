@@ -188,8 +188,9 @@ def test_a_cancelled_swarm_is_not_run_again():
     assert res.certificate.status == "failed" and res.certificate.rerun_evaluations == 0
 
 
-def test_the_batch_check_agrees_with_evaluate(bundled):
-    sc = bundled.with_params(dt=1.0, continuous=True)
+def agrees_with_evaluate(sc: tv.Scenario) -> None:
+    """The batch check of the swarm's particles (every 7th of a run) says free
+    exactly where evaluate() of the track has sup Int < 0, and both kinds occur."""
     res = tv.optimize(sc, **SWARM)
     problem = PlanningProblem(sc)
     positions = np.concatenate([it.positions for it in res.history])[::7]
@@ -199,6 +200,11 @@ def test_the_batch_check_agrees_with_evaluate(bundled):
     ]
     assert free.tolist() == truth
     assert 0 < free.sum() < free.size  # both kinds among them
+
+
+def test_the_batch_check_agrees_with_evaluate(bundled):
+    sc = bundled.with_params(dt=1.0, continuous=True)
+    agrees_with_evaluate(sc)
 
 
 @settings(
@@ -262,7 +268,7 @@ def test_the_batch_check_sizes_opponents_per_sample_as_evaluate_does(bundled):
     set's boxes): the batch check must judge the sizes evaluate() uses at each
     step, not the vehicle's own constant length and width."""
     sc = bundled.with_params(dt=1.0, continuous=True)
-    ego = sc.agent(sc.ego)
+    opponents = {o.id for o in sc.opponents()}
     grown = [
         dataclasses.replace(
             o,
@@ -274,17 +280,9 @@ def test_the_batch_check_sizes_opponents_per_sample_as_evaluate_does(bundled):
                 axis=1,
             ),
         )  # fmt: skip
-        if o.id != ego.id and o.type != "candidate"
+        if o.id in opponents
         else o
         for o in sc.agents
     ]
     sc = dataclasses.replace(sc, agents=tuple(grown))
-    res = tv.optimize(sc, **SWARM)
-    problem = PlanningProblem(sc)
-    positions = np.concatenate([it.positions for it in res.history])[::7]
-    free = ContactCheck(problem).free(positions)
-    truth = [
-        sup_int(tv.evaluate(sc.with_ego_track(track_agent(problem, x)))) < 0 for x in positions
-    ]
-    assert free.tolist() == truth
-    assert 0 < free.sum() < free.size  # both kinds among them
+    agrees_with_evaluate(sc)

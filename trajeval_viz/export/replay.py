@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import viser_scene as vs
 from ..drawing import (
     ASINH,
     GROUND_GRID,
@@ -44,16 +45,6 @@ from ..drawing import (
 from ..evaluation import align
 from ..ids import short_id
 from ..palette import GAP, MAP, OPPONENTS, OVERLAP, RGB, tint
-from ..viser_scene import (
-    BOX_HEIGHT,
-    add_agent_boxes,
-    add_lines,
-    add_polygons,
-    box_sizes,
-    move_boxes,
-    set_lines,
-    set_polygons,
-)
 from . import Clip
 from .frames import GHOST_TINT, INK, MIN_EXTENT, ClipData, action_box
 
@@ -117,7 +108,7 @@ class _ReplayScene:
     # --- drawn once -------------------------------------------------------
 
     def _lines(self, name: str, strips, z: float, color: RGB, width: float, visible=True):
-        self.handles[name] = add_lines(self.scene, name, strips, z, color, width, visible)
+        self.handles[name] = vs.add_lines(self.scene, name, strips, z, color, width, visible)
 
     def _text(self, name: str, text: str, xy, height: float, anchor: str = "top-left"):
         """A label lying on a panel, ``height`` m high (it scales with the zoom)."""
@@ -224,13 +215,13 @@ class _ReplayScene:
 
     def _movers(self) -> None:
         r = self.r
-        self.sizes = box_sizes(r.agents)
-        self.handles["agents"] = add_agent_boxes(self.scene, "/agents", np.array(r.agent_colors))
+        self.sizes = vs.box_sizes(r.agents)
+        self.handles["agents"] = vs.add_agent_boxes(self.scene, "/agents", np.array(r.agent_colors))
         if r.ghost is not None:
             self.handles["ghost"] = self.scene.add_box(
                 "/ghost",
                 color=tint(r.ghost_color, 0.4),
-                dimensions=(r.ghost.length, r.ghost.width, BOX_HEIGHT),
+                dimensions=(r.ghost.length, r.ghost.width, vs.BOX_HEIGHT),
                 opacity=0.35,
                 visible=False,
             )
@@ -241,7 +232,7 @@ class _ReplayScene:
         self._lines("gaps", [], Z_GAP, GAP, 2.0, visible=False)
         self._lines("marks/headings", [], Z_MARK, (255, 255, 255), 2.0, visible=False)
         self._lines("marks/ring", [], Z_MARK, INK, 3.0, visible=False)
-        self.handles["polygons"] = add_polygons(self.scene, "/polygons", visible=False)
+        self.handles["polygons"] = vs.add_polygons(self.scene, "/polygons", visible=False)
         for name in ("ego", "worst", "gap"):
             self.handles[f"labels/{name}"] = self.scene.add_label(
                 f"/labels/{name}", "", font_screen_scale=1.0, anchor="top-center", visible=False
@@ -263,14 +254,14 @@ class _ReplayScene:
     # --- per frame ----------------------------------------------------------
 
     def _set(self, name: str, strips, z: float) -> None:
-        set_lines(self.handles[name], strips, z)
+        vs.set_lines(self.handles[name], strips, z)
 
     def show(self, i: int) -> None:
         """Move everything to frame ``i``."""
         r, ev = self.r, self.clip.evaluation
         k, t = int(r.steps[i]), float(r.times[i])
         pose = r.pose[:, k]
-        here = move_boxes(self.handles["agents"], pose, self.sizes)
+        here = vs.move_boxes(self.handles["agents"], pose, self.sizes)
         idx = np.flatnonzero(here)
         marks = chevrons(*pose[idx].T, r.size[idx, 0], r.size[idx, 1]) if idx.size else []
         self._set("marks/headings", list(marks), Z_MARK)
@@ -278,7 +269,7 @@ class _ReplayScene:
             steps, x, y, h, _ = align(r.ghost, np.array([t]))
             ghost = self.handles["ghost"]
             if steps.size:
-                ghost.position = (float(x[0]), float(y[0]), BOX_HEIGHT / 2)
+                ghost.position = (float(x[0]), float(y[0]), vs.BOX_HEIGHT / 2)
                 ghost.wxyz = heading_wxyz(h[0])
             ghost.visible = bool(steps.size)
         zones = step_zones(ev.pairs, k, r.colors)
@@ -288,7 +279,7 @@ class _ReplayScene:
         self._set("zones/ego", [] if r.overlap_any[k] else ego_zone, Z_ZONE)
         if r.overlap_any[k]:  # the ego's zone red while it overlaps
             self._set("zones/overlap", zones.outlines.get("overlap", []) + ego_zone, Z_ZONE)
-        set_polygons(self.handles["polygons"], zones.polygons, Z_POLY)
+        vs.set_polygons(self.handles["polygons"], zones.polygons, Z_POLY)
         self._set("gaps", [g.segment for g in zones.gaps[:NEAREST_GAPS]], Z_GAP)
         label = self.handles["labels/gap"]
         if zones.gaps:
