@@ -84,6 +84,8 @@ CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale
 LABEL_CLEARANCE_PX = 4.0  # px kept free around what labels explain
 SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
 LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0)  # px from a label's home, tried in turn
+LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to it
+LEADER: RGB = (75, 85, 99)  # dark grey, thin: a leader line from a label to what it names
 
 
 def _text_box(label, mpp: float, at=None, anchor: str | None = None) -> tuple[float, ...]:
@@ -99,6 +101,25 @@ def _text_box(label, mpp: float, at=None, anchor: str | None = None) -> tuple[fl
 
 def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _nearest_on(box: tuple[float, ...], point: np.ndarray) -> np.ndarray:
+    """The point of the ground box (x0, y0, x1, y1) nearest ``point`` (2,)."""
+    return np.clip(point, box[:2], box[2:])
+
+
+def _leader_clear(home: np.ndarray, end: np.ndarray, protected: list, pad: float) -> bool:
+    """Whether a leader line from ``home`` to ``end`` (m) stays out of the ``protected``
+    boxes (padded by ``pad`` m), but for the one it starts in (what it names)."""
+    f = np.linspace(0.0, 1.0, 24)[:, None]
+    pts = home + f * (end - home)
+    for b in protected:
+        x0, y0, x1, y1 = b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad
+        inside = (pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)
+        starts = x0 < home[0] < x1 and y0 < home[1] < y1
+        if inside.any() and not starts:
+            return False
+    return True
 
 
 def _exact_if_off(pr, i: int) -> tuple[float, np.ndarray | None] | None:
@@ -238,6 +259,7 @@ class SceneView:
         self._lines("labels/worst_ring", [], Z_MARK, WORST_RING, 3.5)
         self._lines("labels/first_overlap", [], Z_MARK, FIRST_OVERLAP, 3.5)
         self._lines("labels/contact", [], Z_MARK, FIRST_OVERLAP, 2.0)
+        self._lines("labels/leaders", [], Z_MARK, LEADER, 1.5)
         self.handles["polygons"] = add_polygons(
             self.scene, "/polygons", material="toon3", cast_shadow=False, receive_shadow=False
         )
@@ -347,23 +369,29 @@ class SceneView:
         kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in protected]
         lo, hi = visible_box(cam, Z_LABEL)  # (labels float above the ground: seen further out)
         view = (lo[0] + pad, lo[1] + pad, hi[0] - pad, hi[1] - pad)
+        leaders = []  # from what a label names to the label, where it had to move away
         for name in self._wanted:  # the labels the last redraw shows, most important first
             if name not in homes:  # (being redrawn meanwhile: that redraw places it)
                 continue
             label = self.handles[name]
             home, prefer = homes[name]
-            box = self._place(label, home, prefer, mpp, kept, view)
+            box = self._place(label, home, prefer, mpp, kept, view, protected)
             if label.visible != (box is not None):
                 label.visible = box is not None
             if box is not None:
                 kept.append(box)
+                end = _nearest_on(box, home)
+                if np.hypot(*(end - home)) > LEADER_PX * mpp:
+                    leaders.append(np.stack((home, end)))
+        self._set("labels/leaders", leaders, Z_MARK)
 
     @staticmethod
-    def _place(label, home: np.ndarray, prefer: np.ndarray, mpp: float, taken: list, view):
+    def _place(label, home, prefer, mpp: float, taken: list, view, protected=()):
         """Move ``label`` to the first free place within the ground box ``view``
         around ``home`` (``prefer``: the side tried first) and return the ground
         box its text covers there (None: none is free; the label is left where
-        it was). Only the place taken is sent to the clients."""
+        it was). A place far enough to need a leader line needs one that crosses
+        none of the ``protected`` boxes. Only the place taken is sent."""
         sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(8) * np.pi / 4]
         for px in LABEL_STEPS_PX:
             for side in sides:
@@ -371,6 +399,9 @@ class SceneView:
                 box = _text_box(label, mpp, at, anchor)
                 inside = view[0] <= box[0] and box[2] <= view[2]
                 inside = inside and view[1] <= box[1] and box[3] <= view[3]
+                if inside and px > LEADER_PX:
+                    end = _nearest_on(box, home)
+                    inside = _leader_clear(home, end, protected, LABEL_CLEARANCE_PX * mpp / 2)
                 if inside and not any(_overlaps(box, k) for k in taken):
                     where = (float(at[0]), float(at[1]), float(label.position[2]))
                     if tuple(label.position) != where or label.anchor != anchor:

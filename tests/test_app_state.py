@@ -485,6 +485,48 @@ def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
     assert worst.visible and ego.visible
 
 
+@pytest.mark.parametrize("path", [None, pytest.param(AV2_SCENARIO, marks=needs_av2)])
+def test_a_label_moved_away_from_what_it_names_has_a_leader_line_to_it(open_app, monkeypatch, path):
+    """AV2's sub-metre gap segment sits among boxes, its label up to 70 px away: a
+    thin leader line runs from what each label names (the gap's middle, the box's
+    rear) to the label, clear of the other boxes and of the gap segment."""
+    from trajeval_viz_app.scene import LABEL_PRIORITY, LEADER_PX, _text_box
+
+    app = open_app(path)
+    scene = app.scene
+    x, y, _ = scene.positions[app.s.ego]
+    camera = SimpleNamespace(
+        image_height=900, position=(x, y, 40.0), look_at=(x, y, 0.0), fov=1.3, aspect=1.0
+    )
+    monkeypatch.setattr(app.server, "get_clients", lambda: {0: SimpleNamespace(camera=camera)})
+    scene.place_labels()
+    mpp = 2 * 40.0 * np.tan(1.3 / 2) / 900
+    leaders = scene.handles["labels/leaders"]
+    segments = np.asarray(leaders.points)[:, :, :2] if leaders.visible else np.zeros((0, 2, 2))
+    far = 0
+    for name in LABEL_PRIORITY:
+        label = scene.handles[name]
+        if not label.visible or name not in scene._homes:
+            continue
+        home = scene._homes[name][0]
+        box = _text_box(label, mpp)
+        end = np.clip(home, box[:2], box[2:])
+        if np.hypot(*(end - home)) <= LEADER_PX * mpp:
+            continue
+        far += 1
+        drawn = [g for g in segments if np.allclose(g[0], home) and np.allclose(g[1], end)]
+        assert drawn, f"{label.text}: {np.hypot(*(end - home)) / mpp:.0f} px away, no leader"
+        f = np.linspace(0.1, 1.0, 30)[:, None]
+        points = home + f * (end - home)
+        for b in scene._protected:  # the boxes and the gap segment's pieces
+            if b[0] < home[0] < b[2] and b[1] < home[1] < b[3]:
+                continue  # the one it starts in: what it names
+            inside = (points[:, 0] > b[0]) & (points[:, 0] < b[2])
+            inside &= (points[:, 1] > b[1]) & (points[:, 1] < b[3])
+            assert not inside.any(), f"{label.text}'s leader crosses {b}"
+    assert far >= 1 and len(segments) == far
+
+
 @pytest.fixture()
 def hand_app(tmp_path, open_app):
     """The hand-computed scenario of tests/hand.py: ego a; b 1.0 m from a and 3.4 m
