@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from ..gui import DebuggerApp
     from ..session import Session
+    from ..worker import Run
 
 
 class Panel:
@@ -37,3 +38,22 @@ class Panel:
 
     def stop(self) -> None:
         pass
+
+
+class RunHooks:
+    """The hooks of a panel whose background work is one :class:`~..worker.Run`,
+    ``self.run`` (made by the panel): its state, served and stopped with the app.
+    Listed before ``Panel`` among the panel's bases."""
+
+    run: Run
+
+    @property
+    def state(self) -> str:
+        """idle, running, done, cancelled or failed."""
+        return self.run.state
+
+    def start(self) -> None:
+        self.run.serve()
+
+    def stop(self) -> None:
+        self.run.stop()

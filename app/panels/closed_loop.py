@@ -18,7 +18,7 @@ from ..events import CompareStale, FocusWorst, GoToTime
 from ..fmt import changes_text, interaction, seconds, short_id
 from ..replays import ASSUMED, PREDICTIONS, flips, tick_at, track_name
 from ..worker import Run
-from . import Panel
+from . import Panel, RunHooks
 
 STRIP_HEIGHT, ERROR_HEIGHT = 118, 90  # px, for a 900 px tall window
 TALL = (1000, 50, 40)  # from this window height (px), the plots grow by these (px)
@@ -56,7 +56,7 @@ def summary_html(rp: tv.Replay) -> str:
     )
 
 
-class ClosedLoopPanel(Panel):
+class ClosedLoopPanel(RunHooks, Panel):
     def __init__(self, app):
         super().__init__(app)
         gui = self.gui
@@ -101,17 +101,6 @@ class ClosedLoopPanel(Panel):
         self.run.show("idle", IDLE_TEXT)
 
     # --- hooks ---------------------------------------------------------------
-
-    @property
-    def state(self) -> str:
-        """idle, running, done, cancelled or failed."""
-        return self.run.state
-
-    def start(self) -> None:
-        self.run.serve()
-
-    def stop(self) -> None:
-        self.run.stop()
 
     def sync(self) -> None:
         """A new scenario or ego: a replay running for the old one is dropped."""

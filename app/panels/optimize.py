@@ -20,7 +20,7 @@ from ..events import CompareStale, PlanShown
 from ..fmt import changes_text, interaction, num, seconds
 from ..scene import zone_outlines_of
 from ..worker import Run
-from . import Panel
+from . import Panel, RunHooks
 
 # the before/after rows: key of OptimizationResult.to_dict()["before"], name, formatter
 ROWS = (
@@ -35,7 +35,7 @@ ROWS = (
 IDLE_TEXT = "Optimize the ego's speed profile along its path: the swarm minimizes Q."
 
 
-class OptimizePanel(Panel):
+class OptimizePanel(RunHooks, Panel):
     def __init__(self, app):
         super().__init__(app)
         gui = self.gui
@@ -72,17 +72,6 @@ class OptimizePanel(Panel):
         self.iter_slider.on_update(g(self._on_iteration))
         self.run.show("idle", IDLE_TEXT)
         app.events.subscribe(PlanShown, lambda event: self.show_run(event.result, event.note))
-
-    @property
-    def state(self) -> str:
-        """idle, running, done, cancelled or failed."""
-        return self.run.state
-
-    def start(self) -> None:
-        self.run.serve()
-
-    def stop(self) -> None:
-        self.run.stop()
 
     def refresh(self) -> None:
         """Say so when the parameters changed since the shown run."""
