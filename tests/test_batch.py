@@ -323,3 +323,46 @@ def test_batch_ego_focal_is_the_argoverse_focal_track():
     assert {r["params"] for r in by_id} == {'{"ttc_th": 0.0}'}
     missing = evaluate_file(path, ego="nobody")
     assert len(missing) == 1 and "unknown agent id 'nobody'" in missing[0]["error"]
+
+
+def test_csv_text_made_on_a_worker_is_what_the_csv_writer_wrote():
+    # the worker formats a CSV output's lines (batch.unit_result); they must read
+    # back as the rows did when the writing process formatted them with DictWriter
+    import io
+
+    from trajeval_viz.batch import csv_text
+
+    rows = [
+        {"scenario": 'a "quoted", name', "ego": "1", "max_int": float("inf"), "q": None},
+        {"scenario": "b\nline", "min_gap": float("nan"), "c_safe": -float("inf"), "error": "é,x"},
+        {"scenario": "c", "t_global": 9.000000000000002, "other": "", "params": '{"a": 1}'},
+    ]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS)
+    for r in rows:
+        value = {k: r.get(k) for k in COLUMNS}
+        value = {
+            k: repr(v) if isinstance(v, float) and not np.isfinite(v) else v
+            for k, v in value.items()
+        }
+        writer.writerow({k: "" if v is None else v for k, v in value.items()})
+    assert csv_text(rows) == buf.getvalue()
+
+
+def test_the_local_cluster_starts_with_its_quiet_config():
+    import dask
+
+    pytest.importorskip("dask.distributed")  # its defaults in dask.config
+
+    import trajeval_viz.batch as batch
+
+    seen = {}
+
+    def fake_cluster(**kwargs):
+        seen.update({key: dask.config.get(key) for key in batch.LOCAL_CONFIG}, **kwargs)
+        return "cluster"
+
+    assert batch._local_cluster(fake_cluster, 2) == "cluster"
+    assert {k: seen[k] for k in batch.LOCAL_CONFIG} == batch.LOCAL_CONFIG
+    assert seen["n_workers"] == 2 and seen["threads_per_worker"] == 1
+    assert dask.config.get("distributed.worker.profile.enabled") is True  # only while starting

@@ -59,6 +59,19 @@ COLUMNS = (
 NUMERIC = COLUMNS[COLUMNS.index("max_int") : COLUMNS.index("q") + 1]
 NEAR = 5.0  # m, --near: all-pairs rows only for zones that come this close
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
+# the local cluster's background work, made rare: without a dashboard, the workers'
+# statistical profiler (a stack sample every 10 ms) and the scheduler's system and
+# GIL monitors serve nothing, and the event-loop watchdog (every 20 ms) and the
+# memory monitor (100 ms) need not run so often. An idle cluster of 2 workers took
+# 6% of a core in this process and 8% in the workers with Dask's defaults, 1% each
+# so (docs/batch.md, "Measured rates")
+LOCAL_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
 DASK_MISSING = (
     "batch needs Dask, from the optional 'batch' extra: pip install 'trajeval-viz[batch]'"
 )
@@ -439,23 +452,27 @@ class CsvSink:
         tmp.replace(self.path)
         self.failed -= scenarios
 
-    def write(self, rows: list[dict[str, Any]]) -> None:
+    def write(self, rows: list[dict[str, Any]] | str) -> None:
+        """Append one scenario's rows, or their :func:`csv_text` (made on a worker)."""
         if self.fh is None:
             new = not self.path.exists() or self.path.stat().st_size == 0
             self.fh = self.path.open("a", newline="", encoding="utf-8")
             if new:
                 self.fh.write(",".join(COLUMNS) + "\n")
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=COLUMNS)
-        for r in rows:
-            writer.writerow({k: _csv_value(r.get(k)) for k in COLUMNS})
-        self.fh.write(buf.getvalue())
+        self.fh.write(rows if isinstance(rows, str) else csv_text(rows))
         self.fh.flush()
         os.fsync(self.fh.fileno())
 
     def close(self) -> None:
         if self.fh is not None:
             self.fh.close()
+
+
+def csv_text(rows: list[dict[str, Any]]) -> str:
+    """The CSV lines of ``rows`` (``COLUMNS``, no header), as a CSV output holds them."""
+    buf = io.StringIO()
+    csv.writer(buf).writerows([_csv_value(r.get(k)) for k in COLUMNS] for r in rows)
+    return buf.getvalue()
 
 
 def _csv_value(v: Any) -> Any:
@@ -641,16 +658,29 @@ def run_batch(
     return counts
 
 
+def unit_result(
+    path: str, task: tuple, record: tuple[int, int, int, int] | None, as_text: bool
+) -> tuple[list[dict[str, Any]] | str, dict[str, int]]:
+    """What a worker sends back for one unit: its rows (:func:`evaluate_file` with
+    ``task`` = (ego, changes, types, pairs, near)), as :func:`csv_text` when
+    ``as_text`` (a CSV output: formatted here, on the worker, not in the one
+    process that writes for every worker), and their :func:`tally`."""
+    ego, changes, types, pairs, near = task
+    rows = evaluate_file(path, ego, changes, types, record, pairs, near)
+    return (csv_text(rows) if as_text else rows), tally(rows)
+
+
 def _stream(client, todo: list[Unit], task: tuple, window: int, sink, counts, progress) -> None:
     """Run ``todo`` on ``client`` with at most ``window`` units in flight, writing each
     unit's rows to ``sink`` as it finishes."""
     from dask.distributed import as_completed
 
     pending = iter(todo)
+    as_text = isinstance(sink, CsvSink)
 
     def submit(unit: Unit):
         key, path, record = unit
-        return client.submit(evaluate_file, path, *task[:3], record, *task[3:], pure=False)
+        return client.submit(unit_result, path, task, record, as_text, pure=False)
 
     running = as_completed([submit(u) for u in _take(pending, window)])
     finished = 0
@@ -664,9 +694,9 @@ def _stream(client, todo: list[Unit], task: tuple, window: int, sink, counts, pr
                     running.thread_condition.wait(timeout=0.1)
                 continue
             for fut in batch:
-                rows = fut.result()
+                rows, tallied = fut.result()
                 fut.release()
-                _written(sink, rows, counts)
+                _written(sink, rows, counts, tallied)
                 finished += 1
                 if progress:
                     progress(finished, len(todo), counts["rows"], counts["pair_steps"])
@@ -674,15 +704,30 @@ def _stream(client, todo: list[Unit], task: tuple, window: int, sink, counts, pr
                     running.add(submit(u))
 
 
-def _written(sink, rows: list[dict[str, Any]], counts: dict[str, int]) -> None:
-    """Write one unit's rows and count them."""
+def tally(rows: list[dict[str, Any]]) -> dict[str, int]:
+    """One unit's counts: rows, errors (error rows), failed (1 if only error rows),
+    nothing (1 if nothing to evaluate), pair_steps."""
+    return {
+        "rows": len(rows),
+        "errors": sum(1 for r in rows if r.get("error")),
+        "failed": int(all(r.get("error") for r in rows)),
+        "nothing": int(all(is_nothing(r) for r in rows)),
+        # an all-pairs unit's first row carries the pair-steps of every pair considered
+        "pair_steps": rows[0].get("_unit_steps") or sum(r.get("_steps") or 0 for r in rows),
+    }
+
+
+def _written(
+    sink,
+    rows: list[dict[str, Any]] | str,
+    counts: dict[str, int],
+    tallied: dict[str, int] | None = None,
+) -> None:
+    """Write one unit's rows (or their CSV text, with their ``tallied`` counts) and
+    count them."""
     sink.write(rows)
-    counts["rows"] += len(rows)
-    counts["errors"] += sum(1 for r in rows if r.get("error"))
-    counts["failed"] += all(r.get("error") for r in rows)
-    counts["nothing"] += all(is_nothing(r) for r in rows)
-    # an all-pairs unit's first row carries the pair-steps of every pair considered
-    counts["pair_steps"] += rows[0].get("_unit_steps") or sum(r.get("_steps") or 0 for r in rows)
+    for key, value in (tallied or tally(rows)).items():
+        counts[key] += value
 
 
 @contextmanager
@@ -704,20 +749,24 @@ def _interrupt_flag() -> Iterator[threading.Event]:
 
 
 def _local_cluster(local_cluster, workers: int):
-    """A cluster of ``workers`` processes that ignore SIGINT: Ctrl-C reaches the
-    whole process group, and only this process answers it (it stops the run; the
-    workers would each print a traceback)."""
+    """A cluster of ``workers`` processes (``LOCAL_CONFIG``) that ignore SIGINT:
+    Ctrl-C reaches the whole process group, and only this process answers it (it
+    stops the run; the workers would each print a traceback)."""
     import signal
 
+    import dask
+
+    def start():
+        with dask.config.set(LOCAL_CONFIG):  # read as the scheduler and workers start
+            return local_cluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
+
     if threading.current_thread() is not threading.main_thread():
-        return local_cluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        return start()
     before = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited by the processes
     try:
-        return local_cluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        return start()
     finally:
         signal.signal(signal.SIGINT, before)
 
