@@ -90,14 +90,16 @@ def canvas_pixels(page) -> tuple[np.ndarray, dict]:
 
 
 def screen_point(client, box: dict, xy) -> tuple[float, float]:
-    """Where the ground point ``xy`` appears in the page (px), from the client's camera."""
+    """Where the point ``xy`` (m: x, y on the ground, or x, y, z: a label floats
+    above it) appears in the page (px), from the client's camera."""
     cam = client.camera
     eye, target = np.array(cam.position), np.array(cam.look_at)
     forward = (target - eye) / np.linalg.norm(target - eye)
     right = np.cross(forward, np.array(cam.up_direction))
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
-    rel = np.array([xy[0], xy[1], 0.0]) - eye
+    point = np.asarray(xy, float)
+    rel = (point if point.size == 3 else np.append(point, 0.0)) - eye
     depth = rel @ forward
     tan = np.tan(cam.fov / 2)
     ndc_x = (rel @ right) / (depth * tan * cam.aspect)

@@ -82,22 +82,6 @@ def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(b
     page.close()
 
 
-def on_screen(client, box: dict, xyz) -> tuple[float, float]:
-    """Where the point ``xyz`` (m; a label floats above the ground) appears in the
-    page (px), from the client's camera."""
-    cam = client.camera
-    eye, target = np.array(cam.position), np.array(cam.look_at)
-    forward = (target - eye) / np.linalg.norm(target - eye)
-    right = np.cross(forward, np.array(cam.up_direction))
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    rel = np.asarray(xyz, float) - eye
-    depth = rel @ forward
-    tan = np.tan(cam.fov / 2)
-    ndc_x, ndc_y = (rel @ right) / (depth * tan * cam.aspect), (rel @ up) / (depth * tan)
-    return box["x"] + (ndc_x + 1) / 2 * box["width"], box["y"] + (1 - ndc_y) / 2 * box["height"]
-
-
 def labels_off_canvas(page, app) -> list[str]:
     """The scene's shown labels whose text (as the scene sizes it, a little wider
     than drawn) does not lie within the canvas."""
@@ -115,7 +99,7 @@ def labels_off_canvas(page, app) -> list[str]:
         x0, y0, x1, y1 = _text_box(label, mpp)
         z = float(label.position[2])
         for corner in ((x0, y0, z), (x1, y1, z)):
-            sx, sy = on_screen(client, box, corner)
+            sx, sy = screen_point(client, box, corner)
             if not (box["x"] <= sx <= box["x"] + box["width"] and 0 <= sy <= box["height"]):
                 out.append(f"{label.text} at {sx:.0f}, {sy:.0f} px")
     return out
