@@ -144,7 +144,7 @@ class ScenarioPanel(Panel):
         if s.opponents is None:  # against everyone: remember each opponent's max Int
             self._max_int = {p.other: p.max_int for p in s.evaluation.pairs}
         worst = self._max_int
-        others = [a for a in s.scenario.agents if a.id != s.ego and a.type != "candidate"]
+        others = s.scenario.opponents(s.ego)
         others.sort(key=lambda a: -(worst.get(a.id) if worst.get(a.id) is not None else -1e9))
         self._opp_ids = {ALL: None}
         if s.opponents and len(s.opponents) > 1:  # several, from the command line
