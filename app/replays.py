@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 import trajeval_viz as tv
-from trajeval_viz.decision import Decision
+from trajeval_viz.closed_loop.loop import stances
 from trajeval_viz.drawing import boxes, dashes
 from trajeval_viz.evaluation import align
 
@@ -49,27 +49,12 @@ def tick_at(replay: tv.Replay, t: float) -> tv.Tick:
     return replay.ticks[max(k, 0)]
 
 
-def stance(d: Decision) -> str:
-    """A tick's decision in a few words: 'yields to 7', 'goes before 7', 'no
-    crossing predicted'."""
-    if d.relation is None or d.other is None:
-        return "no crossing predicted"
-    to = " to" if d.relation == "yields" else ""
-    return f"{d.relation}{to} {short_id(d.other)}"
-
-
 def flips(replay: tv.Replay) -> list[tuple[tv.Tick, str]]:
     """The ticks where the loop changed its mind (``Replay.flips``), each with
-    its words: 'yields to 7 → goes before 7' (before: the latest earlier tick's
-    decision about the same opponent, else the tick before)."""
-    out = []
-    for k in replay.flips():
-        now = replay.ticks[k].decision
-        earlier = [tk.decision for tk in replay.ticks[:k]]
-        same = [d for d in earlier if d.other == now.other and d.relation is not None]
-        before = same[-1] if same else earlier[-1]
-        out.append((replay.ticks[k], f"{stance(before)} → {stance(now)}"))
-    return out
+    the core's words for it (:meth:`~trajeval_viz.closed_loop.loop.Stance.change`):
+    'yields to 7 → goes before 7', the stance toward the same opponent it replaces
+    first."""
+    return [(replay.ticks[st.index], st.change(short_id)) for st in stances(replay.ticks)[1:]]
 
 
 def moving(x: np.ndarray, y: np.ndarray) -> bool:

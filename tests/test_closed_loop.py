@@ -412,3 +412,43 @@ def test_a_loop_short_of_its_goal_says_why_in_facts(bundled):
     after = r.evaluation.t >= tk.t
     assert f"at up to {r.evaluation.speed[after].max():.1f} m/s, its jerks " in words
     assert f"; the log drives its path in {r.logged.t_global:.1f} s" in words
+
+
+def _ticks(*kinds):
+    """Ticks whose decisions take the stances ``kinds`` toward opponent "7", one
+    per 0.5 s ("go", "yield": a crossing; "lead", "follow": one path 5 m apart;
+    "collide": one path, the boxes overlapping)."""
+    from types import SimpleNamespace
+
+    from trajeval_viz.decision import Decision, Following
+
+    out = []
+    for k, kind in enumerate(kinds):
+        t = 0.5 * k
+        first = "ego" if kind in ("go", "lead") else "7"
+        following = None
+        if kind in ("lead", "follow", "collide"):
+            leader = "ego" if kind == "lead" else "7"
+            following = Following(leader, t + 1.0, 0.0 if kind == "collide" else 5.0, 1.0)
+        cross = (t + 2.0, t + 3.0) if following is None else (None, None)
+        d = Decision(1.0, 0.0, 10.0, "7", first, *cross, -1.0, following)
+        out.append(SimpleNamespace(index=k, t=t, decision=d))
+    return out
+
+
+def test_a_re_labelled_order_is_no_change_of_mind():
+    """'went before' -> 'led' and 'yielded to' -> 'followed' keep who is ahead: no
+    flip (AV2's 'changed its mind at t = 2.5 s: led 139400 (went before it from
+    t = 0.5 s)' was one); 'led' -> 'followed' is; a plan whose box runs into the
+    prediction's neither leads nor follows (ScenarioNet flipped lead <-> follow at
+    every such tick)."""
+    changes = stances(_ticks("go", "lead", "go", "yield", "follow", "lead"))
+    assert [(st.index, st.kind, st.before, st.since) for st in changes] == [
+        (0, "go", None, 0),
+        (3, "yield", "go", 0),
+        (5, "lead", "yield", 3),
+    ]
+    assert changes[1].change() == "goes before 7 → yields to 7"
+    crashes = stances(_ticks("collide", "collide", "lead", "collide"))
+    assert [st.kind for st in crashes] == ["collide", "lead", "collide"]
+    assert crashes[0].words() == "planned into 7"

@@ -264,7 +264,19 @@ _STANCE_WORDS = {
     "clear": "stopped yielding to",
     "follow": "followed",
     "lead": "led",
+    "collide": "planned into",
 }
+STANCE_NOW = {  # the same, in the present: 'yields to 7 → goes before 7'
+    "yield": "yields to",
+    "go": "goes before",
+    "clear": "stops yielding to",
+    "follow": "follows",
+    "lead": "leads",
+    "collide": "plans into",
+}
+# who is ahead under each stance: a change of kind within one order ("went before"
+# -> "led", "yielded to" -> "followed") re-labels the same order, no change of mind
+ORDER = {"go": "ego", "lead": "ego", "clear": "ego", "yield": "other", "follow": "other"}
 
 
 @dataclass(frozen=True)
@@ -274,8 +286,10 @@ class Stance:
     or ahead), ``"yield"`` (the plan lets it pass its crossing first), ``"go"``
     (it passes before it) or ``"clear"`` (after yielding to it, the plan crosses
     no predicted path while it was predicted to cross later: it is now predicted
-    not to cross). ``before``: the stance toward ``other`` it replaces, from tick
-    ``since`` (None, and ``since`` = ``index``, for the loop's first stance)."""
+    not to cross) or ``"collide"`` (the two drive one path and the plan's box
+    overlaps the prediction's: neither leads). ``before``: the stance toward
+    ``other`` it replaces, from tick ``since`` (None, and ``since`` = ``index``,
+    for the loop's first stance)."""
 
     index: int
     kind: str
@@ -286,6 +300,14 @@ class Stance:
     def words(self) -> str:
         return f"{_STANCE_WORDS[self.kind]} {self.other}"
 
+    def change(self, name: Callable[[str], str] = str) -> str:
+        """The change in the present, 'yields to 7 → goes before 7' (``name``
+        shortens the id), or 'yields to 7' for the first stance."""
+        now = f"{STANCE_NOW[self.kind]} {name(self.other)}"
+        if self.before is None:
+            return now
+        return f"{STANCE_NOW[self.before]} {name(self.other)} → {now}"
+
 
 def stances(ticks: list[Tick]) -> list[Stance]:
     """The loop's first stance and every change of mind after it.
@@ -293,15 +315,18 @@ def stances(ticks: list[Tick]) -> list[Stance]:
     A tick's stance is toward the opponent its decision judges (the worst
     pair's), see :class:`Stance`. A plan that crosses no predicted path but is
     no "clear" (the crossing behind it, no one near) keeps the stance it had. A
-    change of mind is a stance toward X other than the last one toward X;
-    turning to judge another opponent is none."""
+    change of mind is a stance toward X that puts another of the two ahead than
+    the last one toward X did (:data:`ORDER`; "collide" puts neither): "went
+    before" -> "led" is the same order re-labelled, and turning to judge another
+    opponent is none."""
     out: list[Stance] = []
-    last: dict[str, tuple[int, str]] = {}  # opponent -> (tick its stance began, kind)
+    last: dict[str, tuple[int, str]] = {}  # opponent -> (tick its order began, kind)
     current: tuple[int, str, str] | None = None  # the latest (tick, kind, opponent)
     for tk in ticks:
         d = tk.decision
         if d.following is not None and d.other is not None:
-            kind, other = ("lead" if d.following.leader == "ego" else "follow"), d.other
+            kind = "lead" if d.following.leader == "ego" else "follow"
+            kind, other = ("collide" if d.following.headway_m <= 0.0 else kind), d.other
         elif d.first is not None and d.other is not None:
             kind, other = ("go" if d.first == "ego" else "yield"), d.other
         elif current and current[1] == "yield" and _still_ahead(ticks[current[0] : tk.index], tk):
@@ -309,7 +334,7 @@ def stances(ticks: list[Tick]) -> list[Stance]:
         else:
             continue
         before = last.get(other)
-        if before is None or before[1] != kind:
+        if before is None or ORDER.get(before[1], before[1]) != ORDER.get(kind, kind):
             if not out:
                 out.append(Stance(tk.index, kind, other, tk.index, None))
             elif before is not None:
