@@ -82,6 +82,16 @@ def wait_for_round(app, status, timeout: float = 180.0, **params) -> bool:
     return wait_until(done, timeout)
 
 
+def after_first_round(browser, app) -> tuple:
+    """A page on ``app`` at its Params tab once the first live round is done:
+    (page, the live status line)."""
+    page = open_page(browser, app)
+    page.get_by_role("tab", name="Params").click()
+    status = page.locator(".tv-live").first
+    assert wait_for_round(app, status, 120)  # the first round
+    return page, status
+
+
 def canvas_pixels(page) -> tuple[np.ndarray, dict]:
     box = page.locator("canvas").first.bounding_box()
     img = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)

@@ -7,6 +7,7 @@ import re
 import pytest
 from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from test_app_browser import (  # noqa: F401
+    after_first_round,
     number_box,
     open_page,
     pytestmark,
@@ -93,10 +94,7 @@ def test_ttc_and_d_safe_take_what_is_typed_and_refuse_what_is_beyond_their_bound
 
 def test_the_live_status_never_calls_an_overlapping_plan_settled(browser, open_app):
     app = open_app(auto=True)
-    page = open_page(browser, app)
-    page.get_by_role("tab", name="Params").click()
-    status = page.locator(".tv-live").first
-    assert wait_for_round(app, status, 120)  # the first round
+    page, status = after_first_round(browser, app)
     type_into(page, "d_safe", "2")
     type_into(page, "TTC threshold", "3")
     assert wait_for_round(app, status, ttc_th=3.0)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from shared_data import SHARED
 from test_app_browser import (  # noqa: F401
+    after_first_round,
     canvas_pixels,
     number_box,
     open_page,
@@ -34,10 +35,7 @@ def fits(locator) -> bool:
 
 def test_the_live_status_names_what_started_its_round_in_the_panels_labels(browser, open_app):
     app = open_app(auto=None)
-    page = open_page(browser, app)
-    page.get_by_role("tab", name="Params").click()
-    status = page.locator(".tv-live").first
-    assert wait_for_round(app, status, 120)  # the first round
+    page, status = after_first_round(browser, app)
     text = status.inner_text()
     assert "after opening the scenario" in text
     assert "after the change" not in text  # no change was made
@@ -62,10 +60,7 @@ def in_canvas(page, client, xy) -> bool:
 
 def test_a_change_that_moves_the_time_to_the_new_worst_moment_moves_the_camera(browser, open_app):
     app = open_app(auto=None)
-    page = open_page(browser, app)
-    page.get_by_role("tab", name="Params").click()
-    status = page.locator(".tv-live").first
-    assert wait_for_round(app, status, 120)  # the first round
+    page, status = after_first_round(browser, app)
     client, before = app.clients[0], app.s.time
     x, y, _ = app.scene.positions[app.s.ego]
     height = float(client.camera.position[2])
