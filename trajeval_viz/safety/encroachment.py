@@ -327,6 +327,7 @@ def _occupancy(
     dx, dy = st.x - px[:, None], st.y - py[:, None]
     reach = 0.5 * np.hypot(length, width) + np.hypot(st.vx, st.vy) * st.dt + REACH_SLACK
     p, k = np.nonzero(np.hypot(dx, dy) <= reach)
+    p, k = _in_swept_box(dx[p, k], dy[p, k], st, k, length, width, p)
     s_in, s_out = relative_contact(
         dx[p, k], dy[p, k], st.vx[k], st.vy[k], 0.0, 0.0, 0.0, st.heading[k], length, width
     )
@@ -337,6 +338,29 @@ def _occupancy(
     np.minimum.at(arrive, p[touch], lo[touch])
     np.maximum.at(depart, p[touch], hi[touch])
     return arrive, depart
+
+
+def _in_swept_box(
+    dx: np.ndarray,
+    dy: np.ndarray,
+    st: _Steps,
+    k: np.ndarray,
+    length: float,
+    width: float,
+    p: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (point ``p``, step ``k``) pairs, (m,) each, whose point lies in the box
+    swept over the step in its own frame (the box translates at its mid-step
+    heading), grown by ``REACH_SLACK`` for rounding: the only ones it can cover.
+    dx, dy (m, (m,)): the step's start centre minus the point."""
+    c, s = np.cos(st.heading[k]), np.sin(st.heading[k])
+    along, across = -(dx * c + dy * s), dx * s - dy * c  # the point in the box's frame
+    du = (st.vx[k] * c + st.vy[k] * s) * st.dt[k]  # the step's travel on each axis
+    dn = (st.vy[k] * c - st.vx[k] * s) * st.dt[k]
+    hl, hw = 0.5 * length + REACH_SLACK, 0.5 * width + REACH_SLACK
+    ok = (along >= np.minimum(du, 0.0) - hl) & (along <= np.maximum(du, 0.0) + hl)
+    ok &= (across >= np.minimum(dn, 0.0) - hw) & (across <= np.maximum(dn, 0.0) + hw)
+    return p[ok], k[ok]
 
 
 def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
