@@ -13,25 +13,31 @@ timed whole, reading and cluster start-up included; the marginal rate is
 so start-up cancels. Pair-steps count every pair considered (all pairs of the
 scene for ``--pairs all``). Each figure is the median of ``--repeat`` runs. On a
 shared machine the wall-clock rates fall with the load, so the same records are
-also timed in CPU seconds of one process (``time.process_time``).
+also timed in CPU seconds of one process (``time.process_time``), in
+``--cpu-rounds`` fresh processes (the median is printed). ``--baseline DIR``
+(a checkout of other code, e.g. ``git archive main | tar -x -C DIR``) runs the
+same CPU-time rounds with ``PYTHONPATH=DIR``, alternating with this code's, and
+prints the ratio of the medians. ``--workers 0`` skips the Dask runs.
 
     CI=1 python benchmarks/batch.py [--records 120] [--repeat 1] [--modes ego,all]
+        [--workers 1,2] [--cpu-rounds 3] [--baseline DIR]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import shutil
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from trajeval_viz.data.generate import tfrecord, traffic, waymo_scenario
-
 from trajeval_viz.batch import evaluate_file, run_batch, units
-from trajeval_viz.scenario.waymo import read_records
 
 WAYMO = Path(__file__).resolve().parents[2] / "shared/data/waymo/motion_data_one_scenario.tfrecord"
 SHORT = 4
@@ -39,6 +45,10 @@ SHORT = 4
 
 def records(n: int) -> list[bytes]:
     """``n`` records: the Waymo sample at every 4th, synthetic 128-agent scenes between."""
+    from trajeval_viz.data.generate import traffic, waymo_scenario
+
+    from trajeval_viz.scenario.waymo import read_records
+
     if not WAYMO.exists():
         raise SystemExit(f"needs the Waymo sample at {WAYMO}")
     real = read_records(WAYMO)[0]
@@ -73,13 +83,53 @@ def cpu_rate(shard: Path, pairs: str) -> tuple[float, int]:
     return steps / cpu, steps
 
 
+def cpu_rounds(shard: Path, modes: list[str], rounds: int, baseline: str | None) -> None:
+    """``rounds`` CPU-time rates (:func:`cpu_rate`) of each mode, each in a fresh
+    process, alternating with the code of ``baseline`` (PYTHONPATH) when given;
+    prints the medians, their ratio and the load."""
+    codes = {"this code": None} | ({"baseline": baseline} if baseline else {})
+    got: dict[tuple[str, str], list[float]] = {}
+    for _ in range(rounds):
+        for name, path in codes.items():
+            env = dict(os.environ)
+            if path:
+                env["PYTHONPATH"] = str(Path(path).resolve())
+            cmd = [sys.executable, __file__, "--cpu-of", str(shard), "--modes", ",".join(modes)]
+            out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+            for mode, (rate, _steps) in json.loads(out.stdout.splitlines()[-1]).items():
+                got.setdefault((name, mode), []).append(rate)
+    for mode in modes:
+        line = ", ".join(
+            f"{name} median {statistics.median(got[name, mode]):,.0f} "
+            f"({' '.join(f'{r:,.0f}' for r in got[name, mode])})"
+            for name in codes
+        )
+        ratio = ""
+        if baseline:
+            now, before = (statistics.median(got[k, mode]) for k in ("this code", "baseline"))
+            ratio = f"; ratio {now / before:.2f}x"
+        print(
+            f"--pairs {mode}: pair-steps per CPU second, {rounds} alternating rounds: {line}{ratio}"
+        )
+    print(f"load average after the CPU rounds: {os.getloadavg()[0]:.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--records", type=int, default=120)
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--modes", default="ego,all")
     parser.add_argument("--workers", default="1,2")
+    parser.add_argument("--cpu-rounds", type=int, default=3)
+    parser.add_argument("--baseline", default=None)
+    parser.add_argument("--cpu-of", default=None, help=argparse.SUPPRESS)  # one round's rates
     args = parser.parse_args()
+    if args.cpu_of:
+        rates = {m: cpu_rate(Path(args.cpu_of), m) for m in args.modes.split(",")}
+        print(json.dumps(rates))
+        return
+    from trajeval_viz.data.generate import tfrecord
+
     logging.getLogger("distributed").setLevel(logging.ERROR)
     print(f"load average before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     work = Path(tempfile.mkdtemp())
@@ -89,7 +139,7 @@ def main() -> None:
     short_shard.write_bytes(tfrecord(recs[:SHORT]))
     rates: dict[tuple[str, int], float] = {}
     for pairs in args.modes.split(","):
-        for workers in (int(w) for w in args.workers.split(",")):
+        for workers in (int(w) for w in args.workers.split(",") if int(w) > 0):
             runs = []
             for _ in range(args.repeat):
                 t_long, s_long = timed(long_shard, work / "r.csv", pairs, workers)
@@ -103,12 +153,7 @@ def main() -> None:
                 f"marginal {rate:,.0f} pair-steps/s "
                 f"({s_long - s_short:,} pair-steps; median of {args.repeat})"
             )
-    for pairs in args.modes.split(","):
-        rate, steps = cpu_rate(long_shard, pairs)
-        print(
-            f"--pairs {pairs}: {rate:,.0f} pair-steps per CPU second in one process, "
-            f"reading included ({steps:,} pair-steps)"
-        )
+    cpu_rounds(long_shard, args.modes.split(","), args.cpu_rounds, args.baseline)
     for pairs in args.modes.split(","):
         if (pairs, 1) in rates and (pairs, 2) in rates:
             print(f"--pairs {pairs}: 2 workers / 1 worker {rates[pairs, 2] / rates[pairs, 1]:.2f}x")
