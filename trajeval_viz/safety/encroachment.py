@@ -328,16 +328,59 @@ def _occupancy(
     reach = 0.5 * np.hypot(length, width) + np.hypot(st.vx, st.vy) * st.dt + REACH_SLACK
     p, k = np.nonzero(np.hypot(dx, dy) <= reach)
     p, k = _in_swept_box(dx[p, k], dy[p, k], st, k, length, width, p)
-    s_in, s_out = relative_contact(
-        dx[p, k], dy[p, k], st.vx[k], st.vy[k], 0.0, 0.0, 0.0, st.heading[k], length, width
-    )
-    lo = st.t[k] + np.maximum(s_in, 0.0)
-    hi = st.t[k] + np.minimum(s_out, st.dt[k])
-    touch = lo <= hi
     arrive, depart = np.full(px.size, np.inf), np.full(px.size, -np.inf)
-    np.minimum.at(arrive, p[touch], lo[touch])
-    np.maximum.at(depart, p[touch], hi[touch])
+    if p.size == 0:
+        return arrive, depart
+
+    def contact(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """lo, hi (s) and whether they touch, of the candidates ``sel``."""
+        q, j = p[sel], k[sel]
+        s_in, s_out = relative_contact(
+            dx[q, j], dy[q, j], st.vx[j], st.vy[j], 0.0, 0.0, 0.0, st.heading[j], length, width
+        )
+        lo = st.t[j] + np.maximum(s_in, 0.0)
+        hi = st.t[j] + np.minimum(s_out, st.dt[j])
+        return lo, hi, lo <= hi
+
+    for sel in _ends_first(p, contact):
+        lo, hi, touch = sel
+        np.minimum.at(arrive, lo[1][touch], lo[0][touch])
+        np.maximum.at(depart, hi[1][touch], hi[0][touch])
     return arrive, depart
+
+
+ENDS = 4  # candidate steps per point tried first from each end (:func:`_ends_first`)
+
+
+def _ends_first(p: np.ndarray, contact) -> list[tuple]:
+    """The contact intervals that decide each point's arrival and departure, from its
+    candidate steps (``p``: the point of each candidate, ascending, and within a
+    point its steps in time order): the first and last ``ENDS`` of each point's
+    candidates, then all the others of the points where those do not decide.
+
+    A point's arrival is the least ``lo`` of its touching steps. Steps follow in
+    time and ``lo <= hi <= end of its step <= start of the step after next``, so
+    the least is at its first touching step or the next one: when the first
+    touching step is among the first ``ENDS - 1``, the first ``ENDS`` hold the
+    least. Likewise the departure (the largest ``hi``) at the other end. Returns
+    ``((lo, point), (hi, point), touch)`` per batch computed."""
+    starts = run_starts(p)
+    counts = np.diff(np.append(starts, p.size))
+    run = np.repeat(np.arange(starts.size), counts)
+    rank = np.arange(p.size) - starts[run]
+    back = counts[run] - 1 - rank
+    ends = np.flatnonzero((rank < ENDS) | (back < ENDS))
+    lo, hi, touch = contact(ends)
+    decided = np.zeros(starts.size, dtype=bool)
+    np.logical_or.at(decided, run[ends], touch & (rank[ends] < ENDS - 1))
+    late = np.zeros(starts.size, dtype=bool)
+    np.logical_or.at(late, run[ends], touch & (back[ends] < ENDS - 1))
+    out = [((lo, p[ends]), (hi, p[ends]), touch)]
+    rest = np.flatnonzero((rank >= ENDS) & (back >= ENDS) & ~(decided & late)[run])
+    if rest.size:
+        lo, hi, touch = contact(rest)
+        out.append(((lo, p[rest]), (hi, p[rest]), touch))
+    return out
 
 
 def _in_swept_box(
