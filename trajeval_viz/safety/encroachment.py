@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scenario.model import median
 from .headway import near_polyline
 from .runs import run_starts
 from .steps import MAX_GAP_STEPS, AgentStates
@@ -73,7 +74,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 def _steps(tr: AgentStates) -> _Steps:
     dt = np.diff(tr.t)
-    ok = dt <= MAX_GAP_STEPS * np.median(dt) if dt.size else dt.astype(bool)
+    ok = dt <= MAX_GAP_STEPS * median(dt) if dt.size else dt.astype(bool)
     vx, vy = np.diff(tr.x) / dt, np.diff(tr.y) / dt
     mid = tr.heading[:-1] + 0.5 * _wrap(np.diff(tr.heading))
     k = np.flatnonzero(ok)
@@ -238,7 +239,7 @@ def _others_side(others: list[AgentStates], keep: np.ndarray) -> tuple[_Boxes, _
     poses = _Boxes(t, x, y, h, half_l, half_w, pair)
     dt = np.diff(t)
     same = pair[1:] == pair[:-1]
-    usual = np.median(dt[same]) if same.any() else 1.0
+    usual = median(dt[same]) if same.any() else 1.0
     k = np.flatnonzero(same & (dt > 0) & (dt <= MAX_GAP_STEPS * usual))
     st = _Steps(
         t[k], dt[k], x[k], y[k], (x[k + 1] - x[k]) / dt[k], (y[k + 1] - y[k]) / dt[k],
@@ -249,7 +250,7 @@ def _others_side(others: list[AgentStates], keep: np.ndarray) -> tuple[_Boxes, _
 
 def _fine_poses(tr: AgentStates, t: float, pair: int) -> _Boxes:
     """``2 REFINE + 1`` interpolated poses of a track within one usual step of ``t``."""
-    step = float(np.median(np.diff(tr.t)))
+    step = float(median(np.diff(tr.t)))
     ts = np.clip(np.linspace(t - step, t + step, 2 * REFINE + 1), tr.t[0], tr.t[-1])
     length, width = _size(tr)
     n = ts.size
@@ -264,7 +265,7 @@ def _near_moves(moves: _Moves, pair: int, t: float) -> np.ndarray:
     k = np.flatnonzero(moves.pair == pair)
     if k.size == 0:
         return k
-    usual = float(np.median(moves.st.dt[k]))
+    usual = float(median(moves.st.dt[k]))
     return k[np.abs(moves.st.t[k] + 0.5 * moves.st.dt[k] - t) <= 2 * usual]
 
 
@@ -327,7 +328,6 @@ def _occupancy(
     dx, dy = st.x - px[:, None], st.y - py[:, None]
     reach = 0.5 * np.hypot(length, width) + np.hypot(st.vx, st.vy) * st.dt + REACH_SLACK
     p, k = np.nonzero(np.hypot(dx, dy) <= reach)
-    p, k = _in_swept_box(dx[p, k], dy[p, k], st, k, length, width, p)
     arrive, depart = np.full(px.size, np.inf), np.full(px.size, -np.inf)
     if p.size == 0:
         return arrive, depart
@@ -381,29 +381,6 @@ def _ends_first(p: np.ndarray, contact) -> list[tuple]:
         lo, hi, touch = contact(rest)
         out.append(((lo, p[rest]), (hi, p[rest]), touch))
     return out
-
-
-def _in_swept_box(
-    dx: np.ndarray,
-    dy: np.ndarray,
-    st: _Steps,
-    k: np.ndarray,
-    length: float,
-    width: float,
-    p: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The (point ``p``, step ``k``) pairs, (m,) each, whose point lies in the box
-    swept over the step in its own frame (the box translates at its mid-step
-    heading), grown by ``REACH_SLACK`` for rounding: the only ones it can cover.
-    dx, dy (m, (m,)): the step's start centre minus the point."""
-    c, s = np.cos(st.heading[k]), np.sin(st.heading[k])
-    along, across = -(dx * c + dy * s), dx * s - dy * c  # the point in the box's frame
-    du = (st.vx[k] * c + st.vy[k] * s) * st.dt[k]  # the step's travel on each axis
-    dn = (st.vy[k] * c - st.vx[k] * s) * st.dt[k]
-    hl, hw = 0.5 * length + REACH_SLACK, 0.5 * width + REACH_SLACK
-    ok = (along >= np.minimum(du, 0.0) - hl) & (along <= np.maximum(du, 0.0) + hl)
-    ok &= (across >= np.minimum(dn, 0.0) - hw) & (across <= np.maximum(dn, 0.0) + hw)
-    return p[ok], k[ok]
 
 
 def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
