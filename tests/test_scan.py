@@ -216,10 +216,9 @@ def test_a_step_without_geometry_is_never_a_near_pairs_maximum(seed, method):
     ce, co, cg, cv, _cov = found.computed
     computed = set(zip(ce.tolist(), co.tolist(), cg.tolist(), strict=True))
     checked = skipped = 0
-    for ego, partners in found.partners.items():
-        if not any(a == ego for a, _ in found.near):
-            continue
-        ev = evaluate(sc, ego=ego, others=partners)
+    for ego in sorted({a for a, _ in found.near}, key=id_order):
+        mine = [o for a, o in found.near if a == ego]  # the row pairs (first orientation)
+        ev = evaluate(sc, ego=ego, others=mine)
         for pr in ev.pairs:
             b = PairBatch.of(grid, np.array([row[ego]]), np.array([row[pr.other]]))
             known = np.array([(row[ego], row[pr.other], g) in computed for g in b.g.tolist()])

@@ -12,12 +12,17 @@ as the ego, on the ego's own time steps where the other exists, exactly as
    so the cost grows with the near pair-steps, not with n²;
 2. the three-axis separating bound (:func:`~.safety.bounds.gap_lower_bound`)
    drops the listed pair-steps it proves more than ``near`` m apart;
-3. the method's Int on what is left, in one batch: a pair is near when it
-   reaches ``-near`` at some step (every method's Int is ``<= -gap``, so a
-   pair-step proven far cannot);
-4. the near pairs' rows are ``evaluate`` with that ego against its near
-   partners (either order), so they equal ``evaluate`` with that agent as ego:
-   its C_safe and Q take the worst opponent, always a near one.
+3. the method's Int on what is left, in one batch, each pair in its first
+   agent's orientation (the row's): a pair is near when it reaches ``-near``
+   at some step (every method's Int is ``<= -gap``, so a pair-step proven far
+   cannot, and it is never a near pair's maximum nor an overlap);
+4. for the egos of rows, the other orientation too, but only at the pair-steps
+   whose upper bound on Int (:func:`~.safety.bounds.interaction_upper_bound`)
+   beats the largest Int of that ego's own pairs: C_safe takes the largest of
+   all its pairs, and no other step can change it;
+5. the rows (:func:`near_pairs`) from those values, with the measures of every
+   row pair in one batch and each ego's own terms, equal ``evaluate`` with that
+   agent as ego: its C_safe and Q take the worst opponent, always a near one.
 
 A pair proven far at every step never gets its zones built as
 :class:`~.safety.zone.Ellipse` batches; a pair-step proven far never gets the
@@ -30,9 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluation import EgoTerms, ego_terms, evaluate
+from .evaluation import EgoTerms, ego_terms
 from .grid import Grid, PairBatch, int_summaries, pair_measures
-from .safety.bounds import gap_lower_bound
+from .safety.bounds import gap_lower_bound, interaction_upper_bound
 from .safety.interaction import interaction
 from .safety.shaping import beta
 from .scenario.errors import ScenarioError
@@ -60,7 +65,9 @@ def can_be_ego(agent: Agent, p: Params) -> bool:
 @dataclass(frozen=True)
 class NearScan:
     """The outcome of :func:`scan`: ``near`` the unordered pairs (ego id, other
-    id) that get a row, ``partners`` each ego's near opponents in either order,
+    id) that get a row, ``partners`` each row ego's opponents in either order
+    whose computed Int reaches ``-near`` (all its near ones where it is the
+    first agent; where it is the second, those that can hold its largest Int),
     and the counts: ``pair_steps`` over every pair considered, ``listed`` the
     pair-steps the tree lists, ``exact`` those given the method's geometry."""
 
@@ -85,29 +92,32 @@ def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
     clock = Grid.of(agents, np.unique(np.concatenate([a.t for a in agents])), p)
     able = np.array([can_be_ego(a, p) for a in agents])
     i, j, g = _listed(clock, near)
-    # both orientations: (i ego, j other) on i's own steps, and the reverse
-    ego = np.concatenate((i, j))
-    other = np.concatenate((j, i))
-    g = np.concatenate((g, g))
-    # an ego that evaluate takes; a pair of two it does not, as its first by id
-    # (its row is then the error evaluate gives)
-    keep = clock.own[ego, g] & (able[ego] | (~able[other] & (ego < other)))
-    ego, other, g = ego[keep], other[keep], g[keep]
-    e1, e2 = (clock.zones(k, g) for k in (ego, other))
-    close = gap_lower_bound(e1, e2) <= near
-    ego, other, g = ego[close], other[close], g[close]
-    result = interaction(e1[close], e2[close], p.samples, p.method)
-    value = result.value
+    # the first agent's orientation (the rows'): i if it can be an ego, else j if it
+    # can, else i (its row is then the error evaluate gives), on that ego's own steps
+    first = np.where(able[i] | ~able[j], i, j)
+    second = i + j - first
+    at = clock.own[first, g]
+    one = _geometry(clock, first[at], second[at], g[at], p, lambda e1, e2, _: (
+        gap_lower_bound(e1, e2) <= near
+    ))  # fmt: skip
+    reach = one[3] >= -near
+    mine = np.unique(np.stack((one[0][reach], one[1][reach]), axis=1), axis=0).reshape(-1, 2)
+    # the other orientation, only for the egos of rows (their C_safe: the largest Int
+    # of all their pairs) and only where Int can beat the largest of their own pairs
+    best = np.full(len(agents), -np.inf)
+    np.maximum.at(best, one[0], one[3])
+    rows = np.zeros(len(agents), dtype=bool)
+    rows[mine[:, 0]] = True
+    at = clock.own[second, g] & rows[second] & able[second]
+    two = _geometry(clock, second[at], first[at], g[at], p, lambda e1, e2, ego: (
+        interaction_upper_bound(e1, e2) > best[ego]
+    ))  # fmt: skip
+    ego, other, g, value, overlap = (np.concatenate(v) for v in zip(one, two, strict=True))
     reach = value >= -near
     hit = np.unique(np.stack((ego[reach], other[reach]), axis=1), axis=0).reshape(-1, 2)
     partners: dict[str, list[str]] = {}
     for a, b in hit:
         partners.setdefault(agents[a].id, []).append(agents[b].id)
-    # the pair's ego: the first by id (agents are in id order) if it can be one
-    lo = np.minimum(hit[:, 0], hit[:, 1])
-    hi = np.maximum(hit[:, 0], hit[:, 1])
-    first = np.where(able[lo] | ~able[hi], lo, hi)
-    mine = hit[hit[:, 0] == first]
     return NearScan(
         [(agents[a].id, agents[b].id) for a, b in mine],
         partners,
@@ -115,8 +125,20 @@ def scan(sc: Scenario, near: float, p: Params | None = None) -> NearScan:
         int(i.size),
         int(value.size),
         clock,
-        (ego, other, g, value, result.overlap),
+        (ego, other, g, value, overlap),
     )
+
+
+def _geometry(
+    clock: Grid, ego: np.ndarray, other: np.ndarray, g: np.ndarray, p: Params, test
+) -> tuple[np.ndarray, ...]:
+    """The method's Int of the pair-steps (ego, other, clock step g), (k,) each, that
+    ``test(ego zones, other zones, ego)`` keeps, in one batch: (ego, other, g, Int in
+    m² or -m, overlap) of those."""
+    e1, e2 = (clock.zones(k, g) for k in (ego, other))
+    keep = np.asarray(test(e1, e2, ego), dtype=bool)
+    result = interaction(e1[keep], e2[keep], p.samples, p.method)
+    return ego[keep], other[keep], g[keep], result.value, result.overlap
 
 
 def _listed(clock: Grid, near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -167,23 +189,6 @@ def _pair_steps(clock: Grid, able: np.ndarray) -> int:
     n = len(clock.agents)
     lo, hi = np.triu_indices(n, 1)
     return int(np.where(able[lo], both[lo, hi], both[hi, lo]).sum())
-
-
-def near_evaluations(sc: Scenario, near: float) -> tuple[NearScan, list]:
-    """The :class:`NearScan` of ``sc``, and for each ego of a near pair (in id
-    order) the pair (its id, ``evaluate`` of that ego against its near partners (either order), or
-    the :class:`ScenarioError` it raised (a pair of two agents neither of which
-    can be an ego, :func:`can_be_ego`))."""
-    found = scan(sc, near)
-    egos = sorted({a for a, _ in found.near}, key=id_order)
-    evaluations = []
-    for e in egos:
-        try:
-            ev = evaluate(sc, ego=e, others=sorted(found.partners[e], key=id_order))
-        except ScenarioError as err:  # an ego evaluate does not take: its pairs' error
-            ev = err
-        evaluations.append((e, ev))
-    return found, evaluations
 
 
 @dataclass(frozen=True)
