@@ -172,15 +172,27 @@ def dashes(xy: Array, on: float, off: float) -> list[Array]:
     return out
 
 
-def map_lines(m) -> tuple[list[Array], list[Array]]:
-    """A scenario map's lines (each (K, 2), m): the lanes' centrelines (drawn thin
-    and light), and the lanes' boundaries with the areas' outlines, closed. No
-    lines without a map (``m`` None)."""
+def map_strokes(m) -> list[tuple[Array, bool]]:
+    """A scenario map's lines (each (K, 2), m) in the order a painter draws them,
+    each with whether it is a lane's centreline (drawn thin and light): lane by
+    lane its centreline and its boundaries, then the areas' outlines, closed.
+    None without a map (``m`` None)."""
     if m is None:
-        return [], []
-    centres = [lane.centerline for lane in m.lanes]
-    bounds = [b for lane in m.lanes for b in (lane.left, lane.right) if b is not None]
-    return centres, bounds + [np.concatenate((a, a[:1])) for a in m.areas]
+        return []
+    lanes = [
+        (line, k == 0)
+        for lane in m.lanes
+        for k, line in enumerate((lane.centerline, lane.left, lane.right))
+        if line is not None
+    ]
+    return lanes + [(np.concatenate((a, a[:1])), False) for a in m.areas]
+
+
+def map_lines(m) -> tuple[list[Array], list[Array]]:
+    """The lines of :func:`map_strokes` in two layers: the lanes' centrelines, and
+    the lanes' boundaries with the areas' outlines."""
+    strokes = map_strokes(m)
+    return [s for s, centre in strokes if centre], [s for s, centre in strokes if not centre]
 
 
 class Gap(NamedTuple):

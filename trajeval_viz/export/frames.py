@@ -32,6 +32,7 @@ from ..drawing import (
     gap_text,
     int_text,
     int_ticks,
+    map_strokes,
     outlines,
     worst_ring,
 )
@@ -330,14 +331,13 @@ class FrameRenderer(ClipData):
                 v = view.px(np.array([0.0, y]))[1]
                 d.line([0, v, view.w, v], fill=color, width=SUPER)
         w = max(int(round(SUPER * self.layout.unit)), 1)
-        if sc.map is not None:
-            for lane in sc.map.lanes:
-                d.line(_flat(view.px(lane.centerline)), fill=tint(MAP, 0.4), width=w)
-                for b in (lane.left, lane.right):
-                    if b is not None:
-                        d.line(_flat(view.px(b)), fill=MAP, width=int(1.5 * w))
-            for a in sc.map.areas:
-                d.line(_flat(view.px(np.concatenate((a, a[:1])))), fill=MAP, width=int(1.5 * w))
+        for line, centre in map_strokes(sc.map):
+            style = (
+                {"fill": tint(MAP, 0.4), "width": w}
+                if centre
+                else {"fill": MAP, "width": int(1.5 * w)}
+            )
+            d.line(_flat(view.px(line)), **style)
         for a, color in zip(self.agents, self.agent_colors, strict=True):
             if a.id != self.ev.ego and a.t.size > 1:
                 d.line(_flat(view.px(np.stack((a.x, a.y), -1))), fill=tint(color, 0.35), width=w)
