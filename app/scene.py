@@ -108,16 +108,23 @@ def _nearest_on(box: tuple[float, ...], point: np.ndarray) -> np.ndarray:
     return np.clip(point, box[:2], box[2:])
 
 
-def _leader_clear(home: np.ndarray, end: np.ndarray, protected: list, pad: float) -> bool:
-    """Whether a leader line from ``home`` to ``end`` (m) stays out of the ``protected``
-    boxes (padded by ``pad`` m), but for the one it starts in (what it names)."""
-    f = np.linspace(0.0, 1.0, 24)[:, None]
+def _segment_boxes(a: np.ndarray, b: np.ndarray, pieces: int) -> list[tuple[float, ...]]:
+    """The segment from ``a`` to ``b`` (m) as ``pieces`` ground boxes along it."""
+    ends = a + np.linspace(0, 1, pieces + 1)[:, None] * (b - a)
+    return [
+        (*np.minimum(p, q), *np.maximum(p, q)) for p, q in zip(ends[:-1], ends[1:], strict=True)
+    ]
+
+
+def _leader_clear(home, end, boxes: list, pad: float) -> bool:
+    """Whether a leader line from ``home`` to ``end`` (m), beyond ``3 pad`` from
+    home, stays out of ``boxes`` (each padded by ``pad`` m)."""
+    f = np.linspace(0.0, 1.0, 32)[:, None]
     pts = home + f * (end - home)
-    for b in protected:
+    pts = pts[np.hypot(*(pts - home).T) > 3 * pad]
+    for b in boxes:
         x0, y0, x1, y1 = b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad
-        inside = (pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)
-        starts = x0 < home[0] < x1 and y0 < home[1] < y1
-        if inside.any() and not starts:
+        if np.any((pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)):
             return False
     return True
 
@@ -174,6 +181,8 @@ class SceneView:
         # per label: where it belongs and the side it prefers; ground boxes no label covers
         self._homes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._protected: list[tuple[float, float, float, float]] = []
+        self._named: dict[str, list] = {}  # a label's protected boxes: what it names
+        self._pieces: list[tuple[float, float, float, float]] = []  # the gap segments'
         self._wanted: list[str] = []  # the labels the last redraw shows
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
@@ -333,6 +342,7 @@ class SceneView:
         }
         self.positions = positions
         self._homes, self._protected = {}, []  # filled by the layers, used by place_labels
+        self._named, self._pieces = {}, []  # what each label names; the gap segments'
         self._zones(s, k)
         self._tracks(s, t)
         self._closed_loop(s, t)
@@ -351,8 +361,8 @@ class SceneView:
 
     def place_labels(self) -> None:
         """Put each label, most important first, where its text covers neither what
-        the labels explain (the gap segment, the ego's and the worst opponent's
-        boxes) nor a label already placed, and lies within the canvas (between
+        the labels explain (the gap segment, the overlap areas, the ego's and the
+        worst opponent's boxes) nor a label already placed, and lies within the canvas (between
         the docked panels): beside its home, on its preferred side or else
         around it, further out step by step; hide it where no place is free. As
         seen from the first client's camera (labels are shared)."""
@@ -370,12 +380,16 @@ class SceneView:
         lo, hi = visible_box(cam, Z_LABEL)  # (labels float above the ground: seen further out)
         view = (lo[0] + pad, lo[1] + pad, hi[0] - pad, hi[1] - pad)
         leaders = []  # from what a label names to the label, where it had to move away
+        n_fixed = len(kept)  # the padded protected boxes; the labels placed come after
         for name in self._wanted:  # the labels the last redraw shows, most important first
             if name not in homes:  # (being redrawn meanwhile: that redraw places it)
                 continue
             label = self.handles[name]
             home, prefer = homes[name]
-            box = self._place(label, home, prefer, mpp, kept, view, protected)
+            named = self._named.get(name, ())
+            pieces = [b for b in self._pieces if b not in named]  # other gaps' segments
+            solid = [b for b in protected if b not in named and b not in self._pieces]
+            box = self._place(label, home, prefer, mpp, kept, view, solid, pieces + kept[n_fixed:])
             if label.visible != (box is not None):
                 label.visible = box is not None
             if box is not None:
@@ -383,31 +397,45 @@ class SceneView:
                 end = _nearest_on(box, home)
                 if np.hypot(*(end - home)) > LEADER_PX * mpp:
                     leaders.append(np.stack((home, end)))
+                    kept += _segment_boxes(home, end, SEGMENT_PIECES // 2)  # kept clear
         self._set("labels/leaders", leaders, Z_MARK)
 
     @staticmethod
-    def _place(label, home, prefer, mpp: float, taken: list, view, protected=()):
+    def _place(label, home, prefer, mpp: float, taken: list, view, solid=(), thin=()):
         """Move ``label`` to the first free place within the ground box ``view``
         around ``home`` (``prefer``: the side tried first) and return the ground
         box its text covers there (None: none is free; the label is left where
         it was). A place far enough to need a leader line needs one that crosses
-        none of the ``protected`` boxes. Only the place taken is sent."""
-        sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(8) * np.pi / 4]
+        none of the ``thin`` boxes (gap segments and placed labels) and, if any
+        such place is free, none of the ``solid`` ones (agents' boxes, overlap
+        areas; but what the label names): a leader over a box rather than no
+        label. Only the place taken is sent."""
+        sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(16) * np.pi / 8]
+        pad = LABEL_CLEARANCE_PX * mpp / 2
+        second = None  # the first place whose leader crosses only solid boxes
         for px in LABEL_STEPS_PX:
             for side in sides:
                 at, anchor = home + side * px * mpp, label_anchor(side)
                 box = _text_box(label, mpp, at, anchor)
                 inside = view[0] <= box[0] and box[2] <= view[2]
-                inside = inside and view[1] <= box[1] and box[3] <= view[3]
-                if inside and px > LEADER_PX:
-                    end = _nearest_on(box, home)
-                    inside = _leader_clear(home, end, protected, LABEL_CLEARANCE_PX * mpp / 2)
-                if inside and not any(_overlaps(box, k) for k in taken):
-                    where = (float(at[0]), float(at[1]), float(label.position[2]))
-                    if tuple(label.position) != where or label.anchor != anchor:
-                        label.position, label.anchor = where, anchor
-                    return box
-        return None
+                if not (inside and view[1] <= box[1] and box[3] <= view[3]):
+                    continue
+                if any(_overlaps(box, k) for k in taken):
+                    continue
+                end = _nearest_on(box, home)
+                if px <= LEADER_PX or _leader_clear(home, end, list(solid) + list(thin), pad):
+                    return SceneView._move(label, at, anchor, box)
+                if second is None and _leader_clear(home, end, thin, pad):
+                    second = (at, anchor, box)
+        return SceneView._move(label, *second) if second else None
+
+    @staticmethod
+    def _move(label, at: np.ndarray, anchor: str, box: tuple) -> tuple:
+        """Put ``label`` at ``at`` with ``anchor`` (sent only if it moved); its box."""
+        where = (float(at[0]), float(at[1]), float(label.position[2]))
+        if tuple(label.position) != where or label.anchor != anchor:
+            label.position, label.anchor = where, anchor
+        return box
 
     def _zones(self, s: Session, k: int) -> None:
         ev = s.evaluation
@@ -452,6 +480,8 @@ class SceneView:
         label.visible = first is not None and self.visible["gaps"]
         exact_label.visible = off is not None and self.visible["gaps"]
         set_polygons(self.handles["polygons"], zones.polygons, Z_POLY, self.visible["polygons"])
+        if self.visible["polygons"]:  # the overlap area is what the labels explain too
+            self._protected += [(*p.min(axis=0), *p.max(axis=0)) for p in zones.polygons]
 
     def _gap_label(self, name: str, text: str, gap: np.ndarray) -> None:
         """Put label ``name`` beside the segment ``gap`` (2, 2) (m) and keep the
@@ -464,10 +494,10 @@ class SceneView:
         label.position, label.anchor = (float(at[0]), float(at[1]), 0.5), label_anchor(side)
         label.text = text
         self._homes[name] = (mid, side)
-        ends = gap[0] + np.linspace(0, 1, SEGMENT_PIECES + 1)[:, None] * (gap[1] - gap[0])
-        self._protected += [
-            (*np.minimum(a, b), *np.maximum(a, b)) for a, b in zip(ends[:-1], ends[1:], strict=True)
-        ]
+        pieces = _segment_boxes(gap[0], gap[1], SEGMENT_PIECES)
+        self._protected += pieces
+        self._named[name] = pieces
+        self._pieces += pieces
 
     def _tracks(self, s: Session, t: float) -> None:
         """The shown ego track in its colour; the other one (original or optimized) as
@@ -561,6 +591,9 @@ class SceneView:
                     np.array([x]), np.array([y]), np.array([h]), a.length + ring, a.width + ring
                 )[0]
                 self._protected.append((*corners.min(axis=0), *corners.max(axis=0)))
+                self._named["labels/ego" if agent == s.ego else "labels/worst"] = [
+                    self._protected[-1]
+                ]
         ring = []
         if worst in positions:
             x, y, h = positions[worst]

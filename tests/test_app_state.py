@@ -489,8 +489,8 @@ def test_labels_never_cover_each_other_nor_what_they_explain(app, monkeypatch):
 def test_a_label_moved_away_from_what_it_names_has_a_leader_line_to_it(open_app, monkeypatch, path):
     """AV2's sub-metre gap segment sits among boxes, its label up to 70 px away: a
     thin leader line runs from what each label names (the gap's middle, the box's
-    rear) to the label, clear of the other boxes and of the gap segment."""
-    from trajeval_viz_app.scene import LABEL_PRIORITY, LEADER_PX, _text_box
+    rear) to the label, across no other gap segment and no other label."""
+    from trajeval_viz_app.scene import LABEL_CLEARANCE_PX, LABEL_PRIORITY, LEADER_PX, _text_box
 
     app = open_app(path)
     scene = app.scene
@@ -516,15 +516,50 @@ def test_a_label_moved_away_from_what_it_names_has_a_leader_line_to_it(open_app,
         far += 1
         drawn = [g for g in segments if np.allclose(g[0], home) and np.allclose(g[1], end)]
         assert drawn, f"{label.text}: {np.hypot(*(end - home)) / mpp:.0f} px away, no leader"
-        f = np.linspace(0.1, 1.0, 30)[:, None]
+        f = np.linspace(0.0, 1.0, 30)[:, None]
         points = home + f * (end - home)
-        for b in scene._protected:  # the boxes and the gap segment's pieces
-            if b[0] < home[0] < b[2] and b[1] < home[1] < b[3]:
-                continue  # the one it starts in: what it names
+        near = 3 * LABEL_CLEARANCE_PX / 2 * mpp  # where it leaves what it names
+        points = points[np.hypot(*(points - home).T) > near]
+        others = [
+            _text_box(scene.handles[n], mpp)
+            for n in LABEL_PRIORITY
+            if n != name and scene.handles[n].visible
+        ]
+        named = scene._named.get(name, [])  # what it names: its box, its gap's pieces
+        # (it may cross a box where every place with a leader clear of boxes was taken)
+        for b in [b for b in scene._pieces if b not in named] + others:
             inside = (points[:, 0] > b[0]) & (points[:, 0] < b[2])
             inside &= (points[:, 1] > b[1]) & (points[:, 1] < b[3])
             assert not inside.any(), f"{label.text}'s leader crosses {b}"
     assert far >= 1 and len(segments) == far
+
+
+def test_no_label_covers_the_overlap_area_it_explains(app, monkeypatch):
+    """The default at its worst moment, as it opens at 1400x900: the 'ego' label
+    sat on the red overlap area of the two zones."""
+    from trajeval_viz_app.scene import LABEL_PRIORITY, _overlaps, _text_box
+
+    from trajeval_viz.drawing import step_zones
+
+    scene, s = app.scene, app.s
+    zones = step_zones(s.evaluation.pairs, s.time_index, s.colors)
+    assert zones.polygons  # the zones overlap now
+    areas = [(*p.min(axis=0), *p.max(axis=0)) for p in zones.polygons]
+    for height in (20.0, 30.0, 45.0):  # close to far
+        x, y, _ = scene.positions[s.ego]
+        camera = SimpleNamespace(
+            image_height=842, position=(x, y, height), look_at=(x, y, 0.0), fov=1.3, aspect=0.6
+        )
+        monkeypatch.setattr(
+            app.server, "get_clients", lambda c=camera: {0: SimpleNamespace(camera=c)}
+        )
+        scene.place_labels()
+        mpp = 2 * height * np.tan(1.3 / 2) / 842
+        for name in LABEL_PRIORITY:
+            label = scene.handles[name]
+            if label.visible:
+                box = _text_box(label, mpp)
+                assert not any(_overlaps(box, a) for a in areas), (label.text, height)
 
 
 @pytest.fixture()
