@@ -452,3 +452,23 @@ def test_a_re_labelled_order_is_no_change_of_mind():
     crashes = stances(_ticks("collide", "collide", "lead", "collide"))
     assert [st.kind for st in crashes] == ["collide", "lead", "collide"]
     assert crashes[0].words() == "planned into 7"
+
+
+def test_the_summary_says_what_the_oracle_knows_its_q_and_where_contact_was_checked(
+    yield_replay,
+):
+    """The loop arrives 0.4 s before the oracle on the bundled scenario: the
+    summary says the oracle knew the whole log, gives both Qs (the loop's lower:
+    the oracle's swarm is no bound), and that contact was checked at the samples
+    only (continuous off); the comparison carries Q and what was checked."""
+    r = yield_replay
+    cmp = r.comparison()
+    text = r.describe()
+    assert "the oracle is optimize() knowing the whole log in advance (open loop)" in text
+    q, qo = cmp["closed_loop"]["q"], cmp["oracle"]["q"]
+    assert q == pytest.approx(r.evaluation.q) and qo == pytest.approx(r.oracle.after.q)
+    assert f"Q {q:.4g} for the loop, {qo:.4g} for the oracle" in text
+    assert (q < qo) == ("the oracle is the best its swarm found, not a bound" in text)
+    assert not r.scenario.params.continuous and cmp["closed_loop"]["continuous"] is False
+    assert "no contact at the samples (zones at least 0.08 m from the logged opponents';" in text
+    assert "not checked between them: continuous off" in text

@@ -530,12 +530,12 @@ def _replay_markdown(replay) -> str:
 
     rows = "\n".join(
         f"| {name} | {num(r['arrival'], '.2f')} | {num(r['max_int'], '.4g')} | "
-        f"{'yes' if r['contact'] else 'no'} | {r['decision']} |"
+        f"{num(r['q'], '.4g')} | {'yes' if r['contact'] else 'no'} | {r['decision']} |"
         for name, r in replay.comparison().items()
     )
     return (
         f"## Closed loop\n\n{replay.describe()}\n\n| track | arrival (s) | max Int | "
-        f"contact | decision |\n|---|---|---|---|---|\n{rows}\n\nAgainst the logged "
+        f"Q | contact | decision |\n|---|---|---|---|---|---|\n{rows}\n\nAgainst the logged "
         "opponents; oracle: optimize() knowing the whole log. Perfect tracking, "
         "non-reactive opponents, observation without noise (docs/closed-loop.md).\n\n"
     )

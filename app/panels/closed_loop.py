@@ -44,6 +44,7 @@ def summary_html(rp: tv.Replay) -> str:
         f"<tr><td class='k'>{label}</td>"
         f"<td class='v'>{seconds(c['arrival']) if c['arrival'] is not None else 'not reached'}</td>"
         f"<td class='v'>{interaction(c['max_int'])}</td>"
+        f"<td class='v'>{c['q']:.4g}</td>"
         f"<td class='v'>{'yes' if c['contact'] else 'no'}</td>"
         f"<td class='v'>{html.escape(short_id(c['first'])) if c['first'] else '–'}</td></tr>"
         for (key, label), c in ((k, rp.comparison()[k[0]]) for k in COMPARED)
@@ -51,8 +52,9 @@ def summary_html(rp: tv.Replay) -> str:
     return (
         f'<div class="tv-explain">{html.escape(rp.describe())}</div>'
         "<table class='tv-metrics'><tr><td class='k'></td><td class='k'>arrival</td>"
-        "<td class='k'>max Int</td><td class='k'>contact</td><td class='k'>goes first</td></tr>"
-        f"{rows}</table>"
+        "<td class='k'>max Int</td><td class='k'>Q</td>"
+        f"<td class='k'>contact{'' if rp.scenario.params.continuous else ' (samples)'}</td>"
+        f"<td class='k'>goes first</td></tr>{rows}</table>"
     )
 
 

@@ -129,16 +129,25 @@ def format_replay(res) -> str:
         )
     cmp = res.comparison()
     names = {"closed_loop": "closed loop", "oracle": "oracle", "log": "log"}
-    lines += ["", f"{'':>12} {'arrival (s)':>12} {'max Int':>9} {'contact':>8}  decision"]
+    lines += [
+        "",
+        f"{'':>12} {'arrival (s)':>12} {'max Int':>9} {'Q':>10} {'contact':>8}  decision",
+    ]
     for key, row in cmp.items():
         lines.append(
             f"{names[key]:>12} {common.num(row['arrival'], 2):>12} {common.num(row['max_int']):>9} "
-            f"{'yes' if row['contact'] else 'no':>8}  {row['decision']}"
+            f"{row['q']:>10.4g} {'yes' if row['contact'] else 'no':>8}  {row['decision']}"
         )
+    checked = (
+        "at the samples and between them"
+        if sc.params.continuous
+        else "at the samples only (--set continuous=true checks between them)"
+    )
     lines += [
         "",
-        "oracle: optimize() with the whole log known; log: the logged ego track; max Int "
-        "and contact against the logged opponents",
+        "oracle: optimize() with the whole log known in advance (open loop, no bound: its "
+        "swarm may miss a better plan); log: the logged ego track; max Int, Q and contact "
+        f"against the logged opponents, contact {checked}; all assume perfect tracking",
         "",
         res.describe(),
     ]

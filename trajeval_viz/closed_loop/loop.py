@@ -139,8 +139,9 @@ class Replay:
     def comparison(self) -> dict[str, dict[str, Any]]:
         """Arrival (scenario time, s; None if it never reaches the goal), max
         Int against the logged opponents, contact (the zones touch at a sample,
-        or between the samples with ``continuous=True``) and the decision of the
-        closed loop, the open-loop optimum and the log."""
+        or between the samples with ``continuous=True``; ``continuous`` says
+        which), Q and the decision of the closed loop, the open-loop optimum and
+        the log."""
         o = self.oracle
         rows = {
             "closed_loop": (self.evaluation, self.reached_goal),
@@ -177,24 +178,34 @@ class Replay:
             why = [f"{_STANCE_WORDS[st.before]} it from t = {since.t:.1f} s"]
             why += [_seen(st.other, since, now)] if _seen(st.other, since, now) else []
             parts.append(f"changed its mind at t = {now.t:.1f} s: {st.words()} ({'; '.join(why)})")
-        ev = self.evaluation
-        if self.reached_goal:
-            arrive = f"arrived at t = {self.executed.t[-1]:.1f} s"
-            o = self.oracle
-            if o.reached_goal:
-                dt = self.executed.t[-1] - o.track.t[-1]
-                arrive += (
-                    ", as the oracle did"
-                    if abs(dt) < 0.05
-                    else f", {abs(dt):.1f} s {'later' if dt > 0 else 'earlier'} than the oracle"
-                )
-            else:
-                arrive += ", which the oracle does not within the horizon"
-        else:
-            arrive = self._short_words()
-        parts.append(arrive)
-        parts.append(_contact_words(ev))
+        parts.append(self._arrival_words() if self.reached_goal else self._short_words())
+        parts.append(self._against_oracle())
+        parts.append(_contact_words(self.evaluation))
         return "; ".join(parts) + "."
+
+    def _arrival_words(self) -> str:
+        """'arrived at t = 17.5 s, 0.4 s earlier than the oracle' (or as it did,
+        or where it does not arrive)."""
+        arrive = f"arrived at t = {self.executed.t[-1]:.1f} s"
+        o = self.oracle
+        if not o.reached_goal:
+            return arrive + ", which the oracle does not within the horizon"
+        dt = self.executed.t[-1] - o.track.t[-1]
+        if abs(dt) < 0.05:
+            return arrive + ", as the oracle did"
+        return arrive + f", {abs(dt):.1f} s {'later' if dt > 0 else 'earlier'} than the oracle"
+
+    def _against_oracle(self) -> str:
+        """What the oracle is, and its Q beside the loop's (both against the
+        logged opponents): a loop below it shows the oracle's swarm is no bound."""
+        q, qo = self.evaluation.q, self.oracle.after.q
+        words = (
+            f"the oracle is optimize() knowing the whole log in advance (open loop); "
+            f"Q {q:.4g} for the loop, {qo:.4g} for the oracle"
+        )
+        if q < qo * (1 - 1e-9):
+            words += " (the loop's is lower: the oracle is the best its swarm found, not a bound)"
+        return words
 
     def _short_words(self) -> str:
         """Why the loop stops short of the goal, in facts: where the horizon ends;
@@ -393,8 +404,10 @@ def _contact_words(ev: Evaluation) -> str:
             f"contact between the samples with {first.other}'s logged zone at "
             f"t = {first.first_contact_t:.2f} s ({apart})"
         )
-    between = ", none between them either" if ev.params.continuous else ""
-    return f"no contact ({apart}{between})"
+    if ev.params.continuous:
+        return f"no contact ({apart}, none between them either)"
+    apart = apart.removesuffix(" at the samples")
+    return f"no contact at the samples ({apart}; not checked between them: continuous off)"
 
 
 def _outcome(ev: Evaluation, reached: bool) -> dict[str, Any]:
@@ -404,6 +417,8 @@ def _outcome(ev: Evaluation, reached: bool) -> dict[str, Any]:
         "arrival": float(ev.t[-1]) if reached else None,
         "max_int": worst.max_int if worst else None,
         "contact": _contact(ev),
+        "continuous": ev.params.continuous,  # contact also checked between the samples
+        "q": ev.q,
         "first": d.first,
         "decision": d.sentence(),
     }
