@@ -17,7 +17,10 @@ also timed in CPU seconds of one process (``time.process_time``), in
 ``--cpu-rounds`` fresh processes (the median is printed). ``--baseline DIR``
 (a checkout of other code, e.g. ``git archive main | tar -x -C DIR``) runs the
 same CPU-time rounds with ``PYTHONPATH=DIR``, alternating with this code's, and
-prints the ratio of the medians. ``--workers 0`` skips the Dask runs.
+prints the ratio of the medians. ``--workers 0`` skips the Dask runs. Each Dask
+batch also says the marginal CPU per record it took in this process (scheduler,
+client, writer) and in the workers: on N cores, N workers reach at most
+N x workers / (workers + this process) times one worker's rate.
 
     CI=1 python benchmarks/batch.py [--records 120] [--repeat 1] [--modes ego,all]
         [--workers 1,2] [--cpu-rounds 3] [--baseline DIR]
@@ -29,6 +32,7 @@ import argparse
 import json
 import logging
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -58,14 +62,24 @@ def records(n: int) -> list[bytes]:
     ]
 
 
-def timed(shard: Path, out: Path, pairs: str, workers: int) -> tuple[float, int]:
-    """Seconds and pair-steps of one whole batch run (a fresh output)."""
+def cpu_seconds(who: int) -> float:
+    """User + system CPU seconds of this process (``resource.RUSAGE_SELF``) or of its
+    ended children (``RUSAGE_CHILDREN``: the workers, once their cluster closed)."""
+    use = resource.getrusage(who)
+    return use.ru_utime + use.ru_stime
+
+
+def timed(shard: Path, out: Path, pairs: str, workers: int) -> tuple[float, int, float, float]:
+    """Seconds and pair-steps of one whole batch run (a fresh output), and the CPU
+    seconds it took in this process (scheduler, client, writer) and in the workers."""
     out.unlink(missing_ok=True)
+    main, kids = cpu_seconds(resource.RUSAGE_SELF), cpu_seconds(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     counts = run_batch([shard], out, pairs=pairs, workers=workers)
     seconds = time.perf_counter() - start
     assert counts["failed"] == 0, counts
-    return seconds, counts["pair_steps"]
+    main = cpu_seconds(resource.RUSAGE_SELF) - main
+    return seconds, counts["pair_steps"], main, cpu_seconds(resource.RUSAGE_CHILDREN) - kids
 
 
 def cpu_rate(shard: Path, pairs: str) -> tuple[float, int]:
@@ -137,21 +151,30 @@ def main() -> None:
     long_shard, short_shard = work / "long.tfrecord", work / "short.tfrecord"
     long_shard.write_bytes(tfrecord(recs))
     short_shard.write_bytes(tfrecord(recs[:SHORT]))
+    if any(int(w) > 0 for w in args.workers.split(",")):  # Dask's imports: not in a timed run
+        timed(short_shard, work / "r.csv", "ego", 1)
     rates: dict[tuple[str, int], float] = {}
     for pairs in args.modes.split(","):
         for workers in (int(w) for w in args.workers.split(",") if int(w) > 0):
             runs = []
             for _ in range(args.repeat):
-                t_long, s_long = timed(long_shard, work / "r.csv", pairs, workers)
-                t_short, s_short = timed(short_shard, work / "r.csv", pairs, workers)
-                runs.append(((s_long - s_short) / (t_long - t_short), t_long, t_short))
-            rate, t_long, t_short = sorted(runs)[len(runs) // 2]
+                t_long, s_long, m_long, w_long = timed(long_shard, work / "r.csv", pairs, workers)
+                t_short, s_short, m_short, w_short = timed(
+                    short_shard, work / "r.csv", pairs, workers
+                )
+                per = 1e3 / (args.records - SHORT)  # ms per record of the difference
+                cpu = ((m_long - m_short) * per, (w_long - w_short) * per)
+                runs.append(((s_long - s_short) / (t_long - t_short), t_long, t_short, cpu))
+            rate, t_long, t_short, _ = sorted(runs)[len(runs) // 2]
+            main_ms, workers_ms = (statistics.median(r[3][k] for r in runs) for k in (0, 1))
             rates[pairs, workers] = rate
             print(
                 f"--pairs {pairs} ({'--near 5, ' if pairs == 'all' else ''}{workers} worker(s)): "
                 f"{args.records} records {t_long:.1f} s, {SHORT} records {t_short:.1f} s, "
                 f"marginal {rate:,.0f} pair-steps/s "
-                f"({s_long - s_short:,} pair-steps; median of {args.repeat})"
+                f"({s_long - s_short:,} pair-steps; median of {args.repeat}); marginal CPU "
+                f"per record: {main_ms:.1f} ms in this process, {workers_ms:.1f} ms in the "
+                f"workers (load {os.getloadavg()[0]:.1f})"
             )
     cpu_rounds(long_shard, args.modes.split(","), args.cpu_rounds, args.baseline)
     for pairs in args.modes.split(","):
