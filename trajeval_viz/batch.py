@@ -59,13 +59,26 @@ COLUMNS = (
 NUMERIC = COLUMNS[COLUMNS.index("max_int") : COLUMNS.index("q") + 1]
 NEAR = 5.0  # m, --near: all-pairs rows only for zones that come this close
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
-# the local cluster's background work, made rare: without a dashboard, the workers'
-# statistical profiler (a stack sample every 10 ms) and the scheduler's system and
-# GIL monitors serve nothing, and the event-loop watchdog (every 20 ms) and the
-# memory monitor (100 ms) need not run so often. An idle cluster of 2 workers took
-# 6% of a core in this process and 8% in the workers with Dask's defaults, 1% each
-# so (docs/batch.md, "Measured rates")
+# The local cluster's settings while it starts. Its workers' memory: Dask starts
+# them with MALLOC_TRIM_THRESHOLD_=64 KiB (memory handed back to the system as soon
+# as it is freed), which also fixes glibc's mmap threshold at 128 KiB, so every
+# array above that is a fresh mmap whose pages fault in again: a record then took
+# 17 ms of system time (page faults) beside 35 ms of user time in a worker, 0.4 ms
+# in one process. Up to 16 MiB come from the heap here, kept up to 64 MiB free.
+# Its background work, made rare: without a dashboard, the workers' statistical
+# profiler (a stack sample every 10 ms) and the scheduler's system and GIL monitors
+# serve nothing, and the event-loop watchdog (every 20 ms) and the memory monitor
+# (100 ms) need not run so often. An idle cluster of 2 workers took 6% of a core in
+# this process and 8% in the workers with Dask's defaults, 1% each so (docs/batch.md,
+# "Measured rates"). A variable already in the environment wins, as in Dask.
 LOCAL_CONFIG = {
+    "distributed.nanny.pre-spawn-environ": {
+        "MALLOC_MMAP_THRESHOLD_": 16 * 2**20,
+        "MALLOC_TRIM_THRESHOLD_": 64 * 2**20,
+        "OMP_NUM_THREADS": 1,  # one thread per worker, numpy's libraries too (Dask's own)
+        "MKL_NUM_THREADS": 1,
+        "OPENBLAS_NUM_THREADS": 1,
+    },
     "distributed.worker.profile.enabled": False,
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.admin.system-monitor.gil.enabled": False,
