@@ -231,3 +231,28 @@ def test_a_step_without_geometry_is_never_a_near_pairs_maximum(seed, method):
             checked += 1
             skipped += int((~known).sum())
     assert checked >= 10 and skipped > 0
+
+
+@pytest.mark.parametrize(
+    "seed, changes",
+    [(s, {}) for s in range(3)] + [(3, {"method": "exact"}), (4, {"method": "paper-literal"})],
+)
+def test_ego_rows_equal_evaluate_with_geometry_where_it_counts(seed, changes):
+    """``--pairs ego`` rows (scan.ego_pairs: the method's geometry only at the steps
+    a pair's summaries can depend on) equal ``pair_rows(evaluate(...))`` for every
+    ego of dense traffic and of a random scene, column by column (TOLERANCE)."""
+    from trajeval_viz.batch import ego_pair_rows
+    from trajeval_viz.scan import ego_pairs
+
+    for d in (dense_traffic(seed + 40), random_scene(seed + 40)):
+        sc = scenario_from_dict(d, "d.json").with_params(smoothing="none", **changes)
+        for a in sc.actors[:12]:
+            got = ego_pair_rows(ego_pairs(sc, a.id), "d.json", sc.params.method, "{}")
+            want = pair_rows(evaluate(sc, ego=a.id), "d.json")
+            assert [r["other"] for r in got] == [w["other"] for w in want]
+            for r, w in zip(got, want, strict=True):
+                for k, v in w.items():
+                    if isinstance(v, float) and math.isfinite(v):
+                        assert r[k] == pytest.approx(v, **TOLERANCE), (a.id, w["other"], k)
+                    else:
+                        assert r[k] == v, (a.id, w["other"], k)

@@ -200,7 +200,6 @@ def evaluate_file(
     unordered pair whose zones come within ``near`` m, :func:`near_rows`; ego
     is then not used).
     """
-    from .evaluation import evaluate
 
     changes = changes or {}
     params_text = changes_text(changes, types, pairs, near)
@@ -222,11 +221,20 @@ def evaluate_file(
         else:
             sc.agent(ego)
             egos = [ego]
+        from .scan import ego_pairs
+
         rows = []
         for e in egos:
-            ev = evaluate(sc, ego=e)
-            pairs = pair_rows(ev, name, params_text)
-            rows += pairs or [nothing_row(ev, name, params_text)]
+            ep = ego_pairs(sc, e)  # the rows evaluate(sc, ego=e) gives
+            pairs = ego_pair_rows(ep, name, method, params_text)
+            rows += pairs or [
+                {
+                    **dict.fromkeys(COLUMNS),
+                    **pairs_common(ep, name, method, params_text),
+                    "other": "",
+                    "other_type": "",
+                }
+            ]
         return rows or [_error_row(name, "", method, params_text)]  # ego "all", no agent
     except Exception as err:  # noqa: BLE001 - a bad file is a row, the batch goes on
         text = str(err) if isinstance(err, ScenarioError) else f"{type(err).__name__}: {err}"
@@ -239,8 +247,6 @@ def near_rows(sc, near: float, name: str, params: str) -> list[dict[str, Any]]:
     id as the ego gives it; one row with ``ego`` and ``other`` empty when no pair
     is near. The first row carries ``_unit_steps``: the pair-steps of every pair
     considered."""
-    import numpy as np
-
     from .scan import id_order, near_pairs
 
     found, egos = near_pairs(sc, near)
@@ -251,34 +257,47 @@ def near_rows(sc, near: float, name: str, params: str) -> list[dict[str, Any]]:
             error = _error_row(name, str(ep.error), method, params)
             rows += [{**error, "ego": a, "other": b} for a, b in found.near if a == ep.ego]
             continue
-        common = {
-            "scenario": name,
-            "ego": ep.ego,
-            "method": method,
-            "params": params,
-            "error": "",
-            "j_long_max": float(np.abs(ep.terms.j_long).max()),
-            "j_lat_max": float(np.abs(ep.terms.j_lat).max()),
-            "c_longi": ep.terms.c_longi,
-            "c_lat": ep.terms.c_lat,
-            "t_global": ep.terms.t_global,
-            "q": ep.q,
-        }
-        rows += [
-            {
-                **common,
-                "other": other.id,
-                "other_type": other.type,
-                "_steps": steps,
-                **{k: values.get(k) for k in PAIR_COLUMNS},
-            }
-            for other, steps, values in ep.pairs
-        ]
+        rows += ego_pair_rows(ep, name, method, params)
     rows.sort(key=lambda r: (id_order(r["ego"]), id_order(r["other"])))
     if not rows:
         rows = [{**_error_row(name, "", method, params), "ego": ""}]
     rows[0]["_unit_steps"] = found.pair_steps
     return rows
+
+
+def pairs_common(ep, scenario: str, method: str, params: str) -> dict[str, Any]:
+    """The columns of a :class:`~.scan.EgoPairs` that do not depend on the opponent."""
+    import numpy as np
+
+    return {
+        "scenario": scenario,
+        "ego": ep.ego,
+        "method": method,
+        "params": params,
+        "error": "",
+        "j_long_max": float(np.abs(ep.terms.j_long).max()),
+        "j_lat_max": float(np.abs(ep.terms.j_lat).max()),
+        "c_longi": ep.terms.c_longi,
+        "c_lat": ep.terms.c_lat,
+        "t_global": ep.terms.t_global,
+        "q": ep.q,
+    }
+
+
+def ego_pair_rows(ep, scenario: str, method: str, params: str) -> list[dict[str, Any]]:
+    """The rows (``COLUMNS``, plus ``_steps``: the pair's time steps) of the pairs of a
+    :class:`~.scan.EgoPairs`, as :func:`pair_rows` gives them from ``evaluate``."""
+    common = pairs_common(ep, scenario, method, params)
+    return [
+        {
+            **common,
+            "other": other.id,
+            "other_type": other.type,
+            "_steps": steps,
+            **{k: values.get(k) for k in PAIR_COLUMNS},
+        }
+        for other, steps, values in ep.pairs
+    ]
 
 
 def _read(path: str, ego: str, record: tuple[int, int, int, int] | None):

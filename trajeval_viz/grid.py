@@ -312,3 +312,35 @@ def _runs(group: np.ndarray) -> list[tuple[int, int]]:
         return []
     starts = run_starts(group).tolist()
     return list(zip(starts, starts[1:] + [group.size], strict=True))
+
+
+def int_where_it_counts(grid: Grid, batch: PairBatch, p: Params) -> tuple[Array, np.ndarray]:
+    """The method's Int (m² or -m, (m,)) and overlap flags of the pair-steps of
+    ``batch`` on which the pairs' :class:`IntSummary` can depend, -inf and False
+    at the others, for :func:`int_summaries`.
+
+    Each pair's step of largest upper bound (:func:`~.safety.bounds.
+    interaction_upper_bound`, which holds for every method) is computed first;
+    its Int is a floor of the pair's maximum, so a step whose bound is below it
+    cannot be the maximum (nor tie with it), and a step whose bound is negative
+    cannot overlap: only the steps bounded at or above the floor, or at or
+    above 0, are computed, in one batch."""
+    from .safety.bounds import interaction_upper_bound
+    from .safety.interaction import interaction
+
+    e1, e2 = grid.zones(batch.ego_rows, batch.g), grid.zones(batch.other_rows, batch.g)
+    bound = interaction_upper_bound(e1, e2)
+    value, overlap = np.full(bound.size, -np.inf), np.zeros(bound.size, dtype=bool)
+    has = np.flatnonzero(batch.counts > 0)
+    if has.size == 0:
+        return value, overlap
+    top = first_extreme(bound, batch.starts[has], np.maximum)[1]
+    first = interaction(e1[top], e2[top], p.samples, p.method)
+    floor = np.full(batch.counts.size, np.inf)
+    floor[has] = first.value
+    need = (bound >= floor[batch.pair]) | (bound >= 0)
+    need[top] = False
+    rest = interaction(e1[need], e2[need], p.samples, p.method)
+    value[top], overlap[top] = first.value, first.overlap
+    value[need], overlap[need] = rest.value, rest.overlap
+    return value, overlap

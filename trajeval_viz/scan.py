@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluation import EgoTerms, ego_terms
-from .grid import Grid, PairBatch, int_summaries, pair_measures
+from .evaluation import EgoTerms, check_ego, ego_terms
+from .grid import Grid, PairBatch, int_summaries, int_where_it_counts, pair_measures
 from .safety.bounds import gap_lower_bound, interaction_upper_bound
 from .safety.interaction import interaction
 from .safety.shaping import beta
@@ -270,3 +270,28 @@ def _known(found: NearScan, batch: PairBatch) -> tuple[np.ndarray, np.ndarray]:
     value[hit] = cv[order][at[hit]]
     overlap[hit] = cov[order][at[hit]]
     return value, overlap
+
+
+def ego_pairs(sc: Scenario, ego: str) -> EgoPairs:
+    """The rows of ``ego`` against every other agent (``Scenario.opponents``), as
+    ``evaluate(sc, ego=ego)`` gives them, with the method's geometry only where
+    the pair's Int summaries can depend on it (:func:`~.grid.int_where_it_counts`);
+    raises what ``evaluate`` raises for an ego it does not take."""
+    p = sc.params
+    agent = sc.agent(ego)
+    others = sc.opponents(agent.id)
+    check_ego(agent, sc.source)
+    n = len(others)
+    grid = Grid.of([agent, *others], agent.t, p)
+    batch = PairBatch.of(grid, np.zeros(n, dtype=np.int64), np.arange(1, n + 1))
+    ints = int_summaries(grid, batch, *int_where_it_counts(grid, batch, p), p).rows()
+    summary = pair_measures(grid, batch, p)[1] if p.measures else [{}] * n
+    terms = ego_terms(agent, p, sc.source)
+    maxima = [r["max_int"] for r in ints if r["max_int"] is not None]
+    # no opponent ever near: the gap is unbounded and beta tends to 0
+    c_safe = float(beta(max(maxima), p.beta.M, p.beta.p, p.beta.alpha)) if maxima else 0.0
+    pairs = [
+        (o, int(steps), {**ints[k], **summary[k]})
+        for k, (o, steps) in enumerate(zip(others, batch.counts.tolist(), strict=True))
+    ]
+    return EgoPairs(agent.id, terms, float(terms.objective(c_safe, p).q), pairs)
