@@ -186,7 +186,10 @@ def line_series(label: str, color: RGB | str, width: float = 2.0, dash=None) -> 
     """A line series (uPlot) of the given colour, width (px) and dash pattern."""
     stroke = color if isinstance(color, str) else hex_color(color)
     extra = {"dash": dash} if dash else {}
-    return uplot.Series(label=label, stroke=stroke, width=width, **extra)
+    # no sample dots: uPlot draws them on a sparse series (DEU_Gar's 21 samples), where
+    # they read as the legend's moment dots
+    points = uplot.Series_Points(show=False)
+    return uplot.Series(label=label, stroke=stroke, width=width, points=points, **extra)
 
 
 def _dots(label: str, color: str = MOMENT) -> uplot.Series:

@@ -111,3 +111,19 @@ def test_a_tick_axis_labels_its_ticks_and_never_minus_zero():
     axis = plots.tick_axis("arrival t (s)", (-0.0, 2.0, 4.5), plots.SECONDS_AXIS)
     assert axis["values"] == ("0", "2", "4.5") and axis["splits"] == (-0.0, 2.0, 4.5)
     assert axis["size"] == plots.SECONDS_AXIS and axis["label"] == "arrival t (s)"
+
+
+def test_no_line_draws_sample_dots_that_read_as_moments():
+    """DEU_Gar's 21 samples: uPlot dotted every sample of the sparse lines (the 0
+    line, ±tau, the opponents), hollow dots like the legend's moments. Only the
+    moment series show points."""
+    sc = tv.load_scenario(trajeval_viz.data.DEFAULT_SCENARIO)
+    ev = tv.evaluate(sc)
+    for spec in (
+        plots.int_plot(ev, 1.0, {}),
+        plots.ttc_plot(ev, 1.0, {}),
+        plots.jerk_plot(ev, 1.0),
+    ):
+        for series in spec["series"][1:]:
+            dots = series["label"] in ("moments", "missed contact", "min TTC", "peaks")
+            assert series["points"]["show"] is dots, series["label"]
