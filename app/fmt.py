@@ -63,6 +63,19 @@ def seconds(t: float) -> str:
     return f"{t:.2f} s"
 
 
+def short_seconds(t: float) -> str:
+    """A time on the 0.01 s grid without its trailing zeros, for a button: '4.25 s',
+    '9.8 s', '2 s' (never 4.25 shown as '4.2')."""
+    return f"{f'{t:.2f}'.rstrip('0').rstrip('.')} s"
+
+
+def decimals(times) -> int:
+    """The fewest decimals (0 to 2) that write every time of ``times`` (s) as it is on
+    the 0.01 s grid: 2 for a 0.25 s step, 1 for 0.1 s."""
+    grid = np.round(np.asarray(times, float), 2)
+    return next(d for d in (0, 1, 2) if np.allclose(np.round(grid, d), grid, rtol=0, atol=1e-9))
+
+
 def interaction(v: float | None) -> str:
     """Int with its unit: an overlap in m², a gap (negative) in m."""
     if v is None or not np.isfinite(v):

@@ -5,7 +5,7 @@ from types import SimpleNamespace
 
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, needs_av2
+from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from viser import UploadedFile
 
 DATA = trajeval_viz.data.DATA_DIR
@@ -180,3 +180,18 @@ def test_the_plots_value_labels_never_overlap_at_the_height_they_get(open_app, p
         assert min(gaps) >= plots.TICK_PX - 1e-9, (axis["values"], plot.height)
         label = axis["label"]
         assert plots.fits(label, plot_px)  # the rotated label is not cut at the top
+
+
+URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
+
+
+@pytest.mark.shared_data(URBAN, "CommonRoad")
+def test_times_on_a_quarter_second_grid_are_written_as_the_state_line_writes_them(open_app):
+    """ZAM_Urban (0.25 s steps) at its worst moment: the state line said t = 4.25 s,
+    the time box 4.3 and the Jump button 'worst Int 4.2 s'."""
+    app = open_app(URBAN)
+    r = app.readout
+    assert app.s.time == pytest.approx(4.25)
+    assert r.slider.precision == 2 and f"{r.slider.value:.{r.slider.precision}f}" == "4.25"
+    assert "worst Int 4.25 s" in r.jump.options and "1st overlap 0.75 s" in r.jump.options
+    assert all(" 4.2 s" not in o and " 0.8 s" not in o for o in r.jump.options)

@@ -16,7 +16,17 @@ from trajeval_viz.palette import hex_color
 
 from .. import camera, plots
 from ..events import FocusWorst, GoToTime
-from ..fmt import changes_text, id_html, interaction, num, param_text, seconds, short_id
+from ..fmt import (
+    changes_text,
+    decimals,
+    id_html,
+    interaction,
+    num,
+    param_text,
+    seconds,
+    short_id,
+    short_seconds,
+)
 from ..replays import assumptions
 from ..scene import track_color
 from ..worker import LatestWins
@@ -140,6 +150,7 @@ class ReadoutPanel(Panel):
         # at 9.00004 s); the slider snaps to the nearest sample
         self.slider.min, self.slider.max = round(float(t[0]), 2), round(float(t[-1]), 2)
         self.slider.step = float(np.round(np.median(np.diff(t)), 6)) if t.size > 1 else 0.1
+        self.slider.precision = decimals(t)  # its box writes 4.25 as 4.25, not 4.3
         self.slider.value = float(np.clip(round(s.time, 6), self.slider.min, self.slider.max))
 
     def refresh(self) -> None:
@@ -148,7 +159,7 @@ class ReadoutPanel(Panel):
         self.alternative.request()
         order = {k: i for i, k in enumerate(MOMENT_ORDER)}  # fixed slots, not time order
         moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
-        self._jumps = {f"{m.label} {m.t:.1f} s": m for m in moments}
+        self._jumps = {f"{m.label} {short_seconds(m.t)}": m for m in moments}
         self.jump.options = tuple(self._jumps) or ("–",)
         self._state = self._state_parts()
         warning = "".join(
