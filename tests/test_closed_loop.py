@@ -472,3 +472,21 @@ def test_the_summary_says_what_the_oracle_knows_its_q_and_where_contact_was_chec
     assert not r.scenario.params.continuous and cmp["closed_loop"]["continuous"] is False
     assert "no contact at the samples (zones at least 0.08 m from the logged opponents';" in text
     assert "not checked between them: continuous off" in text
+
+
+SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
+
+
+@pytest.mark.shared_data(SCENARIONET, "ScenarioNet sample")
+def test_contact_with_a_non_reactive_follower_is_said_to_be_one():
+    """On the ScenarioNet sample the executed track's zones overlap 2's, which
+    follows the ego on its path replaying its log: the summary says 2 is behind
+    and does not brake for the ego, not just 'contact'."""
+    r = tv.replay(tv.load_scenario(SCENARIONET))
+    worst, d = r.evaluation.worst, r.comparison()["closed_loop"]
+    assert worst.max_int > 0 and d["first"] == "ego" and d["decision"].startswith("Leads 2")
+    assert (
+        f"contact: its zone overlaps 2's logged one by {worst.max_int:.2f} m² at t = "
+        f"{worst.t_max_int:.1f} s (2 drives behind the ego on its path and replays its log: "
+        "non-reactive, it does not brake for the ego)" in r.describe()
+    )

@@ -180,8 +180,22 @@ class Replay:
             parts.append(f"changed its mind at t = {now.t:.1f} s: {st.words()} ({'; '.join(why)})")
         parts.append(self._arrival_words() if self.reached_goal else self._short_words())
         parts.append(self._against_oracle())
-        parts.append(_contact_words(self.evaluation))
+        parts.append(_contact_words(self.evaluation) + self._from_behind())
         return "; ".join(parts) + "."
+
+    def _from_behind(self) -> str:
+        """Where the executed track's zones overlap a logged opponent that
+        follows the ego on one path: that it is non-reactive, else ''."""
+        ev = self.evaluation
+        worst, d = ev.worst, decision(ev, arrives=self.reached_goal)
+        if worst is None or worst.max_int < 0 or d.other != worst.other:
+            return ""
+        if d.following is None or d.following.leader != "ego":
+            return ""
+        return (
+            f" ({worst.other} drives behind the ego on its path and replays its log: "
+            "non-reactive, it does not brake for the ego)"
+        )
 
     def _arrival_words(self) -> str:
         """'arrived at t = 17.5 s, 0.4 s earlier than the oracle' (or as it did,
