@@ -153,6 +153,25 @@ def test_a_refused_tick_and_a_standing_ego_are_said(open_app):
     assert app.s.shown == "original"
 
 
+def test_a_chosen_prediction_or_tick_is_said_at_once(open_app):
+    """Choosing a model or a tick says what Replay will run, and a refused tick
+    why, before any press (they were said only at the next redraw); after a
+    replay, that the controls ask for another one."""
+    app = open_app(DATA / "intersection_braking.json")
+    panel = app.closed_loop
+    panel.tick.value = 0.25
+    assert "tick must be a whole number of planning steps dt = 0.1 s" in panel.status.content
+    panel.model.value = "oracle: the real future (log)"
+    words = html.escape(track_name("log", 0.25))
+    assert f"Replay will run {words}" in panel.status.content
+    panel.tick.value = 2.0
+    assert "tick must be" not in panel.status.content
+    replayed(app)
+    assert panel.state == "done"
+    panel.model.value = "cv: constant velocity"
+    assert f"The controls ask for {html.escape(track_name('cv', 2.0))}" in panel.status.content
+
+
 @needs_av2
 def test_argoverse_2_replays_against_its_many_opponents(open_app):
     app = open_app(AV2_SCENARIO)

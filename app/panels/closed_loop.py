@@ -12,6 +12,7 @@ import time
 from dataclasses import replace
 
 import trajeval_viz as tv
+from trajeval_viz.closed_loop.loop import check_tick
 
 from .. import plots, replay_plots
 from ..events import CompareStale, FocusWorst, GoToTime
@@ -100,6 +101,8 @@ class ClosedLoopPanel(RunHooks, Panel):
         self.run_btn.on_click(g(self.on_run))
         self.cancel_btn.on_click(g(self.on_cancel))
         self.jump.on_click(g(self._on_jump))
+        self.model.on_update(g(self._on_control))
+        self.tick.on_update(g(self._on_control))
         self.run.show("idle", IDLE_TEXT)
 
     # --- hooks ---------------------------------------------------------------
@@ -199,10 +202,32 @@ class ClosedLoopPanel(RunHooks, Panel):
                 f'<br><span class="tv-warn">The controls ask for '
                 f"{html.escape(track_name(model, tick))}: press Replay.</span>"
             )
-        self.run.show("done", facts)
+        self.run.show("done", facts + self._refused())
 
     def _controls(self) -> tuple[str, float]:
         return self._models[self.model.value], float(self.tick.value)
+
+    def _refused(self) -> str:
+        """Why the tick asked for would be refused ('' if it would not), as a warning."""
+        p = self.s.params
+        why = check_tick(float(self.tick.value), p.dt, p.horizon)
+        return f'<br><span class="tv-warn">⚠ {html.escape(why)}.</span>' if why else ""
+
+    def _on_control(self, _event) -> None:
+        """A prediction or tick chosen: said at once (what Replay will run, a
+        refused tick), not at the next redraw. A running replay keeps its own."""
+        if self.state == "running":
+            return
+        if self.replay is not None:
+            self._show_shown()
+            return
+        model, tick = self._controls()
+        state = self.state if self.state != "done" else "idle"
+        self.run.show(
+            state,
+            f"Replay will run {html.escape(track_name(model, tick))}; it {ASSUMED_WORDS}."
+            + self._refused(),
+        )
 
     # --- running -------------------------------------------------------------
 
