@@ -42,7 +42,7 @@ MAX_SERIES = 5  # opponents drawn in the Int(t) plot: the most critical ones
 Y_AXIS = 58  # px kept for the y tick labels (never clipped)
 SECONDS_AXIS = 44  # px: a strip's axis of seconds (short labels)
 PADDING = (7, 16, 0, 4)  # px around the plot (top room for half the top tick label)
-X_TICKS, X_LABEL = 22, 16  # px of a time axis's tick labels (short ticks), of its "t (s)"
+X_TICKS, X_LABEL = 22, 20  # px of a time axis's tick labels (short ticks), of its "t (s)"
 X_BARE = 3  # px of a time axis without labels (a plot stacked on another that has them)
 TICK_PX = 15  # px at least between two value tick labels (12 px type)
 LABEL_CHAR_PX = 6.5  # px a character of an axis label takes (bold 12 px type)
@@ -446,16 +446,20 @@ def jerk_plot(
 
 
 def jerk_ticks(ev: tv.Evaluation, span=None, px: float | None = None) -> dict:
-    """Ticks at 0, ±tau and, when the jerks go well beyond tau, ±their rounded peak,
-    in m/s³; with the axis range ``span`` drawn ``px`` tall, only those TICK_PX
-    apart (the outermost first, which give the scale; ±tau are also the dashed
-    lines the legend names)."""
+    """Ticks at 0, ±tau and, when the jerks go well beyond tau, their rounded peak on
+    each side (then ±the larger), in m/s³; with the axis range ``span`` only those
+    on it, and drawn ``px`` tall only those TICK_PX apart (the peaks first, which
+    give the scale; ±tau are also the dashed lines the legend names)."""
     tau = max(ev.params.tau_long, ev.params.tau_lat)
-    peak = float(max(np.abs(ev.j_long).max(), np.abs(ev.j_lat).max()))
+    j = np.concatenate((ev.j_long, ev.j_lat))
+    peak = float(np.abs(j).max())
     marks = [tau, -tau, 0.0]
     if peak > 2 * tau:
+        sides = [float(f"{v:.1g}") for v in (j.max(), j.min()) if abs(v) > 2 * tau]
         top = float(f"{peak:.1g}")
-        marks = [top, -top, 0.0] + ([tau, -tau] if top < 4 * tau else [])  # ±tau: dashed
+        marks = sides + [top, -top, 0.0] + ([tau, -tau] if top < 4 * tau else [])  # ±tau dashed
+    if span is not None:  # only those on the axis (a label beyond it lands on the time axis)
+        marks = [v for v in marks if span[0] <= v <= span[1]]
     ticks = tuple(sorted(set(marks)))
     if span is not None and px is not None:
         ticks = spaced(dict.fromkeys(marks), float, span[1] - span[0], px)

@@ -160,11 +160,22 @@ def _tick_gaps_px(axis: dict, scale: dict, plot_px: float) -> list[float]:
     return list(np.diff(ys) * plot_px / float(pos(hi) - pos(lo)))
 
 
-@pytest.mark.parametrize("path", [None, pytest.param(AV2_SCENARIO, marks=needs_av2)])
+DEU_GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        None,
+        pytest.param(AV2_SCENARIO, marks=needs_av2),
+        pytest.param(DEU_GAR, marks=pytest.mark.shared_data(DEU_GAR, "CommonRoad")),
+    ],
+)
 @pytest.mark.parametrize("window", [900, 1080])
 def test_the_plots_value_labels_never_overlap_at_the_height_they_get(open_app, path, window):
     """Int(t) at 1400x900 had '1 m², −2 m, −20 m' on top of each other: the labels
-    are chosen from the plot's pixel height (TICK_PX apart at least)."""
+    are chosen from the plot's pixel height (TICK_PX apart at least), and lie on
+    the axis (DEU_Gar's jerk tick −3 sat below it, on the time axis's labels)."""
     from trajeval_viz_app import plots
 
     app = open_app(path)
@@ -176,7 +187,10 @@ def test_the_plots_value_labels_never_overlap_at_the_height_they_get(open_app, p
         plot_px = plot.height - plots.PADDING[0] - x_axis
         axis = plot.axes[1]
         assert len(axis["splits"]) >= 2 and len(axis["values"]) == len(axis["splits"])
-        gaps = _tick_gaps_px(axis, plot.scales[axis.get("scale", "y")], plot_px)
+        scale = plot.scales[axis.get("scale", "y")]
+        lo, hi = scale["range"]
+        assert all(lo <= v <= hi for v in axis["splits"]), (axis["values"], lo, hi)
+        gaps = _tick_gaps_px(axis, scale, plot_px)
         assert min(gaps) >= plots.TICK_PX - 1e-9, (axis["values"], plot.height)
         label = axis["label"]
         assert plots.fits(label, plot_px)  # the rotated label is not cut at the top
