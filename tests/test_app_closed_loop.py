@@ -13,6 +13,7 @@ from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from trajeval_viz_app.fmt import seconds
 from trajeval_viz_app.replays import tick_at, track_name
 
+import trajeval_viz as tv
 from trajeval_viz.palette import OPPONENTS
 
 DATA = trajeval_viz.data.DATA_DIR
@@ -170,6 +171,26 @@ def test_a_chosen_prediction_or_tick_is_said_at_once(open_app):
     assert panel.state == "done"
     panel.model.value = "cv: constant velocity"
     assert f"The controls ask for {html.escape(track_name('cv', 2.0))}" in panel.status.content
+
+
+def test_a_tick_whose_plan_stops_short_says_so(open_app):
+    """A 4 s horizon: no tick's plan reaches the goal; the tick in force says how
+    far short it stops, where it said nothing of its arrival."""
+    from trajeval_viz_app import Session
+
+    sc = tv.load_scenario(DATA / "intersection_yield.json").with_params(horizon=4.0)
+    session = Session(sc, sc.ego, None)
+    session.recompute()
+    app = open_app(session)
+    app.closed_loop.tick.value = 1.0
+    replayed(app, 60)
+    rp = app.closed_loop.replay
+    tk = tick_at(rp, app.s.time)
+    assert tk.arrival is None and not rp.reached_goal
+    assert (
+        f"its plan stops {tk.optimization.shortfall:.1f} m short of its goal at "
+        f"t = {tk.plan.t[-1]:.1f} s (the horizon)" in app.closed_loop.now.content
+    )
 
 
 @needs_av2

@@ -159,7 +159,12 @@ class ClosedLoopPanel(RunHooks, Panel):
         if tk is None:
             self.now.content = ""
             return
-        arrival = f", its plan arrives at {seconds(tk.arrival)}" if tk.arrival is not None else ""
+        arrival = (
+            f", its plan arrives at {seconds(tk.arrival)}"
+            if tk.arrival is not None
+            else f", its plan stops {tk.optimization.shortfall:.1f} m short of its goal at "
+            f"t = {tk.plan.t[-1]:.1f} s (the horizon)"
+        )
         self.now.content = (
             f'<div class="tv-explain"><b>Tick in force:</b> t = {tk.t:.1f} s ({tk.index + 1} of '
             f"{len(rp.ticks)}){arrival}<br>"
