@@ -266,6 +266,29 @@ def test_the_replay_recording_has_a_tick_timeline(yield_replay, tmp_path):
     assert r.describe() in summary[0][0]
 
 
+def test_the_replay_recording_names_each_change_of_mind(braking_replay, tmp_path):
+    """The braking opponent: the tick where the loop stops yielding is logged as a
+    change of mind, at level WARN, the other ticks as INFO."""
+    from test_recording import read
+
+    from trajeval_viz.recording import record
+
+    r = braking_replay
+    path = record(r.evaluation, tmp_path / "braking.rrd", replay=r)
+    _, _, chunks, _ = read(path)
+    batch = chunks["/closed_loop/decision"][0].to_record_batch()
+    text = [row[0] for row in batch.column("TextLog:text").to_pylist()]
+    level = [row[0] for row in batch.column("TextLog:level").to_pylist()]
+    (k,) = r.flips()
+    change = stances(r.ticks)[1].change()
+    assert change == "yields to opponent → goes before opponent"
+    assert text[k] == (
+        f"t = {r.ticks[k].t:.1f} s, predicting cv: changed its mind ({change}). "
+        f"{r.ticks[k].decision.sentence()}"
+    )
+    assert level[k] == "WARN" and set(level[:k] + level[k + 1 :]) == {"INFO"}
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [

@@ -481,10 +481,14 @@ def _log_optimization(rec, opt) -> None:
 def _log_replay(rec, replay) -> None:
     """A closed-loop replay (closed_loop/loop.py): per tick, on the timelines
     ``tick`` (its index) and ``time`` (its time, so the plan in force shows at
-    every moment), the plan, each opponent's prediction, the decision, the
-    planned arrival and the predicted max Int."""
+    every moment), the plan, each opponent's prediction, the decision (a change
+    of mind named first, at level WARN), the planned arrival and the predicted
+    max Int."""
+    from .closed_loop.loop import stances
+
     colors = opponent_colors(replay.scenario, replay.scenario.ego)
     oracle = " (the logged futures: an oracle)" if replay.prediction == "log" else ""
+    changes = {st.index: st for st in stances(replay.ticks)[1:]}
     for tk in replay.ticks:
         rec.set_time("tick", sequence=tk.index)
         rec.set_time("time", duration=tk.t)
@@ -503,11 +507,14 @@ def _log_replay(rec, replay) -> None:
                 f"world/closed_loop/predictions/{entity(other)}",
                 rr.LineStrips3D(strips, colors=tint(colors[other], 0.45), radii=0.1),
             )
+        flip = changes.get(tk.index)
         rec.log(
             "closed_loop/decision",
             rr.TextLog(
                 f"t = {tk.t:.1f} s, predicting {replay.prediction}{oracle}: "
-                f"{tk.decision.sentence()}"
+                + (f"changed its mind ({flip.change()}). " if flip else "")
+                + tk.decision.sentence(),
+                level="WARN" if flip else "INFO",
             ),
         )
         if tk.arrival is not None:
