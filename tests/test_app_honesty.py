@@ -203,9 +203,17 @@ URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
 def test_times_on_a_quarter_second_grid_are_written_as_the_state_line_writes_them(open_app):
     """ZAM_Urban (0.25 s steps) at its worst moment: the state line said t = 4.25 s,
     the time box 4.3 and the Jump button 'worst Int 4.2 s'."""
+    from trajeval_viz_app.fmt import short_seconds
+
     app = open_app(URBAN)
     r = app.readout
     assert app.s.time == pytest.approx(4.25)
     assert r.slider.precision == 2 and f"{r.slider.value:.{r.slider.precision}f}" == "4.25"
     assert "worst Int 4.25 s" in r.jump.options and "1st overlap 0.75 s" in r.jump.options
+    # a measure in seconds: the button's time is not read as the value the legend gives
+    pet = app.s.evaluation.pair("99").t_pet
+    assert (
+        f"min PET at {short_seconds(pet)}" in r.jump.options
+        and "min TTC at 3.25 s" in r.jump.options
+    )
     assert all(" 4.2 s" not in o and " 0.8 s" not in o for o in r.jump.options)

@@ -159,7 +159,9 @@ class ReadoutPanel(Panel):
         self.alternative.request()
         order = {k: i for i, k in enumerate(MOMENT_ORDER)}  # fixed slots, not time order
         moments = sorted(s.moments, key=lambda m: order.get(m.key, len(order)))
-        self._jumps = {f"{m.label} {short_seconds(m.t)}": m for m in moments}
+        # 'min TTC at 3.25 s': a time, not the TTC (in s too) the TTC legend gives
+        at = {"min_ttc": " at", "pet": " at"}
+        self._jumps = {f"{m.label}{at.get(m.key, '')} {short_seconds(m.t)}": m for m in moments}
         self.jump.options = tuple(self._jumps) or ("–",)
         self._state = self._state_parts()
         warning = "".join(
