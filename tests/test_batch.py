@@ -366,3 +366,16 @@ def test_the_local_cluster_starts_with_its_quiet_config():
     assert {k: seen[k] for k in batch.LOCAL_CONFIG} == batch.LOCAL_CONFIG
     assert seen["n_workers"] == 2 and seen["threads_per_worker"] == 1
     assert dask.config.get("distributed.worker.profile.enabled") is True  # only while starting
+
+
+def test_units_go_to_the_workers_a_few_at_a_time_the_last_ones_alone():
+    from trajeval_viz.batch import CHUNK, chunks
+
+    for n, workers in ((120, 2), (120, 1), (33, 2), (4, 1), (1, 3), (0, 2), (1000, 4)):
+        todo = list(range(n))
+        sizes = [len(c) for c in chunks(todo, workers)]
+        assert [u for c in chunks(todo, workers) for u in c] == todo  # each once, in order
+        assert all(1 <= s <= CHUNK for s in sizes)
+        assert sizes == sorted(sizes, reverse=True)  # smaller towards the end
+        assert all(s == 1 for s in sizes[-4 * workers :])  # the last ones one by one
+    assert max(len(c) for c in chunks(list(range(120)), 2)) == CHUNK

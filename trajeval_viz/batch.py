@@ -58,6 +58,9 @@ COLUMNS = (
 )
 NUMERIC = COLUMNS[COLUMNS.index("max_int") : COLUMNS.index("q") + 1]
 NEAR = 5.0  # m, --near: all-pairs rows only for zones that come this close
+# units (files, records) per task at most: Dask's own work per task, in the one
+# process that schedules and writes for every worker, spread over them (chunks)
+CHUNK = 8
 CONNECT_TIMEOUT = 5.0  # s to reach an existing --scheduler
 # The local cluster's settings while it starts. Its workers' memory: Dask starts
 # them with MALLOC_TRIM_THRESHOLD_=64 KiB (memory handed back to the system as soon
@@ -702,19 +705,36 @@ def unit_result(
     return (csv_text(rows) if as_text else rows), tally(rows)
 
 
+def chunks(todo: list[Unit], workers: int, largest: int = CHUNK) -> Iterator[list[Unit]]:
+    """``todo`` in the tasks it is sent as: up to ``largest`` units each while many
+    remain, then fewer (a quarter of the remainder per worker), the last ones one
+    by one, so that no worker waits long on another's last task."""
+    i = 0
+    while i < len(todo):
+        size = max(1, min(largest, (len(todo) - i) // (4 * max(workers, 1))))
+        yield todo[i : i + size]
+        i += size
+
+
+def unit_results(units: list[tuple[str, Any]], task: tuple, as_text: bool) -> list[tuple]:
+    """:func:`unit_result` of each (path, record) of one task, in order."""
+    return [unit_result(path, task, record, as_text) for path, record in units]
+
+
 def _stream(client, todo: list[Unit], task: tuple, window: int, sink, counts, progress) -> None:
-    """Run ``todo`` on ``client`` with at most ``window`` units in flight, writing each
-    unit's rows to ``sink`` as it finishes."""
+    """Run ``todo`` on ``client`` in :func:`chunks`, at most ``window`` tasks in
+    flight, writing each unit's rows to ``sink`` as its task finishes."""
     from dask.distributed import as_completed
 
-    pending = iter(todo)
+    workers = len(client.scheduler_info().get("workers", {}))
+    pending = chunks(todo, workers)
     as_text = isinstance(sink, CsvSink)
 
-    def submit(unit: Unit):
-        key, path, record = unit
-        return client.submit(unit_result, path, task, record, as_text, pure=False)
+    def submit(chunk: list[Unit]):
+        units = [(path, record) for _, path, record in chunk]
+        return client.submit(unit_results, units, task, as_text, pure=False)
 
-    running = as_completed([submit(u) for u in _take(pending, window)])
+    running = as_completed([submit(c) for c in _take(pending, window)])
     finished = 0
     with _interrupt_flag() as interrupted:
         while not running.is_empty():
@@ -726,14 +746,15 @@ def _stream(client, todo: list[Unit], task: tuple, window: int, sink, counts, pr
                     running.thread_condition.wait(timeout=0.1)
                 continue
             for fut in batch:
-                rows, tallied = fut.result()
+                results = fut.result()
                 fut.release()
-                _written(sink, rows, counts, tallied)
-                finished += 1
-                if progress:
-                    progress(finished, len(todo), counts["rows"], counts["pair_steps"])
-                for u in _take(pending, 1):
-                    running.add(submit(u))
+                for rows, tallied in results:
+                    _written(sink, rows, counts, tallied)
+                    finished += 1
+                    if progress:
+                        progress(finished, len(todo), counts["rows"], counts["pair_steps"])
+                for c in _take(pending, 1):
+                    running.add(submit(c))
 
 
 def tally(rows: list[dict[str, Any]]) -> dict[str, int]:
