@@ -500,6 +500,24 @@ def test_the_summary_says_what_the_oracle_knows_its_q_and_where_contact_was_chec
 SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
 
 
+TJUNCTION = SHARED / "commonroad" / "ZAM_Tjunction-1_97_T-1.xml"
+
+
+@pytest.mark.shared_data(TJUNCTION, "CommonRoad sample")
+def test_a_contact_already_there_at_the_start_is_said_to_be(bundled):
+    """ZAM_Tjunction: the ego's zone overlaps 7's at its first sample, before any
+    plan acts; the summary says so beside the contact (and that 7, behind it,
+    does not brake)."""
+    r = tv.replay(tv.load_scenario(TJUNCTION), tick=2.0)
+    worst = r.evaluation.worst
+    assert worst.int[0] > 0 and worst.t[0] == r.evaluation.t[0]
+    assert (
+        f"(they already overlap by {worst.int[0]:.2f} m² at t = {r.evaluation.t[0]:.1f} s, the "
+        "logged start, before any plan acts; 7 drives behind the ego on its path" in r.describe()
+    )
+    assert "before any plan acts" not in tv.replay(bundled, tick=2.0).describe()
+
+
 @pytest.mark.shared_data(SCENARIONET, "ScenarioNet sample")
 def test_contact_with_a_non_reactive_follower_is_said_to_be_one():
     """On the ScenarioNet sample the executed track's zones overlap 2's, which

@@ -180,8 +180,23 @@ class Replay:
             parts.append(f"changed its mind at t = {now.t:.1f} s: {st.words()} ({'; '.join(why)})")
         parts.append(self._arrival_words() if self.reached_goal else self._short_words())
         parts.append(self._against_oracle())
-        parts.append(_contact_words(self.evaluation) + self._from_behind())
+        notes = [n for n in (self._at_start(), self._from_behind()) if n]
+        parts.append(_contact_words(self.evaluation) + (f" ({'; '.join(notes)})" if notes else ""))
         return "; ".join(parts) + "."
+
+    def _at_start(self) -> str:
+        """Where the worst pair's zones already overlap at the executed track's
+        first sample (the logged start, before any plan acts): so, else ''."""
+        ev = self.evaluation
+        worst = ev.worst
+        if worst is None or worst.max_int < 0 or worst.t.size == 0:
+            return ""
+        if worst.t[0] > ev.t[0] + 1e-9 or worst.int[0] <= 0:
+            return ""
+        return (
+            f"they already overlap by {worst.int[0]:.2f} m² at t = {ev.t[0]:.1f} s, the "
+            "logged start, before any plan acts"
+        )
 
     def _from_behind(self) -> str:
         """Where the executed track's zones overlap a logged opponent that
@@ -193,8 +208,8 @@ class Replay:
         if d.following is None or d.following.leader != "ego":
             return ""
         return (
-            f" ({worst.other} drives behind the ego on its path and replays its log: "
-            "non-reactive, it does not brake for the ego)"
+            f"{worst.other} drives behind the ego on its path and replays its log: "
+            "non-reactive, it does not brake for the ego"
         )
 
     def _arrival_words(self) -> str:
