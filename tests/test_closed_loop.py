@@ -437,10 +437,11 @@ def test_a_loop_short_of_its_goal_says_why_in_facts(bundled):
     assert f"; the log drives its path in {r.logged.t_global:.1f} s" in words
 
 
-def _ticks(*kinds):
+def _ticks(*kinds, speeds=None):
     """Ticks whose decisions take the stances ``kinds`` toward opponent "7", one
     per 0.5 s ("go", "yield": a crossing; "lead", "follow": one path 5 m apart;
-    "collide": one path, the boxes overlapping)."""
+    "collide": one path, the boxes overlapping; "none": no crossing, judging
+    "18"), 7 predicted at ``speeds`` (m/s, one per tick; default 5)."""
     from types import SimpleNamespace
 
     from trajeval_viz.decision import Decision, Following
@@ -448,15 +449,29 @@ def _ticks(*kinds):
     out = []
     for k, kind in enumerate(kinds):
         t = 0.5 * k
-        first = "ego" if kind in ("go", "lead") else "7"
+        first = "ego" if kind in ("go", "lead") else None if kind == "none" else "7"
         following = None
         if kind in ("lead", "follow", "collide"):
             leader = "ego" if kind == "lead" else "7"
             following = Following(leader, t + 1.0, 0.0 if kind == "collide" else 5.0, 1.0)
-        cross = (t + 2.0, t + 3.0) if following is None else (None, None)
-        d = Decision(1.0, 0.0, 10.0, "7", first, *cross, -1.0, following)
-        out.append(SimpleNamespace(index=k, t=t, decision=d))
+        cross = (t + 2.0, t + 3.0) if following is None and first else (None, None)
+        other = "18" if kind == "none" else "7"
+        d = Decision(1.0, 0.0, 10.0, other, first, *cross, -1.0, following)
+        v = 5.0 if speeds is None else speeds[k]
+        seen = {"7": SimpleNamespace(speed=np.array([v]))}
+        out.append(SimpleNamespace(index=k, t=t, decision=d, predictions=seen))
     return out
+
+
+def test_an_opponent_seen_speeding_up_past_a_yield_is_no_change_of_mind():
+    """After yielding to 7, a plan that crosses no predicted path 'stops yielding'
+    (clear) when 7 was not seen faster; seen speeding up, it passed sooner than
+    predicted: the yield was carried out, no change of mind (ScenarioNet's
+    'stopped yielding to 15 (...; 15 seen speeding up: 3.3 -> 4.5 m/s)')."""
+    kept = stances(_ticks("yield", "none", speeds=[5.0, 5.0]))
+    assert [st.kind for st in kept] == ["yield", "clear"]
+    sped = stances(_ticks("yield", "none", speeds=[3.3, 4.5]))
+    assert [st.kind for st in sped] == ["yield"]
 
 
 def test_a_re_labelled_order_is_no_change_of_mind():

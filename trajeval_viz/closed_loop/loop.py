@@ -325,9 +325,10 @@ class Stance:
     ``kind`` ``"follow"`` or ``"lead"`` (the two drive one path, the ego behind
     or ahead), ``"yield"`` (the plan lets it pass its crossing first), ``"go"``
     (it passes before it) or ``"clear"`` (after yielding to it, the plan crosses
-    no predicted path while it was predicted to cross later: it is now predicted
-    not to cross) or ``"collide"`` (the two drive one path and the plan's box
-    overlaps the prediction's: neither leads). ``before``: the stance toward
+    no predicted path while it was predicted to cross later, and it was not seen
+    speeding up: it is now predicted not to cross) or ``"collide"`` (the two
+    drive one path and the plan's box overlaps the prediction's: neither
+    leads). ``before``: the stance toward
     ``other`` it replaces, from tick ``since`` (None, and ``since`` = ``index``,
     for the loop's first stance)."""
 
@@ -387,9 +388,16 @@ def stances(ticks: list[Tick]) -> list[Stance]:
 
 def _still_ahead(yielding: list[Tick], now: Tick) -> bool:
     """Whether the last of the ``yielding`` ticks whose plan crosses a predicted
-    path expected that opponent to pass the crossing after ``now.t``."""
+    path expected that opponent to pass the crossing after ``now.t``, and it was
+    not seen speeding up since (by ``BRAKING`` m/s or more: it then passed
+    sooner than predicted, and the yield was carried out, not dropped)."""
     crossing = [tk for tk in yielding if tk.decision.t_other is not None]
-    return bool(crossing) and crossing[-1].decision.t_other > now.t
+    if not crossing or crossing[-1].decision.t_other <= now.t:
+        return False
+    then, other = crossing[-1].predictions, crossing[-1].decision.other
+    if other in then and other in now.predictions:
+        return bool(now.predictions[other].speed[0] < then[other].speed[0] + BRAKING)
+    return True
 
 
 def _times(n: int) -> str:
