@@ -59,6 +59,23 @@ def summary_html(rp: tv.Replay) -> str:
     )
 
 
+def verdict(rp: tv.Replay) -> str:
+    """The outcome beside the oracle's, from ``Replay.comparison()``: 'reached its
+    goal at t = 13.6 s (the oracle, knowing the whole log: 11.1 s), no contact at
+    the samples'."""
+    c = rp.comparison()
+    loop, oracle = c["closed_loop"], c["oracle"]
+    at = seconds(oracle["arrival"]) if oracle["arrival"] is not None else "does not arrive"
+    words = (
+        f"reached its goal at t = {seconds(loop['arrival'])}"
+        if loop["arrival"] is not None
+        else f"{rp.shortfall:.1f} m short of its goal"
+    )
+    checked = "" if loop["continuous"] else " at the samples"
+    contact = "contact" if loop["contact"] else "no contact"
+    return f"{words} (the oracle, knowing the whole log: {at}), {contact}{checked}"
+
+
 class ClosedLoopPanel(RunHooks, Panel):
     def __init__(self, app):
         super().__init__(app)
@@ -192,8 +209,7 @@ class ClosedLoopPanel(RunHooks, Panel):
         n = len(rp.flips())
         facts = (
             f"seed {rp.seed}, {len(rp.ticks)} ticks in {rp.wall_time_s:.1f} s, "
-            f"{n} flip{'s' if n != 1 else ''}; "
-            + ("reached its goal" if rp.reached_goal else f"{rp.shortfall:.1f} m short of its goal")
+            f"{n} flip{'s' if n != 1 else ''}; " + verdict(rp)
         )
         stale = s.stale_replay(s.shown)
         if stale:
