@@ -277,7 +277,8 @@ def int_plot(
         _dots("missed contact", MISSED),
         line_series("now", CURSOR, 1.5),
     )
-    return spec(data, series, "Int (m², −m)", None, y_scale=scale, **ticks)
+    full = height is None or fits("Int (m², −m)", height - PADDING[0] - X_BARE)
+    return spec(data, series, "Int (m², −m)" if full else "Int", None, y_scale=scale, **ticks)
 
 
 def swatch(color: RGB | str, text: str, dash: bool = False, title: str = "") -> str:

@@ -165,18 +165,24 @@ def _fits(page, size) -> bool:
 def test_the_right_panel_never_scrolls_at_1400x900_even_after_edits(browser, path, open_app):
     """docs/debugger.md: all on screen at once at 1400x900. The right panel's
     content is no taller than the panel, the jerk legend inside the window, as
-    opened and once the text grows (a changed-parameters line, a selected agent's
-    row, the continuous check's marks)."""
+    opened and once the text grows (an optimized track made stale by changed
+    parameters, a selected agent's row, the continuous check's moments)."""
     size = (1400, 900)
     app = open_app(path, auto=False)
     page = open_page(browser, app, size)
     page.locator(".tv-plot-legend", has_text="j_long").first.wait_for()
     assert wait_until(lambda: _fits(page, size)), page.evaluate(RIGHT_PANEL)
+    run = app.optimize  # a short run, shown; then the edits make it stale
+    run.particles.value, run.iterations.value = 8, 5
+    run.on_run(None)
+    run.run.wait(120)
     app.params.w1.value = "3"
     app.params.continuous.value = True
     other = app.s.evaluation.worst.other
     app.scene._clicked(other)  # noqa: SLF001 - a click on the worst opponent's box
-    assert wait_until(lambda: "changed: w1 3" in page.locator(".tv-state").inner_text())
+    state = page.locator(".tv-state")
+    said = "optimized for other parameters (w1 1 → 3" if app.s.shown == "optimized" else "w1 3"
+    assert wait_until(lambda: said in state.inner_text())
     assert wait_until(lambda: page.locator("td", has_text="selected").count() > 0)
     page.wait_for_timeout(500)
     assert _fits(page, size), page.evaluate(RIGHT_PANEL)

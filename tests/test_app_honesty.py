@@ -217,3 +217,16 @@ def test_times_on_a_quarter_second_grid_are_written_as_the_state_line_writes_the
         and "min TTC at 3.25 s" in r.jump.options
     )
     assert all(" 4.2 s" not in o and " 0.8 s" not in o for o in r.jump.options)
+
+
+def test_the_stale_warning_replaces_a_changed_line_that_says_the_same(app):
+    """An optimized track shown after w1 changed: 'changed: w1 3' and '⚠ optimized
+    for other parameters (w1 1 → 3)' said one thing twice, a line the plots need."""
+    run(app, 8, 5)
+    app.params.w1.value = "3"
+    state = app.readout.state.content
+    assert "optimized for other parameters (w1 1 → 3)" in state
+    assert "changed: " not in state
+    app.s.shown = "original"  # no warning there: the changed line says it
+    app.recompute()
+    assert "changed: w1 3" in app.readout.state.content

@@ -38,13 +38,13 @@ FOCUS, FRAME_ALL, FOLLOW_OFF, FOLLOW_ON = "Focus worst", "Frame all", "Follow eg
 INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT = 108, 66, 88  # px, the plots when there is room
 TALL = (1000, 74, 36, 42)  # from this window height (px), the plots grow by these (px)
 HEIGHTS = (INT_HEIGHT, TTC_HEIGHT, JERK_HEIGHT)
-MIN_HEIGHTS = (60, 46, 60)  # px, Int(t), TTC(t) and jerks: still two value labels each
+MIN_HEIGHTS = (56, 44, 58)  # px, Int(t), TTC(t) and jerks: still two value labels each
 # The panel's height (px) is the window's, less CHROME (its title bar and tabs, its
 # padding, the shown-track, time, playback and camera rows, the gaps between blocks
 # and the plots' frames); the text above and between the plots takes the rest but
 # what the plots get: its lines, estimated from the characters a line holds
 # (measured in Chromium at 1400x900: the panel is 480 px wide at every size)
-CHROME = 252
+CHROME = 262  # (10 px of it a margin for the estimate's error)
 CHARS_PER_LINE, STATE_LINE, STATE_PAD = 78, 17, 6  # the state box (13 px type)
 EXPLAIN_CHARS, TEXT_LINE = 84, 16.25  # the metrics and explain text (12.5 px type)
 LEGEND_CHARS, LEGEND_LINE = 64, 15.5  # a plot legend (smaller type, colour swatches)
@@ -303,6 +303,8 @@ class ReadoutPanel(Panel):
             else ""
         )  # fmt: skip
         stale = s.stale_optimization() if s.shown == "optimized" else {}
+        if stale and changed == stale:  # the warning names the same changes, and from what
+            params = ""
         warning = (
             '<br><span class="tv-warn">⚠ optimized for other parameters ('
             + html.escape(changes_text(stale))
