@@ -173,7 +173,8 @@ def test_a_run_goes_stale_when_the_parameters_change(app):
     run_optimizer(app)
     assert not app.optimize.stale.content and "optimized for other" not in app.readout.state.content
     app.params.ttc.value = 3.0
-    assert "TTC threshold 3" in app.readout.state.content  # the parameters in effect
+    # the parameters in effect: the warning names them (no 'changed:' line saying it again)
+    assert "changed: " not in app.readout.state.content
     assert "optimized for other parameters (TTC threshold 1.5 → 3)" in app.readout.state.content
     assert "Stale" in app.optimize.stale.content
     app.params.ttc.value = 1.5
