@@ -71,6 +71,8 @@ def test_typed_weights_are_taken_as_typed(browser, app, label, text, key, value)
 
 
 def test_ttc_and_d_safe_take_what_is_typed_and_refuse_what_is_beyond_their_bounds(browser, app):
+    sent, notify = [], app.notify
+    app.notify = lambda title, body, *a, **k: (sent.append(title), notify(title, body, *a, **k))
     page = open_page(browser, app)
     page.get_by_role("tab", name="Params").click()
     box = number_box(page, "d_safe")
@@ -88,7 +90,7 @@ def test_ttc_and_d_safe_take_what_is_typed_and_refuse_what_is_beyond_their_bound
         assert wait_until(lambda: getattr(app.s.evaluation.params, key) == value)  # noqa: B023
         page.wait_for_timeout(300)
         assert number_box(page, label).input_value() == text  # never rounded nor rewritten
-    assert len(refused(page)) == 1
+    assert sent == ["Value refused"]  # the valid values refused nothing (a toast may have closed)
     page.close()
 
 
