@@ -19,8 +19,9 @@ SIZES = ((1400, 900), (1920, 1080))
 def open_page(browser, app, size=(1400, 900)):
     page = browser.new_page(viewport={"width": size[0], "height": size[1]})
     page.goto(f"http://127.0.0.1:{app.server.get_port()}/", wait_until="domcontentloaded")
-    # a page takes 5-15 s to build on a busy 2-core machine, the fifth of five open ones longer
-    page.locator("label", has_text="Time (s)").first.wait_for(timeout=90_000)
+    # a page takes 5-15 s to build on a 2-core machine, the fifth of five open ones longer;
+    # at a load of 10-15 (other sessions' work) over 90 s: a bound for a hang, not a timing
+    page.locator("label", has_text="Time (s)").first.wait_for(timeout=240_000)
     assert wait_until(lambda: len(app.clients) > 0)
     return page
 
