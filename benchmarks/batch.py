@@ -20,7 +20,12 @@ same CPU-time rounds with ``PYTHONPATH=DIR``, alternating with this code's, and
 prints the ratio of the medians. ``--workers 0`` skips the Dask runs. Each Dask
 batch also says the marginal CPU per record it took in this process (scheduler,
 client, writer) and in the workers: on N cores, N workers reach at most
-N x workers / (workers + this process) times one worker's rate.
+N x workers / (workers + this process) times one worker's rate; and the cores
+it obtained (that CPU over the marginal wall time). Linux's autogroup scheduling
+shares the CPU between sessions, not processes: while other sessions run, a
+second worker does not get this session a larger share (a busy loop got 0.54
+to 0.65 cores alone and as two processes at a load of 6), so the 2-worker wall
+ratio there measures the share, and the ceiling is the code's figure.
 
     CI=1 python benchmarks/batch.py [--records 120] [--repeat 1] [--modes ego,all]
         [--workers 1,2] [--cpu-rounds 3] [--baseline DIR]
@@ -154,6 +159,7 @@ def main() -> None:
     if any(int(w) > 0 for w in args.workers.split(",")):  # Dask's imports: not in a timed run
         timed(short_shard, work / "r.csv", "ego", 1)
     rates: dict[tuple[str, int], float] = {}
+    cpus: dict[tuple[str, int], tuple[float, float]] = {}
     for pairs in args.modes.split(","):
         for workers in (int(w) for w in args.workers.split(",") if int(w) > 0):
             runs = []
@@ -164,22 +170,31 @@ def main() -> None:
                 )
                 per = 1e3 / (args.records - SHORT)  # ms per record of the difference
                 cpu = ((m_long - m_short) * per, (w_long - w_short) * per)
+                cpu += ((cpu[0] + cpu[1]) / ((t_long - t_short) * per),)  # cores obtained
                 runs.append(((s_long - s_short) / (t_long - t_short), t_long, t_short, cpu))
             rate, t_long, t_short, _ = sorted(runs)[len(runs) // 2]
-            main_ms, workers_ms = (statistics.median(r[3][k] for r in runs) for k in (0, 1))
+            main_ms, workers_ms, cores = (
+                statistics.median(r[3][k] for r in runs) for k in range(3)
+            )
             rates[pairs, workers] = rate
+            cpus[pairs, workers] = (main_ms, workers_ms)
             print(
                 f"--pairs {pairs} ({'--near 5, ' if pairs == 'all' else ''}{workers} worker(s)): "
                 f"{args.records} records {t_long:.1f} s, {SHORT} records {t_short:.1f} s, "
                 f"marginal {rate:,.0f} pair-steps/s "
                 f"({s_long - s_short:,} pair-steps; median of {args.repeat}); marginal CPU "
                 f"per record: {main_ms:.1f} ms in this process, {workers_ms:.1f} ms in the "
-                f"workers (load {os.getloadavg()[0]:.1f})"
+                f"workers, {cores:.2f} cores obtained (load {os.getloadavg()[0]:.1f})"
             )
     cpu_rounds(long_shard, args.modes.split(","), args.cpu_rounds, args.baseline)
     for pairs in args.modes.split(","):
         if (pairs, 1) in rates and (pairs, 2) in rates:
-            print(f"--pairs {pairs}: 2 workers / 1 worker {rates[pairs, 2] / rates[pairs, 1]:.2f}x")
+            main_ms, workers_ms = cpus[pairs, 2]
+            print(
+                f"--pairs {pairs}: 2 workers / 1 worker {rates[pairs, 2] / rates[pairs, 1]:.2f}x; "
+                f"on 2 free cores at most {2 * workers_ms / (workers_ms + main_ms):.2f}x "
+                "(2 x workers / (workers + this process), CPU per record)"
+            )
     if ("ego", 1) in rates and ("all", 1) in rates:
         print(f"--pairs all / --pairs ego (1 worker): {rates['all', 1] / rates['ego', 1]:.2f}x")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
