@@ -83,7 +83,7 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
 CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
 LABEL_CLEARANCE_PX = 4.0  # px kept free around what labels explain
 SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
-LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0)  # px from a label's home, tried in turn
+LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0, 110.0, 160.0)  # px from a label's home, in turn
 LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to it
 LEADER: RGB = (75, 85, 99)  # dark grey, thin: a leader line from a label to what it names
 

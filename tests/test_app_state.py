@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, needs_av2
+from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from trajeval_viz_app import Session
 from trajeval_viz_app.fmt import interaction, num
 from trajeval_viz_app.scene import NEAREST_GAPS
@@ -561,6 +561,29 @@ def test_no_label_covers_the_overlap_area_it_explains(app, monkeypatch):
             if label.visible:
                 box = _text_box(label, mpp)
                 assert not any(_overlaps(box, a) for a in areas), (label.text, height)
+
+
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
+
+
+@pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
+def test_the_gap_label_is_placed_further_out_rather_than_hidden(open_app, monkeypatch):
+    """Waymo at 1920x1080 (the camera the browser reported): the 0.27 m gap between
+    the ego and 1584 had no free place within 70 px, and its label was hidden."""
+    app = open_app(WAYMO)
+    camera = SimpleNamespace(
+        image_height=1080,
+        image_width=1072,
+        position=(-7784.4, -6683.4, 29.5),
+        look_at=(-7784.4, -6683.4, 0.0),
+        up_direction=(0.0, 1.0, 0.0),
+        fov=1.309,
+        aspect=0.9926,
+    )
+    monkeypatch.setattr(app.server, "get_clients", lambda: {0: SimpleNamespace(camera=camera)})
+    app.scene.place_labels()
+    label = app.scene.handles["gap_label"]
+    assert label.text == "D = 0.27 m (1584)" and label.visible
 
 
 @pytest.fixture()
