@@ -51,8 +51,8 @@ def test_the_executed_track_is_shown_with_its_run_and_assumptions(braking):
     assert f"{len(rp.ticks)} ticks" in app.closed_loop.status.content
     c = rp.comparison()  # the verdict beside the oracle's, outside the folded Summary
     assert (
-        f"reached its goal at t = {seconds(c['closed_loop']['arrival'])} (the oracle, knowing "
-        f"the whole log: {seconds(c['oracle']['arrival'])}), no contact at the samples"
+        f"arrived at t = {seconds(c['closed_loop']['arrival'])} (oracle, whole log known: "
+        f"{seconds(c['oracle']['arrival'])}); no contact at the samples"
         in app.closed_loop.status.content
     )
     summary = app.closed_loop.summary.content  # the core's words and the comparison

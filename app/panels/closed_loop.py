@@ -21,8 +21,8 @@ from ..replays import ASSUMED, PREDICTIONS, flips, tick_at, track_name
 from ..worker import Run
 from . import Panel, RunHooks
 
-STRIP_HEIGHT, ERROR_HEIGHT = 118, 90  # px, for a 900 px tall window
-TALL = (1000, 50, 40)  # from this window height (px), the plots grow by these (px)
+STRIP_HEIGHT, ERROR_HEIGHT = 108, 90  # px, for a 900 px tall window
+TALL = (1000, 60, 40)  # from this window height (px), the plots grow by these (px)
 ASSUMED_WORDS = f"assumes {ASSUMED}"
 MAX_JUMPS = 6  # flip buttons (the strip marks every flip)
 IDLE_TEXT = (
@@ -60,20 +60,20 @@ def summary_html(rp: tv.Replay) -> str:
 
 
 def verdict(rp: tv.Replay) -> str:
-    """The outcome beside the oracle's, from ``Replay.comparison()``: 'reached its
-    goal at t = 13.6 s (the oracle, knowing the whole log: 11.1 s), no contact at
-    the samples'."""
+    """The outcome beside the oracle's, from ``Replay.comparison()``: 'arrived at
+    t = 13.60 s (oracle, whole log known: 11.10 s); no contact at the samples'
+    (where it was checked: only a no is qualified)."""
     c = rp.comparison()
     loop, oracle = c["closed_loop"], c["oracle"]
     at = seconds(oracle["arrival"]) if oracle["arrival"] is not None else "does not arrive"
     words = (
-        f"reached its goal at t = {seconds(loop['arrival'])}"
+        f"arrived at t = {seconds(loop['arrival'])}"
         if loop["arrival"] is not None
         else f"{rp.shortfall:.1f} m short of its goal"
     )
     checked = "" if loop["continuous"] else " at the samples"
-    contact = "contact" if loop["contact"] else "no contact"
-    return f"{words} (the oracle, knowing the whole log: {at}), {contact}{checked}"
+    contact = "contact" if loop["contact"] else f"no contact{checked}"
+    return f"{words} (oracle, whole log known: {at}); {contact}"
 
 
 class ClosedLoopPanel(RunHooks, Panel):
@@ -207,9 +207,9 @@ class ClosedLoopPanel(RunHooks, Panel):
             return
         model, tick = self._controls()
         n = len(rp.flips())
-        facts = (
-            f"seed {rp.seed}, {len(rp.ticks)} ticks in {rp.wall_time_s:.1f} s, "
-            f"{n} flip{'s' if n != 1 else ''}; " + verdict(rp)
+        facts = (  # the seed is on the Readout's state line
+            f"{len(rp.ticks)} ticks in {rp.wall_time_s:.1f} s, {n} flip{'s' if n != 1 else ''}; "
+            + verdict(rp)
         )
         stale = s.stale_replay(s.shown)
         if stale:
