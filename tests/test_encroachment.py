@@ -103,15 +103,11 @@ def test_pet_is_inf_when_the_footprints_never_share_a_position():
 
 
 def test_the_candidate_search_drops_no_touching_pose_and_step():
-    """The pruned search for (pose, step) pairs that touch (bounds of runs, then of
-    each pair, then the pose's separating axes) gives the least gap of every pair
-    that all (pose, step) pairs give, on random tracks around one another."""
-    from trajeval_viz.safety.encroachment import (
-        _candidates,
-        _ego_side,
-        _others_side,
-        _pair_contacts,
-    )
+    """The pruned search for (pose, step) pairs that touch (bounds of whole tracks,
+    of runs, then of each pair, then the pose's separating axes) gives the least gap
+    of every pair that all (pose, step) pairs give, on random tracks around one
+    another, both ways round."""
+    from trajeval_viz.safety.encroachment import _candidates, _flat, _pair_contacts
 
     rng = np.random.default_rng(7)
     for _ in range(20):
@@ -123,14 +119,39 @@ def test_the_candidate_search_drops_no_touching_pose_and_step():
                   length=rng.uniform(0.5, 12), width=rng.uniform(0.5, 3))
             for _ in range(6)
         ]  # fmt: skip
-        n = len(others)
-        ego_poses, ego_moves = _ego_side(ego)
-        opp_poses, opp_moves = _others_side(others, np.arange(n))
-        for poses, moves in ((ego_poses, opp_moves), (opp_poses, ego_moves)):
-            i, j = np.meshgrid(np.arange(poses.t.size), np.arange(moves.st.t.size))
-            every = _pair_contacts(poses, moves, i.ravel(), j.ravel(), n)[0]
-            pruned = _pair_contacts(poses, moves, *_candidates(poses, moves), n)[0]
-            np.testing.assert_array_equal(pruned, every)
+        fl = _flat([ego, *others])
+        n = len(others) + 1
+        a = np.concatenate([np.zeros(n - 1, dtype=int), np.arange(1, n)])
+        b = np.concatenate([np.arange(1, n), np.zeros(n - 1, dtype=int)])
+        i, j, d = _candidates(fl, a, b)
+        pruned = _pair_contacts(fl.poses, fl.moves, i, j, d, a.size)[0]
+        i, j = np.meshgrid(np.arange(fl.poses.t.size), np.arange(fl.moves.st.t.size))
+        i, j = i.ravel(), j.ravel()
+        for d in range(a.size):  # every pose of a[d] against every move of b[d]
+            k = (fl.poses.pair[i] == a[d]) & (fl.moves.pair[j] == b[d])
+            every = _pair_contacts(fl.poses, fl.moves, i[k], j[k], np.zeros(k.sum(), int), 1)
+            assert pruned[d] == every[0][0]
+
+
+def test_a_pairs_pet_depends_on_that_pair_only():
+    """An opponent's gap in its samples (2 s, more than ``MAX_GAP_STEPS`` of its
+    0.1 s steps: no motion across it) stays a gap when a third agent sampled once a
+    second joins the batch; the pair's PET is the same with and without it, and
+    in every batch order (it was taken over the usual step of all opponents)."""
+    from trajeval_viz.safety.encroachment import pet_many, pet_pairs
+
+    ego = track(-30, 0, 0, 5)  # along y = 0, at x = 0 at t = 6 s
+    crossing = track(0, -12, math.pi / 2, 4)  # across the ego's path about t = 3 s
+    keep = (crossing.t < 2.0) | (crossing.t > 4.0)  # no samples near the crossing
+    gappy = Track(*(v[keep] for v in (crossing.t, crossing.x, crossing.y, crossing.heading,
+                                     crossing.speed)), crossing.length, crossing.width)  # fmt: skip
+    coarse = track(40, 40, 0, 1, dt=1.0, t_end=200.0)  # far away, sampled once a second
+    alone = pet_many(ego, [gappy])[0]
+    assert alone.value == math.inf  # no motion across the gap
+    assert pet_many(ego, [gappy, coarse])[0] == alone
+    assert pet_many(ego, [coarse, gappy])[1] == alone
+    both = pet_pairs([coarse, ego, gappy], np.array([1, 1, 0]), np.array([2, 0, 2]))
+    assert both[0] == alone
 
 
 def test_occupancy_reach_filter_drops_no_touching_step():

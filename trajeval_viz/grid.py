@@ -278,13 +278,14 @@ def pair_measures(
     """The table's measures (:data:`~.measures.MEASURES`) of every pair of ``batch``
     (the pairs of one ego consecutive): the per-step series, flat (m,) each, all
     pairs of all egos in one batch, and each pair's summaries
-    (:func:`~.measures.summaries`); the whole-pair measures (PET) ego by ego."""
+    (:func:`~.measures.summaries`); the whole-pair measures (PET) of every pair in
+    one batch over the tracks of the rows taking part."""
     from .measures import PairSteps, pair_values, series_values, summaries
     from .safety.headway import agent_path
 
     e, o, g = batch.ego_rows, batch.other_rows, batch.g
     s_ego = np.empty(g.size)
-    paths, whole = [], {}
+    paths = []
     ends = batch.starts + batch.counts
     for a, b in _runs(batch.ego):  # the pairs [a, b) of one ego
         row = int(batch.ego[a])
@@ -293,9 +294,11 @@ def pair_measures(
         lo, hi = int(batch.starts[a]), int(ends[b - 1])
         s_ego[lo:hi] = path.sample_arc[grid.sample[row, g[lo:hi]]]
         paths.append((path, lo, hi))
-        others = [track_states(grid.agents[k], p) for k in batch.other[a:b].tolist()]
-        for key, values in pair_values(track_states(agent, p), others).items():
-            whole.setdefault(key, []).extend(values)
+    rows = np.unique(np.concatenate([batch.ego, batch.other]))
+    tracks = [track_states(grid.agents[k], p) for k in rows.tolist()]
+    whole = pair_values(
+        tracks, np.searchsorted(rows, batch.ego), np.searchsorted(rows, batch.other)
+    )
     steps = PairSteps(
         ego=(*grid.states(e, g), grid.fixed[e, 0], grid.fixed[e, 1]),
         other=(*grid.states(o, g), grid.fixed[o, 0], grid.fixed[o, 1]),

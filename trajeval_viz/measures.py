@@ -40,7 +40,7 @@ class PairSteps:
 
 
 SeriesFn = Callable[[PairSteps, "dict[str, Array]"], "Array"]
-PairFn = Callable[["AgentStates", "list[AgentStates]"], list[tuple[float, float | None]]]
+PairFn = Callable[["list[AgentStates]", "Array", "Array"], list[tuple[float, float | None]]]
 
 
 @dataclass(frozen=True)
@@ -102,10 +102,12 @@ def _time_headway(s: PairSteps, done: dict[str, Array]) -> Array:
     return np.where(np.isinf(gap), np.inf, np.where(gap == 0, 0.0, out))
 
 
-def _pet(ego: AgentStates, others: list[AgentStates]) -> list[tuple[float, float | None]]:
-    from .safety.encroachment import pet_many
+def _pet(
+    tracks: list[AgentStates], first: Array, second: Array
+) -> list[tuple[float, float | None]]:
+    from .safety.encroachment import pet_pairs
 
-    return [(p.value, p.t) for p in pet_many(ego, others)]
+    return [(p.value, p.t) for p in pet_pairs(tracks, first, second)]
 
 
 MEASURES: tuple[Measure, ...] = (
@@ -203,9 +205,13 @@ def series_values(steps: PairSteps) -> dict[str, Array]:
     return out
 
 
-def pair_values(ego: AgentStates, others: list[AgentStates]) -> dict[str, list[tuple[float, Any]]]:
-    """Every whole-pair measure of the table: (value, time) per track of ``others``."""
-    return {m.key: m.fn(ego, others) for m in MEASURES if m.reduce == "pair"}
+def pair_values(
+    tracks: list[AgentStates], first: Array, second: Array
+) -> dict[str, list[tuple[float, Any]]]:
+    """Every whole-pair measure of the table over the pairs k of ``tracks``
+    (``tracks[first[k]]`` against ``tracks[second[k]]``; ``first``, ``second`` (p,)
+    indices), all pairs in one batch: (value, time) per pair."""
+    return {m.key: m.fn(tracks, first, second) for m in MEASURES if m.reduce == "pair"}
 
 
 def summaries(

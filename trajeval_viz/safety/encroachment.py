@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scenario.model import median
-from .headway import near_polyline
 from .runs import run_starts
 from .steps import MAX_GAP_STEPS, AgentStates
 from .surrogate import relative_contact
@@ -73,8 +72,10 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def _steps(tr: AgentStates) -> _Steps:
+    """The track's steps, but those across a gap longer than ``MAX_GAP_STEPS`` of its
+    own usual (median) steps, or of no duration."""
     dt = np.diff(tr.t)
-    ok = dt <= MAX_GAP_STEPS * median(dt) if dt.size else dt.astype(bool)
+    ok = (dt > 0) & (dt <= MAX_GAP_STEPS * median(dt)) if dt.size else dt.astype(bool)
     vx, vy = np.diff(tr.x) / dt, np.diff(tr.y) / dt
     mid = tr.heading[:-1] + 0.5 * _wrap(np.diff(tr.heading))
     k = np.flatnonzero(ok)
@@ -88,11 +89,6 @@ def _size(tr: AgentStates) -> tuple[float, float]:
 
 def _largest(v: float | np.ndarray) -> float:
     return float(v) if np.isscalar(v) else float(np.max(v))
-
-
-def _radius(tr: AgentStates) -> float:
-    length, width = _size(tr)
-    return 0.5 * float(np.hypot(length, width))
 
 
 def _unwrapped(tr: AgentStates) -> np.ndarray:
@@ -125,24 +121,99 @@ class _Moves:
     pair: np.ndarray
 
 
-def _ego_side(tr: AgentStates) -> tuple[_Boxes, _Moves]:
-    """The ego's poses at its samples and its steps, once for every pair (pair -1)."""
-    length, width = _size(tr)
-    st = _steps(tr)
-    k = st.t.size
-    boxes = _Boxes(
-        tr.t, tr.x, tr.y, tr.heading, np.full(tr.t.size, length / 2),
-        np.full(tr.t.size, width / 2), np.full(tr.t.size, -1),
+@dataclass(frozen=True)
+class _Chunks:
+    """Runs of up to ``CHUNK`` consecutive items of one track, flat (c,): the first
+    item, the stop of its track's items and the run's axis-aligned bounds (m: x min,
+    y min, x max, y max); per track (n,): its first run and how many it has."""
+
+    item0: np.ndarray
+    stop: np.ndarray
+    bounds: tuple[np.ndarray, ...]
+    first: np.ndarray
+    count: np.ndarray
+
+
+def _chunks(start: np.ndarray, count: np.ndarray, x, y, ex, ey) -> _Chunks:
+    """The :class:`_Chunks` of items laid out track by track (``start``, ``count``
+    per track, (n,)), each item centred on (x, y) with half extents (ex, ey) (m)."""
+    runs = -(-count // CHUNK)
+    first = np.cumsum(runs) - runs
+    track = np.repeat(np.arange(count.size), runs)
+    item0 = start[track] + (np.arange(track.size) - first[track]) * CHUNK
+    stop = (start + count)[track]
+    if item0.size == 0:
+        return _Chunks(item0, stop, (np.zeros(0),) * 4, first, runs)
+    bounds = (
+        np.minimum.reduceat(x - ex, item0),
+        np.minimum.reduceat(y - ey, item0),
+        np.maximum.reduceat(x + ex, item0),
+        np.maximum.reduceat(y + ey, item0),
+    )
+    return _Chunks(item0, stop, bounds, first, runs)
+
+
+@dataclass(frozen=True)
+class _Flat:
+    """Every track's poses at its samples and moves over its steps, flat and track
+    after track (``pair``: the track's index); per track (n,): the start and count
+    of its poses and of its moves, its usual move (s, the median of its moves'
+    durations); the runs of poses and of moves (:class:`_Chunks`); the poses' half
+    extents (m) and heading cos, sin; the moves' half step (m), middle (m), swept
+    half extents (m) and heading cos, sin."""
+
+    poses: _Boxes
+    moves: _Moves
+    pose_start: np.ndarray
+    move_start: np.ndarray
+    move_count: np.ndarray
+    usual: np.ndarray
+    pose_runs: _Chunks
+    move_runs: _Chunks
+    pose_geom: tuple[np.ndarray, ...]
+    move_geom: tuple[np.ndarray, ...]
+
+
+def _flat(tracks: list[AgentStates]) -> _Flat:
+    """The :class:`_Flat` of ``tracks``: each track's steps from its own samples only
+    (its own usual step decides its gaps), so a pair's PET depends on that pair."""
+    steps = [_steps(tr) for tr in tracks]
+    half = np.array([_size(tr) for tr in tracks], dtype=float).reshape(-1, 2) / 2
+    n_pose = np.array([tr.t.size for tr in tracks], dtype=int)
+    n_move = np.array([st.t.size for st in steps], dtype=int)
+    ids = np.arange(len(tracks))
+    poses = _Boxes(
+        *(np.concatenate([getattr(tr, f) for tr in tracks]) for f in ("t", "x", "y", "heading")),
+        np.repeat(half[:, 0], n_pose), np.repeat(half[:, 1], n_pose), np.repeat(ids, n_pose),
     )  # fmt: skip
-    return boxes, _Moves(st, np.full(k, length / 2), np.full(k, width / 2), np.full(k, -1))
+    st = _Steps(
+        *(np.concatenate([getattr(s, f) for s in steps]) for f in _Steps.__dataclass_fields__)
+    )
+    moves = _Moves(
+        st, np.repeat(half[:, 0], n_move), np.repeat(half[:, 1], n_move), np.repeat(ids, n_move)
+    )
+    usual = np.array([median(s.dt) if s.dt.size else 0.0 for s in steps])
+    pose_start, move_start = np.cumsum(n_pose) - n_pose, np.cumsum(n_move) - n_move
+    pex, pey, c, s = _extents(poses.heading, poses.half_l, poses.half_w)
+    hx, hy = 0.5 * st.vx * st.dt, 0.5 * st.vy * st.dt  # half the step
+    mx, my = st.x + hx, st.y + hy  # the step's middle
+    mex, mey, cm, sm = _extents(st.heading, moves.half_l, moves.half_w)
+    mex, mey = mex + np.abs(hx), mey + np.abs(hy)  # the box swept over its step
+    return _Flat(
+        poses, moves, pose_start, move_start, n_move, usual,
+        _chunks(pose_start, n_pose, poses.x, poses.y, pex, pey),
+        _chunks(move_start, n_move, mx, my, mex, mey),
+        (pex, pey, c, s), (hx, hy, mx, my, mex, mey, cm, sm),
+    )  # fmt: skip
 
 
 def _pair_contacts(
-    poses: _Boxes, moves: _Moves, i: np.ndarray, j: np.ndarray, n: int
+    poses: _Boxes, moves: _Moves, i: np.ndarray, j: np.ndarray, group: np.ndarray, n: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Over the candidates (pose i, move j) of each pair (0..n-1, the non-ego side's
-    pair): the least ``|t2 - t1|`` at which the moving box touches the pose, with its
-    pose time t1 and contact time t2 (inf, nan, nan where none touches)."""
+    """Over the candidates (pose i, move j) of each group (``group`` of each
+    candidate, 0..n-1): the least ``|t2 - t1|`` at which the moving box touches the
+    pose, with its pose time t1 and contact time t2 (inf, nan, nan where none
+    touches); among equal gaps the first candidate."""
     best = np.full(n, np.inf)
     t1_best, t2_best = np.full(n, np.nan), np.full(n, np.nan)
     if i.size == 0:
@@ -156,14 +227,15 @@ def _pair_contacts(
     lo = st.t[j] + np.maximum(s_in, 0.0)
     hi = st.t[j] + np.minimum(s_out, st.dt[j])
     touch = lo <= hi
-    i, j, lo, hi = i[touch], j[touch], lo[touch], hi[touch]
+    i, lo, hi, group = i[touch], lo[touch], hi[touch], group[touch]
     t1 = poses.t[i]
     t2 = np.clip(t1, lo, hi)  # the moving box's contact time nearest the pose's
     gap = np.abs(t2 - t1)
-    pair = np.maximum(poses.pair[i], moves.pair[j])  # the ego's side is -1
-    order = np.lexsort((gap, pair))
-    first = order[run_starts(pair[order])]
-    best[pair[first]], t1_best[pair[first]], t2_best[pair[first]] = gap[first], t1[first], t2[first]
+    order = np.lexsort((gap, group))
+    first = order[run_starts(group[order])]
+    best[group[first]], t1_best[group[first]], t2_best[group[first]] = (
+        gap[first], t1[first], t2[first]
+    )  # fmt: skip
     return best, t1_best, t2_best
 
 
@@ -175,48 +247,65 @@ def _extents(heading: np.ndarray, half_l: np.ndarray, half_w: np.ndarray) -> tup
     return ac * half_l + as_ * half_w, as_ * half_l + ac * half_w, c, s
 
 
-def _chunk_bounds(x, y, ex, ey) -> tuple[np.ndarray, ...]:
-    """Axis-aligned bounds (m) of consecutive runs of ``CHUNK`` items, each item
-    centred on (x, y) with half extents (ex, ey)."""
-    starts = np.arange(0, x.size, CHUNK)
-    return (
-        np.minimum.reduceat(x - ex, starts),
-        np.minimum.reduceat(y - ey, starts),
-        np.maximum.reduceat(x + ex, starts),
-        np.maximum.reduceat(y + ey, starts),
-    )
+def _tracks_meet(pr: _Chunks, mr: _Chunks, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether the bounds (m) of all poses of track ``a[d]`` meet those of all moves
+    of track ``b[d]``, per direction d: where not, no run of the one meets one of
+    the other."""
+    whole = []
+    for r in (pr, mr):
+        has = r.count > 0
+        lo = np.full((2, r.count.size), np.inf)
+        hi = np.full((2, r.count.size), -np.inf)
+        if has.any():
+            at = r.first[has]
+            for k in range(2):
+                lo[k, has] = np.minimum.reduceat(r.bounds[k], at)
+                hi[k, has] = np.maximum.reduceat(r.bounds[k + 2], at)
+        whole.append((lo, hi))
+    (plo, phi), (mlo, mhi) = whole
+    out = (plo[0][a] <= mhi[0][b]) & (mlo[0][b] <= phi[0][a])
+    return out & (plo[1][a] <= mhi[1][b]) & (mlo[1][b] <= phi[1][a])
 
 
-def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
-    """(pose, move) index pairs whose boxes may touch: runs of ``CHUNK`` poses and
-    moves whose axis-aligned bounds meet (the moving box's over its step), then
-    each pose and move whose bounds meet, then those whose boxes (the moving one
-    swept over its step) are not separated on the pose's two axes."""
-    st = moves.st
-    if poses.t.size == 0 or st.t.size == 0:
-        return np.zeros(0, int), np.zeros(0, int)
-    hx, hy = 0.5 * st.vx * st.dt, 0.5 * st.vy * st.dt  # half the step
-    mx, my = st.x + hx, st.y + hy  # the step's middle
-    pex, pey, c, s = _extents(poses.heading, poses.half_l, poses.half_w)
-    mex, mey, cm, sm = _extents(st.heading, moves.half_l, moves.half_w)
-    mex, mey = mex + np.abs(hx), mey + np.abs(hy)  # the box swept over its step
-    a = _chunk_bounds(poses.x, poses.y, pex, pey)
-    b = _chunk_bounds(mx, my, mex, mey)
-    ca, cb = np.nonzero(
-        (a[0][:, None] <= b[2][None, :])
-        & (b[0][None, :] <= a[2][:, None])
-        & (a[1][:, None] <= b[3][None, :])
-        & (b[1][None, :] <= a[3][:, None])
-    )
+def _chunk_pairs(fl: _Flat, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The (pose item, move item, direction) triples, from the runs of ``CHUNK``
+    poses of track ``a[d]`` and moves of track ``b[d]`` (each direction d) whose
+    axis-aligned bounds meet; the triples in the order (direction, pose run, move
+    run, pose, move)."""
+    pr, mr = fl.pose_runs, fl.move_runs
+    keep = _tracks_meet(pr, mr, a, b)
+    na, nb = np.where(keep, pr.count[a], 0), mr.count[b]
+    size = na * nb
+    d = np.repeat(np.arange(a.size), size)
+    local = np.arange(d.size) - np.repeat(np.cumsum(size) - size, size)
+    nbd = nb[d]
+    ca = pr.first[a][d] + local // np.maximum(nbd, 1)
+    cb = mr.first[b][d] + local % np.maximum(nbd, 1)
+    p, m = pr.bounds, mr.bounds
+    meet = (p[0][ca] <= m[2][cb]) & (m[0][cb] <= p[2][ca])
+    meet &= (p[1][ca] <= m[3][cb]) & (m[1][cb] <= p[3][ca])
+    ca, cb, d = ca[meet], cb[meet], d[meet]
     k = np.arange(CHUNK)
-    i = np.broadcast_to(ca[:, None, None] * CHUNK + k[None, :, None], (ca.size, CHUNK, CHUNK))
-    j = np.broadcast_to(cb[:, None, None] * CHUNK + k[None, None, :], (cb.size, CHUNK, CHUNK))
-    i, j = i.ravel(), j.ravel()
-    ok = (i < poses.t.size) & (j < st.t.size)
-    i, j = i[ok], j[ok]
+    shape = (ca.size, CHUNK, CHUNK)
+    i = np.broadcast_to(pr.item0[ca][:, None, None] + k[None, :, None], shape)
+    j = np.broadcast_to(mr.item0[cb][:, None, None] + k[None, None, :], shape)
+    ok = (i < pr.stop[ca][:, None, None]) & (j < mr.stop[cb][:, None, None])
+    return i[ok], j[ok], np.broadcast_to(d[:, None, None], shape)[ok]
+
+
+def _candidates(fl: _Flat, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(pose, move, direction) triples whose boxes may touch, the poses of track
+    ``a[d]`` against the moves of track ``b[d]`` for each direction d: runs of
+    ``CHUNK`` poses and moves whose axis-aligned bounds meet (the moving box's over
+    its step), then each pose and move whose bounds meet, then those whose boxes
+    (the moving one swept over its step) are not separated on the pose's two axes."""
+    i, j, d = _chunk_pairs(fl, a, b)
+    pex, pey, c, s = fl.pose_geom
+    hx, hy, mx, my, mex, mey, cm, sm = fl.move_geom
+    poses, moves = fl.poses, fl.moves
     dx, dy = mx[j] - poses.x[i], my[j] - poses.y[i]
     ok = (np.abs(dx) <= pex[i] + mex[j]) & (np.abs(dy) <= pey[i] + mey[j])
-    i, j, dx, dy = i[ok], j[ok], dx[ok], dy[ok]
+    i, j, d, dx, dy = i[ok], j[ok], d[ok], dx[ok], dy[ok]
     # separating axes of the pose: the moving box swept over its step (its support
     # plus half the step's) must reach the pose's box on both of the pose's axes
     c, s, cm, sm = c[i], s[i], cm[j], sm[j]
@@ -224,28 +313,7 @@ def _candidates(poses: _Boxes, moves: _Moves) -> tuple[np.ndarray, np.ndarray]:
     hl, hw, sx, sy = moves.half_l[j], moves.half_w[j], hx[j], hy[j]
     near = np.abs(dx * c + dy * s) <= poses.half_l[i] + hl * cr + hw * sr + np.abs(sx * c + sy * s)
     near &= np.abs(dy * c - dx * s) <= poses.half_w[i] + hl * sr + hw * cr + np.abs(sy * c - sx * s)
-    return i[near], j[near]
-
-
-def _others_side(others: list[AgentStates], keep: np.ndarray) -> tuple[_Boxes, _Moves]:
-    """The poses and steps of the opponents ``keep`` (indices), all in one flat batch."""
-    tracks = [others[k] for k in keep]
-    sizes = np.array([_size(o) for o in tracks]).reshape(-1, 2)
-    counts = np.array([o.t.size for o in tracks], dtype=int)
-    pair = np.repeat(keep, counts)
-    half_l, half_w = np.repeat(sizes[:, 0] / 2, counts), np.repeat(sizes[:, 1] / 2, counts)
-    cat = [np.concatenate([getattr(o, f) for o in tracks]) for f in ("t", "x", "y", "heading")]
-    t, x, y, h = cat
-    poses = _Boxes(t, x, y, h, half_l, half_w, pair)
-    dt = np.diff(t)
-    same = pair[1:] == pair[:-1]
-    usual = median(dt[same]) if same.any() else 1.0
-    k = np.flatnonzero(same & (dt > 0) & (dt <= MAX_GAP_STEPS * usual))
-    st = _Steps(
-        t[k], dt[k], x[k], y[k], (x[k + 1] - x[k]) / dt[k], (y[k + 1] - y[k]) / dt[k],
-        h[k] + 0.5 * _wrap(h[k + 1] - h[k]),
-    )  # fmt: skip
-    return poses, _Moves(st, half_l[k], half_w[k], pair[k])
+    return i[near], j[near], d[near]
 
 
 def _fine_poses(tr: AgentStates, t: float, pair: int) -> _Boxes:
@@ -259,14 +327,13 @@ def _fine_poses(tr: AgentStates, t: float, pair: int) -> _Boxes:
     )
 
 
-def _near_moves(moves: _Moves, pair: int, t: float) -> np.ndarray:
-    """Indices of the moves of ``pair`` (-1: the ego's) starting within two usual
-    steps of ``t``."""
-    k = np.flatnonzero(moves.pair == pair)
-    if k.size == 0:
-        return k
-    usual = float(median(moves.st.dt[k]))
-    return k[np.abs(moves.st.t[k] + 0.5 * moves.st.dt[k] - t) <= 2 * usual]
+def _near_moves(fl: _Flat, track: int, t: float) -> np.ndarray:
+    """Indices of the moves of ``track`` whose middle is within two of its usual
+    steps of ``t`` (s)."""
+    a = int(fl.move_start[track])
+    k = np.arange(a, a + int(fl.move_count[track]))
+    st = fl.moves.st
+    return k[np.abs(st.t[k] + 0.5 * st.dt[k] - t) <= 2 * fl.usual[track]]
 
 
 def _overlapping(tr1: AgentStates, tr2: AgentStates) -> Pet:
@@ -383,71 +450,76 @@ def _ends_first(p: np.ndarray, contact) -> list[tuple]:
     return out
 
 
-def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
-    """The PET of ``ego`` (agent 1) against each of ``others`` (agent 2), all pairs in
-    one batch. Only the opponents' poses and steps that come within reach of the
-    ego's path (its sample polyline: the ego's box is centred on it) take part
-    (:func:`.headway.near_polyline`, one spatial hash for all)."""
-    n = len(others)
+def pet_pairs(tracks: list[AgentStates], first: np.ndarray, second: np.ndarray) -> list[Pet]:
+    """The PET of each pair k of ``tracks``: ``tracks[first[k]]`` (agent 1) against
+    ``tracks[second[k]]`` (agent 2), every pair in one batch; each pair's value
+    depends on its two tracks only. The poses of each agent against the steps of the
+    other, both ways round (:func:`_candidates`), then the refinement around each
+    pair's best times."""
+    first, second = np.asarray(first, dtype=int), np.asarray(second, dtype=int)
+    n = first.size
     out = [NEVER] * n
-    keep = np.array([k for k in range(n) if others[k].t.size > 1], dtype=int)
-    if keep.size == 0 or ego.t.size < 2:
+    if n == 0:
         return out
-    ego_poses, ego_moves = _ego_side(ego)
-    opp_poses, opp_moves = _others_side(others, keep)
-    reach = _radius(ego) + float(np.hypot(opp_poses.half_l, opp_poses.half_w).max())
-    st = opp_moves.st
-    half_step = 0.5 * np.hypot(st.vx, st.vy) * st.dt
-    opp_poses = _take(opp_poses, near_polyline(ego.x, ego.y, opp_poses.x, opp_poses.y, reach))
-    mid_x, mid_y = st.x + 0.5 * st.vx * st.dt, st.y + 0.5 * st.vy * st.dt
-    grown = reach + float(half_step.max(initial=0.0))
-    opp_moves = _take(opp_moves, near_polyline(ego.x, ego.y, mid_x, mid_y, grown))
-    # ego poses against the opponents' steps, and the opponents' poses against the ego's
-    g1 = _pair_contacts(ego_poses, opp_moves, *_candidates(ego_poses, opp_moves), n)
-    g2 = _pair_contacts(opp_poses, ego_moves, *_candidates(opp_poses, ego_moves), n)
-    first = g2[0] < g1[0]
-    gap = np.where(first, g2[0], g1[0])
-    t1 = np.where(first, g2[2], g1[1])  # the ego's time
-    t2 = np.where(first, g2[1], g1[2])  # the opponent's
+    fl = _flat(tracks)
+    sizes = np.array([tr.t.size for tr in tracks], dtype=int)
+    live = np.flatnonzero((sizes[first] > 1) & (sizes[second] > 1))
+    # direction 2 q: agent 1's poses against agent 2's moves; 2 q + 1 the other way
+    a = np.stack([first[live], second[live]], axis=1).ravel()
+    b = np.stack([second[live], first[live]], axis=1).ravel()
+    i, j, d = _candidates(fl, a, b)
+    group = 2 * live[d // 2] + d % 2
+    best, tp, tm = (v.reshape(n, 2) for v in _pair_contacts(fl.poses, fl.moves, i, j, group, 2 * n))
+    one = best[:, 1] < best[:, 0]  # agent 2's pose first
+    gap = np.where(one, best[:, 1], best[:, 0])
+    t1 = np.where(one, tm[:, 1], tp[:, 0])  # agent 1's time
+    t2 = np.where(one, tp[:, 1], tm[:, 0])  # agent 2's
     refine = np.flatnonzero((gap > 0) & (gap < np.inf)).tolist()
-    if refine:  # again with poses between the samples, around each pair's best times
-        fine_ego = [_fine_poses(ego, t1[k], k) for k in refine]
-        fine_opp = [_fine_poses(others[k], t2[k], k) for k in refine]
-        i1, j1, i2, j2 = [], [], [], []
-        base1 = base2 = 0
-        for k, fe, fo in zip(refine, fine_ego, fine_opp, strict=True):
-            m = _near_moves(opp_moves, k, t2[k])
-            i1.append(np.repeat(np.arange(fe.t.size) + base1, m.size))
-            j1.append(np.tile(m, fe.t.size))
-            m = _near_moves(ego_moves, -1, t1[k])
-            i2.append(np.repeat(np.arange(fo.t.size) + base2, m.size))
-            j2.append(np.tile(m, fo.t.size))
-            base1, base2 = base1 + fe.t.size, base2 + fo.t.size
-        cat = _concat_boxes
-        r1 = _pair_contacts(cat(fine_ego), opp_moves, np.concatenate(i1), np.concatenate(j1), n)
-        r2 = _pair_contacts(cat(fine_opp), ego_moves, np.concatenate(i2), np.concatenate(j2), n)
-        for r, ego_pose in ((r1, True), (r2, False)):
-            better = r[0] < gap
-            gap = np.where(better, r[0], gap)
-            t1 = np.where(better, r[1] if ego_pose else r[2], t1)
-            t2 = np.where(better, r[2] if ego_pose else r[1], t2)
+    if refine:
+        gap, t1, t2 = _refined(fl, tracks, first, second, refine, gap, t1, t2)
     for k in np.flatnonzero(np.isfinite(gap)).tolist():
         if gap[k] == 0.0:  # the boxes overlap at one time
-            out[k] = _overlapping(ego, others[k])
+            out[k] = _overlapping(tracks[first[k]], tracks[second[k]])
         else:
             out[k] = Pet(float(gap[k]), float(max(t1[k], t2[k])), 1 if t1[k] < t2[k] else 2)
     return out
 
 
-def _take(items, keep: np.ndarray):
-    """The ``keep`` (boolean) items of a :class:`_Boxes` or :class:`_Moves`."""
-    if isinstance(items, _Moves):
-        st = items.st
-        return _Moves(
-            _Steps(*(getattr(st, f)[keep] for f in _Steps.__dataclass_fields__)),
-            items.half_l[keep], items.half_w[keep], items.pair[keep],
-        )  # fmt: skip
-    return _Boxes(*(getattr(items, f)[keep] for f in _Boxes.__dataclass_fields__))
+def _refined(
+    fl: _Flat, tracks: list[AgentStates], first: np.ndarray, second: np.ndarray,
+    refine: list[int], gap: np.ndarray, t1: np.ndarray, t2: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """The pairs ``refine`` again with ``2 REFINE + 1`` poses between the samples of
+    each agent around its best time (s) against the other's moves near the other's
+    best time: the gap (s) and the two agents' times (s) of every pair, (n,) each."""
+    n = gap.size
+    parts: list[list] = [[], []]  # per side: (fine poses, pose index, move index)
+    base = [0, 0]
+    for k in refine:
+        for side, (me, you, t_me, t_you) in enumerate(
+            ((first[k], second[k], t1[k], t2[k]), (second[k], first[k], t2[k], t1[k]))
+        ):
+            fine = _fine_poses(tracks[me], t_me, k)
+            m = _near_moves(fl, int(you), t_you)
+            i = np.repeat(np.arange(fine.t.size) + base[side], m.size)
+            parts[side].append((fine, i, np.tile(m, fine.t.size)))
+            base[side] += fine.t.size
+    for side, got in enumerate(parts):
+        poses = _concat_boxes([p[0] for p in got])
+        i, j = np.concatenate([p[1] for p in got]), np.concatenate([p[2] for p in got])
+        r = _pair_contacts(poses, fl.moves, i, j, poses.pair[i], n)
+        better = r[0] < gap
+        gap = np.where(better, r[0], gap)
+        t1 = np.where(better, r[2] if side else r[1], t1)
+        t2 = np.where(better, r[1] if side else r[2], t2)
+    return gap, t1, t2
+
+
+def pet_many(ego: AgentStates, others: list[AgentStates]) -> list[Pet]:
+    """The PET of ``ego`` (agent 1) against each of ``others`` (agent 2), all pairs in
+    one batch (:func:`pet_pairs`)."""
+    n = len(others)
+    return pet_pairs([ego, *others], np.zeros(n, dtype=int), np.arange(1, n + 1))
 
 
 def _concat_boxes(parts: list[_Boxes]) -> _Boxes:
