@@ -546,3 +546,14 @@ def test_contact_with_a_non_reactive_follower_is_said_to_be_one():
         f"{worst.t_max_int:.1f} s (2 drives behind the ego on its path and replays its log: "
         "non-reactive, it does not brake for the ego)" in r.describe()
     )
+
+
+def test_the_last_tick_that_reaches_the_goal_past_its_tick_arrives():
+    """The last tick drives the rest of its plan: a goal reached after the tick's
+    own steps is reached (not 'short of the goal' by a negative distance)."""
+    from trajeval_viz.closed_loop import loop
+
+    s = np.arange(11.0)  # m, one sample every dt
+    assert loop._driven(s, 7.5, steps=3, horizon=0.35, dt=0.1) == (9, True, True, 0.0)
+    assert loop._driven(s, 70.0, steps=3, horizon=0.35, dt=0.1) == (11, False, True, 60.0)
+    assert loop._driven(s, 7.5, steps=3, horizon=5.0, dt=0.1) == (3, False, False, 0.0)

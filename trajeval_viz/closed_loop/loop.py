@@ -644,8 +644,8 @@ def _driven(
     distance (m) short of the goal the last plan ends (0 otherwise)."""
     hit = np.flatnonzero(s >= goal)
     last = horizon - steps * dt < 2 * dt - 1e-9  # no later tick can plan
-    if hit.size and hit[0] <= steps:
-        return int(hit[0]) + 1, True, True, 0.0  # driven up to the goal
+    if hit.size and (hit[0] <= steps or last):
+        return int(hit[0]) + 1, True, True, 0.0  # driven up to the goal (the last plan whole)
     if last:
         return s.size, False, True, float(goal - s[-1])  # the rest of this plan is driven
     return steps, False, False, 0.0
