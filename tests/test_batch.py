@@ -379,3 +379,19 @@ def test_units_go_to_the_workers_a_few_at_a_time_the_last_ones_alone():
         assert sizes == sorted(sizes, reverse=True)  # smaller towards the end
         assert all(s == 1 for s in sizes[-4 * workers :])  # the last ones one by one
     assert max(len(c) for c in chunks(list(range(120)), 2)) == CHUNK
+
+
+def test_a_parquet_output_is_rewritten_less_often_as_it_grows(tmp_path, monkeypatch):
+    # each flush rewrites the whole output: its interval is at least 10 flushes long
+    import trajeval_viz.batch as batch
+
+    sink = batch.ParquetSink(tmp_path / "r.parquet", flush_every=5.0)
+    clock = iter([100.0, 103.0])  # a flush that took 3 s
+    sink.write([{"scenario": "a", "error": ""}])
+    monkeypatch.setattr(batch.time, "monotonic", lambda: next(clock))
+    sink.flush()
+    monkeypatch.undo()
+    assert sink.flush_every == 30.0
+    sink.write([{"scenario": "b", "error": ""}])
+    sink.close()
+    assert [r["scenario"] for r in read_results(tmp_path / "r.parquet")] == ["a", "b"]

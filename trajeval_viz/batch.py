@@ -575,10 +575,14 @@ class ParquetSink:
             self.flush()
 
     def flush(self) -> None:
+        """Rewrite OUT with the part files. Its cost grows with OUT, so the interval
+        between flushes grows too: at least 10 times the last flush's duration (a
+        long run spends at most a tenth of this process's time rewriting OUT)."""
         import pyarrow as pa
 
         if not self.parts.exists():
             return
+        started = time.monotonic()
         tables = [self.pq.read_table(self.path)] if self.path.exists() else []
         parts = sorted(self.parts.glob("*.parquet"))
         tables += [self.pq.read_table(p) for p in parts]
@@ -590,6 +594,7 @@ class ParquetSink:
         for p in parts:
             p.unlink()
         self._last = time.monotonic()
+        self.flush_every = max(self.flush_every, 10 * (self._last - started))
 
     def close(self) -> None:
         self.flush()
