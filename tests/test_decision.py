@@ -244,3 +244,15 @@ def test_zam_urban_states_the_overlapping_boxes_not_a_headway_of_zero():
     assert text.startswith("Boxes overlap with 99 at t = 4.25 s (99 behind the ego on one path")
     assert "headway 0.00" not in text and "Leads" not in text
     assert text.endswith("; the zones overlap by 104 m².")
+
+
+def test_a_plan_that_starts_later_has_no_crossing_ahead():
+    """A tick's plan starts after the opponent may have crossed: 'No crossing path
+    ahead'; from t = 0 the plain sentence."""
+
+    def apart(t):  # the opponent on a parallel road 30 m away
+        agents = (_agent("ego", t, 5 * T, 0 * T, 0.0), _agent("o", t, 5 * T, 0 * T + 30, 0.0))
+        return decision(tv.evaluate(tv.Scenario("apart", "ego", agents))).sentence()
+
+    assert apart(T + 0.5).startswith("No crossing path ahead with o")
+    assert apart(T).startswith("No crossing path with o")

@@ -133,7 +133,8 @@ class Decision:
         other = name(self.other) if self.other is not None else None
         f = self.following
         if self.first is None:
-            lead = "No crossing path" + (f" with {other}" if other else "")
+            ahead = " ahead" if self._clock("at") else ""  # a tick's plan: from its start on
+            lead = f"No crossing path{ahead}" + (f" with {other}" if other else "")
         elif f is not None:
             lead = _follow_text(f, other)
         elif self.first == "ego":
