@@ -336,11 +336,42 @@ def _near_moves(fl: _Flat, track: int, t: float) -> np.ndarray:
     return k[np.abs(st.t[k] + 0.5 * st.dt[k] - t) <= 2 * fl.usual[track]]
 
 
-def _overlapping(tr1: AgentStates, tr2: AgentStates) -> Pet:
-    """PET when the boxes overlap at one time: the least PET(P) over the corners and
+def _overlapping(tracks: list[AgentStates], fl: _Flat, pairs: list[tuple[int, int]]) -> list[Pet]:
+    """PET of each pair (agent 1, agent 2: indices into ``tracks``) whose boxes overlap
+    at one time, all pairs in one batch: the least PET(P) over the corners and
     centres of both boxes at the samples where they overlap the other's box at
     that time, and the samples next to those (at every sample when the overlap
     falls between samples only); positions both do not cover drop out."""
+    px, py, owner = [], [], []
+    for q, (one, two) in enumerate(pairs):
+        x, y = _overlap_points(tracks[one], tracks[two])
+        px.append(x)
+        py.append(y)
+        owner.append(np.full(x.size, q))
+    x, y, owner = np.concatenate(px), np.concatenate(py), np.concatenate(owner)
+    counts = np.array([v.size for v in px], dtype=int)
+    start = np.cumsum(counts) - counts
+    occupied = []
+    for side in (0, 1):  # each point against the steps of agent 1, then of agent 2
+        blocks = []
+        for pair, a, n in zip(pairs, start.tolist(), counts.tolist(), strict=True):
+            k = pair[side]
+            span = (int(fl.move_start[k]), int(fl.move_count[k]))
+            blocks.append(_within_reach(x[a : a + n], y[a : a + n], a, fl.moves.st, span,
+                                        _size(tracks[k])))  # fmt: skip
+        p, j, dx, dy = (np.concatenate([b[f] for b in blocks]) for f in range(4))
+        occupied.append(_arrivals(p, j, dx, dy, fl.moves, x.size))
+    (a1, d1), (a2, d2) = occupied
+    out = []
+    for a, n in zip(start.tolist(), counts.tolist(), strict=True):
+        out.append(_least_pet(*(v[a : a + n] for v in (a1, d1, a2, d2))))
+    return out
+
+
+def _overlap_points(tr1: AgentStates, tr2: AgentStates) -> tuple[np.ndarray, np.ndarray]:
+    """The corners and centres (m, flat) of each box at the samples where it overlaps
+    the other's box at that time, with their neighbours (:func:`_overlap_samples`):
+    ``tr1``'s, then ``tr2``'s."""
     points = []
     for tr, other in ((tr1, tr2), (tr2, tr1)):
         k = _overlap_samples(tr, other)
@@ -350,8 +381,12 @@ def _overlapping(tr1: AgentStates, tr2: AgentStates) -> Pet:
         points.append((tr.x[k, None] + c * u - s * v, tr.y[k, None] + s * u + c * v))
     px = np.concatenate([p[0].ravel() for p in points])
     py = np.concatenate([p[1].ravel() for p in points])
-    a1, d1 = _occupancy(px, py, tr1, _steps(tr1))
-    a2, d2 = _occupancy(px, py, tr2, _steps(tr2))
+    return px, py
+
+
+def _least_pet(a1: np.ndarray, d1: np.ndarray, a2: np.ndarray, d2: np.ndarray) -> Pet:
+    """The least PET(P) over points of the arrivals and departures (s) of agent 1
+    (a1, d1) and agent 2 (a2, d2) at each; NEVER where no point is held by both."""
     both = np.isfinite(a1) & np.isfinite(a2)
     if not both.any():
         return NEVER
@@ -386,27 +421,53 @@ def _poses_at(tr: AgentStates, t: np.ndarray) -> tuple[np.ndarray, ...]:
 def _occupancy(
     px: np.ndarray, py: np.ndarray, tr: AgentStates, st: _Steps
 ) -> tuple[np.ndarray, ...]:
-    """Arrival and departure times (s) of ``tr``'s box at each point (inf, -inf: never).
-
-    Only the (point, step) pairs within the box's half diagonal plus the step's
-    travel (and ``REACH_SLACK``) of each other take part: the box cannot cover a
-    point farther than that during the step."""
+    """Arrival and departure times (s) of ``tr``'s box at each point (inf, -inf:
+    never), over its steps ``st`` (:func:`_within_reach`, :func:`_arrivals`)."""
     length, width = _size(tr)
-    dx, dy = st.x - px[:, None], st.y - py[:, None]
-    reach = 0.5 * np.hypot(length, width) + np.hypot(st.vx, st.vy) * st.dt + REACH_SLACK
+    k = st.t.size
+    moves = _Moves(st, np.full(k, length / 2), np.full(k, width / 2), np.zeros(k, dtype=int))
+    p, j, dx, dy = _within_reach(px, py, 0, st, (0, k), (length, width))
+    return _arrivals(p, j, dx, dy, moves, px.size)
+
+
+def _within_reach(
+    px: np.ndarray, py: np.ndarray, base: int, st: _Steps, moves: tuple[int, int],
+    size: tuple[float, float],
+) -> tuple[np.ndarray, ...]:  # fmt: skip
+    """The (point, move) candidates of the points (px, py) (m; numbered from ``base``)
+    and the moves [a, a + n) = ``moves`` of ``st`` of a box of ``size`` (length,
+    width, m): those within the box's half diagonal plus the step's travel (and
+    ``REACH_SLACK``) of each other (the box cannot cover a point farther than that
+    during the step), point by point in move order, with the move's start less the
+    point (dx, dy, m)."""
+    a, n = moves
+    x, y, vx, vy, dt = (v[a : a + n] for v in (st.x, st.y, st.vx, st.vy, st.dt))
+    dx, dy = x - px[:, None], y - py[:, None]
+    reach = 0.5 * np.hypot(*size) + np.hypot(vx, vy) * dt + REACH_SLACK
     p, k = np.nonzero(np.hypot(dx, dy) <= reach)
-    arrive, depart = np.full(px.size, np.inf), np.full(px.size, -np.inf)
+    return p + base, k + a, dx[p, k], dy[p, k]
+
+
+def _arrivals(
+    p: np.ndarray, j: np.ndarray, dx: np.ndarray, dy: np.ndarray, moves: _Moves, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Arrival and departure times (s) at each of ``n`` points (inf, -inf: never) from
+    the (point p, move j) candidates (p ascending, a point's moves in time order)
+    with the move's start less the point (dx, dy, m)."""
+    arrive, depart = np.full(n, np.inf), np.full(n, -np.inf)
     if p.size == 0:
         return arrive, depart
+    st = moves.st
 
     def contact(sel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """lo, hi (s) and whether they touch, of the candidates ``sel``."""
-        q, j = p[sel], k[sel]
+        k = j[sel]
         s_in, s_out = relative_contact(
-            dx[q, j], dy[q, j], st.vx[j], st.vy[j], 0.0, 0.0, 0.0, st.heading[j], length, width
-        )
-        lo = st.t[j] + np.maximum(s_in, 0.0)
-        hi = st.t[j] + np.minimum(s_out, st.dt[j])
+            dx[sel], dy[sel], st.vx[k], st.vy[k], 0.0, 0.0, 0.0, st.heading[k],
+            2 * moves.half_l[k], 2 * moves.half_w[k],
+        )  # fmt: skip
+        lo = st.t[k] + np.maximum(s_in, 0.0)
+        hi = st.t[k] + np.minimum(s_out, st.dt[k])
         return lo, hi, lo <= hi
 
     for sel in _ends_first(p, contact):
@@ -477,11 +538,12 @@ def pet_pairs(tracks: list[AgentStates], first: np.ndarray, second: np.ndarray) 
     refine = np.flatnonzero((gap > 0) & (gap < np.inf)).tolist()
     if refine:
         gap, t1, t2 = _refined(fl, tracks, first, second, refine, gap, t1, t2)
-    for k in np.flatnonzero(np.isfinite(gap)).tolist():
-        if gap[k] == 0.0:  # the boxes overlap at one time
-            out[k] = _overlapping(tracks[first[k]], tracks[second[k]])
-        else:
-            out[k] = Pet(float(gap[k]), float(max(t1[k], t2[k])), 1 if t1[k] < t2[k] else 2)
+    for k in np.flatnonzero(np.isfinite(gap) & (gap != 0.0)).tolist():
+        out[k] = Pet(float(gap[k]), float(max(t1[k], t2[k])), 1 if t1[k] < t2[k] else 2)
+    together = np.flatnonzero(gap == 0.0).tolist()  # the boxes overlap at one time
+    pairs = [(int(first[k]), int(second[k])) for k in together]
+    for k, value in zip(together, _overlapping(tracks, fl, pairs) if pairs else [], strict=True):
+        out[k] = value
     return out
 
 
