@@ -380,7 +380,7 @@ class SceneView:
         lo, hi = visible_box(cam, Z_LABEL)  # (labels float above the ground: seen further out)
         view = (lo[0] + pad, lo[1] + pad, hi[0] - pad, hi[1] - pad)
         leaders = []  # from what a label names to the label, where it had to move away
-        n_fixed = len(kept)  # the padded protected boxes; the labels placed come after
+        placed = []  # the labels' boxes placed so far (leaders may fan out from one spot)
         for name in self._wanted:  # the labels the last redraw shows, most important first
             if name not in homes:  # (being redrawn meanwhile: that redraw places it)
                 continue
@@ -389,11 +389,12 @@ class SceneView:
             named = self._named.get(name, ())
             pieces = [b for b in self._pieces if b not in named]  # other gaps' segments
             solid = [b for b in protected if b not in named and b not in self._pieces]
-            box = self._place(label, home, prefer, mpp, kept, view, solid, pieces + kept[n_fixed:])
+            box = self._place(label, home, prefer, mpp, kept, view, solid, pieces + placed, pieces)
             if label.visible != (box is not None):
                 label.visible = box is not None
             if box is not None:
                 kept.append(box)
+                placed.append(box)
                 end = _nearest_on(box, home)
                 if np.hypot(*(end - home)) > LEADER_PX * mpp:
                     leaders.append(np.stack((home, end)))
@@ -401,18 +402,20 @@ class SceneView:
         self._set("labels/leaders", leaders, Z_MARK)
 
     @staticmethod
-    def _place(label, home, prefer, mpp: float, taken: list, view, solid=(), thin=()):
+    def _place(label, home, prefer, mpp: float, taken: list, view, solid=(), thin=(), pieces=()):
         """Move ``label`` to the first free place within the ground box ``view``
         around ``home`` (``prefer``: the side tried first) and return the ground
         box its text covers there (None: none is free; the label is left where
-        it was). A place far enough to need a leader line needs one that crosses
-        none of the ``thin`` boxes (gap segments and placed labels) and, if any
-        such place is free, none of the ``solid`` ones (agents' boxes, overlap
-        areas; but what the label names): a leader over a box rather than no
-        label. Only the place taken is sent."""
+        it was). A place far enough to need a leader line takes, in this order of
+        preference, one whose leader crosses none of the ``solid`` boxes (agents'
+        boxes, overlap areas; but what the label names) nor the ``thin`` ones (the
+        other gaps' segments, placed labels); else one clear of the ``thin``;
+        else one clear of the other gaps' ``pieces`` at least: a leader over a
+        box or a label rather than no label. Only the place taken is sent."""
         sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(16) * np.pi / 8]
         pad = LABEL_CLEARANCE_PX * mpp / 2
-        second = None  # the first place whose leader crosses only solid boxes
+        tiers = (list(solid) + list(thin), list(thin), list(pieces))
+        fallback: list = [None, None, None]  # the first place of each tier
         for px in LABEL_STEPS_PX:
             for side in sides:
                 at, anchor = home + side * px * mpp, label_anchor(side)
@@ -423,11 +426,15 @@ class SceneView:
                 if any(_overlaps(box, k) for k in taken):
                     continue
                 end = _nearest_on(box, home)
-                if px <= LEADER_PX or _leader_clear(home, end, list(solid) + list(thin), pad):
-                    return SceneView._move(label, at, anchor, box)
-                if second is None and _leader_clear(home, end, thin, pad):
-                    second = (at, anchor, box)
-        return SceneView._move(label, *second) if second else None
+                for i, blocking in enumerate(tiers):
+                    if fallback[i] is None and (
+                        px <= LEADER_PX or _leader_clear(home, end, blocking, pad)
+                    ):
+                        fallback[i] = (at, anchor, box)
+                if fallback[0] is not None:
+                    return SceneView._move(label, *fallback[0])
+        found = next((f for f in fallback if f is not None), None)
+        return SceneView._move(label, *found) if found else None
 
     @staticmethod
     def _move(label, at: np.ndarray, anchor: str, box: tuple) -> tuple:
@@ -477,6 +484,11 @@ class SceneView:
                 else f"exact gap {-value:.2f} m ({who})"
             )
             self._gap_label("exact_gap_label", text, seg if seg is not None else gap)
+            if first is not None and pr is first[2]:  # one pair's two gaps, side by side:
+                both = self._named["gap_label"] + self._named["exact_gap_label"]
+                self._named["gap_label"] = self._named["exact_gap_label"] = (
+                    both  # a leader may leave either
+                )
         label.visible = first is not None and self.visible["gaps"]
         exact_label.visible = off is not None and self.visible["gaps"]
         set_polygons(self.handles["polygons"], zones.polygons, Z_POLY, self.visible["polygons"])

@@ -213,3 +213,28 @@ def test_an_exact_touch_beside_a_sampled_overlap_draws_no_segment_and_does_not_f
         interaction=SimpleNamespace(method="paper"), int=np.array([0.4]), exact=exact
     )
     assert _exact_if_off(pr, 0) == (0.0, None)  # off in sign, nothing to draw
+
+
+def test_both_gap_labels_of_one_pair_show_at_the_readmes_camera(open_app, monkeypatch):
+    """The README's picture (1400x900, the camera the browser reported): 'paper D =
+    0.33 m' above its gap and 'worst: opponent' below left the exact gap's label no
+    place whose leader crossed neither, and it was hidden beside its fuchsia segment."""
+    app = open_app(optimized_session())
+    app.reload()
+    app.readout.go_to(app.s.evaluation.worst.t_max_int)
+    x, y = app.scene.positions[app.s.ego][:2]
+    camera = SimpleNamespace(
+        image_height=900,
+        image_width=552,
+        position=(x + 4.0, y - 1.8, 51.0),
+        look_at=(x + 4.0, y - 1.8, 0.0),
+        up_direction=(0.0, 1.0, 0.0),
+        fov=1.309,
+        aspect=0.6133,
+    )
+    monkeypatch.setattr(app.server, "get_clients", lambda: {0: SimpleNamespace(camera=camera)})
+    app.scene.place_labels()
+    handles = app.scene.handles
+    assert handles["gap_label"].text.startswith("paper D = ") and handles["gap_label"].visible
+    assert handles["exact_gap_label"].text.startswith("exact gap ")
+    assert handles["exact_gap_label"].visible
