@@ -24,7 +24,7 @@ from trajeval_viz.recording import record
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parents[1] / "tests"))
-from test_app_browser import ARGS, CHROMIUM  # noqa: E402
+from chromium import ARGS, CHROMIUM  # noqa: E402
 
 
 def close_toasts(page) -> None:
