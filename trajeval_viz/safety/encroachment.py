@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..scenario.model import median
 from .runs import run_starts
 from .steps import MAX_GAP_STEPS, AgentStates
 from .surrogate import relative_contact
@@ -73,13 +72,8 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 def _steps(tr: AgentStates) -> _Steps:
     """The track's steps, but those across a gap longer than ``MAX_GAP_STEPS`` of its
-    own usual (median) steps, or of no duration."""
-    dt = np.diff(tr.t)
-    ok = (dt > 0) & (dt <= MAX_GAP_STEPS * median(dt)) if dt.size else dt.astype(bool)
-    vx, vy = np.diff(tr.x) / dt, np.diff(tr.y) / dt
-    mid = tr.heading[:-1] + 0.5 * _wrap(np.diff(tr.heading))
-    k = np.flatnonzero(ok)
-    return _Steps(tr.t[k], dt[k], tr.x[k], tr.y[k], vx[k], vy[k], mid[k])
+    own usual (median) steps, or of no duration (:func:`_flat`)."""
+    return _flat([tr]).moves.st
 
 
 def _size(tr: AgentStates) -> tuple[float, float]:
@@ -158,9 +152,10 @@ class _Flat:
     """Every track's poses at its samples and moves over its steps, flat and track
     after track (``pair``: the track's index); per track (n,): the start and count
     of its poses and of its moves, its usual move (s, the median of its moves'
-    durations); the runs of poses and of moves (:class:`_Chunks`); the poses' half
-    extents (m) and heading cos, sin; the moves' half step (m), middle (m), swept
-    half extents (m) and heading cos, sin."""
+    durations) and usual step (s, the median of its sample steps); the runs of
+    poses and of moves (:class:`_Chunks`); the poses' half extents (m) and heading
+    cos, sin; the moves' half step (m), middle (m), swept half extents (m) and
+    heading cos, sin."""
 
     poses: _Boxes
     moves: _Moves
@@ -168,6 +163,7 @@ class _Flat:
     move_start: np.ndarray
     move_count: np.ndarray
     usual: np.ndarray
+    step: np.ndarray
     pose_runs: _Chunks
     move_runs: _Chunks
     pose_geom: tuple[np.ndarray, ...]
@@ -177,22 +173,25 @@ class _Flat:
 def _flat(tracks: list[AgentStates]) -> _Flat:
     """The :class:`_Flat` of ``tracks``: each track's steps from its own samples only
     (its own usual step decides its gaps), so a pair's PET depends on that pair."""
-    steps = [_steps(tr) for tr in tracks]
     half = np.array([_size(tr) for tr in tracks], dtype=float).reshape(-1, 2) / 2
     n_pose = np.array([tr.t.size for tr in tracks], dtype=int)
-    n_move = np.array([st.t.size for st in steps], dtype=int)
     ids = np.arange(len(tracks))
-    poses = _Boxes(
-        *(np.concatenate([getattr(tr, f) for tr in tracks]) for f in ("t", "x", "y", "heading")),
-        np.repeat(half[:, 0], n_pose), np.repeat(half[:, 1], n_pose), np.repeat(ids, n_pose),
-    )  # fmt: skip
+    t, x, y, h = (
+        np.concatenate([getattr(tr, f) for tr in tracks]) for f in ("t", "x", "y", "heading")
+    )
+    pair = np.repeat(ids, n_pose)
+    poses = _Boxes(t, x, y, h, half[pair, 0], half[pair, 1], pair)
+    dt = np.diff(t)
+    same = pair[1:] == pair[:-1]
+    step = _group_median(dt[same], pair[1:][same], ids.size)  # each track's usual step (s)
+    k = np.flatnonzero(same & (dt > 0) & (dt <= MAX_GAP_STEPS * step[pair[1:]]))
     st = _Steps(
-        *(np.concatenate([getattr(s, f) for s in steps]) for f in _Steps.__dataclass_fields__)
-    )
-    moves = _Moves(
-        st, np.repeat(half[:, 0], n_move), np.repeat(half[:, 1], n_move), np.repeat(ids, n_move)
-    )
-    usual = np.array([median(s.dt) if s.dt.size else 0.0 for s in steps])
+        t[k], dt[k], x[k], y[k], (x[k + 1] - x[k]) / dt[k], (y[k + 1] - y[k]) / dt[k],
+        h[k] + 0.5 * _wrap(h[k + 1] - h[k]),
+    )  # fmt: skip
+    moves = _Moves(st, half[pair[k], 0], half[pair[k], 1], pair[k])
+    n_move = np.bincount(pair[k], minlength=ids.size)
+    usual = _group_median(st.dt, pair[k], ids.size)
     pose_start, move_start = np.cumsum(n_pose) - n_pose, np.cumsum(n_move) - n_move
     pex, pey, c, s = _extents(poses.heading, poses.half_l, poses.half_w)
     hx, hy = 0.5 * st.vx * st.dt, 0.5 * st.vy * st.dt  # half the step
@@ -200,11 +199,26 @@ def _flat(tracks: list[AgentStates]) -> _Flat:
     mex, mey, cm, sm = _extents(st.heading, moves.half_l, moves.half_w)
     mex, mey = mex + np.abs(hx), mey + np.abs(hy)  # the box swept over its step
     return _Flat(
-        poses, moves, pose_start, move_start, n_move, usual,
+        poses, moves, pose_start, move_start, n_move, usual, step,
         _chunks(pose_start, n_pose, poses.x, poses.y, pex, pey),
         _chunks(move_start, n_move, mx, my, mex, mey),
         (pex, pey, c, s), (hx, hy, mx, my, mex, mey, cm, sm),
     )  # fmt: skip
+
+
+def _group_median(v: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
+    """The median of the values ``v`` of each group 0..n-1 (``group``: ascending),
+    as :func:`~..scenario.model.median` gives it (the mean of the two middle values
+    for an even count); 0 for a group without values. (n,)"""
+    counts = np.bincount(group, minlength=n)
+    start = np.cumsum(counts) - counts
+    v = v[np.lexsort((v, group))]
+    out = np.zeros(n)
+    mid = start + counts // 2
+    odd, even = (counts % 2 == 1), (counts > 0) & (counts % 2 == 0)
+    out[odd] = v[mid[odd]]
+    out[even] = (v[mid[even] - 1] + v[mid[even]]) / 2
+    return out
 
 
 def _pair_contacts(
@@ -316,9 +330,9 @@ def _candidates(fl: _Flat, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ..
     return i[near], j[near], d[near]
 
 
-def _fine_poses(tr: AgentStates, t: float, pair: int) -> _Boxes:
-    """``2 REFINE + 1`` interpolated poses of a track within one usual step of ``t``."""
-    step = float(median(np.diff(tr.t)))
+def _fine_poses(tr: AgentStates, t: float, pair: int, step: float) -> _Boxes:
+    """``2 REFINE + 1`` interpolated poses of a track within one usual ``step`` (s) of
+    ``t`` (s)."""
     ts = np.clip(np.linspace(t - step, t + step, 2 * REFINE + 1), tr.t[0], tr.t[-1])
     length, width = _size(tr)
     n = ts.size
@@ -561,7 +575,7 @@ def _refined(
         for side, (me, you, t_me, t_you) in enumerate(
             ((first[k], second[k], t1[k], t2[k]), (second[k], first[k], t2[k], t1[k]))
         ):
-            fine = _fine_poses(tracks[me], t_me, k)
+            fine = _fine_poses(tracks[me], t_me, k, float(fl.step[me]))
             m = _near_moves(fl, int(you), t_you)
             i = np.repeat(np.arange(fine.t.size) + base[side], m.size)
             parts[side].append((fine, i, np.tile(m, fine.t.size)))
