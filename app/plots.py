@@ -45,7 +45,7 @@ PADDING = (7, 16, 0, 4)  # px around the plot (top room for half the top tick la
 X_TICKS, X_LABEL = 22, 20  # px of a time axis's tick labels (short ticks), of its "t (s)"
 X_BARE = 3  # px of a time axis without labels (a plot stacked on another that has them)
 TICK_PX = 15  # px at least between two value tick labels (12 px type)
-LABEL_CHAR_PX = 6.5  # px a character of an axis label takes (bold 12 px type)
+LABEL_CHAR_PX = 7.5  # px a character of an axis label takes (bold 12 px type, "m²")
 HIDDEN = uplot.Legend(show=False)
 
 

@@ -194,6 +194,8 @@ def test_the_plots_value_labels_never_overlap_at_the_height_they_get(open_app, p
         assert min(gaps) >= plots.TICK_PX - 1e-9, (axis["values"], plot.height)
         label = axis["label"]
         assert plots.fits(label, plot_px)  # the rotated label is not cut at the top
+        if plot is r.int_plot and plot.height <= 80:  # 'Int (m², −m)' was cut at 79 px
+            assert label == "Int"
 
 
 URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
