@@ -24,7 +24,11 @@ pair's headway measure at that step when the ego follows), and the time gap
 is the headway over the follower's speed (none while the follower stands).
 Otherwise the paths cross where they come closest (each ego point's nearest
 opponent point, by a k-d tree) if they come within half their widths plus
-``CROSS_MARGIN``; whoever passes that point first goes before.
+``CROSS_MARGIN``; whoever passes that point first goes before. Paths that do
+not cross but run side by side at the worst step (headings parallel or opposite
+within ``FOLLOW_ANGLE``, centres within half their widths plus ``LANE_WIDTH``
+sideways) are said to, with that offset: a small gap between the zones is then
+to a neighbour in the next lane, not at a crossing.
 
 Computed from an :class:`~trajeval_viz.evaluation.Evaluation`, so the same
 words describe a recorded track, an optimized one and every point of a
@@ -48,6 +52,7 @@ from .scenario.params import Params
 
 WAIT_SPEED = 1.0  # m/s; slower than this the ego is waiting (crawling or standing)
 CROSS_MARGIN = 1.0  # m beyond half the two widths within which the paths cross
+LANE_WIDTH = 3.5  # m beyond half the two widths within which parallel paths run side by side
 FOLLOW_ANGLE = np.radians(30.0)  # rad: heading vs the path's direction, same-direction pair
 
 
@@ -80,7 +85,12 @@ class Decision:
     arrives: True for a track that reaches its goal (a plan that reached it, a
     log that ends at its path's end), False for a plan that stops short of it,
     None for a record that simply ends (it has no goal to reach); t_end: the
-    scenario time (s) of the track's last sample."""
+    scenario time (s) of the track's last sample; beside_m: for paths that do not
+    cross, the other's sideways offset from the ego (centre to centre, m) at the
+    worst step when the two run side by side (parallel or opposite headings
+    within ``FOLLOW_ANGLE``, within half their widths plus ``LANE_WIDTH``), else
+    None; opposite: they run side by side in opposite directions; beside_t: that
+    step's scenario time (s)."""
 
     wait_s: float
     stop_s: float
@@ -96,6 +106,9 @@ class Decision:
     exact_max_int: float | None = None
     arrives: bool | None = None
     t_end: float = 0.0
+    beside_m: float | None = None
+    opposite: bool = False
+    beside_t: float = 0.0
 
     @property
     def relation(self) -> str | None:
@@ -135,6 +148,7 @@ class Decision:
         if self.first is None:
             ahead = " ahead" if self._clock("at") else ""  # a tick's plan: from its start on
             lead = f"No crossing path{ahead}" + (f" with {other}" if other else "")
+            lead += self._beside()
         elif f is not None:
             lead = _follow_text(f, other)
         elif self.first == "ego":
@@ -162,6 +176,18 @@ class Decision:
                     f", does not reach its goal within {self.arrival_s:.2f} s{self._clock('by')}"
                 )
         return f"{lead}: {motion}{self._overlap()}."
+
+    def _beside(self) -> str:
+        """' (they run side by side, 3.17 m apart centre to centre at t = 9.80 s)',
+        '... side by side in opposite directions, ...' where the paths run side by
+        side (the zones' gap is then to a neighbour, not at a crossing), else ''."""
+        if self.beside_m is None:
+            return ""
+        way = " in opposite directions" if self.opposite else ""
+        return (
+            f" (they run side by side{way}, {self.beside_m:.2f} m apart centre to centre"
+            f" at t = {self.beside_t:.2f} s)"
+        )
 
     def _clock(self, word: str) -> str:
         """', at t = 18.10 s' for a track that starts after t = 0 (a plan of a
@@ -237,6 +263,9 @@ def decision(ev: Evaluation, arrives: bool | None = None) -> Decision:
         )
     crossing = _crossing(ego, other)
     if crossing is None:
+        beside = _beside(ego, other, worst.t_max_int, ev.params)
+        if beside is not None:
+            facts |= dict(beside_m=beside[0], opposite=beside[1], beside_t=worst.t_max_int)
         return Decision(first=None, t_ego=None, t_other=None, **facts)
     t_ego, t_other = crossing
     first = "ego" if t_ego < t_other else other.id
@@ -274,6 +303,25 @@ def _following(ego: Agent, other: Agent, t: float, p: Params | None = None) -> F
                     gap / follower.speed if follower.speed >= STOP_SPEED else None,
                 )
     return None
+
+
+def _beside(ego: Agent, other: Agent, t: float, p: Params) -> tuple[float, bool] | None:
+    """(the other's sideways offset from the ego, centre to centre in m; whether
+    they head opposite ways) at time ``t`` (s) when they run side by side: headings
+    parallel or opposite within ``FOLLOW_ANGLE``, the offset within half their
+    widths plus ``LANE_WIDTH``; else None (also when either is absent then)."""
+    at = np.array([t])
+    e, o = align(ego, at), align(other, at)
+    if e[0].size == 0 or o[0].size == 0:
+        return None
+    h = float(e[3][0])
+    turn = abs(float(np.angle(np.exp(1j * (float(o[3][0]) - h)))))
+    if FOLLOW_ANGLE < turn < np.pi - FOLLOW_ANGLE:
+        return None
+    dx, dy = float(o[1][0] - e[1][0]), float(o[2][0] - e[2][0])
+    offset = abs(-np.sin(h) * dx + np.cos(h) * dy)
+    widths = (p.footprint(ego)[1] + p.footprint(other)[1]) / 2
+    return (offset, turn > np.pi / 2) if offset <= widths + LANE_WIDTH else None
 
 
 @dataclass(frozen=True)
