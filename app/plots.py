@@ -389,7 +389,8 @@ def ttc_plot(
 def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
     """The TTC legend: each drawn opponent's TTC at the current step (never: inf,
     the boxes do not meet at constant velocity), TTC_th, and the least min TTC and
-    PET over the pairs (the Jump to buttons say when); or why nothing is drawn."""
+    PET over the pairs (the Jump to buttons say when; a negative PET says what it
+    means); or why nothing is drawn."""
     if not ev.params.measures:
         return '<span class="tv-muted">TTC, PET: off (measures=false)</span>'
     labels, cols, _ = ttc_series(ev, colors)
@@ -411,6 +412,8 @@ def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
             v = min(values)
             least[name] = num(v, "s") if np.isfinite(v) else "never"
     tail = " · ".join(f"{name} <b>{v}</b>" for name, v in least.items())
+    if least.get("min PET", "").startswith("−"):  # later arrival − earlier departure at a spot
+        tail += ' <span class="tv-muted">(&lt; 0: both on one spot at once)</span>'
     return " ".join(parts) + (f' <span class="tv-muted">·</span> {tail}' if tail else "")
 
 

@@ -5,6 +5,7 @@ and in a real headless Chromium at 1400x900 and 1920x1080."""
 import numpy as np
 import pytest
 from chromium import needs_chromium
+from shared_data import SHARED
 from test_app_browser import SIZES, open_page, wait_until
 from trajeval_viz_app import plots
 from trajeval_viz_app.fmt import num
@@ -77,3 +78,24 @@ def test_ttc_plot_and_jumps_in_the_browser_without_scrolling(browser, app, size)
     )
     assert scrolled == 0  # no side panel needs scrolling
     page.close()
+
+
+URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
+
+
+@pytest.mark.shared_data(URBAN, "CommonRoad")
+def test_a_negative_min_pet_is_explained_beside_it():
+    """ZAM_Urban's min PET of −0.60 s stood in the legend unexplained: a negative
+    PET is SSAM's 'both occupied one spot at once'; a positive one gets no note."""
+    import trajeval_viz as tv
+
+    ev = tv.evaluate(tv.load_scenario(URBAN))
+    assert ev.pair("99").pet < 0
+    legend = plots.ttc_legend(ev, 4.25, {"99": (255, 128, 0)})
+    assert f"min PET <b>{num(ev.pair('99').pet, 's')}</b>" in legend
+    assert "(&lt; 0: both on one spot at once)" in legend
+
+
+def test_a_positive_min_pet_has_no_note(app):
+    pair = app.s.evaluation.pair("opponent")
+    assert pair.pet > 0 and "&lt; 0" not in app.readout.int_legend.content
