@@ -527,24 +527,62 @@ def _ends_first(p: np.ndarray, contact) -> list[tuple]:
 
 def pet_pairs(tracks: list[AgentStates], first: np.ndarray, second: np.ndarray) -> list[Pet]:
     """The PET of each pair k of ``tracks``: ``tracks[first[k]]`` (agent 1) against
-    ``tracks[second[k]]`` (agent 2), every pair in one batch; each pair's value
-    depends on its two tracks only. The poses of each agent against the steps of the
-    other, both ways round (:func:`_candidates`), then the refinement around each
-    pair's best times."""
+    ``tracks[second[k]]`` (agent 2), every pair in one batch (``first``, ``second``:
+    (p,) indices); each pair's value depends on its two tracks only. Pairs whose
+    tracks' bounds never meet (:func:`_may_touch`) are never sharing a position;
+    the others are computed over their tracks only (:func:`_pet_batch`)."""
     first, second = np.asarray(first, dtype=int), np.asarray(second, dtype=int)
-    n = first.size
-    out = [NEVER] * n
-    if n == 0:
+    out = [NEVER] * first.size
+    live = _may_touch(tracks, first, second)
+    if live.size == 0:
         return out
-    fl = _flat(tracks)
+    used = np.unique(np.concatenate([first[live], second[live]]))
+    got = _pet_batch(
+        [tracks[k] for k in used.tolist()],
+        np.searchsorted(used, first[live]),
+        np.searchsorted(used, second[live]),
+    )
+    for k, value in zip(live.tolist(), got, strict=True):
+        out[k] = value
+    return out
+
+
+def _may_touch(tracks: list[AgentStates], first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """The pairs (indices into ``first``, ``second``) of two tracks of two samples or
+    more whose bounds meet: each track's samples' axis-aligned bounds grown by its
+    box's half diagonal and ``REACH_SLACK`` (m) hold every pose and step of its box."""
     sizes = np.array([tr.t.size for tr in tracks], dtype=int)
     live = np.flatnonzero((sizes[first] > 1) & (sizes[second] > 1))
+    if live.size == 0:
+        return live
+    has = np.flatnonzero(sizes > 1)
+    x = np.concatenate([tracks[k].x for k in has.tolist()])
+    y = np.concatenate([tracks[k].y for k in has.tolist()])
+    at = np.cumsum(sizes[has]) - sizes[has]
+    grow = np.array([0.5 * np.hypot(*_size(tracks[k])) for k in has.tolist()]) + REACH_SLACK
+    lo = np.full((2, sizes.size), np.inf)
+    hi = np.full((2, sizes.size), -np.inf)
+    lo[0, has], lo[1, has] = np.minimum.reduceat(x, at) - grow, np.minimum.reduceat(y, at) - grow
+    hi[0, has], hi[1, has] = np.maximum.reduceat(x, at) + grow, np.maximum.reduceat(y, at) + grow
+    a, b = first[live], second[live]
+    meet = (lo[0, a] <= hi[0, b]) & (lo[0, b] <= hi[0, a])
+    meet &= (lo[1, a] <= hi[1, b]) & (lo[1, b] <= hi[1, a])
+    return live[meet]
+
+
+def _pet_batch(tracks: list[AgentStates], first: np.ndarray, second: np.ndarray) -> list[Pet]:
+    """:func:`pet_pairs` of pairs of tracks of two samples or more: the poses of each
+    agent against the steps of the other, both ways round (:func:`_candidates`),
+    then the refinement around each pair's best times (:func:`_refined`), and the
+    pairs whose boxes overlap at one time from their points (:func:`_overlapping`)."""
+    n = first.size
+    out = [NEVER] * n
+    fl = _flat(tracks)
     # direction 2 q: agent 1's poses against agent 2's moves; 2 q + 1 the other way
-    a = np.stack([first[live], second[live]], axis=1).ravel()
-    b = np.stack([second[live], first[live]], axis=1).ravel()
+    a = np.stack([first, second], axis=1).ravel()
+    b = np.stack([second, first], axis=1).ravel()
     i, j, d = _candidates(fl, a, b)
-    group = 2 * live[d // 2] + d % 2
-    best, tp, tm = (v.reshape(n, 2) for v in _pair_contacts(fl.poses, fl.moves, i, j, group, 2 * n))
+    best, tp, tm = (v.reshape(n, 2) for v in _pair_contacts(fl.poses, fl.moves, i, j, d, 2 * n))
     one = best[:, 1] < best[:, 0]  # agent 2's pose first
     gap = np.where(one, best[:, 1], best[:, 0])
     t1 = np.where(one, tm[:, 1], tp[:, 0])  # agent 1's time
