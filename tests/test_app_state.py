@@ -693,3 +693,11 @@ def test_plots_grow_in_a_tall_window(app):
     short = app.readout.int_plot.height, app.readout.jerk_plot.height
     app.readout.fit_height(1080)
     assert app.readout.int_plot.height > short[0] and app.readout.jerk_plot.height > short[1]
+
+
+def test_the_state_lines_time_never_breaks_between_number_and_unit(app):
+    """intersection_yield's optimized track at 1400x900 wrapped the state line as
+    't = 9.10' and, alone on the next line, 's'."""
+    app.readout.go_to(9.1)
+    state = app.readout.state.content
+    assert "<b>t&nbsp;=&nbsp;9.10&nbsp;s</b>" in state and "t = 9.10 s" not in state

@@ -188,7 +188,8 @@ class ReadoutPanel(Panel):
         """What depends on the current time: state line, metrics, cursors, legends."""
         s, ev = self.s, self.s.evaluation
         head, tail = self._state
-        self.state.content = f"{CSS}{head}<b>t = {seconds(s.time)}</b>{tail}"
+        now = f"t = {seconds(s.time)}".replace(" ", "&nbsp;")  # never 't = 9.10' then 's'
+        self.state.content = f"{CSS}{head}<b>{now}</b>{tail}"
         self.metrics.content = self._metrics_html()
         if not full:
             self.int_plot.data = plots.int_plot(ev, s.time, s.colors, s.moments)["data"]
