@@ -154,6 +154,32 @@ def test_a_pairs_pet_depends_on_that_pair_only():
     assert both[0] == alone
 
 
+def test_one_batch_of_all_pairs_gives_each_pairs_own_pet():
+    """pet_pairs over every ordered pair of random tracks crossing, following and
+    overlapping one another (of 0.1 s and 0.25 s steps, one with a gap) gives what
+    each pair gives alone, value, time and who came first."""
+    from trajeval_viz.safety.encroachment import pet_pairs
+
+    rng = np.random.default_rng(11)
+    tracks = [
+        track(*rng.uniform(-8, 8, 2), rng.uniform(-np.pi, np.pi), rng.uniform(0, 10),
+              t_end=rng.uniform(2, 6), dt=rng.choice([0.1, 0.25]), turn=rng.uniform(-0.4, 0.4),
+              length=rng.uniform(1, 8), width=rng.uniform(1, 3))
+        for _ in range(9)
+    ]  # fmt: skip
+    one = tracks[0]
+    keep = (one.t < 1.0) | (one.t > 1.6)  # a gap in the first track
+    tracks[0] = Track(*(v[keep] for v in (one.t, one.x, one.y, one.heading, one.speed)),
+                      one.length, one.width)  # fmt: skip
+    first, second = (v.ravel() for v in np.meshgrid(np.arange(9), np.arange(9), indexing="ij"))
+    off = first != second
+    got = pet_pairs(tracks, first[off], second[off])
+    alone = [pet(tracks[a], tracks[b]) for a, b in zip(first[off], second[off], strict=True)]
+    assert got == alone
+    assert sum(math.isfinite(p.value) for p in got) >= 10  # the tracks do meet
+    assert any(p.value < 0 for p in got)  # some overlap at one time
+
+
 def test_occupancy_reach_filter_drops_no_touching_step():
     """_occupancy (only the point-steps within a box's reach of a step) gives the
     arrival and departure times of every (point, step) pair computed whole."""
