@@ -245,6 +245,20 @@ def int_series(
     return labels, cols, ys
 
 
+SHARED_DASH = (6, 3)  # px: the line of an opponent that shares a drawn opponent's colour
+
+
+def shared_colour(labels: list[str], cols: list[RGB]) -> list[bool]:
+    """Per series: whether an opponent drawn before it (another label) has its colour
+    (the palette repeats after eight opponents: ScenarioNet's 2 and 11 were both
+    orange solid lines); such a series is dashed, in the plot and its legend."""
+    first: dict[RGB, str] = {}
+    out = []
+    for lab, c in zip(labels, cols, strict=True):
+        out.append(first.setdefault(c, lab) != lab)
+    return out
+
+
 def int_scale(ys, count: int = 7) -> tuple[uplot.Scale, dict]:
     """The arcsinh Int scale around ``ys`` (always spanning -1..1) and its tick axis
     (ticks at least 1/``count`` of the axis apart: fewer on a short plot)."""
@@ -269,9 +283,10 @@ def int_plot(
     dots = _moment_dots(ev.t, ys, moments, ("first_overlap", "worst_int", "closest_gap"))
     data = with_cursor(ev.t, ys + [np.zeros(ev.t.size), dots, missed_marks(ev)], t_now)
     scale, ticks = int_scale(data[1:-1], 7 if height is None else tick_count(height, X_BARE))
+    dashes = [SHARED_DASH if d else None for d in shared_colour(labels, cols)]
     series = (
         uplot.Series(label="t (s)"),
-        *(line_series(lab, c) for lab, c in zip(labels, cols, strict=True)),
+        *(line_series(lab, c, dash=d) for lab, c, d in zip(labels, cols, dashes, strict=True)),
         line_series("0", "#9ca3af", 1, dash=(4, 4)),
         _dots("moments"),
         _dots("missed contact", MISSED),
@@ -304,13 +319,14 @@ def _present(v: float) -> str:
 def int_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
     """The Int(t) legend: each opponent's value at the current time."""
     labels, cols, ys = int_series(ev, colors)
+    dashed = dict(zip(labels, shared_colour(labels, cols), strict=True))
     values: dict[str, tuple[RGB, float]] = {}
     for lab, c, y in zip(labels, cols, ys, strict=True):  # an opponent's runs: the one at t
         v = value_at(ev.t, y, t_now)
         if lab not in values or np.isfinite(v):
             values[lab] = (c, v)
     parts = [
-        swatch(c, f"{html.escape(short_id(lab))} <b>{_present(v)}</b>", title=lab)
+        swatch(c, f"{html.escape(short_id(lab))} <b>{_present(v)}</b>", dashed[lab], lab)
         for lab, (c, v) in values.items()
     ]
     if not values:
@@ -369,9 +385,10 @@ def ttc_plot(
     data = with_cursor(ev.t, ys + [th, dots], t_now)
     cursor = data[-1]
     cursor[np.isfinite(cursor)] = (0.0, TTC_CAP)  # the cursor spans the whole axis
+    dashes = [SHARED_DASH if d else None for d in shared_colour(labels, cols)]
     series = (
         uplot.Series(label="t (s)"),
-        *(line_series(lab, c) for lab, c in zip(labels, cols, strict=True)),
+        *(line_series(lab, c, dash=d) for lab, c, d in zip(labels, cols, dashes, strict=True)),
         line_series("TTC_th", THRESHOLD, 1, dash=(4, 4)),
         _dots("min TTC"),
         line_series("now", CURSOR, 1.5),
@@ -394,6 +411,7 @@ def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
     if not ev.params.measures:
         return '<span class="tv-muted">TTC, PET: off (measures=false)</span>'
     labels, cols, _ = ttc_series(ev, colors)
+    dashed = dict(zip(labels, shared_colour(labels, cols), strict=True))
     k = int(np.argmin(np.abs(ev.t - t_now)))
     parts = ["TTC"]
     for lab, c in dict(zip(labels, cols, strict=True)).items():
@@ -401,7 +419,7 @@ def ttc_legend(ev: tv.Evaluation, t_now: float, colors: dict[str, RGB]) -> str:
         hit = np.flatnonzero(p.steps == k)
         v = float(p.ttc[hit[0]]) if hit.size else None
         text = "absent" if v is None else num(v, "s") if np.isfinite(v) else "never"
-        parts.append(swatch(c, f"{html.escape(short_id(lab))} <b>{text}</b>", title=lab))
+        parts.append(swatch(c, f"{html.escape(short_id(lab))} <b>{text}</b>", dashed[lab], lab))
     if not labels:
         parts.append(f'<span class="tv-muted">none below {TTC_CAP:g} s</span>')
     parts.append(swatch(THRESHOLD, f"TTC_th {ev.params.ttc_th:g} s", dash=True))

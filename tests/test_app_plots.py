@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trajeval_viz.data
+from shared_data import SHARED
 from trajeval_viz_app import plots
 from trajeval_viz_app.controls import PARAM_LABELS
 
@@ -127,3 +128,37 @@ def test_no_line_draws_sample_dots_that_read_as_moments():
         for series in spec["series"][1:]:
             dots = series["label"] in ("moments", "missed contact", "min TTC", "peaks")
             assert series["points"]["show"] is dots, series["label"]
+
+
+SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
+
+
+def test_an_opponent_sharing_a_drawn_opponents_colour_is_dashed():
+    """The palette repeats after eight opponents: two drawn opponents of one colour
+    are told apart by a dashed line (the second), in the plot and in its legend."""
+    assert plots.shared_colour(
+        ["a", "b", "a", "c"], [(1, 1, 1), (2, 2, 2), (1, 1, 1), (1, 1, 1)]
+    ) == [
+        False,
+        False,
+        False,  # a's second run: the same opponent
+        True,
+    ]
+
+
+@pytest.mark.shared_data(SCENARIONET, "ScenarioNet")
+def test_scenarionets_two_orange_opponents_are_told_apart():
+    """ScenarioNet's 2 (nearest) and 11 (ninth nearest) were both solid orange
+    lines in Int(t), with identical legend swatches."""
+    from trajeval_viz.palette import opponent_colors
+
+    sc = tv.load_scenario(SCENARIONET)
+    ev = tv.evaluate(sc)
+    colors = opponent_colors(sc, sc.ego)
+    assert colors["2"] == colors["11"]
+    spec = plots.int_plot(ev, 19.7, colors)
+    dash = {s["label"]: s.get("dash") for s in spec["series"][1:]}
+    assert dash["2"] is None and tuple(dash["11"]) == plots.SHARED_DASH
+    legend = plots.int_legend(ev, 19.7, colors)
+    eleven = legend[legend.index('title="11"') :]
+    assert eleven.split("</span>")[0].count("dashed") == 1 and "3px solid" in legend
