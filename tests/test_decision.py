@@ -264,9 +264,9 @@ def test_a_neighbour_in_the_next_lane_is_said_to_run_side_by_side():
     read 'No crossing path' alone); a road 30 m away, or a crossing, says nothing."""
     beside = _lane(5 * T, 5 * T + 3, other_y=3.5)
     assert beside.beside_m == pytest.approx(3.5) and not beside.opposite
-    assert "(they run side by side, 3.50 m apart centre to centre at t = " in beside.sentence()
+    assert "(side by side, centres 3.50 m apart at t = " in beside.sentence()
     oncoming = _lane(5 * T, 60 - 5 * T, other_y=-3.5, other_heading=np.pi)
     assert oncoming.relation is None and oncoming.opposite
-    assert "side by side in opposite directions, 3.50 m apart" in oncoming.sentence()
+    assert "(side by side, opposite ways, centres 3.50 m apart at t = " in oncoming.sentence()
     far = _lane(5 * T, 5 * T, other_y=30.0)
     assert far.relation is None and far.beside_m is None and "side by side" not in far.sentence()

@@ -178,16 +178,15 @@ class Decision:
         return f"{lead}: {motion}{self._overlap()}."
 
     def _beside(self) -> str:
-        """' (they run side by side, 3.17 m apart centre to centre at t = 9.80 s)',
-        '... side by side in opposite directions, ...' where the paths run side by
-        side (the zones' gap is then to a neighbour, not at a crossing), else ''."""
+        """' (side by side, centres 3.17 m apart at t = 9.80 s)', '(side by side,
+        opposite ways, ...)' where the paths run side by side (the zones' gap is then
+        to a neighbour, not at a crossing), else ''. Short: it must not cost the
+        readout a line at 1400x900 (AV2)."""
         if self.beside_m is None:
             return ""
-        way = " in opposite directions" if self.opposite else ""
-        return (
-            f" (they run side by side{way}, {self.beside_m:.2f} m apart centre to centre"
-            f" at t = {self.beside_t:.2f} s)"
-        )
+        way = "opposite ways, " if self.opposite else ""
+        at = f"at t = {self.beside_t:.2f} s"
+        return f" (side by side, {way}centres {self.beside_m:.2f} m apart {at})"
 
     def _clock(self, word: str) -> str:
         """', at t = 18.10 s' for a track that starts after t = 0 (a plan of a
