@@ -248,14 +248,16 @@ def test_zam_urban_states_the_overlapping_boxes_not_a_headway_of_zero():
 
 def test_a_plan_that_starts_later_has_no_crossing_ahead():
     """A tick's plan starts after the opponent may have crossed: 'No crossing path
-    ahead'; from t = 0 the plain sentence."""
+    ahead'; from t = 0, and for a record (arrives None), the plain sentence."""
 
-    def apart(t):  # the opponent on a parallel road 30 m away
+    def apart(t, arrives=True):  # the opponent on a parallel road 30 m away
         agents = (_agent("ego", t, 5 * T, 0 * T, 0.0), _agent("o", t, 5 * T, 0 * T + 30, 0.0))
-        return decision(tv.evaluate(tv.Scenario("apart", "ego", agents))).sentence()
+        return decision(tv.evaluate(tv.Scenario("apart", "ego", agents)), arrives).sentence()
 
     assert apart(T + 0.5).startswith("No crossing path ahead with o")
     assert apart(T).startswith("No crossing path with o")
+    # a record that starts late is no plan (INTERACTION's at t = 0.10 s said 'ahead')
+    assert apart(T + 0.5, arrives=None).startswith("No crossing path with o")
 
 
 def test_a_neighbour_in_the_next_lane_is_said_to_run_side_by_side():

@@ -146,7 +146,9 @@ class Decision:
         other = name(self.other) if self.other is not None else None
         f = self.following
         if self.first is None:
-            ahead = " ahead" if self._clock("at") else ""  # a tick's plan: from its start on
+            # a tick's plan, from its start on; a record that starts late (INTERACTION's
+            # at t = 0.10 s) is no plan: plain
+            ahead = " ahead" if self._clock("at") and self.arrives is not None else ""
             lead = f"No crossing path{ahead}" + (f" with {other}" if other else "")
             lead += self._beside()
         elif f is not None:
