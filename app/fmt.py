@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import re
 
 import numpy as np
 
@@ -61,6 +62,12 @@ def as_typed(v) -> str:
 def seconds(t: float) -> str:
     """A time on the scenario's 0.01 s grid: '13.25 s'."""
     return f"{t:.2f} s"
+
+
+def unbroken_times(text: str) -> str:
+    """HTML ``text`` with every 't = 9.80 s' joined by non-breaking spaces, so that a
+    line never ends at 't' or '9.80' (AV2's decision wrapped 'at t' / '= 9.80 s')."""
+    return re.sub(r"\bt = ([−-]?[0-9.]+) s\b", "t&nbsp;=&nbsp;\\1&nbsp;s", text)
 
 
 def short_seconds(t: float) -> str:

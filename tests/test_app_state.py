@@ -701,3 +701,18 @@ def test_the_state_lines_time_never_breaks_between_number_and_unit(app):
     app.readout.go_to(9.1)
     state = app.readout.state.content
     assert "<b>t&nbsp;=&nbsp;9.10&nbsp;s</b>" in state and "t = 9.10 s" not in state
+
+
+def test_the_decisions_times_never_break_between_their_words():
+    """AV2's decision wrapped '... apart at t' / '= 9.80 s)' at 1400x900."""
+    from trajeval_viz_app.fmt import unbroken_times
+
+    text = unbroken_times("apart at t = 9.80 s): ends at t = 10.90 s; at = 3 s")
+    assert (
+        text == "apart at t&nbsp;=&nbsp;9.80&nbsp;s): ends at t&nbsp;=&nbsp;10.90&nbsp;s; at = 3 s"
+    )
+
+
+def test_the_state_lines_decision_has_its_times_unbroken(app):
+    state = app.readout.state.content
+    assert "record ends at t&nbsp;=&nbsp;" in state and "t = " not in state

@@ -26,6 +26,7 @@ from ..fmt import (
     seconds,
     short_id,
     short_seconds,
+    unbroken_times,
 )
 from ..replays import assumptions
 from ..scene import track_color
@@ -321,7 +322,7 @@ class ReadoutPanel(Panel):
         full = f' title="{html.escape(other)}"' if other and short_id(other) != other else ""
         decided = (  # a shortened id in full on hover
             f'<br><span class="tv-decision"{full}><b>Decision{judged}:</b> '
-            f"{html.escape(s.decision.sentence())}</span>"
+            f"{unbroken_times(html.escape(s.decision.sentence()))}</span>"
             if s.decision is not None and ev.pairs
             else ""
         )
