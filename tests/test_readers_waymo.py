@@ -194,3 +194,21 @@ def test_inconsistent_scenarios_name_the_field(tmp_path):
     f = _file(tmp_path, [msg.SerializeToString()])
     with pytest.raises(ScenarioError, match=r"tracks\[1\] \(id 2\).states: has 120 states for 121"):
         load_scenario(f, ego="2")
+
+
+@needs_waymo
+def test_every_near_pair_of_the_sample_gets_a_row_its_gaps_smoothed_run_by_run():
+    """The sample's tracks with invalid states (gaps) can be egos under the default
+    savgol smoothing, filtered run by run: --pairs all gives no error rows (26 of
+    its near pairs were 'savgol smoothing needs uniform time steps' before), and
+    each row equals evaluate() with that ego."""
+    from trajeval_viz.batch import near_rows, pair_rows
+
+    sc = load_scenario(WAYMO)
+    rows = near_rows(sc, 5.0, "w", "{}")
+    assert len(rows) > 150 and not [r["error"] for r in rows if r["error"]]
+    gappy = [r for r in rows if np.diff(sc.agent(r["ego"]).t).max() > 0.15]
+    assert gappy, "some row egos have gaps in their tracks"
+    r = gappy[0]
+    (want,) = [w for w in pair_rows(evaluate(sc, ego=r["ego"]), "w") if w["other"] == r["other"]]
+    assert {k: r[k] for k in want} == want

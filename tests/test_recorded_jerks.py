@@ -114,3 +114,34 @@ def test_the_noise_warning_goes_to_stderr_and_into_the_json(noisy, tmp_path, cap
     assert main(["evaluate", "straight_road", "--format", "json"]) == 0
     out, err = capsys.readouterr()
     assert json.loads(out)["jerk_noise_warning"] is None and "warning" not in err
+
+
+def test_uniform_runs_split_a_track_at_its_gaps():
+    from trajeval_viz.evaluation import uniform_runs
+
+    t = np.round(np.arange(20) * 0.1, 10)
+    assert uniform_runs(t) == [(0, 20)]
+    gappy = np.delete(t, [5, 6, 12])  # samples missing: steps of 0.3 and 0.2 s
+    assert uniform_runs(gappy) == [(0, 5), (5, 10), (10, 17)]
+    assert uniform_runs(np.array([0.0, 0.1, 0.2051, 0.3])) is None  # jitter is no gap
+    assert uniform_runs(np.array([2.0])) == [(0, 1)]
+
+
+def test_a_track_with_gaps_is_smoothed_run_by_run():
+    """A Waymo-like track whose invalid states are dropped: savgol smoothing takes
+    each run of equal steps alone (the reference: scipy's filter on each run),
+    instead of refusing the track as an ego."""
+    from scipy.signal import savgol_filter
+
+    rng = np.random.default_rng(4)
+    t = np.delete(np.round(np.arange(91) * 0.1, 10), np.r_[30:34, 60])
+    speed = 10 + np.sin(t) + rng.normal(0, 0.05, t.size)
+    ego = make_agent("w", "ego", "ego", t, 10 * t, 0 * t, 4.5, 2.0, 0 * t, speed)
+    other = make_agent("w", "o", "o", t, 10 * t, 0 * t + 30, 4.5, 2.0, 0 * t, 0 * t + 10)
+    ev = tv.evaluate(Scenario("gaps", "ego", (ego, other), params=Params(smoothing="savgol")))
+    want = np.concatenate(
+        [np.maximum(savgol_filter(speed[a:b], 15, 3, mode="interp"), 0) for a, b in
+         ((0, 30), (30, 56), (56, 86))]
+    )  # fmt: skip
+    np.testing.assert_allclose(ev.speed, want, rtol=0, atol=1e-9)
+    assert np.isfinite(ev.j_long).all() and np.isfinite(ev.q)

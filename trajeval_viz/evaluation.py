@@ -578,25 +578,53 @@ def _smoothed(agent: Agent, p: Params, file: str, course: Array) -> tuple[Array,
         )
     if p.smoothing == "none":
         return agent.speed, course
-    steps = np.diff(agent.t)
-    if steps.max() > 1.01 * steps.min():
+    runs = uniform_runs(agent.t)
+    if runs is None:
         raise ScenarioError(
             file,
             f"track {agent.id}.t",
             "savgol smoothing needs uniform time steps; set smoothing=none",
         )
-    # the default window shrinks to fit a track shorter than it
-    window = min(p.savgol_window, agent.t.size if agent.t.size % 2 else agent.t.size - 1)
+    speed, smooth = agent.speed.copy(), course.copy()
+    for a, b in runs:  # a track with gaps: each run of equal steps filtered alone
+        speed[a:b], smooth[a:b] = _savgol(agent.speed[a:b], course[a:b], p)
+    return speed, smooth
+
+
+GAP_STEP = 1.5  # a step longer than this many times a track's least is a gap (a sample missing)
+
+
+def uniform_runs(t: Array) -> list[tuple[int, int]] | None:
+    """The runs [a, b) of the sample times t (s, (T,), increasing) between the gaps
+    (steps over ``GAP_STEP`` times the least), each of steps within 1% of the
+    least: one run for a track without gaps. None where a step between the gaps
+    is not (irregular steps: no run of equal steps to filter)."""
+    steps = np.diff(t)
+    if steps.size == 0:
+        return [(0, t.size)]
+    least = steps.min()
+    gap = steps > GAP_STEP * least
+    if np.any(~gap & (steps > 1.01 * least)):
+        return None
+    bounds = [0, *(np.flatnonzero(gap) + 1).tolist(), t.size]
+    return list(zip(bounds[:-1], bounds[1:], strict=True))
+
+
+def _savgol(speed: Array, course: Array, p: Params) -> tuple[Array, Array]:
+    """Speed (m/s, >= 0) and course (rad) of one run of equal time steps, Savitzky-
+    Golay filtered; the default window shrinks to fit a run shorter than it, and
+    a run too short for the order is left as it is."""
+    n = speed.size
+    window = min(p.savgol_window, n if n % 2 else n - 1)
     if window <= p.savgol_order:
-        return agent.speed, course
-    if agent.t.size > SAVGOL_OPERATOR_MAX:  # its matrix would be large: scipy's filter
+        return speed, course
+    if n > SAVGOL_OPERATOR_MAX:  # its matrix would be large: scipy's filter
         from scipy.signal import savgol_filter
 
-        speed = savgol_filter(agent.speed, window, p.savgol_order, mode="interp")
-        return np.maximum(speed, 0.0), savgol_filter(course, window, p.savgol_order, mode="interp")
-    op = savgol_operator(agent.t.size, window, p.savgol_order)
-    speed = (op * agent.speed).sum(axis=1)
-    return np.maximum(speed, 0.0), (op * course).sum(axis=1)
+        smooth = savgol_filter(speed, window, p.savgol_order, mode="interp")
+        return np.maximum(smooth, 0.0), savgol_filter(course, window, p.savgol_order, mode="interp")
+    op = savgol_operator(n, window, p.savgol_order)
+    return np.maximum((op * speed).sum(axis=1), 0.0), (op * course).sum(axis=1)
 
 
 SAVGOL_OPERATOR_MAX = 512  # samples: tracks up to this long are filtered by a matrix (2 MiB)

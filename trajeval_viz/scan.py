@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluation import EgoTerms, check_ego, ego_terms
+from .evaluation import EgoTerms, check_ego, ego_terms, uniform_runs
 from .grid import Grid, PairBatch, int_summaries, int_where_it_counts, pair_measures
 from .safety.bounds import gap_lower_bound, interaction_upper_bound
 from .safety.interaction import interaction
@@ -55,11 +55,10 @@ def id_order(agent_id: str) -> tuple[int, int | str]:
 
 def can_be_ego(agent: Agent, p: Params) -> bool:
     """Whether ``evaluate`` takes ``agent`` as the ego: 3 samples for its jerks and,
-    with savgol smoothing, uniform time steps (a track with gaps cannot be one)."""
+    with savgol smoothing, equal time steps between its gaps (:func:`uniform_runs`)."""
     if agent.t.size < MIN_EGO_STEPS:
         return False
-    steps = np.diff(agent.t)
-    return p.smoothing == "none" or bool(steps.max() <= 1.01 * steps.min())
+    return p.smoothing == "none" or uniform_runs(agent.t) is not None
 
 
 @dataclass(frozen=True)
