@@ -26,6 +26,12 @@ def open_page(browser, app, size=(1400, 900)):
     return page
 
 
+def shown(locator) -> str:
+    """A locator's text as read: the page joins 't = 9.10 s' with non-breaking
+    spaces (so a line never breaks inside it), here plain spaces again."""
+    return locator.inner_text().replace("\xa0", " ")
+
+
 def number_box(page, label: str):
     """The input of the control whose label contains ``label``: a text or number
     field, or a slider's number box (the first input on the label's row)."""
@@ -169,7 +175,7 @@ def test_scrubbing_time_moves_the_ellipses(browser, app):
     set_number(page, "Time (s)", "1")
     assert wait_until(lambda: abs(app.s.time - 1.0) < 1e-6)
     assert np.abs(np.array(zones.points) - start).max() > 5
-    assert wait_until(lambda: "t = 1.00 s" in page.locator(".tv-state").first.inner_text())
+    assert wait_until(lambda: "t = 1.00 s" in shown(page.locator(".tv-state").first))
     page.close()
 
 
@@ -180,7 +186,7 @@ def test_focus_worst_moves_the_time_there(browser, app):
     page.get_by_role("button", name="Focus worst").click()
     worst = app.s.evaluation.worst.t_max_int
     assert wait_until(lambda: abs(app.s.time - worst) < 1e-6)
-    assert wait_until(lambda: f"t = {worst:.2f} s" in page.locator(".tv-state").first.inner_text())
+    assert wait_until(lambda: f"t = {worst:.2f} s" in shown(page.locator(".tv-state").first))
     page.close()
 
 

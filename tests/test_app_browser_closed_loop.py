@@ -5,7 +5,7 @@ view, the flip named, and its button moving the time there."""
 import numpy as np
 import trajeval_viz.data
 from chromium import needs_chromium
-from test_app_browser import SIZES, canvas_pixels, open_page, set_number, wait_until
+from test_app_browser import SIZES, canvas_pixels, open_page, set_number, shown, wait_until
 from trajeval_viz_app.replays import track_name
 
 from trajeval_viz.palette import EGO
@@ -46,9 +46,9 @@ def test_replay_from_the_page_shows_the_executed_track_plan_strip_and_a_jumpable
     assert wait_until(lambda: app.s.time == 0.0)
     button.click()
     assert wait_until(lambda: abs(app.s.time - flip.t) < 1e-6)
-    assert wait_until(lambda: f"t = {flip.t:.2f} s" in state.inner_text())
+    assert wait_until(lambda: f"t = {flip.t:.2f} s" in shown(state))
     now = page.locator(".tv-explain", has_text="Tick in force").first
-    assert wait_until(lambda: f"t = {flip.t:.1f} s ({k + 1} of" in now.inner_text())
+    assert wait_until(lambda: f"t = {flip.t:.1f} s ({k + 1} of" in shown(now))
 
     def blue() -> int:  # the executed track, the plan and the ego's box
         px, _ = canvas_pixels(page)
