@@ -100,3 +100,19 @@ def test_the_disagreement_rule():
     assert not tv.evaluate(
         tv.load_scenario("intersection_yield"), method="exact"
     ).worst.methods_disagree
+
+
+def test_a_standing_ego_is_not_said_to_travel():
+    """A recorded ego that never moves (the Waymo sample's 2406): Q's time term is
+    the record's length, and the explain line says so."""
+    t = np.arange(0.0, 9.01, 0.1)
+    still = Agent("ego", "car", 4.5, 2.0, t, 0 * t, 0 * t, 0 * t, 0 * t)
+    moving = Agent("o", "car", 4.5, 2.0, t, 8 * t, 0 * t + 30, 0 * t, 0 * t + 8)
+    ev = tv.evaluate(tv.Scenario("still", "ego", (still, moving)))
+    assert ev.dominant_term == "time"
+    assert "The ego stands the whole track: T_global = 9.00 s is the length of its record" in (
+        ev.explain()
+    )
+    going = tv.evaluate(tv.Scenario("going", "ego", (replace(still, x=5 * t, speed=0 * t + 5),
+                                                      moving)))  # fmt: skip
+    assert "stands" not in going.explain()

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from .comfort import comfort_constraints, hold_course, jerks
+from .comfort import STOP_SPEED, comfort_constraints, hold_course, jerks
 from .efficiency import travel_time
 from .grid import Grid, PairBatch, align, footprint, int_summaries, overlap_seconds, pair_measures  # noqa: F401 (align, footprint, overlap_seconds: imported from here)
 from .objective import TERM_BY_KEY, Objective, objective
@@ -296,6 +296,11 @@ class Evaluation:
         significant digits, times to 0.01 s, as the debugger shows them."""
         top = self.dominant_term
         lines = [f"{TERM_BY_KEY[top].title} dominates Q ({self.term_shares[top]:.0%})."]
+        if top == "time" and bool(np.all(self.speed < STOP_SPEED)):  # no travel to time
+            lines.append(
+                f"The ego stands the whole track: T_global = {self.t_global:.2f} s is the "
+                "length of its record, not a journey."
+            )
         worst = self.worst
         if worst is not None and worst.methods_disagree:  # both values, each named
             lines.append(
