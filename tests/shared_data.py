@@ -19,6 +19,7 @@ AV2_SCENARIO = AV2_DIR / "scenario_0a1e6f0a-1817-4a98-b02e-db8c9327d151.parquet"
 AV2_MAP = AV2_DIR / "log_map_archive_0a1e6f0a-1817-4a98-b02e-db8c9327d151.json"
 INTERACTION_CSV = SHARED / "interaction" / "vehicle_tracks_000.csv"
 INTERACTION_OSM = SHARED / "interaction" / "TestScenarioForScripts.osm"
+WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 def required() -> bool:
@@ -39,3 +40,4 @@ def missing_reason(path: Path, what: str) -> str | None:
 
 needs_av2 = pytest.mark.shared_data(AV2_SCENARIO, f"Argoverse 2 reference data (in {AV2_DIR})")
 needs_interaction = pytest.mark.shared_data(INTERACTION_CSV, "INTERACTION sample")
+needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")

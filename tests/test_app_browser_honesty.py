@@ -5,7 +5,7 @@ unsafe plan settled."""
 import re
 
 import pytest
-from shared_data import AV2_SCENARIO, SHARED, needs_av2
+from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2
 from test_app_browser import (  # noqa: F401
     after_first_round,
     number_box,
@@ -141,7 +141,6 @@ def test_the_readout_fits_and_the_scene_is_drawn_at_once_on_recorded_data(
     page.close()
 
 
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
 RIGHT_PANEL = """() => { const v = [...document.querySelectorAll('.mantine-ScrollArea-viewport')]
   .filter(e => e.getBoundingClientRect().x > window.innerWidth / 2)[0];
@@ -186,6 +185,5 @@ def test_the_right_panel_never_scrolls_at_1400x900_even_after_edits(browser, pat
     said = "optimized for other parameters (w1 1 → 3" if app.s.shown == "optimized" else "w1 3"
     assert wait_until(lambda: said in state.inner_text())
     assert wait_until(lambda: page.locator("td", has_text="selected").count() > 0)
-    page.wait_for_timeout(500)
-    assert _fits(page, size), page.evaluate(RIGHT_PANEL)
+    assert wait_until(lambda: _fits(page, size)), page.evaluate(RIGHT_PANEL)
     page.close()

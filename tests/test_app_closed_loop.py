@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, SHARED, needs_av2
+from shared_data import AV2_SCENARIO, WAYMO, needs_av2
 from trajeval_viz_app.fmt import seconds
 from trajeval_viz_app.replays import tick_at, track_name
 
@@ -17,7 +17,6 @@ import trajeval_viz as tv
 from trajeval_viz.palette import OPPONENTS
 
 DATA = trajeval_viz.data.DATA_DIR
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 def replayed(app, timeout=240.0) -> None:

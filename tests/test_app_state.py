@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, SHARED, needs_av2
+from shared_data import AV2_SCENARIO, WAYMO, needs_av2
 from trajeval_viz_app import Session
 from trajeval_viz_app.fmt import interaction, num
 from trajeval_viz_app.scene import NEAREST_GAPS
@@ -561,9 +561,6 @@ def test_no_label_covers_the_overlap_area_it_explains(app, monkeypatch):
             if label.visible:
                 box = _text_box(label, mpp)
                 assert not any(_overlaps(box, a) for a in areas), (label.text, height)
-
-
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 @pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")

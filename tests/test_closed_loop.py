@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, SHARED, needs_av2
+from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2, needs_waymo
 
 import trajeval_viz as tv
 from trajeval_viz.closed_loop import predict, prediction_error
@@ -16,8 +16,6 @@ from trajeval_viz.closed_loop.predict import HISTORY_S, last_seen, turn_rate
 from trajeval_viz.scenario.model import Agent
 
 DATA = trajeval_viz.data.DATA_DIR
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
-needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
 
 
 def _agent(t, x, y, heading, speed, agent_id="o"):

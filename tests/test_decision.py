@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from shared_data import SHARED
+from shared_data import SHARED, WAYMO
 
 import trajeval_viz as tv
 from trajeval_viz.decision import FOLLOW_ANGLE, Decision, Following, decision
@@ -11,7 +11,6 @@ from trajeval_viz.optimization.sweep import Sweep
 from trajeval_viz.scenario.model import Agent
 
 GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 CROSSING_WORDS = ("Yields", "Goes before", "yields", "goes before")
 
 

@@ -2,15 +2,13 @@
 
 import numpy as np
 import pytest
-from shared_data import SHARED
+from shared_data import WAYMO
 
 import trajeval_viz as tv
 from trajeval_viz.optimization.problem import PlanningProblem, data_horizon
 from trajeval_viz.optimization.sweep import sweep
 from trajeval_viz.optimization.warm import Archive, reoptimize
 from trajeval_viz.scenario.model import Agent
-
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 def _car(agent_id, t, x, y=0.0):

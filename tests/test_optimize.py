@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import SHARED
+from shared_data import WAYMO
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
@@ -16,7 +16,6 @@ from trajeval_viz.optimization.profile import SpeedProfile
 from trajeval_viz.optimization.seeds import seed_profiles
 
 SCENARIO = trajeval_viz.data.DATA_DIR / "intersection_yield.json"
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,7 @@ import pickle
 from types import SimpleNamespace
 
 import pytest
-from shared_data import SHARED
+from shared_data import WAYMO, needs_waymo
 from trajeval_viz.data.generate import (
     commonroad_xml,
     scenarionet_dict,
@@ -16,9 +16,6 @@ from trajeval_viz.data.generate import (
 from trajeval_viz_app import Session
 from trajeval_viz_app.panels.scenario import UPLOAD_SUFFIX
 from viser import UploadedFile
-
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
-needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
 
 
 def _contents() -> dict[str, bytes]:

@@ -5,16 +5,13 @@ import struct
 
 import numpy as np
 import pytest
-from shared_data import SHARED
+from shared_data import WAYMO, needs_waymo
 from trajeval_viz.data.generate import straight_road, tfrecord, waymo_scenario
 
 from trajeval_viz.batch import discover
 from trajeval_viz.cli import main
 from trajeval_viz.evaluation import evaluate
 from trajeval_viz.scenario import ScenarioError, load_scenario
-
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
-needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
 
 
 @needs_waymo

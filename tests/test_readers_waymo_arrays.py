@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from shared_data import SHARED
+from shared_data import WAYMO, needs_waymo
 from trajeval_viz.data.generate import (
     intersection_braking,
     intersection_yield,
@@ -26,9 +26,6 @@ from trajeval_viz.scenario import ScenarioError, load_scenario
 from trajeval_viz.scenario.waymo import decode_record, load_record, read_records, record_spans
 from trajeval_viz.scenario.waymo_arrays import raw_class, wire_states
 from trajeval_viz.scenario.waymo_protos import scenario_pb2
-
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
-needs_waymo = pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")
 
 # ObjectState as scenario.proto defines it: (name, field number, struct format)
 FIELDS = (

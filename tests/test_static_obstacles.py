@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from shared_data import SHARED, needs_av2
+from shared_data import SHARED, WAYMO, needs_av2
 from trajeval_viz.data.generate import commonroad_xml, straight_road, tfrecord, waymo_scenario
 
 import trajeval_viz as tv
@@ -13,7 +13,6 @@ from trajeval_viz.scenario.model import STILL_RADIUS, hold_still, make_agent
 
 COMMONROAD = SHARED / "commonroad"
 TUTORIAL = COMMONROAD / "ZAM_Tutorial-1_2_T-1.xml"
-WAYMO = SHARED / "waymo" / "motion_data_one_scenario.tfrecord"
 SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
 PARKED = (60.0, 0.4, 0.05)  # x, y (m), orientation (rad): in the ego's lane, ahead
 
