@@ -137,16 +137,32 @@ def test_a_parameter_change_makes_the_replay_stale(braking):
     app.closed_loop.model.value = "cv: constant velocity"
 
 
-def test_cancel_stops_a_replay_and_shows_nothing_new(open_app):
+@pytest.mark.parametrize("phase", ["ticking", "comparing", "drawing"])
+def test_cancel_stops_a_replay_and_shows_nothing_new(open_app, monkeypatch, phase):
+    """Cancel pressed while the replay ticks, while the oracle is optimized after
+    the last tick, or while the ticks are drawn: the tab says cancelled, not
+    running for ever, and nothing is shown. The press is made from inside the
+    run, at the phase, so the test does not race a fast replay."""
     app = open_app(DATA / "intersection_yield.json")
     panel = app.closed_loop
+    comparison = tv.Replay.comparison
+    drawing = app.scene.tick_drawing
+
+    def press() -> None:
+        if panel.state == "running" and panel.run.cancelled < panel.run.generation:
+            panel.on_cancel(None)
+
+    if phase == "ticking":
+        ui = app.yield_to_ui
+        monkeypatch.setattr(app, "yield_to_ui", lambda *a: (press(), ui(*a)))
+    elif phase == "comparing":
+        monkeypatch.setattr(tv.Replay, "comparison", lambda rp: (press(), comparison(rp))[1])
+    else:
+        monkeypatch.setattr(app.scene, "tick_drawing", lambda *a: (press(), drawing(*a)))
     panel.on_run(None)
-    end = time.monotonic() + 60
-    while "tick 1 of" not in panel.status.content and time.monotonic() < end:
-        time.sleep(0.05)
-    panel.on_cancel(None)
     assert panel.worker.wait(60)
     assert panel.state == "cancelled" and "nothing shown" in panel.status.content
+    assert not panel.cancel_btn.visible and not panel.run_btn.disabled
     assert app.s.shown == "original" and not app.s.replays
 
 

@@ -272,10 +272,13 @@ class ClosedLoopPanel(RunHooks, Panel):
         most = int(s.params.horizon / tick + 1e-9) + 1 if tick > 0 else 1  # ticks at most
         done = [0]
 
-        def progress(tk: tv.Tick) -> None:
+        def check() -> None:  # between steps: give way to the UI, stop if superseded
             self.app.yield_to_ui()
             if self.run.superseded(generation):
                 raise Superseded
+
+        def progress(tk: tv.Tick) -> None:
+            check()
             done[0] = tk.index + 1
             self.progress.value = min(100.0 * done[0] / most, 100.0)
             self.run.show(
@@ -290,22 +293,17 @@ class ClosedLoopPanel(RunHooks, Panel):
             self.run.show("running", f"{html.escape(name)}: comparing with the oracle and the log…")
             rp.comparison()  # the oracle's optimization, here rather than in a handler
             for tk in rp.ticks:  # what the scene draws of each tick, once
-                self.app.yield_to_ui()
+                check()
                 self.app.scene.tick_drawing(s, tk)
         except Superseded:
-            if self.run.was_cancelled(generation):
-                self.run.show(
-                    "cancelled",
-                    f"{html.escape(name)} stopped after {done[0]} ticks "
-                    f"({time.perf_counter() - start:.1f} s): nothing shown (a closed loop "
-                    "is the whole drive)",
-                )
+            self._stopped(generation, name, done[0], time.perf_counter() - start)
             return
         except (tv.ScenarioError, ValueError) as err:
             self.run.show("failed", f"cannot replay: {html.escape(str(err))}")
             return
         with s.lock:
-            if generation != self.run.generation or s.ego != scenario.ego:
+            if self.run.superseded(generation) or s.ego != scenario.ego:
+                self._stopped(generation, name, done[0], time.perf_counter() - start)
                 return
             s.add_replay(name, rp)
         self.progress.value = 100.0
@@ -319,6 +317,16 @@ class ClosedLoopPanel(RunHooks, Panel):
         else:  # no change of mind: the executed track's worst moment
             self.app.events.publish(FocusWorst())
         self.app.events.publish(CompareStale())
+
+    def _stopped(self, generation: int, name: str, ticks: int, elapsed: float) -> None:
+        """Say a run stopped by Cancel (one superseded by a newer run says nothing:
+        that run's state replaces it), wherever it was: ticking, comparing or drawing."""
+        if self.run.was_cancelled(generation):
+            self.run.show(
+                "cancelled",
+                f"{html.escape(name)} stopped after {ticks} ticks ({elapsed:.1f} s): "
+                "nothing shown (a closed loop is the whole drive)",
+            )
 
     def _on_jump(self, _event) -> None:
         """To a flip: its tick's time, the camera on the ego and the opponent."""
