@@ -274,7 +274,7 @@ def error_legend(replay: tv.Replay | None, t_now: float, colors: dict[str, RGB])
         )
     if not parts:
         return '<span class="tv-muted">no opponent predicted over the ticks</span>'
-    oracle = " (0 by construction: the oracle)" if replay.prediction == "log" else ""
+    oracle = " (0 by construction: an oracle prediction)" if replay.prediction == "log" else ""
     return (
         " ".join(parts)
         + f' <span class="tv-muted">ADE / FDE (dashed) at {tick.t:.1f} s{oracle}</span>'

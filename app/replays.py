@@ -18,7 +18,7 @@ PREFIX = "closed loop ("  # every closed-loop track name starts so
 PREDICTIONS = {  # model: (short label, the dropdown's words)
     "cv": ("cv", "cv: constant velocity"),
     "ctrv": ("ctrv", "ctrv: constant turn rate and speed"),
-    "log": ("oracle: the real future", "oracle: the real future (log)"),
+    "log": ("oracle prediction", "oracle prediction: the real future (log)"),
 }
 ASSUMED = "perfect tracking, non-reactive opponents, noise-free observation"
 MARK_EVERY = 1.0  # s between the footprints drawn along a tick's plan and predictions
@@ -36,8 +36,14 @@ def is_closed_loop(name: str) -> bool:
 
 
 def assumptions(replay: tv.Replay) -> str:
-    """What the replay assumes, 'oracle' first when it predicted with the log."""
-    oracle = "an oracle (the planner knew the real future), " if replay.prediction == "log" else ""
+    """What the replay assumes, the oracle prediction first when it predicted
+    with the log ("oracle" names only that prediction; the comparison baseline
+    is the open-loop optimum)."""
+    oracle = (
+        "an oracle prediction (the planner knew the real future), "
+        if replay.prediction == "log"
+        else ""
+    )
     return "assumes " + oracle + ASSUMED
 
 

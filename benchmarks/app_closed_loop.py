@@ -1,7 +1,7 @@
 """The debugger's Closed loop tab, server side (no browser), medians.
 
 1. A replay from the tab (background worker, progress every tick, then the
-   comparison with the oracle and the redraw) against the bare
+   comparison with the open-loop optimum and the redraw) against the bare
    ``trajeval_viz.replay()`` and ``Replay.comparison()`` it needs, in the same
    run: the ratio is what the tab adds.
 2. A time-slider move with the closed loop shown (the tick in force redrawn

@@ -1,7 +1,7 @@
 """The closed loop's cost (closed_loop/loop.py), against cold optimizations in one run.
 
 Bundled scenario, 0.5 s ticks, cv: a whole replay (the loop, without the
-oracle it is compared with, which costs one more cold run when first asked
+open-loop optimum it is compared with, which costs one more cold run when first asked
 for) against the cold default optimization (40 particles x 60 iterations),
 measured alternately; target: replay <= 8 cold runs (medians). Argoverse 2
 (the reference scenario, its ego AV): the median time of a warm tick (every

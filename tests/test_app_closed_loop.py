@@ -4,6 +4,7 @@ force, the strip and the error plot follow the time, a parameter change makes
 the replay stale, a cancel stops it, and a refused ego is said."""
 
 import html
+import re
 import time
 
 import numpy as np
@@ -48,9 +49,10 @@ def test_the_executed_track_is_shown_with_its_run_and_assumptions(braking):
     state = app.readout.state.content
     assert name in state and "perfect tracking" in state and "non-reactive" in state
     assert f"{len(rp.ticks)} ticks" in app.closed_loop.status.content
-    c = rp.comparison()  # the verdict beside the oracle's, outside the folded Summary
+    c = rp.comparison()  # the verdict beside the open-loop optimum's, outside the Summary
     assert (
-        f"arrived at t = {seconds(c['closed_loop']['arrival'])} (oracle, whole log known: "
+        f"arrived at t = {seconds(c['closed_loop']['arrival'])} (open-loop optimum, whole log "
+        "known: "
         f"{seconds(c['oracle']['arrival'])}); no contact at the samples"
         in app.closed_loop.status.content
     )
@@ -183,7 +185,7 @@ def test_a_chosen_prediction_or_tick_is_said_at_once(open_app):
     panel = app.closed_loop
     panel.tick.value = 0.25
     assert "tick must be a whole number of planning steps dt = 0.1 s" in panel.status.content
-    panel.model.value = "oracle: the real future (log)"
+    panel.model.value = "oracle prediction: the real future (log)"
     words = html.escape(track_name("log", 0.25))
     assert f"Replay will run {words}" in panel.status.content
     panel.tick.value = 2.0
@@ -244,12 +246,20 @@ def test_the_waymo_sdc_that_barely_moves_is_refused_in_one_sentence(open_app):
 
 def test_the_oracle_is_named_so_and_a_replay_without_flip_goes_to_its_worst_moment(open_app):
     app = open_app(DATA / "intersection_yield.json")
-    app.closed_loop.model.value = "oracle: the real future (log)"
+    app.closed_loop.model.value = "oracle prediction: the real future (log)"
     replayed(app)
     s, panel = app.s, app.closed_loop
-    assert s.shown == "closed loop (oracle: the real future, 0.5 s ticks)"
-    assert "an oracle (the planner knew the real future)" in app.readout.state.content
-    assert "0 by construction: the oracle" in panel.error_legend.content
+    assert s.shown == "closed loop (oracle prediction, 0.5 s ticks)"
+    assert "an oracle prediction (the planner knew the real future)" in app.readout.state.content
+    assert "0 by construction: an oracle prediction" in panel.error_legend.content
+    # the baseline is the open-loop optimum: "oracle" names only the prediction
+    bare = re.compile(r"\boracle\b(?! prediction)", re.I)
+    words = [panel.status.content, panel.summary.content, app.readout.state.content]
+    words += [panel.model.value, panel.now.content]
+    assert not any(bare.findall(w) for w in words), words
+    assert (
+        "open-loop optimum" in panel.status.content and "open-loop optimum" in panel.summary.content
+    )
     labels = [sr["label"] for sr in panel.errors.series]
     ade = np.asarray(panel.errors.data[labels.index("ADE opponent")], float)
     assert np.nanmax(np.abs(ade)) < 1e-9  # the logged future predicts itself

@@ -3,6 +3,7 @@ observation without the future, causality and determinism of replay(), and its
 behaviour on the bundled intersections."""
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -326,7 +327,7 @@ def test_replay_command_json_and_table(tmp_path, capsys):
     rrd = tmp_path / "s.rrd"
     assert main(["replay", "straight_road", "--tick", "4", "--record", str(rrd)]) == 0
     table = capsys.readouterr().out
-    assert "closed loop" in table and "oracle" in table and f"wrote {rrd}" in table
+    assert "closed loop" in table and "open-loop optimum" in table and f"wrote {rrd}" in table
     assert rrd.exists() and not (tmp_path / "s.rrd.part").exists()
     assert main(["replay", "straight_road", "--tick", "4", "--record", str(rrd)]) == 2  # exists
 
@@ -490,21 +491,30 @@ def test_a_re_labelled_order_is_no_change_of_mind():
     assert crashes[0].words() == "planned into 7"
 
 
-def test_the_summary_says_what_the_oracle_knows_its_q_and_where_contact_was_checked(
+def test_the_summary_says_what_the_open_loop_optimum_knows_its_q_and_where_contact_was_checked(
     yield_replay,
 ):
-    """The loop arrives 0.4 s before the oracle on the bundled scenario: the
-    summary says the oracle knew the whole log, gives both Qs (the loop's lower:
-    the oracle's swarm is no bound), and that contact was checked at the samples
-    only (continuous off); the comparison carries Q and what was checked."""
+    """The loop arrives 0.4 s before the open-loop optimum on the bundled
+    scenario: the summary says the optimum knew the whole log, gives both Qs
+    (the loop's lower: the optimum's swarm is no bound), that contact was checked
+    at the samples only (continuous off), and what the loop assumes; the
+    comparison carries Q and what was checked."""
     r = yield_replay
     cmp = r.comparison()
     text = r.describe()
-    assert "the oracle is optimize() knowing the whole log in advance (open loop)" in text
+    assert (
+        "the open-loop optimum is optimize() knowing the whole log in advance, planned once "
+        "(no replanning)" in text
+    )
     q, qo = cmp["closed_loop"]["q"], cmp["oracle"]["q"]
     assert q == pytest.approx(r.evaluation.q) and qo == pytest.approx(r.oracle.after.q)
-    assert f"Q {q:.4g} for the loop, {qo:.4g} for the oracle" in text
-    assert (q < qo) == ("the oracle is the best its swarm found, not a bound" in text)
+    assert f"Q {q:.4g} for the loop, {qo:.4g} for the open-loop optimum" in text
+    assert (q < qo) == ("the open-loop optimum is the best its swarm found, not a bound" in text)
+    assert "oracle" not in text  # cv: no oracle anywhere
+    assert text.endswith(
+        "; assumes perfect tracking, non-reactive opponents (they replay their logs) and "
+        "noise-free observation."
+    )
     assert not r.scenario.params.continuous and cmp["closed_loop"]["continuous"] is False
     assert "no contact at the samples (zones at least 0.08 m from the logged opponents';" in text
     assert "not checked between them: continuous off" in text
@@ -555,3 +565,28 @@ def test_the_last_tick_that_reaches_the_goal_past_its_tick_arrives():
     assert loop._driven(s, 7.5, steps=3, horizon=0.35, dt=0.1) == (9, True, True, 0.0)
     assert loop._driven(s, 70.0, steps=3, horizon=0.35, dt=0.1) == (11, False, True, 60.0)
     assert loop._driven(s, 7.5, steps=3, horizon=5.0, dt=0.1) == (3, False, False, 0.0)
+
+
+BARE_ORACLE = re.compile(r"\boracle\b(?! prediction)", re.I)  # "oracle" not of the prediction
+
+
+def test_oracle_names_only_the_log_prediction_never_the_open_loop_optimum(tmp_path):
+    """With --predict log the loop itself predicts with an oracle: the baseline
+    it is compared with (optimize() knowing the whole log, open loop) is "the
+    open-loop optimum" in every sentence (describe(), the CLI table, the
+    recording's summary), never "the oracle", and the summary says both knew
+    the future. The JSON keys stay ("oracle" in comparison)."""
+    from trajeval_viz.cli.replay import format_replay
+    from trajeval_viz.recording import replay_markdown
+
+    r = tv.replay(tv.load_scenario("straight_road"), 4.0, "log")
+    text = r.describe()
+    assert "predicting the logged future (an oracle prediction)" in text
+    assert "both knew the opponents' real future" in text
+    assert "the open-loop optimum" in text
+    table = format_replay(r)
+    assert "open-loop optimum" in table and "prediction log: the logged future" in table
+    assert "non-reactive opponents" in table.split("\n\n")[-2]  # the key under the comparison
+    for words in (text, table, replay_markdown(r)):
+        assert not BARE_ORACLE.findall(words), words
+    assert set(r.to_dict()["comparison"]) == {"closed_loop", "oracle", "log"}

@@ -487,7 +487,7 @@ def _log_replay(rec, replay) -> None:
     from .closed_loop.loop import stances
 
     colors = opponent_colors(replay.scenario, replay.scenario.ego)
-    oracle = " (the logged futures: an oracle)" if replay.prediction == "log" else ""
+    oracle = " (the logged futures: an oracle prediction)" if replay.prediction == "log" else ""
     changes = {st.index: st for st in stances(replay.ticks)[1:]}
     for tk in replay.ticks:
         rec.set_time("tick", sequence=tk.index)
@@ -529,8 +529,9 @@ def _log_replay(rec, replay) -> None:
         rec.log(path, rr.SeriesLines(names=label, colors=[color]), static=True)
 
 
-def _replay_markdown(replay) -> str:
+def replay_markdown(replay) -> str:
     """The summary's closed-loop section: what the loop did and the comparison."""
+    from .closed_loop.loop import ASSUMES, BASELINE_IS, COMPARED
 
     def num(v: float | None, fmt: str) -> str:
         return "-" if v is None else format(v, fmt)
@@ -538,13 +539,13 @@ def _replay_markdown(replay) -> str:
     rows = "\n".join(
         f"| {name} | {num(r['arrival'], '.2f')} | {num(r['max_int'], '.4g')} | "
         f"{num(r['q'], '.4g')} | {'yes' if r['contact'] else 'no'} | {r['decision']} |"
-        for name, r in replay.comparison().items()
+        for name, r in ((COMPARED[k], r) for k, r in replay.comparison().items())
     )
     return (
         f"## Closed loop\n\n{replay.describe()}\n\n| track | arrival (s) | max Int | "
         f"Q | contact | decision |\n|---|---|---|---|---|---|\n{rows}\n\nAgainst the logged "
-        "opponents; oracle: optimize() knowing the whole log. Perfect tracking, "
-        "non-reactive opponents, observation without noise (docs/closed-loop.md).\n\n"
+        f"opponents; open-loop optimum: {BASELINE_IS}. The loop {ASSUMES} "
+        "(docs/closed-loop.md).\n\n"
     )
 
 
@@ -595,7 +596,7 @@ def record(
         )
     if replay is not None:
         _log_replay(rec, replay)
-        extra += _replay_markdown(replay)
+        extra += replay_markdown(replay)
     rec.log(
         "summary",
         rr.TextDocument(summary_markdown(ev, extra), media_type=rr.MediaType.MARKDOWN),

@@ -35,12 +35,13 @@ class Superseded(Exception):
     """A newer Replay press or Cancel: stop this replay."""
 
 
-COMPARED = (("closed_loop", "closed loop"), ("oracle", "oracle (open loop)"), ("log", "log"))
+COMPARED = (("closed_loop", "closed loop"), ("oracle", "open-loop optimum"), ("log", "log"))
 
 
 def summary_html(rp: tv.Replay) -> str:
     """The core's summary of the replay and its comparison with the open-loop
-    optimum (the oracle: full knowledge of the log) and the logged track."""
+    optimum (``Replay.oracle``: full knowledge of the log, planned once) and the
+    logged track."""
     rows = "".join(
         f"<tr><td class='k'>{label}</td>"
         f"<td class='v'>{seconds(c['arrival']) if c['arrival'] is not None else 'not reached'}</td>"
@@ -60,12 +61,12 @@ def summary_html(rp: tv.Replay) -> str:
 
 
 def verdict(rp: tv.Replay) -> str:
-    """The outcome beside the oracle's, from ``Replay.comparison()``: 'arrived at
-    t = 13.60 s (oracle, whole log known: 11.10 s); no contact at the samples'
-    (where it was checked: only a no is qualified)."""
+    """The outcome beside the open-loop optimum's, from ``Replay.comparison()``:
+    'arrived at t = 13.60 s (open-loop optimum, whole log known: 11.10 s); no
+    contact at the samples' (where it was checked: only a no is qualified)."""
     c = rp.comparison()
-    loop, oracle = c["closed_loop"], c["oracle"]
-    at = seconds(oracle["arrival"]) if oracle["arrival"] is not None else "does not arrive"
+    loop, best = c["closed_loop"], c["oracle"]
+    at = seconds(best["arrival"]) if best["arrival"] is not None else "does not arrive"
     words = (
         f"arrived at t = {seconds(loop['arrival'])}"
         if loop["arrival"] is not None
@@ -73,7 +74,7 @@ def verdict(rp: tv.Replay) -> str:
     )
     checked = "" if loop["continuous"] else " at the samples"
     contact = "contact" if loop["contact"] else f"no contact{checked}"
-    return f"{words} (oracle, whole log known: {at}); {contact}"
+    return f"{words} (open-loop optimum, whole log known: {at}); {contact}"
 
 
 class ClosedLoopPanel(RunHooks, Panel):
@@ -84,7 +85,8 @@ class ClosedLoopPanel(RunHooks, Panel):
         self.model = gui.add_dropdown(
             "Prediction",
             tuple(self._models),
-            hint="how the planner predicts each opponent at a tick; the oracle knows the log",
+            hint="how the planner predicts each opponent at a tick; the oracle prediction "
+            "reads the log's future",
         )
         self.tick = gui.add_number(
             "Tick (s)", 0.5, min=0.01, max=60.0, step=0.1, hint="seconds between two plans"
@@ -93,7 +95,9 @@ class ClosedLoopPanel(RunHooks, Panel):
         self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
         self.status = gui.add_html("")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=False)
-        with gui.add_folder("Summary: the loop vs the oracle and the log", expand_by_default=False):
+        with gui.add_folder(
+            "Summary: the loop vs the open-loop optimum and the log", expand_by_default=False
+        ):
             self.summary = gui.add_html("")
         self.now = gui.add_html("")
         self.strip = gui.add_uplot(
@@ -290,8 +294,10 @@ class ClosedLoopPanel(RunHooks, Panel):
 
         try:
             rp = tv.replay(scenario, tick, model, callback=progress, **changes)
-            self.run.show("running", f"{html.escape(name)}: comparing with the oracle and the log…")
-            rp.comparison()  # the oracle's optimization, here rather than in a handler
+            self.run.show(
+                "running", f"{html.escape(name)}: comparing with the open-loop optimum and the log…"
+            )
+            rp.comparison()  # the open-loop optimization, here rather than in a handler
             for tk in rp.ticks:  # what the scene draws of each tick, once
                 check()
                 self.app.scene.tick_drawing(s, tk)

@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
         res = replay(sc, tick, args.predict, args.seed, callback=progress)
     finally:
         progress.done()
-    with common.still_working("optimizing the open-loop oracle to compare with"):
+    with common.still_working("optimizing the open-loop optimum to compare with"):
         res.comparison()
     if out is not None:
         from ..recording import record
@@ -73,7 +73,7 @@ def options(p: argparse.ArgumentParser) -> None:
         default="cv",
         metavar="cv|ctrv|log",
         help="opponent prediction: cv (constant velocity, the default), ctrv (constant "
-        "turn rate and speed from the last 1 s) or log (their real future: an oracle)",
+        "turn rate and speed from the last 1 s) or log (their real future: an oracle prediction)",
     )
     common.seed_option(p)
     p.add_argument(
@@ -110,12 +110,13 @@ class TickProgress(common.SwarmProgress):
 
 def format_replay(res) -> str:
     """The table of ``trajeval-viz replay``: every tick, the comparison, the summary."""
+    from ..closed_loop.loop import ASSUMED, BASELINE_IS, COMPARED
     from ..closed_loop.predict import PREDICTION_NAMES
 
     sc = res.scenario
     lines = [
-        f"scenario {sc.name}  ego {sc.ego}  prediction {res.prediction} "
-        f"({PREDICTION_NAMES[res.prediction]})  tick {res.tick:g} s  seed {res.seed}",
+        f"scenario {sc.name}  ego {sc.ego}  prediction {res.prediction}: "
+        f"{PREDICTION_NAMES[res.prediction]}  tick {res.tick:g} s  seed {res.seed}",
         "",
         f"{'t (s)':>6}  {'plan arrives':>12}  {'max Int':>8}  {'worst FDE (m)':>13}  "
         f"{'ms':>5}  decision against the predictions",
@@ -128,14 +129,14 @@ def format_replay(res) -> str:
             f"{tk.decision.sentence()}"
         )
     cmp = res.comparison()
-    names = {"closed_loop": "closed loop", "oracle": "oracle", "log": "log"}
     lines += [
         "",
-        f"{'':>12} {'arrival (s)':>12} {'max Int':>9} {'Q':>10} {'contact':>8}  decision",
+        f"{'':>17} {'arrival (s)':>12} {'max Int':>9} {'Q':>10} {'contact':>8}  decision",
     ]
     for key, row in cmp.items():
         lines.append(
-            f"{names[key]:>12} {common.num(row['arrival'], 2):>12} {common.num(row['max_int']):>9} "
+            f"{COMPARED[key]:>17} {common.num(row['arrival'], 2):>12} "
+            f"{common.num(row['max_int']):>9} "
             f"{row['q']:>10.4g} {'yes' if row['contact'] else 'no':>8}  {row['decision']}"
         )
     checked = (
@@ -145,9 +146,9 @@ def format_replay(res) -> str:
     )
     lines += [
         "",
-        "oracle: optimize() with the whole log known in advance (open loop, no bound: its "
-        "swarm may miss a better plan); log: the logged ego track; max Int, Q and contact "
-        f"against the logged opponents, contact {checked}; all assume perfect tracking",
+        f"open-loop optimum: {BASELINE_IS}, and no bound (its swarm may miss a better plan); "
+        "log: the logged ego track; max Int, Q and contact against the logged opponents, "
+        f"contact {checked}; the loop and the open-loop optimum assume {ASSUMED}",
         "",
         res.describe(),
     ]

@@ -9,7 +9,7 @@ horizon t_0 + ``params.horizon`` ends:
    (:func:`.predict.last_seen`), nothing later; the ego's state is the one it
    executed (arc length along its reference path, speed, acceleration).
 2. Predict every opponent seen over the rest of the loop's horizon
-   (:mod:`.predict`: ``"cv"``, ``"ctrv"``, or the ``"log"`` oracle).
+   (:mod:`.predict`: ``"cv"``, ``"ctrv"``, or the ``"log"`` oracle prediction).
 3. Plan: the paper's Q minimized by the swarm along the remaining reference
    path from the executed state against the predictions (continuous off:
    the grid's Q), warm-started (:mod:`~trajeval_viz.optimization.warm`) from
@@ -58,6 +58,15 @@ TICK_ARCHIVE = 1  # earlier ticks' runs a tick warms from: the previous tick's
 MIN_PATH = 1.0  # m; a shorter path ahead of the ego leaves nothing to plan
 GOAL_TOLERANCE = 0.5  # m; a logged track ending this near the path's end arrives
 BRAKING = 0.5  # m/s; an observed speed change this large between ticks is named
+# the comparison baseline's name in every sentence (``Replay.oracle``), and what it is:
+# "oracle" alone is never said, it would read as the ``log`` prediction
+BASELINE = "the open-loop optimum"
+BASELINE_IS = "optimize() knowing the whole log in advance, planned once (no replanning)"
+ASSUMED = (  # what every replay assumes (docs/closed-loop.md, "What is assumed")
+    "perfect tracking, non-reactive opponents (they replay their logs) and noise-free observation"
+)
+ASSUMES = f"assumes {ASSUMED}"
+COMPARED = {"closed_loop": "closed loop", "oracle": "open-loop optimum", "log": "log"}  # rows
 
 
 @dataclass(frozen=True)
@@ -160,7 +169,11 @@ class Replay:
     def describe(self) -> str:
         """What the loop did, in one sentence of facts: how often it planned,
         its first decision, every change of mind (and what it saw), its
-        arrival against the oracle's, contact."""
+        arrival against the open-loop optimum's, contact, and what it assumes.
+
+        The baseline is always called "the open-loop optimum" (``Replay.oracle``:
+        ``optimize()`` knowing the whole log, planned once); "oracle" only ever
+        qualifies the ``log`` prediction ("an oracle prediction")."""
         parts = [
             f"planned {_times(len(self.ticks))}, every {self.tick:g} s, predicting "
             f"{PREDICTION_NAMES[self.prediction]}"
@@ -182,6 +195,7 @@ class Replay:
         parts.append(self._against_oracle())
         notes = [n for n in (self._at_start(), self._from_behind()) if n]
         parts.append(_contact_words(self.evaluation) + (f" ({'; '.join(notes)})" if notes else ""))
+        parts.append(ASSUMES)
         return "; ".join(parts) + "."
 
     def _at_start(self) -> str:
@@ -213,27 +227,31 @@ class Replay:
         )
 
     def _arrival_words(self) -> str:
-        """'arrived at t = 17.5 s, 0.4 s earlier than the oracle' (or as it did,
-        or where it does not arrive)."""
+        """'arrived at t = 17.5 s, 0.4 s earlier than the open-loop optimum' (or
+        as it did, or where it does not arrive)."""
         arrive = f"arrived at t = {self.executed.t[-1]:.1f} s"
         o = self.oracle
         if not o.reached_goal:
-            return arrive + ", which the oracle does not within the horizon"
+            return arrive + f", which {BASELINE} does not within the horizon"
         dt = self.executed.t[-1] - o.track.t[-1]
         if abs(dt) < 0.05:
-            return arrive + ", as the oracle did"
-        return arrive + f", {abs(dt):.1f} s {'later' if dt > 0 else 'earlier'} than the oracle"
+            return arrive + f", as {BASELINE} did"
+        return arrive + f", {abs(dt):.1f} s {'later' if dt > 0 else 'earlier'} than {BASELINE}"
 
     def _against_oracle(self) -> str:
-        """What the oracle is, and its Q beside the loop's (both against the
-        logged opponents): a loop below it shows the oracle's swarm is no bound."""
+        """What the open-loop optimum is, and its Q beside the loop's (both
+        against the logged opponents): a loop below it shows its swarm is no bound.
+        Under the ``log`` prediction both knew the future: that is said too."""
         q, qo = self.evaluation.q, self.oracle.after.q
-        words = (
-            f"the oracle is optimize() knowing the whole log in advance (open loop); "
-            f"Q {q:.4g} for the loop, {qo:.4g} for the oracle"
-        )
+        words = f"{BASELINE} is {BASELINE_IS}; "
+        if self.prediction == "log":
+            words += (
+                "both knew the opponents' real future, so they differ only in that the loop "
+                "replans every tick, with a smaller warm swarm; "
+            )
+        words += f"Q {q:.4g} for the loop, {qo:.4g} for {BASELINE}"
         if q < qo * (1 - 1e-9):
-            words += " (the loop's is lower: the oracle is the best its swarm found, not a bound)"
+            words += f" (the loop's is lower: {BASELINE} is the best its swarm found, not a bound)"
         return words
 
     def _short_words(self) -> str:
@@ -485,7 +503,7 @@ def replay(
     the parameter overrides ``params`` (as for ``evaluate``).
 
     tick: seconds between plans, a whole number of planning steps ``dt``;
-    prediction: ``"cv"``, ``"ctrv"`` or ``"log"`` (the oracle); seed: the
+    prediction: ``"cv"``, ``"ctrv"`` or ``"log"`` (an oracle prediction); seed: the
     swarm's (tick k uses seed + k). callback: called with every :class:`Tick`
     as it is planned (an exception raised in it stops the loop and propagates).
     ValueError for a bad tick, model or seed; ScenarioError when the ego has no

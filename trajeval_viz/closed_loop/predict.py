@@ -11,7 +11,7 @@ Prediction models, each over the given times (the planning grid):
 - ``"ctrv"``: constant turn rate and speed; the speed is the latest sample's,
   the turn rate the least-squares slope of its heading over the last
   ``HISTORY_S`` seconds of samples (0 with fewer than two);
-- ``"log"``: its logged future (an oracle: not a prediction, the real track,
+- ``"log"``: its logged future (an oracle prediction: not a prediction, the real track,
   for comparison only; it also knows opponents not yet seen).
 """
 
@@ -30,7 +30,7 @@ PREDICTIONS = ("cv", "ctrv", "log")
 PREDICTION_NAMES = {
     "cv": "constant velocity",
     "ctrv": "constant turn rate and speed",
-    "log": "the logged future (oracle)",
+    "log": "the logged future (an oracle prediction)",
 }
 HISTORY_S = 1.0  # s of past samples the ctrv turn rate is estimated from
 _STRAIGHT = 1e-6  # rad/s; below this turn rate the ctrv arc is a straight line

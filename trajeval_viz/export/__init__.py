@@ -292,6 +292,6 @@ def track_clip(
     ev = evaluate(shown, others=others)
     title, subtitle = describe(ev, name, base_params, arrives)
     if track == "closed-loop":  # what the drive assumes, before the parameters
-        oracle = "an oracle (it predicted the logged futures), " if run.prediction == "log" else ""
+        oracle = "an oracle prediction (the logged futures), " if run.prediction == "log" else ""
         subtitle = f"assumes {oracle}perfect tracking, non-reactive opponents · {subtitle}"
     return Clip(ev, title, subtitle, OPTIMIZED, ghost=sc.agent(sc.ego), ghost_color=EGO)
