@@ -13,6 +13,7 @@ from trajeval_viz.evaluation import DISAGREE_RATIO
 from trajeval_viz.scenario.model import Agent
 
 URBAN = SHARED / "commonroad" / "ZAM_Urban-7_1_S-2.xml"
+GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
 
 
 @pytest.mark.shared_data(URBAN, "CommonRoad reference files")
@@ -116,3 +117,41 @@ def test_a_standing_ego_is_not_said_to_travel():
     going = tv.evaluate(tv.Scenario("going", "ego", (replace(still, x=5 * t, speed=0 * t + 5),
                                                       moving)))  # fmt: skip
     assert "stands" not in going.explain()
+
+
+@pytest.mark.parametrize("smoothing", ["none", "savgol"])
+def test_a_peak_is_called_an_edge_value_exactly_where_its_stencil_is_not_centred(smoothing):
+    """The jerk at sample k rests on a centred fit (savgol: the operator's row k
+    is the window centred on k) or centred differences (none: the end values
+    repeat their neighbours'); the words name exactly the other samples."""
+    from trajeval_viz.comfort import jerks
+    from trajeval_viz.evaluation import edge_words, savgol_operator
+
+    n, p = 21, tv.Params(smoothing=smoothing)
+    t = np.arange(n) * 0.1
+    if smoothing == "savgol":
+        op = savgol_operator(n, p.savgol_window, p.savgol_order)
+        half = p.savgol_window // 2
+        middle = op[n // 2, n // 2 - half : n // 2 + half + 1]  # a centred row's weights
+        centred = [half <= k < n - half and np.allclose(op[k, k - half : k + half + 1], middle)
+                   and np.isclose(op[k].sum(), middle.sum()) for k in range(n)]  # fmt: skip
+    else:
+        rng = np.random.default_rng(3)
+        jl, _ = jerks(t, rng.uniform(5, 10, n), np.zeros(n))
+        centred = [0 < k < n - 1 for k in range(n)]
+        assert jl[0] == jl[1] and jl[-1] == jl[-2]  # the ends repeat their neighbours
+    for k in range(n):
+        words = edge_words(k, n, p)
+        assert (words == "") == centred[k], k
+        if words:
+            assert ("start" if k < n // 2 else "end") in words and "edge value" in words
+
+
+@pytest.mark.shared_data(GAR, "CommonRoad reference files")
+def test_deu_gar_lateral_peak_at_the_first_sample_is_called_an_edge_value():
+    ev = tv.evaluate(tv.load_scenario(GAR))
+    assert ev.c_lat > 0 and int(np.argmax(np.abs(ev.j_lat))) == 0
+    assert (
+        "(peak at t = 0.00 s, within 7 samples of the record's start, where the "
+        "Savitzky-Golay fit is one-sided" in ev.explain()
+    )

@@ -322,7 +322,7 @@ class Evaluation:
                 k = int(np.argmax(np.abs(j)))
                 lines.append(
                     f"The {name} jerk exceeds its threshold by {c:.4g} m/s³ "
-                    f"(peak at t = {self.t[k]:.2f} s)."
+                    f"(peak at t = {self.t[k]:.2f} s{edge_words(k, self.t.size, self.params)})."
                 )
         return " ".join(lines)
 
@@ -352,6 +352,23 @@ class Evaluation:
             "c_safe": self.c_safe,
             "q": self.q,
         }
+
+
+def edge_words(k: int, n: int, p: Params) -> str:
+    """What a jerk's peak at sample ``k`` of ``n`` rests on when it is at an end of
+    the record: there its differences are one-sided (the end samples repeat their
+    neighbours') and, smoothed, its Savitzky-Golay fit is extrapolated over half a
+    window; '' inside, where the stencils and the fit are centred."""
+    half = min(p.savgol_window, n) // 2 if p.smoothing == "savgol" else 1
+    if half <= k < n - half:
+        return ""
+    end = "start" if k < half else "end"
+    if p.smoothing == "savgol":
+        return (
+            f", within {half} samples of the record's {end}, where the Savitzky-Golay fit is "
+            "one-sided: an edge value, less certain than one inside"
+        )
+    return f", at the record's {end}, where the differences are one-sided: an edge value"
 
 
 def _closeness(max_int: float, overlap: bool) -> str:
