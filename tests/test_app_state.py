@@ -16,6 +16,7 @@ from trajeval_viz_app.scene import NEAREST_GAPS
 from viser import UploadedFile
 
 import trajeval_viz as tv
+from trajeval_viz.palette import OPPONENTS, hex_color
 from trajeval_viz.scenario import save_native
 
 DATA = trajeval_viz.data.DATA_DIR
@@ -265,7 +266,7 @@ def test_compare_lists_every_candidate(open_app):
     labels = [s["label"] for s in a.compare.plots["j_long"].series]
     assert labels[1:4] == ["original (balanced)", "conservative", "assertive"]
     strokes = {s["stroke"] for s in a.compare.plots["j_long"].series[2:4]}
-    assert not strokes & {"#ea8a00", "#009688"}  # candidates never in opponent colours
+    assert not strokes & {hex_color(c) for c in OPPONENTS}  # candidates never in opponent colours
 
 
 def test_layers_toggle(app):

@@ -21,16 +21,21 @@ OVERLAP: RGB = (220, 38, 38)
 GAP: RGB = (100, 116, 139)  # slate grey: gap segments
 CANDIDATE: RGB = (107, 114, 128)
 MAP: RGB = (160, 160, 160)
-# opponents: saturated, distinct from the ego's blue, the optimized purple and overlap red
+# opponents: hues from orange to cyan only (reds, pinks, purples and blues mean the
+# ego, the optimized track, an overlap, the exact gap or a first overlap), told apart
+# by lightness as well as hue: every two at least 20 apart in CIEDE2000 (orange and
+# gold were 15 apart, teal and cyan 18), and at least 20 from every fixed colour of the
+# scene (tests/test_palette.py). The nearest opponents take the first, most distinct
+# ones. Not colourblind-safe: eight hues between orange and cyan cannot be.
 OPPONENTS: tuple[RGB, ...] = (
     (234, 138, 0),  # orange
-    (0, 150, 136),  # teal
-    (141, 85, 36),  # brown
-    (128, 128, 0),  # olive
-    (101, 163, 13),  # lime
-    (8, 145, 178),  # cyan
-    (202, 160, 0),  # gold
-    (22, 101, 52),  # dark green
+    (40, 184, 192),  # cyan
+    (56, 136, 0),  # green
+    (104, 56, 24),  # brown
+    (168, 160, 8),  # yellow
+    (8, 96, 72),  # dark teal
+    (16, 192, 128),  # mint
+    (80, 80, 0),  # dark olive
 )
 
 

@@ -37,13 +37,16 @@ LAYER_LABELS = {
 def scene_legend() -> str:
     """What every colour and line style of the scene means."""
     fill = f'<span class="tv-fill" style="background:{hex_color(tint(OVERLAP, 0.4))}"></span>'
-    swatches = "".join(
-        f'<span class="tv-fill" style="background:{hex_color(c)}"></span>' for c in OPPONENTS[:4]
+    swatches = "".join(  # all of them, narrow: each colour the scene draws is named here
+        f'<span class="tv-fill" style="background:{hex_color(c)};width:9px;margin-right:1px">'
+        "</span>"
+        for c in OPPONENTS
     )
     keys = [
         plots.swatch(EGO, "ego: zone, box, track"),
         plots.swatch(OPTIMIZED, "optimized track"),
-        f'<span class="tv-key">{swatches}opponents</span>',
+        f'<span class="tv-key" title="one colour per opponent, the nearest first; they repeat '
+        f'from the {len(OPPONENTS) + 1}th on (dashed in the plots)">{swatches} opponents</span>',
         plots.swatch(tint(EGO, GHOST_TINT), "track not shown"),
         plots.swatch(OVERLAP, "zone overlapping ego's"),
         f'<span class="tv-key">{fill}overlap area A</span>',
