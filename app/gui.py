@@ -18,6 +18,7 @@ import threading
 import time
 import traceback
 
+import numpy as np
 import viser
 
 import trajeval_viz as tv
@@ -252,11 +253,18 @@ class DebuggerApp:
             self.scene.place_labels()
 
     def frame_action(
-        self, client: viser.ClientHandle, t: float | None = None, other: str | None = None
+        self,
+        client: viser.ClientHandle,
+        t: float | None = None,
+        other: str | None = None,
+        also: np.ndarray | None = None,
     ) -> None:
         """Point a client's camera at the ego and ``other`` (default: the worst
-        opponent) around ``t`` (default: now)."""
+        opponent) around ``t`` (default: now), and at the ground points ``also``
+        (m, (N, 2); a closed-loop tick's plan and prediction)."""
         lo, hi = camera.action_box(self.s, t, other)
+        if also is not None and also.size:
+            lo, hi = np.minimum(lo, also.min(axis=0)), np.maximum(hi, also.max(axis=0))
         camera.frame(client, lo, hi)
         self.scene.place_labels()  # for the new zoom
 
@@ -267,6 +275,8 @@ class DebuggerApp:
         if circle is not None and not all(camera.shows(c, *circle) for c in self.clients):
             self.frame_all_clients()
 
-    def frame_all_clients(self, t: float | None = None, other: str | None = None) -> None:
+    def frame_all_clients(
+        self, t: float | None = None, other: str | None = None, also: np.ndarray | None = None
+    ) -> None:
         for c in self.clients:
-            self.frame_action(c, t, other)
+            self.frame_action(c, t, other, also)

@@ -24,6 +24,8 @@ ASSUMED = "perfect tracking, non-reactive opponents, noise-free observation"
 MARK_EVERY = 1.0  # s between the footprints drawn along a tick's plan and predictions
 DASH = (2.0, 1.5)  # m on, m off: the dashes of a plan and of a prediction
 MOVES = 1.0  # m; a prediction and real future both within this of their start are not drawn
+FOCUS_S = 3.0  # s of a flip's plan (and its opponent's prediction) the camera frames at least
+FOCUS_MAX_S = 6.0  # s: ... up to when both pass their crossing, if within this
 
 
 def track_name(prediction: str, tick: float) -> str:
@@ -61,6 +63,26 @@ def flips(replay: tv.Replay) -> list[tuple[tv.Tick, str]]:
     'yields to 7 → goes before 7', the stance toward the same opponent it replaces
     first."""
     return [(replay.ticks[st.index], st.change(short_id)) for st in stances(replay.ticks)[1:]]
+
+
+def focus_points(tick: tv.Tick) -> np.ndarray:
+    """The ground points (m, (N, 2)) a frame of ``tick`` shows beside the ego and
+    the opponent it judges: the plan and that opponent's prediction over the next
+    ``FOCUS_S`` s, or until both have passed the crossing the decision is about
+    (its ``t_ego`` and ``t_other``), at most ``FOCUS_MAX_S`` s; each footprint
+    whole (its centre padded by half its length). Not the whole plan: a long one
+    would zoom the scene out to nothing."""
+    d = tick.decision
+    crossed = max(d.t_ego or 0.0, d.t_other or 0.0)
+    until = tick.t + min(max(FOCUS_S, crossed - tick.t), FOCUS_MAX_S)
+    pts = [np.zeros((0, 2))]
+    for track in (tick.plan, tick.predictions.get(d.other) if d.other else None):
+        if track is None:
+            continue
+        keep = track.t <= until + 1e-9
+        xy, pad = np.stack((track.x[keep], track.y[keep]), -1), track.length / 2
+        pts += [xy - pad, xy + pad]
+    return np.concatenate(pts)
 
 
 def moving(x: np.ndarray, y: np.ndarray) -> bool:

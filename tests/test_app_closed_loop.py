@@ -79,6 +79,46 @@ def test_the_flip_is_named_and_jumping_moves_time_and_camera(braking):
     assert flip.decision.sentence() in app.closed_loop.now.content
 
 
+def test_jumping_to_a_flip_frames_the_relevant_part_of_its_plan(braking, monkeypatch):
+    """Jump to flip frames the ego, the opponent and the tick's plan and
+    prediction up to when both pass the crossing (at most FOCUS_MAX_S ahead),
+    not only the ego and the opponent: a plan stretched 10x about its start (a
+    plan far off the executed track) is framed as far as that, and the rest of
+    it is not (the frame does not zoom out to all of a long plan)."""
+    import dataclasses
+    from types import SimpleNamespace
+
+    from trajeval_viz_app import camera
+    from trajeval_viz_app.replays import FOCUS_MAX_S, focus_points
+
+    app, rp = braking, braking.closed_loop.replay
+    flip = rp.ticks[rp.flips()[0]]
+    d = flip.decision
+    until = flip.t + min(max(d.t_ego, d.t_other) - flip.t, FOCUS_MAX_S)
+    assert until == pytest.approx(flip.t + FOCUS_MAX_S)  # the opponent crosses later
+    p = flip.plan
+    far = dataclasses.replace(p, x=p.x[0] + 10 * (p.x - p.x[0]), y=p.y[0] + 10 * (p.y - p.y[0]))
+    stretched = dataclasses.replace(flip, plan=far)
+    cam = SimpleNamespace(
+        aspect=0.61, fov=1.3, position=(0.0, 0.0, 1.0), look_at=(0.0, 0.0, 0.0),
+        up_direction=(0.0, 1.0, 0.0), image_height=900,
+    )  # fmt: skip
+    client = SimpleNamespace(camera=cam, client_id=-1)
+    monkeypatch.setattr(app.server, "get_clients", lambda: {-1: client})
+    monkeypatch.setitem(app.closed_loop._jumps, "flip", stretched)
+    app.closed_loop.jump.value = "flip"
+    app.closed_loop._on_jump(None)
+    lo, hi = camera.visible_box(cam)
+    pred = flip.predictions[d.other]
+    for track in (far, pred):
+        k = track.t <= until + 1e-9
+        xy = np.stack((track.x[k], track.y[k]), -1)
+        assert ((xy >= lo) & (xy <= hi)).all(), (track.id, lo, hi)
+    assert not ((np.stack((far.x, far.y), -1) >= lo) & (np.stack((far.x, far.y), -1) <= hi)).all()
+    pts = focus_points(stretched)
+    assert pts.shape[1] == 2 and (pts >= lo).all() and (pts <= hi).all()
+
+
 def test_the_scene_draws_the_tick_in_force(braking):
     app, rp = braking, braking.closed_loop.replay
     handles = app.scene.handles

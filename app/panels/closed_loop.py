@@ -17,7 +17,7 @@ from trajeval_viz.closed_loop.loop import check_tick
 from .. import plots, replay_plots
 from ..events import CompareStale, FocusWorst, GoToTime
 from ..fmt import changes_text, interaction, seconds, short_id
-from ..replays import ASSUMED, PREDICTIONS, flips, tick_at, track_name
+from ..replays import ASSUMED, PREDICTIONS, flips, focus_points, tick_at, track_name
 from ..worker import Run
 from . import Panel, RunHooks
 
@@ -95,9 +95,7 @@ class ClosedLoopPanel(RunHooks, Panel):
         self.cancel_btn = gui.add_button("Cancel", icon="player-stop", visible=False)
         self.status = gui.add_html("")
         self.progress = gui.add_progress_bar(0.0, visible=False, animated=False)
-        with gui.add_folder(
-            "Summary: the loop vs the open-loop optimum and the log", expand_by_default=False
-        ):
+        with gui.add_folder("Summary: loop vs open-loop optimum and log", expand_by_default=False):
             self.summary = gui.add_html("")
         self.now = gui.add_html("")
         self.strip = gui.add_uplot(
@@ -319,7 +317,7 @@ class ClosedLoopPanel(RunHooks, Panel):
         if named:  # the action: the first change of mind, ego and the opponent it concerns
             tk = named[0][0]
             self.app.events.publish(GoToTime(tk.t))
-            self.app.frame_all_clients(tk.t, tk.decision.other)
+            self.app.frame_all_clients(tk.t, tk.decision.other, focus_points(tk))
         else:  # no change of mind: the executed track's worst moment
             self.app.events.publish(FocusWorst())
         self.app.events.publish(CompareStale())
@@ -335,9 +333,10 @@ class ClosedLoopPanel(RunHooks, Panel):
             )
 
     def _on_jump(self, _event) -> None:
-        """To a flip: its tick's time, the camera on the ego and the opponent."""
+        """To a flip: its tick's time, the camera on the ego, the opponent and the
+        relevant part of the tick's plan and prediction (:func:`focus_points`)."""
         tk = self._jumps.get(self.jump.value)
         if tk is not None:
             self.app.events.publish(GoToTime(tk.t))
             if not self.app.shared.following:
-                self.app.frame_all_clients(tk.t, tk.decision.other)
+                self.app.frame_all_clients(tk.t, tk.decision.other, focus_points(tk))
