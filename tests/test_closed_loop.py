@@ -371,6 +371,20 @@ def test_argoverse_2_replays():
     assert r.describe().startswith(f"planned {len(r.ticks)} times, every 2 s")
 
 
+@needs_av2
+def test_a_q_not_dominated_by_travel_time_says_which_term_dominates_it():
+    """Argoverse 2 at 0.5 s ticks: the loop arrives 2.6 s before the open-loop
+    optimum with a Q 1000x higher; the summary says its Q is its longitudinal
+    jerk penalty, so the earlier arrival does not read as the better plan."""
+    r = tv.replay(tv.load_scenario(AV2_SCENARIO))
+    ev = r.evaluation
+    assert r.executed.t[-1] < r.oracle.track.t[-1] and ev.q > 100 * r.oracle.after.q
+    assert ev.dominant_term == "comfort_long"
+    share = ev.term_shares["comfort_long"]
+    assert f"Q {ev.q:.4g} for the loop (ψ(C_longi) is {share:.0%} of it), " in r.describe()
+    assert f"{r.oracle.after.q:.4g} for the open-loop optimum;" in r.describe()  # time: unsaid
+
+
 def test_following_and_any_method_with_continuous_evaluation():
     sc = tv.load_scenario(DATA / "straight_road.json")
     r = tv.replay(sc, tick=2.0, continuous=True, method="exact")

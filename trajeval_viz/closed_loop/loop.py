@@ -39,6 +39,7 @@ import numpy as np
 
 from ..decision import Decision, decision
 from ..evaluation import Evaluation, evaluate
+from ..objective import TERM_BY_KEY
 from ..optimization.optimize import OptimizationResult, optimize
 from ..optimization.problem import PlanningProblem, Start
 from ..optimization.warm import Archive, reoptimize
@@ -249,7 +250,10 @@ class Replay:
                 "both knew the opponents' real future, so they differ only in that the loop "
                 "replans every tick, with a smaller warm swarm; "
             )
-        words += f"Q {q:.4g} for the loop, {qo:.4g} for {BASELINE}"
+        words += (
+            f"Q {q:.4g} for the loop{_q_share(self.evaluation)}, {qo:.4g} for "
+            f"{BASELINE}{_q_share(self.oracle.after)}"
+        )
         if q < qo * (1 - 1e-9):
             words += f" (the loop's is lower: {BASELINE} is the best its swarm found, not a bound)"
         return words
@@ -431,6 +435,16 @@ def _seen(other: str, since: Tick, now: Tick) -> str:
     if abs(v1 - v0) < BRAKING:
         return ""
     return f"{other} seen {'braking' if v1 < v0 else 'speeding up'}: {v0:.1f} -> {v1:.1f} m/s"
+
+
+def _q_share(ev: Evaluation) -> str:
+    """' (ψ(C_longi) is 100% of it)' when a term other than the travel time
+    dominates ``ev``'s Q (so an earlier arrival with a higher Q reads as what it
+    is), else ''."""
+    top = ev.dominant_term
+    if top == "time":
+        return ""
+    return f" ({TERM_BY_KEY[top].short} is {ev.term_shares[top]:.0%} of it)"
 
 
 def _contact(ev: Evaluation) -> bool:
