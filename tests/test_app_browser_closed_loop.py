@@ -66,6 +66,14 @@ def test_replay_from_the_page_shows_the_executed_track_plan_strip_and_a_jumpable
         jump = page.get_by_role("button", name=f"{flip.t:.1f} s → goes before opponent")
         for b in (strip, errors, jump, page.locator(".tv-state").first):
             assert in_view(b.bounding_box(), size), size
+        page.get_by_text("Summary: loop vs open-loop optimum and log").first.click()
+        table = page.locator(".tv-metrics", has_text="goes first").first  # fits the tab
+        table.wait_for(timeout=20_000)
+        edge = page.get_by_role("button", name="Replay").first.bounding_box()
+        box = table.bounding_box()
+        assert box["x"] + box["width"] <= edge["x"] + edge["width"] + 1, (size, box, edge)
+        page.get_by_text("Summary: loop vs open-loop optimum and log").first.click()  # fold
+        table.wait_for(state="hidden", timeout=20_000)
         plots = page.locator(".uplot >> visible=true").all()
         assert len(plots) >= 4  # the strip and the error plot, the Int(t) and jerk plots
         for plot in plots:

@@ -35,28 +35,34 @@ class Superseded(Exception):
     """A newer Replay press or Cancel: stop this replay."""
 
 
-COMPARED = (("closed_loop", "closed loop"), ("oracle", "open-loop optimum"), ("log", "log"))
+COMPARED = (("closed_loop", "closed loop"), ("oracle", "open-loop<br>optimum"), ("log", "log"))
 
 
 def summary_html(rp: tv.Replay) -> str:
     """The core's summary of the replay and its comparison with the open-loop
     optimum (``Replay.oracle``: full knowledge of the log, planned once) and the
-    logged track."""
+    logged track: one column per track, one row per measure (six columns of
+    measures did not fit the tab's width at 1400 px: 'goes first' was cut off)."""
+    cmp = rp.comparison()
+    cols = [cmp[key] for key, _ in COMPARED]
+    samples = "" if rp.scenario.params.continuous else "<br>(samples)"
+    measures = (
+        ("arrival", lambda c: seconds(c["arrival"]) if c["arrival"] is not None else "not reached"),
+        ("max Int", lambda c: interaction(c["max_int"])),
+        ("Q", lambda c: f"{c['q']:.4g}"),
+        (f"contact{samples}", lambda c: "yes" if c["contact"] else "no"),
+        ("goes first", lambda c: html.escape(short_id(c["first"])) if c["first"] else "–"),
+    )
+    head = "".join(f"<td class='k'>{label}</td>" for _, label in COMPARED)
     rows = "".join(
-        f"<tr><td class='k'>{label}</td>"
-        f"<td class='v'>{seconds(c['arrival']) if c['arrival'] is not None else 'not reached'}</td>"
-        f"<td class='v'>{interaction(c['max_int'])}</td>"
-        f"<td class='v'>{c['q']:.4g}</td>"
-        f"<td class='v'>{'yes' if c['contact'] else 'no'}</td>"
-        f"<td class='v'>{html.escape(short_id(c['first'])) if c['first'] else '–'}</td></tr>"
-        for (key, label), c in ((k, rp.comparison()[k[0]]) for k in COMPARED)
+        f"<tr><td class='k'>{name}</td>"
+        + "".join(f"<td class='v' style='white-space:nowrap'>{cell(c)}</td>" for c in cols)
+        + "</tr>"
+        for name, cell in measures
     )
     return (
         f'<div class="tv-explain">{html.escape(rp.describe())}</div>'
-        "<table class='tv-metrics'><tr><td class='k'></td><td class='k'>arrival</td>"
-        "<td class='k'>max Int</td><td class='k'>Q</td>"
-        f"<td class='k'>contact{'' if rp.scenario.params.continuous else ' (samples)'}</td>"
-        f"<td class='k'>goes first</td></tr>{rows}</table>"
+        f"<table class='tv-metrics tv-compared'><tr><td class='k'></td>{head}</tr>{rows}</table>"
     )
 
 
