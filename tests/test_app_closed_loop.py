@@ -10,8 +10,8 @@ import time
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, WAYMO, needs_av2
-from trajeval_viz_app.fmt import seconds
+from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2
+from trajeval_viz_app.fmt import interaction, seconds
 from trajeval_viz_app.replays import tick_at, track_name
 
 import trajeval_viz as tv
@@ -271,6 +271,27 @@ def test_argoverse_2_replays_against_its_many_opponents(open_app):
     if judged is not None and judged in tick.predictions:  # its footprints are drawn
         slot = OPPONENTS.index(s.colors[judged])
         assert app.scene.handles[f"closed_loop/prediction/{slot}"].visible
+
+
+TJUNCTION = SHARED / "commonroad" / "ZAM_Tjunction-1_97_T-1.xml"
+
+
+@pytest.mark.shared_data(TJUNCTION, "CommonRoad ZAM_Tjunction")
+def test_the_status_line_says_with_whom_the_contact_is_and_that_no_plan_caused_it(open_app):
+    """ZAM_Tjunction's ego and 7 overlap at the logged start: the status line
+    said only 'contact', as if the loop had driven into 7; it names whom, how
+    deep and when, and that the overlap is there from the start (the Summary
+    says the same at length)."""
+    app = open_app(TJUNCTION)
+    replayed(app, 120)
+    rp, status = app.closed_loop.replay, app.closed_loop.status.content
+    worst = rp.evaluation.worst
+    assert rp.comparison()["closed_loop"]["contact"] and worst.t_max_int == rp.executed.t[0]
+    assert (
+        f"contact: overlaps 7 by {interaction(worst.max_int)} at t = "
+        f"{seconds(worst.t_max_int)}, there from the logged start" in status
+    )
+    assert "they already overlap" in app.closed_loop.summary.content
 
 
 @pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")

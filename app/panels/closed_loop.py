@@ -79,8 +79,27 @@ def verdict(rp: tv.Replay) -> str:
         else f"{rp.shortfall:.1f} m short of its goal"
     )
     checked = "" if loop["continuous"] else " at the samples"
-    contact = "contact" if loop["contact"] else f"no contact{checked}"
+    contact = contact_words(rp) if loop["contact"] else f"no contact{checked}"
     return f"{words} (open-loop optimum, whole log known: {at}); {contact}"
+
+
+def contact_words(rp: tv.Replay) -> str:
+    """The executed track's contact in short, from its evaluation: with whom, how
+    deep and when ('contact: overlaps 2 by 15.78 m² at t = 16.30 s'), and when
+    the zones already overlap at its first sample, that no plan caused it ('...,
+    there from the logged start'); 'contact between the samples' without an
+    overlap at one."""
+    ev = rp.evaluation
+    worst = ev.worst
+    if worst is None or worst.max_int < 0:
+        return "contact between the samples"
+    words = (
+        f"contact: overlaps {html.escape(short_id(worst.other))} by "
+        f"{interaction(worst.max_int)} at t = {seconds(worst.t_max_int)}"
+    )
+    if worst.t.size and worst.t[0] <= ev.t[0] + 1e-9 and worst.int[0] > 0:
+        words += ", there from the logged start"
+    return words
 
 
 class ClosedLoopPanel(RunHooks, Panel):
