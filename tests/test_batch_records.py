@@ -1,6 +1,7 @@
 """Every record of a Waymo shard is a unit of the batch: its rows, resume per
 record, and a damaged, cut or CRC-mismatched record as one error row."""
 
+import socket
 import struct
 
 import pytest
@@ -59,10 +60,20 @@ def test_every_record_is_a_unit_named_file_index_and_id(tmp_path):
     assert cmd.startswith(f"trajeval-viz app {f} --scenario 2 --ego {rows[0]['ego']} --against")
 
 
-def test_shard_run_resumes_per_record(tmp_path):
+def test_shard_run_resumes_per_record(tmp_path, recwarn):
     f, _ = shard(tmp_path)
     out = tmp_path / "r.csv"
-    first = run_batch([f], out, workers=2)  # one shard, its records spread over both
+    taken = socket.socket()  # Dask's usual port in use (another run, a notebook's cluster)
+    try:
+        taken.bind(("127.0.0.1", 8787))
+        taken.listen()
+    except OSError:
+        pass  # in use already
+    try:
+        first = run_batch([f], out, workers=2)  # one shard, its records spread over both
+    finally:
+        taken.close()
+    assert not [w for w in recwarn if "already in use" in str(w.message)]  # any free port
     assert first["scenarios"] == 4 and first["failed"] == 0
     rows = read_results(out)
     assert sorted({r["scenario"] for r in rows}) == [f"{f}#{i} ({s})" for i, s in enumerate(IDS)]

@@ -817,7 +817,13 @@ def _local_cluster(local_cluster, workers: int):
     def start():
         with dask.config.set(LOCAL_CONFIG):  # read as the scheduler and workers start
             return local_cluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                # the scheduler's HTTP server (health checks, no dashboard) on any free
+                # port: a run beside another cluster neither clashes on 8787 nor warns
+                scheduler_kwargs={"dashboard_address": ":0"},
             )
 
     if threading.current_thread() is not threading.main_thread():
