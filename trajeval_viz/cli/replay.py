@@ -118,6 +118,11 @@ def format_replay(res) -> str:
         f"scenario {sc.name}  ego {sc.ego}  prediction {res.prediction}: "
         f"{PREDICTION_NAMES[res.prediction]}  tick {res.tick:g} s  seed {res.seed}",
         "",
+        "every tick: its plan against its predictions, not the log (plan arrives: the "
+        "scenario time, s, or - when it stops short of the goal; max Int: against the "
+        "predictions; worst "
+        "FDE: the largest final distance of a prediction from the log; ms: the tick's wall "
+        "time)",
         f"{'t (s)':>6}  {'plan arrives':>12}  {'max Int':>8}  {'worst FDE (m)':>13}  "
         f"{'ms':>5}  decision against the predictions",
     ]
