@@ -159,7 +159,7 @@ def decision_strip(
     }
     axes = (
         uplot.Axis(label="tick t (s)", labelSize=18, size=36),
-        plots.tick_axis("arrival t (s)", s_ticks, plots.SECONDS_AXIS),
+        plots.tick_axis("arrival (s)", s_ticks, plots.SECONDS_AXIS),  # 11 chars fit 108 px
         plots.int_axis(int_ticks),
     )
     return plots.props(data, series, scales, axes)

@@ -327,3 +327,14 @@ def test_the_oracle_is_named_so_and_a_replay_without_flip_goes_to_its_worst_mome
     assert not panel.replay.flips() and not panel.jump.visible
     assert "no flip" in panel.strip_legend.content
     assert s.time == pytest.approx(s.evaluation.worst.t_max_int)
+
+
+def test_the_strip_axis_labels_fit_its_height():
+    """The strip's rotated axis labels fit its 108 px (a 900 px window): at 1400x900
+    'arrival t (s)' showed as 'arrival t (s', 12 of its 13 characters."""
+    from trajeval_viz_app.panels.closed_loop import STRIP_HEIGHT
+    from trajeval_viz_app.replay_plots import decision_strip
+
+    assert STRIP_HEIGHT == 108
+    labels = [a["label"] for a in decision_strip(None, 0.0, {})["axes"] if a.get("label")]
+    assert labels and all(len(label) <= 11 for label in labels), labels
