@@ -6,6 +6,7 @@ from types import SimpleNamespace
 import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, SHARED, needs_av2
+from trajeval_viz_app import fmt
 from viser import UploadedFile
 
 DATA = trajeval_viz.data.DATA_DIR
@@ -232,3 +233,16 @@ def test_the_stale_warning_replaces_a_changed_line_that_says_the_same(app):
     app.s.shown = "original"  # no warning there: the changed line says it
     app.recompute()
     assert "changed: w1 3" in app.readout.state.content
+
+
+def test_the_other_methods_max_int_is_given_with_its_own_moment(open_app):
+    """intersection_braking's paper max Int is -36.15 m at 7.10 s; the exact
+    method's worst is -34.55 m at 5.20 s. Beside ours it is said with its time
+    (without one it read as the exact value of the paper's moment)."""
+    app = open_app(DATA / "intersection_braking.json")
+    app.readout._compute_alternative()
+    ev, alt = app.s.evaluation, app.readout._other_worst
+    assert ev.params.method == "paper" and alt is not None
+    assert abs(alt.t_max_int - ev.worst.t_max_int) > 1.0
+    text = app.readout.metrics.content
+    assert f"(exact: {fmt.interaction(alt.max_int)} at {fmt.seconds(alt.t_max_int)})" in text

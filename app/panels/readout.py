@@ -349,9 +349,14 @@ class ReadoutPanel(Panel):
                 f"vs {id_html(worst.other)}"
             )
             if alt is not None and abs(alt.max_int - worst.max_int) > 1e-6:
+                when = ""  # its own moment and opponent, where they are not ours
+                if abs(alt.t_max_int - worst.t_max_int) > 1e-9:
+                    when += f" at {seconds(alt.t_max_int)}"
+                if alt.other != worst.other:
+                    when += f" vs {id_html(alt.other)}"
                 max_int += (
                     f' <span class="tv-muted">({self._other_method}: '
-                    f"{interaction(alt.max_int)})</span>"
+                    f"{interaction(alt.max_int)}{when})</span>"
                 )
         rows = [
             ("current Int", f"{interaction(cur[1])} vs {id_html(cur[0])}" if cur else "–"),
