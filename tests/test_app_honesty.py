@@ -9,6 +9,8 @@ from shared_data import AV2_SCENARIO, SHARED, needs_av2
 from trajeval_viz_app import fmt
 from viser import UploadedFile
 
+from trajeval_viz.palette import hex_color
+
 DATA = trajeval_viz.data.DATA_DIR
 
 
@@ -246,3 +248,17 @@ def test_the_other_methods_max_int_is_given_with_its_own_moment(open_app):
     assert abs(alt.t_max_int - ev.worst.t_max_int) > 1.0
     text = app.readout.metrics.content
     assert f"(exact: {fmt.interaction(alt.max_int)} at {fmt.seconds(alt.t_max_int)})" in text
+
+
+def test_the_ego_box_in_the_optimized_colour_is_explained(app):
+    """Showing the optimized track paints the ego's box purple: the legend's purple
+    names the box too (it said 'optimized track' only)."""
+    from trajeval_viz_app.panels.scenario import scene_legend
+    from trajeval_viz_app.plots import swatch
+    from trajeval_viz_app.scene import track_color
+
+    from trajeval_viz.palette import OPTIMIZED
+
+    assert track_color("optimized") == OPTIMIZED
+    entry = next(e for e in scene_legend().split("<div>") if hex_color(OPTIMIZED) in e)
+    assert entry.startswith(swatch(OPTIMIZED, "").rsplit("</span>", 1)[0]) and "box" in entry

@@ -44,7 +44,7 @@ def scene_legend() -> str:
     )
     keys = [
         plots.swatch(EGO, "ego: zone, box, track"),
-        plots.swatch(OPTIMIZED, "optimized track"),
+        plots.swatch(OPTIMIZED, "optimized: track, box"),
         f'<span class="tv-key" title="one colour per opponent, the nearest first; they repeat '
         f'from the {len(OPPONENTS) + 1}th on (dashed in the plots)">{swatches} opponents</span>',
         plots.swatch(tint(EGO, GHOST_TINT), "track not shown"),
