@@ -338,3 +338,17 @@ def test_the_strip_axis_labels_fit_its_height():
     assert STRIP_HEIGHT == 108
     labels = [a["label"] for a in decision_strip(None, 0.0, {})["axes"] if a.get("label")]
     assert labels and all(len(label) <= 11 for label in labels), labels
+
+
+def test_a_replay_leaves_a_camera_that_follows_the_ego_following_it(open_app, monkeypatch):
+    """With Follow ego on, the end of a replay moves the time to its flip but does
+    not frame the flip (Jump to flip already did not): the camera was framed away
+    from the ego while Follow ego still said it followed."""
+    app = open_app(DATA / "intersection_braking.json")
+    app.readout.set_following(True)
+    framed = []
+    monkeypatch.setattr(app, "frame_all_clients", lambda *a, **k: framed.append(a))
+    replayed(app)
+    rp = app.closed_loop.replay
+    assert rp.flips() and app.s.time == pytest.approx(rp.ticks[rp.flips()[0]].t)
+    assert framed == [] and app.shared.following

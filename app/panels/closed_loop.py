@@ -338,14 +338,25 @@ class ClosedLoopPanel(RunHooks, Panel):
         self.progress.value = 100.0
         self.run.state = "done"
         self.app.redraw()
+        self._go_to_action(rp)
+        self.app.events.publish(CompareStale())
+
+    def _go_to_action(self, rp: tv.Replay) -> None:
+        """After a replay, the time to its first change of mind (the camera on the
+        ego, the opponent it concerns and the plan), else to its worst moment; a
+        camera that follows the ego keeps following it (as Jump to flip does)."""
         named = flips(rp)
-        if named:  # the action: the first change of mind, ego and the opponent it concerns
+        following = self.app.shared.following
+        if named:
             tk = named[0][0]
             self.app.events.publish(GoToTime(tk.t))
-            self.app.frame_all_clients(tk.t, tk.decision.other, focus_points(tk))
+            if not following:
+                self.app.frame_all_clients(tk.t, tk.decision.other, focus_points(tk))
+        elif following:
+            worst = rp.evaluation.worst
+            self.app.events.publish(GoToTime(worst.t_max_int if worst else rp.executed.t[0]))
         else:  # no change of mind: the executed track's worst moment
             self.app.events.publish(FocusWorst())
-        self.app.events.publish(CompareStale())
 
     def _stopped(self, generation: int, name: str, ticks: int, elapsed: float) -> None:
         """Say a run stopped by Cancel (one superseded by a newer run says nothing:
