@@ -29,6 +29,22 @@ def num(v: float | None, unit: str = "", sig: int = SIG, sign: bool = False) -> 
     return f"{text} {unit}" if unit else text
 
 
+def nums(values: list[float], unit: str = "", sign: bool = False) -> str:
+    """Values shown side by side in one cell ('0.8794, 0.8765 m/s³'), all with the
+    decimals :func:`num` gives the largest: one absolute precision, so a value
+    below it reads 0.000… to as many places as its neighbour, not '0.000' beside
+    '0.0001129'. Where the largest needs scientific notation, each is :func:`num`."""
+    finite = [abs(v) for v in values if v is not None and np.isfinite(v)]
+    top = max(finite, default=0.0)
+    if len(finite) < len(values) or not 1e-4 <= top < 1e6:
+        text = ", ".join(num(v, sign=sign) for v in values)
+    else:
+        digits = max(SIG - 1 - int(np.floor(np.log10(top))), 0)
+        text = ", ".join((f"{v:+.{digits}f}" if sign else f"{v:.{digits}f}") for v in values)
+        text = text.replace("-", "−")
+    return f"{text} {unit}" if unit else text
+
+
 def param_text(key: str, value) -> str:
     """A parameter and its value in words: 'w1 100', 'check between samples on',
     'length as recorded'."""

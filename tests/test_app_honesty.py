@@ -262,3 +262,27 @@ def test_the_ego_box_in_the_optimized_colour_is_explained(app):
     assert track_color("optimized") == OPTIMIZED
     entry = next(e for e in scene_legend().split("<div>") if hex_color(OPTIMIZED) in e)
     assert entry.startswith(swatch(OPTIMIZED, "").rsplit("</span>", 1)[0]) and "box" in entry
+
+
+@pytest.mark.parametrize(
+    ("values", "sign", "text"),
+    [
+        ([1.129e-4, 3e-5], False, "0.0001129, 0.0000300 m/s³"),  # ZAM_Urban's pair, one precision
+        ([0.8794, 0.8765], False, "0.8794, 0.8765 m/s³"),
+        ([-0.9, 1.953], True, "−0.900, +1.953 m/s³"),
+        ([12.5, 0.003], False, "12.50, 0.00 m/s³"),
+        ([2e6, 1.0], False, "2.000e+06, 1.000 m/s³"),  # scientific: each on its own
+    ],
+)
+def test_values_in_one_cell_share_one_precision(values, sign, text):
+    assert fmt.nums(values, "m/s³", sign=sign) == text
+    # each value is the number itself to the shown decimals
+    for shown, v in zip(text.removesuffix(" m/s³").split(", "), values, strict=True):
+        assert float(shown.replace("−", "-")) == pytest.approx(v, rel=5e-4, abs=5e-3)
+
+
+def test_the_jerk_cells_write_both_values_to_one_precision(app):
+    ev = app.s.evaluation
+    peaks = [float(abs(ev.j_long).max()), float(abs(ev.j_lat).max())]
+    assert fmt.nums(peaks, "m/s³") in app.readout.metrics.content
+    assert fmt.nums([ev.c_longi, ev.c_lat], "m/s³", sign=True) in app.readout.metrics.content

@@ -22,6 +22,7 @@ from ..fmt import (
     id_html,
     interaction,
     num,
+    nums,
     param_text,
     seconds,
     short_id,
@@ -364,12 +365,11 @@ class ReadoutPanel(Panel):
             ("C_safe", f"{num(ev.c_safe)} <span class='tv-muted'>= β(max Int)</span>"),
             (
                 "max |j_long|, |j_lat|",
-                f"{num(float(np.abs(ev.j_long).max()))}, "
-                f"{num(float(np.abs(ev.j_lat).max()), 'm/s³')}",
+                nums([float(np.abs(ev.j_long).max()), float(np.abs(ev.j_lat).max())], "m/s³"),
             ),
             (
                 "C_longi, C_lat",
-                f"{num(ev.c_longi, sign=True)}, {num(ev.c_lat, 'm/s³', sign=True)} "
+                f"{nums([ev.c_longi, ev.c_lat], 'm/s³', sign=True)} "
                 "<span class='tv-muted'>= max |j| − τ, ≤ 0 comfortable</span>",
             ),
             ("T_global", seconds(ev.t_global)),
