@@ -10,13 +10,14 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from trajeval_viz.drawing import boxes
 from trajeval_viz.evaluation import align
 
 from .session import Session
 
 MARGIN = 1.5  # the framed region fills 1/MARGIN of the canvas (room for labels)
 MIN_EXTENT = 30.0  # m: never closer than this across
-WINDOW = 2.0  # s: the action around a moment, before and after
+WINDOW = 2.0  # s: an agent absent at a moment is framed where it is nearest, this close
 FOLLOW_HALF = 25.0  # m: what "follow ego" keeps in view around the ego
 KEEP_MARGIN = 0.08  # of the canvas's smaller extent: the ego nearer an edge is re-centred
 
@@ -55,35 +56,44 @@ def refit(client: viser.ClientHandle) -> None:
 def action_box(
     s: Session, t: float | None = None, other: str | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The ground box (lo, hi) around the ego and ``other`` (default: the worst
-    opponent) within :data:`WINDOW` of ``t`` (default: the current time; the ego
-    alone if there is no opponent)."""
+    """The ground box (lo, hi) of the action at ``t`` (default: the current time):
+    the ego's and ``other``'s (default: the worst opponent's) boxes, and their
+    zones' overlap area or the gap segment between them; not the whole zones,
+    which stretch TTC_th v ahead (DEU_Gar's 60 m framed the cars at a fifth of
+    the canvas). An agent absent at ``t``: where it is within :data:`WINDOW`."""
     ev = s.evaluation
     worst = ev.worst
     if other is not None:
         worst = next((p for p in ev.pairs if p.other == other), worst)
     t = s.time if t is None else t
     sc = s.shown_scenario()
-    ids = [s.ego] + ([worst.other] if worst is not None else [])
-    ts = np.linspace(t - WINDOW, t + WINDOW, 9)
-    pts = []
-    for agent in ids:
-        _, x, y, _, _ = align(sc.agent(agent), ts)
-        pts.append(np.stack((x, y), -1))
-    k = int(np.argmin(np.abs(ev.t - t)))
-    zones = [ev.ego_zone[k : k + 1]]
-    if worst is not None and worst.steps.size:
-        i = int(np.argmin(np.abs(worst.steps - k)))
-        zones.append(worst.other_zone[i : i + 1])
-    for z in zones:  # a zone's bounding circle
-        r = float(np.maximum(z.rx, z.ry)[0])
-        c = np.array([float(z.cx[0]), float(z.cy[0])])
-        pts.append(np.stack((c - r, c + r)))
+    pts = [_footprint(sc.agent(s.ego), t)]
+    if worst is not None:
+        pts.append(_footprint(sc.agent(worst.other), t))
+        k = int(np.argmin(np.abs(ev.t - t)))
+        hit = np.flatnonzero(worst.steps == k)
+        if hit.size:  # what the scene explains between the two: the area, or the gap
+            i = int(hit[0])
+            r = worst.interaction
+            between = r.polygon(i) if worst.overlap[i] else np.stack((r.n_v[i], r.n_o[i]))
+            pts.append(np.asarray(between, float).reshape(-1, 2))
     xy = np.concatenate(pts)
+    xy = xy[np.isfinite(xy).all(axis=1)]
     if xy.size == 0:
         ego = sc.agent(s.ego)
         xy = np.stack((ego.x, ego.y), -1)
     return xy.min(axis=0), xy.max(axis=0)
+
+
+def _footprint(agent, t: float) -> np.ndarray:
+    """The corners (4, 2) (m) of ``agent``'s box at ``t``, or where it is nearest
+    ``t`` within :data:`WINDOW` (none there: (0, 2))."""
+    ts = np.array([t, *np.linspace(t - WINDOW, t + WINDOW, 9)])
+    steps, x, y, h, _ = align(agent, ts)
+    if not steps.size:
+        return np.zeros((0, 2))
+    j = int(np.argmin(np.abs(ts[steps] - t)))
+    return boxes(x[j : j + 1], y[j : j + 1], h[j : j + 1], agent.length, agent.width)[0, :4]
 
 
 def visible_box(camera, z: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
