@@ -9,6 +9,7 @@ per-vertex colours washed out), so lines are grouped by colour.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 import viser
@@ -20,7 +21,9 @@ from trajeval_viz.drawing import (
     ZONE_GROUPS,
     agent_text,
     boxes,
+    car_points,
     chevrons,
+    edge_points,
     gap_text,
     heading_wxyz,
     linear_rgb,
@@ -83,8 +86,14 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
 CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
 LABEL_CLEARANCE_PX = 4.0  # px kept free around what labels explain
 SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
-LABEL_STEPS_PX = (6.0, 20.0, 40.0, 70.0, 110.0, 160.0)  # px from a label's home, in turn
+LABEL_STEPS_PX = (6.0, 12.0, 20.0, 30.0, 42.0, 56.0, 72.0, 90.0, 110.0, 135.0, 160.0)
+"""px from a label's home: the places tried, each on 17 sides; the nearest good one wins"""
 LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to it
+# what a place costs beyond its distance (px): text over a box it does not name, over
+# a zone's edge, a leader across a box or an overlap area or a label, across a car
+COVER_BOX_PX, COVER_EDGE_PX, LEADER_SOLID_PX, LEADER_CAR_PX = 1000.0, 90.0, 150.0, 40.0
+OFF_SIDE_PX = 2.0  # a side other than the preferred one (keeps a label where it was)
+FAR_PX = 60.0  # px: beyond it, a place's distance counts double (long leaders clutter)
 LEADER: RGB = (75, 85, 99)  # dark grey, thin: a leader line from a label to what it names
 
 
@@ -103,6 +112,13 @@ def _overlaps(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
+def _hits(box: tuple[float, ...], boxes: np.ndarray) -> bool:
+    """Whether the ground box ``box`` overlaps any of ``boxes`` (B, 4)."""
+    b = boxes
+    across = (box[0] < b[:, 2]) & (b[:, 0] < box[2])
+    return bool(np.any(across & (box[1] < b[:, 3]) & (b[:, 1] < box[3])))
+
+
 def _nearest_on(box: tuple[float, ...], point: np.ndarray) -> np.ndarray:
     """The point of the ground box (x0, y0, x1, y1) nearest ``point`` (2,)."""
     return np.clip(point, box[:2], box[2:])
@@ -116,17 +132,58 @@ def _segment_boxes(a: np.ndarray, b: np.ndarray, pieces: int) -> list[tuple[floa
     ]
 
 
-def _leader_clear(home, end, boxes: list, pad: float) -> bool:
-    """Whether a leader line from ``home`` to ``end`` (m), beyond ``3 pad`` from
-    home, stays out of ``boxes`` (each padded by ``pad`` m)."""
-    f = np.linspace(0.0, 1.0, 32)[:, None]
-    pts = home + f * (end - home)
-    pts = pts[np.hypot(*(pts - home).T) > 3 * pad]
-    for b in boxes:
-        x0, y0, x1, y1 = b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad
-        if np.any((pts[:, 0] > x0) & (pts[:, 0] < x1) & (pts[:, 1] > y0) & (pts[:, 1] < y1)):
-            return False
-    return True
+_LEADER_F = np.linspace(0.0, 1.0, 32)[:, None]
+
+
+def _padded(boxes: list, pad: float) -> np.ndarray:
+    """Ground boxes (B, 4) (x0, y0, x1, y1), each grown by ``pad`` (m) on every side."""
+    b = np.asarray(boxes, float).reshape(-1, 4)
+    return b + np.array([-pad, -pad, pad, pad])
+
+
+def _leader_points(home, end, pad: float) -> np.ndarray:
+    """Points (n, 2) along a leader line from ``home`` to ``end`` (m), beyond
+    ``3 pad`` from home (where it leaves what it names)."""
+    pts = home + _LEADER_F * (end - home)
+    return pts[np.hypot(*(pts - home).T) > 3 * pad]
+
+
+def _crosses(points: np.ndarray, boxes: np.ndarray) -> bool:
+    """Whether any of ``points`` (n, 2) lies inside any of ``boxes`` (B, 4)."""
+    if not len(boxes) or not len(points):
+        return False
+    p, b = points[:, None, :], boxes[None]
+    inside = (p[..., 0] > b[..., 0]) & (p[..., 0] < b[..., 2])
+    return bool((inside & (p[..., 1] > b[..., 1]) & (p[..., 1] < b[..., 3])).any())
+
+
+class Around(NamedTuple):
+    """What a label is placed among (ground boxes (x0, y0, x1, y1), points (n, 2),
+    m): ``mpp`` m per px; ``taken`` the boxes no text covers; ``view`` the canvas;
+    ``solid`` and ``thin`` the boxes (agents', overlap areas; placed labels) a
+    leader had rather not cross; ``pieces`` the other gaps' segments no leader
+    crosses; ``cars`` the points of each box it does not name; ``edges`` the
+    zones' outlines' points."""
+
+    mpp: float
+    taken: list
+    view: tuple
+    solid: list
+    thin: list
+    pieces: list
+    cars: list
+    edges: np.ndarray
+
+
+def _covers(box: tuple[float, ...], points: np.ndarray) -> bool:
+    """Whether any of ``points`` (n, 2) lies inside the ground box ``box``."""
+    x, y = points[:, 0], points[:, 1]
+    return bool(np.any((x > box[0]) & (x < box[2]) & (y > box[1]) & (y < box[3])))
+
+
+def _near(points: np.ndarray, home: np.ndarray, reach: float) -> np.ndarray:
+    """``points`` (n, 2) within ``reach`` (m, per axis) of ``home``."""
+    return points[np.all(np.abs(points - home) <= reach, axis=1)]
 
 
 def _exact_if_off(pr, i: int) -> tuple[float, np.ndarray | None] | None:
@@ -182,8 +239,12 @@ class SceneView:
         self._homes: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._protected: list[tuple[float, float, float, float]] = []
         self._named: dict[str, list] = {}  # a label's protected boxes: what it names
+        self._agent_of: dict[str, str] = {}  # an id label's agent: the box it may sit by
         self._pieces: list[tuple[float, float, float, float]] = []  # the gap segments'
         self._wanted: list[str] = []  # the labels the last redraw shows
+        # the places labels avoid where they can: every box (by agent) and zone edge now
+        self._cars: dict[str, np.ndarray] = {}
+        self._edges: list[np.ndarray] = []
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
         # no environment map: the client draws the scene faded until one has loaded
@@ -341,8 +402,18 @@ class SceneView:
             if here
         }
         self.positions = positions
+        ids = list(positions)
+        if ids:
+            sc = s.shown_scenario()
+            size = np.array([(sc.agent(a).length, sc.agent(a).width) for a in ids])
+            grid = car_points(np.array([positions[a] for a in ids]), size)
+            self._cars = dict(zip(ids, grid, strict=True))
+        else:
+            self._cars = {}
+        self._edges = []  # filled by _zones
         self._homes, self._protected = {}, []  # filled by the layers, used by place_labels
         self._named, self._pieces = {}, []  # what each label names; the gap segments'
+        self._agent_of = {}
         self._zones(s, k)
         self._tracks(s, t)
         self._closed_loop(s, t)
@@ -360,12 +431,15 @@ class SceneView:
         self.place_labels()
 
     def place_labels(self) -> None:
-        """Put each label, most important first, where its text covers neither what
-        the labels explain (the gap segment, the overlap areas, the ego's and the
-        worst opponent's boxes) nor a label already placed, and lies within the canvas (between
-        the docked panels): beside its home, on its preferred side or else
-        around it, further out step by step; hide it where no place is free. As
-        seen from the first client's camera (labels are shared)."""
+        """Put each label, most important first, at the nearest place beside its
+        home where its text covers neither what the labels explain (the gap
+        segment, the overlap areas, the ego's and the worst opponent's boxes) nor
+        a label already placed, within the canvas (between the docked panels);
+        among those, one clear of the other boxes and of the zones' edges, with a
+        leader clear of boxes and labels, unless it is much further away
+        (:meth:`_place`); hidden where no place is free or what it names is off
+        the canvas. As seen from the first
+        client's camera (labels are shared)."""
         clients = list(self.server.get_clients().values())
         if not clients:
             return
@@ -379,6 +453,7 @@ class SceneView:
         kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in protected]
         lo, hi = visible_box(cam, Z_LABEL)  # (labels float above the ground: seen further out)
         view = (lo[0] + pad, lo[1] + pad, hi[0] - pad, hi[1] - pad)
+        edges = edge_points(self._edges, LINE_PX * mpp / 4)
         leaders = []  # from what a label names to the label, where it had to move away
         placed = []  # the labels' boxes placed so far (leaders may fan out from one spot)
         for name in self._wanted:  # the labels the last redraw shows, most important first
@@ -389,7 +464,10 @@ class SceneView:
             named = self._named.get(name, ())
             pieces = [b for b in self._pieces if b not in named]  # other gaps' segments
             solid = [b for b in protected if b not in named and b not in self._pieces]
-            box = self._place(label, home, prefer, mpp, kept, view, solid, pieces + placed, pieces)
+            mine = self._agent_of.get(name)
+            cars = [p for a, p in self._cars.items() if a != mine]
+            around = Around(mpp, kept, view, solid, placed, pieces, cars, edges)
+            box = self._place(label, home, prefer, around)
             if label.visible != (box is not None):
                 label.visible = box is not None
             if box is not None:
@@ -402,39 +480,55 @@ class SceneView:
         self._set("labels/leaders", leaders, Z_MARK)
 
     @staticmethod
-    def _place(label, home, prefer, mpp: float, taken: list, view, solid=(), thin=(), pieces=()):
-        """Move ``label`` to the first free place within the ground box ``view``
-        around ``home`` (``prefer``: the side tried first) and return the ground
-        box its text covers there (None: none is free; the label is left where
-        it was). A place far enough to need a leader line takes, in this order of
-        preference, one whose leader crosses none of the ``solid`` boxes (agents'
-        boxes, overlap areas; but what the label names) nor the ``thin`` ones (the
-        other gaps' segments, placed labels); else one clear of the ``thin``;
-        else one clear of the other gaps' ``pieces`` at least: a leader over a
-        box or a label rather than no label. Only the place taken is sent."""
+    def _place(label, home: np.ndarray, prefer: np.ndarray, at: Around):
+        """Move ``label`` to the best free place around ``home`` (m; ``prefer``: the
+        side tried first) and return the ground box its text covers there (None:
+        none is free; the label is left where it was). Free: within ``at.view``,
+        clear of ``at.taken``, its leader (if it needs one) clear of the other
+        gaps' ``at.pieces``. Best: the nearest (px), plus COVER_BOX_PX if the text
+        covers a car's box (``at.cars``, but the one it names), COVER_EDGE_PX if it
+        covers a zone's edge (``at.edges``), LEADER_SOLID_PX if its leader crosses
+        a ``solid`` box (agents' boxes, overlap areas; but what it names) or a
+        placed label (``thin``), LEADER_CAR_PX if it crosses another car; beyond
+        FAR_PX, a px counts double: a label rather 60 px further out than on a
+        zone's edge, rather on it than 110 px away. None either when ``home`` is
+        off the canvas. Only the place taken is sent."""
         sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(16) * np.pi / 8]
-        pad = LABEL_CLEARANCE_PX * mpp / 2
-        tiers = (list(solid) + list(thin), list(thin), list(pieces))
-        fallback: list = [None, None, None]  # the first place of each tier
+        mpp, pad = at.mpp, LABEL_CLEARANCE_PX * at.mpp / 2
+        reach = (LABEL_STEPS_PX[-1] + LINE_PX) * mpp + len(label.text) * CHAR_PX * mpp
+        near = [c for c in (_near(c, home, reach) for c in at.cars) if len(c)]
+        car_pts = np.concatenate(near) if near else np.zeros((0, 2))
+        car_boxes = [(*c.min(axis=0), *c.max(axis=0)) for c in near]
+        edges = _near(at.edges, home, reach)
+        pieces, solid = _padded(at.pieces, pad), _padded([*at.solid, *at.thin], pad)
+        cars, taken = _padded(car_boxes, pad), _padded(at.taken, 0.0)
+        best, best_cost = None, np.inf
+        if not (at.view[0] <= home[0] <= at.view[2] and at.view[1] <= home[1] <= at.view[3]):
+            return None  # what it names is off the canvas
         for px in LABEL_STEPS_PX:
-            for side in sides:
-                at, anchor = home + side * px * mpp, label_anchor(side)
-                box = _text_box(label, mpp, at, anchor)
-                inside = view[0] <= box[0] and box[2] <= view[2]
-                if not (inside and view[1] <= box[1] and box[3] <= view[3]):
+            if px + max(0.0, px - FAR_PX) >= best_cost:
+                break  # no place further out can do better
+            for j, side in enumerate(sides):
+                cost = px + max(0.0, px - FAR_PX) + (OFF_SIDE_PX if j else 0.0)
+                if cost >= best_cost:
                     continue
-                if any(_overlaps(box, k) for k in taken):
+                where, anchor = home + side * px * mpp, label_anchor(side)
+                box = _text_box(label, mpp, where, anchor)
+                inside = at.view[0] <= box[0] and box[2] <= at.view[2]
+                if not (inside and at.view[1] <= box[1] and box[3] <= at.view[3]):
                     continue
-                end = _nearest_on(box, home)
-                for i, blocking in enumerate(tiers):
-                    if fallback[i] is None and (
-                        px <= LEADER_PX or _leader_clear(home, end, blocking, pad)
-                    ):
-                        fallback[i] = (at, anchor, box)
-                if fallback[0] is not None:
-                    return SceneView._move(label, *fallback[0])
-        found = next((f for f in fallback if f is not None), None)
-        return SceneView._move(label, *found) if found else None
+                if _hits(box, taken):
+                    continue
+                cost += COVER_BOX_PX * _covers(box, car_pts) + COVER_EDGE_PX * _covers(box, edges)
+                if cost < best_cost and px > LEADER_PX:
+                    line = _leader_points(home, _nearest_on(box, home), pad)
+                    if _crosses(line, pieces):
+                        continue  # a leader never crosses another gap's segment
+                    cost += LEADER_SOLID_PX * _crosses(line, solid)
+                    cost += LEADER_CAR_PX * _crosses(line, cars)
+                if cost < best_cost:
+                    best, best_cost = (where, anchor, box), cost
+        return SceneView._move(label, *best) if best is not None else None
 
     @staticmethod
     def _move(label, at: np.ndarray, anchor: str, box: tuple) -> tuple:
@@ -451,7 +545,10 @@ class SceneView:
             self._set(f"zones/others/{key}", zones.outlines.get(key, []), Z_ZONE)
         ego = self.handles["zones/ego"]
         ego.colors = np.array(OVERLAP if zones.overlapping else EGO, np.uint8)
-        self._set("zones/ego", list(outlines(ev.ego_zone[k : k + 1])), Z_ZONE)
+        ego_outline = list(outlines(ev.ego_zone[k : k + 1]))
+        self._set("zones/ego", ego_outline, Z_ZONE)
+        if self.visible["zones"]:
+            self._edges = ego_outline + [o for group in zones.outlines.values() for o in group]
         drawn = zones.gaps[:NEAREST_GAPS]
         self._set("gaps/paper", [g.segment for g in drawn], Z_GAP)
         # where the method's value and the exact one disagree at this step, the exact
@@ -595,6 +692,7 @@ class SceneView:
                 label.position, label.anchor = (*map(float, rear), Z_LABEL), label_anchor(behind)
                 label.text = agent_text(agent, s.ego, worst)
                 self._homes[f"labels/{name}"] = (rear, behind)
+                self._agent_of[f"labels/{name}"] = agent
         for agent, ring in ((s.ego, 0.0), (worst, RING_MARGIN)):  # the worst with its ring
             if agent in positions:
                 x, y, h = positions[agent]

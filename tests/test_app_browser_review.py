@@ -108,8 +108,18 @@ def test_no_label_is_cut_by_a_docked_panel_on_deu_gar(browser, open_app):
     app = open_app(DEU_GAR, auto=None)
     page = open_page(browser, app)
     first = app.scene.handles["labels/first_overlap"]
-    assert wait_until(lambda: first.visible and first.text.startswith("first overlap"))
+    assert wait_until(lambda: first.text.startswith("first overlap"))
     page.wait_for_timeout(1000)  # the client's camera reported
+    app.scene.place_labels()
+    assert labels_off_canvas(page, app) == []
+    # the action at 2 s is framed, the footprint of 0 s may lie off the canvas (its
+    # label hidden then); from further out it is on it, and so is its label
+    client = app.clients[0]
+    x, y, z = (float(v) for v in client.camera.position)
+    client.camera.position = (x, y, 3 * z)
+    client.camera.look_at = (x, y + 1e-2, 0.0)
+    home = app.scene._homes["labels/first_overlap"][0]
+    assert wait_until(lambda: in_canvas(page, client, home))
     app.scene.place_labels()
     assert first.visible  # room for it inside the canvas
     assert labels_off_canvas(page, app) == []

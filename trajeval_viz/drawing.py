@@ -38,6 +38,7 @@ ZONE_GROUPS = (*(str(j) for j in range(len(OPPONENTS))), "overlap")
 ``OPPONENTS``, and the overlapping zones (one line a colour in viser)."""
 ASINH = 1.0  # Int axis: linear within +-1 (m or m^2), logarithmic beyond
 INT_TICKS = (-200, -100, -50, -20, -10, -5, -2, -1, 0, 1, 2, 5, 10, 20, 50, 100, 200)
+CAR_GRID = 7  # a box stood for by CAR_GRID x CAR_GRID points over it (labels keep off it)
 TERM_FLOOR = 1e-3  # terms of Q below it (0 when a constraint holds) are drawn at log10 = -3
 
 
@@ -63,6 +64,29 @@ def boxes(x: Array, y: Array, heading: Array, length: float, width: float) -> Ar
         ),
         axis=-1,
     )
+
+
+def car_points(pose: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """Points (N, CAR_GRID², 2) (m) covering the boxes at ``pose`` (N, 3) (x, y in m,
+    heading in rad) of ``size`` (N, 2) (length, width in m), their edges included."""
+    u = np.linspace(-0.5, 0.5, CAR_GRID)
+    local = np.stack(np.meshgrid(u, u), -1).reshape(-1, 2)[None] * size[:, None, :]
+    c, s = np.cos(pose[:, 2])[:, None], np.sin(pose[:, 2])[:, None]
+    x = pose[:, 0:1] + c * local[..., 0] - s * local[..., 1]
+    y = pose[:, 1:2] + s * local[..., 0] + c * local[..., 1]
+    return np.stack((x, y), -1)
+
+
+def edge_points(strips: list[np.ndarray], step: float) -> np.ndarray:
+    """Points (n, 2) (m) along the polylines ``strips``, at most ``step`` (m) apart."""
+    out = [np.zeros((0, 2))]
+    for line in strips:
+        d = np.diff(line, axis=0)
+        k = max(1, int(np.ceil(float(np.hypot(*d.T).max(initial=0.0)) / step)))
+        f = np.arange(k)[None, :, None] / k
+        out.append((line[:-1, None, :] + f * d[:, None, :]).reshape(-1, 2))
+        out.append(line[-1:])
+    return np.concatenate(out)
 
 
 def worst_ring(x: float, y: float, heading: float, length: float, width: float) -> Array:

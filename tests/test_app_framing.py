@@ -1,0 +1,165 @@
+"""app/camera.py and the scene's labels as the debugger opens: it frames the action at
+the worst moment (the ego's and the worst opponent's boxes, the overlap area or the
+gap between their zones), not the whole zones, which stretch TTC_th v ahead; each
+label sits near what it names, on no box it does not name and, where there is
+room, on no zone's edge."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2, needs_waymo
+
+from trajeval_viz.drawing import boxes, car_points, edge_points, outlines
+from trajeval_viz.evaluation import align
+
+TUTORIAL = SHARED / "commonroad" / "ZAM_Tutorial-1_2_T-1.xml"
+DEU_GAR = SHARED / "commonroad" / "DEU_Gar-1_1_T-1.xml"
+SCENARIONET = SHARED / "scenarionet" / "sd_waymo_v1.2_eb4b91b10ca94ff2.pkl"
+CANVASES = {"1400x900": (540 / 882, 882), "1920x1080": (1072 / 1080, 1080)}  # aspect, px
+
+
+def framed(app, aspect: float, height: int):
+    """The ground box (lo, hi) a client of the scene canvas's ``aspect`` and
+    ``height`` (px) sees once the app framed the action at the worst moment."""
+    from trajeval_viz_app.camera import visible_box
+
+    cam = SimpleNamespace(
+        aspect=aspect,
+        fov=1.309,
+        position=(0.0, 0.0, 1.0),
+        look_at=(0.0, 0.0, 0.0),
+        up_direction=(0.0, 1.0, 0.0),
+        image_height=height,
+    )
+    client = SimpleNamespace(camera=cam, client_id=-1)
+    app.server.get_clients = lambda: {-1: client}
+    app.frame_action(client, app.s.evaluation.worst.t_max_int)
+    return visible_box(cam)
+
+
+def action(app) -> tuple[np.ndarray, np.ndarray]:
+    """The corners of the ego's and the worst opponent's boxes at the worst moment,
+    and the overlap area or the gap segment between their zones there."""
+    s = app.s
+    worst = s.evaluation.worst
+    t = worst.t_max_int
+    cars = []
+    for agent in (s.shown_scenario().agent(a) for a in (s.ego, worst.other)):
+        _, x, y, h, _ = align(agent, np.array([t]))
+        cars.append(boxes(x, y, h, agent.length, agent.width)[0])
+    i = int(np.argmin(np.abs(s.evaluation.t[worst.steps] - t)))
+    r = worst.interaction
+    between = r.polygon(i) if worst.overlap[i] else np.stack((r.n_v[i], r.n_o[i]))
+    return np.concatenate(cars), np.asarray(between).reshape(-1, 2)
+
+
+def inside(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    return bool((points >= lo).all() and (points <= hi).all())
+
+
+@pytest.mark.parametrize("canvas", CANVASES)
+@pytest.mark.parametrize(
+    "path",
+    [
+        pytest.param(TUTORIAL, marks=pytest.mark.shared_data(TUTORIAL, "CommonRoad sample")),
+        pytest.param(DEU_GAR, marks=pytest.mark.shared_data(DEU_GAR, "CommonRoad sample")),
+    ],
+)
+def test_the_cars_fill_the_canvas_not_their_long_zones(open_app, path, canvas):
+    """ZAM_Tutorial and DEU_Gar: zones stretched by TTC_th v (60 m on DEU_Gar) were
+    framed whole, and the two cars spanned a fifth (DEU_Gar) or a quarter
+    (ZAM_Tutorial) of the canvas; now at least 40% of it, all inside."""
+    app = open_app(path)
+    lo, hi = framed(app, *CANVASES[canvas])
+    cars, between = action(app)
+    assert inside(cars, lo, hi) and inside(between, lo, hi)
+    span = (cars.max(axis=0) - cars.min(axis=0)) / (hi - lo)
+    assert span.max() >= 0.4, f"the cars span {span.max():.0%} of the canvas"
+
+
+@pytest.mark.parametrize("canvas", CANVASES)
+@pytest.mark.parametrize("path", [None, pytest.param(AV2_SCENARIO, marks=needs_av2)])
+def test_close_cars_are_framed_with_their_surroundings(open_app, path, canvas):
+    """The default and AV2, whose cars are metres apart: both boxes and the gap
+    inside, with the surroundings of a 30 m square at least (the closest frame)."""
+    from trajeval_viz_app.camera import MIN_EXTENT
+
+    app = open_app(path)
+    lo, hi = framed(app, *CANVASES[canvas])
+    cars, between = action(app)
+    assert inside(cars, lo, hi) and inside(between, lo, hi)
+    assert (hi - lo).min() >= MIN_EXTENT
+    centre = (cars.min(axis=0) + cars.max(axis=0)) / 2  # the cars near the middle
+    assert np.all(np.abs(centre - (lo + hi) / 2) <= (hi - lo) / 4)
+
+
+def commonroad(path, roomy: bool):
+    return pytest.param(path, roomy, marks=pytest.mark.shared_data(path, "CommonRoad sample"))
+
+
+def labels(app, mpp: float):
+    """(text, px from its home, the agents whose boxes it covers but does not name,
+    whether it covers a zone's edge) of every label shown."""
+    from trajeval_viz_app.scene import LABEL_PRIORITY, _text_box
+
+    scene, s = app.scene, app.s
+    ev, k = s.evaluation, s.time_index
+    ids = list(scene.positions)
+    size = np.array(
+        [(s.shown_scenario().agent(a).length, s.shown_scenario().agent(a).width) for a in ids]
+    )
+    cars = dict(
+        zip(ids, car_points(np.array([scene.positions[a] for a in ids]), size), strict=True)
+    )
+    zones = list(outlines(ev.ego_zone[k : k + 1]))
+    for p in ev.pairs:
+        hit = np.flatnonzero(p.steps == k)
+        zones += list(outlines(p.other_zone[hit[:1]])) if hit.size else []
+    edges = edge_points(zones, 0.05)
+    names = {"labels/ego": s.ego, "labels/worst": ev.worst.other}
+
+    def covers(box, pts):
+        x, y = pts[:, 0], pts[:, 1]
+        return bool(np.any((x > box[0]) & (x < box[2]) & (y > box[1]) & (y < box[3])))
+
+    out = []
+    for name in LABEL_PRIORITY:
+        label = scene.handles[name]
+        if not label.visible or name not in scene._homes:
+            continue
+        home = scene._homes[name][0]
+        box = _text_box(label, mpp)
+        px = float(np.hypot(*(np.clip(home, box[:2], box[2:]) - home))) / mpp
+        on = [a for a, pts in cars.items() if a != names.get(name) and covers(box, pts)]
+        out.append((label.text, px, on, covers(box, edges)))
+    return out
+
+
+@pytest.mark.parametrize(
+    "path, roomy",  # roomy: room enough around the action for labels clear of every edge
+    [
+        (None, True),
+        pytest.param(AV2_SCENARIO, False, marks=needs_av2),
+        commonroad(TUTORIAL, True),
+        commonroad(DEU_GAR, True),
+        pytest.param(WAYMO, True, marks=needs_waymo),
+        pytest.param(SCENARIONET, False, marks=pytest.mark.shared_data(SCENARIONET, "ScenarioNet")),
+    ],
+)
+def test_labels_sit_near_what_they_name_on_nothing_else(open_app, path, roomy):
+    """At both sizes, as the app opens: each label within 110 px of what it names
+    (DEU_Gar's 'exact gap' and ZAM_Tutorial's 'first overlap' were 157 px away), on
+    no box it does not name (AV2's 139417 under 'worst: 139509', DEU_Gar's 201
+    under 'paper D = 1.74 m (201)', Waymo's 1641 under 'worst: 1584'), and where
+    there is room on no zone's edge (the default's 'worst: opponent', DEU_Gar's
+    'worst: 202', ZAM_Tutorial's 'ego: 42' sat on one)."""
+    app = open_app(path)
+    app.readout.go_to(app.s.evaluation.worst.t_max_int)
+    for canvas, (aspect, height) in CANVASES.items():
+        lo, hi = framed(app, aspect, height)
+        shown = labels(app, (hi - lo)[1] / height)
+        assert len(shown) >= 2, (canvas, shown)
+        for text, px, on, edge in shown:
+            assert px <= 110 and not on, (canvas, text, px, on)
+            assert not (roomy and edge), (canvas, text, "on a zone's edge")
