@@ -28,6 +28,7 @@ from trajeval_viz.drawing import (
     heading_wxyz,
     linear_rgb,
     map_lines,
+    map_strokes,
     outlines,
     step_zones,
     worst_ring,
@@ -67,6 +68,7 @@ FIRST_OVERLAP: RGB = (236, 72, 153)  # pink: the ego's footprint at its first ov
 WORST_RING: RGB = (17, 24, 39)  # the ring around the worst opponent
 EXACT_GAP: RGB = (192, 38, 211)  # fuchsia: the exact gap where the method's D is off
 Z_ZONE, Z_POLY, Z_GAP, Z_MARK = 0.06, 0.1, 0.14, 1.5
+GROUND_MARGIN = 150.0  # m the ground grid reaches beyond the tracks and the map
 Z_LABEL = 2.0  # m: the highest label (id and moment labels; gap labels at 0.5)
 LAYERS = ("map", "trajectories", "closed_loop", "zones", "ghosts", "polygons", "gaps", "labels")
 GHOST_TINT = 0.55  # the track not shown, and future zones: lighter
@@ -266,9 +268,13 @@ class SceneView:
         self.update(s)
 
     def _build_ground(self, sc: Scenario) -> None:
-        """The ground grid around every agent's track, and the map's lanes and areas."""
-        xy = np.concatenate([np.stack((a.x, a.y), -1) for a in sc.agents])
-        lo, hi = xy.min(axis=0) - 15, xy.max(axis=0) + 15
+        """The ground grid around every agent's track and the map, GROUND_MARGIN
+        beyond (a close frame of a long straight road showed the grid's edge across
+        the canvas), and the map's lanes and areas."""
+        xy = [np.stack((a.x, a.y), -1) for a in sc.agents]
+        xy += [line for line, _ in map_strokes(sc.map)]
+        xy = np.concatenate(xy)
+        lo, hi = xy.min(axis=0) - GROUND_MARGIN, xy.max(axis=0) + GROUND_MARGIN
         centre = (lo + hi) / 2
         self.handles["grid"] = self.scene.add_grid(
             "/ground",

@@ -163,3 +163,15 @@ def test_labels_sit_near_what_they_name_on_nothing_else(open_app, path, roomy):
         for text, px, on, edge in shown:
             assert px <= 110 and not on, (canvas, text, px, on)
             assert not (roomy and edge), (canvas, text, "on a zone's edge")
+
+
+@pytest.mark.parametrize("canvas", CANVASES)
+@pytest.mark.parametrize("path, roomy", [commonroad(TUTORIAL, True), commonroad(DEU_GAR, True)])
+def test_the_ground_grid_fills_the_framed_canvas(open_app, path, roomy, canvas):
+    """ZAM_Tutorial's straight road: the grid reached 15 m beside the tracks, and
+    its edge ran across the canvas framed on the cars."""
+    app = open_app(path)
+    lo, hi = framed(app, *CANVASES[canvas])
+    grid = app.scene.handles["grid"]
+    centre, half = np.asarray(grid.position)[:2], np.array([grid.width, grid.height]) / 2
+    assert inside(np.stack((lo, hi)), centre - half, centre + half)
