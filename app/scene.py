@@ -93,7 +93,7 @@ LABEL_STEPS_PX = (6.0, 12.0, 20.0, 30.0, 42.0, 56.0, 72.0, 90.0, 110.0, 135.0, 1
 LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to it
 # what a place costs beyond its distance (px): text over a box it does not name, over
 # a zone's edge, a leader across a box or an overlap area or a label, across a car
-COVER_BOX_PX, COVER_EDGE_PX, LEADER_SOLID_PX, LEADER_CAR_PX = 1000.0, 90.0, 150.0, 40.0
+COVER_BOX_PX, COVER_EDGE_PX, LEADER_SOLID_PX, LEADER_CAR_PX = 1000.0, 90.0, 150.0, 150.0
 OFF_SIDE_PX = 2.0  # a side other than the preferred one (keeps a label where it was)
 FAR_PX = 60.0  # px: beyond it, a place's distance counts double (long leaders clutter)
 LEADER: RGB = (75, 85, 99)  # dark grey, thin: a leader line from a label to what it names
