@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 
+from trajeval_viz.evaluation import Evaluation
 from trajeval_viz.ids import ID_CHARS, short_id
 
 from .controls import PARAM_NAMES
@@ -109,3 +110,23 @@ def interaction(v: float | None) -> str:
 def id_html(agent: str, limit: int = ID_CHARS) -> str:
     """The short id (core's :func:`~trajeval_viz.ids.short_id`) as HTML, in full on hover."""
     return f'<span title="{html.escape(agent)}">{html.escape(short_id(agent, limit))}</span>'
+
+
+def unsafe_words(ev: Evaluation) -> str:
+    """What makes the best plan found unsafe or uncomfortable ("" if nothing): its
+    zones overlap an opponent's, or the comfort penalties outweigh the rest of Q."""
+    worst, o = ev.worst, ev.objective
+    if worst is not None and worst.max_int > 0:
+        at_start = abs(worst.t_max_int - float(ev.t[0])) < 1e-9
+        return (
+            f"No plan found keeps the zones apart: best overlap {interaction(worst.max_int)} "
+            f"(with {short_id(worst.other)} at {seconds(worst.t_max_int)}"
+            + (", the first sample, which no plan can change)" if at_start else ")")
+        )
+    penalties = float(o.longi_penalty + o.lat_penalty)
+    if penalties > float(o.time_term + o.safety_term):
+        return (
+            f"No plan found keeps the jerks within τ: the comfort penalties are {num(penalties)} "
+            f"of Q {num(ev.q)}"
+        )
+    return ""

@@ -63,9 +63,12 @@ STATES = {  # a background run's state: (background, text colour, progress bar c
     "idle": ("#f3f4f6", "#374151", "gray"),
     "running": ("#dbeafe", "#1e3a8a", "blue"),
     "done": ("#dcfce7", "#14532d", "green"),
+    "unsafe": ("#ffedd5", "#7c2d12", "orange"),  # done, on a plan that is not safe
     "cancelled": ("#fef3c7", "#78350f", "yellow"),
     "failed": ("#fee2e2", "#7f1d1d", "red"),
 }
+
+STATE_TITLES = {"unsafe": "Done"}  # the status line's first word where it is not the state's
 
 
 class Run:
@@ -74,7 +77,8 @@ class Run:
     worker after each :meth:`start`; a newer start or :meth:`cancel` supersedes
     the run in flight, which its progress callback learns from
     :meth:`superseded`; an exception it raises is shown as failed. :meth:`show`
-    states the state (idle, running, done, cancelled, failed) in the status line
+    states the state (idle, running, done, unsafe: done on a plan that is not
+    safe, cancelled, failed) in the status line
     in its colours, the progress bar (animated while running, visible in the
     states ``bar_in``), Run disabled and Cancel shown while it runs."""
 
@@ -140,7 +144,7 @@ class Run:
         bg, fg, bar = STATES[state]
         self.status.content = (
             f'<div class="tv-status" style="background:{bg};color:{fg}">'
-            f"<b>{state.capitalize()}</b>: {text}</div>"
+            f"<b>{STATE_TITLES.get(state, state.capitalize())}</b>: {text}</div>"
         )
         self.progress.animated = state == "running"
         self.progress.color = bar

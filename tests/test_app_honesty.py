@@ -286,3 +286,22 @@ def test_the_jerk_cells_write_both_values_to_one_precision(app):
     peaks = [float(abs(ev.j_long).max()), float(abs(ev.j_lat).max())]
     assert fmt.nums(peaks, "m/s³") in app.readout.metrics.content
     assert fmt.nums([ev.c_longi, ev.c_lat], "m/s³", sign=True) in app.readout.metrics.content
+
+
+@pytest.mark.shared_data(SHARED / "commonroad" / "ZAM_Tjunction-1_97_T-1.xml", "CommonRoad")
+def test_an_optimize_run_on_an_unavoidable_overlap_is_not_green(open_app):
+    """ZAM_Tjunction's ego overlaps 7 by 28.20 m² at its first sample: no plan can
+    change that. The finished run says so first, in the orange of an unsafe plan,
+    not in the green of success (it read 'Done: stopped after 25 of 60 iterations'
+    in green)."""
+    from trajeval_viz_app.worker import STATES
+
+    app = open_app(SHARED / "commonroad" / "ZAM_Tjunction-1_97_T-1.xml", auto=None)
+    panel = run(app, 10, 5)
+    worst = app.s.optimization.after.worst
+    assert worst.max_int > 0 and worst.t_max_int == app.s.optimization.after.t[0]
+    assert panel.state == "unsafe" and panel.progress.visible
+    status = panel.status.content
+    assert f"background:{STATES['unsafe'][0]}" in status and STATES["done"][0] not in status
+    assert "<b>Done</b>: No plan found keeps the zones apart: best overlap 28." in status
+    assert f"(with 7 at {fmt.seconds(0.0)}, the first sample, which no plan can change); " in status

@@ -27,7 +27,7 @@ from trajeval_viz.optimization.sweep import SWEEP_RANGES, Sweep
 from .. import plots
 from ..controls import PARAM_LABELS
 from ..events import CompareStale, ParamsChanged, PlanShown
-from ..fmt import interaction, num, seconds, short_id
+from ..fmt import num, unsafe_words
 from ..worker import LatestWins
 from . import Panel
 
@@ -44,24 +44,6 @@ STATE_WORDS = {  # the status line's words when a state has no text of its own
 STREAM_INTERVAL = 0.3  # s between two shown bests of a running warm run
 STRIP_HEIGHT = 130  # px, for a 900 px tall window
 TALL = (1000, 50)  # from this window height (px), the strip grows by this (px)
-
-
-def unsafe_words(ev: tv.Evaluation) -> str:
-    """What makes the best plan found unsafe or uncomfortable ("" if nothing): its
-    zones overlap an opponent's, or the comfort penalties outweigh the rest of Q."""
-    worst, o = ev.worst, ev.objective
-    if worst is not None and worst.max_int > 0:
-        return (
-            f"No plan found keeps the zones apart: best overlap {interaction(worst.max_int)} "
-            f"(with {short_id(worst.other)} at {seconds(worst.t_max_int)})"
-        )
-    penalties = float(o.longi_penalty + o.lat_penalty)
-    if penalties > float(o.time_term + o.safety_term):
-        return (
-            f"No plan found keeps the jerks within τ: the comfort penalties are {num(penalties)} "
-            f"of Q {num(ev.q)}"
-        )
-    return ""
 
 
 class Superseded(Exception):

@@ -17,7 +17,7 @@ from trajeval_viz.optimization import Cancelled
 
 from .. import plots
 from ..events import CompareStale, PlanShown
-from ..fmt import changes_text, interaction, num, seconds
+from ..fmt import changes_text, interaction, num, seconds, unsafe_words
 from ..scene import zone_outlines_of
 from ..worker import Run
 from . import Panel, RunHooks
@@ -63,7 +63,7 @@ class OptimizePanel(RunHooks, Panel):
         self.run = Run(
             self._worker,
             (self.status, self.progress, self.run_btn, self.cancel_btn),
-            bar_in=("running", "done", "cancelled", "failed"),
+            bar_in=("running", "done", "unsafe", "cancelled", "failed"),
         )
         self._best: list[float] = []
         g = app.guarded
@@ -225,7 +225,12 @@ class OptimizePanel(RunHooks, Panel):
         else:
             self.progress.value = 100.0
             by = f"{html.escape(note)}: " if note else ""
-            self.run.show("done", f"{by}{html.escape(res.stopped())}. {facts}")
+            unsafe = unsafe_words(res.after)  # said first, in a colour that is not success
+            self.run.show(
+                "unsafe" if unsafe else "done",
+                (f"{html.escape(unsafe)}; " if unsafe else "")
+                + f"{by}{html.escape(res.stopped())}. {facts}",
+            )
         self.result.content = (
             (f'<div class="tv-warn">⚠ {html.escape(warning)}</div>' if warning else "")
             + f'<div class="tv-explain">{html.escape(res.describe())}</div>'
