@@ -247,8 +247,8 @@ class Replay:
         words = f"{BASELINE} is {BASELINE_IS}; "
         if self.prediction == "log":
             words += (
-                "both knew the opponents' real future, so they differ only in that the loop "
-                "replans every tick, with a smaller warm swarm; "
+                "both knew the opponents' real future; they differ in that the loop "
+                "replans every tick from its executed state, with a smaller warm swarm; "
             )
         words += (
             f"Q {q:.4g} for the loop{_q_share(self.evaluation)}, {qo:.4g} for "
