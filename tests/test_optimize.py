@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import WAYMO
+from shared_data import SHARED, WAYMO
 
 import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled, PlanningProblem, PSOSettings, pso
@@ -501,3 +501,31 @@ def test_the_plans_facts_say_when_no_plan_keeps_the_zones_apart():
     assert harsh.penalties_dominate and harsh.comfort_exceeded and not harsh.feasible
     assert harsh.best_overlap is None  # the zones stay apart: only comfort fails
     assert sum(a.term_shares.values()) == pytest.approx(1.0)
+
+
+TJUNCTION = SHARED / "commonroad" / "ZAM_Tjunction-1_97_T-1.xml"
+
+
+@pytest.mark.shared_data(TJUNCTION, "CommonRoad")
+def test_a_q_that_cannot_rank_the_plans_is_said():
+    """ZAM_Tjunction's ego overlaps 7 by 28.2 m² at its first sample: w2·C_safe =
+    1.69e61 for every plan, and T_global and the jerk penalties (about 2e4) are
+    below its float precision, so Q ties among the plans: the swarm's last
+    particles share its best value bit for bit though they are other plans."""
+    res = tv.optimize(tv.load_scenario(TJUNCTION), particles=20, iterations=10)
+    o = res.after.objective
+    rest = float(o.time_term + o.longi_penalty + o.lat_penalty)
+    assert rest > 1.0 and float(o.safety_term) + rest == float(o.safety_term)
+    last = res.history[-1]
+    tied = last.values == res.pso.best_value
+    assert tied.sum() >= 2 and np.ptp(last.positions[tied], axis=0).max() > 0.1  # other plans
+    note = res.rank_note()
+    assert note.startswith(f"Q ranks plans by w2·C_safe = {float(o.safety_term):.4g} alone")
+    assert "the overlap with 7 at t = 0.00 s (the first sample, which no plan moves)" in note
+    assert "the swarm's pick among plans of equal Q, not a choice" in note
+    assert note[0].upper() + note[1:] in res.describe()
+
+
+def test_a_q_whose_terms_all_count_has_no_rank_note():
+    res = tv.optimize(tv.load_scenario(SCENARIO), particles=10, iterations=5)
+    assert res.rank_note() is None and "ranks plans" not in res.describe()

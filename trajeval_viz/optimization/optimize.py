@@ -13,6 +13,7 @@ import numpy as np
 from ..comfort import STOP_SPEED
 from ..evaluation import Evaluation, evaluate
 from ..limits import MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLE_STEPS, MAX_PARTICLES
+from ..objective import TERM_BY_KEY
 from ..safety.zone import Array
 from ..scenario.model import Agent, Scenario
 from .certify import Certificate, certify
@@ -188,6 +189,37 @@ class OptimizationResult:
             "it nothing would judge the plan's safety)."
         )
 
+    def rank_note(self) -> str | None:
+        """A sentence when one of Q's terms is so large that the others change Q by
+        less than its float precision (the exponential β of a deep overlap): Q
+        then ranks plans by that term alone, and where the plan's safety term is
+        its floor (its worst overlap is at the first sample, which no plan moves)
+        it cannot rank the plans that reach it: the plan shown is one of many of
+        equal Q.
+        None when every term counts. The objective is the paper's as written;
+        this says what its sum can tell apart in float64."""
+        a = self.after
+        terms = {k: float(v) for k, v in a.objective.components().items()}
+        big = max(terms, key=terms.__getitem__)
+        rest = sum(v for k, v in terms.items() if k != big)
+        if rest == 0.0 or terms[big] + rest != terms[big]:
+            return None
+        title = TERM_BY_KEY[big].symbol
+        words = (
+            f"Q ranks plans by {title} = {terms[big]:.4g} alone: the other terms "
+            f"({rest:.3g} together) change it by less than its float precision "
+            f"({np.spacing(terms[big]):.2g})"
+        )
+        w = a.worst
+        if big == "safety" and w is not None and w.max_int > 0 and w.t_max_int == a.t[0]:
+            words += (
+                f", and this plan's {title} is its floor, the overlap with {w.other} at "
+                f"t = {w.t_max_int:.2f} s (the first sample, which no plan moves): Q cannot rank "
+                "the plans that reach it, so this one is the swarm's pick among plans of equal "
+                "Q, not a choice"
+            )
+        return words + "."
+
     def goal_warning(self) -> str | None:
         """A sentence for the user when the goal is not reached within the horizon."""
         if self.reached_goal:
@@ -245,6 +277,9 @@ class OptimizationResult:
             f"Jerks {within} the comfort limits: max |j_long| {jl:.2f} (tau {p.tau_long:g}), "
             f"max |j_lat| {jt:.2f} m/s³ (tau {p.tau_lat:g})."
         )
+        rank = self.rank_note()
+        if rank:
+            lines.append(rank[0].upper() + rank[1:])
         if self.certificate:
             lines.append(self.certificate.sentence())
         if self.problem.clipped:
