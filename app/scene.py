@@ -165,7 +165,7 @@ class Around(NamedTuple):
     ``solid`` and ``thin`` the boxes (agents', overlap areas; placed labels) a
     leader had rather not cross; ``pieces`` the other gaps' segments no leader
     crosses; ``cars`` the points of each box it does not name; ``edges`` the
-    zones' outlines' points."""
+    zones' outlines' points (n, 3): x, y (m) and the zone's index."""
 
     mpp: float
     taken: list
@@ -181,6 +181,14 @@ def _covers(box: tuple[float, ...], points: np.ndarray) -> bool:
     """Whether any of ``points`` (n, 2) lies inside the ground box ``box``."""
     x, y = points[:, 0], points[:, 1]
     return bool(np.any((x > box[0]) & (x < box[2]) & (y > box[1]) & (y < box[3])))
+
+
+def _crossed(box: tuple[float, ...], edges: np.ndarray) -> int:
+    """How many zones' edges cross the ground box ``box``: ``edges`` (n, 3) holds
+    their points (x, y, m) and each one's zone (its index)."""
+    x, y = edges[:, 0], edges[:, 1]
+    inside = (x > box[0]) & (x < box[2]) & (y > box[1]) & (y < box[3])
+    return int(np.unique(edges[inside, 2]).size)
 
 
 def _near(points: np.ndarray, home: np.ndarray, reach: float) -> np.ndarray:
@@ -459,7 +467,10 @@ class SceneView:
         kept = [(b[0] - pad, b[1] - pad, b[2] + pad, b[3] + pad) for b in protected]
         lo, hi = visible_box(cam, Z_LABEL)  # (labels float above the ground: seen further out)
         view = (lo[0] + pad, lo[1] + pad, hi[0] - pad, hi[1] - pad)
-        edges = edge_points(self._edges, LINE_PX * mpp / 4)
+        step = LINE_PX * mpp / 4
+        edges = [edge_points([o], step) for o in self._edges]  # one zone's, tagged with it
+        tags = np.concatenate([np.full(len(e), k) for k, e in enumerate(edges)] or [[]])
+        edges = np.column_stack((np.concatenate(edges or [np.zeros((0, 2))]), tags))
         leaders = []  # from what a label names to the label, where it had to move away
         placed = []  # the labels' boxes placed so far (leaders may fan out from one spot)
         for name in self._wanted:  # the labels the last redraw shows, most important first
@@ -493,7 +504,8 @@ class SceneView:
         clear of ``at.taken``, its leader (if it needs one) clear of the other
         gaps' ``at.pieces``. Best: the nearest (px), plus COVER_BOX_PX if the text
         covers a car's box (``at.cars``, but the one it names), COVER_EDGE_PX if it
-        covers a zone's edge (``at.edges``), LEADER_SOLID_PX if its leader crosses
+        covers a zone's edge (``at.edges``; as many times as it covers edges of
+        different zones), LEADER_SOLID_PX if its leader crosses
         a ``solid`` box (agents' boxes, overlap areas; but what it names) or a
         placed label (``thin``), LEADER_CAR_PX if it crosses another car; beyond
         FAR_PX, a px counts double: a label rather 60 px further out than on a
@@ -505,7 +517,7 @@ class SceneView:
         near = [c for c in (_near(c, home, reach) for c in at.cars) if len(c)]
         car_pts = np.concatenate(near) if near else np.zeros((0, 2))
         car_boxes = [(*c.min(axis=0), *c.max(axis=0)) for c in near]
-        edges = _near(at.edges, home, reach)
+        edges = at.edges[np.all(np.abs(at.edges[:, :2] - home) <= reach, axis=1)]
         pieces, solid = _padded(at.pieces, pad), _padded([*at.solid, *at.thin], pad)
         cars, taken = _padded(car_boxes, pad), _padded(at.taken, 0.0)
         best, best_cost = None, np.inf
@@ -525,7 +537,7 @@ class SceneView:
                     continue
                 if _hits(box, taken):
                     continue
-                cost += COVER_BOX_PX * _covers(box, car_pts) + COVER_EDGE_PX * _covers(box, edges)
+                cost += COVER_BOX_PX * _covers(box, car_pts) + COVER_EDGE_PX * _crossed(box, edges)
                 if cost < best_cost and px > LEADER_PX:
                     line = _leader_points(home, _nearest_on(box, home), pad)
                     if _crosses(line, pieces):

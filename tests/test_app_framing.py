@@ -100,7 +100,7 @@ def commonroad(path, roomy: bool):
 
 def labels(app, mpp: float):
     """(text, px from its home, the agents whose boxes it covers but does not name,
-    whether it covers a zone's edge) of every label shown."""
+    how many zones' edges it covers) of every label shown."""
     from trajeval_viz_app.scene import LABEL_PRIORITY, _text_box
 
     scene, s = app.scene, app.s
@@ -116,7 +116,7 @@ def labels(app, mpp: float):
     for p in ev.pairs:
         hit = np.flatnonzero(p.steps == k)
         zones += list(outlines(p.other_zone[hit[:1]])) if hit.size else []
-    edges = edge_points(zones, 0.05)
+    edges = [edge_points([z], 0.05) for z in zones]
     names = {"labels/ego": s.ego, "labels/worst": ev.worst.other}
 
     def covers(box, pts):
@@ -132,7 +132,7 @@ def labels(app, mpp: float):
         box = _text_box(label, mpp)
         px = float(np.hypot(*(np.clip(home, box[:2], box[2:]) - home))) / mpp
         on = [a for a, pts in cars.items() if a != names.get(name) and covers(box, pts)]
-        out.append((label.text, px, on, covers(box, edges)))
+        out.append((label.text, px, on, sum(covers(box, e) for e in edges)))
     return out
 
 
@@ -153,16 +153,17 @@ def test_labels_sit_near_what_they_name_on_nothing_else(open_app, path, roomy):
     no box it does not name (AV2's 139417 under 'worst: 139509', DEU_Gar's 201
     under 'paper D = 1.74 m (201)', Waymo's 1641 under 'worst: 1584'), and where
     there is room on no zone's edge (the default's 'worst: opponent', DEU_Gar's
-    'worst: 202', ZAM_Tutorial's 'ego: 42' sat on one)."""
+    'worst: 202', ZAM_Tutorial's 'ego: 42' sat on one), else on the edges of two
+    zones at most (ScenarioNet's 'exact gap 0.07 m (0)' lay across six)."""
     app = open_app(path)
     app.readout.go_to(app.s.evaluation.worst.t_max_int)
     for canvas, (aspect, height) in CANVASES.items():
         lo, hi = framed(app, aspect, height)
         shown = labels(app, (hi - lo)[1] / height)
         assert len(shown) >= 2, (canvas, shown)
-        for text, px, on, edge in shown:
+        for text, px, on, edges in shown:
             assert px <= 110 and not on, (canvas, text, px, on)
-            assert not (roomy and edge), (canvas, text, "on a zone's edge")
+            assert edges <= (0 if roomy else 2), (canvas, text, f"on {edges} zones' edges")
 
 
 @pytest.mark.parametrize("canvas", CANVASES)
