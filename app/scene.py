@@ -94,7 +94,8 @@ LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to
 # what a place costs beyond its distance (px): text over a box it does not name, over
 # a zone's edge, a leader across a box or an overlap area or a label, across a car
 COVER_BOX_PX, COVER_EDGE_PX, LEADER_SOLID_PX, LEADER_CAR_PX = 1000.0, 90.0, 150.0, 150.0
-OFF_SIDE_PX = 2.0  # a side other than the preferred one (keeps a label where it was)
+OFF_SIDE_PX = 2.0  # a side other than the preferred one
+STAY_PX = 20.0  # the side and step a label took last time: it stays unless 20 px better
 FAR_PX = 60.0  # px: beyond it, a place's distance counts double (long leaders clutter)
 LEADER: RGB = (75, 85, 99)  # dark grey, thin: a leader line from a label to what it names
 
@@ -250,6 +251,7 @@ class SceneView:
         self._protected: list[tuple[float, float, float, float]] = []
         self._named: dict[str, list] = {}  # a label's protected boxes: what it names
         self._agent_of: dict[str, str] = {}  # an id label's agent: the box it may sit by
+        self._last: dict[str, tuple[np.ndarray, float]] = {}  # a label's side and step taken
         self._pieces: list[tuple[float, float, float, float]] = []  # the gap segments'
         self._wanted: list[str] = []  # the labels the last redraw shows
         # the places labels avoid where they can: every box (by agent) and zone edge now
@@ -269,6 +271,7 @@ class SceneView:
             h.remove()
         self.handles.clear()
         self.selected, self._pose_key, self._ego_color, self._tick_key = None, None, EGO, None
+        self._last = {}
         self._tick_strips = {}
         self._build_ground(s.scenario)
         self._build_agents(s)
@@ -484,7 +487,10 @@ class SceneView:
             mine = self._agent_of.get(name)
             cars = [p for a, p in self._cars.items() if a != mine]
             around = Around(mpp, kept, view, solid, placed, pieces, cars, edges)
-            box = self._place(label, home, prefer, around)
+            found = self._place(label, home, prefer, around, self._last.get(name))
+            box = found[0] if found is not None else None
+            if found is not None:
+                self._last[name] = found[1]
             if label.visible != (box is not None):
                 label.visible = box is not None
             if box is not None:
@@ -497,10 +503,11 @@ class SceneView:
         self._set("labels/leaders", leaders, Z_MARK)
 
     @staticmethod
-    def _place(label, home: np.ndarray, prefer: np.ndarray, at: Around):
+    def _place(label, home: np.ndarray, prefer: np.ndarray, at: Around, last=None):
         """Move ``label`` to the best free place around ``home`` (m; ``prefer``: the
-        side tried first) and return the ground box its text covers there (None:
-        none is free; the label is left where it was). Free: within ``at.view``,
+        side tried first) and return the ground box its text covers there and the
+        (side, px) taken (None: none is free; the label is left where it was).
+        Free: within ``at.view``,
         clear of ``at.taken``, its leader (if it needs one) clear of the other
         gaps' ``at.pieces``. Best: the nearest (px), plus COVER_BOX_PX if the text
         covers a car's box (``at.cars``, but the one it names), COVER_EDGE_PX if it
@@ -509,9 +516,12 @@ class SceneView:
         a ``solid`` box (agents' boxes, overlap areas; but what it names) or a
         placed label (``thin``), LEADER_CAR_PX if it crosses another car; beyond
         FAR_PX, a px counts double: a label rather 60 px further out than on a
-        zone's edge, rather on it than 110 px away. None either when ``home`` is
-        off the canvas. Only the place taken is sent."""
+        zone's edge, rather on it than 110 px away; the ``last`` (side, px) taken
+        STAY_PX less, so that a label keeps its place while it plays. None either
+        when ``home`` is off the canvas. Only the place taken is sent."""
         sides = [prefer] + [np.array([np.cos(a), np.sin(a)]) for a in np.arange(16) * np.pi / 8]
+        if last is not None:  # where it was: tried too, STAY_PX cheaper (no flicker in play)
+            sides.append(last[0])
         mpp, pad = at.mpp, LABEL_CLEARANCE_PX * at.mpp / 2
         reach = (LABEL_STEPS_PX[-1] + LINE_PX) * mpp + len(label.text) * CHAR_PX * mpp
         near = [c for c in (_near(c, home, reach) for c in at.cars) if len(c)]
@@ -524,10 +534,12 @@ class SceneView:
         if not (at.view[0] <= home[0] <= at.view[2] and at.view[1] <= home[1] <= at.view[3]):
             return None  # what it names is off the canvas
         for px in LABEL_STEPS_PX:
-            if px + max(0.0, px - FAR_PX) >= best_cost:
+            if px + max(0.0, px - FAR_PX) - (STAY_PX if last else 0.0) >= best_cost:
                 break  # no place further out can do better
             for j, side in enumerate(sides):
                 cost = px + max(0.0, px - FAR_PX) + (OFF_SIDE_PX if j else 0.0)
+                if last is not None and j == len(sides) - 1:
+                    cost -= STAY_PX if px == last[1] else 0.0
                 if cost >= best_cost:
                     continue
                 where, anchor = home + side * px * mpp, label_anchor(side)
@@ -545,8 +557,10 @@ class SceneView:
                     cost += LEADER_SOLID_PX * _crosses(line, solid)
                     cost += LEADER_CAR_PX * _crosses(line, cars)
                 if cost < best_cost:
-                    best, best_cost = (where, anchor, box), cost
-        return SceneView._move(label, *best) if best is not None else None
+                    best, best_cost, chosen = (where, anchor, box), cost, (side, px)
+        if best is None:
+            return None
+        return SceneView._move(label, *best), chosen
 
     @staticmethod
     def _move(label, at: np.ndarray, anchor: str, box: tuple) -> tuple:

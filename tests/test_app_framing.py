@@ -176,3 +176,19 @@ def test_the_ground_grid_fills_the_framed_canvas(open_app, path, roomy, canvas):
     grid = app.scene.handles["grid"]
     centre, half = np.asarray(grid.position)[:2], np.array([grid.width, grid.height]) / 2
     assert inside(np.stack((lo, hi)), centre - half, centre + half)
+
+
+def test_a_label_keeps_its_side_unless_a_much_better_place_is_free():
+    """While it plays, a label stays where it was (its side and step) rather than
+    flip to a side 2 px cheaper, but not when a place 20 px nearer is free."""
+    from trajeval_viz_app.scene import Around, SceneView
+
+    label = SimpleNamespace(text="D = 0.41 m (1)", position=(0.0, 0.0, 0.5), anchor="center-left")
+    around = Around(0.1, [], (-100.0, -100.0, 100.0, 100.0), [], [], [], [], np.zeros((0, 3)))
+    home, right, up = np.zeros(2), np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    _, (side, px) = SceneView._place(label, home, right, around)
+    assert np.allclose(side, right) and px == 6.0  # the preferred side, nearest
+    _, (side, px) = SceneView._place(label, home, right, around, (up, 6.0))
+    assert np.allclose(side, up) and px == 6.0 and label.anchor == "bottom-center"
+    _, (side, px) = SceneView._place(label, home, right, around, (up, 42.0))
+    assert np.allclose(side, right) and px == 6.0  # 36 px nearer: it moves
