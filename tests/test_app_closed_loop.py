@@ -215,6 +215,13 @@ def test_a_refused_tick_and_a_standing_ego_are_said(open_app):
     assert app.closed_loop.state == "failed"
     assert "tick must be a whole number" in app.closed_loop.status.content
     assert app.s.shown == "original"
+    # a tick chosen after the failure: what Replay will run now, the failure as history
+    # (the status read 'Failed: Replay will run ...', in red)
+    app.closed_loop.tick.value = 0.5
+    status = app.closed_loop.status.content
+    assert app.closed_loop.state == "idle" and "<b>Failed</b>" not in status
+    assert "Replay will run closed loop (cv, 0.5 s ticks)" in status
+    assert "The last replay failed: cannot replay: tick must be a whole number" in status
 
 
 def test_a_chosen_prediction_or_tick_is_said_at_once(open_app):

@@ -135,6 +135,7 @@ class ClosedLoopPanel(RunHooks, Panel):
         self._tick: tv.Tick | None = None  # the tick in force whose words are shown
         self._bases: tuple = ()  # the plots' data without their cursors
         self._request: tuple[str, float] = ("cv", 0.5)  # the prediction and tick asked for
+        self._last = ""  # why the last replay failed or where it was cancelled (HTML)
         self.run = Run(
             self._run,
             (self.status, self.progress, self.run_btn, self.cancel_btn),
@@ -270,11 +271,18 @@ class ClosedLoopPanel(RunHooks, Panel):
             self._show_shown()
             return
         model, tick = self._controls()
-        state = self.state if self.state != "done" else "idle"
+        last = ""  # a failed or cancelled replay is history now, said as such
+        if self.state in ("failed", "cancelled"):
+            last = (
+                f'<br><span class="tv-muted">The last replay {self.state}'
+                + (f": {self._last}" if self._last else "")
+                + "</span>"
+            )
         self.run.show(
-            state,
+            "idle",
             f"Replay will run {html.escape(track_name(model, tick))}; it {ASSUMED_WORDS}."
-            + self._refused(),
+            + self._refused()
+            + last,
         )
 
     # --- running -------------------------------------------------------------
@@ -328,7 +336,8 @@ class ClosedLoopPanel(RunHooks, Panel):
             self._stopped(generation, name, done[0], time.perf_counter() - start)
             return
         except (tv.ScenarioError, ValueError) as err:
-            self.run.show("failed", f"cannot replay: {html.escape(str(err))}")
+            self._last = f"cannot replay: {html.escape(str(err))}"
+            self.run.show("failed", self._last)
             return
         with s.lock:
             if self.run.superseded(generation) or s.ego != scenario.ego:
@@ -362,11 +371,11 @@ class ClosedLoopPanel(RunHooks, Panel):
         """Say a run stopped by Cancel (one superseded by a newer run says nothing:
         that run's state replaces it), wherever it was: ticking, comparing or drawing."""
         if self.run.was_cancelled(generation):
-            self.run.show(
-                "cancelled",
+            self._last = (
                 f"{html.escape(name)} stopped after {ticks} ticks ({elapsed:.1f} s): "
-                "nothing shown (a closed loop is the whole drive)",
+                "nothing shown (a closed loop is the whole drive)"
             )
+            self.run.show("cancelled", self._last)
 
     def _on_jump(self, _event) -> None:
         """To a flip: its tick's time, the camera on the ego, the opponent and the
