@@ -606,3 +606,13 @@ def test_oracle_names_only_the_log_prediction_never_the_open_loop_optimum(tmp_pa
     for words in (text, table, replay_markdown(r)):
         assert not BARE_ORACLE.findall(words), words
     assert set(r.to_dict()["comparison"]) == {"closed_loop", "oracle", "log"}
+
+
+def test_the_replay_help_says_what_it_assumes():
+    """`trajeval-viz replay --help` names every assumption describe() ends with
+    (it said perfect tracking and log replay, not the noise-free observation)."""
+    from trajeval_viz.cli.replay import DESCRIPTION
+    from trajeval_viz.closed_loop.loop import ASSUMED
+
+    assert ASSUMED in " ".join(DESCRIPTION.split()).lower()
+    assert "open-loop optimum (optimize() knowing the whole log" in DESCRIPTION

@@ -12,9 +12,10 @@ from . import common
 HELP = "replay the planner in closed loop, replanning every tick (docs/closed-loop.md)"
 DESCRIPTION = (
     "Every TICK s: observe the opponents up to now, predict them, plan "
-    "with the swarm from the ego's executed state, drive the plan for one tick "
-    "(perfect tracking; the opponents replay their logs). Prints every tick's "
-    "decision and the comparison with the open-loop optimum and the log."
+    "with the swarm from the ego's executed state, drive the plan for one tick. "
+    "Assumes perfect tracking, non-reactive opponents (they replay their logs) and "
+    "noise-free observation. Prints every tick's decision and the comparison with "
+    "the open-loop optimum (optimize() knowing the whole log, planned once) and the log."
 )
 
 
