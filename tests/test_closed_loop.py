@@ -8,7 +8,15 @@ import re
 import numpy as np
 import pytest
 import trajeval_viz.data
-from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2, needs_waymo
+from shared_data import (
+    AV2_SCENARIO,
+    INTERACTION_CSV,
+    SHARED,
+    WAYMO,
+    needs_av2,
+    needs_interaction,
+    needs_waymo,
+)
 
 import trajeval_viz as tv
 from trajeval_viz.closed_loop import predict, prediction_error
@@ -616,3 +624,20 @@ def test_the_replay_help_says_what_it_assumes():
 
     assert ASSUMED in " ".join(DESCRIPTION.split()).lower()
     assert "open-loop optimum (optimize() knowing the whole log" in DESCRIPTION
+
+
+@needs_interaction
+def test_no_contact_says_the_exact_gap_where_the_sampled_one_is_off():
+    """INTERACTION: the summary said 'zones at least 0.53 m from the logged
+    opponents'' beside a Readout whose exact gap is 0.20 m; where the paper
+    method's sampled D and the exact gap disagree it names the method and gives
+    the exact gap too."""
+    r = tv.replay(tv.load_scenario(INTERACTION_CSV))
+    worst = r.evaluation.worst
+    assert worst.methods_disagree and worst.max_int < 0 and worst.exact_max[0] < 0
+    value, t = worst.exact_max
+    assert (
+        f"no contact at the samples (the paper method's zones at least {-worst.max_int:.2f} m "
+        f"from the logged opponents'; the exact zones stay {-value:.2f} m apart at t = {t:.1f} s;"
+        in r.describe()
+    )

@@ -455,17 +455,24 @@ def _contact(ev: Evaluation) -> bool:
 
 
 def _contact_words(ev: Evaluation) -> str:
+    """Contact of the executed track with the logged opponents, in words: where
+    it was checked, and, where the worst pair's sampled value (the paper
+    methods') and the exact one disagree, the exact one too (the Readout gives
+    both; 'no contact' by a sampled D whose exact zones overlap says so)."""
     worst = ev.worst
     if not ev.pairs:
         return "no opponents"
     if worst is None:
         return "no logged opponent present while it drove"
+    exact = _exact_words(ev)
     if worst.max_int >= 0:
         return (
             f"contact: its zone overlaps {worst.other}'s logged one by {worst.max_int:.2f} m² "
-            f"at t = {worst.t_max_int:.1f} s"
+            f"at t = {worst.t_max_int:.1f} s" + (f" ({exact})" if exact else "")
         )
     apart = f"zones at least {-worst.max_int:.2f} m from the logged opponents' at the samples"
+    if exact:
+        apart = f"the {ev.params.method} method's {apart}; {exact}"
     touched = [p for p in ev.pairs if p.first_contact_t is not None]
     if touched:
         first = min(touched, key=lambda p: p.first_contact_t)
@@ -473,10 +480,23 @@ def _contact_words(ev: Evaluation) -> str:
             f"contact between the samples with {first.other}'s logged zone at "
             f"t = {first.first_contact_t:.2f} s ({apart})"
         )
+    overlaps = exact and worst.exact_max[0] > 0  # the sampled D misses an exact overlap
+    none = "no contact" + (f" by the {ev.params.method} method" if overlaps else "")
     if ev.params.continuous:
-        return f"no contact ({apart}, none between them either)"
-    apart = apart.removesuffix(" at the samples")
-    return f"no contact at the samples ({apart}; not checked between them: continuous off)"
+        return f"{none} ({apart}, none between them either)"
+    apart = apart.replace(" at the samples", "", 1)
+    return f"{none} at the samples ({apart}; not checked between them: continuous off)"
+
+
+def _exact_words(ev: Evaluation) -> str:
+    """'the exact zones stay 0.20 m apart at t = 5.8 s' (or overlap) when the
+    worst pair's sampled max Int and the exact one disagree, else ''."""
+    worst = ev.worst
+    if worst is None or not worst.methods_disagree or worst.exact_max is None:
+        return ""
+    value, t = worst.exact_max
+    what = f"overlap by {value:.2f} m²" if value > 0 else f"stay {-value:.2f} m apart"
+    return f"the exact zones {what} at t = {t:.1f} s"
 
 
 def _outcome(ev: Evaluation, reached: bool) -> dict[str, Any]:
