@@ -185,7 +185,9 @@ def test_closed_loop_track_is_the_executed_one(tmp_path):
     run = tv.replay(sc, tick=2.0)  # a plan every 2 s: a short loop
     clip = track_clip(sc, "closed-loop", closed_loop=lambda s: run)
     assert "closed-loop track (cv prediction, a plan every 2 s)" in clip.title
-    assert clip.subtitle.startswith("assumes perfect tracking, non-reactive opponents · ")
+    assert clip.subtitle.startswith(
+        "assumes perfect tracking, non-reactive opponents, noise-free observation · "
+    )
     ego = clip.evaluation.scenario.agent(sc.ego)
     np.testing.assert_array_equal(ego.x, run.executed.x)
     assert clip.ghost is sc.agent(sc.ego)

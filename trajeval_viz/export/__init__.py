@@ -293,5 +293,8 @@ def track_clip(
     title, subtitle = describe(ev, name, base_params, arrives)
     if track == "closed-loop":  # what the drive assumes, before the parameters
         oracle = "an oracle prediction (the logged futures), " if run.prediction == "log" else ""
-        subtitle = f"assumes {oracle}perfect tracking, non-reactive opponents · {subtitle}"
+        subtitle = (
+            f"assumes {oracle}perfect tracking, non-reactive opponents, noise-free observation"
+            f" · {subtitle}"
+        )
     return Clip(ev, title, subtitle, OPTIMIZED, ghost=sc.agent(sc.ego), ghost_color=EGO)
