@@ -94,6 +94,7 @@ LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to
 # what a place costs beyond its distance (px): text over a box it does not name, over
 # a zone's edge, a leader across a box or an overlap area or a label, across a car
 COVER_BOX_PX, COVER_EDGE_PX, LEADER_SOLID_PX, LEADER_CAR_PX = 1000.0, 90.0, 150.0, 150.0
+COVER_TRACK_PX = 45.0  # text over the shown ego track (bold, through the ego's label's home)
 OFF_SIDE_PX = 2.0  # a side other than the preferred one
 STAY_PX = 20.0  # the side and step a label took last time: it stays unless 20 px better
 FAR_PX = 60.0  # px: beyond it, a place's distance counts double (long leaders clutter)
@@ -166,7 +167,8 @@ class Around(NamedTuple):
     ``solid`` and ``thin`` the boxes (agents', overlap areas; placed labels) a
     leader had rather not cross; ``pieces`` the other gaps' segments no leader
     crosses; ``cars`` the points of each box it does not name; ``edges`` the
-    zones' outlines' points (n, 3): x, y (m) and the zone's index."""
+    zones' outlines' points (n, 3): x, y (m) and the zone's index; ``track`` the
+    shown ego track's points (n, 2)."""
 
     mpp: float
     taken: list
@@ -176,6 +178,7 @@ class Around(NamedTuple):
     pieces: list
     cars: list
     edges: np.ndarray
+    track: np.ndarray = np.zeros((0, 2))
 
 
 def _covers(box: tuple[float, ...], points: np.ndarray) -> bool:
@@ -257,6 +260,7 @@ class SceneView:
         # the places labels avoid where they can: every box (by agent) and zone edge now
         self._cars: dict[str, np.ndarray] = {}
         self._edges: list[np.ndarray] = []
+        self._track: list[np.ndarray] = []  # the shown ego track (labels keep off it too)
         self.on_select: Callable[[str], None] | None = None
         self.scene.configure_fog(0.0, 1e6, enabled=False)
         # no environment map: the client draws the scene faded until one has loaded
@@ -474,6 +478,7 @@ class SceneView:
         edges = [edge_points([o], step) for o in self._edges]  # one zone's, tagged with it
         tags = np.concatenate([np.full(len(e), k) for k, e in enumerate(edges)] or [[]])
         edges = np.column_stack((np.concatenate(edges or [np.zeros((0, 2))]), tags))
+        track = edge_points(self._track, step)
         leaders = []  # from what a label names to the label, where it had to move away
         placed = []  # the labels' boxes placed so far (leaders may fan out from one spot)
         for name in self._wanted:  # the labels the last redraw shows, most important first
@@ -486,7 +491,7 @@ class SceneView:
             solid = [b for b in protected if b not in named and b not in self._pieces]
             mine = self._agent_of.get(name)
             cars = [p for a, p in self._cars.items() if a != mine]
-            around = Around(mpp, kept, view, solid, placed, pieces, cars, edges)
+            around = Around(mpp, kept, view, solid, placed, pieces, cars, edges, track)
             found = self._place(label, home, prefer, around, self._last.get(name))
             box = found[0] if found is not None else None
             if found is not None:
@@ -512,7 +517,8 @@ class SceneView:
         gaps' ``at.pieces``. Best: the nearest (px), plus COVER_BOX_PX if the text
         covers a car's box (``at.cars``, but the one it names), COVER_EDGE_PX if it
         covers a zone's edge (``at.edges``; as many times as it covers edges of
-        different zones), LEADER_SOLID_PX if its leader crosses
+        different zones), COVER_TRACK_PX if it covers the shown ego track
+        (``at.track``), LEADER_SOLID_PX if its leader crosses
         a ``solid`` box (agents' boxes, overlap areas; but what it names) or a
         placed label (``thin``), LEADER_CAR_PX if it crosses another car; beyond
         FAR_PX, a px counts double: a label rather 60 px further out than on a
@@ -528,6 +534,7 @@ class SceneView:
         car_pts = np.concatenate(near) if near else np.zeros((0, 2))
         car_boxes = [(*c.min(axis=0), *c.max(axis=0)) for c in near]
         edges = at.edges[np.all(np.abs(at.edges[:, :2] - home) <= reach, axis=1)]
+        track = _near(at.track, home, reach)
         pieces, solid = _padded(at.pieces, pad), _padded([*at.solid, *at.thin], pad)
         cars, taken = _padded(car_boxes, pad), _padded(at.taken, 0.0)
         best, best_cost = None, np.inf
@@ -550,6 +557,7 @@ class SceneView:
                 if _hits(box, taken):
                     continue
                 cost += COVER_BOX_PX * _covers(box, car_pts) + COVER_EDGE_PX * _crossed(box, edges)
+                cost += COVER_TRACK_PX * _covers(box, track)
                 if cost < best_cost and px > LEADER_PX:
                     line = _leader_points(home, _nearest_on(box, home), pad)
                     if _crosses(line, pieces):
@@ -646,6 +654,7 @@ class SceneView:
         shown = s.shown_scenario().agent(s.ego)
         self.handles["trajectories/shown"].colors = np.array(track_color(s.shown), np.uint8)
         self._set("trajectories/shown", [np.stack((shown.x, shown.y), -1)], 0.03)
+        self._track = [np.stack((shown.x, shown.y), -1)] if self.visible["trajectories"] else []
         other_name = None
         if s.optimization is not None or s.shown in s.replays:  # a closed loop: vs the log
             other_name = ORIGINAL if s.shown != ORIGINAL else SHOWN_OPTIMIZED

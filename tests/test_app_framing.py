@@ -100,7 +100,8 @@ def commonroad(path, roomy: bool):
 
 def labels(app, mpp: float):
     """(text, px from its home, the agents whose boxes it covers but does not name,
-    how many zones' edges it covers) of every label shown."""
+    how many zones' edges it covers, whether it covers the ego's track) of every
+    label shown."""
     from trajeval_viz_app.scene import LABEL_PRIORITY, _text_box
 
     scene, s = app.scene, app.s
@@ -117,6 +118,8 @@ def labels(app, mpp: float):
         hit = np.flatnonzero(p.steps == k)
         zones += list(outlines(p.other_zone[hit[:1]])) if hit.size else []
     edges = [edge_points([z], 0.05) for z in zones]
+    ego = s.shown_scenario().agent(s.ego)
+    track = edge_points([np.stack((ego.x, ego.y), -1)], 0.05)
     names = {"labels/ego": s.ego, "labels/worst": ev.worst.other}
 
     def covers(box, pts):
@@ -132,7 +135,7 @@ def labels(app, mpp: float):
         box = _text_box(label, mpp)
         px = float(np.hypot(*(np.clip(home, box[:2], box[2:]) - home))) / mpp
         on = [a for a, pts in cars.items() if a != names.get(name) and covers(box, pts)]
-        out.append((label.text, px, on, sum(covers(box, e) for e in edges)))
+        out.append((label.text, px, on, sum(covers(box, e) for e in edges), covers(box, track)))
     return out
 
 
@@ -154,16 +157,18 @@ def test_labels_sit_near_what_they_name_on_nothing_else(open_app, path, roomy):
     under 'paper D = 1.74 m (201)', Waymo's 1641 under 'worst: 1584'), and where
     there is room on no zone's edge (the default's 'worst: opponent', DEU_Gar's
     'worst: 202', ZAM_Tutorial's 'ego: 42' sat on one), else on the edges of two
-    zones at most (ScenarioNet's 'exact gap 0.07 m (0)' lay across six)."""
+    zones at most (ScenarioNet's 'exact gap 0.07 m (0)' lay across six), nor on
+    the ego's track (ZAM_Tutorial's 'ego: 42' and 'worst: 44', DEU_Gar's 'ego: 200')."""
     app = open_app(path)
     app.readout.go_to(app.s.evaluation.worst.t_max_int)
     for canvas, (aspect, height) in CANVASES.items():
         lo, hi = framed(app, aspect, height)
         shown = labels(app, (hi - lo)[1] / height)
         assert len(shown) >= 2, (canvas, shown)
-        for text, px, on, edges in shown:
+        for text, px, on, edges, track in shown:
             assert px <= 110 and not on, (canvas, text, px, on)
             assert edges <= (0 if roomy else 2), (canvas, text, f"on {edges} zones' edges")
+            assert not (roomy and track), (canvas, text, "on the ego's track")
 
 
 @pytest.mark.parametrize("canvas", CANVASES)
