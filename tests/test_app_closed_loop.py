@@ -359,3 +359,24 @@ def test_a_replay_leaves_a_camera_that_follows_the_ego_following_it(open_app, mo
     rp = app.closed_loop.replay
     assert rp.flips() and app.s.time == pytest.approx(rp.ticks[rp.flips()[0]].t)
     assert framed == [] and app.shared.following
+
+
+def test_a_no_contact_the_exact_zones_contradict_is_qualified(braking, monkeypatch):
+    """Where the paper method's sampled D keeps the zones apart but the exact
+    zones overlap, the status line says 'no contact ... by the paper method (the
+    exact zones overlap by …)', as the Summary does, not a bare 'no contact'."""
+    from trajeval_viz_app.panels.closed_loop import verdict
+
+    from trajeval_viz.evaluation import PairResult
+
+    rp = braking.closed_loop.replay
+    assert "no contact at the samples" in verdict(rp) and "exact" not in verdict(rp)
+    monkeypatch.setattr(PairResult, "methods_disagree", property(lambda self: True))
+    monkeypatch.setattr(PairResult, "exact_max", property(lambda self: (0.5, 7.6)))
+    assert verdict(rp).endswith(
+        "no contact at the samples by the paper method (the exact zones overlap by "
+        f"{interaction(0.5)} at t = {seconds(7.6)})"
+    )
+    assert "no contact by the paper method at the samples (the paper method's zones" in (
+        rp.describe()
+    )

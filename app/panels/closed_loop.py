@@ -80,6 +80,14 @@ def verdict(rp: tv.Replay) -> str:
     )
     checked = "" if loop["continuous"] else " at the samples"
     contact = contact_words(rp) if loop["contact"] else f"no contact{checked}"
+    worst = rp.evaluation.worst
+    if not loop["contact"] and worst is not None and worst.methods_disagree:
+        value, t = worst.exact_max
+        if value > 0:  # the sampled D misses an exact overlap (the Summary says so too)
+            contact += (
+                f" by the {rp.scenario.params.method} method (the exact zones overlap by "
+                f"{interaction(value)} at t = {seconds(t)})"
+            )
     return f"{words} (open-loop optimum, whole log known: {at}); {contact}"
 
 
