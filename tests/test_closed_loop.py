@@ -610,7 +610,9 @@ def test_oracle_names_only_the_log_prediction_never_the_open_loop_optimum(tmp_pa
     assert "open-loop optimum" in table and "prediction log: the logged future" in table
     # the tick rows judge each plan against its predictions, the comparison against the log
     assert "every tick: its plan against its predictions, not the log" in table
-    assert "non-reactive opponents" in table.split("\n\n")[-2]  # the key under the comparison
+    key = table.split("\n\n")[-2]  # the key under the comparison
+    assert "non-reactive opponents" in key
+    assert "max Int, Q, contact and decision against the logged opponents" in key
     for words in (text, table, replay_markdown(r)):
         assert not BARE_ORACLE.findall(words), words
     assert set(r.to_dict()["comparison"]) == {"closed_loop", "oracle", "log"}

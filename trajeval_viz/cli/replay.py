@@ -153,7 +153,7 @@ def format_replay(res) -> str:
     lines += [
         "",
         f"open-loop optimum: {BASELINE_IS}, and no bound (its swarm may miss a better plan); "
-        "log: the logged ego track; max Int, Q and contact against the logged opponents, "
+        "log: the logged ego track; max Int, Q, contact and decision against the logged opponents, "
         f"contact {checked}; the loop and the open-loop optimum assume {ASSUMED}",
         "",
         res.describe(),
