@@ -170,10 +170,13 @@ def test_a_parameter_change_makes_the_replay_stale(braking):
     try:
         assert "Stale" in app.closed_loop.status.content and "w1" in app.closed_loop.status.content
         assert "re-scored, not replayed" in app.readout.state.content
+        # the Summary's Qs are the replay's, beside a Readout that re-scores: said
+        assert "As replayed, under its own parameters (w1" in app.closed_loop.summary.content
         app.closed_loop.model.value = "ctrv: constant turn rate and speed"
     finally:
         app.params.w1.value = 1.0
     assert "Stale" not in app.closed_loop.status.content
+    assert "As replayed" not in app.closed_loop.summary.content
     app.closed_loop.refresh()
     assert "closed loop (ctrv, 0.5 s ticks): press Replay" in app.closed_loop.status.content
     app.closed_loop.model.value = "cv: constant velocity"

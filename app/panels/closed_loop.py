@@ -174,6 +174,14 @@ class ClosedLoopPanel(RunHooks, Panel):
             f'<div class="tv-plot-legend">{replay_plots.strip_legend(rp, s.colors)}</div>'
         )
         self.summary.content = summary_html(rp) if rp is not None else ""
+        stale = s.stale_replay(s.shown) if rp is not None else {}
+        if stale:  # its numbers are the replay's; the Readout's are re-scored
+            self.summary.content = (
+                '<div class="tv-warn">⚠ As replayed, under its own parameters ('
+                + html.escape(changes_text(stale))
+                + " since): the Readout re-scores the executed track under the current ones."
+                "</div>" + self.summary.content
+            )
         named = flips(rp) if rp is not None else []
         wordy = len(named) == 1  # room for the words on the button
         self._jumps = {
