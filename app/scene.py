@@ -92,8 +92,9 @@ LABEL_STEPS_PX = (6.0, 12.0, 20.0, 30.0, 42.0, 56.0, 72.0, 90.0, 110.0, 135.0, 1
 """px from a label's home: the places tried, each on 17 sides; the nearest good one wins"""
 LEADER_PX = 12.0  # px: a label further from what it names gets a leader line to it
 # what a place costs beyond its distance (px): text over a box it does not name, over
-# a zone's edge, a leader across a box or an overlap area or a label, across a car
+# a zone's edge, a leader across a box or an overlap area, across a car, across a label
 COVER_BOX_PX, COVER_EDGE_PX, LEADER_SOLID_PX, LEADER_CAR_PX = 1000.0, 90.0, 150.0, 150.0
+LEADER_LABEL_PX = 600.0  # a leader through another label's text: worse than most
 COVER_TRACK_PX = 45.0  # text over the shown ego track (bold, through the ego's label's home)
 OFF_SIDE_PX = 2.0  # a side other than the preferred one
 STAY_PX = 20.0  # the side and step a label took last time: it stays unless 20 px better
@@ -519,8 +520,8 @@ class SceneView:
         covers a zone's edge (``at.edges``; as many times as it covers edges of
         different zones), COVER_TRACK_PX if it covers the shown ego track
         (``at.track``), LEADER_SOLID_PX if its leader crosses
-        a ``solid`` box (agents' boxes, overlap areas; but what it names) or a
-        placed label (``thin``), LEADER_CAR_PX if it crosses another car; beyond
+        a ``solid`` box (agents' boxes, overlap areas; but what it names),
+        LEADER_LABEL_PX a placed label (``thin``), LEADER_CAR_PX another car; beyond
         FAR_PX, a px counts double: a label rather 60 px further out than on a
         zone's edge, rather on it than 110 px away; the ``last`` (side, px) taken
         STAY_PX less, so that a label keeps its place while it plays. None either
@@ -535,7 +536,7 @@ class SceneView:
         car_boxes = [(*c.min(axis=0), *c.max(axis=0)) for c in near]
         edges = at.edges[np.all(np.abs(at.edges[:, :2] - home) <= reach, axis=1)]
         track = _near(at.track, home, reach)
-        pieces, solid = _padded(at.pieces, pad), _padded([*at.solid, *at.thin], pad)
+        pieces, solid, texts = (_padded(b, pad) for b in (at.pieces, at.solid, at.thin))
         cars, taken = _padded(car_boxes, pad), _padded(at.taken, 0.0)
         best, best_cost = None, np.inf
         if not (at.view[0] <= home[0] <= at.view[2] and at.view[1] <= home[1] <= at.view[3]):
@@ -563,6 +564,7 @@ class SceneView:
                     if _crosses(line, pieces):
                         continue  # a leader never crosses another gap's segment
                     cost += LEADER_SOLID_PX * _crosses(line, solid)
+                    cost += LEADER_LABEL_PX * _crosses(line, texts)
                     cost += LEADER_CAR_PX * _crosses(line, cars)
                 if cost < best_cost:
                     best, best_cost, chosen = (where, anchor, box), cost, (side, px)

@@ -197,3 +197,31 @@ def test_a_label_keeps_its_side_unless_a_much_better_place_is_free():
     assert np.allclose(side, up) and px == 6.0 and label.anchor == "bottom-center"
     _, (side, px) = SceneView._place(label, home, right, around, (up, 42.0))
     assert np.allclose(side, right) and px == 6.0  # 36 px nearer: it moves
+
+
+def test_no_leader_runs_through_another_label(open_app):
+    """The default with its optimized plan (as it opens, auto re-optimizing), at
+    1400x900: the exact gap's leader ran down through 'paper D = 0.33 m
+    (opponent)'."""
+    from test_app_review import optimized_session
+    from trajeval_viz_app.scene import LABEL_PRIORITY, _text_box
+
+    app = open_app(optimized_session())
+    app.readout.go_to(app.s.evaluation.worst.t_max_int)
+    for canvas, (aspect, height) in CANVASES.items():
+        lo, hi = framed(app, aspect, height)
+        mpp = (hi - lo)[1] / height
+        scene = app.scene
+        texts = [
+            _text_box(scene.handles[n], mpp) for n in LABEL_PRIORITY if scene.handles[n].visible
+        ]
+        leaders = scene.handles["labels/leaders"]
+        segments = np.asarray(leaders.points)[:, :, :2] if leaders.visible else []
+        for home, end in segments:
+            points = home + np.linspace(0.0, 0.95, 40)[:, None] * (end - home)
+            for box in texts:
+                if np.allclose(np.clip(end, box[:2], box[2:]), end):
+                    continue  # its own label, which it ends on
+                inside = (points[:, 0] > box[0]) & (points[:, 0] < box[2])
+                inside &= (points[:, 1] > box[1]) & (points[:, 1] < box[3])
+                assert not inside.any(), (canvas, box)
