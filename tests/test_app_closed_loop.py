@@ -13,6 +13,7 @@ import trajeval_viz.data
 from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2
 from trajeval_viz_app.fmt import interaction, seconds
 from trajeval_viz_app.replays import tick_at, track_name
+from trajeval_viz_app.worker import STATES
 
 import trajeval_viz as tv
 from trajeval_viz.palette import OPPONENTS
@@ -302,6 +303,9 @@ def test_the_status_line_says_with_whom_the_contact_is_and_that_no_plan_caused_i
         f"{seconds(worst.t_max_int)}, there from the logged start" in status
     )
     assert "they already overlap" in app.closed_loop.summary.content
+    # done, on a track whose zones overlap: the orange of an unsafe result, not green
+    assert app.closed_loop.state == "unsafe" and "<b>Done</b>: " in status
+    assert f"background:{STATES['unsafe'][0]}" in status and STATES["done"][0] not in status
 
 
 @pytest.mark.shared_data(WAYMO, "Waymo Open Motion sample")

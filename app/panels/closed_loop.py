@@ -66,6 +66,17 @@ def summary_html(rp: tv.Replay) -> str:
     )
 
 
+def touches(rp: tv.Replay) -> bool:
+    """Whether the executed track's zones overlap a logged opponent's: at a sample,
+    between them (the continuous check), or by the exact zones where the method's
+    sampled value keeps them apart. A replay done on such a track is not shown as
+    a success."""
+    worst = rp.evaluation.worst
+    return bool(rp.comparison()["closed_loop"]["contact"]) or (
+        worst is not None and worst.methods_disagree and worst.exact_max[0] > 0
+    )
+
+
 def verdict(rp: tv.Replay) -> str:
     """The outcome beside the open-loop optimum's, from ``Replay.comparison()``:
     'arrived at t = 13.60 s (open-loop optimum, whole log known: 11.10 s); no
@@ -245,7 +256,7 @@ class ClosedLoopPanel(RunHooks, Panel):
         it), and whether it is stale."""
         s, rp = self.s, self.replay
         if rp is None:
-            if self.state == "done":
+            if self.state in ("done", "unsafe"):
                 names = ", ".join(s.replays) or "none"
                 self.run.show("idle", f"no closed loop is shown (replayed: {html.escape(names)}).")
             return
@@ -267,7 +278,7 @@ class ClosedLoopPanel(RunHooks, Panel):
                 f'<br><span class="tv-warn">The controls ask for '
                 f"{html.escape(track_name(model, tick))}: press Replay.</span>"
             )
-        self.run.show("done", facts + self._refused())
+        self.run.show("unsafe" if touches(rp) else "done", facts + self._refused())
 
     def _controls(self) -> tuple[str, float]:
         return self._models[self.model.value], float(self.tick.value)
