@@ -85,7 +85,10 @@ LABEL_PRIORITY = (  # the first keeps its place when two labels collide
     "labels/first_overlap",
     "labels/contact_at",
 )
-CHAR_PX, LINE_PX = 7.5, 18.0  # a label's text size on screen (font_screen_scale 1)
+# a label's text size on screen at font_screen_scale 1 (a character's width scales
+# with it): a little more than drawn, 5.65 px a character measured in Chromium
+# (7.5 took labels' boxes 13 px beyond the text either side of a 15-character one)
+CHAR_PX, LINE_PX = 6.0, 18.0
 LABEL_CLEARANCE_PX = 4.0  # px kept free around what labels explain
 SEGMENT_PIECES = 16  # a gap segment kept free as this many boxes along it
 LABEL_STEPS_PX = (6.0, 12.0, 20.0, 30.0, 42.0, 56.0, 72.0, 90.0, 110.0, 135.0, 160.0)
@@ -105,7 +108,8 @@ LEADER: RGB = (75, 85, 99)  # dark grey, thin: a leader line from a label to wha
 def _text_box(label, mpp: float, at=None, anchor: str | None = None) -> tuple[float, ...]:
     """The ground box (x0, y0, x1, y1) a label's text covers from its anchor (or
     were it at ``at`` with ``anchor``)."""
-    w, h = len(label.text) * CHAR_PX * mpp, LINE_PX * mpp
+    scale = float(getattr(label, "font_screen_scale", 1.0))
+    w, h = len(label.text) * CHAR_PX * scale * mpp, LINE_PX * mpp
     x, y = (float(v) for v in (label.position if at is None else at)[:2])
     vert, horiz = (label.anchor if anchor is None else anchor).split("-")
     x0 = {"left": x, "center": x - w / 2, "right": x - w}[horiz]
@@ -530,7 +534,7 @@ class SceneView:
         if last is not None:  # where it was: tried too, STAY_PX cheaper (no flicker in play)
             sides.append(last[0])
         mpp, pad = at.mpp, LABEL_CLEARANCE_PX * at.mpp / 2
-        reach = (LABEL_STEPS_PX[-1] + LINE_PX) * mpp + len(label.text) * CHAR_PX * mpp
+        reach = (LABEL_STEPS_PX[-1] + LINE_PX) * mpp + len(label.text) * 1.1 * CHAR_PX * mpp
         near = [c for c in (_near(c, home, reach) for c in at.cars) if len(c)]
         car_pts = np.concatenate(near) if near else np.zeros((0, 2))
         car_boxes = [(*c.min(axis=0), *c.max(axis=0)) for c in near]
