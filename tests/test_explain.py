@@ -144,14 +144,34 @@ def test_a_peak_is_called_an_edge_value_exactly_where_its_stencil_is_not_centred
         words = edge_words(k, n, p)
         assert (words == "") == centred[k], k
         if words:
-            assert ("start" if k < n // 2 else "end") in words and "edge value" in words
+            assert words == "an edge value, less certain"
 
 
 @pytest.mark.shared_data(GAR, "CommonRoad reference files")
 def test_deu_gar_lateral_peak_at_the_first_sample_is_called_an_edge_value():
     ev = tv.evaluate(tv.load_scenario(GAR))
     assert ev.c_lat > 0 and int(np.argmax(np.abs(ev.j_lat))) == 0
-    assert (
-        "(peak at t = 0.00 s, within 7 samples of the record's start, where the "
-        "Savitzky-Golay fit is one-sided" in ev.explain()
+    assert "(peak at t = 0.00 s, an edge value, less certain)" in (
+        ev.explain()
     )
+
+
+def test_both_jerks_beyond_their_thresholds_are_one_sentence_with_each_peak():
+    """Both over: one sentence (the readout's text stays short), each margin and
+    peak time in order, an edge note beside the peak it concerns."""
+    t = np.arange(0.0, 10.01, 0.1)
+    speed = 8.0 + 2.0 * np.sin(t)  # j_long about -2 sin t
+    heading = 0.05 * np.sin(2.0 * t)  # j_lat about v psi'' = 8 * 0.2 sin 2t
+    step = np.diff(t, prepend=0.0)
+    x, y = np.cumsum(speed * np.cos(heading) * step), np.cumsum(speed * np.sin(heading) * step)
+    ego = Agent("ego", "car", 4.5, 1.8, t, x, y, heading, speed)
+    ev = tv.evaluate(tv.Scenario("s", "ego", (ego,)))
+    assert ev.c_longi > 0 and ev.c_lat > 0
+    kl, kt = (int(np.argmax(np.abs(j))) for j in (ev.j_long, ev.j_lat))
+    text = ev.explain()
+    assert (
+        text.count("jerk") == 1
+        and "The longitudinal and lateral jerks exceed their thresholds" in text
+    )
+    assert f"by {ev.c_longi:.4g} and {ev.c_lat:.4g} m/s³" in text
+    assert f"peaks at t = {ev.t[kl]:.2f} s" in text and f"{ev.t[kt]:.2f} s" in text

@@ -314,17 +314,38 @@ class Evaluation:
                 + worst.closeness()
                 + (f", overlapping for {worst.overlap_s:.2f} s." if worst.overlap_s else ".")
             )
-        for name, c, j in (
-            ("longitudinal", self.c_longi, self.j_long),
-            ("lateral", self.c_lat, self.j_lat),
-        ):
-            if c > 0:
-                k = int(np.argmax(np.abs(j)))
-                lines.append(
-                    f"The {name} jerk exceeds its threshold by {c:.4g} m/s³ "
-                    f"(peak at t = {self.t[k]:.2f} s{edge_words(k, self.t.size, self.params)})."
-                )
+        jerks = self._jerk_words()
+        if jerks:
+            lines.append(jerks)
         return " ".join(lines)
+
+    def _jerk_words(self) -> str:
+        """The jerks beyond their thresholds in one sentence (by how much, when, and
+        whether a peak is an edge value: :func:`edge_words`); '' when none is."""
+        over = [  # name, margin, peak sample
+            (name, c, int(np.argmax(np.abs(j))))
+            for name, c, j in (
+                ("longitudinal", self.c_longi, self.j_long),
+                ("lateral", self.c_lat, self.j_lat),
+            )
+            if c > 0
+        ]
+        if not over:
+            return ""
+        names, margins, peaks = zip(*over, strict=True)
+        edges = [edge_words(k, self.t.size, self.params) for k in peaks]
+        times = [f"{self.t[k]:.2f} s" for k in peaks]
+        if len(set(edges)) == 1:  # the same words for every peak: said once
+            when = " and ".join(times) + (f", {edges[0]}" if edges[0] else "")
+        else:
+            when = " and ".join(f"{t} ({e})" if e else t for t, e in zip(times, edges, strict=True))
+        plural = len(over) > 1
+        return (
+            f"The {' and '.join(names)} jerk{'s' if plural else ''} exceed"
+            f"{'' if plural else 's'} {'their thresholds' if plural else 'its threshold'} "
+            f"by {' and '.join(f'{c:.4g}' for c in margins)} m/s³ "
+            f"(peak{'s' if plural else ''} at t = {when})."
+        )
 
     def pair(self, other: str) -> PairResult:
         for p in self.pairs:
@@ -355,20 +376,15 @@ class Evaluation:
 
 
 def edge_words(k: int, n: int, p: Params) -> str:
-    """What a jerk's peak at sample ``k`` of ``n`` rests on when it is at an end of
-    the record: there its differences are one-sided (the end samples repeat their
-    neighbours') and, smoothed, its Savitzky-Golay fit is extrapolated over half a
-    window; '' inside, where the stencils and the fit are centred."""
+    """The words beside a jerk peak's time when sample ``k`` of ``n`` is near an end
+    of the record ('an edge value, less certain'): there the differences are
+    one-sided (the end samples repeat their neighbours') and, smoothed, the
+    Savitzky-Golay fit is extrapolated over half a window. '' inside, where the
+    stencils and the fit are centred."""
     half = min(p.savgol_window, n) // 2 if p.smoothing == "savgol" else 1
     if half <= k < n - half:
         return ""
-    end = "start" if k < half else "end"
-    if p.smoothing == "savgol":
-        return (
-            f", within {half} samples of the record's {end}, where the Savitzky-Golay fit is "
-            "one-sided: an edge value, less certain than one inside"
-        )
-    return f", at the record's {end}, where the differences are one-sided: an edge value"
+    return "an edge value, less certain"
 
 
 def _closeness(max_int: float, overlap: bool) -> str:
