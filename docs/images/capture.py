@@ -1,5 +1,6 @@
-"""Regenerate the README's pictures: the debugger in headless Chromium (notification
-toasts closed) and rerun's viewer on an optimization recording.
+"""Regenerate the docs' pictures: the debugger in headless Chromium (notification
+toasts closed) on the bundled scenario and on a closed-loop replay, and rerun's
+viewer on an optimization recording.
 
     CI=1 python docs/images/capture.py
 
@@ -53,6 +54,30 @@ def app_picture(out: Path, size=(1400, 900)) -> None:
         app.close()
 
 
+def closed_loop_picture(out: Path, size=(1400, 900)) -> None:
+    """The Closed loop tab on intersection_braking once a replay (cv, 0.5 s ticks)
+    is done: the time at its change of mind, the tick's plan and prediction."""
+    path = trajeval_viz.data.DATA_DIR / "intersection_braking.json"
+    app = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
+    try:
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+            page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+            page.goto(app.url, wait_until="domcontentloaded")
+            page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
+            app.live.wait(120)
+            page.get_by_role("tab", name="Closed loop").click()
+            app.closed_loop.on_run(None)
+            app.closed_loop.worker.wait(240)
+            time.sleep(3)
+            close_toasts(page)
+            time.sleep(1)
+            page.screenshot(path=str(out))
+            browser.close()
+    finally:
+        app.close()
+
+
 def rerun_picture(out: Path) -> None:
     """rerun's viewer on an optimization recording, on the pso_iteration timeline at
     the last iteration (its optimizer view populated), once the start-up toasts are gone."""
@@ -79,5 +104,6 @@ def rerun_picture(out: Path) -> None:
 
 if __name__ == "__main__":
     app_picture(HERE / "app-intersection-yield.png")
+    closed_loop_picture(HERE / "app-closed-loop.png")
     if "--no-rerun" not in sys.argv:
         rerun_picture(HERE / "rerun-intersection-yield.png")
