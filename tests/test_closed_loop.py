@@ -574,7 +574,7 @@ def test_contact_with_a_non_reactive_follower_is_said_to_be_one():
     assert (
         f"contact: its zone overlaps 2's logged one by {worst.max_int:.2f} m² at t = "
         f"{worst.t_max_int:.1f} s (2 drives behind the ego on its path and replays its log: "
-        "non-reactive, it does not brake for the ego)" in r.describe()
+        "non-reactive, it does not brake for the ego; " in r.describe()
     )
 
 
@@ -643,3 +643,28 @@ def test_no_contact_says_the_exact_gap_where_the_sampled_one_is_off():
         f"from the logged opponents'; the exact zones stay {-value:.2f} m apart at t = {t:.1f} s;"
         in r.describe()
     )
+
+
+def test_a_contact_says_which_tick_first_foresaw_it_and_what_the_one_before_saw():
+    """straight_road at 4 s ticks: the overtaker cuts in between the ticks at 4 s
+    (predicted side by side, 0.70 m clear) and 8 s (an overlap its plan cannot
+    avoid), and the executed track touches it at 8.7 s. describe() names both
+    ticks from their own plans and predictions; a replay without contact says
+    nothing of the kind."""
+    rp = tv.replay(tv.load_scenario(DATA / "straight_road.json"), 4.0, "cv")
+    worst = rp.evaluation.worst
+    assert worst.other == "overtaker" and worst.max_int > 0
+    by_t = {tk.t: tk for tk in rp.ticks}
+    late, early = by_t[8.0], by_t[4.0]
+    deep = late.optimization.after.pair("overtaker").max_int
+    clear = -early.optimization.after.pair("overtaker").max_int
+    assert deep > 0 and clear > 0
+    assert all(tk.optimization.after.pair("overtaker").max_int < 0 for tk in rp.ticks if tk.t < 8)
+    text = rp.describe()
+    assert (
+        f"the tick at t = 8.0 s was the first to predict an overlap with overtaker, {deep:.2f} m², "
+        "which its plan did not avoid; the tick at t = 4.0 s predicted its zones "
+        f"{clear:.2f} m clear, its prediction {early.errors['overtaker'].fde:.2f} m off the log"
+    ) in text
+    calm = tv.replay(tv.load_scenario(DATA / "intersection_braking.json"), 0.5, "cv")
+    assert calm.evaluation.worst.max_int < 0 and "first to predict" not in calm.describe()

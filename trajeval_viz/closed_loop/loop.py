@@ -194,7 +194,7 @@ class Replay:
             parts.append(f"changed its mind at t = {now.t:.1f} s: {st.words()} ({'; '.join(why)})")
         parts.append(self._arrival_words() if self.reached_goal else self._short_words())
         parts.append(self._against_oracle())
-        notes = [n for n in (self._at_start(), self._from_behind()) if n]
+        notes = [n for n in (self._at_start(), self._from_behind(), self._foreseen()) if n]
         parts.append(_contact_words(self.evaluation) + (f" ({'; '.join(notes)})" if notes else ""))
         parts.append(ASSUMES)
         return "; ".join(parts) + "."
@@ -212,6 +212,45 @@ class Replay:
             f"they already overlap by {worst.int[0]:.2f} m² at t = {ev.t[0]:.1f} s, the "
             "logged start, before any plan acts"
         )
+
+    def _foreseen(self) -> str:
+        """For a contact after the start: which tick first predicted an overlap with
+        that opponent (and how deep: its plan could not avoid it), and what the
+        tick before predicted and how far off its prediction was; or that no tick
+        up to the contact predicted one. '' without such a contact."""
+        ev = self.evaluation
+        worst = ev.worst
+        if worst is None or worst.max_int <= 0 or self._at_start():
+            return ""
+        other, t_c = worst.other, worst.t_max_int
+
+        def predicted(tk: Tick) -> float | None:  # its plan's max Int vs that prediction
+            if other not in tk.predictions:
+                return None
+            return tk.optimization.after.pair(other).max_int
+
+        ticks = [tk for tk in self.ticks if tk.t <= t_c + 1e-9]
+        hit = next((k for k, tk in enumerate(ticks) if (predicted(tk) or -1.0) > 0), None)
+        before = ticks[hit - 1] if hit else (ticks[-1] if hit is None and ticks else None)
+        words = (
+            f"the tick at t = {ticks[hit].t:.1f} s was the first to predict an overlap with "
+            f"{other}, {predicted(ticks[hit]):.2f} m², which its plan did not avoid"
+            if hit is not None
+            else f"no tick up to t = {t_c:.1f} s predicted an overlap with {other}"
+        )
+        if hit == 0 or before is None:
+            return words
+        gap = predicted(before)
+        if gap is None:
+            return words + f"; at t = {before.t:.1f} s {other} was not yet seen"
+        error = before.errors.get(other)
+        off = (
+            f", its prediction {error.fde:.2f} m off the log (FDE)"
+            if error is not None and error.fde is not None
+            else ""
+        )
+        seen = f"{-gap:.2f} m clear" if gap < 0 else f"{gap:.2f} m² deep"
+        return words + f"; the tick at t = {before.t:.1f} s predicted its zones {seen}{off}"
 
     def _from_behind(self) -> str:
         """Where the executed track's zones overlap a logged opponent that
