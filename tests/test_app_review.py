@@ -95,6 +95,8 @@ def test_each_decision_on_screen_says_what_it_is_judged_against(braking):
     state = braking.readout.state.content
     assert "<b>Decision (vs the logged opponents):</b>" in state
     assert "<b>Decided vs its predictions</b>" in braking.closed_loop.now.content
+    # its 'after 9.20 s' counts from the tick, its 't = 17.70 s' is scenario time: both said
+    assert "(durations from the tick, t = on the scenario" in braking.closed_loop.now.content
 
 
 def test_a_stale_replay_names_the_parameters_as_their_controls_do(braking):

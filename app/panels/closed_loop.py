@@ -240,8 +240,9 @@ class ClosedLoopPanel(RunHooks, Panel):
         self.now.content = (
             f'<div class="tv-explain"><b>Tick in force:</b> t = {tk.t:.1f} s ({tk.index + 1} of '
             f"{len(rp.ticks)}){arrival}<br>"
-            f'<span class="tv-decision"><b>Decided vs its predictions</b> (times from the '
-            f"tick): {html.escape(tk.decision.sentence())}</span></div>"
+            f'<span class="tv-decision"><b>Decided vs its predictions</b> (durations from '
+            f"the tick, t = on the scenario's clock): {html.escape(tk.decision.sentence())}"
+            "</span></div>"
         )
 
     def fit_height(self, window_px: int) -> None:
