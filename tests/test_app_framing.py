@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from labels import placed
 from shared_data import AV2_SCENARIO, SHARED, WAYMO, needs_av2, needs_waymo
 
 from trajeval_viz.drawing import boxes, car_points, edge_points, outlines
@@ -102,8 +103,6 @@ def labels(app, mpp: float):
     """(text, px from its home, the agents whose boxes it covers but does not name,
     how many zones' edges it covers, whether it covers the ego's track) of every
     label shown."""
-    from trajeval_viz_app.scene import LABEL_PRIORITY, _text_box
-
     scene, s = app.scene, app.s
     ev, k = s.evaluation, s.time_index
     ids = list(scene.positions)
@@ -127,12 +126,7 @@ def labels(app, mpp: float):
         return bool(np.any((x > box[0]) & (x < box[2]) & (y > box[1]) & (y < box[3])))
 
     out = []
-    for name in LABEL_PRIORITY:
-        label = scene.handles[name]
-        if not label.visible or name not in scene._homes:
-            continue
-        home = scene._homes[name][0]
-        box = _text_box(label, mpp)
+    for name, label, home, box in placed(scene, mpp):
         px = float(np.hypot(*(np.clip(home, box[:2], box[2:]) - home))) / mpp
         on = [a for a, pts in cars.items() if a != names.get(name) and covers(box, pts)]
         out.append((label.text, px, on, sum(covers(box, e) for e in edges), covers(box, track)))

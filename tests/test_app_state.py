@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import trajeval_viz.data
+from labels import placed
 from shared_data import AV2_SCENARIO, WAYMO, needs_av2
 from trajeval_viz_app import Session
 from trajeval_viz_app.fmt import interaction, num
@@ -506,12 +507,7 @@ def test_a_label_moved_away_from_what_it_names_has_a_leader_line_to_it(open_app,
     leaders = scene.handles["labels/leaders"]
     segments = np.asarray(leaders.points)[:, :, :2] if leaders.visible else np.zeros((0, 2, 2))
     far = 0
-    for name in LABEL_PRIORITY:
-        label = scene.handles[name]
-        if not label.visible or name not in scene._homes:
-            continue
-        home = scene._homes[name][0]
-        box = _text_box(label, mpp)
+    for name, label, home, box in placed(scene, mpp):
         end = np.clip(home, box[:2], box[2:])
         if np.hypot(*(end - home)) <= LEADER_PX * mpp:
             continue

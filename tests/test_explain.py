@@ -151,9 +151,7 @@ def test_a_peak_is_called_an_edge_value_exactly_where_its_stencil_is_not_centred
 def test_deu_gar_lateral_peak_at_the_first_sample_is_called_an_edge_value():
     ev = tv.evaluate(tv.load_scenario(GAR))
     assert ev.c_lat > 0 and int(np.argmax(np.abs(ev.j_lat))) == 0
-    assert "(peak at t = 0.00 s, an edge value, less certain)" in (
-        ev.explain()
-    )
+    assert "(peak at t = 0.00 s, an edge value, less certain)" in ev.explain()
 
 
 def test_both_jerks_beyond_their_thresholds_are_one_sentence_with_each_peak():

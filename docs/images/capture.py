@@ -33,31 +33,9 @@ def close_toasts(page) -> None:
         button.click(timeout=2_000)
 
 
-def app_picture(out: Path, size=(1400, 900)) -> None:
-    """The debugger on the bundled scenario once its first live round is done (the
-    optimized track at its worst moment, the Params tab with the decision strip)."""
-    app = DebuggerApp(Session.open(trajeval_viz.data.DEFAULT_SCENARIO), host="127.0.0.1", port=0)
-    try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-            page = browser.new_page(viewport={"width": size[0], "height": size[1]})
-            page.goto(app.url, wait_until="domcontentloaded")
-            page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
-            app.live.wait(120)
-            page.get_by_role("tab", name="Params").click()
-            time.sleep(3)
-            close_toasts(page)
-            time.sleep(1)
-            page.screenshot(path=str(out))
-            browser.close()
-    finally:
-        app.close()
-
-
-def closed_loop_picture(out: Path, size=(1400, 900)) -> None:
-    """The Closed loop tab on intersection_braking once a replay (cv, 0.5 s ticks)
-    is done: the time at its change of mind, the tick's plan and prediction."""
-    path = trajeval_viz.data.DATA_DIR / "intersection_braking.json"
+def debugger_picture(path: Path, out: Path, show, size=(1400, 900)) -> None:
+    """The debugger on ``path`` once its first live round is done and ``show(app,
+    page)`` has put it in the state to picture, toasts closed."""
     app = DebuggerApp(Session.open(path), host="127.0.0.1", port=0)
     try:
         with sync_playwright() as p:
@@ -66,9 +44,7 @@ def closed_loop_picture(out: Path, size=(1400, 900)) -> None:
             page.goto(app.url, wait_until="domcontentloaded")
             page.locator("label", has_text="Time (s)").first.wait_for(timeout=30_000)
             app.live.wait(120)
-            page.get_by_role("tab", name="Closed loop").click()
-            app.closed_loop.on_run(None)
-            app.closed_loop.worker.wait(240)
+            show(app, page)
             time.sleep(3)
             close_toasts(page)
             time.sleep(1)
@@ -76,6 +52,25 @@ def closed_loop_picture(out: Path, size=(1400, 900)) -> None:
             browser.close()
     finally:
         app.close()
+
+
+def app_picture(out: Path) -> None:
+    """The bundled scenario: the optimized track at its worst moment, the Params
+    tab with the decision strip."""
+    params = lambda app, page: page.get_by_role("tab", name="Params").click()  # noqa: E731
+    debugger_picture(trajeval_viz.data.DEFAULT_SCENARIO, out, params)
+
+
+def closed_loop_picture(out: Path) -> None:
+    """The Closed loop tab on intersection_braking once a replay (cv, 0.5 s ticks)
+    is done: the time at its change of mind, the tick's plan and prediction."""
+
+    def replay(app, page) -> None:
+        page.get_by_role("tab", name="Closed loop").click()
+        app.closed_loop.on_run(None)
+        app.closed_loop.worker.wait(240)
+
+    debugger_picture(trajeval_viz.data.DATA_DIR / "intersection_braking.json", out, replay)
 
 
 def rerun_picture(out: Path) -> None:
