@@ -115,7 +115,7 @@ def id_html(agent: str, limit: int = ID_CHARS) -> str:
 def unsafe_words(ev: Evaluation) -> str:
     """What makes the best plan found unsafe or uncomfortable ("" if nothing): its
     zones overlap an opponent's, or the comfort penalties outweigh the rest of Q."""
-    worst, o = ev.worst, ev.objective
+    worst = ev.worst
     if worst is not None and worst.max_int > 0:
         at_start = abs(worst.t_max_int - float(ev.t[0])) < 1e-9
         return (
@@ -123,10 +123,15 @@ def unsafe_words(ev: Evaluation) -> str:
             f"(with {short_id(worst.other)} at {seconds(worst.t_max_int)}"
             + (", the first sample, which no plan can change)" if at_start else ")")
         )
+    comfort = comfort_words(ev)
+    return f"No plan found keeps the jerks within τ: {comfort}" if comfort else ""
+
+
+def comfort_words(ev: Evaluation) -> str:
+    """'the comfort penalties are 1.357e+04 of Q 1.357e+04' where the jerks'
+    penalties outweigh the rest of Q, else ''."""
+    o = ev.objective
     penalties = float(o.longi_penalty + o.lat_penalty)
     if penalties > float(o.time_term + o.safety_term):
-        return (
-            f"No plan found keeps the jerks within τ: the comfort penalties are {num(penalties)} "
-            f"of Q {num(ev.q)}"
-        )
+        return f"the comfort penalties are {num(penalties)} of Q {num(ev.q)}"
     return ""

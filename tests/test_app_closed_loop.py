@@ -272,8 +272,12 @@ def test_argoverse_2_replays_against_its_many_opponents(open_app):
     app = open_app(AV2_SCENARIO)
     replayed(app)
     s, panel = app.s, app.closed_loop
-    assert panel.state == "done" and s.shown == track_name("cv", 0.5)
     rp = panel.replay
+    # its jerks make its Q (psi(C_longi) 1.357e4 against T 11.5): not the green of success
+    o = rp.evaluation.objective
+    assert float(o.longi_penalty + o.lat_penalty) > float(o.time_term + o.safety_term)
+    assert panel.state == "unsafe" and s.shown == track_name("cv", 0.5)
+    assert "; jerks beyond τ: the comfort penalties are " in panel.status.content
     assert len(s.evaluation.pairs) > 10  # the executed track against every logged opponent
     shown = [sr["label"] for sr in panel.errors.series if sr["label"].startswith("ADE ")]
     assert 1 <= len(shown) <= 4 and len(rp.flips()) == len(panel._jumps)

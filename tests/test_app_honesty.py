@@ -305,3 +305,27 @@ def test_an_optimize_run_on_an_unavoidable_overlap_is_not_green(open_app):
     assert f"background:{STATES['unsafe'][0]}" in status and STATES["done"][0] not in status
     assert "<b>Done</b>: No plan found keeps the zones apart: best overlap 28." in status
     assert f"(with 7 at {fmt.seconds(0.0)}, the first sample, which no plan can change); " in status
+
+
+def test_a_plan_short_of_its_goal_is_never_scored_as_an_arrival(open_app):
+    """straight_road's optimized plan stops short of its goal at the 12 s horizon:
+    the run is not green and says so first; the Readout's and Compare's T_global
+    say it is no arrival; the convergence legend gives the swarm's own scoring
+    (T_global = horizon + remaining / v_max) as the reason its Q differs from
+    the Readout's, not the grid alone."""
+    from trajeval_viz_app.worker import STATES
+
+    app = open_app(DATA / "straight_road.json", auto=None)
+    panel = run(app, 10, 5)
+    opt = app.s.optimization
+    assert not opt.reached_goal and app.s.shown == "optimized"
+    status = panel.status.content
+    assert panel.state == "unsafe" and f"background:{STATES['unsafe'][0]}" in status
+    assert f"The plan stops {opt.shortfall:.1f} m short of its goal at the 12 s horizon" in status
+    assert f"(no arrival: {opt.shortfall:.1f} m short of its goal)" in app.readout.metrics.content
+    app.compare.update()
+    assert f"{fmt.seconds(opt.after.t_global)}*</td>" in app.compare.table.content
+    assert "* no arrival: the optimized plan stops" in app.compare.legend.content
+    legend = panel.conv_legend.content
+    assert "T_global = horizon + remaining / v_max" in legend and "scenario's grid" not in legend
+    assert f"the Readout's Q {fmt.num(opt.after.q)}" in legend

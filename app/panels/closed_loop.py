@@ -16,7 +16,7 @@ from trajeval_viz.closed_loop.loop import check_tick
 
 from .. import plots, replay_plots
 from ..events import CompareStale, FocusWorst, GoToTime
-from ..fmt import changes_text, interaction, seconds, short_id
+from ..fmt import changes_text, comfort_words, interaction, seconds, short_id
 from ..replays import ASSUMED, PREDICTIONS, flips, focus_points, tick_at, track_name
 from ..worker import Run
 from . import Panel, RunHooks
@@ -267,6 +267,9 @@ class ClosedLoopPanel(RunHooks, Panel):
             f"{len(rp.ticks)} ticks in {rp.wall_time_s:.1f} s, {n} flip{'s' if n != 1 else ''}; "
             + verdict(rp)
         )
+        comfort = comfort_words(rp.evaluation)
+        if comfort:  # its jerks, not its travel time, make its Q
+            facts += f"; jerks beyond τ: {comfort}"
         stale = s.stale_replay(s.shown)
         if stale:
             facts += (
@@ -279,7 +282,7 @@ class ClosedLoopPanel(RunHooks, Panel):
                 f'<br><span class="tv-warn">The controls ask for '
                 f"{html.escape(track_name(model, tick))}: press Replay.</span>"
             )
-        self.run.show("unsafe" if touches(rp) else "done", facts + self._refused())
+        self.run.show("unsafe" if touches(rp) or comfort else "done", facts + self._refused())
 
     def _controls(self) -> tuple[str, float]:
         return self._models[self.model.value], float(self.tick.value)

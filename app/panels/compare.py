@@ -13,6 +13,7 @@ import trajeval_viz as tv
 from .. import plots
 from ..events import CompareStale
 from ..fmt import interaction, num, seconds
+from ..session import OPTIMIZED
 from ..uploads import save_upload
 from ..worker import LatestWins
 from . import Panel
@@ -63,9 +64,11 @@ class ComparePanel(Panel):
         self._lines = plots.compare_lines(evals)
         styles = plots.track_styles(list(evals))
         key = {n: plots.swatch(c, html.escape(n), d is not None) for n, (c, d) in styles.items()}
+        opt = self.s.optimization
+        short = OPTIMIZED if opt is not None and not opt.reached_goal else None
         rows = "".join(
             f"<tr><td class='k'>{key[name]}</td>"
-            f"<td class='v'>{seconds(e.t_global)}</td>"
+            f"<td class='v'>{seconds(e.t_global)}{'*' if name == short else ''}</td>"
             f"<td class='v'>{interaction(e.worst.max_int) if e.worst else '–'}</td>"
             f"<td class='v'>{num(e.c_longi, sign=True)} / {num(e.c_lat, sign=True)}</td>"
             f"<td class='v'>{num(e.q)}</td></tr>"
@@ -76,8 +79,15 @@ class ComparePanel(Panel):
             "<td class='k'>max Int</td><td class='k'>C_longi / C_lat (m/s³)</td>"
             f"<td class='k'>Q</td></tr>{rows}</table>"
         )
+        note = (  # a T_global that is a horizon, not an arrival
+            f"<br>* no arrival: the {OPTIMIZED} plan stops {opt.shortfall:.1f} m short of its "
+            "goal; its T_global is its horizon"
+            if short
+            else ""
+        )
         self.legend.content = (
-            f"<div class='tv-plot-legend'>colour = track: {plots.compare_legend(list(evals))}</div>"
+            f"<div class='tv-plot-legend'>colour = track: {plots.compare_legend(list(evals))}"
+            f"{note}</div>"
         )
         for key, spec in plots.compare_plots(self._lines, self.s.time).items():
             plots.apply(self.plots[key], spec)

@@ -35,6 +35,19 @@ ROWS = (
 IDLE_TEXT = "Optimize the ego's speed profile along its path: the swarm minimizes Q."
 
 
+def swarm_scoring(opt: tv.OptimizationResult) -> str:
+    """How the swarm's Q differs from the Readout's evaluation of the same plan: on
+    the planning grid, with jerks not smoothed where the scenario smooths its
+    recorded tracks, and with T_global = horizon + remaining / v_max for a plan
+    that stops short of its goal."""
+    ways = ["on the planning grid"]
+    if opt.problem.params.smoothing != "none":
+        ways.append(f"jerks not {opt.problem.params.smoothing}-smoothed, as the Readout's are")
+    if not opt.reached_goal:
+        ways.append("T_global = horizon + remaining / v_max, the plan being short of its goal")
+    return ", ".join(ways)
+
+
 class OptimizePanel(RunHooks, Panel):
     def __init__(self, app):
         super().__init__(app)
@@ -225,7 +238,13 @@ class OptimizePanel(RunHooks, Panel):
         else:
             self.progress.value = 100.0
             by = f"{html.escape(note)}: " if note else ""
-            unsafe = unsafe_words(res.after)  # said first, in a colour that is not success
+            short = (
+                f"The plan stops {res.shortfall:.1f} m short of its goal at the "
+                f"{res.problem.horizon:g} s horizon"
+                if not res.reached_goal
+                else ""
+            )  # these said first, in a colour that is not success
+            unsafe = "; ".join(w for w in (unsafe_words(res.after), short) if w)
             self.run.show(
                 "unsafe" if unsafe else "done",
                 (f"{html.escape(unsafe)}; " if unsafe else "")
@@ -253,6 +272,7 @@ class OptimizePanel(RunHooks, Panel):
         plots.apply(self.conv_plot, plots.convergence_plot(self._best, opt.best_terms, k))
         self.conv_legend.content = (
             f'<div class="tv-plot-legend">{plots.convergence_legend(opt.best_terms)}<br>'
-            f"Iteration {k}: the swarm's best Q {num(opt.history[k].best_value)} on the "
-            "planning grid (the Readout scores the track on the scenario's grid)</div>"
+            f"Iteration {k}: the swarm's best Q {num(opt.history[k].best_value)} as the "
+            f"swarm scores plans ({html.escape(swarm_scoring(opt))}); the Readout's Q "
+            f"{num(opt.after.q)} scores the optimized track itself</div>"
         )

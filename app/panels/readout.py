@@ -31,6 +31,7 @@ from ..fmt import (
 )
 from ..replays import assumptions
 from ..scene import track_color
+from ..session import OPTIMIZED
 from ..worker import LatestWins
 from . import Panel
 from .style import CSS
@@ -335,6 +336,16 @@ class ReadoutPanel(Panel):
             f"{decided}{params}{warning}</div>",
         )
 
+    def _short_words(self) -> str:
+        """Beside T_global of a shown optimized plan that stops short of its goal:
+        that it is the plan's horizon, not an arrival."""
+        s = self.s
+        opt = s.optimization
+        if s.shown != OPTIMIZED or opt is None or opt.reached_goal:
+            return ""
+        short = f"(no arrival: {opt.shortfall:.1f} m short of its goal)"
+        return f' <span class="tv-warn">{short}</span>'
+
     def _metrics_html(self) -> str:
         s, ev = self.s, self.s.evaluation
         k, o = s.time_index, ev.objective
@@ -372,7 +383,7 @@ class ReadoutPanel(Panel):
                 f"{nums([ev.c_longi, ev.c_lat], 'm/s³', sign=True)} "
                 "<span class='tv-muted'>= max |j| − τ, ≤ 0 comfortable</span>",
             ),
-            ("T_global", seconds(ev.t_global)),
+            ("T_global", seconds(ev.t_global) + self._short_words()),
             (
                 "Q",
                 f"<b>{num(ev.q)}</b> <span class='tv-muted'>= "
