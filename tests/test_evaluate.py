@@ -127,12 +127,16 @@ def test_explain_says_why_q_is_what_it_is():
     pair = ev.pair("opponent")
     assert ev.explain() == (
         "Safety (w2·C_safe) dominates Q (100%). The worst interaction is with opponent at "
-        f"t = {pair.t_max_int:.2f} s: their zones overlap by {pair.max_int:.4g} m², "
-        f"overlapping for {pair.overlap_s:.2f} s."
+        f"t = {pair.t_max_int:.2f} s: their zones overlap by {pair.max_int:.4g} m² (paper "
+        f"method), overlapping for {pair.overlap_s:.2f} s."
     )
     jerky = evaluate(load_scenario(DATA / "intersection_yield.json"), tau_lat=0.1, ttc_th=0.1)
     assert jerky.worst.max_int < 0 and "stay" in jerky.explain()
-    assert f"lateral jerk exceeds its threshold by {jerky.c_lat:.4g} m/s³" in jerky.explain()
+    # a sampled method's value is said to be that method's; the exact method's is not
+    assert "apart at the closest (paper method)" in jerky.explain()
+    exact = evaluate(load_scenario(DATA / "intersection_yield.json"), method="exact")
+    assert "(exact method)" not in exact.explain() and "m² (" not in exact.explain()
+    assert f"|j_lat| exceeds τ by {jerky.c_lat:.4g} m/s³" in jerky.explain()
     out = subprocess.run(
         [sys.executable, "-m", "trajeval_viz", "evaluate"], capture_output=True, text=True
     )

@@ -167,9 +167,6 @@ def test_both_jerks_beyond_their_thresholds_are_one_sentence_with_each_peak():
     assert ev.c_longi > 0 and ev.c_lat > 0
     kl, kt = (int(np.argmax(np.abs(j))) for j in (ev.j_long, ev.j_lat))
     text = ev.explain()
-    assert (
-        text.count("jerk") == 1
-        and "The longitudinal and lateral jerks exceed their thresholds" in text
-    )
+    assert text.count("exceed") == 1 and "|j_long| and |j_lat| exceed τ by" in text
     assert f"by {ev.c_longi:.4g} and {ev.c_lat:.4g} m/s³" in text
     assert f"peaks at t = {ev.t[kl]:.2f} s" in text and f"{ev.t[kt]:.2f} s" in text

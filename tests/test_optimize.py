@@ -98,7 +98,10 @@ def test_the_decision_is_described_in_plain_facts(result):
     dt = d["after"]["t_global"] - d["before"]["t_global"]
     assert f"reaches the goal after {d['after']['t_global']:.2f} s, {dt:.2f} s later" in text
     assert f"At worst its zone stays {-d['after']['max_int']:.2f} m from opponent's" in text
-    assert f"(the original's overlaps opponent's by {d['before']['max_int']:.2f} m²)" in text
+    assert (
+        f"(the original's overlaps opponent's by {d['before']['max_int']:.2f} m²), by the "
+        "paper method." in text
+    )
     assert "Jerks within the comfort limits" in text
 
 

@@ -197,7 +197,8 @@ class PairResult:
         'the paper method's sampled D puts the zones 16.37 m apart at the
         closest (t = 0.00 s), the exact gap is 0.7812 m (t = 0.00 s)'."""
         if not self.methods_disagree:
-            return _closeness(self.max_int, bool(self.overlap[int(np.argmax(self.int))]))
+            overlap = bool(self.overlap[int(np.argmax(self.int))])
+            return _closeness(self.max_int, overlap, self.interaction.method)
         k = int(np.argmax(self.int))
         value, t_exact = self.exact_max
         ke = int(np.argmax(self.exact.value))
@@ -320,13 +321,15 @@ class Evaluation:
         return " ".join(lines)
 
     def _jerk_words(self) -> str:
-        """The jerks beyond their thresholds in one sentence (by how much, when, and
-        whether a peak is an edge value: :func:`edge_words`); '' when none is."""
-        over = [  # name, margin, peak sample
+        """The jerks beyond their thresholds τ in one short sentence ('|j_lat| exceeds
+        τ by 1.953 m/s³ (peak at t = 0.00 s, an edge value, less certain)'): by
+        how much, when, whether a peak is an edge value (:func:`edge_words`); ''
+        when none is."""
+        over = [  # symbol, margin, peak sample
             (name, c, int(np.argmax(np.abs(j))))
             for name, c, j in (
-                ("longitudinal", self.c_longi, self.j_long),
-                ("lateral", self.c_lat, self.j_lat),
+                ("j_long", self.c_longi, self.j_long),
+                ("j_lat", self.c_lat, self.j_lat),
             )
             if c > 0
         ]
@@ -341,9 +344,8 @@ class Evaluation:
             when = " and ".join(f"{t} ({e})" if e else t for t, e in zip(times, edges, strict=True))
         plural = len(over) > 1
         return (
-            f"The {' and '.join(names)} jerk{'s' if plural else ''} exceed"
-            f"{'' if plural else 's'} {'their thresholds' if plural else 'its threshold'} "
-            f"by {' and '.join(f'{c:.4g}' for c in margins)} m/s³ "
+            f"{' and '.join(f'|{n}|' for n in names)} exceed{'' if plural else 's'} τ by "
+            f"{' and '.join(f'{c:.4g}' for c in margins)} m/s³ "
             f"(peak{'s' if plural else ''} at t = {when})."
         )
 
@@ -387,10 +389,13 @@ def edge_words(k: int, n: int, p: Params) -> str:
     return "an edge value, less certain"
 
 
-def _closeness(max_int: float, overlap: bool) -> str:
+def _closeness(max_int: float, overlap: bool, method: str) -> str:
+    """The closest moment in words, by ``method``: a sampled method's value is
+    said to be that method's (it approximates the exact one, docs/metrics.md)."""
+    by = "" if method == "exact" else f" ({method} method)"
     if overlap:
-        return f"their zones overlap by {max_int:.4g} m²"
-    return f"the zones stay {-max_int:.4g} m apart at the closest"
+        return f"their zones overlap by {max_int:.4g} m²{by}"
+    return f"the zones stay {-max_int:.4g} m apart at the closest{by}"
 
 
 def _floats(a: Array) -> list[float]:

@@ -268,7 +268,8 @@ class OptimizationResult:
         if a.worst is not None and b.worst is not None:
             lines.append(
                 f"At worst its zone {_closeness(a.worst.max_int, a.worst.other)} "
-                f"(the original's {_closeness(b.worst.max_int, b.worst.other)})."
+                f"(the original's {_closeness(b.worst.max_int, b.worst.other)})"
+                + ("." if a.params.method == "exact" else f", by the {a.params.method} method.")
             )
         p = a.params
         jl, jt = float(np.abs(a.j_long).max()), float(np.abs(a.j_lat).max())
