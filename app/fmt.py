@@ -41,7 +41,9 @@ def nums(values: list[float], unit: str = "", sign: bool = False) -> str:
         text = ", ".join(num(v, sign=sign) for v in values)
     else:
         digits = max(SIG - 1 - int(np.floor(np.log10(top))), 0)
-        text = ", ".join((f"{v:+.{digits}f}" if sign else f"{v:.{digits}f}") for v in values)
+        text = ", ".join(
+            "0" if v == 0 else (f"{v:+.{digits}f}" if sign else f"{v:.{digits}f}") for v in values
+        )  # an exact zero is written 0, not to the neighbour's places
         text = text.replace("-", "−")
     return f"{text} {unit}" if unit else text
 

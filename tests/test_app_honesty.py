@@ -272,6 +272,7 @@ def test_the_ego_box_in_the_optimized_colour_is_explained(app):
         ([-0.9, 1.953], True, "−0.900, +1.953 m/s³"),
         ([12.5, 0.003], False, "12.50, 0.00 m/s³"),
         ([2e6, 1.0], False, "2.000e+06, 1.000 m/s³"),  # scientific: each on its own
+        ([1.129e-4, 0.0], False, "0.0001129, 0 m/s³"),  # an exact zero: 0
     ],
 )
 def test_values_in_one_cell_share_one_precision(values, sign, text):

@@ -576,6 +576,11 @@ def test_contact_with_a_non_reactive_follower_is_said_to_be_one():
         f"{worst.t_max_int:.1f} s (2 drives behind the ego on its path and replays its log: "
         "non-reactive, it does not brake for the ego; " in r.describe()
     )
+    assert not r.oracle.reached_goal  # the baseline does not arrive: said in a whole sentence
+    assert (
+        "arrived at t = 16.3 s, while the open-loop optimum does not arrive within the horizon"
+        in (r.describe())
+    )
 
 
 def test_the_last_tick_that_reaches_the_goal_past_its_tick_arrives():

@@ -272,7 +272,7 @@ class Replay:
         arrive = f"arrived at t = {self.executed.t[-1]:.1f} s"
         o = self.oracle
         if not o.reached_goal:
-            return arrive + f", which {BASELINE} does not within the horizon"
+            return arrive + f", while {BASELINE} does not arrive within the horizon"
         dt = self.executed.t[-1] - o.track.t[-1]
         if abs(dt) < 0.05:
             return arrive + f", as {BASELINE} did"
