@@ -116,7 +116,30 @@ def id_html(agent: str, limit: int = ID_CHARS) -> str:
 
 def unsafe_words(ev: Evaluation) -> str:
     """What makes the best plan found unsafe or uncomfortable ("" if nothing): its
-    zones overlap an opponent's, or the comfort penalties outweigh the rest of Q."""
+    box collides with an opponent's, its zones overlap an opponent's, or the
+    comfort penalties outweigh the rest of Q; the first said first."""
+    words = [w for w in (collision_words(ev), _zones_or_jerks(ev)) if w]
+    return "; ".join([words[0], *(w[0].lower() + w[1:] for w in words[1:])]) if words else ""
+
+
+def collision_words(ev: Evaluation) -> str:
+    """'The boxes collide with 2 at 9.90 s (TTC 0)': the first sample where the
+    ego's box overlaps an opponent's (its 2-D TTC is 0), '' if none does (or the
+    measures are off)."""
+    hits = [
+        (float(pr.t[k]), pr.other)
+        for pr in ev.pairs
+        if "ttc" in pr.series
+        for k in np.flatnonzero(np.asarray(pr.series["ttc"]) == 0.0)[:1]
+    ]
+    if not hits:
+        return ""
+    t, other = min(hits)
+    return f"The boxes collide with {short_id(other)} at {seconds(t)} (TTC 0)"
+
+
+def _zones_or_jerks(ev: Evaluation) -> str:
+    """:func:`unsafe_words` but the collision: the zones' overlap, else the jerks."""
     worst = ev.worst
     if worst is not None and worst.max_int > 0:
         at_start = abs(worst.t_max_int - float(ev.t[0])) < 1e-9

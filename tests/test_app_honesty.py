@@ -3,6 +3,7 @@ what it has (a cancelled run, the strip's range, the switch's one rule, labels).
 
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 import trajeval_viz.data
 from shared_data import AV2_SCENARIO, SHARED, needs_av2
@@ -330,3 +331,26 @@ def test_a_plan_short_of_its_goal_is_never_scored_as_an_arrival(open_app):
     legend = panel.conv_legend.content
     assert "T_global = horizon + remaining / v_max" in legend and "scenario's grid" not in legend
     assert f"the Readout's Q {fmt.num(opt.after.q)}" in legend
+
+
+def test_a_plan_whose_box_collides_says_so_first():
+    """Two cars on one lane, the other's box 3 m ahead of the ego's centre (4.5 m
+    long boxes): they collide from the first sample (TTC 0). The unsafe words say
+    the collision first, then the zones; a plan clear of every box says nothing
+    of a collision."""
+    import trajeval_viz as tv
+    from trajeval_viz.scenario.model import Agent
+
+    t = np.arange(0.0, 5.01, 0.1)
+
+    def car(name: str, x0: float) -> Agent:  # at 10 m/s along the x axis from x0
+        return Agent(name, "car", 4.5, 1.8, t, x0 + 10.0 * t, 0 * t, 0 * t, 10 + 0 * t)
+
+    ev = tv.evaluate(tv.Scenario("lane", "ego", (car("ego", 0.0), car("b", 3.0))))
+    assert float(ev.pair("b").series["ttc"][0]) == 0.0  # the boxes overlap now
+    words = fmt.unsafe_words(ev)
+    assert words.startswith(
+        f"The boxes collide with b at {fmt.seconds(0.0)} (TTC 0); no plan found"
+    )
+    far = tv.evaluate(tv.Scenario("lane", "ego", (car("ego", 0.0), car("b", 40.0))))
+    assert "collide" not in fmt.unsafe_words(far)
