@@ -354,3 +354,16 @@ def test_a_plan_whose_box_collides_says_so_first():
     )
     far = tv.evaluate(tv.Scenario("lane", "ego", (car("ego", 0.0), car("b", 40.0))))
     assert "collide" not in fmt.unsafe_words(far)
+
+
+def test_an_optimize_run_goes_to_its_plans_own_worst_moment(open_app):
+    """After a run the time is the optimized plan's worst moment, not the one the
+    original track left (INTERACTION's plan stayed at 6.60 s, its own worst
+    being 5.90 s; found by the fresh-eye review)."""
+    app = open_app(DATA / "intersection_yield.json", auto=False)  # the original shown
+    before = app.s.time
+    assert app.s.shown == "original" and before == app.s.evaluation.worst.t_max_int
+    run(app, 10, 5)
+    worst = app.s.evaluation.worst
+    assert app.s.shown == "optimized"
+    assert app.s.time == pytest.approx(worst.t_max_int, abs=1e-9) and worst.t_max_int != before
