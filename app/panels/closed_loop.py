@@ -71,10 +71,17 @@ def touches(rp: tv.Replay) -> bool:
     between them (the continuous check), or by the exact zones where the method's
     sampled value keeps them apart. A replay done on such a track is not shown as
     a success."""
+    return bool(rp.comparison()["closed_loop"]["contact"]) or exact_overlap(rp) is not None
+
+
+def exact_overlap(rp: tv.Replay) -> tuple[float, float] | None:
+    """(m², s) of the exact zones' worst overlap where the method's sampled value
+    disagrees with it (:attr:`PairResult.methods_disagree`), else None."""
     worst = rp.evaluation.worst
-    return bool(rp.comparison()["closed_loop"]["contact"]) or (
-        worst is not None and worst.methods_disagree and worst.exact_max[0] > 0
-    )
+    if worst is None or not worst.methods_disagree:
+        return None
+    value, t = worst.exact_max
+    return (value, t) if value > 0 else None
 
 
 def verdict(rp: tv.Replay) -> str:
@@ -91,14 +98,12 @@ def verdict(rp: tv.Replay) -> str:
     )
     checked = "" if loop["continuous"] else " at the samples"
     contact = contact_words(rp) if loop["contact"] else f"no contact{checked}"
-    worst = rp.evaluation.worst
-    if not loop["contact"] and worst is not None and worst.methods_disagree:
-        value, t = worst.exact_max
-        if value > 0:  # the sampled D misses an exact overlap (the Summary says so too)
-            contact += (
-                f" by the {rp.scenario.params.method} method (the exact zones overlap by "
-                f"{interaction(value)} at t = {seconds(t)})"
-            )
+    exact = None if loop["contact"] else exact_overlap(rp)
+    if exact is not None:  # the sampled D misses an exact overlap (the Summary says so too)
+        contact += (
+            f" by the {rp.scenario.params.method} method (the exact zones overlap by "
+            f"{interaction(exact[0])} at t = {seconds(exact[1])})"
+        )
     return f"{words} (open-loop optimum, whole log known: {at}); {contact}"
 
 
@@ -386,15 +391,11 @@ class ClosedLoopPanel(RunHooks, Panel):
         ego, the opponent it concerns and the plan), else to its worst moment; a
         camera that follows the ego keeps following it (as Jump to flip does)."""
         named = flips(rp)
-        following = self.app.shared.following
         if named:
             tk = named[0][0]
             self.app.events.publish(GoToTime(tk.t))
-            if not following:
+            if not self.app.shared.following:
                 self.app.frame_all_clients(tk.t, tk.decision.other, focus_points(tk))
-        elif following:
-            worst = rp.evaluation.worst
-            self.app.events.publish(GoToTime(worst.t_max_int if worst else rp.executed.t[0]))
         else:  # no change of mind: the executed track's worst moment
             self.app.events.publish(FocusWorst())
 

@@ -16,7 +16,7 @@ import trajeval_viz as tv
 from trajeval_viz.optimization import Cancelled
 
 from .. import plots
-from ..events import CompareStale, FocusWorst, GoToTime, PlanShown
+from ..events import CompareStale, FocusWorst, PlanShown
 from ..fmt import changes_text, interaction, num, seconds, unsafe_words
 from ..scene import zone_outlines_of
 from ..worker import Run
@@ -203,12 +203,9 @@ class OptimizePanel(RunHooks, Panel):
             return
         self.s.set_optimization(res, "Optimize button")
         self.app.recompute()
-        worst = self.s.evaluation.worst  # the time to the plan's own worst moment
-        if worst is None:
+        if self.s.evaluation.worst is None:
             self.app.frame_all_clients()  # on the optimized ego, wherever it is now
-        elif self.app.shared.following:  # the camera keeps following the ego
-            self.app.events.publish(GoToTime(worst.t_max_int))
-        else:
+        else:  # the time to the plan's own worst moment
             self.app.events.publish(FocusWorst())
         self.app.events.publish(CompareStale(now=True))
         self._show_result(res)

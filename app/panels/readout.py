@@ -458,12 +458,14 @@ class ReadoutPanel(Panel):
             self.playing = choice == PLAY[1]
 
     def focus_worst(self) -> None:
-        """Jump to the worst moment and frame the ego and the worst opponent there."""
+        """Jump to the worst moment and frame the ego and the worst opponent there; a
+        camera that follows the ego keeps following it (only the time moves)."""
         worst = self.s.evaluation.worst
         if worst is None:
             return
         self.go_to(worst.t_max_int)
-        self.app.frame_all_clients(worst.t_max_int)
+        if not self.following:
+            self.app.frame_all_clients(worst.t_max_int)
 
     def _on_camera(self, _event) -> None:
         choice = self.camera.value
